@@ -1,0 +1,269 @@
+"""The one data type every part of the package exchanges: a contact network.
+
+Lengths are in units of the mean bead diameter unless a name says otherwise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .errors import NetworkValidationError
+
+__all__ = ["ContactNetwork", "minimum_image"]
+
+
+def minimum_image(
+    displacement: np.ndarray, box: tuple[float, float] | None, periodic: tuple[bool, bool]
+) -> np.ndarray:
+    """Wrap displacement vectors to their nearest periodic image.
+
+    Parameters
+    ----------
+    displacement : ndarray, shape (..., 2)
+        Raw displacements (mean diameters).
+    box : (Lx, Ly) or None
+        Box lengths; only the periodic axes are used.
+    periodic : (bool, bool)
+        Which axes wrap.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Displacements with each periodic component in [-L/2, L/2).
+    """
+    d = np.array(displacement, dtype=np.float64, copy=True)
+    if box is None:
+        return d
+    for axis in (0, 1):
+        if periodic[axis]:
+            length = box[axis]
+            d[..., axis] -= length * np.floor(d[..., axis] / length + 0.5)
+    return d
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array = np.ascontiguousarray(array)
+    array.setflags(write=False)
+    return array
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ContactNetwork:
+    """Beads, their contacts and the boundary information that fixes the force-balance equations.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (N, 2), float64
+        Bead centres (mean diameters).
+    radii : ndarray, shape (N,), float64
+        Bead radii (mean diameters); must be positive.
+    contacts : ndarray, shape (n, 2), int64
+        Pairs ``(i, j)`` of bead indices. Each unordered pair appears at most once.
+    box : (Lx, Ly) or None
+        Box lengths; required when any axis is periodic.
+    periodic : (bool, bool)
+        Periodic axes. Contact vectors use the minimum image along them.
+    fixed : ndarray, shape (N,), bool, optional
+        Beads with no force-balance rows: they absorb any force (floor beads, hard ceilings).
+        Default: no bead is fixed.
+    end_active : ndarray, shape (n, 2), bool, optional
+        ``end_active[c, k]`` says whether contact ``c`` enters the force balance of bead
+        ``contacts[c, k]``. A ``False`` end is the floor cut of the paper's Fig. AddFloor: the
+        boundary bead ignores the contact while the other bead still sees it as floor.
+        Default: every end active.
+    info : mapping, optional
+        Metadata (builder, parameters, seeds, status). Stored read-only.
+
+    Notes
+    -----
+    Arrays are copied, converted to float64/int64/bool and made read-only, then validated;
+    a :class:`~isostatic.errors.NetworkValidationError` names the offending field.
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    contacts: np.ndarray
+    box: tuple[float, float] | None = None
+    periodic: tuple[bool, bool] = (False, False)
+    fixed: np.ndarray | None = None
+    end_active: np.ndarray | None = None
+    info: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        positions = np.array(self.positions, dtype=np.float64)
+        if positions.ndim != 2 or positions.shape[1] != 2:
+            raise NetworkValidationError(
+                f"positions must have shape (N, 2); got {positions.shape}"
+            )
+        n_beads = positions.shape[0]
+        radii = np.array(self.radii, dtype=np.float64)
+        if radii.shape != (n_beads,):
+            raise NetworkValidationError(
+                f"radii must have shape ({n_beads},) to match positions; got {radii.shape}"
+            )
+        contacts_in = np.asarray(self.contacts)
+        if contacts_in.size == 0:
+            contacts_in = contacts_in.reshape(0, 2)
+        if contacts_in.ndim != 2 or contacts_in.shape[1] != 2:
+            raise NetworkValidationError(
+                f"contacts must have shape (n, 2); got {contacts_in.shape}"
+            )
+        if contacts_in.size and not np.issubdtype(contacts_in.dtype, np.integer):
+            if not np.all(np.equal(np.mod(contacts_in, 1), 0)):
+                raise NetworkValidationError("contacts must hold integer bead indices")
+        contacts = contacts_in.astype(np.int64)
+        periodic = (bool(self.periodic[0]), bool(self.periodic[1]))
+        box = None if self.box is None else (float(self.box[0]), float(self.box[1]))
+        fixed = (
+            np.zeros(n_beads, dtype=bool) if self.fixed is None else np.array(self.fixed, bool)
+        )
+        end_active = (
+            np.ones((contacts.shape[0], 2), dtype=bool)
+            if self.end_active is None
+            else np.array(self.end_active, dtype=bool)
+        )
+        set_(self, "positions", _readonly(positions))
+        set_(self, "radii", _readonly(radii))
+        set_(self, "contacts", _readonly(contacts))
+        set_(self, "periodic", periodic)
+        set_(self, "box", box)
+        set_(self, "fixed", _readonly(fixed))
+        set_(self, "end_active", _readonly(end_active))
+        set_(self, "info", MappingProxyType(dict(self.info)))
+        self._validate()
+
+    # ------------------------------------------------------------------ validation
+    def _validate(self) -> None:
+        n_beads = self.n_beads
+        if not np.all(np.isfinite(self.positions)):
+            bad = np.flatnonzero(~np.all(np.isfinite(self.positions), axis=1))
+            raise NetworkValidationError(
+                f"positions contain non-finite values (beads {bad[:10].tolist()})"
+            )
+        if not np.all(np.isfinite(self.radii)) or np.any(self.radii <= 0):
+            bad = np.flatnonzero(~(np.isfinite(self.radii) & (self.radii > 0)))
+            raise NetworkValidationError(
+                f"radii must be finite and positive (beads {bad[:10].tolist()})"
+            )
+        if self.fixed.shape != (n_beads,):
+            raise NetworkValidationError(
+                f"fixed must have shape ({n_beads},); got {self.fixed.shape}"
+            )
+        if self.end_active.shape != self.contacts.shape:
+            raise NetworkValidationError(
+                f"end_active must have shape {self.contacts.shape}; got {self.end_active.shape}"
+            )
+        if any(self.periodic):
+            if self.box is None:
+                raise NetworkValidationError("box is required when an axis is periodic")
+        if self.box is not None:
+            if not all(np.isfinite(v) and v > 0 for v in self.box):
+                raise NetworkValidationError(f"box lengths must be finite and positive: {self.box}")
+        c = self.contacts
+        if c.shape[0] == 0:
+            return
+        if c.min() < 0 or c.max() >= n_beads:
+            bad = np.flatnonzero((c < 0).any(axis=1) | (c >= n_beads).any(axis=1))
+            raise NetworkValidationError(
+                f"contacts refer to beads outside 0..{n_beads - 1} "
+                f"(contact {int(bad[0])}: {c[bad[0]].tolist()})"
+            )
+        self_contacts = np.flatnonzero(c[:, 0] == c[:, 1])
+        if self_contacts.size:
+            k = int(self_contacts[0])
+            raise NetworkValidationError(
+                f"contacts contain a self-contact: contact {k} joins bead {int(c[k, 0])} to itself"
+            )
+        key = np.sort(c, axis=1)
+        key = key[:, 0] * n_beads + key[:, 1]
+        order = np.argsort(key, kind="stable")
+        dup = np.flatnonzero(np.diff(key[order]) == 0)
+        if dup.size:
+            a, b = int(order[dup[0]]), int(order[dup[0] + 1])
+            raise NetworkValidationError(
+                f"contacts contain a duplicate pair: contacts {a} and {b} both join beads "
+                f"{sorted(c[a].tolist())}"
+            )
+        lengths = np.linalg.norm(self.contact_vectors(), axis=1)
+        scale = 1e-12 * max(1.0, float(np.max(self.radii)))
+        short = np.flatnonzero(lengths <= scale)
+        if short.size:
+            k = int(short[0])
+            raise NetworkValidationError(
+                f"contact {k} between beads {c[k].tolist()} has zero length "
+                "(coincident bead centres): its direction is undefined"
+            )
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def n_beads(self) -> int:
+        """Number of beads N."""
+        return int(self.positions.shape[0])
+
+    @property
+    def n_contacts(self) -> int:
+        """Number of contacts n."""
+        return int(self.contacts.shape[0])
+
+    @property
+    def mean_diameter(self) -> float:
+        """Mean bead diameter, ``2 * mean(radii)`` (1 for every builder of this package)."""
+        return float(2.0 * np.mean(self.radii)) if self.n_beads else 1.0
+
+    def contact_vectors(self) -> np.ndarray:
+        """Vectors ``R_ij = x_j - x_i`` (minimum image), shape (n, 2), mean diameters."""
+        d = self.positions[self.contacts[:, 1]] - self.positions[self.contacts[:, 0]]
+        return minimum_image(d, self.box, self.periodic)
+
+    def contact_lengths(self) -> np.ndarray:
+        """Centre-to-centre distances ``|R_ij|``, shape (n,), mean diameters."""
+        return np.linalg.norm(self.contact_vectors(), axis=1)
+
+    def contact_normals(self) -> np.ndarray:
+        """Unit vectors ``n_ij`` from bead i to bead j, shape (n, 2)."""
+        v = self.contact_vectors()
+        return v / np.linalg.norm(v, axis=1)[:, None]
+
+    def contact_points(self) -> np.ndarray:
+        """Contact points, shape (n, 2), mean diameters, not wrapped into the box.
+
+        The point divides ``x_i -> x_j`` in the ratio ``r_i : r_j``: the touching point for
+        touching disks, and a consistent choice for the overlapping beads of perturbed lattices.
+        """
+        i = self.contacts[:, 0]
+        r_i = self.radii[i]
+        r_j = self.radii[self.contacts[:, 1]]
+        frac = r_i / (r_i + r_j)
+        return self.positions[i] + frac[:, None] * self.contact_vectors()
+
+    def coordination(self) -> np.ndarray:
+        """Number of contacts of each bead, shape (N,), int."""
+        return np.bincount(self.contacts.ravel(), minlength=self.n_beads)
+
+    def free_beads(self) -> np.ndarray:
+        """Indices of beads that have force-balance rows (not ``fixed``), ascending."""
+        return np.flatnonzero(~self.fixed)
+
+    def replace(self, **changes: Any) -> ContactNetwork:
+        """A copy with some fields replaced (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_info(self, **entries: Any) -> ContactNetwork:
+        """A copy whose ``info`` has extra or updated entries."""
+        info = dict(self.info)
+        info.update(entries)
+        return dataclasses.replace(self, info=info)
+
+    def __repr__(self) -> str:
+        per = "".join(a for a, p in zip("xy", self.periodic, strict=True) if p) or "none"
+        return (
+            f"ContactNetwork(N={self.n_beads}, n={self.n_contacts}, "
+            f"fixed={int(self.fixed.sum())}, cut_ends={int((~self.end_active).sum())}, "
+            f"periodic={per}, box={self.box})"
+        )
