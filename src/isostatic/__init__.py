@@ -4,6 +4,7 @@ The public API is re-exported here; see the README for the conventions (lengths 
 diameters, forces per unit applied force, f > 0 compressive).
 """
 
+from .cluster import ClusterForce, cluster_force
 from .errors import (
     ConfigError,
     ConvergenceError,
@@ -13,24 +14,67 @@ from .errors import (
     NetworkValidationError,
     RankDeterminationError,
 )
+from .forces import ForceSolution, ForceSolver, factorize, solve_forces
 from .network import ContactNetwork, minimum_image
+from .rank import (
+    RANK_RTOL,
+    RankAnalysis,
+    floppy_mode_count,
+    null_space_dimension,
+    rank_analysis,
+)
+from .response import (
+    DepthProfile,
+    LightCone,
+    NoiseFunction,
+    average_profiles,
+    depth_profile,
+    light_cone_angle,
+    noise_function,
+    response_vectors,
+)
 from .rigidity import applied_vector, bead_rows, contact_matrix, dynamical_matrix
+from .spectrum import DensityOfStates, density_of_states
+from .stress import coarse_grained_stress, region_average_stress
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "RANK_RTOL",
+    "ClusterForce",
     "ConfigError",
     "ContactNetwork",
     "ConvergenceError",
+    "DensityOfStates",
+    "DepthProfile",
     "ForceBalanceError",
+    "ForceSolution",
+    "ForceSolver",
     "InconsistentLoadError",
     "IsostaticError",
+    "LightCone",
     "NetworkValidationError",
+    "NoiseFunction",
+    "RankAnalysis",
     "RankDeterminationError",
     "__version__",
     "applied_vector",
+    "average_profiles",
     "bead_rows",
+    "cluster_force",
+    "coarse_grained_stress",
     "contact_matrix",
+    "density_of_states",
+    "depth_profile",
     "dynamical_matrix",
+    "factorize",
+    "floppy_mode_count",
+    "light_cone_angle",
     "minimum_image",
+    "noise_function",
+    "null_space_dimension",
+    "rank_analysis",
+    "region_average_stress",
+    "response_vectors",
+    "solve_forces",
 ]

@@ -98,9 +98,7 @@ class ContactNetwork:
         set_ = object.__setattr__
         positions = np.array(self.positions, dtype=np.float64)
         if positions.ndim != 2 or positions.shape[1] != 2:
-            raise NetworkValidationError(
-                f"positions must have shape (N, 2); got {positions.shape}"
-            )
+            raise NetworkValidationError(f"positions must have shape (N, 2); got {positions.shape}")
         n_beads = positions.shape[0]
         radii = np.array(self.radii, dtype=np.float64)
         if radii.shape != (n_beads,):
@@ -120,9 +118,7 @@ class ContactNetwork:
         contacts = contacts_in.astype(np.int64)
         periodic = (bool(self.periodic[0]), bool(self.periodic[1]))
         box = None if self.box is None else (float(self.box[0]), float(self.box[1]))
-        fixed = (
-            np.zeros(n_beads, dtype=bool) if self.fixed is None else np.array(self.fixed, bool)
-        )
+        fixed = np.zeros(n_beads, dtype=bool) if self.fixed is None else np.array(self.fixed, bool)
         end_active = (
             np.ones((contacts.shape[0], 2), dtype=bool)
             if self.end_active is None

@@ -1,0 +1,50 @@
+"""isostatic workflow: build ensembles, compute responses, analyse (see docs/ and design.md).
+
+    snakemake --cores 2            # everything in config.yaml
+    snakemake --cores 2 -n         # dry run: lists one build job per sweep point
+
+The config is validated by isostatic.config before any job is scheduled; an invalid key or value
+stops the workflow with a message naming it. Each heavy job uses Dask inside, sized from the
+rule's threads (or sends its tasks to dask.scheduler when that is set).
+"""
+
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import min_version
+
+from isostatic.config import sweep_points, validate_config
+from isostatic.errors import ConfigError
+
+min_version("9.0")
+
+
+configfile: "config.yaml"
+
+
+try:
+    CONFIG = validate_config(config)
+except ConfigError as exc:
+    raise WorkflowError(f"invalid configuration: {exc}") from None
+
+#: Sweep points by id ("family/point"); every rule looks its parameters up here.
+POINTS = {point.id: point for point in sweep_points(CONFIG)}
+FAMILIES = sorted({point.family for point in POINTS.values()})
+
+#: Targets of `rule all`; each included rule file appends its own.
+ALL_TARGETS = []
+
+
+wildcard_constraints:
+    family="sequential|lattice|isotropic",
+    point="[^/]+",
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/build.smk"
+# include: "workflow/rules/respond.smk"   (responses, added later)
+# include: "workflow/rules/analyse.smk"   (tables, fits, figures, added later)
+
+
+rule all:
+    default_target: True
+    input:
+        ALL_TARGETS,

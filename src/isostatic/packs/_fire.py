@@ -1,0 +1,292 @@
+"""Numba kernels for the jammed-pack builder: neighbour lists, harmonic forces and FIRE.
+
+Units: lengths in mean bead diameters, energy scale eps = 1, bead mass 1. The pair potential is
+``V_ij = (1 - r_ij / R_ij)**2`` for ``r_ij < R_ij = r_i + r_j``, so the repulsive contact force is
+``f_ij = 2 (1 - r_ij / R_ij) / R_ij`` (eps per diameter). The box is a periodic square of side L.
+
+All kernels are compiled with ``cache=True``: numba writes its cache next to this file when that
+directory is writable and silently compiles in memory otherwise, so a fresh checkout only pays
+the compile time once (a few seconds).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+__all__ = ["fire_minimise", "overlapping_pairs", "pair_forces"]
+
+# FIRE 2.0 parameters (Guénolé et al., Comput. Mater. Sci. 175, 109584 (2020)).
+_N_DELAY = 5
+_F_INC = 1.1
+_F_DEC = 0.5
+_ALPHA0 = 0.1
+_F_ALPHA = 0.99
+_N_NEG_MAX = 2000
+
+# Return codes of fire_minimise.
+CONVERGED = 0
+STEP_BUDGET = 1
+STALLED = 2
+
+
+@nb.njit(cache=True)
+def _wrap(d, box):
+    # Pairs within the cut-off are never more than one box apart: a branch beats floor().
+    half = 0.5 * box
+    if d >= half:
+        return d - box
+    if d < -half:
+        return d + box
+    return d
+
+
+@nb.njit(cache=True)
+def _candidate_pairs(x, radii, box, skin):
+    """Pairs (i < j) with r_ij < r_i + r_j + skin, by a cell list (all pairs if the box is small).
+
+    Returns an int64 array of shape (m, 2).
+    """
+    n = x.shape[0]
+    rmax = 0.0
+    for i in range(n):
+        if radii[i] > rmax:
+            rmax = radii[i]
+    rcut = 2.0 * rmax + skin
+    ncell = int(box // rcut)
+    # Two passes (count, then fill) so that the pair array is allocated once.
+    if ncell < 3:
+        count = 0
+        for i in range(n):
+            for j in range(i + 1, n):
+                dx = _wrap(x[j, 0] - x[i, 0], box)
+                dy = _wrap(x[j, 1] - x[i, 1], box)
+                lim = radii[i] + radii[j] + skin
+                if dx * dx + dy * dy < lim * lim:
+                    count += 1
+        pairs = np.empty((count, 2), dtype=np.int64)
+        k = 0
+        for i in range(n):
+            for j in range(i + 1, n):
+                dx = _wrap(x[j, 0] - x[i, 0], box)
+                dy = _wrap(x[j, 1] - x[i, 1], box)
+                lim = radii[i] + radii[j] + skin
+                if dx * dx + dy * dy < lim * lim:
+                    pairs[k, 0] = i
+                    pairs[k, 1] = j
+                    k += 1
+        return pairs
+    csize = box / ncell
+    head = -np.ones(ncell * ncell, dtype=np.int64)
+    nxt = -np.ones(n, dtype=np.int64)
+    for i in range(n):
+        cx = int(np.floor(x[i, 0] / csize)) % ncell
+        cy = int(np.floor(x[i, 1] / csize)) % ncell
+        c = cx * ncell + cy
+        nxt[i] = head[c]
+        head[c] = i
+    pairs = np.empty((0, 2), dtype=np.int64)
+    for fill in range(2):
+        k = 0
+        for cx in range(ncell):
+            for cy in range(ncell):
+                c = cx * ncell + cy
+                for ox in range(-1, 2):
+                    for oy in range(-1, 2):
+                        c2 = ((cx + ox) % ncell) * ncell + (cy + oy) % ncell
+                        # Each unordered cell pair once: own cell (i < j), and c2 > c.
+                        if c2 < c:
+                            continue
+                        i = head[c]
+                        while i >= 0:
+                            j = head[c2]
+                            while j >= 0:
+                                if c2 != c or j > i:
+                                    dx = _wrap(x[j, 0] - x[i, 0], box)
+                                    dy = _wrap(x[j, 1] - x[i, 1], box)
+                                    lim = radii[i] + radii[j] + skin
+                                    if dx * dx + dy * dy < lim * lim:
+                                        if fill == 1:
+                                            pairs[k, 0] = min(i, j)
+                                            pairs[k, 1] = max(i, j)
+                                        k += 1
+                                j = nxt[j]
+                            i = nxt[i]
+        if fill == 0:
+            pairs = np.empty((k, 2), dtype=np.int64)
+    return pairs
+
+
+@nb.njit(cache=True)
+def _forces(x, radii, box, pairs, f):
+    """Harmonic forces into f (N, 2); returns the energy."""
+    f[:] = 0.0
+    energy = 0.0
+    for k in range(pairs.shape[0]):
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        dx = _wrap(x[j, 0] - x[i, 0], box)
+        dy = _wrap(x[j, 1] - x[i, 1], box)
+        rij = radii[i] + radii[j]
+        r2 = dx * dx + dy * dy
+        if r2 < rij * rij:
+            r = np.sqrt(r2)
+            delta = 1.0 - r / rij
+            energy += delta * delta
+            fr = 2.0 * delta / (rij * r)
+            f[i, 0] -= fr * dx
+            f[i, 1] -= fr * dy
+            f[j, 0] += fr * dx
+            f[j, 1] += fr * dy
+    return energy
+
+
+@nb.njit(cache=True)
+def _max_norm(f):
+    m = 0.0
+    for i in range(f.shape[0]):
+        v = f[i, 0] * f[i, 0] + f[i, 1] * f[i, 1]
+        if v > m:
+            m = v
+    return np.sqrt(m)
+
+
+@nb.njit(cache=True)
+def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin):
+    """Minimise the harmonic energy by FIRE 2.0 until max_i |F_i| < ftol.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N, 2), float64
+        Positions (diameters); updated in place and wrapped into [0, box) on every rebuild.
+    radii : ndarray, shape (N,), float64
+    box : float
+        Side of the periodic square box.
+    ftol : float
+        Convergence threshold on the largest net force on any bead (eps per diameter).
+    dt0, dt_max : float
+        Initial and largest time step (units with mass 1, eps 1, diameter 1).
+    max_steps : int
+        Step budget for this minimisation.
+    skin : float
+        Verlet skin (diameters); the pair list is rebuilt when a bead has moved skin / 2.
+
+    Returns
+    -------
+    status : int
+        CONVERGED, STEP_BUDGET or STALLED (too many consecutive uphill steps).
+    steps : int
+    max_force : float
+        Largest net force on a bead at exit.
+    energy : float
+    rebuilds : int
+        Number of pair-list builds.
+    """
+    n = x.shape[0]
+    for i in range(n):
+        for a in range(2):
+            x[i, a] -= box * np.floor(x[i, a] / box)
+    pairs = _candidate_pairs(x, radii, box, skin)
+    rebuilds = 1
+    x_ref = x.copy()
+    half2 = (0.5 * skin) ** 2
+    f = np.zeros_like(x)
+    v = np.zeros_like(x)
+    energy = _forces(x, radii, box, pairs, f)
+    fmax = _max_norm(f)
+    if fmax < ftol:
+        return CONVERGED, 0, fmax, energy, rebuilds
+    dt = dt0
+    dt_min = 0.02 * dt0
+    alpha = _ALPHA0
+    n_pos = 0
+    n_neg = 0
+    for step in range(1, max_steps + 1):
+        power = 0.0
+        for i in range(n):
+            power += f[i, 0] * v[i, 0] + f[i, 1] * v[i, 1]
+        if power > 0.0:
+            n_pos += 1
+            n_neg = 0
+            if n_pos > _N_DELAY:
+                dt = min(dt * _F_INC, dt_max)
+                alpha *= _F_ALPHA
+        else:
+            n_pos = 0
+            n_neg += 1
+            if n_neg > _N_NEG_MAX:
+                return STALLED, step, fmax, energy, rebuilds
+            if step > _N_DELAY:
+                dt = max(dt * _F_DEC, dt_min)
+                alpha = _ALPHA0
+            # Step back half a step (FIRE 2.0) and stop.
+            for i in range(n):
+                x[i, 0] -= 0.5 * dt * v[i, 0]
+                x[i, 1] -= 0.5 * dt * v[i, 1]
+                v[i, 0] = 0.0
+                v[i, 1] = 0.0
+        # Semi-implicit Euler with FIRE velocity mixing.
+        vnorm = 0.0
+        fnorm = 0.0
+        for i in range(n):
+            v[i, 0] += dt * f[i, 0]
+            v[i, 1] += dt * f[i, 1]
+            vnorm += v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+            fnorm += f[i, 0] * f[i, 0] + f[i, 1] * f[i, 1]
+        if fnorm > 0.0:
+            scale = alpha * np.sqrt(vnorm / fnorm)
+            for i in range(n):
+                v[i, 0] = (1.0 - alpha) * v[i, 0] + scale * f[i, 0]
+                v[i, 1] = (1.0 - alpha) * v[i, 1] + scale * f[i, 1]
+        moved2 = 0.0
+        for i in range(n):
+            x[i, 0] += dt * v[i, 0]
+            x[i, 1] += dt * v[i, 1]
+            dx = x[i, 0] - x_ref[i, 0]
+            dy = x[i, 1] - x_ref[i, 1]
+            d2 = dx * dx + dy * dy
+            if d2 > moved2:
+                moved2 = d2
+        if moved2 > half2:
+            for i in range(n):
+                for a in range(2):
+                    x[i, a] -= box * np.floor(x[i, a] / box)
+            pairs = _candidate_pairs(x, radii, box, skin)
+            rebuilds += 1
+            x_ref[:, :] = x
+        energy = _forces(x, radii, box, pairs, f)
+        fmax = _max_norm(f)
+        if fmax < ftol:
+            for i in range(n):
+                for a in range(2):
+                    x[i, a] -= box * np.floor(x[i, a] / box)
+            return CONVERGED, step, fmax, energy, rebuilds
+    return STEP_BUDGET, max_steps, fmax, energy, rebuilds
+
+
+@nb.njit(cache=True)
+def overlapping_pairs(x, radii, box):
+    """Pairs (i < j) with r_ij < R_ij and their relative overlaps ``1 - r_ij / R_ij``.
+
+    Returns
+    -------
+    pairs : ndarray, shape (m, 2), int64
+    overlap : ndarray, shape (m,), float64
+    """
+    cand = _candidate_pairs(x, radii, box, 0.0)
+    overlap = np.empty(cand.shape[0])
+    for k in range(cand.shape[0]):
+        i = cand[k, 0]
+        j = cand[k, 1]
+        dx = _wrap(x[j, 0] - x[i, 0], box)
+        dy = _wrap(x[j, 1] - x[i, 1], box)
+        overlap[k] = 1.0 - np.sqrt(dx * dx + dy * dy) / (radii[i] + radii[j])
+    return cand, overlap
+
+
+@nb.njit(cache=True)
+def pair_forces(x, radii, box, pairs):
+    """Net harmonic force on each bead from the listed pairs only, shape (N, 2)."""
+    f = np.zeros_like(x)
+    _forces(x, radii, box, pairs, f)
+    return f

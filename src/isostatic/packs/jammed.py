@@ -1,0 +1,504 @@
+"""Isotropic jammed packs in a periodic box by the O'Hern protocol (paper Sec. IV.A).
+
+Beads are placed at random in a periodic L x L box well below jamming and given the harmonic
+overlap potential ``V_ij = eps (1 - r_ij / R_ij)**2`` (``R_ij = r_i + r_j``). The energy is
+minimised by FIRE (numba, :mod:`isostatic.packs._fire`) until the largest net force on any bead
+is below ``force_tol``; the beads are then swollen quasistatically (implemented as an affine
+shrink of the box, which keeps lengths in mean diameters) and minimised again.
+
+The build has two stages, both quasistatic, each minimisation starting from the last state:
+
+1. **Jamming onset.** Swell by ``dphi0`` until the relaxed pressure exceeds the pressure window,
+   then search the packing fraction for a relaxed pressure inside ``pressure_window`` (default
+   1e-8 .. 1e-6 eps / d**2): bisection while only one side is jammed, then the secant on the
+   two closest jammed states (above jamming the harmonic pressure is linear in phi).
+2. **Contact count (the paper's bisection).** With ``n`` contacts among the ``N'``
+   non-rattlers, if ``n`` exceeds the isostatic target the pack is shrunk by ``dphi``; if it falls
+   short it is swollen; every time the required direction reverses, ``dphi -> -dphi / 2``. The
+   build stops when ``n`` equals the target at a pressure inside ``accept_window`` (default
+   1e-10 .. 1e-3), or gives up when ``|dphi| < dphi_min`` or the minimisation budget is spent.
+   The step starts at half the estimated distance ``P / (dP/dphi)`` to the jamming point and,
+   until the first reversal, doubles at each step in the same direction (the paper keeps it
+   fixed, which reaches the same end point in many more minimisations).
+
+A bead with fewer than 3 contacts is a rattler (it cannot be in stable force balance in 2-D);
+rattlers are removed iteratively, because removing one can leave a neighbour with fewer than 3.
+
+Isostatic target. ``target="paper"`` (default) asks for ``n = 2 N'``: the paper's count, which
+makes the contact matrix M square (2 N' rows, n columns); the floor-cut experiments invert it
+once the floor has removed the two periodic translations. ``target="goodrich"`` asks for
+``n = 2 (N' - 1) + 1 = 2 N' - 1``, the minimal count of a rigid periodic packing (Goodrich, Liu &
+Nagel, PRL 109, 095704 (2012)): d (N' - 1) non-trivial degrees of freedom once the two global
+translations are discounted, plus one state of self-stress to carry a positive pressure. A
+periodic pack at the jamming onset has this count; the paper's 2 N' is one contact above it,
+which is why the accepted pressure falls with N (measured: P ~ 1e-4..8e-4 at N = 64,
+2e-8..7e-7 at N = 1,024), and why the accept window reaches up to 1e-3.
+
+Contacts and the pressure window. A contact is a pair with relative overlap
+``1 - r_ij / R_ij > contact_overlap`` (default 1e-12) at the final relaxed state. With
+``force_tol = 1e-13`` a pair that carries no force (a rattler's touch) overlaps by at most about
+``force_tol * R_ij / 2 ~ 6e-14``, while at P >= 1e-10 the contacts of the backbone overlap by
+~P/2 on average. Going much below P ~ 1e-10 makes the weak contacts indistinguishable from
+round-off (design notes: at P ~ 1e-12 "overlap > 0" stops identifying contacts in float64), so
+the accept window ends there; its top, 1e-3, is needed by small packs only (see above) and
+keeps them within ~1e-3 in phi of jamming. Stage 1 aims at P ~ 1e-7 (1e-8 .. 1e-6), where the
+design notes' prototype found n - 2 N' between -2 and +2.
+``info["min_contact_overlap"]`` and ``info["max_gap_overlap"]`` (the largest overlap of a pair of
+returned beads that is not a contact, ``-inf`` when none) record how clean the separation is.
+
+Returned network: rattlers removed, positions in [0, L), box (L, L), periodic (True, True), and
+lengths rescaled so that ``2 * mean(radii)`` of the returned beads is exactly 1.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..network import ContactNetwork
+from ..seeding import as_generator
+from . import _fire
+
+__all__ = ["isostatic_target", "jammed", "remove_rattlers"]
+
+_TARGETS = ("paper", "goodrich")
+_DISPERSITIES = ("bidisperse", "polydisperse")
+_MIN_BEADS = 16
+
+
+def isostatic_target(n_nonrattlers: int, target: str = "paper") -> int:
+    """Isostatic contact count for ``n_nonrattlers`` beads in a periodic 2-D box.
+
+    ``"paper"``: ``2 N'``; ``"goodrich"``: ``2 N' - 1``. See the module docstring.
+    """
+    if target not in _TARGETS:
+        raise ValueError(f"target must be one of {_TARGETS}; got {target!r}")
+    return 2 * int(n_nonrattlers) - (1 if target == "goodrich" else 0)
+
+
+def remove_rattlers(n_beads: int, contacts: np.ndarray, min_contacts: int = 3) -> np.ndarray:
+    """Mask of non-rattlers after iterative removal of beads with < ``min_contacts`` contacts.
+
+    Parameters
+    ----------
+    n_beads : int
+    contacts : ndarray, shape (n, 2), int
+    min_contacts : int
+        Beads with fewer contacts (counting only contacts with surviving beads) are removed,
+        repeatedly until none is left.
+
+    Returns
+    -------
+    ndarray, shape (N,), bool
+        True for the beads that remain.
+    """
+    contacts = np.asarray(contacts, dtype=np.int64).reshape(-1, 2)
+    alive = np.ones(n_beads, dtype=bool)
+    while True:
+        live = alive[contacts[:, 0]] & alive[contacts[:, 1]]
+        z = np.bincount(contacts[live].ravel(), minlength=n_beads)
+        keep = alive & (z >= min_contacts)
+        if np.array_equal(keep, alive):
+            return alive
+        alive = keep
+
+
+@dataclass(frozen=True)
+class _Eval:
+    """One relaxed state: its packing fraction, pressure and contact count."""
+
+    phi: float
+    pressure: float
+    contacts: int
+    nonrattlers: int
+    excess: int  # contacts - target
+
+
+def _radii(n_beads: int, alpha: float, dispersity: str, rng: np.random.Generator) -> np.ndarray:
+    if dispersity == "bidisperse":
+        radii = np.ones(n_beads)
+        radii[n_beads // 2 :] = alpha
+    else:
+        radii = rng.uniform(1.0, alpha, size=n_beads)
+    return radii / (2.0 * radii.mean())
+
+
+def _validate(n_beads, alpha, dispersity, target, kw) -> None:
+    if isinstance(n_beads, bool) or not isinstance(n_beads, (int, np.integer)):
+        raise ValueError(f"n_beads must be an integer; got {n_beads!r}")
+    if n_beads < _MIN_BEADS:
+        raise ValueError(f"n_beads must be >= {_MIN_BEADS}; got {n_beads}")
+    if (
+        isinstance(alpha, bool)
+        or not isinstance(alpha, (int, float, np.integer, np.floating))
+        or not (np.isfinite(alpha) and alpha >= 1.0)
+    ):
+        raise ValueError(f"alpha must be finite and >= 1; got {alpha!r}")
+    if dispersity not in _DISPERSITIES:
+        raise ValueError(f"dispersity must be one of {_DISPERSITIES}; got {dispersity!r}")
+    if target not in _TARGETS:
+        raise ValueError(f"target must be one of {_TARGETS}; got {target!r}")
+    phi_init = kw["phi_init"]
+    if not (0.05 <= phi_init <= 0.82):
+        raise ValueError(f"phi_init must lie in [0.05, 0.82] (below jamming); got {phi_init!r}")
+    for name in ("dphi0", "dphi_min", "force_tol", "contact_overlap", "dt0", "dt_max", "skin"):
+        value = kw[name]
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be finite and positive; got {value!r}")
+    if kw["dphi_min"] >= kw["dphi0"]:
+        raise ValueError(f"dphi_min must be < dphi0 = {kw['dphi0']}; got {kw['dphi_min']!r}")
+    if kw["dt_max"] < kw["dt0"]:
+        raise ValueError(f"dt_max must be >= dt0 = {kw['dt0']}; got {kw['dt_max']!r}")
+    for name in ("pressure_window", "accept_window"):
+        lo, hi = kw[name]
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise ValueError(f"{name} must be (lo, hi) with 0 < lo < hi; got {kw[name]!r}")
+    plo, phi_ = kw["pressure_window"]
+    alo, ahi = kw["accept_window"]
+    if not (alo <= plo and phi_ <= ahi):
+        raise ValueError(
+            f"pressure_window {kw['pressure_window']!r} must lie inside "
+            f"accept_window {kw['accept_window']!r}"
+        )
+    if kw["contact_overlap"] <= kw["force_tol"]:
+        raise ValueError(
+            f"contact_overlap must exceed force_tol = {kw['force_tol']} so that force-free "
+            f"touches are not counted; got {kw['contact_overlap']!r}"
+        )
+    for name in ("max_steps", "max_minimisations"):
+        value = kw[name]
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name} must be a positive integer; got {value!r}")
+
+
+def jammed(
+    n_beads: int,
+    alpha: float = 1.4,
+    seed: int | np.random.SeedSequence | np.random.Generator | None = None,
+    *,
+    dispersity: str = "bidisperse",
+    target: str = "paper",
+    phi_init: float = 0.80,
+    dphi0: float = 2e-3,
+    dphi_min: float = 1e-12,
+    pressure_window: tuple[float, float] = (1e-8, 1e-6),
+    accept_window: tuple[float, float] = (1e-10, 1e-3),
+    force_tol: float = 1e-13,
+    contact_overlap: float = 1e-12,
+    dt0: float | None = None,
+    dt_max: float | None = None,
+    skin: float = 0.3,
+    max_steps: int = 2_000_000,
+    max_minimisations: int = 400,
+    trace: bool = False,
+) -> ContactNetwork:
+    """Build an isotropic, isostatic jammed pack by the O'Hern protocol (paper Sec. IV.A).
+
+    Parameters
+    ----------
+    n_beads : int
+        Number of beads N placed (>= 16); rattlers are removed from the result.
+    alpha : float
+        Size ratio (>= 1): bidisperse radii R and alpha R (50:50, N // 2 small beads), or
+        polydisperse radii uniform on [R, alpha R].
+    seed : int, SeedSequence or Generator
+        Source of the random radii (polydisperse) and initial positions. Required.
+    dispersity : {"bidisperse", "polydisperse"}
+    target : {"paper", "goodrich"}
+        Isostatic contact count ``2 N'`` or ``2 N' - 1`` (module docstring).
+    phi_init : float
+        Packing fraction of the random initial state.
+    dphi0 : float
+        Packing-fraction step of the initial swelling.
+    dphi_min : float
+        Floor of the packing-fraction step; below it the build gives up.
+    pressure_window : (float, float)
+        Relaxed pressure (eps / d**2) sought by stage 1 before the contact-count bisection.
+    accept_window : (float, float)
+        Pressures at which the target contact count is accepted.
+    force_tol : float
+        Convergence threshold of every minimisation on max_i |F_i| (eps / d).
+    contact_overlap : float
+        Relative overlap ``1 - r / R_ij`` above which a pair is a contact.
+    dt0, dt_max : float, optional
+        FIRE initial and largest time step (mass 1, eps 1, d 1). Default
+        ``dt_max = 0.35 * d_min`` (d_min the smallest bead diameter, about a third of the
+        harmonic stability limit of the stiffest contacts) and ``dt0 = dt_max / 5``. FIRE is very
+        sensitive to this: dt_max = 0.5 for alpha = 1.4 costs 20-40x more steps.
+    skin : float
+        Verlet-list skin (diameters).
+    max_steps : int
+        FIRE step budget of one minimisation.
+    max_minimisations : int
+        Budget of minimisations for the whole build.
+    trace : bool
+        Record ``info["trace"]``: one ``(phi, pressure, contacts, nonrattlers, excess, steps)``
+        tuple per minimisation.
+
+    Returns
+    -------
+    ContactNetwork
+        Non-rattler beads and their contacts, periodic in x and y; lengths in mean diameters
+        of the returned beads. ``info`` holds ``builder``, ``status`` ("isostatic" or
+        "gave_up"), ``reason``, ``target`` (name), ``target_contacts``, ``excess``
+        (contacts - target_contacts), ``phi`` (all beads, rattlers included), ``phi_backbone``
+        (returned beads only), ``pressure`` (eps / d**2 of the returned network, virial
+        ``sum f r / (2 L**2)``), ``max_force_residual`` (largest net force on a returned bead
+        from the returned contacts, eps / d), ``minimiser_steps``, ``minimisations``,
+        ``contacts``, ``nonrattlers``, ``rattlers``, ``n_beads``, ``alpha``, ``dispersity``,
+        ``min_contact_overlap``, ``max_gap_overlap``, ``build_time`` (s) and the parameters.
+
+    Raises
+    ------
+    ValueError
+        For bad parameters (named in the message), before any work.
+    """
+    if isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha) and alpha >= 1:
+        d_min = 2.0 / (1.0 + float(alpha))  # smallest diameter when the mean diameter is 1
+        dt_max = 0.35 * d_min if dt_max is None else dt_max
+        dt0 = 0.2 * dt_max if dt0 is None else dt0
+    kw = dict(
+        phi_init=phi_init,
+        dphi0=dphi0,
+        dphi_min=dphi_min,
+        pressure_window=tuple(pressure_window),
+        accept_window=tuple(accept_window),
+        force_tol=force_tol,
+        contact_overlap=contact_overlap,
+        dt0=dt0,
+        dt_max=dt_max,
+        skin=skin,
+        max_steps=max_steps,
+        max_minimisations=max_minimisations,
+    )
+    _validate(n_beads, alpha, dispersity, target, kw)
+    rng = as_generator(seed)
+    t_start = time.perf_counter()
+    n_beads = int(n_beads)
+    alpha = float(alpha)
+
+    radii = _radii(n_beads, alpha, dispersity, rng)
+    area = float(np.pi * np.sum(radii**2))
+    box = math.sqrt(area / phi_init)
+    x = rng.uniform(0.0, box, size=(n_beads, 2))
+
+    counters = {"steps": 0, "minimisations": 0}
+    history: list[tuple] = []
+    p_lo, p_hi = kw["pressure_window"]
+    a_lo, a_hi = kw["accept_window"]
+    # Below this the relaxed state is unjammed: force_tol bounds its residual overlaps.
+    p_floor = 100.0 * force_tol
+
+    class _Fail(Exception):
+        pass
+
+    def relax(phi: float) -> _Eval:
+        nonlocal x, box
+        if counters["minimisations"] >= max_minimisations:
+            raise _Fail(f"minimisation budget max_minimisations={max_minimisations} spent")
+        new_box = math.sqrt(area / phi)
+        x *= new_box / box
+        box = new_box
+        status, steps, fmax, _, _ = _fire.fire_minimise(
+            x, radii, box, force_tol, dt0, dt_max, max_steps, skin
+        )
+        counters["steps"] += int(steps)
+        counters["minimisations"] += 1
+        if status != _fire.CONVERGED:
+            why = "step budget max_steps" if status == _fire.STEP_BUDGET else "FIRE stalled"
+            raise _Fail(
+                f"minimisation at phi={phi:.10f} did not converge ({why}; "
+                f"max force {fmax:.3e} > force_tol={force_tol:g} after {steps} steps)"
+            )
+        ev = evaluate(phi)
+        if trace:
+            history.append(
+                (ev.phi, ev.pressure, ev.contacts, ev.nonrattlers, ev.excess, int(steps))
+            )
+        return ev
+
+    def evaluate(phi: float) -> _Eval:
+        pairs, overlap = _fire.overlapping_pairs(x, radii, box)
+        pressure = _virial_pressure(x, radii, box, pairs)
+        contacts = pairs[overlap > contact_overlap]
+        alive = remove_rattlers(n_beads, contacts)
+        n_alive = int(alive.sum())
+        n_c = int(np.count_nonzero(alive[contacts[:, 0]] & alive[contacts[:, 1]]))
+        excess = n_c - isostatic_target(n_alive, target)
+        return _Eval(phi, pressure, n_c, n_alive, excess)
+
+    phi = phi_init
+    status, reason = "gave_up", ""
+    try:
+        ev = relax(phi)
+        # ---- stage 1: relaxed pressure inside pressure_window
+        lo: _Eval | None = None  # largest phi with P < p_lo
+        hi: _Eval | None = None  # smallest phi with P > p_hi
+        jammed_states: list[_Eval] = []
+        while not (p_lo <= ev.pressure <= p_hi):
+            if ev.pressure > p_floor:
+                jammed_states.append(ev)
+            if ev.pressure < p_lo:
+                lo = ev if lo is None or ev.phi > lo.phi else lo
+            else:
+                hi = ev if hi is None or ev.phi < hi.phi else hi
+            if hi is None:
+                phi = ev.phi + dphi0
+            elif lo is None:
+                phi = ev.phi - dphi0
+            else:
+                if hi.phi - lo.phi < dphi_min:
+                    raise _Fail(
+                        f"no relaxed state with pressure in {kw['pressure_window']} between "
+                        f"phi={lo.phi:.12f} and {hi.phi:.12f}"
+                    )
+                phi = _next_phi(lo, hi, jammed_states, math.sqrt(p_lo * p_hi))
+            ev = relax(phi)
+        # ---- stage 2: the paper's bisection on the contact count
+        slope = _slope(ev, jammed_states)
+        dphi = 0.5 * ev.pressure / slope if slope > 0 else 0.5 * (ev.phi - (lo.phi if lo else 0))
+        dphi = min(dphi, dphi0)
+        direction = 0
+        bracketed = False
+        while True:
+            jammed_ = ev.pressure > max(a_lo, p_floor)
+            if ev.excess == 0 and jammed_ and ev.pressure <= a_hi:
+                status, reason = "isostatic", ""
+                break
+            want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1
+            if direction != 0 and want != direction:
+                # The paper's rule: reverse and halve.
+                bracketed = True
+                dphi *= 0.5
+            elif direction != 0 and not bracketed:
+                # Not yet bracketed: double the step (the paper keeps it fixed, which costs
+                # O(range / dphi) minimisations for the same end point).
+                dphi *= 2.0
+            direction = want
+            if dphi < dphi_min:
+                raise _Fail(
+                    f"packing-fraction step fell below dphi_min={dphi_min:g} with "
+                    f"{ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e}"
+                )
+            ev = relax(ev.phi + direction * dphi)
+    except _Fail as fail:
+        status, reason = "gave_up", str(fail)
+
+    return _finish(
+        x,
+        radii,
+        box,
+        status=status,
+        reason=reason,
+        target=target,
+        contact_overlap=contact_overlap,
+        info_extra=dict(
+            builder="jammed",
+            n_beads=n_beads,
+            alpha=alpha,
+            dispersity=dispersity,
+            minimiser_steps=counters["steps"],
+            minimisations=counters["minimisations"],
+            build_time=time.perf_counter() - t_start,
+            **({"trace": history} if trace else {}),
+            **{k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items()},
+        ),
+    )
+
+
+def _virial_pressure(x, radii, box, pairs) -> float:
+    """``sum_contacts f_ij r_ij / (2 L**2)`` for the harmonic potential (eps / d**2)."""
+    if pairs.shape[0] == 0:
+        return 0.0
+    d = x[pairs[:, 1]] - x[pairs[:, 0]]
+    d -= box * np.floor(d / box + 0.5)
+    r = np.hypot(d[:, 0], d[:, 1])
+    rij = radii[pairs[:, 0]] + radii[pairs[:, 1]]
+    f = 2.0 * np.clip(1.0 - r / rij, 0.0, None) / rij
+    return float(np.sum(f * r) / (2.0 * box * box))
+
+
+def _slope(ev: _Eval, states: list[_Eval]) -> float:
+    """dP/dphi from the jammed state nearest in phi to ``ev`` (0 if none)."""
+    others = [s for s in states if s.phi != ev.phi]
+    if not others:
+        return 0.0
+    s = min(others, key=lambda s: abs(s.phi - ev.phi))
+    return (s.pressure - ev.pressure) / (s.phi - ev.phi)
+
+
+def _next_phi(lo: _Eval, hi: _Eval, jammed_states: list[_Eval], p_star: float) -> float:
+    """Next trial phi inside (lo.phi, hi.phi).
+
+    Above jamming the harmonic pressure is close to linear in phi, so the secant through the
+    two jammed states nearest to ``p_star`` (in log P) is tried first; bisection otherwise.
+    """
+    mid = 0.5 * (lo.phi + hi.phi)
+    if len(jammed_states) >= 2:
+        a, b = sorted(jammed_states, key=lambda s: abs(math.log(s.pressure / p_star)))[:2]
+        if a.phi != b.phi and a.pressure != b.pressure:
+            guess = a.phi + (p_star - a.pressure) * (b.phi - a.phi) / (b.pressure - a.pressure)
+            margin = 0.02 * (hi.phi - lo.phi)
+            if lo.phi + margin < guess < hi.phi - margin:
+                return guess
+    return mid
+
+
+def _finish(x, radii, box, *, status, reason, target, contact_overlap, info_extra):
+    n_beads = x.shape[0]
+    pairs, overlap = _fire.overlapping_pairs(x, radii, box)
+    is_contact = overlap > contact_overlap
+    contacts = pairs[is_contact]
+    alive = remove_rattlers(n_beads, contacts)
+    keep = np.flatnonzero(alive)
+    new_index = -np.ones(n_beads, dtype=np.int64)
+    new_index[keep] = np.arange(keep.size)
+    both = alive[pairs[:, 0]] & alive[pairs[:, 1]]
+    kept_contacts = new_index[pairs[both & is_contact]]
+    gap = overlap[both & ~is_contact]
+    min_contact = float(overlap[both & is_contact].min()) if kept_contacts.size else math.nan
+    phi_all = float(np.pi * np.sum(radii**2) / box**2)
+
+    if keep.size:
+        scale = 1.0 / (2.0 * float(np.mean(radii[keep])))
+    else:
+        scale = 1.0
+    r_out = radii[keep] * scale
+    box_out = box * scale
+    x_out = np.mod(x[keep] * scale, box_out)
+    x_out[x_out >= box_out] = 0.0
+    pressure = _virial_pressure(x_out, r_out, box_out, kept_contacts)
+    forces = _fire.pair_forces(x_out, r_out, box_out, kept_contacts.reshape(-1, 2))
+    residual = float(np.max(np.hypot(forces[:, 0], forces[:, 1]))) if keep.size else 0.0
+    n_c = int(kept_contacts.shape[0])
+    target_n = isostatic_target(keep.size, target)
+    if status == "isostatic" and n_c != target_n:  # pragma: no cover - guards the bookkeeping
+        status, reason = "gave_up", f"final contact count {n_c} != target {target_n}"
+    info = dict(
+        status=status,
+        reason=reason,
+        target=target,
+        target_contacts=target_n,
+        excess=n_c - target_n,
+        phi=phi_all,
+        phi_backbone=float(np.pi * np.sum(r_out**2) / box_out**2),
+        pressure=pressure,
+        max_force_residual=residual,
+        contacts=n_c,
+        nonrattlers=int(keep.size),
+        rattlers=int(n_beads - keep.size),
+        min_contact_overlap=min_contact,
+        max_gap_overlap=float(gap.max()) if gap.size else -math.inf,
+    )
+    info.update(info_extra)
+    return ContactNetwork(
+        positions=x_out,
+        radii=r_out,
+        contacts=kept_contacts.reshape(-1, 2),
+        box=(box_out, box_out),
+        periodic=(True, True),
+        info=info,
+    )

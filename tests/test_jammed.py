@@ -1,0 +1,241 @@
+"""Tests of the O'Hern jammed-pack builder (paper Sec. IV.A).
+
+Every physical check is recomputed here in plain numpy (all pairs, minimum image), independently
+of the numba kernels that built the pack.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from isostatic.network import ContactNetwork
+from isostatic.packs import _fire
+from isostatic.packs.jammed import isostatic_target, jammed, remove_rattlers
+
+FAST_CASES = [(64, 0), (64, 1), (64, 2), (128, 0), (128, 1)]
+
+
+@pytest.fixture(scope="module")
+def packs() -> dict[tuple[int, int], ContactNetwork]:
+    return {(n, s): jammed(n, 1.4, s) for n, s in FAST_CASES}
+
+
+def all_pairs(net: ContactNetwork) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All pairs i < j: indices (m, 2), minimum-image vectors (m, 2), overlaps 1 - r / R_ij."""
+    i, j = np.triu_indices(net.n_beads, k=1)
+    d = net.positions[j] - net.positions[i]
+    box = np.asarray(net.box)
+    d -= box * np.round(d / box)
+    r = np.hypot(d[:, 0], d[:, 1])
+    overlap = 1.0 - r / (net.radii[i] + net.radii[j])
+    return np.stack([i, j], axis=1), d, overlap
+
+
+def net_forces(net: ContactNetwork) -> np.ndarray:
+    """Net harmonic force on each bead from the network's contacts (eps per diameter)."""
+    c = net.contacts
+    d = net.contact_vectors()
+    r = np.hypot(d[:, 0], d[:, 1])
+    rij = net.radii[c[:, 0]] + net.radii[c[:, 1]]
+    f = 2.0 * (1.0 - r / rij) / rij  # repulsive magnitude
+    fvec = (f / r)[:, None] * d  # force on bead j, minus the force on bead i
+    total = np.zeros_like(net.positions)
+    np.add.at(total, c[:, 1], fvec)
+    np.add.at(total, c[:, 0], -fvec)
+    return total
+
+
+@pytest.mark.parametrize("case", FAST_CASES)
+def test_isostatic_and_force_balanced(packs, case):
+    net = packs[case]
+    info = net.info
+    assert info["status"] == "isostatic", info["reason"]
+    n_prime = net.n_beads
+    assert net.n_contacts == 2 * n_prime == info["contacts"] == info["target_contacts"]
+    assert info["nonrattlers"] == n_prime
+    assert info["rattlers"] == case[0] - n_prime
+    # Force balance, recomputed independently: every bead's net force is at the minimiser's
+    # tolerance, i.e. 1e-7..1e-10 of a typical contact force (about the pressure).
+    residual = np.max(np.hypot(*net_forces(net).T))
+    assert residual < 2.0 * info["force_tol"]
+    assert residual == pytest.approx(info["max_force_residual"], rel=1e-3, abs=1e-15)
+    assert info["pressure"] > 1e3 * residual
+
+
+@pytest.mark.parametrize("case", FAST_CASES)
+def test_contacts_are_exactly_the_overlapping_pairs(packs, case):
+    net = packs[case]
+    pairs, _, overlap = all_pairs(net)
+    found = {tuple(p) for p in pairs[overlap > net.info["contact_overlap"]]}
+    assert found == {tuple(sorted(c)) for c in net.contacts.tolist()}
+    # No ambiguous pair: nothing overlaps by less than the contact threshold.
+    assert not np.any((overlap > 0) & (overlap <= net.info["contact_overlap"]))
+    # Contacts overlap by far more than the threshold (P ~ overlap), so the count is robust.
+    assert overlap[overlap > 0].min() > 10 * net.info["contact_overlap"]
+
+
+@pytest.mark.parametrize("case", FAST_CASES)
+def test_no_rattlers_and_geometry(packs, case):
+    net = packs[case]
+    assert net.coordination().min() >= 3
+    assert remove_rattlers(net.n_beads, net.contacts).all()
+    assert net.periodic == (True, True)
+    lx, ly = net.box
+    assert lx == ly
+    assert np.all(net.positions >= 0) and np.all(net.positions < lx)
+    assert 2 * net.radii.mean() == pytest.approx(1.0, abs=1e-14)
+    # Bidisperse 1.4: two radii only, ratio 1.4.
+    values = np.unique(np.round(net.radii, 12))
+    assert values.size == 2 and values[1] / values[0] == pytest.approx(1.4, rel=1e-9)
+    phi_backbone = np.pi * np.sum(net.radii**2) / (lx * ly)
+    assert phi_backbone == pytest.approx(net.info["phi_backbone"], rel=1e-12)
+    assert phi_backbone <= net.info["phi"] < 0.87
+    # Virial pressure recomputed: sum f r / (2 L^2).
+    c = net.contacts
+    r = net.contact_lengths()
+    rij = net.radii[c[:, 0]] + net.radii[c[:, 1]]
+    pressure = np.sum(2 * (1 - r / rij) / rij * r) / (2 * lx * ly)
+    assert pressure == pytest.approx(net.info["pressure"], rel=1e-9)
+    lo, hi = net.info["accept_window"]
+    assert lo <= pressure <= hi
+
+
+def test_deterministic_given_seed(packs):
+    again = jammed(64, 1.4, 1)
+    first = packs[(64, 1)]
+    np.testing.assert_array_equal(again.positions, first.positions)
+    np.testing.assert_array_equal(again.contacts, first.contacts)
+    assert again.info["minimiser_steps"] == first.info["minimiser_steps"]
+    gen = jammed(64, 1.4, np.random.default_rng(1))
+    np.testing.assert_array_equal(gen.positions, first.positions)
+    other = packs[(64, 2)]
+    assert other.positions.shape != first.positions.shape or not np.array_equal(
+        other.positions, first.positions
+    )
+
+
+def test_goodrich_target_and_polydisperse():
+    net = jammed(96, 1.4, 5, target="goodrich", dispersity="polydisperse")
+    assert net.info["status"] == "isostatic", net.info["reason"]
+    assert net.n_contacts == 2 * net.n_beads - 1 == isostatic_target(net.n_beads, "goodrich")
+    assert net.info["target"] == "goodrich"
+    assert net.radii.max() / net.radii.min() <= 1.4 + 1e-12
+    assert np.unique(net.radii).size > 10
+    assert np.max(np.hypot(*net_forces(net).T)) < 2 * net.info["force_tol"]
+
+
+def test_gave_up_is_recorded_not_raised():
+    net = jammed(64, 1.4, 0, max_minimisations=3)
+    assert net.info["status"] == "gave_up"
+    assert "max_minimisations=3" in net.info["reason"]
+    assert net.info["minimisations"] == 3
+    # Still a valid, force-balanced network of whatever was reached (here: unjammed, empty).
+    assert isinstance(net, ContactNetwork)
+
+
+def test_isostatic_target_counts():
+    assert isostatic_target(100) == 200
+    assert isostatic_target(100, "paper") == 200
+    assert isostatic_target(100, "goodrich") == 199
+    with pytest.raises(ValueError, match="target"):
+        isostatic_target(10, "maxwell")
+
+
+def test_rattler_removal_iterates():
+    # Triangle 0-1-2 fully connected to 3 (a K4: everyone has 3 contacts), bead 4 touches 0, 1
+    # and 5; bead 5 touches only 4. Removing 5 leaves 4 with 2 contacts, so 4 goes too.
+    contacts = np.array([[0, 1], [0, 2], [1, 2], [0, 3], [1, 3], [2, 3], [4, 0], [4, 1], [4, 5]])
+    alive = remove_rattlers(7, contacts)
+    np.testing.assert_array_equal(alive, [True, True, True, True, False, False, False])
+    assert not remove_rattlers(3, np.array([[0, 1], [1, 2], [0, 2]])).any()
+
+
+def test_kernel_forces_are_minus_the_energy_gradient():
+    rng = np.random.default_rng(7)
+    box = 5.0
+    x = rng.uniform(0, box, size=(20, 2))
+    radii = rng.uniform(0.4, 0.6, size=20)
+    pairs, _ = _fire.overlapping_pairs(x, radii, box)
+    assert pairs.shape[0] > 5
+
+    def energy(pos):
+        i, j = np.triu_indices(20, k=1)
+        d = pos[j] - pos[i]
+        d -= box * np.round(d / box)
+        r = np.hypot(d[:, 0], d[:, 1])
+        delta = np.clip(1 - r / (radii[i] + radii[j]), 0, None)
+        return np.sum(delta**2)
+
+    forces = _fire.pair_forces(x, radii, box, pairs)
+    h = 1e-6
+    grad = np.zeros_like(x)
+    for b in range(20):
+        for a in range(2):
+            xp, xm = x.copy(), x.copy()
+            xp[b, a] += h
+            xm[b, a] -= h
+            grad[b, a] = (energy(xp) - energy(xm)) / (2 * h)
+    np.testing.assert_allclose(forces, -grad, atol=1e-8)
+
+
+def test_fire_reaches_force_tolerance_from_random_overlaps():
+    rng = np.random.default_rng(3)
+    n = 50
+    radii = np.full(n, 0.5)
+    box = np.sqrt(n * np.pi * 0.25 / 0.6)
+    x = rng.uniform(0, box, size=(n, 2))
+    status, steps, fmax, energy, _ = _fire.fire_minimise(
+        x, radii, box, 1e-13, 0.05, 0.3, 10**6, 0.3
+    )
+    assert status == _fire.CONVERGED and fmax < 1e-13 and steps > 0
+    # phi = 0.6 is far below jamming: the minimum has no overlaps at all.
+    assert energy < 1e-24
+    assert np.all((x >= 0) & (x < box))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"n_beads": 8}, "n_beads"),
+        ({"n_beads": 64.0}, "n_beads"),
+        ({"alpha": 0.9}, "alpha"),
+        ({"alpha": float("nan")}, "alpha"),
+        ({"seed": None}, "seed"),
+        ({"seed": -1}, "seed"),
+        ({"dispersity": "tridisperse"}, "dispersity"),
+        ({"target": "maxwell"}, "target"),
+        ({"phi_init": 0.9}, "phi_init"),
+        ({"dphi0": 0.0}, "dphi0"),
+        ({"dphi_min": 1.0}, "dphi_min"),
+        ({"force_tol": -1.0}, "force_tol"),
+        ({"contact_overlap": 1e-14}, "contact_overlap"),
+        ({"pressure_window": (1e-6, 1e-8)}, "pressure_window"),
+        ({"accept_window": (1e-7, 1e-6)}, "pressure_window"),
+        ({"max_steps": 0}, "max_steps"),
+        ({"max_minimisations": 2.5}, "max_minimisations"),
+        ({"dt0": 1.0, "dt_max": 0.1}, "dt_max"),
+    ],
+)
+def test_bad_parameters_are_named(kwargs, name):
+    args = {"n_beads": 64, "alpha": 1.4, "seed": 0}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        jammed(args.pop("n_beads"), args.pop("alpha"), args.pop("seed"), **args)
+
+
+@pytest.mark.slow
+def test_ensemble_of_1024_matches_published_statistics():
+    """phi_J, rattler fraction and an isotropic contact-angle distribution (O'Hern 2003)."""
+    n_packs = 20
+    nets = [jammed(1024, 1.4, 1000 + k) for k in range(n_packs)]
+    ok = [net for net in nets if net.info["status"] == "isostatic"]
+    assert len(ok) >= 0.8 * n_packs
+    phi = np.mean([net.info["phi"] for net in nets])
+    assert 0.835 <= phi <= 0.845
+    rattler_fraction = np.mean([net.info["rattlers"] / 1024 for net in nets])
+    assert 0.03 <= rattler_fraction <= 0.08
+    # Folded angle with the vertical, uniform on [0, pi/2] for an isotropic pack.
+    angles = np.concatenate([np.arccos(np.abs(net.contact_normals()[:, 1])) for net in ok])
+    assert stats.kstest(angles, stats.uniform(0, np.pi / 2).cdf).pvalue > 1e-3

@@ -1,0 +1,23 @@
+# Build one ensemble store per sweep point (packs in CSR layout; docs/store_schema.md).
+
+
+ALL_TARGETS.extend(ensemble_store(point) for point in POINTS.values())
+
+
+rule build_ensemble:
+    output:
+        directory("results/ensembles/{family}/{point}.zarr"),
+    log:
+        "results/logs/build/{family}/{point}.log",
+    benchmark:
+        "results/benchmarks/build/{family}/{point}.tsv"
+    threads: 2
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        point_id=lambda wildcards: sweep_point(wildcards).id,
+        parameters=lambda wildcards: dict(sweep_point(wildcards).parameters),
+        n_packs=lambda wildcards: CONFIG["ensemble"]["packs"][wildcards.family],
+        seed=CONFIG["seed"],
+    script:
+        "../scripts/build_ensemble.py"
