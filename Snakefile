@@ -40,8 +40,10 @@ wildcard_constraints:
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/build.smk"
-# include: "workflow/rules/respond.smk"   (responses, added later)
-# include: "workflow/rules/analyse.smk"   (tables, fits, figures, added later)
+include: "workflow/rules/respond.smk"
+include: "workflow/rules/moduli.smk"
+include: "workflow/rules/nullspace.smk"
+include: "workflow/rules/analyse.smk"
 
 
 rule all:

@@ -92,7 +92,9 @@ def test_end_resolved_distribution_is_symmetric_and_normalised():
     half = angle_distribution(packs, bins=np.linspace(0, np.pi / 2, 10))
     assert np.sum(half.density * np.diff(half.edges)) == pytest.approx(0.5, abs=1e-12)
     # Independent check of one bin against a direct count.
-    theta = np.concatenate([contact_angles_from_beads(p)[~p.fixed[p.contacts].any(1)] for p in packs])
+    theta = np.concatenate(
+        [contact_angles_from_beads(p)[~p.fixed[p.contacts].any(1)] for p in packs]
+    )
     theta = theta.ravel()
     edges = angle_distribution(packs, bins=18).edges
     inside = np.count_nonzero((theta >= edges[3]) & (theta < edges[4]))

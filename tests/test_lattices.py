@@ -107,6 +107,7 @@ def test_diagonal_M_invertible(rows, columns):
     for beta in (0.0, 0.2):
         net = lattice("diagonal", rows=rows, columns=columns, beta=beta, seed=11)
         s, tol = singular_values(net)
+        assert np.count_nonzero(s <= tol) == 0
         assert s[-1] > 1e-3 * s[0]
         # Invertible: a solve reproduces the load to round-off.
         m = contact_matrix(net).toarray()
@@ -132,7 +133,9 @@ def test_kagome_horizontal_nullity_equals_rows(rows, columns):
         assert f.sum() == 2 * columns
         assert np.abs(m @ f).max() < 1e-14
     # Disorder removes every null mode.
-    s, tol = singular_values(lattice("kagome_horizontal", rows=rows, columns=columns, beta=0.2, seed=3))
+    s, tol = singular_values(
+        lattice("kagome_horizontal", rows=rows, columns=columns, beta=0.2, seed=3)
+    )
     assert np.count_nonzero(s <= tol) == 0
     assert s[-1] > 1e-6 * s[0]
 
@@ -180,14 +183,16 @@ def test_seed_forms_are_equivalent():
     seq = np.random.SeedSequence(42)
     a = lattice("kagome_vertical", rows=4, columns=2, beta=0.2, seed=np.random.SeedSequence(42))
     b = lattice(
-        "kagome_vertical", rows=4, columns=2, beta=0.2, seed=np.random.Generator(np.random.PCG64(seq))
+        "kagome_vertical",
+        rows=4,
+        columns=2,
+        beta=0.2,
+        seed=np.random.Generator(np.random.PCG64(seq)),
     )
     np.testing.assert_array_equal(a.positions, b.positions)
 
 
-@pytest.mark.parametrize(
-    ("kind", "peak"), [("kagome_horizontal", 30.0), ("kagome_vertical", 60.0)]
-)
+@pytest.mark.parametrize(("kind", "peak"), [("kagome_horizontal", 30.0), ("kagome_vertical", 60.0)])
 def test_kagome_angle_peaks(kind, peak):
     # Paper Fig. KagomeAngles: beta = 0.2, N = 2340; non-axis peaks at 30.0 +- 1.4 degrees
     # (horizontal bonds) and 59.8 +- 2.9 degrees (vertical bonds).
@@ -265,21 +270,31 @@ def test_kagome_vertical_single_column_allowed_and_huge_beta_refused():
         lattice("kagome_vertical", rows=3, columns=1, beta=8.0, seed=0)
 
 
-def test_kagome_horizontal_near_null_pair_is_surface_localised():
-    # Measured fact (see the module docstring): with disorder, sigma_min of M falls
-    # exponentially with height; the near-null pair is a floppy mode at the free top and a
-    # self-stress at the floor.
-    ratios = []
-    for rows in (6, 18):
-        net = lattice("kagome_horizontal", rows=rows, columns=15, beta=0.2, seed=1)
-        m = contact_matrix(net).toarray()
-        u, s, vt = np.linalg.svd(m)
-        ratios.append(s[-1] / s[0])
-    assert ratios[0] > 1e-5 and ratios[1] < 1e-7
+def near_null_pair(rows, columns, seed):
+    """sigma_min / sigma_max, the floppy-mode weight per row of beads, the self-stress per row."""
+    net = lattice("kagome_horizontal", rows=rows, columns=columns, beta=0.2, seed=seed)
+    u, s, vt = np.linalg.svd(contact_matrix(net).toarray())
     free = np.flatnonzero(~net.fixed)
-    row_of_bead = np.round(net.positions[free, 1] / SQRT3 - 0.5).astype(int)  # floor at row 0
+    bead_row = np.round(net.positions[free, 1] / SQRT3 - 0.5)  # bottom line layer: row 0
+    contact_row = np.round(net.positions[net.contacts].min(axis=1)[:, 1] / SQRT3 - 0.5)
     floppy = u[0::2, -1] ** 2 + u[1::2, -1] ** 2
-    assert floppy[row_of_bead >= rows - 2].sum() > 0.9
-    row_of_contact = np.round(net.positions[net.contacts].min(axis=1)[:, 1] / SQRT3 - 0.5)
-    assert np.sum(vt[-1][row_of_contact <= 2] ** 2) > 0.7
+    return s[-1] / s[0], floppy, bead_row, vt[-1] ** 2, contact_row, net
+
+
+def test_kagome_horizontal_near_null_pair_is_surface_localised():
+    # Measured fact (see the module docstring): with disorder, the near-null pair of M is a
+    # floppy mode at the free top and a self-stress at the floor, so sigma_min is tiny.
+    ratio, floppy, bead_row, stress, contact_row, net = near_null_pair(12, 8, seed=1)
+    assert ratio < 1e-5
+    assert floppy[bead_row >= 10].sum() > 0.9
+    assert stress[contact_row <= 2].sum() > 0.9
     assert "ill conditioned" in net.info["conditioning"]
+
+
+@pytest.mark.slow
+def test_kagome_horizontal_conditioning_falls_with_height():
+    # The numbers quoted in the module docstring (15 columns, seed 1).
+    low = near_null_pair(6, 15, seed=1)[0]
+    high = near_null_pair(18, 15, seed=1)[0]
+    assert 1e-5 < low < 1e-3
+    assert high < 1e-8

@@ -56,8 +56,9 @@ Null modes found with dense SVD rank checks on small lattices (see ``tests/test_
 Conditioning (dense SVD, ``sigma_min / sigma_max`` of M, beta = 0.2, N = 2340, seeds 1 and 2):
 diagonal 5.8e-4; kagome_vertical 1.9e-6 and 8.5e-6; kagome_horizontal 5.0e-10 and 1.4e-9. The
 near-null pair of the horizontal-bond kagome lattice is a floppy mode localised at the free top
-and a self-stress localised at the floor; ``sigma_min`` falls exponentially with the height of
-the pack (15 columns, seed 1: 8e-5, 3e-7, 2.5e-9 at 6, 12, 18 rows) and faster for larger beta
+and a self-stress localised at the floor; ``sigma_min`` falls roughly exponentially with the
+height of the pack, with large scatter between realisations (15 columns, seed 1: 8e-5, 3e-7,
+2.5e-9 at 6, 12, 18 rows; 8 columns: 9e-7 at 12 rows, 2e-5 at 14) and faster for larger beta
 (beta = 0.5: below 1e-16, i.e. numerically singular, from 12 rows). A unit point force on the
 top bead of the N = 2340, beta = 0.2 pack gives contact forces up to ~2e6 (SuperLU residual
 2e-9). Putting the straight lines on top instead (a line layer at the top, resting the bottom

@@ -1,0 +1,1 @@
+# (placeholder: rules added by a later change)
