@@ -254,6 +254,7 @@ def test_n_beads_rule(kind, n):
         ({"n_beads": None, "rows": 3}, "columns"),
         ({"n_beads": None}, "n_beads"),
         ({"n_beads": 100, "rows": 3, "columns": 3}, "n_beads"),
+        ({"perturb_fixed": "yes"}, "perturb_fixed"),
     ],
 )
 def test_bad_parameters_are_named(kwargs, name):

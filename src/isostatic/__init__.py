@@ -4,6 +4,15 @@ The public API is re-exported here; see the README for the conventions (lengths 
 diameters, forces per unit applied force, f > 0 compressive).
 """
 
+from . import packs
+from .angles import (
+    angle_distribution,
+    contact_angles,
+    contact_angles_from_beads,
+    mean_contact_angle,
+    mean_downward_angle,
+    size_resolved_angle_distribution,
+)
 from .cluster import ClusterForce, cluster_force
 from .errors import (
     ConfigError,
@@ -58,11 +67,14 @@ __all__ = [
     "RankAnalysis",
     "RankDeterminationError",
     "__version__",
+    "angle_distribution",
     "applied_vector",
     "average_profiles",
     "bead_rows",
     "cluster_force",
     "coarse_grained_stress",
+    "contact_angles",
+    "contact_angles_from_beads",
     "contact_matrix",
     "density_of_states",
     "depth_profile",
@@ -70,11 +82,15 @@ __all__ = [
     "factorize",
     "floppy_mode_count",
     "light_cone_angle",
+    "mean_contact_angle",
+    "mean_downward_angle",
     "minimum_image",
     "noise_function",
     "null_space_dimension",
+    "packs",
     "rank_analysis",
     "region_average_stress",
     "response_vectors",
+    "size_resolved_angle_distribution",
     "solve_forces",
 ]

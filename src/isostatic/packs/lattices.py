@@ -307,6 +307,8 @@ def lattice(
     if beta < 0:
         raise ValueError(f"beta must be >= 0; got {beta!r}")
     beta = float(beta)
+    if not isinstance(perturb_fixed, (bool, np.bool_)):
+        raise ValueError(f"perturb_fixed must be True or False; got {perturb_fixed!r}")
     if n_beads is not None:
         if rows is not None or columns is not None:
             raise ValueError(
