@@ -1,0 +1,227 @@
+"""Speed against accuracy of the force solvers (issue: speed/accuracy study, chart 1).
+
+For each network every applicable method of :class:`~isostatic.forces.ForceSolver` is timed
+(factorisation and per right-hand side) and its forces compared with a high-accuracy reference:
+
+- networks with ``m + n <= dense_limit``: the dense SVD pseudo-inverse (``method="dense"``);
+- larger networks: the ``auto`` solution refined once with a residual accumulated in extended
+  precision (``numpy.longdouble``), which removes the rounding of the residual itself.
+
+A method that fails (ForceBalanceError, ConvergenceError, InconsistentLoadError, a singular
+factorisation) is recorded with its reason instead of a time and an error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from .errors import IsostaticError
+from .forces import ForceSolver
+from .network import ContactNetwork
+from .rigidity import applied_vector, contact_matrix
+
+__all__ = ["SolverRecord", "compare_solvers", "plot_solver_comparison", "reference_forces"]
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverRecord:
+    """One method on one network.
+
+    Times in seconds; ``error`` is ``max_k |f_k - f_ref,k| / |f_ref,k|``; ``residual`` the largest
+    relative force-balance residual; ``status`` is "ok" or the failure reason.
+    """
+
+    label: str
+    n_beads: int
+    n_equations: int
+    n_contacts: int
+    method: str
+    tolerance: float | None
+    factor_seconds: float
+    seconds_per_rhs: float
+    error: float
+    residual: float
+    max_abs_force: float
+    condition_estimate: float
+    is_auto_choice: bool
+    status: str
+
+
+def _extended_residual(network: ContactNetwork, forces: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    m = contact_matrix(network).tocoo()
+    f = forces.astype(np.longdouble)
+    out = -rhs.astype(np.longdouble)
+    contrib = m.data.astype(np.longdouble)[:, None] * f[m.col]
+    np.add.at(out, m.row, contrib)
+    return -np.asarray(out, dtype=np.float64)
+
+
+def reference_forces(
+    network: ContactNetwork, rhs: np.ndarray, *, dense_limit: int = 3000
+) -> tuple[np.ndarray, str]:
+    """High-accuracy forces (n, k) for right-hand sides (m, k), and the name of the reference."""
+    m, n = contact_matrix(network).shape
+    if m + n <= dense_limit:
+        return ForceSolver(network, "dense").min_norm_unchecked(rhs)[0], "dense SVD"
+    solver = ForceSolver(network, "auto")
+    f = solver.min_norm_unchecked(rhs)[0]
+    r = _extended_residual(network, f, rhs)
+    f = f + solver.min_norm_unchecked(r)[0]
+    return f, f"{solver.method} + extended-precision refinement"
+
+
+def compare_solvers(
+    networks: dict[str, ContactNetwork],
+    *,
+    n_loads: int = 20,
+    iterative_tolerances=(1e-6, 1e-9, 1e-12),
+    dense_limit: int = 3000,
+    seed: int = 0,
+    repeats: int = 3,
+) -> tuple[list[SolverRecord], dict[str, str]]:
+    """Time and check every method on every network with ``n_loads`` unit point forces.
+
+    Returns the records and, per network label, the reference used.
+    """
+    rng = np.random.default_rng(seed)
+    records: list[SolverRecord] = []
+    references: dict[str, str] = {}
+    for label, net in networks.items():
+        free = net.free_beads()
+        beads = rng.choice(free, size=min(n_loads, free.size), replace=False)
+        loads = np.zeros((beads.size, net.n_beads, 2))
+        loads[np.arange(beads.size), beads, 1] = -1.0
+        rhs = applied_vector(net, loads)
+        try:
+            ref, references[label] = reference_forces(net, rhs, dense_limit=dense_limit)
+        except IsostaticError as exc:
+            references[label] = f"no reference: {exc}"
+            continue
+        m, n = contact_matrix(net).shape
+        auto_method = ForceSolver(net, "auto").method
+        candidates: list[tuple[str, float | None]] = [("auto", None)]
+        candidates += [(meth, None) for meth in ("lu", "normal", "deflated")]
+        if m + n <= dense_limit:
+            candidates.append(("dense", None))
+        candidates += [(meth, tol) for meth in ("lsqr", "lsmr") for tol in iterative_tolerances]
+        for method, tol in candidates:
+            if method == "lu" and m != n:
+                continue
+            if method == "normal" and m > n:
+                continue
+            options = {"iterative_tol": tol} if tol is not None else {}
+            loads_used = (
+                rhs if method not in ("lsqr", "lsmr") else rhs[:, : max(1, beads.size // 4)]
+            )
+            try:
+                factor_times, solve_times = [], []
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    solver = ForceSolver(net, method, residual_tol=1e300, **options)
+                    t1 = time.perf_counter()
+                    sol = solver.solve_rhs(loads_used)
+                    t2 = time.perf_counter()
+                    factor_times.append(t1 - t0)
+                    solve_times.append((t2 - t1) / loads_used.shape[1])
+                ref_used = ref[:, : loads_used.shape[1]]
+                err = np.linalg.norm(sol.forces.T - ref_used, axis=0) / np.linalg.norm(
+                    ref_used, axis=0
+                )
+                records.append(
+                    SolverRecord(
+                        label,
+                        net.n_beads,
+                        m,
+                        n,
+                        method if method != "auto" else "auto",
+                        tol,
+                        float(np.median(factor_times)),
+                        float(np.median(solve_times)),
+                        float(err.max()),
+                        float(np.max(sol.residual)),
+                        float(np.max(sol.max_abs_force)),
+                        float(sol.condition_estimate),
+                        method == "auto" or method == auto_method,
+                        "ok",
+                    )
+                )
+            except (IsostaticError, RuntimeError, ValueError) as exc:
+                records.append(
+                    SolverRecord(
+                        label,
+                        net.n_beads,
+                        m,
+                        n,
+                        method,
+                        tol,
+                        np.nan,
+                        np.nan,
+                        np.nan,
+                        np.nan,
+                        np.nan,
+                        np.nan,
+                        method == auto_method,
+                        f"{type(exc).__name__}: {exc}",
+                    )
+                )
+    return records, references
+
+
+def plot_solver_comparison(records: list[SolverRecord], path) -> None:
+    """Log-log chart: time per right-hand side against error in f, a point per method and size."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    methods = sorted({r.method for r in records})
+    markers = dict(zip(methods, "osD^v<>ph*", strict=False))
+    labels = sorted({r.label for r in records})
+    colours = plt.cm.viridis(np.linspace(0, 0.9, max(1, len(labels))))
+    for r in records:
+        if r.status != "ok":
+            continue
+        colour = colours[labels.index(r.label)]
+        for ax, y in zip(axes, (r.error, r.residual), strict=True):
+            ax.scatter(
+                r.seconds_per_rhs,
+                max(y, 1e-17),
+                marker=markers[r.method],
+                color=colour,
+                s=90 if r.method == "auto" else 40,
+                facecolors="none" if r.method == "auto" else colour,
+                linewidths=1.5,
+            )
+    for ax, name in zip(
+        axes, ("relative error in f vs reference", "relative residual |Mf-F|/|F|"), strict=True
+    ):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time per right-hand side (s)")
+        ax.set_ylabel(name)
+        ax.grid(True, which="major", alpha=0.3)
+    handles = [
+        plt.Line2D(
+            [],
+            [],
+            marker=markers[m],
+            ls="",
+            color="k",
+            markerfacecolor="none" if m == "auto" else "k",
+            label=m,
+        )
+        for m in methods
+    ]
+    handles += [
+        plt.Line2D([], [], marker="s", ls="", color=c, label=lab)
+        for lab, c in zip(labels, colours, strict=False)
+    ]
+    axes[1].legend(handles=handles, fontsize=7, loc="best", ncol=2)
+    axes[0].set_title("accuracy (open circle: auto)")
+    axes[1].set_title("force balance")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
