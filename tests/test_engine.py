@@ -129,6 +129,11 @@ def test_hyperstatic_solution_is_min_norm_and_orthogonal_to_self_stress():
     # Min-norm <=> no component along the states of self-stress.
     assert np.abs(analysis.null_space.T @ sol.forces).max() < 1e-10
     assert sol.method == "normal"
+    assert (sol.matrix_rank, sol.self_stress_count, sol.floppy_mode_count) == (
+        analysis.rank,
+        60,
+        0,
+    )
 
 
 def test_large_degenerate_null_space_counted_exactly_by_sparse_method():
@@ -229,7 +234,7 @@ def test_cluster_force_is_balanceable_sums_to_net_force_and_is_minimal():
     # brute-force null-space parametrisation of the constraints.
     m = iso.contact_matrix(net).toarray()
     pinv = np.linalg.pinv(m, rcond=RANK_RTOL)
-    u, s, _ = np.linalg.svd(m)
+    u, _, _ = np.linalg.svd(m)
     v = u[:, u.shape[1] - k :]
     cols = np.concatenate([[rows[i], rows[i] + 1] for i in cf.beads])
     b = np.zeros((m.shape[0], cols.size))

@@ -79,6 +79,10 @@ class ForceSolution:
         Wall time of the factorisation and of this solve.
     iterations : int or ndarray or None
         Iterations of iterative methods.
+    matrix_rank, self_stress_count, floppy_mode_count : int
+        Rank of M, dim null M and dim null M^T: from the rank analysis when one was made, or
+        implied by an accepted direct factorisation (``lu``: M invertible; ``normal``: full row
+        rank); -1 when unknown (iterative methods).
     """
 
     forces: np.ndarray
@@ -92,6 +96,9 @@ class ForceSolution:
     factor_seconds: float
     solve_seconds: float
     iterations: int | np.ndarray | None = None
+    matrix_rank: int = -1
+    self_stress_count: int = -1
+    floppy_mode_count: int = -1
 
 
 def _onenorm_condition(matrix: sp.spmatrix, solve) -> float:
@@ -358,6 +365,13 @@ class ForceSolver:
                 residual=float(rel[worst]),
             )
         elapsed = time.perf_counter() - start
+        m, n = self.matrix.shape
+        if self.rank is not None:
+            rank = self.rank.rank
+        elif self.method in ("lu", "normal"):
+            rank = m
+        else:
+            rank = -1
         fmax = np.abs(f).max(axis=0) if f.shape[0] else np.zeros(f.shape[1])
         forces = f[:, 0] if single else np.ascontiguousarray(f.T)
         return ForceSolution(
@@ -372,6 +386,9 @@ class ForceSolver:
             factor_seconds=self.factor_seconds,
             solve_seconds=elapsed,
             iterations=None if its is None else (int(its[0]) if single else its),
+            matrix_rank=rank,
+            self_stress_count=n - rank if rank >= 0 else -1,
+            floppy_mode_count=m - rank if rank >= 0 else -1,
         )
 
     def solve(self, applied: np.ndarray) -> ForceSolution:
