@@ -43,6 +43,7 @@ include: "workflow/rules/build.smk"
 include: "workflow/rules/respond.smk"
 include: "workflow/rules/moduli.smk"
 include: "workflow/rules/nullspace.smk"
+include: "workflow/rules/speed_accuracy.smk"
 include: "workflow/rules/analyse.smk"
 
 

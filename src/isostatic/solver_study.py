@@ -23,7 +23,15 @@ from .forces import ForceSolver
 from .network import ContactNetwork
 from .rigidity import applied_vector, contact_matrix
 
-__all__ = ["SolverRecord", "compare_solvers", "plot_solver_comparison", "reference_forces"]
+__all__ = [
+    "RankRecord",
+    "SolverRecord",
+    "compare_rank_methods",
+    "compare_solvers",
+    "plot_rank_comparison",
+    "plot_solver_comparison",
+    "reference_forces",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,12 +121,12 @@ def compare_solvers(
             if method == "normal" and m > n:
                 continue
             options = {"iterative_tol": tol} if tol is not None else {}
-            loads_used = (
-                rhs if method not in ("lsqr", "lsmr") else rhs[:, : max(1, beads.size // 4)]
-            )
+            iterative = method in ("lsqr", "lsmr")
+            # Iterative solves cost ~1e3 times a direct one: fewer loads, one repeat.
+            loads_used = rhs[:, : min(2, rhs.shape[1])] if iterative else rhs
             try:
                 factor_times, solve_times = [], []
-                for _ in range(repeats):
+                for _ in range(1 if iterative else repeats):
                     t0 = time.perf_counter()
                     solver = ForceSolver(net, method, residual_tol=1e300, **options)
                     t1 = time.perf_counter()
@@ -225,3 +233,115 @@ def plot_solver_comparison(records: list[SolverRecord], path) -> None:
     axes[1].set_title("force balance")
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+@dataclasses.dataclass(frozen=True)
+class RankRecord:
+    """Null-space counting on one network: the sparse method against the dense SVD."""
+
+    label: str
+    n_beads: int
+    n_equations: int
+    n_contacts: int
+    sparse_seconds: float
+    dense_seconds: float
+    sparse_null_space_dimension: int
+    dense_null_space_dimension: int
+    agree: bool
+
+
+def compare_rank_methods(
+    networks: dict[str, ContactNetwork], *, dense_limit: int = 8000
+) -> list[RankRecord]:
+    """Time ``rank_analysis`` sparse vs dense on each network (dense skipped above the limit)."""
+    from .rank import rank_analysis
+
+    out = []
+    for label, net in networks.items():
+        m = contact_matrix(net)
+        t0 = time.perf_counter()
+        sparse = rank_analysis(m, method="sparse")
+        t1 = time.perf_counter()
+        if m.shape[0] + m.shape[1] <= dense_limit:
+            dense = rank_analysis(m, method="dense")
+            t2 = time.perf_counter()
+            d_dim, d_time = dense.null_space_dimension, t2 - t1
+        else:
+            d_dim, d_time = -1, np.nan
+        out.append(
+            RankRecord(
+                label,
+                net.n_beads,
+                m.shape[0],
+                m.shape[1],
+                t1 - t0,
+                d_time,
+                sparse.null_space_dimension,
+                d_dim,
+                d_dim in (-1, sparse.null_space_dimension),
+            )
+        )
+    return out
+
+
+def plot_rank_comparison(records: list[RankRecord], path) -> None:
+    """Time of the sparse and dense null-space counts against the number of equations."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
+    m = np.array([r.n_equations for r in records])
+    ax.loglog(m, [r.sparse_seconds for r in records], "o", label="sparse (shift-invert block)")
+    dense = [(r.n_equations, r.dense_seconds) for r in records if np.isfinite(r.dense_seconds)]
+    if dense:
+        ax.loglog(*zip(*dense, strict=True), "s", label="dense SVD (LAPACK)")
+    for r in records:
+        if not r.agree:
+            ax.annotate("disagree", (r.n_equations, r.sparse_seconds), color="red")
+    ax.set_xlabel("rows of M (2 N free beads)")
+    ax.set_ylabel("wall time (s)")
+    ax.set_title("null-space dimension of M: sparse vs dense")
+    ax.legend()
+    ax.grid(True, which="major", alpha=0.3)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def study_networks(seed: int, *, sizes=(250, 1000, 2000)) -> dict[str, ContactNetwork]:
+    """The networks of the default study: sequential packs, disordered lattices and an isotropic
+    jammed pack with floor and hard ceiling, each seeded from ``seed`` and its label."""
+    from .packs import jammed, lattice, sequential
+    from .seeding import derive_seed_sequence
+
+    nets: dict[str, ContactNetwork] = {}
+    for n in sizes:
+        label = f"sequential bidisperse 1.4 N={n}"
+        nets[label] = sequential(n, float(np.sqrt(n)), 1.4, seed=derive_seed_sequence(seed, label))
+    for kind in ("diagonal", "kagome_horizontal", "kagome_vertical"):
+        for n in (600, 2340):
+            label = f"{kind} beta=0.2 N={n}"
+            nets[label] = lattice(kind, n, 0.2, seed=derive_seed_sequence(seed, label))
+    try:
+        from .boundaries import floor_cut, hard_ceiling
+    except ImportError:  # pragma: no cover - boundaries are part of the package
+        return nets
+    for n in (128, 512):
+        label = f"isotropic 1.4 N={n} floor+ceiling"
+        pack = jammed(n, 1.4, seed=derive_seed_sequence(seed, label))
+        if pack.info.get("status") == "isostatic":
+            nets[label] = hard_ceiling(floor_cut(pack, 0.0))
+    return nets
+
+
+def records_to_json(records, references=None) -> dict:
+    """Plain-JSON form of study records (NaN as null)."""
+
+    def clean(value):
+        if isinstance(value, float) and not np.isfinite(value):
+            return None
+        return value
+
+    rows = [{k: clean(v) for k, v in dataclasses.asdict(r).items()} for r in records]
+    return {"records": rows, "references": references or {}}

@@ -1,0 +1,48 @@
+"""Script of the Snakemake rule speed_accuracy: solver and null-space-count studies."""
+
+import json
+import logging
+import os
+
+from isostatic.solver_study import (
+    compare_rank_methods,
+    compare_solvers,
+    plot_rank_comparison,
+    plot_solver_comparison,
+    records_to_json,
+    study_networks,
+)
+
+
+def _write_json(path, data):
+    tmp = f"{path}.partial"
+    with open(tmp, "w") as fh:
+        json.dump(data, fh, indent=2)
+    os.replace(tmp, path)
+
+
+def main(sm) -> None:
+    logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
+    log = logging.getLogger("speed_accuracy")
+    nets = study_networks(sm.params.seed)
+    log.info("built %d networks: %s", len(nets), ", ".join(nets))
+    records, refs = compare_solvers(nets, n_loads=sm.params.n_loads)
+    for r in records:
+        log.info("%s %s tol=%s: %s", r.label, r.method, r.tolerance, r.status)
+    _write_json(sm.output.solvers_json, records_to_json(records, refs))
+    plot_solver_comparison(records, sm.output.solvers_png)
+    ranks = compare_rank_methods(nets)
+    for r in ranks:
+        log.info(
+            "rank %s: sparse %.3fs dense %.3fs agree=%s",
+            r.label,
+            r.sparse_seconds,
+            r.dense_seconds,
+            r.agree,
+        )
+    _write_json(sm.output.rank_json, records_to_json(ranks))
+    plot_rank_comparison(ranks, sm.output.rank_png)
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake
