@@ -17,16 +17,26 @@ sweep:
     alpha: [1.4]
     n_beads: [64, 128, 256, 512]
 
-# Small ensembles for a quick full run; the paper averaged thousands of realisations.
+# Small ensembles for a quick full run (the default sweep takes about MINUTES min on 2 cores);
+# workflow/profiles/paper/config.yaml has the paper's ensemble sizes.
 ensemble:
-  packs: {sequential: 4, lattice: 2, isotropic: 2}
-  forcings_per_pack: {sequential: 10, lattice: 20, isotropic: 5}
+  packs: {sequential: 30, lattice: 10, isotropic: 10}
+  forcings_per_pack: {sequential: 20, lattice: 20, isotropic: 10}
   max_failure_rate: 0.5
 
 response:
   depth: 5.0           # depth of the response line below the forcing point
   bin_width: 0.5
   strip_height: 1.0
+  surface_band: 2.0    # sequential/lattice forcing beads: within this of the local top surface
+  floor_margin: 1.0    # ... and at least depth + floor_margin above the floor
+  isotropic_floor_margin: 2.0   # isotropic forcing beads: at least depth + 2 above the floor
+  cluster_max_beads: null       # null: floppy modes + 2 (cluster_force's default)
+  isotropic_n_splits: 25        # random splits per N_R of the noise function
+
+moduli:
+  bootstrap: 1000      # bootstrap resamples over packs for the power-law fits
+  margin: 0.1          # fraction of L excluded at each side of the stress region
 
 dask:
   scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster

@@ -43,6 +43,7 @@ def main() -> None:
                     seed_index=k,
                     time_s=wall,
                     status=info["status"],
+                    reason=info["reason"],
                     excess=info["excess"],
                     phi=info["phi"],
                     pressure=info["pressure"],
@@ -54,7 +55,7 @@ def main() -> None:
             print(
                 f"  N={n:5d} pack {k}: {wall:7.2f} s  {info['status']:9s} "
                 f"excess={info['excess']:+d} phi={info['phi']:.4f} P={info['pressure']:.1e} "
-                f"min={info['minimisations']} steps={info['minimiser_steps']}",
+                f"min={info['minimisations']} steps={info['minimiser_steps']} {info['reason']}",
                 flush=True,
             )
         times = np.array([r["time_s"] for r in runs])

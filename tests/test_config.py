@@ -79,7 +79,17 @@ def test_defaults_filled():
     config = validate_config(minimal())
     assert config["ensemble"]["packs"] == {"sequential": 20, "lattice": 10, "isotropic": 20}
     assert config["ensemble"]["max_failure_rate"] == 0.5
-    assert config["response"] == {"depth": 5.0, "bin_width": 0.5, "strip_height": 1.0}
+    assert config["response"] == {
+        "depth": 5.0,
+        "bin_width": 0.5,
+        "strip_height": 1.0,
+        "surface_band": 2.0,
+        "floor_margin": 1.0,
+        "isotropic_floor_margin": 2.0,
+        "cluster_max_beads": None,
+        "isotropic_n_splits": 25,
+    }
+    assert config["moduli"] == {"bootstrap": 1000, "margin": 0.1}
     assert config["dask"] == {"scheduler": None}
     assert config["sweep"]["isotropic"]["n_beads"] == [256]
     # absent families are not added: they would run sweeps nobody asked for
@@ -127,6 +137,12 @@ def test_validation_does_not_mutate_its_input():
         ({"response": {"depth": 0}}, "response.depth = 0: must be > 0"),
         ({"response": {"bin_width": -0.5}}, "response.bin_width = -0.5"),
         ({"dask": {"scheduler": "localhost"}}, "dask.scheduler = 'localhost'"),
+        ({"response": {"cluster_max_beads": 0}}, "response.cluster_max_beads = 0: must be >= 1"),
+        ({"response": {"cluster_max_beads": 2.5}}, "response.cluster_max_beads = 2.5"),
+        ({"response": {"isotropic_n_splits": 1}}, "response.isotropic_n_splits = 1"),
+        ({"response": {"surface_band": -1}}, "response.surface_band = -1: must be >= 0"),
+        ({"moduli": {"bootstrap": 0}}, "moduli.bootstrap = 0: must be >= 1"),
+        ({"moduli": {"margin": 0.5}}, "moduli.margin = 0.5: must be < 0.5"),
         ({"seed": -3}, "seed = -3: must be >= 0"),
         ({"seed": "2012"}, "seed = '2012': must be of type integer"),
         ({"seed": True}, "seed = True"),
@@ -157,6 +173,8 @@ def test_bad_values_name_the_key(change, message):
             "ensemble.packs.lattices: unknown key",
         ),
         ({"seed": 1, "sweep": {"lattice": {}}, "dask": {"workers": 4}}, "dask.workers"),
+        ({"seed": 1, "sweep": {"lattice": {}}, "moduli": {"boot": 4}}, "moduli.boot"),
+        ({"seed": 1, "sweep": {"lattice": {}}, "response": {"splits": 4}}, "response.splits"),
         ({"sweep": {"lattice": {}}}, "'seed' is a required property"),
     ],
 )

@@ -62,6 +62,7 @@ def test_isostatic_and_force_balanced(packs, case):
     assert residual < 2.0 * info["force_tol"]
     assert residual == pytest.approx(info["max_force_residual"], rel=1e-3, abs=1e-15)
     assert info["pressure"] > 1e3 * residual
+    assert info["ambiguous_pairs"] == 0
 
 
 @pytest.mark.parametrize("case", FAST_CASES)
@@ -232,6 +233,11 @@ def test_ensemble_of_1024_matches_published_statistics():
     nets = [jammed(1024, 1.4, 1000 + k) for k in range(n_packs)]
     ok = [net for net in nets if net.info["status"] == "isostatic"]
     assert len(ok) >= 0.8 * n_packs
+    for net in ok:
+        assert net.n_contacts == 2 * net.n_beads
+        assert net.info["ambiguous_pairs"] == 0
+        assert net.info["max_force_residual"] < 2 * net.info["force_tol"]
+        assert net.coordination().min() >= 3
     phi = np.mean([net.info["phi"] for net in nets])
     assert 0.835 <= phi <= 0.845
     rattler_fraction = np.mean([net.info["rattlers"] / 1024 for net in nets])

@@ -192,6 +192,63 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "default": 1.0,
                     "description": "height of the strip that contacts are collected from",
                 },
+                "surface_band": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 2.0,
+                    "description": "sequential and lattice packs: forcing beads lie within this "
+                    "distance below the local top surface",
+                },
+                "floor_margin": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 1.0,
+                    "description": "sequential and lattice packs: forcing beads lie at least "
+                    "depth + floor_margin above the floor",
+                },
+                "isotropic_floor_margin": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 2.0,
+                    "description": "isotropic packs: forcing beads lie at least depth + "
+                    "isotropic_floor_margin above the floor (and in the upper half of the pack)",
+                },
+                "cluster_max_beads": {
+                    "type": ["integer", "null"],
+                    "minimum": 1,
+                    "default": None,
+                    "description": "isotropic packs: largest cluster a point force may be spread "
+                    "over (cluster_force); null: floppy modes + 2",
+                },
+                "isotropic_n_splits": {
+                    "type": "integer",
+                    "minimum": 2,
+                    "default": 25,
+                    "description": "random splits per N_R for the noise function c(N_R) and its "
+                    "error bars",
+                },
+            },
+        },
+        "moduli": {
+            "type": "object",
+            "description": "effective moduli of isotropic packs (paper Sec. V.A)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "bootstrap": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 1000,
+                    "description": "bootstrap resamples over packs for the power-law fit errors",
+                },
+                "margin": {
+                    "type": "number",
+                    "minimum": 0,
+                    "exclusiveMaximum": 0.5,
+                    "default": 0.1,
+                    "description": "fraction of the width L excluded at each side of the stress "
+                    "averaging region (paper: L/10)",
+                },
             },
         },
         "dask": {
@@ -249,6 +306,8 @@ def _describe(error) -> str:
         return f"{path} = {value!r}: must be <= {limit}"
     if kind == "exclusiveMinimum":
         return f"{path} = {value!r}: must be > {limit}"
+    if kind == "exclusiveMaximum":
+        return f"{path} = {value!r}: must be < {limit}"
     if kind == "enum":
         return f"{path} = {value!r}: must be one of {', '.join(map(str, limit))}"
     if kind == "type":

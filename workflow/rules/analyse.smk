@@ -1,1 +1,110 @@
-# (placeholder: rules added by a later change)
+# Final rules: read stores only (no heavy compute). Figures and tables go into the HTML report
+# (snakemake --report results/report.html) with the captions under workflow/report/.
+
+from isostatic.experiments import noise_inputs
+
+
+report: "../report/workflow.rst"
+
+
+NOISE_INPUTS = noise_inputs(list(POINTS.values()))
+TABLE_POINTS = RESPONSE_POINTS
+
+if TABLE_POINTS:
+    ALL_TARGETS.extend(
+        ["results/tables/contact_angle_vs_light_cone.csv",
+         "results/tables/contact_angle_vs_light_cone.md"]
+    )  # fmt: skip
+ALL_TARGETS.extend(f"results/figures/light_cone/{p.id}.png" for p in RESPONSE_POINTS)
+ALL_TARGETS.extend(f"results/figures/hard_top_response/{p.name}.png" for p in ISOTROPIC_POINTS)
+if NOISE_INPUTS:
+    ALL_TARGETS.append("results/figures/noise_function.png")
+
+
+rule light_cone_figure:
+    input:
+        "results/responses/{family}/{point}.zarr",
+    output:
+        figure=report(
+            "results/figures/light_cone/{family}/{point}.png",
+            caption="../report/light_cone.rst",
+            category="Light cones",
+            subcategory="{family}",
+            labels={"family": "{family}", "point": "{point}"},
+        ),
+        fit="results/fits/light_cone/{family}/{point}.json",
+    wildcard_constraints:
+        family="sequential|lattice",
+    log:
+        "results/logs/analyse/light_cone/{family}/{point}.log",
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        point_id=lambda wildcards: sweep_point(wildcards).id,
+    script:
+        "../scripts/light_cone_figure.py"
+
+
+rule angle_table:
+    input:
+        ensembles=[ensemble_store(p) for p in TABLE_POINTS],
+        responses=[response_store(p) for p in TABLE_POINTS],
+    output:
+        csv=report(
+            "results/tables/contact_angle_vs_light_cone.csv",
+            caption="../report/angle_table.rst",
+            category="Tables",
+        ),
+        md="results/tables/contact_angle_vs_light_cone.md",
+    log:
+        "results/logs/analyse/angle_table.log",
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        point_ids=[p.id for p in TABLE_POINTS],
+    script:
+        "../scripts/angle_table.py"
+
+
+rule noise_function_figure:
+    input:
+        [path for _, path in NOISE_INPUTS],
+    output:
+        figure=report(
+            "results/figures/noise_function.png",
+            caption="../report/noise_function.rst",
+            category="Isotropic packs",
+        ),
+        fit="results/fits/noise_function.json",
+    log:
+        "results/logs/analyse/noise_function.log",
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        labels=[label for label, _ in NOISE_INPUTS],
+        n_splits=CONFIG["response"]["isotropic_n_splits"],
+        seed=CONFIG["seed"],
+    script:
+        "../scripts/noise_function.py"
+
+
+rule hard_top_figure:
+    input:
+        ceiling="results/responses/isotropic_ceiling/{point}.zarr",
+        floor="results/responses/isotropic_floor/{point}.zarr",
+    output:
+        figure=report(
+            "results/figures/hard_top_response/{point}.png",
+            caption="../report/hard_top.rst",
+            category="Isotropic packs",
+            labels={"figure": "hard-top response", "point": "{point}"},
+        ),
+        fit="results/fits/hard_top_response/{point}.json",
+    log:
+        "results/logs/analyse/hard_top/{point}.log",
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        point_id=lambda wildcards: f"isotropic/{wildcards.point}",
+    script:
+        "../scripts/hard_top_figure.py"

@@ -1,1 +1,30 @@
-# (placeholder: rules added by a later change)
+# Null-space statistics of straight floors in the isotropic packs (paper Figs.
+# HyperstaticNullVectors, NumberNullVectors; Appendix B): isostatic.nullspace.run_nullspace_job.
+
+ISOTROPIC_POINTS = [point for point in POINTS.values() if point.family == "isotropic"]
+NULLSPACE_JSON = "results/nullspace/null_space_statistics.json"
+NULLSPACE_FIGURES = [
+    f"results/figures/null_space_{name}.png" for name in ("decay", "dimension", "histogram")
+]
+
+if ISOTROPIC_POINTS:
+    ALL_TARGETS.extend([NULLSPACE_JSON, *NULLSPACE_FIGURES])
+
+
+rule null_space_statistics:
+    input:
+        [ensemble_store(point) for point in ISOTROPIC_POINTS],
+    output:
+        json=NULLSPACE_JSON,
+        figures=NULLSPACE_FIGURES,
+    log:
+        "results/logs/nullspace/null_space_statistics.log",
+    benchmark:
+        "results/benchmarks/nullspace/null_space_statistics.tsv"
+    threads: 1
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        spacing=2.0,
+    script:
+        "../scripts/nullspace.py"

@@ -28,6 +28,7 @@ _N_NEG_MAX = 2000
 CONVERGED = 0
 STEP_BUDGET = 1
 STALLED = 2
+UNJAMMED = 3
 
 
 @nb.njit(cache=True)
@@ -152,8 +153,8 @@ def _max_norm(f):
 
 
 @nb.njit(cache=True)
-def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin):
-    """Minimise the harmonic energy by FIRE 2.0 until max_i |F_i| < ftol.
+def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0):
+    """Minimise the harmonic energy by FIRE 2.0 until max_i |F_i| < ftol (or E < e_stop).
 
     Parameters
     ----------
@@ -170,11 +171,15 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin):
         Step budget for this minimisation.
     skin : float
         Verlet skin (diameters); the pair list is rebuilt when a bead has moved skin / 2.
+    e_stop : float
+        Stop with UNJAMMED once the energy falls below this (0 disables). Near jamming an
+        unjammed state can take millions of steps to shed its last 1e-13 of overlap; by
+        Cauchy-Schwarz its virial pressure is below ``sqrt(3 N E) / A`` already.
 
     Returns
     -------
     status : int
-        CONVERGED, STEP_BUDGET or STALLED (too many consecutive uphill steps).
+        CONVERGED, STEP_BUDGET, STALLED (too many consecutive uphill steps) or UNJAMMED.
     steps : int
     max_force : float
         Largest net force on a bead at exit.
@@ -256,11 +261,12 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin):
             x_ref[:, :] = x
         energy = _forces(x, radii, box, pairs, f)
         fmax = _max_norm(f)
-        if fmax < ftol:
+        if fmax < ftol or energy < e_stop:
             for i in range(n):
                 for a in range(2):
                     x[i, a] -= box * np.floor(x[i, a] / box)
-            return CONVERGED, step, fmax, energy, rebuilds
+            code = CONVERGED if fmax < ftol else UNJAMMED
+            return code, step, fmax, energy, rebuilds
     return STEP_BUDGET, max_steps, fmax, energy, rebuilds
 
 

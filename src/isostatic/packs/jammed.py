@@ -16,7 +16,8 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    non-rattlers, if ``n`` exceeds the isostatic target the pack is shrunk by ``dphi``; if it falls
    short it is swollen; every time the required direction reverses, ``dphi -> -dphi / 2``. The
    build stops when ``n`` equals the target at a pressure inside ``accept_window`` (default
-   1e-10 .. 1e-3), or gives up when ``|dphi| < dphi_min`` or the minimisation budget is spent.
+   1e-9 .. 1e-3) with no ambiguous pair (below), or gives up when ``|dphi| < dphi_min`` or the
+   minimisation budget is spent.
    The step starts at half the estimated distance ``P / (dP/dphi)`` to the jamming point and,
    until the first reversal, doubles at each step in the same direction (the paper keeps it
    fixed, which reaches the same end point in many more minimisations).
@@ -37,12 +38,14 @@ which is why the accepted pressure falls with N (measured: P ~ 1e-4..8e-4 at N =
 Contacts and the pressure window. A contact is a pair with relative overlap
 ``1 - r_ij / R_ij > contact_overlap`` (default 1e-12) at the final relaxed state. With
 ``force_tol = 1e-13`` a pair that carries no force (a rattler's touch) overlaps by at most about
-``force_tol * R_ij / 2 ~ 6e-14``, while at P >= 1e-10 the contacts of the backbone overlap by
-~P/2 on average. Going much below P ~ 1e-10 makes the weak contacts indistinguishable from
-round-off (design notes: at P ~ 1e-12 "overlap > 0" stops identifying contacts in float64), so
-the accept window ends there; its top, 1e-3, is needed by small packs only (see above) and
-keeps them within ~1e-3 in phi of jamming. Stage 1 aims at P ~ 1e-7 (1e-8 .. 1e-6), where the
-design notes' prototype found n - 2 N' between -2 and +2.
+``force_tol * R_ij / 2 ~ 6e-14``, while the backbone's contacts overlap by ~P/2 on average and
+its weakest ones by 1e-3..1e-4 of that. A state is accepted only if no pair at all overlaps by
+between 0.1 and 10 times ``contact_overlap`` (``info["ambiguous_pairs"] == 0``); otherwise the
+pack is swollen further. In a 20-pack N = 1,024 run, a pack accepted at P = 2.5e-10 (before this
+rule) had a pair at 7.7e-13, so the accept window starts at P = 1e-9; the design notes found
+"overlap > 0" meaningless at P ~ 1e-12. Its top, 1e-3, is needed by small packs only (above)
+and keeps them within ~1e-3 in phi of jamming. Stage 1 aims at P ~ 1e-7 (1e-8 .. 1e-6), where
+the design notes' prototype found n - 2 N' between -2 and +2.
 ``info["min_contact_overlap"]`` and ``info["max_gap_overlap"]`` (the largest overlap of a pair of
 returned beads that is not a contact, ``-inf`` when none) record how clean the separation is.
 
@@ -115,6 +118,7 @@ class _Eval:
     contacts: int
     nonrattlers: int
     excess: int  # contacts - target
+    ambiguous: int  # pairs with overlap within a factor 10 of contact_overlap
 
 
 def _radii(n_beads: int, alpha: float, dispersity: str, rng: np.random.Generator) -> np.ndarray:
@@ -185,7 +189,7 @@ def jammed(
     dphi0: float = 2e-3,
     dphi_min: float = 1e-12,
     pressure_window: tuple[float, float] = (1e-8, 1e-6),
-    accept_window: tuple[float, float] = (1e-10, 1e-3),
+    accept_window: tuple[float, float] = (1e-9, 1e-3),
     force_tol: float = 1e-13,
     contact_overlap: float = 1e-12,
     dt0: float | None = None,
@@ -285,12 +289,16 @@ def jammed(
     box = math.sqrt(area / phi_init)
     x = rng.uniform(0.0, box, size=(n_beads, 2))
 
-    counters = {"steps": 0, "minimisations": 0}
+    counters = {"steps": 0, "minimisations": 0, "unjammed_stops": 0}
     history: list[tuple] = []
     p_lo, p_hi = kw["pressure_window"]
     a_lo, a_hi = kw["accept_window"]
     # Below this the relaxed state is unjammed: force_tol bounds its residual overlaps.
     p_floor = 100.0 * force_tol
+    # A state whose energy is below e_stop has P < sqrt(3 N E) / A < 1e-2 * a_lo (Cauchy-Schwarz,
+    # at most 3 N overlapping pairs, A > 0.9 N): unjammed for every decision made below, so FIRE
+    # may stop there instead of shedding the last 1e-13 of overlap over millions of steps.
+    e_stop = (1e-2 * a_lo * 0.9) ** 2 * n_beads / 3.0
 
     class _Fail(Exception):
         pass
@@ -303,11 +311,13 @@ def jammed(
         x *= new_box / box
         box = new_box
         status, steps, fmax, _, _ = _fire.fire_minimise(
-            x, radii, box, force_tol, dt0, dt_max, max_steps, skin
+            x, radii, box, force_tol, dt0, dt_max, max_steps, skin, e_stop
         )
         counters["steps"] += int(steps)
         counters["minimisations"] += 1
-        if status != _fire.CONVERGED:
+        if status == _fire.UNJAMMED:
+            counters["unjammed_stops"] += 1
+        elif status != _fire.CONVERGED:
             why = "step budget max_steps" if status == _fire.STEP_BUDGET else "FIRE stalled"
             raise _Fail(
                 f"minimisation at phi={phi:.10f} did not converge ({why}; "
@@ -328,7 +338,8 @@ def jammed(
         n_alive = int(alive.sum())
         n_c = int(np.count_nonzero(alive[contacts[:, 0]] & alive[contacts[:, 1]]))
         excess = n_c - isostatic_target(n_alive, target)
-        return _Eval(phi, pressure, n_c, n_alive, excess)
+        band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
+        return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)))
 
     phi = phi_init
     status, reason = "gave_up", ""
@@ -365,9 +376,11 @@ def jammed(
         bracketed = False
         while True:
             jammed_ = ev.pressure > max(a_lo, p_floor)
-            if ev.excess == 0 and jammed_ and ev.pressure <= a_hi:
+            if ev.excess == 0 and jammed_ and ev.pressure <= a_hi and ev.ambiguous == 0:
                 status, reason = "isostatic", ""
                 break
+            # Hyperstatic or over-compressed: shrink. Hypostatic, unjammed, or a contact too
+            # weak to count unambiguously: swell.
             want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1
             if direction != 0 and want != direction:
                 # The paper's rule: reverse and halve.
@@ -402,6 +415,7 @@ def jammed(
             dispersity=dispersity,
             minimiser_steps=counters["steps"],
             minimisations=counters["minimisations"],
+            unjammed_stops=counters["unjammed_stops"],
             build_time=time.perf_counter() - t_start,
             **({"trace": history} if trace else {}),
             **{k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items()},
@@ -477,7 +491,11 @@ def _finish(x, radii, box, *, status, reason, target, contact_overlap, info_extr
     target_n = isostatic_target(keep.size, target)
     if status == "isostatic" and n_c != target_n:  # pragma: no cover - guards the bookkeeping
         status, reason = "gave_up", f"final contact count {n_c} != target {target_n}"
+    ambiguous = int(
+        np.count_nonzero((overlap > 0.1 * contact_overlap) & ~(overlap > 10 * contact_overlap))
+    )
     info = dict(
+        ambiguous_pairs=ambiguous,
         status=status,
         reason=reason,
         target=target,

@@ -1,0 +1,190 @@
+"""Speed of the exact fast null-space count of floors and of a full annealing run.
+
+Run: ``python benchmarks/bench_annealing.py [--quick] [--skip-dense]``. Writes
+``benchmarks/results/bench_annealing.json``. Targets (issue 6): the count on a pack of N = 2,000
+under 10 ms (a dense SVD takes ~20 s), one full annealing run (1000 steps) at N = 500 under a
+minute. BLAS is limited to one thread (the reduced SVDs are small; threads only contend). Wall
+and process CPU times are both reported, with the load average, because the machine is shared.
+Every timed count is also checked against the full sparse rank (and one against a dense SVD).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from isostatic.annealing import (  # noqa: E402
+    FloorNullCounter,
+    anneal_floor,
+    band_beads,
+    floor_from_path,
+)
+from isostatic.packs.jammed import jammed  # noqa: E402
+from isostatic.rank import rank_analysis  # noqa: E402
+
+
+def _timed(fn):
+    w, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w, time.process_time() - c
+
+
+def count_benchmark(n_beads: int, seed: int, half_widths, n_floors: int, dense: bool) -> dict:
+    net, t_build, _ = _timed(lambda: jammed(n_beads, 1.4, seed))
+    out = {
+        "n_beads_requested": n_beads,
+        "n_beads": net.n_beads,
+        "n_contacts": net.n_contacts,
+        "status": net.info["status"],
+        "build_seconds": t_build,
+        "band": [],
+    }
+    height = 0.25 * net.box[1]
+    for hw in half_widths:
+        band = band_beads(net, height, hw)
+        counter, t_init, c_init = _timed(lambda band=band: FloorNullCounter(net, band))
+        # Floors to time: the states of a short hot annealing run (many distinct paths).
+        res = anneal_floor(
+            net,
+            steps=4 * n_floors,
+            seed=seed,
+            height=height,
+            band_half_width=hw,
+            temperature=50.0,
+            record_paths=True,
+        )
+        floors, seen = [], set()
+        for p in res.visited:
+            key = tuple(p.tolist())
+            if key not in seen:
+                seen.add(key)
+                floors.append(p)
+        floors = floors[:n_floors]
+        walls, cpus, dims, routes = [], [], [], []
+        for p in floors:
+            d, w, c = _timed(lambda p=p, counter=counter: counter.count_detail(p))
+            walls.append(w)
+            cpus.append(c)
+            dims.append(d.dimension)
+            routes.append(d.method)
+        # Exactness at this size: the full sparse rank of a few floors.
+        check = []
+        for p in floors[:: max(1, len(floors) // 5)]:
+            ra, t_sparse, _ = _timed(lambda p=p: rank_analysis(floor_from_path(net, p)))
+            check.append(
+                {
+                    "fast": counter.count(p),
+                    "sparse": ra.null_space_dimension,
+                    "sparse_seconds": t_sparse,
+                }
+            )
+        out["band"].append(
+            {
+                "half_width": hw,
+                "band_beads": int(band.sum()),
+                "reduced_shape": list(counter.reduced_shape),
+                "init_seconds": t_init,
+                "init_cpu_seconds": c_init,
+                "n_counts": len(walls),
+                "count_ms_median": 1e3 * statistics.median(walls),
+                "count_ms_max": 1e3 * max(walls),
+                "count_cpu_ms_median": 1e3 * statistics.median(cpus),
+                "routes": {r: routes.count(r) for r in set(routes)},
+                "dimensions": dims,
+                "check_against_sparse": check,
+                "all_equal": all(c["fast"] == c["sparse"] for c in check),
+            }
+        )
+    if dense and out["band"]:
+        p = floors[0]
+        floor = floor_from_path(net, p)
+        ra, t_dense, _ = _timed(lambda: rank_analysis(floor, method="dense"))
+        out["dense"] = {
+            "seconds": t_dense,
+            "dimension": ra.null_space_dimension,
+            "fast": counter.count(p),
+            "equal": ra.null_space_dimension == counter.count(p),
+        }
+    return out
+
+
+def annealing_benchmark(n_beads: int, seed: int, steps: int, half_width: float) -> dict:
+    net = jammed(n_beads, 1.4, seed)
+    height = 0.25 * net.box[1]
+    res, wall, cpu = _timed(
+        lambda: anneal_floor(net, steps=steps, seed=seed, height=height, band_half_width=half_width)
+    )
+    zero_ok = [
+        rank_analysis(floor_from_path(net, p), method="dense").null_space_dimension == 0
+        for p in res.zero_null_floors[:5]
+    ]
+    return {
+        "n_beads_requested": n_beads,
+        "n_beads": net.n_beads,
+        "steps": steps,
+        "band_half_width": half_width,
+        "band_beads": res.band_size,
+        "seconds": wall,
+        "cpu_seconds": cpu,
+        "start_energy": int(res.energies[0]),
+        "best_energy": res.best_energy,
+        "zero_null_floors": len(res.zero_null_floors),
+        "zero_floors_checked_dense": zero_ok,
+        "acceptance_rate": res.acceptance_rate,
+        "rejections": res.rejections,
+        "counts_reduced": res.n_reduced,
+        "counts_full": res.n_full,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="N = 500 count only, 200 steps")
+    ap.add_argument("--skip-dense", action="store_true", help="skip the dense-SVD reference")
+    args = ap.parse_args()
+    load = os.getloadavg()
+    results = {
+        "machine": platform.platform(),
+        "cpu_count": os.cpu_count(),
+        "load_average_start": load,
+        "blas_threads": os.environ.get("OMP_NUM_THREADS"),
+    }
+    n_count = 500 if args.quick else 2000
+    results["count"] = count_benchmark(
+        n_count, 7, (1.0, 1.25, 1.5), 20 if args.quick else 50, not args.skip_dense
+    )
+    results["anneal"] = [
+        annealing_benchmark(500, s, 200 if args.quick else 1000, 1.5) for s in (1, 2)
+    ]
+    results["load_average_end"] = os.getloadavg()
+    path = Path(__file__).parent / "results" / "bench_annealing.json"
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(json.dumps(results, indent=2, default=float))
+    c = results["count"]
+    for b in c["band"]:
+        print(
+            f"N={c['n_beads']} band +-{b['half_width']}: H {b['reduced_shape']}, init "
+            f"{b['init_seconds']:.2f} s, count median {b['count_ms_median']:.2f} ms wall / "
+            f"{b['count_cpu_ms_median']:.2f} ms cpu, routes {b['routes']}, exact {b['all_equal']}"
+        )
+    if "dense" in c:
+        print(f"dense SVD: {c['dense']['seconds']:.1f} s, equal {c['dense']['equal']}")
+    for a in results["anneal"]:
+        print(
+            f"anneal N={a['n_beads']} {a['steps']} steps: {a['seconds']:.1f} s, energy "
+            f"{a['start_energy']} -> {a['best_energy']}, {a['zero_null_floors']} zero floors"
+        )
+    print(f"load average {load} -> {results['load_average_end']}; wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,902 @@
+"""Floors from contact paths and their simulated annealing (paper Sec. IV.C, Fig. ModifyFloor).
+
+Floors from paths
+-----------------
+A *floor path* is a cycle of bead indices of a doubly periodic pack, consecutive beads in
+contact, that wraps the periodic x direction exactly once from left to right and does not wrap
+y. Its beads are the boundary beads. At a path bead A with path neighbours P (previous) and N
+(next), a contact to a non-path bead C is *above* the path when the direction A->C lies in the
+sector swept counter-clockwise from A->N to A->P (for a straight path P is to the left, N to the
+right and the sector is the upper half plane). For each such contact A's end is made inactive,
+exactly as in :func:`isostatic.boundaries.floor_cut`; contacts between path beads and contacts
+to beads below are unchanged. M keeps its rows and columns; only entries of path-bead rows
+change.
+
+Annealing
+---------
+The directed contact graph has an edge u -> v for every contact whose minimum-image dx from u to
+v is positive. Paths are confined to a *band* of beads whose centres lie within
+``band_half_width`` of a height (minimum image in y), which keeps the moves local and the band
+from wrapping y. The start is the shortest (Euclidean length) once-wrapping cycle through the
+band bead nearest the height. A move picks two beads i = path[a], j = path[a + k],
+``2 <= k <= max_span``, and replaces the path between them by the shortest directed path from i
+to j in the band graph with the current path's edges between i and j and the other path beads
+removed. A proposal is rejected without evaluation when no such path is at most
+``max_stretch`` times as long (Euclidean) as the segment it replaces ("much longer"), when the
+new cycle repeats a bead, or when its x winding is not exactly one or its y winding not zero
+("wraps twice"). The energy is dim null M of the floor network; a proposal is kept with the
+Metropolis rule at temperature ``T_t = temperature / ln(t + 1)`` at step ``t = 1, 2, ...``.
+Every distinct floor (cycle up to rotation) with zero null space is remembered.
+
+Exact fast null-space count
+---------------------------
+Let S be the band beads (every path lies in S). The rows of M outside S do not depend on the
+path: call that block K (rows of beads not in S, all n columns), and let N_K be an orthonormal
+basis of null K, computed once. Then exactly
+
+    null M_floor = N_K . null(M_floor[S rows] N_K),  so  dim null M_floor = dim null K - rank H,
+
+with H = M_floor[S rows] N_K, a dense 2|S| x dim(null K) matrix. Contacts with both ends in S
+have zero columns in K, so N_K holds them as unit vectors and H holds their columns of M as they
+are; the others enter through a once-computed basis of the null space of K restricted to them
+(:func:`isostatic.rank.rank_analysis`, method "auto"). A floor changes only entries of M in the
+rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
+dense SVD of a matrix of that size.
+
+Why the count follows the package's tolerance rule (a singular value of M_floor at most
+``RANK_RTOL * s_max`` is zero, :mod:`isostatic.rank`), not just exact arithmetic: in the
+orthonormal frame ``[N_K, W]`` (W spans the row space of K) ``M_floor = [[0, A], [H, B]]`` with
+``A = K W`` of full column rank and smallest singular value sigma_K. Eliminating the W part
+exactly gives the Schur form ``F(y) = y^T H^T S H y``, ``S = (I + Y X Y^T)^-1`` with
+``Y = M_floor[S rows]`` and ``X = (K^T K)^+`` (only its block on the contacts touching S is
+needed; computed once from a bordered sparse system). With ``T = I + Y X Y^T = L L^T`` and
+``mu_j`` the singular values of ``L^-1 H``, ascending, Courant-Fischer gives, for every small
+singular value sigma_j of M_floor,
+
+    sigma_j <= mu_j <= sigma_j / sqrt(1 - (sigma_j / sigma_K)^2),
+
+so near the tolerance mu_j equals sigma_j to a relative ``(sigma_j / sigma_K)^2 / 2``. s_max of
+M_floor is bracketed without computing it: the cut removes a matrix that is block diagonal over
+path beads, of 2-norm at most ``sqrt(max cut ends of one bead)``, so ``s_lo <= s_max <= s_hi``
+from s_max of the uncut M. A value ``mu <= RANK_RTOL * s_lo`` is then certainly zero and
+``mu > 1.01 * GAP_FACTOR * RANK_RTOL * s_hi`` certainly nonzero and outside the dense rule's
+ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or has
+``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
+then falls back to the full :func:`isostatic.rank.rank_analysis` of M_floor (which raises
+:class:`~isostatic.errors.RankDeterminationError` where the dense rule is ambiguous) and counts
+the fallback (``n_full``). Nothing is assumed about the localisation of the null vectors; it
+only explains why a narrow band already gives small matrices.
+
+Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
+``benchmarks/bench_annealing.py`` sets it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import heapq
+import itertools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .errors import RankDeterminationError
+from .network import ContactNetwork, minimum_image
+from .rank import GAP_FACTOR, RANK_RTOL, largest_singular_value, rank_analysis
+from .rigidity import contact_matrix, dynamical_matrix
+from .seeding import as_generator
+
+__all__ = [
+    "AnnealResult",
+    "FloorChoice",
+    "FloorNullCounter",
+    "anneal_floor",
+    "band_beads",
+    "choose_floor",
+    "floor_cut_ends",
+    "floor_from_path",
+    "lowest_eigenvalues",
+    "path_winding",
+    "shortest_floor_path",
+]
+
+
+# --------------------------------------------------------------------------- paths and floors
+def _check_base(network: ContactNetwork) -> None:
+    if network.periodic != (True, True):
+        raise ValueError(
+            f"floors from paths need a network periodic in x and y; got periodic={network.periodic}"
+        )
+    if not np.all(network.end_active) or np.any(network.fixed):
+        raise ValueError(
+            "floors from paths need a network without cut ends or fixed beads "
+            f"(it already has a boundary: info['boundary']={network.info.get('boundary')!r})"
+        )
+
+
+def _contact_lookup(network: ContactNetwork) -> dict[tuple[int, int], int]:
+    return {
+        (int(a), int(b)): k
+        for k, (a, b) in enumerate(network.contacts)
+        for a, b in ((a, b), (b, a))
+    }
+
+
+def path_winding(network: ContactNetwork, path: Sequence[int]) -> tuple[int, int]:
+    """Winding numbers of a closed bead path, ``(w_x, w_y)``.
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Periodic in x and y.
+    path : sequence of int, length p >= 2
+        Cycle of bead indices (the last bead joins the first).
+
+    Returns
+    -------
+    (int, int)
+        Sum of the minimum-image steps along the cycle divided by the box lengths (rounded).
+    """
+    p = np.asarray(path, dtype=np.int64)
+    steps = minimum_image(
+        network.positions[np.roll(p, -1)] - network.positions[p], network.box, network.periodic
+    )
+    total = steps.sum(axis=0)
+    return round(float(total[0] / network.box[0])), round(float(total[1] / network.box[1]))
+
+
+def _validated_path(network: ContactNetwork, path: Sequence[int]) -> np.ndarray:
+    p = np.asarray(path)
+    if p.ndim != 1 or p.size < 2 or not np.issubdtype(p.dtype, np.integer):
+        raise ValueError(f"path must be a 1-d sequence of at least 2 bead indices; got {path!r}")
+    p = p.astype(np.int64)
+    if p.min() < 0 or p.max() >= network.n_beads:
+        raise ValueError(f"path refers to beads outside 0..{network.n_beads - 1}")
+    if np.unique(p).size != p.size:
+        raise ValueError("path repeats a bead: a floor path must be a simple cycle")
+    lookup = _contact_lookup(network)
+    for a, b in zip(p, np.roll(p, -1), strict=True):
+        if (int(a), int(b)) not in lookup:
+            raise ValueError(f"path beads {int(a)} and {int(b)} are consecutive but not in contact")
+    winding = path_winding(network, p)
+    if winding != (1, 0):
+        raise ValueError(
+            f"path must wrap x exactly once left to right and not wrap y; winding={winding}"
+        )
+    return p
+
+
+def floor_cut_ends(network: ContactNetwork, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The contact ends a floor path cuts (module docstring), without validating the path.
+
+    Returns
+    -------
+    contacts : ndarray, shape (k,), int64
+        Contact indices.
+    ends : ndarray, shape (k,), int64
+        0 or 1: which end (the path bead's) becomes inactive.
+    """
+    p = np.asarray(path, dtype=np.int64)
+    on_path = np.zeros(network.n_beads, dtype=bool)
+    on_path[p] = True
+    c = network.contacts
+    pos = network.positions
+    prev_of = np.full(network.n_beads, -1, dtype=np.int64)
+    next_of = np.full(network.n_beads, -1, dtype=np.int64)
+    prev_of[p] = np.roll(p, 1)
+    next_of[p] = np.roll(p, -1)
+    out_c, out_e = [], []
+    for end in (0, 1):
+        a = c[:, end]
+        other = c[:, 1 - end]
+        sel = np.flatnonzero(on_path[a] & ~on_path[other])
+        if sel.size == 0:
+            continue
+        a_s, o_s = a[sel], other[sel]
+
+        def angle(target, a_s=a_s):
+            d = minimum_image(pos[target] - pos[a_s], network.box, network.periodic)
+            return np.arctan2(d[:, 1], d[:, 0])
+
+        t_next = angle(next_of[a_s])
+        sweep_p = np.mod(angle(prev_of[a_s]) - t_next, 2 * np.pi)
+        sweep_c = np.mod(angle(o_s) - t_next, 2 * np.pi)
+        up = sweep_c < sweep_p
+        out_c.append(sel[up])
+        out_e.append(np.full(int(up.sum()), end, dtype=np.int64))
+    if not out_c:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(out_c).astype(np.int64), np.concatenate(out_e)
+
+
+def floor_from_path(network: ContactNetwork, path: Sequence[int]) -> ContactNetwork:
+    """The floor network of a once-wrapping contact path (module docstring).
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Periodic in x and y, no cut ends, no fixed beads.
+    path : sequence of int
+        Cycle of beads, consecutive beads in contact, winding (1, 0).
+
+    Returns
+    -------
+    ContactNetwork
+        Same beads, contacts, positions and box; ``end_active`` with the path beads' ends of
+        contacts to non-path beads above the path set to False. ``info`` gains
+        ``boundary="floor"``, ``boundary_beads`` (path beads, ascending), ``floor_path`` (the
+        cycle) and ``floor_height`` (mean centre height of the path beads, mean diameters).
+
+    Raises
+    ------
+    ValueError
+        If the network already has a boundary or the path is not a valid floor path.
+    """
+    _check_base(network)
+    p = _validated_path(network, path)
+    cut_c, cut_e = floor_cut_ends(network, p)
+    active = np.ones((network.n_contacts, 2), dtype=bool)
+    active[cut_c, cut_e] = False
+    y = network.positions[p, 1]
+    dy = minimum_image(np.column_stack([np.zeros_like(y), y - y[0]]), network.box, network.periodic)
+    info = dict(network.info)
+    info.update(
+        boundary="floor",
+        boundary_beads=sorted(int(i) for i in p),
+        floor_path=[int(i) for i in p],
+        floor_height=float(y[0] + dy[:, 1].mean()),
+    )
+    return network.replace(end_active=active, info=info)
+
+
+# --------------------------------------------------------------------------- fast exact count
+def band_beads(network: ContactNetwork, height: float, half_width: float) -> np.ndarray:
+    """Beads whose centres lie within ``half_width`` of ``y = height`` (minimum image in y).
+
+    Returns
+    -------
+    ndarray, shape (N,), bool
+    """
+    if not (math.isfinite(half_width) and half_width > 0):
+        raise ValueError(f"half_width must be finite and positive; got half_width={half_width!r}")
+    if 2 * half_width >= 0.5 * network.box[1]:
+        raise ValueError(
+            f"half_width={half_width!r} is too large for the box height {network.box[1]:.3g}: "
+            "the band must stay below a quarter of it so that paths cannot wrap y"
+        )
+    dy = network.positions[:, 1] - float(height)
+    ly = network.box[1]
+    dy -= ly * np.floor(dy / ly + 0.5)
+    return np.abs(dy) <= half_width
+
+
+@dataclasses.dataclass(frozen=True)
+class NullCount:
+    """One null-space count: ``dimension`` and the route (``"reduced"`` or ``"full"``)."""
+
+    dimension: int
+    method: str
+
+
+class FloorNullCounter:
+    """Exact dim null M of the floor networks of paths inside a band (module docstring).
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Periodic in x and y, no cut ends, no fixed beads.
+    band : ndarray, shape (N,), bool
+        The beads S that paths may use.
+
+    Attributes
+    ----------
+    n_reduced, n_full : int
+        Counts done by the reduced SVD and by the full fallback.
+    reduced_shape : (int, int)
+        Shape of H.
+    """
+
+    def __init__(self, network: ContactNetwork, band: np.ndarray) -> None:
+        _check_base(network)
+        band = np.asarray(band, dtype=bool)
+        if band.shape != (network.n_beads,) or not band.any():
+            raise ValueError("band must be a non-empty boolean mask of shape (N,)")
+        self.network = network
+        self.band = band
+        self.n_reduced = 0
+        self.n_full = 0
+        m_ref = contact_matrix(network).tocsr()
+        self._s_ref = largest_singular_value(m_ref)
+        c = network.contacts
+        in_s = band[c]
+        internal = in_s.all(axis=1)
+        s_beads = np.flatnonzero(band)
+        self._local = np.full(network.n_beads, -1, dtype=np.int64)
+        self._local[s_beads] = np.arange(s_beads.size)
+        s_rows = np.column_stack([2 * s_beads, 2 * s_beads + 1]).ravel()
+        o_beads = np.flatnonzero(~band)
+        o_rows = np.column_stack([2 * o_beads, 2 * o_beads + 1]).ravel()
+        int_cols = np.flatnonzero(internal)
+        out_cols = np.flatnonzero(~internal)
+        touch = ~internal & in_s.any(axis=1)
+        # Null basis of K restricted to the contacts that have rows outside S.
+        k_out = m_ref[o_rows][:, out_cols].tocsc()
+        ra = rank_analysis(k_out, vectors=True)
+        self._sigma_k = ra.s_min_nonzero if np.isfinite(ra.s_min_nonzero) else np.inf
+        self._reliable = not ra.ambiguous
+        null_out = ra.null_space  # (len(out_cols), k')
+        pos_out = np.full(network.n_contacts, -1, dtype=np.int64)
+        pos_out[out_cols] = np.arange(out_cols.size)
+        t_cols = np.flatnonzero(touch)
+        self._null_t = np.ascontiguousarray(null_out[pos_out[t_cols]])  # (|T|, k')
+        m_s = m_ref[s_rows].tocsc()
+        h_int = m_s[:, int_cols].toarray()
+        self._b_t = m_s[:, t_cols].toarray()
+        h_t = self._b_t @ self._null_t
+        self._h0 = np.ascontiguousarray(np.hstack([h_int, h_t]))
+        self._n_int = int_cols.size
+        self._dim_k = int_cols.size + null_out.shape[1]
+        self._col_int = np.full(network.n_contacts, -1, dtype=np.int64)
+        self._col_int[int_cols] = np.arange(int_cols.size)
+        self._col_t = np.full(network.n_contacts, -1, dtype=np.int64)
+        self._col_t[t_cols] = np.arange(t_cols.size)
+        # X_T = [(K^T K)^+] on the touching contacts, from the bordered system
+        # [[K^T K, N'], [N'^T, 0]] [x; l] = [e_t; 0] (nonsingular because N' spans null K).
+        self._x_t = self._pinv_gram_block(k_out, null_out, pos_out[t_cols])
+        bt = sp.coo_matrix(self._b_t)
+        self._bt_rows, self._bt_cols, self._bt_vals = bt.row, bt.col, bt.data
+        # Per-bead contact tables for the cut rule: contact, end, other bead, direction angle.
+        vec = network.contact_vectors()
+        ang = np.arctan2(vec[:, 1], vec[:, 0])
+        self._angle: dict[tuple[int, int], float] = {}
+        self._ends: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        rows_c, rows_e, rows_o, rows_a = {}, {}, {}, {}
+        for k, (a, b) in enumerate(c):
+            a, b = int(a), int(b)
+            self._angle[(a, b)] = float(ang[k])
+            self._angle[(b, a)] = float(np.arctan2(-vec[k, 1], -vec[k, 0]))
+            for bead, end, other, th in ((a, 0, b, ang[k]), (b, 1, a, self._angle[(b, a)])):
+                if band[bead]:
+                    rows_c.setdefault(bead, []).append(k)
+                    rows_e.setdefault(bead, []).append(end)
+                    rows_o.setdefault(bead, []).append(other)
+                    rows_a.setdefault(bead, []).append(th)
+        for bead in rows_c:
+            self._ends[bead] = (
+                np.array(rows_c[bead], dtype=np.int64),
+                np.array(rows_e[bead], dtype=np.int64),
+                np.array(rows_o[bead], dtype=np.int64),
+                np.array(rows_a[bead], dtype=np.float64),
+            )
+        self._on_path = np.zeros(network.n_beads, dtype=bool)
+
+    def _cut_ends(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Same result as :func:`floor_cut_ends`, from the per-bead tables (path in band)."""
+        on = self._on_path
+        on[p] = True
+        try:
+            out_c, out_e = [], []
+            plist = p.tolist()
+            n_p = len(plist)
+            for q, a in enumerate(plist):
+                cc, ee, oo, aa = self._ends[a]
+                keep = ~on[oo]
+                if not keep.any():
+                    continue
+                t_next = self._angle[(a, plist[(q + 1) % n_p])]
+                sweep_p = (self._angle[(a, plist[q - 1])] - t_next) % (2 * np.pi)
+                up = keep & (np.mod(aa - t_next, 2 * np.pi) < sweep_p)
+                out_c.append(cc[up])
+                out_e.append(ee[up])
+        finally:
+            on[p] = False
+        if not out_c:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.concatenate(out_c), np.concatenate(out_e)
+
+    @staticmethod
+    def _pinv_gram_block(k_out: sp.csc_matrix, null_out: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        if idx.size == 0:
+            return np.zeros((0, 0))
+        gram = (k_out.T @ k_out).tocsc()
+        size = gram.shape[0]
+        kk = null_out.shape[1]
+        if kk:
+            border = sp.csc_matrix(null_out)
+            system = sp.bmat([[gram, border], [border.T, None]], format="csc")
+        else:
+            system = gram
+        rhs = np.zeros((size + kk, idx.size))
+        rhs[idx, np.arange(idx.size)] = 1.0
+        sol = spla.splu(system).solve(rhs)
+        resid = np.linalg.norm(system @ sol - rhs) / max(1.0, np.linalg.norm(rhs))
+        if not np.isfinite(resid) or resid > 1e-6:
+            raise RankDeterminationError(
+                f"FloorNullCounter: the bordered Gram system is unreliable (residual {resid:.3g})"
+            )
+        x = sol[idx]
+        return 0.5 * (x + x.T)
+
+    @property
+    def reduced_shape(self) -> tuple[int, int]:
+        return tuple(self._h0.shape)
+
+    def _full(self, path: np.ndarray) -> int:
+        self.n_full += 1
+        floor = floor_from_path(self.network, path)
+        ra = rank_analysis(floor)
+        if ra.ambiguous:
+            raise RankDeterminationError(
+                "null-space count of a floor is ambiguous under the package tolerance rule "
+                f"(smallest nonzero singular value {ra.s_min_nonzero:.3g}, tolerance "
+                f"{ra.tolerance:.3g})"
+            )
+        return ra.null_space_dimension
+
+    def count_detail(self, path: Sequence[int]) -> NullCount:
+        """dim null M of ``floor_from_path(network, path)``, and the route taken.
+
+        The path must lie in the band (ValueError otherwise); it is not otherwise validated
+        (use :func:`floor_from_path` for that).
+        """
+        p = np.asarray(path, dtype=np.int64)
+        if not self.band[p].all():
+            raise ValueError("path leaves the band of the counter")
+        if not self._reliable:
+            return NullCount(self._full(p), "full")
+        cut_c, cut_e = self._cut_ends(p)
+        h = self._h0.copy()
+        beads = self.network.contacts[cut_c, cut_e]
+        rows = 2 * self._local[beads]
+        ci = self._col_int[cut_c]
+        sel = ci >= 0
+        h[rows[sel], ci[sel]] = 0.0
+        h[rows[sel] + 1, ci[sel]] = 0.0
+        sel_t = ~sel
+        if sel_t.any():
+            ct = self._col_t[cut_c[sel_t]]
+            r = rows[sel_t]
+            e = np.zeros((h.shape[0], ct.size))
+            e[r, np.arange(ct.size)] = self._b_t[r, ct]
+            e[r + 1, np.arange(ct.size)] = self._b_t[r + 1, ct]
+            h[:, self._n_int :] -= e @ self._null_t[ct]
+        # Scale H by S^(1/2), S = (I + Y X_T Y^T)^-1, Y = M_floor[S rows, touching columns]:
+        # the singular values of L^-1 H (T = L L^T) are those of M_floor to a relative
+        # 1/sqrt(1 - (sigma/sigma_K)^2) (module docstring).
+        if self._x_t.size:
+            keep = np.ones(self._bt_rows.size, dtype=bool)
+            if sel_t.any():
+                width = self._b_t.shape[1]
+                cut = np.concatenate([r * width + ct, (r + 1) * width + ct])
+                keep = ~np.isin(self._bt_rows * width + self._bt_cols, cut)
+            y = sp.csr_matrix(
+                (self._bt_vals[keep], (self._bt_rows[keep], self._bt_cols[keep])),
+                shape=self._b_t.shape,
+            )
+            yx = np.asarray(y @ self._x_t)
+            t_mat = np.asarray(y @ yx.T)
+            t_mat = 0.5 * (t_mat + t_mat.T)
+            t_mat[np.diag_indices_from(t_mat)] += 1.0
+            chol = sla.cholesky(t_mat, lower=True, check_finite=False)
+            h = sla.solve_triangular(chol, h, lower=True, check_finite=False)
+        per_bead = np.bincount(beads, minlength=1).max() if beads.size else 0
+        delta = math.sqrt(per_bead)
+        s_hi = self._s_ref + delta
+        s_lo = max(self._s_ref - delta, 1.0)
+        zero_lo = RANK_RTOL * s_lo
+        nonzero_hi = 1.01 * GAP_FACTOR * RANK_RTOL * s_hi
+        if nonzero_hi > 0.1 * self._sigma_k:
+            return NullCount(self._full(p), "full")
+        mu = sla.svdvals(h, check_finite=False) if h.size else np.zeros(0)
+        if np.any((mu > zero_lo) & (mu <= nonzero_hi)):
+            return NullCount(self._full(p), "full")
+        self.n_reduced += 1
+        rank = int(np.count_nonzero(mu > nonzero_hi))
+        return NullCount(self._dim_k - rank, "reduced")
+
+    def count(self, path: Sequence[int]) -> int:
+        """dim null M of the floor of ``path`` (see :meth:`count_detail`)."""
+        return self.count_detail(path).dimension
+
+
+# --------------------------------------------------------------------------- graph and paths
+class _BandGraph:
+    """Directed left-to-right contact graph restricted to a band of beads."""
+
+    def __init__(self, network: ContactNetwork, band: np.ndarray) -> None:
+        self.network = network
+        self.lx = network.box[0]
+        vec = network.contact_vectors()
+        length = np.linalg.norm(vec, axis=1)
+        self.adj: dict[int, list[tuple[int, float, float]]] = {
+            int(i): [] for i in np.flatnonzero(band)
+        }
+        for (a, b), v, w in zip(network.contacts, vec, length, strict=True):
+            if not (band[a] and band[b]) or v[0] == 0.0:
+                continue
+            a, b = int(a), int(b)
+            if v[0] > 0:
+                self.adj[a].append((b, float(w), float(v[0])))
+            else:
+                self.adj[b].append((a, float(w), float(-v[0])))
+        self.length = {}
+        for (a, b), w in zip(network.contacts, length, strict=True):
+            self.length[(int(a), int(b))] = self.length[(int(b), int(a))] = float(w)
+
+    def shortest(self, i, j, *, removed=frozenset(), excluded=frozenset(), cutoff=np.inf):
+        """Shortest directed path i -> j (list of beads, length, total dx), or None."""
+        dist = {i: 0.0}
+        dxs = {i: 0.0}
+        pred = {}
+        heap = [(0.0, i)]
+        done = set()
+        while heap:
+            d, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            done.add(u)
+            if u == j:
+                path = [j]
+                while path[-1] != i:
+                    path.append(pred[path[-1]])
+                return path[::-1], d, dxs[j]
+            for v, w, dx in self.adj[u]:
+                if v in excluded or (u, v) in removed or v in done:
+                    continue
+                nd = d + w
+                if nd <= cutoff and nd < dist.get(v, np.inf):
+                    dist[v], dxs[v], pred[v] = nd, dxs[u] + dx, u
+                    heapq.heappush(heap, (nd, v))
+        return None
+
+    def shortest_cycle(self, s: int):
+        """Shortest once-wrapping cycle through s (list of beads starting at s), or None."""
+        x0 = self.network.positions[s, 0]
+        xr = {u: (self.network.positions[u, 0] - x0) % self.lx for u in self.adj}
+        xr[s] = 0.0
+        dist, pred, done = {s: 0.0}, {}, set()
+        heap = [(0.0, s, False)]
+        while heap:
+            d, u, closed = heapq.heappop(heap)
+            if closed:
+                path = [pred["end"]]
+                while path[-1] != s:
+                    path.append(pred[path[-1]])
+                return path[::-1]
+            if u in done:
+                continue
+            done.add(u)
+            for v, w, dx in self.adj[u]:
+                crosses = xr[u] + dx >= self.lx - 1e-9
+                nd = d + w
+                if crosses:
+                    if v == s and nd < dist.get("end", np.inf):
+                        dist["end"], pred["end"] = nd, u
+                        heapq.heappush(heap, (nd, s, True))
+                    continue
+                if v != s and v not in done and nd < dist.get(v, np.inf):
+                    dist[v], pred[v] = nd, u
+                    heapq.heappush(heap, (nd, v, False))
+        return None
+
+
+def shortest_floor_path(
+    network: ContactNetwork, height: float = 0.0, *, band_half_width: float = 1.5
+) -> np.ndarray:
+    """Shortest once-wrapping left-to-right contact cycle in the band around ``height``.
+
+    Returns
+    -------
+    ndarray, shape (p,), int64
+        The cycle, starting at the band bead nearest ``y = height``.
+
+    Raises
+    ------
+    ValueError
+        If the band graph has no such cycle (widen ``band_half_width``).
+    """
+    _check_base(network)
+    band = band_beads(network, height, band_half_width)
+    path = _start_path(network, band, height)
+    return np.asarray(path, dtype=np.int64)
+
+
+def _start_path(network, band, height):
+    graph = _BandGraph(network, band)
+    dy = network.positions[:, 1] - height
+    ly = network.box[1]
+    dy -= ly * np.floor(dy / ly + 0.5)
+    for s in np.flatnonzero(band)[np.argsort(np.abs(dy[band]))][:20]:
+        path = graph.shortest_cycle(int(s))
+        if path is not None:
+            return path
+    raise ValueError(
+        f"no once-wrapping contact path in the band |y - {height:g}| <= half width; "
+        "widen band_half_width"
+    )
+
+
+# --------------------------------------------------------------------------- annealing
+@dataclasses.dataclass(frozen=True)
+class AnnealResult:
+    """Outcome of :func:`anneal_floor`.
+
+    Attributes
+    ----------
+    zero_null_floors : tuple of ndarray (p_k,), int64
+        Every distinct floor path (cycle) met with dim null M = 0, in the order found.
+    energies : ndarray, shape (steps + 1,), int64
+        dim null M of the current floor before the first and after every step.
+    accepted : ndarray, shape (steps,), bool
+        Whether each step's proposal was kept.
+    proposed_energy : ndarray, shape (steps,), int64
+        Energy of each step's proposal; -1 where it was rejected before evaluation.
+    rejections : dict
+        Counts of proposals rejected before evaluation by reason (``no_path`` = no path within
+        ``max_stretch``, ``wraps`` = winding not (1, 0), ``repeats`` = repeated bead).
+    final_path, best_path : ndarray (p,), int64
+        Last and lowest-energy floor paths.
+    best_energy : int
+    temperature : float
+        T0 of the schedule ``T_t = T0 / ln(t + 1)``.
+    n_reduced, n_full : int
+        Null-space counts by the reduced SVD and by the full fallback.
+    band_size : int
+        Number of band beads.
+    visited : tuple of ndarray
+        The current path after every step (only with ``record_paths=True``).
+    """
+
+    zero_null_floors: tuple
+    energies: np.ndarray
+    accepted: np.ndarray
+    proposed_energy: np.ndarray
+    rejections: dict
+    final_path: np.ndarray
+    best_path: np.ndarray
+    best_energy: int
+    temperature: float
+    n_reduced: int
+    n_full: int
+    band_size: int
+    visited: tuple = ()
+
+    @property
+    def acceptance_rate(self) -> float:
+        return float(self.accepted.mean()) if self.accepted.size else float("nan")
+
+
+def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float):
+    """Rewire ``path`` between positions a and a + k: (new cycle, "") or (None, reason)."""
+    network = graph.network
+    p = len(path)
+    seg = [path[(a + q) % p] for q in range(k + 1)]
+    rest = [path[(a + k + q) % p] for q in range(1, p - k)]
+    removed = frozenset(itertools.pairwise(seg))
+    old_len = sum(graph.length[(u, v)] for u, v in removed)
+    found = graph.shortest(
+        seg[0], seg[-1], removed=removed, excluded=frozenset(rest), cutoff=max_stretch * old_len
+    )
+    if found is None:
+        return None, "no_path"
+    candidate = found[0] + rest
+    if len(set(candidate)) != len(candidate):
+        return None, "repeats"
+    if path_winding(network, candidate) != (1, 0):
+        return None, "wraps"
+    return candidate, ""
+
+
+def _canonical(path: Sequence[int]) -> tuple[int, ...]:
+    p = list(path)
+    k = p.index(min(p))
+    return tuple(p[k:] + p[:k])
+
+
+def anneal_floor(
+    network: ContactNetwork,
+    *,
+    steps: int = 1000,
+    seed,
+    start: Sequence[int] | None = None,
+    height: float = 0.0,
+    band_half_width: float = 1.5,
+    max_span: int = 6,
+    max_stretch: float = 3.0,
+    temperature: float = 1.0,
+    max_floors: int = 1000,
+    record_paths: bool = False,
+) -> AnnealResult:
+    """Simulated annealing of a floor path minimising dim null M (module docstring).
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Periodic in x and y, no boundary yet (e.g. :func:`isostatic.packs.jammed.jammed`).
+    steps : int
+        Number of proposals.
+    seed : int, SeedSequence or Generator
+        Seeds the move choices and the Metropolis draws.
+    start : sequence of int, optional
+        Initial floor path (must lie in the band); default: :func:`shortest_floor_path`.
+    height : float
+        Centre of the band (mean diameters); with ``start`` it defaults to the start's height.
+    band_half_width : float
+        Paths stay among beads with centres within this distance of ``height`` (diameters).
+    max_span : int
+        A move rewires the path between beads at most ``max_span`` (>= 2) path steps apart.
+    max_stretch : float
+        Reject a new segment longer than ``max_stretch`` times the replaced one (Euclidean).
+    temperature : float
+        T0 of ``T_t = T0 / ln(t + 1)`` (energy units: null vectors).
+    max_floors : int
+        Stop remembering new zero-null-space floors after this many.
+    record_paths : bool
+        Keep the current path after every step in ``AnnealResult.visited``.
+
+    Returns
+    -------
+    AnnealResult
+    """
+    _check_base(network)
+    if int(steps) != steps or steps < 0:
+        raise ValueError(f"steps must be a non-negative integer; got steps={steps!r}")
+    if int(max_span) != max_span or max_span < 2:
+        raise ValueError(f"max_span must be an integer >= 2; got max_span={max_span!r}")
+    if not (max_stretch >= 1.0 and math.isfinite(max_stretch)):
+        raise ValueError(f"max_stretch must be finite and >= 1; got max_stretch={max_stretch!r}")
+    if not (temperature > 0 and math.isfinite(temperature)):
+        raise ValueError(f"temperature must be finite and positive; got {temperature!r}")
+    rng = as_generator(seed)
+    if start is not None:
+        start_p = _validated_path(network, start)
+        floor_h = floor_from_path(network, start_p).info["floor_height"]
+        band = band_beads(network, floor_h, band_half_width)
+        if not band[start_p].all():
+            raise ValueError("start path leaves the band; widen band_half_width")
+        path = [int(i) for i in start_p]
+    else:
+        band = band_beads(network, height, band_half_width)
+        path = _start_path(network, band, height)
+    graph = _BandGraph(network, band)
+    counter = FloorNullCounter(network, band)
+
+    energy = counter.count(path)
+    energies = [energy]
+    accepted = np.zeros(steps, dtype=bool)
+    proposed = np.full(steps, -1, dtype=np.int64)
+    rejections = {"no_path": 0, "wraps": 0, "repeats": 0}
+    floors: dict[tuple[int, ...], np.ndarray] = {}
+    best_path, best_energy = list(path), energy
+    if energy == 0:
+        floors[_canonical(path)] = np.array(path, dtype=np.int64)
+    visited: list[np.ndarray] = []
+    for t in range(1, steps + 1):
+        p = len(path)
+        a = int(rng.integers(p))
+        k = int(rng.integers(2, min(max_span, p - 1) + 1)) if p > 3 else 2
+        temp = temperature / math.log(t + 1)
+        candidate, reason = _propose(graph, path, a, k, max_stretch)
+        if candidate is None:
+            rejections[reason] += 1
+            energies.append(energy)
+            continue
+        e_new = counter.count(candidate)
+        proposed[t - 1] = e_new
+        if e_new <= energy or rng.random() < math.exp(-(e_new - energy) / temp):
+            path, energy = candidate, e_new
+            accepted[t - 1] = True
+            if energy < best_energy:
+                best_path, best_energy = list(path), energy
+            if energy == 0 and len(floors) < max_floors:
+                key = _canonical(path)
+                if key not in floors:
+                    floors[key] = np.array(path, dtype=np.int64)
+        energies.append(energy)
+        if record_paths:
+            visited.append(np.array(path, dtype=np.int64))
+    return AnnealResult(
+        zero_null_floors=tuple(floors.values()),
+        energies=np.array(energies, dtype=np.int64),
+        accepted=accepted,
+        proposed_energy=proposed,
+        rejections=rejections,
+        final_path=np.array(path, dtype=np.int64),
+        best_path=np.array(best_path, dtype=np.int64),
+        best_energy=int(best_energy),
+        temperature=float(temperature),
+        n_reduced=counter.n_reduced,
+        n_full=counter.n_full,
+        band_size=int(band.sum()),
+        visited=tuple(visited),
+    )
+
+
+# --------------------------------------------------------------------------- choosing a floor
+def lowest_eigenvalues(network: ContactNetwork, k: int = 6) -> np.ndarray:
+    """The ``k`` lowest eigenvalues of D = M M^T (unit spring constants), ascending.
+
+    Shift-invert ``eigsh`` about a small negative shift ``-1e-6 * s_max^2``, so that D - sigma I
+    is positive definite even when D is singular; exact zero modes come out as ~0.
+
+    Returns
+    -------
+    ndarray, shape (k,), float64
+    """
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive integer; got k={k!r}")
+    d = dynamical_matrix(network).tocsc()
+    size = d.shape[0]
+    if k >= size - 1:
+        return np.linalg.eigvalsh(d.toarray())[:k]
+    scale = float(abs(d).sum(axis=1).max()) or 1.0
+    sigma = -1e-6 * scale
+    lu = spla.splu((d - sigma * sp.identity(size, format="csc")).tocsc())
+    op = spla.LinearOperator(d.shape, matvec=lu.solve, dtype=np.float64)
+    v0 = np.ones(size) / math.sqrt(size)
+    vals = spla.eigsh(
+        d, k=k, sigma=sigma, OPinv=op, which="LM", v0=v0, return_eigenvectors=False, tol=1e-10
+    )
+    return np.sort(vals)
+
+
+@dataclasses.dataclass(frozen=True)
+class FloorChoice:
+    """The floor chosen by :func:`choose_floor`.
+
+    Attributes
+    ----------
+    index : int
+        Position of the chosen floor in the candidates.
+    network : ContactNetwork
+    eigenvalues : ndarray, shape (C, k)
+        Lowest eigenvalues of D of every candidate.
+    distances : ndarray, shape (C,)
+        RMS difference of log eigenvalues from the reference.
+    """
+
+    index: int
+    network: ContactNetwork
+    eigenvalues: np.ndarray
+    distances: np.ndarray
+
+
+def choose_floor(
+    candidates: Sequence[ContactNetwork], reference_eigenvalues: np.ndarray
+) -> FloorChoice:
+    """Pick the floor whose lowest eigenvalues of D are closest to a reference.
+
+    Parameters
+    ----------
+    candidates : sequence of ContactNetwork
+        Zero-null-space floor networks (e.g. ``floor_from_path`` of
+        ``AnnealResult.zero_null_floors``).
+    reference_eigenvalues : ndarray, shape (k,) or (P, k)
+        Lowest eigenvalues of D of sequential packs of the same size
+        (:func:`lowest_eigenvalues`); with P packs their geometric mean is used.
+
+    Returns
+    -------
+    FloorChoice
+        Distance = RMS over the k eigenvalues of ``ln(lambda_candidate / lambda_reference)``.
+    """
+    ref = np.asarray(reference_eigenvalues, dtype=np.float64)
+    if ref.ndim == 2:
+        if np.any(ref <= 0):
+            raise ValueError("reference_eigenvalues must be positive")
+        ref = np.exp(np.log(ref).mean(axis=0))
+    if ref.ndim != 1 or ref.size == 0 or np.any(ref <= 0) or not np.all(np.isfinite(ref)):
+        raise ValueError("reference_eigenvalues must be a positive array of shape (k,) or (P, k)")
+    if len(candidates) == 0:
+        raise ValueError("candidates is empty: annealing found no zero-null-space floor")
+    k = ref.size
+    eig = np.array([lowest_eigenvalues(c, k) for c in candidates])
+    if np.any(eig <= 0):
+        raise ValueError("a candidate floor has a zero eigenvalue of D (a floppy mode)")
+    dist = np.sqrt(np.mean(np.log(eig / ref) ** 2, axis=1))
+    best = int(np.argmin(dist))
+    return FloorChoice(best, candidates[best], eig, dist)

@@ -1,0 +1,770 @@
+"""Null spaces of M created by a straight floor (paper Figs. HyperstaticNullVectors,
+NumberNullVectors; Appendix B).
+
+A doubly periodic isostatic pack cut by a straight floor (:func:`isostatic.boundaries.floor_cut`)
+has states of self-stress, dim null M > 0, localised near the floor. For floors at several
+heights (``spacing`` = 2 diameters apart, as in the paper) and several N this module computes
+
+* the null vectors (orthonormal basis from :func:`isostatic.rank.rank_analysis` with
+  ``vectors=True``; each has unit L2 norm);
+* the mean |f| of the null vectors' contact forces against the height of the contact point above
+  the floor (mean over every basis vector of every floor and every contact in a height bin), with
+  an exponential fit ``A exp(-z / xi)`` (paper: xi = 2-3 diameters). The mean |f| of a basis
+  depends on the basis chosen within a null space of dimension > 1 (the SVD basis here, as any
+  numerical code would produce); the root mean square |f|, which does not, is reported too;
+* the mean null-space dimension against sqrt(N), the distribution of dimensions at each N against
+  a Poisson law of the same mean, and the density ``alpha = dim / L_x`` per unit floor length
+  (paper: about 0.3).
+
+Heights above the floor are those of the contact points in the frame of ``floor_cut`` (floor at
+``height``, pack running upward through the periodic y axis), in mean diameters, in
+``[-r, L_y)``; contacts just below the floor, reached through y, sit near ``L_y``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import scipy.optimize as sopt
+import scipy.stats as sst
+
+from .boundaries import floor_cut
+from .network import ContactNetwork
+from .rank import rank_analysis
+
+__all__ = [
+    "DecayProfile",
+    "DimensionStatistics",
+    "ExponentialFit",
+    "FloorNullSpace",
+    "NullSpaceStatistics",
+    "PoissonFit",
+    "decay_profile",
+    "dimension_statistics",
+    "fit_exponential",
+    "floor_heights",
+    "floor_null_space",
+    "null_space_statistics",
+    "plot_null_space",
+    "poisson_fit",
+    "run_nullspace_job",
+]
+
+
+# --------------------------------------------------------------------------- one floor
+@dataclasses.dataclass(frozen=True)
+class FloorNullSpace:
+    """The null space of M of one pack with a straight floor.
+
+    Attributes
+    ----------
+    n_beads : int
+    floor_length : float
+        L_x (mean diameters).
+    box_height : float
+        L_y (mean diameters).
+    height : float
+        Height of the cutting line.
+    dimension : int
+        dim null M.
+    z : ndarray, shape (n,)
+        Height of each contact point above the floor (mean diameters).
+    null_vectors : ndarray, shape (n, dimension)
+        Orthonormal basis of null M (contact forces, each column unit L2 norm).
+    method : str
+        Rank method used (``"dense"``, ``"sparse"``, or ``"dense-fallback"`` when the sparse
+        subspace iteration did not converge).
+    """
+
+    n_beads: int
+    floor_length: float
+    box_height: float
+    height: float
+    dimension: int
+    z: np.ndarray
+    null_vectors: np.ndarray
+    method: str = "dense"
+
+
+def floor_heights(network: ContactNetwork, spacing: float = 2.0, count: int | None = None):
+    """Floor heights ``0, spacing, 2 spacing, ...`` below L_y (at most ``count`` of them)."""
+    if not (math.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"spacing must be finite and positive; got spacing={spacing!r}")
+    heights = np.arange(0.0, network.box[1] - 1e-9, spacing)
+    if count is not None:
+        if int(count) != count or count < 1:
+            raise ValueError(f"count must be a positive integer; got count={count!r}")
+        heights = heights[: int(count)]
+    return heights
+
+
+def floor_null_space(
+    network: ContactNetwork, height: float, *, dense_limit: int = 6000
+) -> FloorNullSpace:
+    """Cut ``network`` at ``y = height`` and return the null space of M (module docstring).
+
+    The rank method is :func:`isostatic.rank.rank_analysis`'s ``auto``; when the sparse subspace
+    iteration does not converge, the dense SVD is used instead if ``m + n <= dense_limit``.
+
+    Raises
+    ------
+    RankDeterminationError
+        If a singular value lies too close to the tolerance to decide the dimension.
+    ConvergenceError
+        If the sparse method fails and the matrix is too large for the dense fallback.
+    """
+    from .errors import ConvergenceError, RankDeterminationError
+
+    floor = floor_cut(network, height)
+    try:
+        ra = rank_analysis(floor, vectors=True)
+        method = ra.method
+    except ConvergenceError:
+        if 2 * floor.free_beads().size + floor.n_contacts > dense_limit:
+            raise
+        ra = rank_analysis(floor, vectors=True, method="dense")
+        method = "dense-fallback"
+    if ra.ambiguous:
+        raise RankDeterminationError(
+            f"null-space dimension of the floor at height {height!r} is ambiguous "
+            f"(singular value {ra.s_min_nonzero:.3g}, tolerance {ra.tolerance:.3g})"
+        )
+    z = floor.contact_points()[:, 1] - float(height)
+    return FloorNullSpace(
+        n_beads=network.n_beads,
+        floor_length=float(network.box[0]),
+        box_height=float(network.box[1]),
+        height=float(height),
+        dimension=int(ra.null_space_dimension),
+        z=z,
+        null_vectors=ra.null_space,
+        method=method,
+    )
+
+
+# --------------------------------------------------------------------------- fits
+@dataclasses.dataclass(frozen=True)
+class ExponentialFit:
+    """``y = amplitude * exp(-z / decay_length)``; errors are 1-sigma from the covariance.
+
+    ``chi2`` uses the supplied ``sigma`` (or unit weights), ``dof`` = points - 2.
+    """
+
+    amplitude: float
+    decay_length: float
+    amplitude_error: float
+    decay_length_error: float
+    chi2: float
+    dof: int
+
+
+def fit_exponential(z, y, sigma=None) -> ExponentialFit:
+    """Least-squares fit of ``A exp(-z / xi)`` to positive data.
+
+    Parameters
+    ----------
+    z : array (k,)
+        Positions (mean diameters).
+    y : array (k,)
+        Values (positive; non-finite or non-positive points are dropped).
+    sigma : array (k,), optional
+        1-sigma errors of y (absolute).
+
+    Returns
+    -------
+    ExponentialFit
+    """
+    z = np.asarray(z, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    s = None if sigma is None else np.asarray(sigma, dtype=np.float64)
+    ok = np.isfinite(z) & np.isfinite(y) & (y > 0)
+    if s is not None:
+        ok &= np.isfinite(s) & (s > 0)
+    if ok.sum() < 3:
+        raise ValueError(f"fit_exponential needs at least 3 positive points; got {int(ok.sum())}")
+    z, y = z[ok], y[ok]
+    s = None if s is None else s[ok]
+    slope, intercept = np.polyfit(z, np.log(y), 1)
+    xi0 = -1.0 / slope if slope < 0 else float(np.ptp(z)) or 1.0
+    p0 = (float(np.exp(intercept)), float(xi0))
+
+    def model(zz, a, xi):
+        return a * np.exp(-zz / xi)
+
+    popt, pcov = sopt.curve_fit(
+        model, z, y, p0=p0, sigma=s, absolute_sigma=s is not None, maxfev=10000
+    )
+    resid = (y - model(z, *popt)) / (1.0 if s is None else s)
+    err = np.sqrt(np.diag(pcov))
+    return ExponentialFit(
+        float(popt[0]),
+        float(popt[1]),
+        float(err[0]),
+        float(err[1]),
+        float(resid @ resid),
+        z.size - 2,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class PoissonFit:
+    """Poisson law with the sample mean fitted to integer counts (maximum likelihood).
+
+    Attributes
+    ----------
+    mean, mean_error : float
+        Fitted lambda and its standard error sqrt(lambda / n).
+    values : ndarray (k,)
+        0 .. max count.
+    observed : ndarray (k,)
+        Observed frequencies (fractions).
+    expected : ndarray (k,)
+        Poisson probabilities at ``values``.
+    dispersion : float
+        variance / mean of the counts (1 for a Poisson law).
+    chi2, dof, p_value : float, int, float
+        Pearson chi-square over bins pooled to expected counts >= 5 (the last bin holds the
+        upper tail); NaN and dof 0 when fewer than two bins remain.
+    n_samples : int
+    """
+
+    mean: float
+    mean_error: float
+    values: np.ndarray
+    observed: np.ndarray
+    expected: np.ndarray
+    dispersion: float
+    chi2: float
+    dof: int
+    p_value: float
+    n_samples: int
+
+
+def poisson_fit(counts) -> PoissonFit:
+    """Fit a Poisson law to non-negative integer counts (see :class:`PoissonFit`)."""
+    c = np.asarray(counts)
+    if c.ndim != 1 or c.size == 0:
+        raise ValueError("counts must be a non-empty 1-d array")
+    if np.any(c < 0) or not np.all(np.equal(np.mod(c, 1), 0)):
+        raise ValueError("counts must be non-negative integers")
+    c = c.astype(np.int64)
+    n = c.size
+    lam = float(c.mean())
+    values = np.arange(c.max() + 1)
+    observed = np.bincount(c, minlength=values.size) / n
+    expected = sst.poisson.pmf(values, lam) if lam > 0 else (values == 0).astype(float)
+    var = float(c.var(ddof=1)) if n > 1 else float("nan")
+    disp = var / lam if lam > 0 else float("nan")
+    # Pool bins left to right until each has expected count >= 5; the last takes the tail.
+    obs_n = np.bincount(c, minlength=values.size).astype(float)
+    exp_n = expected * n
+    exp_n[-1] += (1.0 - expected.sum()) * n
+    pooled_o, pooled_e, acc_o, acc_e = [], [], 0.0, 0.0
+    for o, e in zip(obs_n, exp_n, strict=True):
+        acc_o, acc_e = acc_o + o, acc_e + e
+        if acc_e >= 5:
+            pooled_o.append(acc_o)
+            pooled_e.append(acc_e)
+            acc_o = acc_e = 0.0
+    if acc_e > 0 and pooled_e:
+        pooled_o[-1] += acc_o
+        pooled_e[-1] += acc_e
+    if len(pooled_e) >= 2:
+        po, pe = np.array(pooled_o), np.array(pooled_e)
+        chi2 = float(np.sum((po - pe) ** 2 / pe))
+        dof = len(pe) - 2  # one constraint (total) and one fitted parameter
+        p_value = float(sst.chi2.sf(chi2, dof)) if dof > 0 else float("nan")
+    else:
+        chi2, dof, p_value = float("nan"), 0, float("nan")
+    return PoissonFit(
+        lam,
+        math.sqrt(lam / n) if lam > 0 else 0.0,
+        values,
+        observed,
+        expected,
+        disp,
+        chi2,
+        int(max(dof, 0)),
+        p_value,
+        n,
+    )
+
+
+# --------------------------------------------------------------------------- statistics
+@dataclasses.dataclass(frozen=True)
+class DecayProfile:
+    """Mean |f| of unit-norm null vectors against height above the floor.
+
+    Attributes
+    ----------
+    centres : ndarray (k,)
+        Bin centres (mean diameters above the floor).
+    mean_abs, sem_abs : ndarray (k,)
+        Mean |f| over all (null vector, contact) pairs in a bin, and its standard error.
+    rms : ndarray (k,)
+        Root mean square f in a bin (independent of the basis of each null space).
+    counts : ndarray (k,)
+        Number of (null vector, contact) pairs per bin.
+    fit, fit_rms : ExponentialFit or None
+        Fits of ``mean_abs`` (with ``sem_abs``) and of ``rms`` over ``fit_range``.
+    fit_range : (float, float)
+    n_vectors : int
+        Null vectors averaged.
+    """
+
+    centres: np.ndarray
+    mean_abs: np.ndarray
+    sem_abs: np.ndarray
+    rms: np.ndarray
+    counts: np.ndarray
+    fit: ExponentialFit | None
+    fit_rms: ExponentialFit | None
+    fit_range: tuple[float, float]
+    n_vectors: int
+
+
+def decay_profile(
+    floors: Sequence[FloorNullSpace],
+    *,
+    bin_width: float = 1.0,
+    fit_range: tuple[float, float] | None = None,
+) -> DecayProfile:
+    """Bin the null vectors of many floors by height above the floor and fit the decay.
+
+    Parameters
+    ----------
+    floors : sequence of FloorNullSpace
+    bin_width : float
+        Height bin (mean diameters); bins start at 0 (contacts below 0 go to the first bin).
+    fit_range : (z_min, z_max), optional
+        Heights fitted; default ``(0, min L_y / 2)``, the half of the pack above the floor.
+    """
+    if not (math.isfinite(bin_width) and bin_width > 0):
+        raise ValueError(f"bin_width must be finite and positive; got bin_width={bin_width!r}")
+    floors = list(floors)
+    if not floors:
+        raise ValueError("decay_profile needs at least one floor")
+    z_top = min(f.box_height for f in floors)
+    n_bins = max(1, math.ceil(z_top / bin_width))
+    s1 = np.zeros(n_bins)
+    s2 = np.zeros(n_bins)
+    cnt = np.zeros(n_bins, dtype=np.int64)
+    n_vec = 0
+    for f in floors:
+        if f.dimension == 0:
+            continue
+        b = np.clip((f.z // bin_width).astype(np.int64), 0, None)
+        inside = b < n_bins
+        a = np.abs(f.null_vectors[inside])  # (n_in, d)
+        bi = b[inside]
+        s1 += np.bincount(bi, weights=a.sum(axis=1), minlength=n_bins)
+        s2 += np.bincount(bi, weights=(a**2).sum(axis=1), minlength=n_bins)
+        cnt += np.bincount(bi, minlength=n_bins) * f.dimension
+        n_vec += f.dimension
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = s1 / cnt
+        var = s2 / cnt - mean**2
+        sem = np.sqrt(np.maximum(var, 0.0) / np.maximum(cnt - 1, 1))
+        rms = np.sqrt(s2 / cnt)
+    centres = (np.arange(n_bins) + 0.5) * bin_width
+    lo, hi = fit_range if fit_range is not None else (0.0, 0.5 * z_top)
+    sel = (centres >= lo) & (centres <= hi) & (cnt > 1) & (mean > 0)
+    fit = fit_rms = None
+    if sel.sum() >= 3:
+        fit = fit_exponential(centres[sel], mean[sel], sem[sel])
+        fit_rms = fit_exponential(centres[sel], rms[sel])
+    return DecayProfile(centres, mean, sem, rms, cnt, fit, fit_rms, (float(lo), float(hi)), n_vec)
+
+
+@dataclasses.dataclass(frozen=True)
+class DimensionStatistics:
+    """Null-space dimensions grouped by pack size.
+
+    Attributes
+    ----------
+    n_beads : ndarray (G,)
+        Nominal N of each group (the N asked of the builder when given, else the mean).
+    sqrt_n : ndarray (G,)
+    mean_dimension, sem_dimension : ndarray (G,)
+    floor_length : ndarray (G,)
+        Mean L_x (mean diameters).
+    alpha, sem_alpha : ndarray (G,)
+        Mean of dim / L_x per group and its standard error.
+    alpha_all, sem_alpha_all : float
+        Over every floor.
+    slope, slope_error : float
+        Least-squares slope of mean dim against sqrt(N) through the origin.
+    poisson : tuple of PoissonFit
+        Per group.
+    n_floors : ndarray (G,)
+    """
+
+    n_beads: np.ndarray
+    sqrt_n: np.ndarray
+    mean_dimension: np.ndarray
+    sem_dimension: np.ndarray
+    floor_length: np.ndarray
+    alpha: np.ndarray
+    sem_alpha: np.ndarray
+    alpha_all: float
+    sem_alpha_all: float
+    slope: float
+    slope_error: float
+    poisson: tuple
+    n_floors: np.ndarray
+
+
+def _sem(x: np.ndarray) -> float:
+    return float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else float("nan")
+
+
+def dimension_statistics(groups: Mapping[int, Sequence[FloorNullSpace]]) -> DimensionStatistics:
+    """Mean dimension vs sqrt(N), Poisson fits and alpha (module docstring).
+
+    Parameters
+    ----------
+    groups : mapping N -> sequence of FloorNullSpace
+        Floors grouped by nominal pack size.
+    """
+    keys = sorted(groups)
+    if not keys or any(len(groups[k]) == 0 for k in keys):
+        raise ValueError("dimension_statistics needs at least one floor in every group")
+    mean, sem, length, alpha, sem_a, fits, nf = [], [], [], [], [], [], []
+    all_alpha = []
+    for k in keys:
+        dims = np.array([f.dimension for f in groups[k]], dtype=np.int64)
+        lx = np.array([f.floor_length for f in groups[k]])
+        a = dims / lx
+        all_alpha.append(a)
+        mean.append(dims.mean())
+        sem.append(_sem(dims.astype(float)))
+        length.append(lx.mean())
+        alpha.append(a.mean())
+        sem_a.append(_sem(a))
+        fits.append(poisson_fit(dims))
+        nf.append(dims.size)
+    sq = np.sqrt(np.array(keys, dtype=np.float64))
+    mean = np.array(mean)
+    slope = float(sq @ mean / (sq @ sq))
+    if len(keys) > 1:
+        resid = mean - slope * sq
+        slope_err = float(math.sqrt((resid @ resid) / (len(keys) - 1) / (sq @ sq)))
+    else:
+        slope_err = float("nan")
+    aa = np.concatenate(all_alpha)
+    return DimensionStatistics(
+        np.array(keys, dtype=np.int64),
+        sq,
+        mean,
+        np.array(sem),
+        np.array(length),
+        np.array(alpha),
+        np.array(sem_a),
+        float(aa.mean()),
+        _sem(aa),
+        slope,
+        slope_err,
+        tuple(fits),
+        np.array(nf, dtype=np.int64),
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class NullSpaceStatistics:
+    """Everything of the module docstring for one set of packs.
+
+    Attributes
+    ----------
+    profile : DecayProfile
+        Over all sizes.
+    profiles : dict N -> DecayProfile
+        Per size.
+    dimensions : DimensionStatistics
+    spacing : float
+        Distance between floor heights (mean diameters).
+    n_packs : dict N -> int
+    failures : tuple of str
+        Floors whose dimension could not be decided, with the reason (not used in statistics).
+    methods : dict
+        Number of floors analysed by each rank method.
+    """
+
+    profile: DecayProfile
+    profiles: dict
+    dimensions: DimensionStatistics
+    spacing: float
+    n_packs: dict
+    failures: tuple
+    methods: dict = dataclasses.field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """JSON-ready numbers (no null vectors)."""
+
+        def fit_d(fit):
+            return None if fit is None else dataclasses.asdict(fit)
+
+        def prof_d(p: DecayProfile):
+            return {
+                "bin_centres": p.centres.tolist(),
+                "mean_abs_force": _nan_list(p.mean_abs),
+                "sem_abs_force": _nan_list(p.sem_abs),
+                "rms_force": _nan_list(p.rms),
+                "counts": p.counts.tolist(),
+                "fit_mean_abs": fit_d(p.fit),
+                "fit_rms": fit_d(p.fit_rms),
+                "fit_range": list(p.fit_range),
+                "n_vectors": p.n_vectors,
+            }
+
+        d = self.dimensions
+        return {
+            "units": "lengths in mean bead diameters; forces of unit-L2-norm null vectors",
+            "floor_spacing": self.spacing,
+            "n_packs": {str(k): v for k, v in self.n_packs.items()},
+            "decay_length": None if self.profile.fit is None else self.profile.fit.decay_length,
+            "decay_length_error": None
+            if self.profile.fit is None
+            else self.profile.fit.decay_length_error,
+            "alpha": d.alpha_all,
+            "alpha_error": d.sem_alpha_all,
+            "profile": prof_d(self.profile),
+            "profiles": {str(k): prof_d(v) for k, v in self.profiles.items()},
+            "dimensions": {
+                "n_beads": d.n_beads.tolist(),
+                "sqrt_n": d.sqrt_n.tolist(),
+                "mean_dimension": d.mean_dimension.tolist(),
+                "sem_dimension": _nan_list(d.sem_dimension),
+                "floor_length": d.floor_length.tolist(),
+                "alpha": d.alpha.tolist(),
+                "sem_alpha": _nan_list(d.sem_alpha),
+                "slope_vs_sqrt_n": d.slope,
+                "slope_error": d.slope_error,
+                "n_floors": d.n_floors.tolist(),
+                "poisson": [
+                    {
+                        "mean": f.mean,
+                        "mean_error": f.mean_error,
+                        "values": f.values.tolist(),
+                        "observed": f.observed.tolist(),
+                        "expected": f.expected.tolist(),
+                        "dispersion": _nan(f.dispersion),
+                        "chi2": _nan(f.chi2),
+                        "dof": f.dof,
+                        "p_value": _nan(f.p_value),
+                    }
+                    for f in d.poisson
+                ],
+            },
+            "failures": list(self.failures),
+            "rank_methods": dict(self.methods),
+        }
+
+
+def _nan(x: float):
+    return None if not np.isfinite(x) else float(x)
+
+
+def _nan_list(a: np.ndarray) -> list:
+    return [_nan(float(v)) for v in a]
+
+
+def null_space_statistics(
+    packs: Mapping[int, Sequence[ContactNetwork]],
+    *,
+    spacing: float = 2.0,
+    heights_per_pack: int | None = None,
+    bin_width: float = 1.0,
+) -> NullSpaceStatistics:
+    """Straight floors every ``spacing`` diameters in every pack; the statistics of the module.
+
+    Parameters
+    ----------
+    packs : mapping N -> sequence of ContactNetwork
+        Doubly periodic packs (no boundary) grouped by nominal size.
+    spacing : float
+        Distance between floor heights (paper: 2 diameters).
+    heights_per_pack : int, optional
+        At most this many heights per pack (default: every height below L_y).
+    bin_width : float
+        Height bin of the decay profile (mean diameters).
+    """
+    from .errors import ConvergenceError, RankDeterminationError
+
+    groups: dict[int, list[FloorNullSpace]] = {}
+    failures: list[str] = []
+    n_packs = {}
+    for n_beads in sorted(packs):
+        nets = list(packs[n_beads])
+        n_packs[int(n_beads)] = len(nets)
+        for p, net in enumerate(nets):
+            for h in floor_heights(net, spacing, heights_per_pack):
+                try:
+                    groups.setdefault(int(n_beads), []).append(floor_null_space(net, float(h)))
+                except (RankDeterminationError, ConvergenceError, ValueError) as exc:
+                    failures.append(f"N={n_beads} pack {p} height {h:g}: {exc}")
+    groups = {k: v for k, v in groups.items() if v}
+    if not groups:
+        raise ValueError("no floor could be analysed: " + "; ".join(failures[:5]))
+    every = [f for v in groups.values() for f in v]
+    profiles = {k: decay_profile(v, bin_width=bin_width) for k, v in groups.items()}
+    methods: dict[str, int] = {}
+    for f in every:
+        methods[f.method] = methods.get(f.method, 0) + 1
+    return NullSpaceStatistics(
+        decay_profile(every, bin_width=bin_width),
+        profiles,
+        dimension_statistics(groups),
+        float(spacing),
+        n_packs,
+        tuple(failures),
+        methods,
+    )
+
+
+# --------------------------------------------------------------------------- figures and job
+def plot_null_space(stats: NullSpaceStatistics, paths: Sequence[str | os.PathLike]) -> list[Path]:
+    """Write the three figures (decay profile, mean dim vs sqrt N, histograms with Poisson).
+
+    Parameters
+    ----------
+    paths : three paths
+        PNG files for the decay profile, the dimension scaling and the histograms.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = [Path(p) for p in paths]
+    if len(paths) != 3:
+        raise ValueError(f"plot_null_space needs 3 output paths; got {len(paths)}")
+    for p in paths:
+        p.parent.mkdir(parents=True, exist_ok=True)
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    for k, prof in sorted(stats.profiles.items()):
+        ok = prof.counts > 0
+        ax.errorbar(
+            prof.centres[ok],
+            prof.mean_abs[ok],
+            yerr=prof.sem_abs[ok],
+            fmt="o",
+            ms=3,
+            capsize=2,
+            label=f"N = {k}",
+        )
+    fit = stats.profile.fit
+    if fit is not None:
+        zz = np.linspace(*stats.profile.fit_range, 100)
+        ax.plot(
+            zz,
+            fit.amplitude * np.exp(-zz / fit.decay_length),
+            "k--",
+            label=f"fit, all N: $\\xi$ = {fit.decay_length:.2f} $\\pm$ "
+            f"{fit.decay_length_error:.2f} d",
+        )
+    ax.set_yscale("log")
+    ax.set_xlabel("height above floor z (mean bead diameters d)")
+    ax.set_ylabel("mean |f| of unit-norm null vectors")
+    ax.set_title("Null vectors of M with a straight floor")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(paths[0], dpi=120)
+    plt.close(fig)
+
+    d = stats.dimensions
+    fig, ax = plt.subplots(figsize=(5.0, 4.0))
+    ax.errorbar(
+        d.sqrt_n,
+        d.mean_dimension,
+        yerr=d.sem_dimension,
+        fmt="o",
+        capsize=3,
+        label="straight floors",
+    )
+    xx = np.linspace(0, d.sqrt_n.max() * 1.05, 50)
+    ax.plot(
+        xx,
+        d.slope * xx,
+        "k--",
+        label=f"dim = ({d.slope:.3f} $\\pm$ {d.slope_error:.3f}) $\\sqrt{{N}}$",
+    )
+    ax.set_xlabel(r"$\sqrt{N}$")
+    ax.set_ylabel("mean dim null M")
+    ax.set_title(f"alpha = dim / L = {d.alpha_all:.3f} $\\pm$ {d.sem_alpha_all:.3f} per d")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(paths[1], dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    for k, (n_beads, f) in enumerate(zip(d.n_beads, d.poisson, strict=True)):
+        colour = f"C{k}"
+        ax.plot(f.values, f.observed, "o", color=colour, label=f"N = {n_beads} (measured)")
+        ax.plot(
+            f.values, f.expected, "-", color=colour, alpha=0.7, label=f"Poisson, mean {f.mean:.2f}"
+        )
+    ax.set_xlabel("dim null M")
+    ax.set_ylabel("probability")
+    ax.set_title("Null-space dimensions of straight floors")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(paths[2], dpi=120)
+    plt.close(fig)
+    return paths
+
+
+def run_nullspace_job(
+    ensemble_paths: Sequence[str | os.PathLike],
+    json_path: str | os.PathLike,
+    figure_paths: Sequence[str | os.PathLike],
+    *,
+    spacing: float = 2.0,
+    heights_per_pack: int | None = None,
+    log_path: str | os.PathLike | None = None,
+) -> NullSpaceStatistics:
+    """Read isotropic ensemble stores, compute the statistics, write JSON and figures.
+
+    Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted in the JSON.
+    The JSON is written atomically (temporary file, then rename).
+    """
+    import time
+
+    from .store import read_ensemble
+
+    t0 = time.perf_counter()
+    packs: dict[int, list[ContactNetwork]] = {}
+    skipped: dict[str, int] = {}
+    for path in ensemble_paths:
+        for net in read_ensemble(path):
+            status = net.info.get("status", "isostatic")
+            n_nominal = int(net.info.get("n_beads", net.n_beads))
+            if status != "isostatic":
+                skipped[str(n_nominal)] = skipped.get(str(n_nominal), 0) + 1
+                continue
+            packs.setdefault(n_nominal, []).append(net)
+    stats = null_space_statistics(packs, spacing=spacing, heights_per_pack=heights_per_pack)
+    out = stats.to_dict()
+    out["inputs"] = [str(p) for p in ensemble_paths]
+    out["skipped_packs_not_isostatic"] = skipped
+    out["seconds"] = time.perf_counter() - t0
+    json_path = Path(json_path)
+    json_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = json_path.with_suffix(json_path.suffix + ".tmp")
+    tmp.write_text(json.dumps(out, indent=2))
+    os.replace(tmp, json_path)
+    plot_null_space(stats, figure_paths)
+    if log_path is not None:
+        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(log_path).write_text(
+            f"null-space statistics: {sum(len(v) for v in packs.values())} packs, "
+            f"sizes {sorted(packs)}, {len(stats.failures)} failed floors, "
+            f"{out['seconds']:.1f} s\n"
+        )
+    return stats

@@ -1,0 +1,13 @@
+"""Script of the Snakemake rule hard_top_figure (reads the two isotropic response stores)."""
+
+from isostatic.config import point_by_id, validate_config
+from isostatic.experiments import hard_top_job
+
+
+def main(sm) -> None:
+    point = point_by_id(validate_config(sm.config), sm.params.point_id)
+    hard_top_job(point, sm.input.ceiling, sm.input.floor, sm.output.figure, sm.output.fit)
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake's script directive

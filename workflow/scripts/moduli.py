@@ -1,0 +1,30 @@
+"""Script of the Snakemake rules moduli and moduli_fit: thin calls into isostatic.moduli."""
+
+from isostatic.moduli import run_moduli_fit_job, run_moduli_job
+
+
+def main(sm) -> None:
+    if sm.rule == "moduli":
+        run_moduli_job(
+            sm.input[0],
+            sm.output[0],
+            point_id=sm.params.point_id,
+            parameters=sm.params.parameters,
+            margin=sm.params.margin,
+            log_path=sm.log[0],
+        )
+    elif sm.rule == "moduli_fit":
+        run_moduli_fit_job(
+            list(sm.input),
+            sm.output.fit,
+            sm.output.figure,
+            n_bootstrap=sm.params.bootstrap,
+            seed=sm.params.seed,
+            log_path=sm.log[0],
+        )
+    else:  # pragma: no cover - only the two rules above use this script
+        raise ValueError(f"workflow/scripts/moduli.py does not serve rule {sm.rule!r}")
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake's script directive

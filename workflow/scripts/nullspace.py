@@ -1,0 +1,28 @@
+"""Script of the Snakemake rule null_space_statistics: a thin call into isostatic.nullspace.
+
+Everything (reading the isotropic ensemble stores, straight floors every ``spacing`` diameters,
+null vectors, fits, JSON and figures) lives in :func:`isostatic.nullspace.run_nullspace_job`.
+BLAS is limited to one thread before numpy is imported: the rule runs with ``threads: 1`` and
+many small dense SVDs only contend with threads.
+"""
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from isostatic.nullspace import run_nullspace_job  # noqa: E402
+
+
+def main(sm) -> None:
+    run_nullspace_job(
+        list(sm.input),
+        sm.output.json,
+        list(sm.output.figures),
+        spacing=float(sm.params.spacing),
+        log_path=sm.log[0],
+    )
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake's script directive
