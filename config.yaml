@@ -17,7 +17,8 @@ sweep:
     alpha: [1.4]
     n_beads: [64, 128, 256, 512]
 
-# Small ensembles for a quick full run (the default sweep takes about MINUTES min on 2 cores);
+# Small ensembles for a quick full run: builds + responses + analysis took 6 min on 2 shared cores
+# (moduli and null-space rules come on top);
 # workflow/profiles/paper/config.yaml has the paper's ensemble sizes.
 ensemble:
   packs: {sequential: 30, lattice: 10, isotropic: 10}

@@ -22,12 +22,15 @@ import statistics  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+import numpy as np  # noqa: E402
+
 from isostatic.annealing import (  # noqa: E402
     FloorNullCounter,
     anneal_floor,
     band_beads,
     floor_from_path,
 )
+from isostatic.errors import ConvergenceError  # noqa: E402
 from isostatic.packs.jammed import jammed  # noqa: E402
 from isostatic.rank import rank_analysis  # noqa: E402
 
@@ -36,6 +39,14 @@ def _timed(fn):
     w, c = time.perf_counter(), time.process_time()
     out = fn()
     return out, time.perf_counter() - w, time.process_time() - c
+
+
+def _reference_rank(floor):
+    """Full sparse rank; a larger iteration budget when the default one does not converge."""
+    try:
+        return rank_analysis(floor, method="sparse")
+    except ConvergenceError:
+        return rank_analysis(floor, method="sparse", max_iterations=400)
 
 
 def count_benchmark(n_beads: int, seed: int, half_widths, n_floors: int, dense: bool) -> dict:
@@ -48,20 +59,29 @@ def count_benchmark(n_beads: int, seed: int, half_widths, n_floors: int, dense: 
         "build_seconds": t_build,
         "band": [],
     }
-    height = 0.25 * net.box[1]
     for hw in half_widths:
+        # Floors to time: the states of a short hot annealing run (many distinct paths), at the
+        # first of a few heights whose band holds a once-wrapping path.
+        res = None
+        for height in 0.25 * net.box[1] + np.arange(6.0):
+            try:
+                res = anneal_floor(
+                    net,
+                    steps=4 * n_floors,
+                    seed=seed,
+                    height=height,
+                    band_half_width=hw,
+                    temperature=50.0,
+                    record_paths=True,
+                )
+                break
+            except ValueError:
+                continue
+        if res is None:
+            out["band"].append({"half_width": hw, "error": "no once-wrapping path in the band"})
+            continue
         band = band_beads(net, height, hw)
         counter, t_init, c_init = _timed(lambda band=band: FloorNullCounter(net, band))
-        # Floors to time: the states of a short hot annealing run (many distinct paths).
-        res = anneal_floor(
-            net,
-            steps=4 * n_floors,
-            seed=seed,
-            height=height,
-            band_half_width=hw,
-            temperature=50.0,
-            record_paths=True,
-        )
         floors, seen = [], set()
         for p in res.visited:
             key = tuple(p.tolist())
@@ -79,7 +99,7 @@ def count_benchmark(n_beads: int, seed: int, half_widths, n_floors: int, dense: 
         # Exactness at this size: the full sparse rank of a few floors.
         check = []
         for p in floors[:: max(1, len(floors) // 5)]:
-            ra, t_sparse, _ = _timed(lambda p=p: rank_analysis(floor_from_path(net, p)))
+            ra, t_sparse, _ = _timed(lambda p=p: _reference_rank(floor_from_path(net, p)))
             check.append(
                 {
                     "fast": counter.count(p),
@@ -90,6 +110,7 @@ def count_benchmark(n_beads: int, seed: int, half_widths, n_floors: int, dense: 
         out["band"].append(
             {
                 "half_width": hw,
+                "height": float(height),
                 "band_beads": int(band.sum()),
                 "reduced_shape": list(counter.reduced_shape),
                 "init_seconds": t_init,
@@ -171,6 +192,9 @@ def main() -> None:
     path.write_text(json.dumps(results, indent=2, default=float))
     c = results["count"]
     for b in c["band"]:
+        if "error" in b:
+            print(f"band +-{b['half_width']}: {b['error']}")
+            continue
         print(
             f"N={c['n_beads']} band +-{b['half_width']}: H {b['reduced_shape']}, init "
             f"{b['init_seconds']:.2f} s, count median {b['count_ms_median']:.2f} ms wall / "

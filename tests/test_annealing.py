@@ -262,6 +262,10 @@ def test_annealing_is_reproducible_from_seed(pack):
     b = anneal_floor(pack, steps=80, seed=7, height=5.0)
     np.testing.assert_array_equal(a.energies, b.energies)
     np.testing.assert_array_equal(a.final_path, b.final_path)
+    c = anneal_floor(pack, steps=80, seed=7, height=5.0, jitter=1.0)
+    d = anneal_floor(pack, steps=80, seed=7, height=5.0, jitter=1.0)
+    np.testing.assert_array_equal(c.energies, d.energies)
+    assert all(path_winding(pack, p) == (1, 0) for p in (c.final_path, c.best_path))
 
 
 @pytest.mark.parametrize(
@@ -272,6 +276,7 @@ def test_annealing_is_reproducible_from_seed(pack):
         ({"max_stretch": 0.5}, "max_stretch"),
         ({"temperature": 0.0}, "temperature"),
         ({"band_half_width": 50.0}, "half_width"),
+        ({"jitter": -1.0}, "jitter"),
     ],
 )
 def test_anneal_rejects_bad_parameters(pack, kwargs, match):

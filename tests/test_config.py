@@ -237,3 +237,13 @@ def test_format_value():
     assert format_value(2.0) == "2.0"
     assert format_value(512) == "512"
     assert format_value(1e-5) == "1e-05"
+
+
+def test_paper_config_is_valid_and_has_the_paper_ensemble_sizes():
+    config = load_config(ROOT / "workflow" / "profiles" / "paper" / "config.yaml")
+    ens = config["ensemble"]
+    assert ens["packs"]["sequential"] * ens["forcings_per_pack"]["sequential"] == 2970
+    assert ens["packs"]["lattice"] * ens["forcings_per_pack"]["lattice"] == 450
+    assert ens["packs"]["isotropic"] >= 100
+    ids = [p.id for p in sweep_points(config)]
+    assert set(PAPER_IDS) <= set(ids)

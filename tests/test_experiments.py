@@ -134,7 +134,7 @@ def floppy_pack() -> tuple[ContactNetwork, int]:
 
 def test_failing_realisation_is_recorded_with_its_status(tmp_path):
     net, top = floppy_pack()
-    settings = ResponseSettings(depth=3.0, forcings=3)
+    settings = ResponseSettings(depth=3.0, forcings=3, cluster=False)
     others = [b for b in forcing_candidates(net, settings) if b != top][:2]
     beads = [top, *others]
     res = pack_responses(net, beads, settings, common_x_range([net], 0.5), pack_index=7)
@@ -190,13 +190,29 @@ def test_job_gives_identical_arrays_with_one_or_two_workers(tmp_path):
     assert "pack 2 done" in (tmp_path / "log.txt").read_text()
 
 
+def test_auto_cluster_makes_a_floppy_pack_balanceable_and_leaves_rigid_packs_alone():
+    net, top = floppy_pack()
+    settings = ResponseSettings(depth=3.0, forcings=3)  # cluster="auto"
+    others = [b for b in forcing_candidates(net, settings) if b != top][:2]
+    res = pack_responses(net, [top, *others], settings, common_x_range([net], 0.5))
+    assert res.status == ("ok",) * 3
+    assert res.cluster_beads[0] >= 2 and np.all(res.residual < 1e-9)
+    rigid = small_pack()
+    beads = forcing_candidates(rigid, settings)[:3]
+    auto = pack_responses(rigid, beads, settings, common_x_range([rigid], 0.5))
+    point = pack_responses(
+        rigid, beads, ResponseSettings(depth=3.0, forcings=3, cluster=False),
+        common_x_range([rigid], 0.5),
+    )  # fmt: skip
+    assert auto.cluster_beads.tolist() == [1, 1, 1]
+    np.testing.assert_array_equal(auto.profiles, point.profiles)
+
+
 def test_job_fails_above_the_failure_rate_and_writes_nothing(tmp_path):
-    net, _ = floppy_pack()
-    config = tiny_config(max_failure_rate=0.0)
-    store = ensemble_store(tmp_path, [net])
-    # Force every candidate bead of the broken pack: only the floppy top bead can fail, so
-    # choose settings where it is among the realisations by forcing many beads.
-    config["ensemble"]["forcings_per_pack"]["sequential"] = 1000
+    # Packs too shallow for depth + margin: every realisation fails with "no_candidate".
+    shallow = [small_pack(seed=s, n=20, width=9.0) for s in (1, 2)]
+    config = tiny_config(max_failure_rate=0.4)
+    store = ensemble_store(tmp_path, shallow)
     out = tmp_path / "r.zarr"
     with pytest.raises(ResponseFailureError, match="max_failure_rate"):
         run_response_job("sequential/bidisperse_alpha1.4_N80", config, store, out)

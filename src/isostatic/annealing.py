@@ -28,6 +28,10 @@ new cycle repeats a bead, or when its x winding is not exactly one or its y wind
 Metropolis rule at temperature ``T_t = temperature / ln(t + 1)`` at step ``t = 1, 2, ...``.
 Every distinct floor (cycle up to rotation) with zero null space is remembered.
 
+The proposals are deterministic given (i, j), and most have no directed detour at all (measured:
+60-75 % of proposals in jammed packs), so the reachable set of floors is limited; run from
+several heights (the paper: "a variety of starting points") when no zero floor turns up.
+
 Exact fast null-space count
 ---------------------------
 Let S be the band beads (every path lies in S). The rows of M outside S do not depend on the
@@ -64,8 +68,9 @@ ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or
 ``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
 then falls back to the full :func:`isostatic.rank.rank_analysis` of M_floor (which raises
 :class:`~isostatic.errors.RankDeterminationError` where the dense rule is ambiguous) and counts
-the fallback (``n_full``). Nothing is assumed about the localisation of the null vectors; it
-only explains why a narrow band already gives small matrices.
+the fallback (``n_full``); that full rank retries a non-converged sparse iteration with a larger
+budget and then, for m + n <= 8000, the dense SVD. Nothing is assumed about the localisation of
+the null vectors; it only explains why a narrow band already gives small matrices.
 
 Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
 ``benchmarks/bench_annealing.py`` sets it.
@@ -84,7 +89,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .errors import RankDeterminationError
+from .errors import ConvergenceError, RankDeterminationError
 from .network import ContactNetwork, minimum_image
 from .rank import GAP_FACTOR, RANK_RTOL, largest_singular_value, rank_analysis
 from .rigidity import contact_matrix, dynamical_matrix
@@ -94,6 +99,7 @@ __all__ = [
     "AnnealResult",
     "FloorChoice",
     "FloorNullCounter",
+    "NullCount",
     "anneal_floor",
     "band_beads",
     "choose_floor",
@@ -426,9 +432,18 @@ class FloorNullCounter:
         return tuple(self._h0.shape)
 
     def _full(self, path: np.ndarray) -> int:
+        """Full rank of M_floor: sparse, then with a larger iteration budget, then dense."""
         self.n_full += 1
         floor = floor_from_path(self.network, path)
-        ra = rank_analysis(floor)
+        try:
+            ra = rank_analysis(floor)
+        except ConvergenceError:
+            try:
+                ra = rank_analysis(floor, method="sparse", max_iterations=400)
+            except ConvergenceError:
+                if 2 * floor.n_beads + floor.n_contacts > 8000:
+                    raise
+                ra = rank_analysis(floor, method="dense")
         if ra.ambiguous:
             raise RankDeterminationError(
                 "null-space count of a floor is ambiguous under the package tolerance rule "
@@ -527,10 +542,18 @@ class _BandGraph:
         for (a, b), w in zip(network.contacts, length, strict=True):
             self.length[(int(a), int(b))] = self.length[(int(b), int(a))] = float(w)
 
-    def shortest(self, i, j, *, removed=frozenset(), excluded=frozenset(), cutoff=np.inf):
-        """Shortest directed path i -> j (list of beads, length, total dx), or None."""
+    def shortest(
+        self, i, j, *, removed=frozenset(), excluded=frozenset(), cutoff=np.inf, noise=None
+    ):
+        """Shortest directed path i -> j (list of beads, length, total dx), or None.
+
+        ``noise``: optional ``(rng, jitter)``; each edge weight examined is multiplied by
+        ``exp(jitter * g)``, g standard normal (a random metric). ``cutoff`` applies to the
+        true lengths.
+        """
         dist = {i: 0.0}
         dxs = {i: 0.0}
+        true_len = {i: 0.0}
         pred = {}
         heap = [(0.0, i)]
         done = set()
@@ -543,13 +566,18 @@ class _BandGraph:
                 path = [j]
                 while path[-1] != i:
                     path.append(pred[path[-1]])
-                return path[::-1], d, dxs[j]
+                return path[::-1], true_len[j], dxs[j]
             for v, w, dx in self.adj[u]:
                 if v in excluded or (u, v) in removed or v in done:
                     continue
-                nd = d + w
-                if nd <= cutoff and nd < dist.get(v, np.inf):
+                if true_len[u] + w > cutoff:
+                    continue
+                nd = d + (
+                    w if noise is None else w * math.exp(noise[1] * noise[0].standard_normal())
+                )
+                if nd < dist.get(v, np.inf):
                     dist[v], dxs[v], pred[v] = nd, dxs[u] + dx, u
+                    true_len[v] = true_len[u] + w
                     heapq.heappush(heap, (nd, v))
         return None
 
@@ -670,7 +698,7 @@ class AnnealResult:
         return float(self.accepted.mean()) if self.accepted.size else float("nan")
 
 
-def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float):
+def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, noise=None):
     """Rewire ``path`` between positions a and a + k: (new cycle, "") or (None, reason)."""
     network = graph.network
     p = len(path)
@@ -679,7 +707,12 @@ def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float):
     removed = frozenset(itertools.pairwise(seg))
     old_len = sum(graph.length[(u, v)] for u, v in removed)
     found = graph.shortest(
-        seg[0], seg[-1], removed=removed, excluded=frozenset(rest), cutoff=max_stretch * old_len
+        seg[0],
+        seg[-1],
+        removed=removed,
+        excluded=frozenset(rest),
+        cutoff=max_stretch * old_len,
+        noise=noise,
     )
     if found is None:
         return None, "no_path"
@@ -710,6 +743,7 @@ def anneal_floor(
     temperature: float = 1.0,
     max_floors: int = 1000,
     record_paths: bool = False,
+    jitter: float = 0.0,
 ) -> AnnealResult:
     """Simulated annealing of a floor path minimising dim null M (module docstring).
 
@@ -737,6 +771,10 @@ def anneal_floor(
         Stop remembering new zero-null-space floors after this many.
     record_paths : bool
         Keep the current path after every step in ``AnnealResult.visited``.
+    jitter : float
+        0 (default) proposes the shortest detour, as the paper; > 0 the shortest detour in a
+        random metric (each contact length times ``exp(jitter * g)``, g standard normal, drawn
+        afresh for every proposal), which diversifies the proposals.
 
     Returns
     -------
@@ -749,6 +787,8 @@ def anneal_floor(
         raise ValueError(f"max_span must be an integer >= 2; got max_span={max_span!r}")
     if not (max_stretch >= 1.0 and math.isfinite(max_stretch)):
         raise ValueError(f"max_stretch must be finite and >= 1; got max_stretch={max_stretch!r}")
+    if not (jitter >= 0 and math.isfinite(jitter)):
+        raise ValueError(f"jitter must be finite and >= 0; got jitter={jitter!r}")
     if not (temperature > 0 and math.isfinite(temperature)):
         raise ValueError(f"temperature must be finite and positive; got {temperature!r}")
     rng = as_generator(seed)
@@ -780,7 +820,9 @@ def anneal_floor(
         a = int(rng.integers(p))
         k = int(rng.integers(2, min(max_span, p - 1) + 1)) if p > 3 else 2
         temp = temperature / math.log(t + 1)
-        candidate, reason = _propose(graph, path, a, k, max_stretch)
+        candidate, reason = _propose(
+            graph, path, a, k, max_stretch, (rng, jitter) if jitter > 0 else None
+        )
         if candidate is None:
             rejections[reason] += 1
             energies.append(energy)

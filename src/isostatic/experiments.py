@@ -65,6 +65,7 @@ import logging
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -81,18 +82,35 @@ from .seeding import derive_rng
 from .store import read_arrays, read_ensemble, read_scalars, write_arrays
 
 __all__ = [
+    "CENTRAL_WINDOW",
+    "LATTICE_ANGLE_WINDOW",
+    "PAPER_VALUES",
     "RESPONSE_SCHEMA",
+    "TABLE_COLUMNS",
     "PackResponses",
     "ResponseFailureError",
     "ResponseSettings",
+    "angle_table_job",
+    "angle_table_row",
     "choose_forcings",
     "common_x_range",
+    "contact_angle_summary",
     "forcing_candidates",
+    "hard_top_job",
+    "light_cone_fit",
+    "light_cone_job",
     "map_packs",
+    "noise_curve",
+    "noise_function_job",
+    "noise_inputs",
     "pack_responses",
+    "packing_fraction_summary",
+    "point_type",
     "read_responses",
+    "response_store_path",
     "run_isotropic_job",
     "run_response_job",
+    "write_angle_table",
     "write_responses",
 ]
 
@@ -523,7 +541,7 @@ def map_packs(
                     n_workers=threads,
                     threads_per_worker=1,
                     processes=True,
-                    dashboard_address=None,
+                    dashboard_address=":0",
                     silence_logs=logging.ERROR,
                 )
             )
@@ -592,9 +610,18 @@ def write_responses(
     return write_arrays(path, arrays, meta, overwrite=True, schema=RESPONSE_SCHEMA)
 
 
+@contextlib.contextmanager
+def _quiet_snakemake_marker() -> Iterator[None]:
+    """Snakemake leaves ``.snakemake_timestamp`` in directory outputs; zarr warns about it."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*snakemake_timestamp.*")
+        yield
+
+
 def read_responses(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, Any]]:
     """``(arrays, attrs)`` of a response store; string arrays as numpy ``str_``."""
-    arrays, attrs = read_arrays(path)
+    with _quiet_snakemake_marker():
+        arrays, attrs = read_arrays(path)
     if attrs.get("schema") != RESPONSE_SCHEMA:
         raise ValueError(f"{str(path)!r} has schema {attrs.get('schema')!r}, not a response store")
     return arrays, attrs
@@ -702,8 +729,9 @@ def _run_experiment(
 
 
 def _load(ensemble_path) -> tuple[list[ContactNetwork], np.ndarray]:
-    networks = read_ensemble(ensemble_path)
-    scalars = read_scalars(ensemble_path)
+    with _quiet_snakemake_marker():
+        networks = read_ensemble(ensemble_path)
+        scalars = read_scalars(ensemble_path)
     idx = scalars.get("pack_index", np.arange(len(networks)))
     return networks, np.asarray(idx, dtype=np.int64)
 
@@ -923,8 +951,9 @@ def angle_table_row(
     point: SweepPoint, ensemble_path: str | os.PathLike, response_path: str | os.PathLike
 ) -> dict[str, Any]:
     """One row of ``contact_angle_vs_light_cone`` (see :data:`TABLE_COLUMNS`)."""
-    networks = read_ensemble(ensemble_path)
-    scalars = read_scalars(ensemble_path)
+    networks, _ = _load(ensemble_path)
+    with _quiet_snakemake_marker():
+        scalars = read_scalars(ensemble_path)
     arrays, attrs = read_responses(response_path)
     theta, theta_err, rule = contact_angle_summary(networks, point)
     kind = point_type(point)
@@ -1123,36 +1152,53 @@ def noise_function_job(
 
 
 def hard_top_job(point: SweepPoint, ceiling_path, floor_path, png_path, json_path) -> None:
-    """Fig. HardTopResponse: averaged profile with a hard ceiling (free top for comparison)."""
+    """Fig. HardTopResponse: averaged profile with a hard ceiling, and with a free top.
+
+    Two panels with their own scales (the free-top average does not converge and is far larger).
+    The JSON holds the peak position and height, the fraction of the line integral within one
+    depth of the forcing point, and the mean cluster size of each experiment.
+    """
     from .figures import _pyplot, _save
 
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    record = {"point": point.id}
-    for label, path, colour in (("hard ceiling", ceiling_path, "C3"),
-                                ("free top", floor_path, "C0")):  # fmt: skip
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0))
+    record: dict[str, Any] = {"point": point.id}
+    depth = math.nan
+    for ax, label, path, colour in (
+        (axes[0], "hard ceiling", ceiling_path, "C3"),
+        (axes[1], "free top", floor_path, "C0"),
+    ):
         arrays, attrs = read_responses(path)
         depth = float(attrs["depth"])
         r = int(np.asarray(arrays["profiles"]).shape[0])
-        entry = {"n_realisations": r, "skipped": attrs.get("skipped", "")}
+        entry: dict[str, Any] = {"n_realisations": r, "skipped": attrs.get("skipped", "")}
         if r:
             mean, sem = _mean_profile(arrays["profiles"])
-            u = arrays["bin_centres"] / depth
-            ax.fill_between(u, -mean - sem, -mean + sem, color=colour, alpha=0.25, lw=0)
-            ax.plot(u, -mean, "o-", ms=3, color=colour, label=f"{label} ({r} realisations)")
+            x = np.asarray(arrays["bin_centres"])
+            u = x / depth
+            ax.fill_between(u, -mean - sem, -mean + sem, color=colour, alpha=0.25, lw=0,
+                            label="standard error")  # fmt: skip
+            ax.plot(u, -mean, "o-", ms=3, color=colour, label=f"mean of {r} realisations")
             k = int(np.argmax(-mean))
-            entry.update(peak_x=float(arrays["bin_centres"][k]),
-                         mean_cluster_beads=float(np.mean(arrays["cluster_beads"])))  # fmt: skip
+            total = float(-mean.sum())
+            near = float(-mean[np.abs(x) <= depth].sum())
+            entry.update(
+                peak_x=float(x[k]),
+                peak_value=float(-mean[k]),
+                fraction_within_one_depth=near / total if total else math.nan,
+                mean_cluster_beads=float(np.mean(arrays["cluster_beads"])),
+            )
+            ax.legend(fontsize=8)
+        else:
+            ax.text(0.5, 0.5, "no realisation:\npack too small for this depth",
+                    ha="center", va="center", transform=ax.transAxes)  # fmt: skip
         record[label.replace(" ", "_")] = entry
-    ax.axhline(0, color="0.6", lw=0.6)
-    ax.set_xlabel("x / depth  (horizontal offset from the forcing point / depth)")
-    ax.set_ylabel(r"$-G_y$ (per unit force per mean diameter)")
-    ax.set_title(f"{point.id}: floor-cut pack, response at depth {depth:g}", fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8)
-    else:
-        ax.text(0.5, 0.5, "no realisation: pack too small for this depth",
-                ha="center", transform=ax.transAxes)  # fmt: skip
+        ax.axhline(0, color="0.6", lw=0.6)
+        ax.set_xlabel("x / depth  (offset from the forcing point / depth)")
+        ax.set_ylabel(r"$-G_y$ (per unit force per mean diameter)")
+        ax.set_title(f"{label}", fontsize=10)
+    fig.suptitle(f"{point.id}: floor-cut packs, response at depth {depth:g} diameters",
+                 fontsize=10)  # fmt: skip
     fig.tight_layout()
     _save(fig, png_path)
     _json_dump(json_path, record)

@@ -78,8 +78,8 @@ class FloorNullSpace:
     null_vectors : ndarray, shape (n, dimension)
         Orthonormal basis of null M (contact forces, each column unit L2 norm).
     method : str
-        Rank method used (``"dense"``, ``"sparse"``, or ``"dense-fallback"`` when the sparse
-        subspace iteration did not converge).
+        Rank method used (``"dense"``, ``"sparse"``, or ``"dense-fallback"`` / ``"sparse-400"``
+        when the default sparse subspace iteration did not converge).
     """
 
     n_beads: int
@@ -110,7 +110,8 @@ def floor_null_space(
     """Cut ``network`` at ``y = height`` and return the null space of M (module docstring).
 
     The rank method is :func:`isostatic.rank.rank_analysis`'s ``auto``; when the sparse subspace
-    iteration does not converge, the dense SVD is used instead if ``m + n <= dense_limit``.
+    iteration does not converge, the dense SVD is used instead if ``m + n <= dense_limit``, else
+    the sparse method with 400 iterations.
 
     Raises
     ------
@@ -127,9 +128,11 @@ def floor_null_space(
         method = ra.method
     except ConvergenceError:
         if 2 * floor.free_beads().size + floor.n_contacts > dense_limit:
-            raise
-        ra = rank_analysis(floor, vectors=True, method="dense")
-        method = "dense-fallback"
+            ra = rank_analysis(floor, vectors=True, method="sparse", max_iterations=400)
+            method = "sparse-400"
+        else:
+            ra = rank_analysis(floor, vectors=True, method="dense")
+            method = "dense-fallback"
     if ra.ambiguous:
         raise RankDeterminationError(
             f"null-space dimension of the floor at height {height!r} is ambiguous "
@@ -154,6 +157,8 @@ class ExponentialFit:
     """``y = amplitude * exp(-z / decay_length)``; errors are 1-sigma from the covariance.
 
     ``chi2`` uses the supplied ``sigma`` (or unit weights), ``dof`` = points - 2.
+    ``decay_length_error_scaled`` is the error times ``sqrt(chi2 / dof)`` when that exceeds 1
+    (the data are not a pure exponential within their errors).
     """
 
     amplitude: float
@@ -162,6 +167,7 @@ class ExponentialFit:
     decay_length_error: float
     chi2: float
     dof: int
+    decay_length_error_scaled: float = float("nan")
 
 
 def fit_exponential(z, y, sigma=None) -> ExponentialFit:
@@ -202,13 +208,17 @@ def fit_exponential(z, y, sigma=None) -> ExponentialFit:
     )
     resid = (y - model(z, *popt)) / (1.0 if s is None else s)
     err = np.sqrt(np.diag(pcov))
+    chi2 = float(resid @ resid)
+    dof = z.size - 2
+    scale = math.sqrt(max(1.0, chi2 / dof)) if (s is not None and dof > 0) else 1.0
     return ExponentialFit(
         float(popt[0]),
         float(popt[1]),
         float(err[0]),
         float(err[1]),
-        float(resid @ resid),
-        z.size - 2,
+        chi2,
+        dof,
+        float(err[1]) * scale,
     )
 
 
@@ -343,14 +353,19 @@ def decay_profile(
     bin_width : float
         Height bin (mean diameters); bins start at 0 (contacts below 0 go to the first bin).
     fit_range : (z_min, z_max), optional
-        Heights fitted; default ``(0, min L_y / 2)``, the half of the pack above the floor.
+        Heights fitted; default ``(0, max L_y / 2)``.
+
+    Notes
+    -----
+    Each floor contributes its contacts with ``z < L_y / 2`` (the half of its pack above the
+    floor), so a bin far from the floor averages over the packs tall enough to reach it.
     """
     if not (math.isfinite(bin_width) and bin_width > 0):
         raise ValueError(f"bin_width must be finite and positive; got bin_width={bin_width!r}")
     floors = list(floors)
     if not floors:
         raise ValueError("decay_profile needs at least one floor")
-    z_top = min(f.box_height for f in floors)
+    z_top = max(0.5 * f.box_height for f in floors)
     n_bins = max(1, math.ceil(z_top / bin_width))
     s1 = np.zeros(n_bins)
     s2 = np.zeros(n_bins)
@@ -360,7 +375,9 @@ def decay_profile(
         if f.dimension == 0:
             continue
         b = np.clip((f.z // bin_width).astype(np.int64), 0, None)
-        inside = b < n_bins
+        # Only the half of the pack above the floor: higher contacts are nearer the floor from
+        # below, through the periodic y axis.
+        inside = (b < n_bins) & (f.z < 0.5 * f.box_height)
         a = np.abs(f.null_vectors[inside])  # (n_in, d)
         bi = b[inside]
         s1 += np.bincount(bi, weights=a.sum(axis=1), minlength=n_bins)
@@ -373,7 +390,7 @@ def decay_profile(
         sem = np.sqrt(np.maximum(var, 0.0) / np.maximum(cnt - 1, 1))
         rms = np.sqrt(s2 / cnt)
     centres = (np.arange(n_bins) + 0.5) * bin_width
-    lo, hi = fit_range if fit_range is not None else (0.0, 0.5 * z_top)
+    lo, hi = fit_range if fit_range is not None else (0.0, z_top)
     sel = (centres >= lo) & (centres <= hi) & (cnt > 1) & (mean > 0)
     fit = fit_rms = None
     if sel.sum() >= 3:
@@ -530,7 +547,7 @@ class NullSpaceStatistics:
             "decay_length": None if self.profile.fit is None else self.profile.fit.decay_length,
             "decay_length_error": None
             if self.profile.fit is None
-            else self.profile.fit.decay_length_error,
+            else self.profile.fit.decay_length_error_scaled,
             "alpha": d.alpha_all,
             "alpha_error": d.sem_alpha_all,
             "profile": prof_d(self.profile),
@@ -667,7 +684,7 @@ def plot_null_space(stats: NullSpaceStatistics, paths: Sequence[str | os.PathLik
             fit.amplitude * np.exp(-zz / fit.decay_length),
             "k--",
             label=f"fit, all N: $\\xi$ = {fit.decay_length:.2f} $\\pm$ "
-            f"{fit.decay_length_error:.2f} d",
+            f"{fit.decay_length_error_scaled:.2f} d",
         )
     ax.set_yscale("log")
     ax.set_xlabel("height above floor z (mean bead diameters d)")

@@ -37,15 +37,17 @@ which is why the accepted pressure falls with N (measured: P ~ 1e-4..8e-4 at N =
 
 Contacts and the pressure window. A contact is a pair with relative overlap
 ``1 - r_ij / R_ij > contact_overlap`` (default 1e-12) at the final relaxed state. With
-``force_tol = 1e-13`` a pair that carries no force (a rattler's touch) overlaps by at most about
-``force_tol * R_ij / 2 ~ 6e-14``, while the backbone's contacts overlap by ~P/2 on average and
-its weakest ones by 1e-3..1e-4 of that. A state is accepted only if no pair at all overlaps by
-between 0.1 and 10 times ``contact_overlap`` (``info["ambiguous_pairs"] == 0``); otherwise the
-pack is swollen further. In a 20-pack N = 1,024 run, a pack accepted at P = 2.5e-10 (before this
-rule) had a pair at 7.7e-13, so the accept window starts at P = 1e-9; the design notes found
-"overlap > 0" meaningless at P ~ 1e-12. Its top, 1e-3, is needed by small packs only (above)
-and keeps them within ~1e-3 in phi of jamming. Stage 1 aims at P ~ 1e-7 (1e-8 .. 1e-6), where
-the design notes' prototype found n - 2 N' between -2 and +2.
+``force_tol = 1e-13`` (defaults for N <= 1,024; above, both grow as sqrt(N / 1024) with the
+round-off of positions in a larger box) a pair that carries no force (a rattler's touch)
+overlaps by at most about ``force_tol * R_ij / 2 ~ 6e-14``, while the backbone's contacts
+overlap by ~P/2 on average and its weakest ones by 1e-3..1e-4 of that. A state is accepted
+only if no pair at all overlaps by between 0.1 and 10 times ``contact_overlap``
+(``info["ambiguous_pairs"] == 0``); otherwise the pack is swollen further. In a 20-pack
+N = 1,024 run, a pack accepted at P = 2.5e-10 (before this rule) had a pair at 7.7e-13, so the
+accept window starts at P = 1e-9; the design notes found "overlap > 0" meaningless at
+P ~ 1e-12. Its top, 1e-3, is needed by small packs only (above) and keeps them within ~1e-3 in
+phi of jamming. Stage 1 aims at P ~ 1e-7 (1e-8 .. 1e-6), where the design notes' prototype
+found n - 2 N' between -2 and +2.
 ``info["min_contact_overlap"]`` and ``info["max_gap_overlap"]`` (the largest overlap of a pair of
 returned beads that is not a contact, ``-inf`` when none) record how clean the separation is.
 
@@ -190,8 +192,8 @@ def jammed(
     dphi_min: float = 1e-12,
     pressure_window: tuple[float, float] = (1e-8, 1e-6),
     accept_window: tuple[float, float] = (1e-9, 1e-3),
-    force_tol: float = 1e-13,
-    contact_overlap: float = 1e-12,
+    force_tol: float | None = None,
+    contact_overlap: float | None = None,
     dt0: float | None = None,
     dt_max: float | None = None,
     skin: float = 0.3,
@@ -223,10 +225,12 @@ def jammed(
         Relaxed pressure (eps / d**2) sought by stage 1 before the contact-count bisection.
     accept_window : (float, float)
         Pressures at which the target contact count is accepted.
-    force_tol : float
-        Convergence threshold of every minimisation on max_i |F_i| (eps / d).
-    contact_overlap : float
-        Relative overlap ``1 - r / R_ij`` above which a pair is a contact.
+    force_tol : float, optional
+        Convergence threshold of every minimisation on max_i |F_i| (eps / d). Default
+        ``1e-13 * max(1, sqrt(N / 1024))`` (the round-off floor grows with the box).
+    contact_overlap : float, optional
+        Relative overlap ``1 - r / R_ij`` above which a pair is a contact. Default
+        ``max(1e-12, 10 * force_tol)``.
     dt0, dt_max : float, optional
         FIRE initial and largest time step (mass 1, eps 1, d 1). Default
         ``dt_max = 0.35 * d_min`` (d_min the smallest bead diameter, about a third of the
@@ -260,6 +264,11 @@ def jammed(
     ValueError
         For bad parameters (named in the message), before any work.
     """
+    if isinstance(n_beads, (int, np.integer)) and not isinstance(n_beads, bool) and n_beads > 0:
+        # Round-off in positions grows with the box (L ~ sqrt(N)): at N = 2,048 FIRE stalled at
+        # max |F| = 1.4e-13 with a fixed 1e-13.
+        force_tol = 1e-13 * max(1.0, math.sqrt(n_beads / 1024)) if force_tol is None else force_tol
+        contact_overlap = max(1e-12, 10 * force_tol) if contact_overlap is None else contact_overlap
     if isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha) and alpha >= 1:
         d_min = 2.0 / (1.0 + float(alpha))  # smallest diameter when the mean diameter is 1
         dt_max = 0.35 * d_min if dt_max is None else dt_max
@@ -295,10 +304,10 @@ def jammed(
     a_lo, a_hi = kw["accept_window"]
     # Below this the relaxed state is unjammed: force_tol bounds its residual overlaps.
     p_floor = 100.0 * force_tol
-    # A state whose energy is below e_stop has P < sqrt(3 N E) / A < 1e-2 * a_lo (Cauchy-Schwarz,
+    # A state whose energy is below e_stop has P < sqrt(3 N E) / A < 0.2 force_tol (Cauchy-Schwarz,
     # at most 3 N overlapping pairs, A > 0.9 N): unjammed for every decision made below, so FIRE
-    # may stop there instead of shedding the last 1e-13 of overlap over millions of steps.
-    e_stop = (1e-2 * a_lo * 0.9) ** 2 * n_beads / 3.0
+    # may stop there instead of shedding its last ~1e-13 of overlap over millions of steps.
+    e_stop = n_beads * (0.1 * force_tol) ** 2
 
     class _Fail(Exception):
         pass
@@ -349,6 +358,7 @@ def jammed(
         lo: _Eval | None = None  # largest phi with P < p_lo
         hi: _Eval | None = None  # smallest phi with P > p_hi
         jammed_states: list[_Eval] = []
+        restarts = 0
         while not (p_lo <= ev.pressure <= p_hi):
             if ev.pressure > p_floor:
                 jammed_states.append(ev)
@@ -356,16 +366,18 @@ def jammed(
                 lo = ev if lo is None or ev.phi > lo.phi else lo
             else:
                 hi = ev if hi is None or ev.phi < hi.phi else hi
+            if hi is not None and lo is not None and hi.phi - lo.phi < dphi_min:
+                # Hysteresis: the jammed state above was reached by another path and the pack
+                # approached from below does not jam there. Forget it and swell again from
+                # here, more gently each time (bounded by max_minimisations).
+                restarts += 1
+                hi = None
+                jammed_states = [s for s in jammed_states if s.phi <= lo.phi]
             if hi is None:
-                phi = ev.phi + dphi0
+                phi = ev.phi + dphi0 * 0.5**restarts
             elif lo is None:
                 phi = ev.phi - dphi0
             else:
-                if hi.phi - lo.phi < dphi_min:
-                    raise _Fail(
-                        f"no relaxed state with pressure in {kw['pressure_window']} between "
-                        f"phi={lo.phi:.12f} and {hi.phi:.12f}"
-                    )
                 phi = _next_phi(lo, hi, jammed_states, math.sqrt(p_lo * p_hi))
             ev = relax(phi)
         # ---- stage 2: the paper's bisection on the contact count

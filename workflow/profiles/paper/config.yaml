@@ -1,0 +1,45 @@
+# The paper's ensemble sizes (run: snakemake --cores 2 --configfile workflow/profiles/paper/config.yaml).
+# Sequential 512: 297 packs x 10 forcings = 2970 realisations per point (paper: 2970);
+# lattices N=2340: 45 x 10 = 450 (paper: ~450); isotropic: 120 packs per size (paper: >= 100 for
+# the moduli) x 20 forcings = 2400 realisations per size and experiment, enough for N_R up to 1024
+# (the paper's noise function spans three decades). Estimated run time on 2 cores: 1-1.5 hours
+# (from the per-pack times of the default sweep; dominated by jamming the isotropic packs and their
+# rank-deficient response solves); the moduli rules of the other helpers come on top.
+
+seed: 2012
+
+sweep:
+  sequential:
+    bidisperse_alpha: [1.4, 2.0, 2.5, 3.0, 3.5]
+    polydisperse_alpha: [1.1, 2.0, 3.0, 6.0]
+    n_beads: [512]
+    width: null        # null -> max(sqrt(n_beads), the builder's minimum width for alpha)
+  lattice:
+    kind: [diagonal, kagome_horizontal, kagome_vertical]
+    beta: [0.2]        # position noise, in bead radii
+    n_beads: [2340]
+  isotropic:
+    alpha: [1.4]
+    n_beads: [64, 128, 256, 512, 1024]
+
+ensemble:
+  packs: {sequential: 297, lattice: 45, isotropic: 120}
+  forcings_per_pack: {sequential: 10, lattice: 10, isotropic: 20}
+  max_failure_rate: 0.5
+
+response:
+  depth: 5.0           # depth of the response line below the forcing point
+  bin_width: 0.5
+  strip_height: 1.0
+  surface_band: 2.0    # sequential/lattice forcing beads: within this of the local top surface
+  floor_margin: 1.0    # ... and at least depth + floor_margin above the floor
+  isotropic_floor_margin: 2.0   # isotropic forcing beads: at least depth + 2 above the floor
+  cluster_max_beads: null       # null: floppy modes + 2 (cluster_force's default)
+  isotropic_n_splits: 25        # random splits per N_R of the noise function
+
+moduli:
+  bootstrap: 1000      # bootstrap resamples over packs for the power-law fits
+  margin: 0.1          # fraction of L excluded at each side of the stress region
+
+dask:
+  scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster
