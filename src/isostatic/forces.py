@@ -208,15 +208,22 @@ class ForceSolver:
             except RuntimeError:  # SuperLU: "Factor is exactly singular"
                 pass
         analysis = self._ensure_rank()
-        if analysis.floppy_mode_count == 0 and direct is not None:
+        usable = hasattr(self, "_lu") and np.isfinite(getattr(self, "_raw_condition", np.inf))
+        if analysis.floppy_mode_count == 0 and direct is not None and usable:
             # Ill-conditioned but of full row rank under the tolerance rule: keep the direct
             # factorisation (refactor if it raised).
-            if not hasattr(self, "_lu"):
-                self._factor(direct)
             self.condition_estimate = analysis.condition_number
             return direct
         self._factor("deflated")
         return "deflated"
+
+    def _factor_condition(self, matrix: sp.spmatrix) -> float:
+        # A zero or non-finite pivot means SuperLU factorised a numerically singular matrix:
+        # its solves are garbage (and can trip BLAS argument checks), so do not estimate.
+        pivots = np.abs(self._lu.U.diagonal())
+        if pivots.size and (not np.all(np.isfinite(pivots)) or pivots.min() == 0.0):
+            return np.inf
+        return _onenorm_condition(matrix, self._lu.solve)
 
     def _factor(self, method: str) -> None:
         m, n = self.matrix.shape
@@ -224,7 +231,7 @@ class ForceSolver:
             if m != n:
                 raise ValueError(f"method 'lu' needs a square M; this M is {m}x{n}")
             self._lu = spla.splu(self.matrix.tocsc())
-            self._raw_condition = _onenorm_condition(self.matrix, self._lu.solve)
+            self._raw_condition = self._factor_condition(self.matrix)
             self.condition_estimate = self._raw_condition
         elif method == "normal":
             if m > n:
@@ -234,16 +241,19 @@ class ForceSolver:
                 )
             d = (self.matrix_csr @ self.matrix_csr.T).tocsc()
             self._lu = spla.splu(d)
-            self._raw_condition = _onenorm_condition(d, self._lu.solve)
+            self._raw_condition = self._factor_condition(d)
             self.condition_estimate = float(np.sqrt(self._raw_condition))
         elif method == "deflated":
             analysis = self._ensure_rank()
             v = analysis.left_null_space
             k = v.shape[1]
             d = (self.matrix_csr @ self.matrix_csr.T).tocsc()
-            bordered = sp.bmat(
-                [[d, sp.csc_matrix(v)], [sp.csc_matrix(v.T), -sp.identity(k)]], format="csc"
-            )
+            if k:
+                bordered = sp.bmat(
+                    [[d, sp.csc_matrix(v)], [sp.csc_matrix(v.T), -sp.identity(k)]], format="csc"
+                )
+            else:
+                bordered = d
             self._lu = spla.splu(bordered)
             self._floppy = v
             self.condition_estimate = analysis.condition_number

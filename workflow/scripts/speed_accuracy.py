@@ -15,6 +15,7 @@ from isostatic.solver_study import (
 
 
 def _write_json(path, data):
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     tmp = f"{path}.partial"
     with open(tmp, "w") as fh:
         json.dump(data, fh, indent=2)
