@@ -941,7 +941,8 @@ def _fmt(mean: float, err: float, digits: int = 1) -> str:
 
 TABLE_COLUMNS = (
     "point", "family", "type", "parameter", "value", "N", "packs", "realisations",
-    "theta_mean_deg", "theta_err_deg", "theta_rule", "phi_deg", "phi_err_deg", "phi_status",
+    "theta_mean_deg", "theta_err_deg", "theta_rule", "theta_all_deg", "theta_all_err_deg",
+    "phi_deg", "phi_err_deg", "phi_status",
     "packing_fraction", "packing_fraction_err", "paper_theta_deg", "paper_theta_err_deg",
     "paper_phi_deg", "paper_phi_err_deg",
 )  # fmt: skip
@@ -956,6 +957,10 @@ def angle_table_row(
         scalars = read_scalars(ensemble_path)
     arrays, attrs = read_responses(response_path)
     theta, theta_err, rule = contact_angle_summary(networks, point)
+    from .angles import mean_contact_angle
+
+    # The folded angle of every bead-bead contact, beside the paper's rule, for comparison.
+    theta_all = mean_contact_angle(networks)
     kind = point_type(point)
     cone = light_cone_fit(arrays, attrs, attrs["config_seed"], kind)
     pf, pf_err, _ = packing_fraction_summary(scalars)
@@ -974,6 +979,8 @@ def angle_table_row(
         "theta_mean_deg": theta,
         "theta_err_deg": theta_err,
         "theta_rule": rule,
+        "theta_all_deg": theta_all.mean,
+        "theta_all_err_deg": theta_all.sem,
         "phi_deg": cone.phi if cone else math.nan,
         "phi_err_deg": cone.phi_error if cone else math.nan,
         "phi_status": cone.status if cone else "too few realisations",
@@ -999,7 +1006,7 @@ def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> N
             writer.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else v)
                              for k, v in row.items()})  # fmt: skip
     head = ("family", "type", "alpha / beta", "N", "packs", "realisations", "<theta> (deg)",
-            "theta from", "phi (deg)", "packing fraction", "paper <theta>",
+            "theta from", "<theta> all contacts", "phi (deg)", "packing fraction", "paper <theta>",
             "paper phi")  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -1007,6 +1014,7 @@ def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> N
             r["family"], r["type"], f"{r['parameter']} = {r['value']:g}", str(r["N"]),
             str(r["packs"]), str(r["realisations"]),
             _fmt(r["theta_mean_deg"], r["theta_err_deg"]), r["theta_rule"],
+            _fmt(r["theta_all_deg"], r["theta_all_err_deg"]),
             _fmt(r["phi_deg"], r["phi_err_deg"]) + ("" if r["phi_status"] == "two_peaks"
                                                     else f" ({r['phi_status']})"),
             _fmt(r["packing_fraction"], r["packing_fraction_err"], 4),
