@@ -98,3 +98,17 @@ def test_residual_bound_is_enforced_and_nothing_non_finite_is_returned():
         iso.solve_forces(net, load, method="lsqr", iterative_tol=1e-4)
     sol = iso.solve_forces(net, load)
     assert np.all(np.isfinite(sol.forces))
+
+
+def test_sparse_rank_non_convergence_falls_back_to_dense_or_raises(monkeypatch):
+    import isostatic.rank as rank_module
+
+    def stalled(*args, **kwargs):
+        raise iso.ConvergenceError("sparse rank: subspace iteration did not converge")
+
+    monkeypatch.setattr(rank_module, "_sparse", stalled)
+    net = henneberg(300, seed=5)
+    analysis = rank_analysis(net)  # auto: 1,200 > 400 rows + columns, so sparse first
+    assert analysis.method == "dense (sparse fallback)" and analysis.rank == 600
+    with pytest.raises(iso.ConvergenceError, match="did not converge"):
+        rank_analysis(net, method="sparse")

@@ -52,6 +52,7 @@ __all__ = [
 RANK_RTOL = 1e-10
 GAP_FACTOR = 10.0
 _DENSE_AUTO_LIMIT = 400  # m + n below which the dense SVD is cheaper than the sparse route
+_DENSE_FALLBACK_LIMIT = 8000  # largest m + n for which auto falls back to the dense SVD
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,7 +227,7 @@ def rank_analysis(
     method: str = "auto",
     rtol: float = RANK_RTOL,
     vectors: bool = False,
-    max_iterations: int = 60,
+    max_iterations: int = 200,
     seed: int = 0,
 ) -> RankAnalysis:
     """Rank of M with the package's tolerance rule (module docstring).
@@ -235,13 +236,16 @@ def rank_analysis(
     ----------
     network_or_matrix : ContactNetwork or sparse/dense matrix (m, n)
     method : {"auto", "dense", "sparse"}
-        ``auto`` uses dense SVD when ``m + n <= 400`` and the sparse method otherwise.
+        ``auto`` uses dense SVD when ``m + n <= 400`` and the sparse method otherwise, falling
+        back to the dense SVD (``method="dense (sparse fallback)"``) when the sparse iteration
+        does not converge and ``m + n <= 8000``.
     rtol : float
         Relative tolerance (default :data:`RANK_RTOL`).
     vectors : bool
         Also return orthonormal bases of null M and null M^T.
     max_iterations : int
-        Subspace-iteration budget of the sparse method (it typically needs 3-8).
+        Subspace-iteration budget of the sparse method (it typically needs 3-8; floors with
+        many tiny singular values can need far more).
     seed : int
         Seed of the start block of the sparse method (results do not depend on it beyond
         round-off; fixed for reproducibility).
@@ -256,7 +260,8 @@ def rank_analysis(
     if not (0 < rtol < 1):
         raise ValueError(f"rtol must lie in (0, 1); got {rtol!r}")
     m, n = matrix.shape
-    if method == "auto":
+    auto = method == "auto"
+    if auto:
         method = "dense" if m + n <= _DENSE_AUTO_LIMIT else "sparse"
     if min(m, n) == 0:
         return RankAnalysis(
@@ -275,7 +280,16 @@ def rank_analysis(
         )
     if method == "dense":
         return _dense(matrix, rtol, vectors)
-    return _sparse(matrix, rtol, vectors, max_iterations, seed)
+    if not auto:
+        return _sparse(matrix, rtol, vectors, max_iterations, seed)
+    try:
+        return _sparse(matrix, rtol, vectors, max_iterations, seed)
+    except ConvergenceError:
+        # A dense cluster of tiny non-zero singular values slows the subspace iteration; the
+        # SVD is exact and still affordable here. Larger matrices re-raise.
+        if m + n > _DENSE_FALLBACK_LIMIT:
+            raise
+        return dataclasses.replace(_dense(matrix, rtol, vectors), method="dense (sparse fallback)")
 
 
 def _checked(analysis: RankAnalysis) -> RankAnalysis:
