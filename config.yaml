@@ -17,12 +17,11 @@ sweep:
     alpha: [1.4]
     n_beads: [64, 128, 256, 512]
 
-# Small ensembles for a quick full run: builds + responses + analysis took 6 min on 2 shared cores
-# (moduli and null-space rules come on top);
+# Small ensembles for a quick full run (see README for the measured wall time on 2 cores);
 # workflow/profiles/paper/config.yaml has the paper's ensemble sizes.
 ensemble:
-  packs: {sequential: 30, lattice: 10, isotropic: 10}
-  forcings_per_pack: {sequential: 20, lattice: 20, isotropic: 10}
+  packs: {sequential: 60, lattice: 20, isotropic: 30}
+  forcings_per_pack: {sequential: 20, lattice: 20, isotropic: 20}
   max_failure_rate: 0.5
 
 response:

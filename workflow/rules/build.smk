@@ -12,6 +12,8 @@ rule build_ensemble:
     benchmark:
         "results/benchmarks/build/{family}/{point}.tsv"
     threads: 2
+    # Before the independent speed_accuracy study, which would otherwise hold a core.
+    priority: 2
     conda:
         "../envs/isostatic.yaml"
     params:

@@ -24,6 +24,8 @@ rule respond:
     benchmark:
         "results/benchmarks/respond/{family}/{point}.tsv"
     threads: 2
+    # Before the independent speed_accuracy study, which would otherwise hold a core.
+    priority: 1
     conda:
         "../envs/isostatic.yaml"
     params:
@@ -43,6 +45,8 @@ rule respond_isotropic:
     benchmark:
         "results/benchmarks/respond/isotropic/{point}.tsv"
     threads: 2
+    # Before the independent speed_accuracy study, which would otherwise hold a core.
+    priority: 1
     conda:
         "../envs/isostatic.yaml"
     params:
