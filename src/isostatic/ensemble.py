@@ -411,22 +411,11 @@ def _run_dask(
     scheduler: str | None,
 ) -> Iterator[PackOutcome]:
     """Yield outcomes as Dask tasks complete (any order)."""
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
 
-    with contextlib.ExitStack() as stack:
-        if scheduler is not None:
-            client = stack.enter_context(Client(scheduler))
-        else:
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=threads,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                )
-            )
-            client = stack.enter_context(Client(cluster))
+    from .parallel import dask_client
+
+    with dask_client(threads, scheduler) as client:
         futures = {
             client.submit(build_pack, build, point.family, params, seed, k, pure=False): k
             for k in range(n_packs)

@@ -530,22 +530,11 @@ def map_packs(
             out[i] = func(*args)
             log.info("%s %d done (%d/%d)", label, i, i + 1, n)
         return out
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
 
-    with contextlib.ExitStack() as stack:
-        if scheduler is not None:
-            client = stack.enter_context(Client(scheduler))
-        else:
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=threads,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=":0",
-                    silence_logs=logging.ERROR,
-                )
-            )
-            client = stack.enter_context(Client(cluster))
+    from .parallel import dask_client
+
+    with dask_client(threads, scheduler) as client:
         futures = {client.submit(func, *args, pure=False): i for i, args in enumerate(arguments)}
         for done, future in enumerate(as_completed(futures), start=1):
             i = futures[future]
