@@ -112,3 +112,26 @@ def test_sparse_rank_non_convergence_falls_back_to_dense_or_raises(monkeypatch):
     assert analysis.method == "dense (sparse fallback)" and analysis.rank == 600
     with pytest.raises(iso.ConvergenceError, match="did not converge"):
         rank_analysis(net, method="sparse")
+
+
+def _down_on_last(net):
+    load = np.zeros((net.n_beads, 2))
+    load[-1] = (0.0, -1.0)
+    return load
+
+
+def test_huge_forces_pass_on_backward_error_not_on_a_loose_residual():
+    # At |f| ~ 1e8 rounding alone can leave |Mf - F|/|F| above residual_tol; the solve is still
+    # backward stable, so it is accepted and its backward error reported.
+    net = _pinned_chain(1e-8)
+    load = np.zeros((3, 2))
+    load[0] = (0.3, -1.0)
+    sol = iso.solve_forces(net, load)
+    assert sol.max_abs_force > 1e7
+    assert sol.backward_error < 1e-13
+    # Horizontal balance: the two bars' x components carry the 0.3 load exactly.
+    np.testing.assert_allclose(-sol.forces[0] + sol.forces[1], 0.3, rtol=1e-6)
+    # A genuinely inaccurate solve is still refused.
+    net = henneberg(200, seed=6)
+    with pytest.raises(iso.ForceBalanceError, match="backward error"):
+        iso.solve_forces(net, _down_on_last(net), method="lsqr", iterative_tol=1e-4)

@@ -2,9 +2,13 @@
 
 One factorisation per network serves every right-hand side (:class:`ForceSolver`). Every solve
 is checked against the full M: a relative residual ``|M f - F| / |F|`` above ``residual_tol``
-raises :class:`~isostatic.errors.ForceBalanceError`, and a load with a component along the
-floppy modes raises :class:`~isostatic.errors.InconsistentLoadError`. No least-squares answer
-that violates force balance is ever returned.
+raises :class:`~isostatic.errors.ForceBalanceError` unless the normwise backward error
+``|M f - F| / (|M|_2 |f| + |F|)`` is below ``backward_tol`` (the solve is then exact for a
+matrix and load perturbed by that relative amount, which is all float64 can offer when the
+forces are huge: at ``|f| ~ 1e6`` rounding alone leaves ``|M f - F| / |F| ~ 1e-9``), and a load
+with a component along the floppy modes raises
+:class:`~isostatic.errors.InconsistentLoadError`. No least-squares answer that violates force
+balance is ever returned.
 
 Methods
 -------
@@ -43,7 +47,7 @@ import scipy.sparse.linalg as spla
 
 from .errors import ConvergenceError, ForceBalanceError, InconsistentLoadError
 from .network import ContactNetwork
-from .rank import RANK_RTOL, RankAnalysis, rank_analysis
+from .rank import RANK_RTOL, RankAnalysis, largest_singular_value, rank_analysis
 from .rigidity import applied_vector, contact_matrix
 
 __all__ = ["METHODS", "ForceSolution", "ForceSolver", "factorize", "solve_forces"]
@@ -51,6 +55,7 @@ __all__ = ["METHODS", "ForceSolution", "ForceSolver", "factorize", "solve_forces
 METHODS = ("auto", "lu", "normal", "deflated", "lsqr", "lsmr", "dense")
 DEFAULT_RESIDUAL_TOL = 1e-9
 DEFAULT_CONSISTENCY_TOL = 1e-8
+DEFAULT_BACKWARD_TOL = 1e-13
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,6 +68,8 @@ class ForceSolution:
         Contact forces per unit of the applied force scale; ``f > 0`` compressive.
     residual : float or ndarray (k,)
         Relative force-balance residual ``|M f - F| / |F|`` (0 for a zero load).
+    backward_error : float or ndarray (k,)
+        Normwise backward error ``|M f - F| / (|M|_2 |f| + |F|)``.
     max_abs_force : float or ndarray (k,)
         Largest ``|f|`` of each solve.
     method : str
@@ -87,6 +94,7 @@ class ForceSolution:
 
     forces: np.ndarray
     residual: float | np.ndarray
+    backward_error: float | np.ndarray
     max_abs_force: float | np.ndarray
     method: str
     n_equations: int
@@ -133,6 +141,10 @@ class ForceSolver:
         One of :data:`METHODS` (module docstring).
     residual_tol : float
         Bound on the relative residual of every solve (default 1e-9).
+    backward_tol : float
+        A solve above ``residual_tol`` is still accepted when its normwise backward error
+        ``|M f - F| / (|M|_2 |f| + |F|)`` is at most this (default 1e-13, ~450 eps): the
+        forward error is then bounded by about ``condition_estimate * backward_error``.
     consistency_tol : float
         Bound on ``|V^T F| / |F|`` for loads on networks with floppy modes (default 1e-8).
     iterative_tol : float
@@ -154,6 +166,7 @@ class ForceSolver:
         method: str = "auto",
         *,
         residual_tol: float = DEFAULT_RESIDUAL_TOL,
+        backward_tol: float = DEFAULT_BACKWARD_TOL,
         consistency_tol: float = DEFAULT_CONSISTENCY_TOL,
         iterative_tol: float = 1e-12,
         iterative_maxiter: int | None = None,
@@ -163,6 +176,7 @@ class ForceSolver:
             raise ValueError(f"method must be one of {METHODS}; got {method!r}")
         for name, value in (
             ("residual_tol", residual_tol),
+            ("backward_tol", backward_tol),
             ("consistency_tol", consistency_tol),
             ("iterative_tol", iterative_tol),
         ):
@@ -170,6 +184,8 @@ class ForceSolver:
                 raise ValueError(f"{name} must be a positive number; got {value!r}")
         self.network = network
         self.residual_tol = float(residual_tol)
+        self.backward_tol = float(backward_tol)
+        self._norm: float | None = None
         self.consistency_tol = float(consistency_tol)
         self.iterative_tol = float(iterative_tol)
         self.matrix = contact_matrix(network)
@@ -365,11 +381,17 @@ class ForceSolver:
         norms = np.linalg.norm(b, axis=0)
         res = np.linalg.norm(self.matrix_csr @ f - b, axis=0)
         rel = np.divide(res, norms, out=np.where(res > 0, np.inf, 0.0), where=norms > 0)
-        worst = int(np.argmax(rel)) if rel.size else 0
-        if rel.size and rel[worst] > self.residual_tol:
+        if self._norm is None:
+            self._norm = largest_singular_value(self.matrix)
+        scale = self._norm * np.linalg.norm(f, axis=0) + norms
+        backward = np.divide(res, scale, out=np.zeros_like(res), where=scale > 0)
+        rejected = (rel > self.residual_tol) & (backward > self.backward_tol)
+        if np.any(rejected):
+            worst = int(np.flatnonzero(rejected)[np.argmax(rel[rejected])])
             raise ForceBalanceError(
                 f"method {self.method!r}: relative force-balance residual {rel[worst]:.3g} of "
-                f"load {worst} exceeds the bound {self.residual_tol:g} (condition estimate "
+                f"load {worst} exceeds the bound {self.residual_tol:g} and its backward error "
+                f"{backward[worst]:.3g} exceeds {self.backward_tol:g} (condition estimate "
                 f"{self.condition_estimate:.3g}, max |f| {np.abs(f[:, worst]).max():.3g}); the "
                 "result is discarded",
                 residual=float(rel[worst]),
@@ -387,6 +409,7 @@ class ForceSolver:
         return ForceSolution(
             forces=forces,
             residual=float(rel[0]) if single else rel,
+            backward_error=float(backward[0]) if single else backward,
             max_abs_force=float(fmax[0]) if single else fmax,
             method=self.method,
             n_equations=self.matrix.shape[0],
