@@ -45,6 +45,7 @@ include: "workflow/rules/moduli.smk"
 include: "workflow/rules/nullspace.smk"
 include: "workflow/rules/speed_accuracy.smk"
 include: "workflow/rules/analyse.smk"
+include: "workflow/rules/spectrum.smk"
 
 
 rule all:

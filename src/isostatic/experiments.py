@@ -53,8 +53,14 @@ array                   shape           dtype    meaning
 Root attributes: ``family``, ``experiment``, ``point_id``, ``parameters``, ``config_seed``,
 ``depth``, ``bin_width`` (actual), ``requested_bin_width``, ``strip_height``, ``forcing_rule``,
 ``n_packs``, ``n_attempted``, ``n_failed``, ``failure_rate``, ``max_failure_rate``, ``units``,
-``skipped`` (a reason when no pack of the point can hold the experiment, else "") plus the generic
-``schema``, ``created``, ``package_version``.
+``skipped`` (a reason when no pack of the point can hold the experiment, else ""),
+``mean_coordination`` (Z = 2n/N of the prepared networks, all beads and contacts, mean over packs)
+and ``mean_contacts``, plus the generic ``schema``, ``created``, ``package_version``.
+
+Isotropic experiments (:func:`run_isotropic_job`, :data:`ISOTROPIC_EXPERIMENTS`): ``floor`` (floor
+cut, free top), ``ceiling`` (floor cut + hard ceiling) and ``hyperstatic_ceiling`` (floor cut +
+contacts between all nearest-neighbour pairs, factor :data:`HYPERSTATIC_FACTOR`, + hard ceiling;
+forced at the same beads as ``ceiling``; min-norm forces).
 """
 
 from __future__ import annotations
@@ -83,6 +89,9 @@ from .store import read_arrays, read_ensemble, read_scalars, write_arrays
 
 __all__ = [
     "CENTRAL_WINDOW",
+    "HYPERSTATIC_FACTOR",
+    "ISOTROPIC_EXPERIMENTS",
+    "ISOTROPIC_PREPARE",
     "LATTICE_ANGLE_WINDOW",
     "PAPER_VALUES",
     "RESPONSE_SCHEMA",
@@ -504,6 +513,47 @@ def _pack_task(
     return pack_responses(network, beads, settings, x_range, pack_index)
 
 
+def _network_summary(network: ContactNetwork) -> dict[str, float]:
+    """Size and coordination of a prepared network: N, n, Z = 2 n / N, free beads."""
+    n_beads = int(network.n_beads)
+    n_contacts = int(network.n_contacts)
+    return {
+        "n_beads": n_beads,
+        "n_contacts": n_contacts,
+        "coordination": 2.0 * n_contacts / n_beads if n_beads else math.nan,
+        "n_free": int((~network.fixed).sum()),
+    }
+
+
+def _multi_pack_task(
+    network: ContactNetwork,
+    settings: ResponseSettings,
+    x_range: tuple[float, float],
+    pack_index: int,
+    seed: int,
+    experiments: Sequence[tuple[tuple, Callable[[ContactNetwork], ContactNetwork] | None]],
+) -> list[tuple[PackResponses, dict[str, float] | None]]:
+    """One Dask task: every experiment ``(identity, prepare)`` of one pack, in order.
+
+    Returns one ``(PackResponses, summary)`` per experiment; ``summary`` (size and coordination
+    of the prepared network, :func:`_network_summary`) is None when the preparation failed.
+    """
+    out = []
+    for identity, prepare in experiments:
+        try:
+            prepared = prepare(network) if prepare is not None else network
+        except Exception as exc:  # recorded like _pack_task records it
+            failed = pack_responses(
+                network, np.zeros(1, np.int64), settings, x_range, pack_index,
+                pack_status=f"boundary_failed: {_reason(exc)}",
+            )  # fmt: skip
+            out.append((failed, None))
+            continue
+        result = _pack_task(prepared, settings, x_range, pack_index, seed, identity, None)
+        out.append((result, _network_summary(prepared)))
+    return out
+
+
 # ------------------------------------------------------------------------------ Dask mapping
 def map_packs(
     func: Callable[..., Any],
@@ -651,70 +701,113 @@ def _run_experiment(
     *,
     allow_skip: bool = False,
 ) -> Path:
+    """One experiment of a sweep point (:func:`_run_experiments` with one entry)."""
+    return _run_experiments(
+        point, config, networks, pack_index, settings,
+        [(experiment, identity, prepare, out_path)], threads, logger, allow_skip=allow_skip,
+    )[0]  # fmt: skip
+
+
+def _run_experiments(
+    point: SweepPoint,
+    config: Mapping[str, Any],
+    networks: list[ContactNetwork],
+    pack_index: np.ndarray,
+    settings: ResponseSettings,
+    experiments: Sequence[tuple[str, tuple, Callable | None, str | os.PathLike]],
+    threads: int,
+    logger: logging.Logger,
+    *,
+    allow_skip: bool = False,
+) -> list[Path]:
+    """Several experiments ``(name, identity, prepare, out_path)`` of a sweep point.
+
+    One Dask task per pack runs every experiment of that pack (:func:`_multi_pack_task`); each
+    experiment is then checked against ``ensemble.max_failure_rate`` and written to its store.
+    No store is written unless every experiment passes the check.
+    """
     seed = int(config["seed"])
     max_rate = float(config["ensemble"]["max_failure_rate"])
-    base = {
-        "family": point.family,
-        "experiment": experiment,
-        "point_id": point.id,
-        "parameters": dict(point.parameters),
-        "config_seed": seed,
-        "depth": settings.depth,
-        "requested_bin_width": settings.bin_width,
-        "strip_height": settings.strip_height,
-        "forcings_per_pack": settings.forcings,
-        "forcing_rule": settings.describe(),
-        "max_failure_rate": max_rate,
-    }
     if not networks:
         raise ResponseFailureError(f"{point.id}: the ensemble store holds no pack")
+    names = [e[0] for e in experiments]
     # Boundaries cut rows of M, never the box: the bins follow from the packs as built.
     x_range = common_x_range(networks, settings.bin_width)
     logger.info(
-        "%s [%s]: %d packs x %d forcings, depth %g, bins %g over %s, on %s",
-        point.id, experiment, len(networks), settings.forcings, settings.depth,
+        "%s %s: %d packs x %d forcings, depth %g, bins %g over %s, on %s",
+        point.id, names, len(networks), settings.forcings, settings.depth,
         settings.bin_width, x_range,
         config["dask"]["scheduler"] or (f"{threads} worker(s)"),
     )  # fmt: skip
+    specs = tuple((identity, prepare) for _, identity, prepare, _ in experiments)
     args = [
-        (net, settings, x_range, int(p), seed, identity, prepare)
+        (net, settings, x_range, int(p), seed, specs)
         for net, p in zip(networks, pack_index, strict=True)
     ]
-    results = map_packs(
-        _pack_task, args, threads=threads, scheduler=config["dask"]["scheduler"],
-        logger=logger, label=f"{point.id} [{experiment}] pack",
+    per_pack = map_packs(
+        _multi_pack_task, args, threads=threads, scheduler=config["dask"]["scheduler"],
+        logger=logger, label=f"{point.id} {names} pack",
     )  # fmt: skip
-    n_att = sum(len(r.status) for r in results)
-    n_bad = sum(int((~r.ok).sum()) for r in results)
-    rate = n_bad / n_att if n_att else 0.0
-    kinds = sorted({s for r in results for s in r.status if s != "ok"})
-    logger.info(
-        "%s [%s]: %d realisations ok, %d failed (rate %.3f) %s",
-        point.id, experiment, n_att - n_bad, n_bad, rate, kinds,
-    )  # fmt: skip
-    skipped = ""
-    if (
-        allow_skip
-        and n_bad == n_att
-        and all(s == "no_candidate" for r in results for s in r.status)
-    ):
-        skipped = (
-            f"no bead lies depth + {settings.floor_margin} = "
-            f"{settings.depth + settings.floor_margin} above the floor in any pack (too small)"
-        )
-        logger.warning("%s [%s]: skipped: %s", point.id, experiment, skipped)
-    elif rate > max_rate:
-        reasons = sorted({r.reason[i] for r in results for i in range(len(r.status))
-                          if r.status[i] != "ok"})  # fmt: skip
-        message = (
-            f"{point.id} [{experiment}]: {n_bad} of {n_att} realisations failed (rate "
-            f"{rate:.3f} > ensemble.max_failure_rate {max_rate}); reasons: {reasons[:5]}"
-        )
-        logger.error(message)
-        raise ResponseFailureError(message)
-    path = write_responses(out_path, results, {**base, "skipped": skipped})
-    logger.info("%s [%s]: wrote %s", point.id, experiment, path)
-    return path
+    pending = []
+    for k, (experiment, _, _, out_path) in enumerate(experiments):
+        results = [pack[k][0] for pack in per_pack]
+        summaries = [pack[k][1] for pack in per_pack if pack[k][1] is not None]
+        n_att = sum(len(r.status) for r in results)
+        n_bad = sum(int((~r.ok).sum()) for r in results)
+        rate = n_bad / n_att if n_att else 0.0
+        kinds = sorted({s for r in results for s in r.status if s != "ok"})
+        logger.info(
+            "%s [%s]: %d realisations ok, %d failed (rate %.3f) %s",
+            point.id, experiment, n_att - n_bad, n_bad, rate, kinds,
+        )  # fmt: skip
+        skipped = ""
+        if (
+            allow_skip
+            and n_bad == n_att
+            and all(s == "no_candidate" for r in results for s in r.status)
+        ):
+            skipped = (
+                f"no bead lies depth + {settings.floor_margin} = "
+                f"{settings.depth + settings.floor_margin} above the floor in any pack (too small)"
+            )
+            logger.warning("%s [%s]: skipped: %s", point.id, experiment, skipped)
+        elif rate > max_rate:
+            reasons = sorted({r.reason[i] for r in results for i in range(len(r.status))
+                              if r.status[i] != "ok"})  # fmt: skip
+            message = (
+                f"{point.id} [{experiment}]: {n_bad} of {n_att} realisations failed (rate "
+                f"{rate:.3f} > ensemble.max_failure_rate {max_rate}); reasons: {reasons[:5]}"
+            )
+            logger.error(message)
+            raise ResponseFailureError(message)
+        z = np.array([m["coordination"] for m in summaries], dtype=np.float64)
+        attrs = {
+            "family": point.family,
+            "experiment": experiment,
+            "point_id": point.id,
+            "parameters": dict(point.parameters),
+            "config_seed": seed,
+            "depth": settings.depth,
+            "requested_bin_width": settings.bin_width,
+            "strip_height": settings.strip_height,
+            "forcings_per_pack": settings.forcings,
+            "forcing_rule": settings.describe(),
+            "max_failure_rate": max_rate,
+            "skipped": skipped,
+            # Z = 2 n / N of the prepared networks (all beads and contacts), mean over packs.
+            # (None when no pack could be prepared).
+            "mean_coordination": float(z.mean()) if z.size else None,
+            "mean_contacts": float(np.mean([m["n_contacts"] for m in summaries]))
+            if summaries
+            else None,
+        }
+        pending.append((out_path, results, attrs))
+    paths = []
+    for out_path, results, attrs in pending:
+        path = write_responses(out_path, results, attrs)
+        logger.info("%s [%s]: wrote %s", point.id, attrs["experiment"], path)
+        paths.append(path)
+    return paths
 
 
 def _load(ensemble_path) -> tuple[list[ContactNetwork], np.ndarray]:
@@ -752,6 +845,20 @@ def run_response_job(
         )  # fmt: skip
 
 
+#: Distance factor of :func:`~isostatic.boundaries.nearest_neighbour_contacts` for the
+#: hyperstatic comparison packs: factor 1.4 gives Z ~ 5.7, the paper's Z ~ 5.6-5.7.
+HYPERSTATIC_FACTOR = 1.4
+
+#: Isotropic experiments: name -> (store directory under results/responses, forcing identity).
+#: The hyperstatic packs are forced at the same beads as the isostatic packs with a ceiling
+#: (same identity, same positions and fixed beads, hence the same candidates and draw).
+ISOTROPIC_EXPERIMENTS = {
+    "floor": ("isotropic_floor", "floor"),
+    "ceiling": ("isotropic_ceiling", "ceiling"),
+    "hyperstatic_ceiling": ("isotropic_hyperstatic_ceiling", "ceiling"),
+}
+
+
 def _floor_only(network: ContactNetwork) -> ContactNetwork:
     from .boundaries import floor_cut
 
@@ -764,6 +871,21 @@ def _floor_and_ceiling(network: ContactNetwork) -> ContactNetwork:
     return hard_ceiling(floor_cut(network, height=0.0))
 
 
+def _hyperstatic_floor_and_ceiling(network: ContactNetwork) -> ContactNetwork:
+    from .boundaries import floor_cut, hard_ceiling, nearest_neighbour_contacts
+
+    cut = floor_cut(network, height=0.0)
+    return hard_ceiling(nearest_neighbour_contacts(cut, factor=HYPERSTATIC_FACTOR))
+
+
+#: The boundary preparation of each isotropic experiment (public for the spectra and tests).
+ISOTROPIC_PREPARE: dict[str, Callable[[ContactNetwork], ContactNetwork]] = {
+    "floor": _floor_only,
+    "ceiling": _floor_and_ceiling,
+    "hyperstatic_ceiling": _hyperstatic_floor_and_ceiling,
+}
+
+
 def run_isotropic_job(
     point: SweepPoint | str,
     config: Mapping[str, Any],
@@ -772,12 +894,24 @@ def run_isotropic_job(
     ceiling_path: str | os.PathLike,
     threads: int = 1,
     log_path: str | os.PathLike | None = None,
-) -> tuple[Path, Path]:
-    """Body of ``respond_isotropic``: floor with a free top, and floor with a hard ceiling.
+    hyperstatic_path: str | os.PathLike | None = None,
+) -> tuple[Path, ...]:
+    """Body of ``respond_isotropic``: floor with a free top, floor with a hard ceiling, and
+    (with ``hyperstatic_path``) the hyperstatic comparison packs with a hard ceiling.
 
     Each load is a unit downward net force made reachable with
-    :func:`~isostatic.cluster.cluster_force` (the cluster size is stored). A point whose packs
-    are too small for the depth is written with no realisation and a ``skipped`` reason.
+    :func:`~isostatic.cluster.cluster_force` (the cluster size is stored). The hyperstatic packs
+    are the floor-cut packs with contacts added between all nearest-neighbour pairs
+    (:func:`~isostatic.boundaries.nearest_neighbour_contacts`, ``factor =``
+    :data:`HYPERSTATIC_FACTOR`) and then the hard ceiling; they are forced at the same beads as
+    the isostatic packs with a ceiling and solved for the min-norm forces (paper Sec. V, Fig.
+    HardTopResponse). One Dask task per pack runs every experiment of that pack. A point whose
+    packs are too small for the depth is written with no realisation and a ``skipped`` reason.
+
+    Returns
+    -------
+    tuple of Path
+        ``(floor, ceiling)`` or ``(floor, ceiling, hyperstatic)``.
     """
     config = validate_config(config)
     if isinstance(point, str):
@@ -785,30 +919,20 @@ def run_isotropic_job(
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     settings = ResponseSettings.from_config(config, "isotropic")
+    outputs = {"floor": floor_path, "ceiling": ceiling_path}
+    if hyperstatic_path is not None:
+        outputs["hyperstatic_ceiling"] = hyperstatic_path
+    experiments = [
+        (name, (point.id, ISOTROPIC_EXPERIMENTS[name][1]), ISOTROPIC_PREPARE[name], out)
+        for name, out in outputs.items()
+    ]
     with _file_logger(log_path) as logger:
         networks, idx = _load(ensemble_path)
-        paths = []
-        for experiment, prepare, out in (
-            ("floor", _floor_only, floor_path),
-            ("ceiling", _floor_and_ceiling, ceiling_path),
-        ):
-            paths.append(
-                _run_experiment(
-                    point,
-                    config,
-                    networks,
-                    idx,
-                    settings,
-                    out,
-                    experiment,
-                    (point.id, experiment),
-                    prepare,
-                    threads,
-                    logger,
-                    allow_skip=True,
-                )
-            )
-    return paths[0], paths[1]
+        paths = _run_experiments(
+            point, config, networks, idx, settings, experiments, threads, logger,
+            allow_skip=True,
+        )  # fmt: skip
+    return tuple(paths)
 
 
 # ------------------------------------------------------------------------------ analysis
@@ -1148,54 +1272,103 @@ def noise_function_job(
     _json_dump(json_path, {"n_splits": n_splits, "curves": record})
 
 
-def hard_top_job(point: SweepPoint, ceiling_path, floor_path, png_path, json_path) -> None:
-    """Fig. HardTopResponse: averaged profile with a hard ceiling, and with a free top.
+def _profile_entry(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """Peak, concentration and cluster size of a response store's averaged -G_y (JSON)."""
+    r = int(np.asarray(arrays["profiles"]).shape[0])
+    entry: dict[str, Any] = {
+        "n_realisations": r,
+        "n_failed": attrs.get("n_failed"),
+        "skipped": attrs.get("skipped", ""),
+        "mean_coordination": attrs.get("mean_coordination"),
+    }
+    if r:
+        mean, _ = _mean_profile(arrays["profiles"])
+        x = np.asarray(arrays["bin_centres"])
+        depth = float(attrs["depth"])
+        k = int(np.argmax(-mean))
+        total = float(-mean.sum())
+        near = float(-mean[np.abs(x) <= depth].sum())
+        entry.update(
+            peak_x=float(x[k]),
+            peak_value=float(-mean[k]),
+            fraction_within_one_depth=near / total if total else math.nan,
+            mean_cluster_beads=float(np.mean(arrays["cluster_beads"])),
+            max_residual=float(np.max(arrays["residual"])),
+        )
+    return entry
 
-    Two panels with their own scales (the free-top average does not converge and is far larger).
-    The JSON holds the peak position and height, the fraction of the line integral within one
-    depth of the forcing point, and the mean cluster size of each experiment.
+
+def hard_top_job(
+    point: SweepPoint, ceiling_path, floor_path, png_path, json_path, hyperstatic_path=None
+) -> None:
+    """Fig. HardTopResponse: averaged profiles with a hard ceiling, and with a free top.
+
+    Left panel: the isostatic packs with a hard ceiling and (``hyperstatic_path``) the
+    hyperstatic comparison packs with a hard ceiling, each ``-G_y`` normalised to its own
+    maximum (the paper's normalisation); right panel: the free top on its own scale (its average
+    does not converge and is far larger). The JSON holds, per experiment, the peak position and
+    height (unnormalised), the fraction of the line integral within one depth of the forcing
+    point, the mean cluster size, the largest residual and the mean coordination Z = 2n/N.
     """
     from .figures import _pyplot, _save
 
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0))
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.2))
     record: dict[str, Any] = {"point": point.id}
     depth = math.nan
-    for ax, label, path, colour in (
-        (axes[0], "hard ceiling", ceiling_path, "C3"),
-        (axes[1], "free top", floor_path, "C0"),
-    ):
+    left = [("isostatic, hard ceiling", "hard_ceiling", ceiling_path, "C3", "o-")]
+    if hyperstatic_path is not None:
+        left.append(
+            ("hyperstatic, hard ceiling", "hyperstatic_hard_ceiling", hyperstatic_path, "C2", "s--")
+        )
+    empty = []
+    for label, key, path, colour, style in left:
         arrays, attrs = read_responses(path)
         depth = float(attrs["depth"])
-        r = int(np.asarray(arrays["profiles"]).shape[0])
-        entry: dict[str, Any] = {"n_realisations": r, "skipped": attrs.get("skipped", "")}
-        if r:
-            mean, sem = _mean_profile(arrays["profiles"])
-            x = np.asarray(arrays["bin_centres"])
-            u = x / depth
-            ax.fill_between(u, -mean - sem, -mean + sem, color=colour, alpha=0.25, lw=0,
-                            label="standard error")  # fmt: skip
-            ax.plot(u, -mean, "o-", ms=3, color=colour, label=f"mean of {r} realisations")
-            k = int(np.argmax(-mean))
-            total = float(-mean.sum())
-            near = float(-mean[np.abs(x) <= depth].sum())
-            entry.update(
-                peak_x=float(x[k]),
-                peak_value=float(-mean[k]),
-                fraction_within_one_depth=near / total if total else math.nan,
-                mean_cluster_beads=float(np.mean(arrays["cluster_beads"])),
-            )
-            ax.legend(fontsize=8)
-        else:
-            ax.text(0.5, 0.5, "no realisation:\npack too small for this depth",
-                    ha="center", va="center", transform=ax.transAxes)  # fmt: skip
-        record[label.replace(" ", "_")] = entry
+        entry = _profile_entry(arrays, attrs)
+        record[key] = entry
+        r = entry["n_realisations"]
+        if not r:
+            empty.append(label)
+            continue
+        mean, sem = _mean_profile(arrays["profiles"])
+        peak = entry["peak_value"]
+        u = np.asarray(arrays["bin_centres"]) / depth
+        z = attrs.get("mean_coordination")
+        z_text = f", Z = {z:.2f}" if isinstance(z, (int, float)) else ""
+        axes[0].fill_between(u, (-mean - sem) / peak, (-mean + sem) / peak, color=colour,
+                             alpha=0.2, lw=0)  # fmt: skip
+        axes[0].plot(u, -mean / peak, style, ms=3, color=colour,
+                     label=f"{label}{z_text} ({r} realisations)")  # fmt: skip
+    if empty:
+        axes[0].text(0.5, 0.5, "no realisation:\npack too small for this depth",
+                     ha="center", va="center", transform=axes[0].transAxes)  # fmt: skip
+    axes[0].set_ylabel(r"$-G_y$ / its maximum (dimensionless)")
+    axes[0].set_title("hard ceiling: isostatic vs hyperstatic (each normalised)", fontsize=10)
+    arrays, attrs = read_responses(floor_path)
+    depth = float(attrs["depth"])
+    entry = _profile_entry(arrays, attrs)
+    record["free_top"] = entry
+    if entry["n_realisations"]:
+        mean, sem = _mean_profile(arrays["profiles"])
+        u = np.asarray(arrays["bin_centres"]) / depth
+        axes[1].fill_between(u, -mean - sem, -mean + sem, color="C0", alpha=0.25, lw=0,
+                             label="standard error")  # fmt: skip
+        r = entry["n_realisations"]
+        label = f"isostatic, free top ({r} realisations)"
+        axes[1].plot(u, -mean, "o-", ms=3, color="C0", label=label)
+    else:
+        axes[1].text(0.5, 0.5, "no realisation:\npack too small for this depth",
+                     ha="center", va="center", transform=axes[1].transAxes)  # fmt: skip
+    axes[1].set_ylabel(r"$-G_y$ (per unit force per mean diameter)")
+    axes[1].set_title("free top (no ceiling)", fontsize=10)
+    for ax in axes:
         ax.axhline(0, color="0.6", lw=0.6)
         ax.set_xlabel("x / depth  (offset from the forcing point / depth)")
-        ax.set_ylabel(r"$-G_y$ (per unit force per mean diameter)")
-        ax.set_title(f"{label}", fontsize=10)
-    fig.suptitle(f"{point.id}: floor-cut packs, response at depth {depth:g} diameters",
-                 fontsize=10)  # fmt: skip
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    fig.suptitle(f"{point.id}: floor-cut packs, response at depth {depth:g} diameters "
+                 "(shaded: standard error)", fontsize=10)  # fmt: skip
     fig.tight_layout()
     _save(fig, png_path)
     _json_dump(json_path, record)
@@ -1206,8 +1379,8 @@ def response_store_path(point: SweepPoint, experiment: str | None = None) -> str
     """Workflow path of a sweep point's response store.
 
     ``results/responses/{family}/{point}.zarr``; for the isotropic experiments
-    (``experiment="isotropic_floor"`` or ``"isotropic_ceiling"``)
-    ``results/responses/{experiment}/{point}.zarr``.
+    (``experiment="isotropic_floor"``, ``"isotropic_ceiling"`` or
+    ``"isotropic_hyperstatic_ceiling"``) ``results/responses/{experiment}/{point}.zarr``.
     """
     if experiment is None:
         return f"results/responses/{point.id}.zarr"

@@ -92,6 +92,7 @@ rule hard_top_figure:
     input:
         ceiling="results/responses/isotropic_ceiling/{point}.zarr",
         floor="results/responses/isotropic_floor/{point}.zarr",
+        hyperstatic="results/responses/isotropic_hyperstatic_ceiling/{point}.zarr",
     output:
         figure=report(
             "results/figures/hard_top_response/{point}.png",

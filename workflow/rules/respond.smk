@@ -10,6 +10,7 @@ ISOTROPIC_POINTS = [p for p in POINTS.values() if p.family == "isotropic"]
 ALL_TARGETS.extend(response_store(p) for p in RESPONSE_POINTS)
 ALL_TARGETS.extend(response_store(p, "isotropic_floor") for p in ISOTROPIC_POINTS)
 ALL_TARGETS.extend(response_store(p, "isotropic_ceiling") for p in ISOTROPIC_POINTS)
+ALL_TARGETS.extend(response_store(p, "isotropic_hyperstatic_ceiling") for p in ISOTROPIC_POINTS)
 
 
 rule respond:
@@ -40,6 +41,9 @@ rule respond_isotropic:
     output:
         floor=directory("results/responses/isotropic_floor/{point}.zarr"),
         ceiling=directory("results/responses/isotropic_ceiling/{point}.zarr"),
+        # The same packs with contacts between all nearest-neighbour pairs (Z ~ 5.7), same
+        # forcings; computed in the same Dask task per pack as the other two.
+        hyperstatic=directory("results/responses/isotropic_hyperstatic_ceiling/{point}.zarr"),
     log:
         "results/logs/respond/isotropic/{point}.log",
     benchmark:

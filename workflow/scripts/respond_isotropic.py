@@ -12,6 +12,7 @@ def main(sm) -> None:
         sm.output.ceiling,
         threads=sm.threads,
         log_path=sm.log[0],
+        hyperstatic_path=sm.output.hyperstatic,
     )
 
 

@@ -1,0 +1,20 @@
+"""Script of the Snakemake rule density_of_states: a thin call into isostatic.spectra."""
+
+from isostatic.config import point_by_id, validate_config
+from isostatic.spectra import density_of_states_job
+
+
+def main(sm) -> None:
+    point = point_by_id(validate_config(sm.config), sm.params.point_id)
+    density_of_states_job(
+        point,
+        sm.input[0],
+        sm.output.data,
+        sm.output.figure,
+        n_packs=int(sm.params.n_packs),
+        log_path=sm.log[0],
+    )
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake's script directive
