@@ -37,3 +37,79 @@ rule speed_accuracy:
         n_loads=10,
     script:
         "../scripts/speed_accuracy.py"
+
+
+# Chart 2 (issue 5): light-cone angle, its error and c(N_R) against the number of realisations
+# and their compute cost, from the stored response profiles of the sequential and lattice points
+# (no re-solving). Costs from the ensemble stores' per-pack build times, else the build/respond
+# benchmark files (read if present; they are written by the jobs that make the inputs).
+
+from isostatic.ensemble_study import ensemble_size_inputs
+
+ENSEMBLE_SIZE_POINTS = [p for p in POINTS.values() if p.family in ("sequential", "lattice")]
+SPEED_ACCURACY_STUDY = {
+    "ensemble_size_json": "results/speed_accuracy/ensemble_size.json",
+    "ensemble_size_png": "results/figures/ensemble_size.png",
+    "pack_building_json": "results/speed_accuracy/pack_building.json",
+    "pack_building_png": "results/figures/pack_building.png",
+}
+ALL_TARGETS.extend(SPEED_ACCURACY_STUDY.values())
+
+
+rule ensemble_size:
+    input:
+        responses=[f"results/responses/{p.id}.zarr" for p in ENSEMBLE_SIZE_POINTS],
+        ensembles=[f"results/ensembles/{p.id}.zarr" for p in ENSEMBLE_SIZE_POINTS],
+    output:
+        json=SPEED_ACCURACY_STUDY["ensemble_size_json"],
+        png=report(
+            SPEED_ACCURACY_STUDY["ensemble_size_png"],
+            caption="../report/ensemble_size.rst",
+            category="Speed and accuracy",
+        ),
+    log:
+        "results/logs/ensemble_size.log",
+    benchmark:
+        "results/benchmarks/ensemble_size.tsv"
+    threads: 1
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        seed=CONFIG["seed"],
+        points=[ensemble_size_inputs(p) for p in ENSEMBLE_SIZE_POINTS],
+        n_draws=6,
+        n_bootstrap=100,
+        targets=[0.5, 1.0, 2.0, 5.0],
+    script:
+        "../scripts/ensemble_size.py"
+
+
+# Chart 3 (issue 5): jammed packs at small N built with one minimiser setting varied at a time
+# (force_tol, dphi_min), the same pack seeds for every setting. Serial on one core so that the
+# build times are not inflated by a second worker; ~1 minute.
+
+
+rule pack_building:
+    output:
+        json=SPEED_ACCURACY_STUDY["pack_building_json"],
+        png=report(
+            SPEED_ACCURACY_STUDY["pack_building_png"],
+            caption="../report/pack_building.rst",
+            category="Speed and accuracy",
+        ),
+    log:
+        "results/logs/pack_building.log",
+    benchmark:
+        "results/benchmarks/pack_building.tsv"
+    threads: 1
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        seed=CONFIG["seed"],
+        sizes=[64, 128],
+        n_packs=12,
+        alpha=1.4,
+        force_tols=[1e-8, 1e-10, 1e-12, 1e-13, 1e-14],
+        dphi_mins=[1e-4, 1e-6, 1e-8, 1e-10, 1e-12],
+    script:
+        "../scripts/pack_building.py"

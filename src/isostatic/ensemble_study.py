@@ -1,0 +1,938 @@
+"""Speed against accuracy of the ensembles and of the pack builder (issue 5, charts 2 and 3).
+
+Chart 2: ensemble size
+----------------------
+From the stored per-realisation G_y profiles of a sweep point (no re-solving), the light-cone angle
+phi of nested random subsets of **packs** (a pack contributes all its realisations: realisations
+of one pack share its disorder and are correlated, and a pack is the unit of cost), for
+``n_draws`` random pack orders seeded from the config seed and the point id. At each subset
+size the record holds
+
+- ``phi`` of the subset's mean profile (mean and spread over the draws),
+- ``pack_bootstrap_std``: standard deviation of phi over resamples of the subset's packs with
+  replacement (the honest statistical error; mean over draws),
+- ``row_bootstrap_std``: the bootstrap over realisations that
+  :func:`~isostatic.response.light_cone_angle` reports (ignores the correlation within a pack),
+- ``rms_deviation``: root-mean-square of ``phi(subset) - phi(all packs)`` over the draws (shrinks to
+  zero at the full ensemble by construction: a finite-population check, not an error estimate),
+- the compute cost of the subset (core-seconds: build of its packs plus the solves of its
+  realisations, see :func:`point_costs`).
+
+The statistical error is fitted as ``err(R) = a R^(-1/2)`` (fixed exponent, least squares in log
+space over subsets of at least ``min_fit_packs`` packs); a free power law is fitted beside it as a
+check. The total error adds the bin resolution of phi in quadrature (it does not shrink with R),
+so the realisations needed for a total accuracy T are ``R = a^2 / (T^2 - resolution^2)`` and
+none for ``T <= resolution`` (a finer bin is needed, not more realisations).
+
+The noise function c(N_R) (:func:`~isostatic.response.noise_function`) of every point is recorded
+beside it.
+
+Chart 3: pack building
+----------------------
+Jammed packs (:func:`~isostatic.packs.jammed.jammed`) at small N built with one setting of the
+minimiser's force tolerance ``force_tol`` or the smallest packing-fraction step ``dphi_min`` varied
+at a time (the other at its default), the same pack seeds for every setting (``derive_rng``-style
+seed sequence from the config seed, ``"pack_building"``, N and the pack index), so that settings
+are compared pack by pack. Per pack: status (``"isostatic"``, ``"gave_up"`` or ``"error"`` with
+the reason), build time, minimisations, FIRE steps, phi (packing fraction at acceptance, an
+estimate of phi_J), pressure, contact excess. Per setting: the fraction that reaches the isostatic
+count, build time, phi mean and spread over packs, and the paired deviation of phi from the
+reference setting (both defaults).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import os
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .response import light_cone_angle, noise_function
+from .seeding import derive_rng, derive_seed_sequence
+
+__all__ = [
+    "DEFAULT_DPHI_MIN",
+    "DEFAULT_FORCE_TOL",
+    "EnsembleSizeStudy",
+    "PackBuildRecord",
+    "SettingSummary",
+    "SubsetRecord",
+    "build_settings",
+    "ensemble_size_inputs",
+    "ensemble_size_job",
+    "ensemble_size_study",
+    "fit_inverse_sqrt",
+    "pack_building_job",
+    "pack_building_study",
+    "plot_ensemble_size",
+    "plot_pack_building",
+    "point_costs",
+    "read_benchmark",
+    "subset_sizes",
+    "summarise_pack_building",
+]
+
+#: Defaults of :func:`isostatic.packs.jammed.jammed` for N <= 1024.
+DEFAULT_FORCE_TOL = 1e-13
+DEFAULT_DPHI_MIN = 1e-12
+
+
+def _clean(v: Any) -> Any:
+    """JSON-safe copy: NaN/inf -> None, numpy scalars -> Python, tuples -> lists."""
+    if isinstance(v, dict):
+        return {str(k): _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _clean(v.tolist())
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def _write_json(path, data) -> None:
+    import json
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".partial")
+    tmp.write_text(json.dumps(_clean(data), indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+# ============================================================================ chart 2
+@dataclasses.dataclass(frozen=True)
+class SubsetRecord:
+    """Light-cone angle of nested random subsets of ``n_packs`` packs (over the draws).
+
+    Angles and errors in degrees; ``cost`` in core-seconds (nan when unknown).
+    """
+
+    n_packs: int
+    n_realisations: float
+    phi_mean: float
+    phi_spread: float
+    pack_bootstrap_std: float
+    row_bootstrap_std: float
+    rms_deviation: float
+    single_peak_fraction: float
+    cost: float
+
+
+@dataclasses.dataclass(frozen=True)
+class EnsembleSizeStudy:
+    """Chart-2 record of one sweep point.
+
+    Attributes
+    ----------
+    label : str
+        Sweep point id.
+    n_packs, n_realisations : int
+        Of the whole stored ensemble.
+    phi, phi_error, status : float, float, str
+        :func:`~isostatic.response.light_cone_angle` of all realisations (degrees).
+    resolution : float
+        Bin-resolution part of phi's error (degrees); does not shrink with R.
+    subsets : tuple of SubsetRecord
+    fit_a : float
+        ``a`` of ``pack_bootstrap_std = a R^(-1/2)`` (degrees), nan when not fittable.
+    fit_exponent, fit_prefactor : float
+        Free power-law fit ``err = p R^(-b)``: ``b`` and ``p`` (check of the exponent 1/2).
+    fit_consistent : bool
+        The free exponent lies in [0.3, 0.7]: the R^(-1/2) extrapolation is supported by the
+        data. When False (typically b ~ 0-0.2 over the stored range: the peak position of the
+        mean profile still jumps between realisation subsets), ``R_total`` is optimistic.
+    targets : tuple of dict
+        Per target accuracy T (degrees): ``R_statistical = (a / T)^2``, ``R_total`` (with the
+        resolution; None when ``T <= resolution``), ``R_total_free_fit`` (the same from the free
+        power law; None when ``b <= 0.05``), ``packs_total``, ``cost_total`` (core-seconds, for
+        ``R_total``).
+    cost_per_pack, cost_per_realisation : float
+        Mean build core-seconds per pack and solve core-seconds per realisation.
+    cost_source : str
+    noise : dict
+        ``N_R``, ``c_mean``, ``c_std`` and the log-log ``slope`` of c(N_R).
+    """
+
+    label: str
+    family: str
+    n_packs: int
+    n_realisations: int
+    phi: float
+    phi_error: float
+    status: str
+    resolution: float
+    subsets: tuple[SubsetRecord, ...]
+    fit_a: float
+    fit_exponent: float
+    fit_prefactor: float
+    fit_consistent: bool
+    targets: tuple[dict, ...]
+    cost_per_pack: float
+    cost_per_realisation: float
+    cost_source: str
+    noise: dict
+
+
+def subset_sizes(n_packs: int, n_sizes: int = 8) -> list[int]:
+    """Distinct, roughly geometric pack counts from 1 to ``n_packs`` (inclusive)."""
+    if isinstance(n_packs, bool) or not isinstance(n_packs, (int, np.integer)) or n_packs < 1:
+        raise ValueError(f"n_packs must be an integer >= 1; got {n_packs!r}")
+    if isinstance(n_sizes, bool) or not isinstance(n_sizes, (int, np.integer)) or n_sizes < 1:
+        raise ValueError(f"n_sizes must be an integer >= 1; got {n_sizes!r}")
+    return sorted({round(float(v)) for v in np.geomspace(1, n_packs, n_sizes)})
+
+
+def fit_inverse_sqrt(n: np.ndarray, err: np.ndarray) -> tuple[float, float, float]:
+    """Fit ``err = a n^(-1/2)`` and a free ``err = p n^(-b)`` (least squares in log space).
+
+    Parameters
+    ----------
+    n, err : ndarray, shape (m,)
+        Only entries with finite positive values count.
+
+    Returns
+    -------
+    a, b, p : float
+        nan when fewer than 1 (``a``) or 2 (``b``, ``p``) usable points.
+    """
+    n = np.asarray(n, dtype=np.float64)
+    err = np.asarray(err, dtype=np.float64)
+    ok = np.isfinite(n) & np.isfinite(err) & (n > 0) & (err > 0)
+    if not np.any(ok):
+        return math.nan, math.nan, math.nan
+    a = float(np.exp(np.mean(np.log(err[ok]) + 0.5 * np.log(n[ok]))))
+    if np.count_nonzero(ok) < 2 or np.ptp(np.log(n[ok])) == 0:
+        return a, math.nan, math.nan
+    slope, intercept = np.polyfit(np.log(n[ok]), np.log(err[ok]), 1)
+    return a, float(-slope), float(np.exp(intercept))
+
+
+def _phi_of_mean(mean: np.ndarray, x: np.ndarray, depth: float, window: float) -> tuple[float, str]:
+    cone = light_cone_angle(mean[None], x, depth, n_bootstrap=0, central_window=window)
+    return cone.phi, cone.status
+
+
+def ensemble_size_study(
+    profiles: np.ndarray,
+    bin_centres: np.ndarray,
+    depth: float,
+    pack_index: np.ndarray,
+    *,
+    seed: int,
+    label: str,
+    family: str = "",
+    central_window: float = 0.0,
+    n_draws: int = 6,
+    n_bootstrap: int = 100,
+    sizes: Sequence[int] | None = None,
+    pack_cost: Mapping[int, float] | None = None,
+    realisation_cost: float = math.nan,
+    cost_source: str = "",
+    targets: Sequence[float] = (0.5, 1.0, 2.0, 5.0),
+    min_fit_packs: int = 3,
+    noise_splits: int = 25,
+) -> EnsembleSizeStudy:
+    """Light-cone angle and its error against the number of realisations (module docstring).
+
+    Parameters
+    ----------
+    profiles : ndarray, shape (R, nbins, 2) or (R, nbins)
+        Per-realisation profiles (G_y is component 1), per unit force per mean diameter.
+    bin_centres : ndarray, shape (nbins,)
+        Mean diameters, relative to the forcing bead.
+    depth : float
+        Depth of the profiles (mean diameters).
+    pack_index : ndarray, shape (R,)
+        Pack of each realisation.
+    seed : int
+        Config seed; draws use ``derive_rng(seed, "ensemble_size", label, ...)``.
+    label : str
+        Sweep point id (part of the seed identity).
+    central_window : float
+        Passed to :func:`~isostatic.response.light_cone_angle`.
+    n_draws, n_bootstrap : int
+        Random pack orders and bootstrap resamples per subset.
+    sizes : sequence of int, optional
+        Subset sizes in packs (default :func:`subset_sizes`).
+    pack_cost : mapping pack index -> core-seconds, optional
+        Build cost of each pack.
+    realisation_cost : float
+        Solve cost of one realisation (core-seconds).
+    targets : sequence of float
+        Accuracies of phi (degrees) to invert the fit for.
+    min_fit_packs : int
+        Smallest subset (packs) in the fit (the pack bootstrap of 1 or 2 packs is meaningless).
+    noise_splits : int
+        Random splits per N_R of the noise function.
+
+    Returns
+    -------
+    EnsembleSizeStudy
+    """
+    arr = np.asarray(profiles, dtype=np.float64)
+    g = arr[:, :, 1] if arr.ndim == 3 else arr
+    if g.ndim != 2 or g.shape[0] < 2:
+        raise ValueError(f"profiles must hold at least 2 realisations; got shape {arr.shape}")
+    if not np.all(np.isfinite(g)):
+        raise ValueError(f"{label}: profiles must be finite")
+    packs_of = np.asarray(pack_index, dtype=np.int64)
+    if packs_of.shape != (g.shape[0],):
+        raise ValueError(f"pack_index must have shape ({g.shape[0]},); got {packs_of.shape}")
+    for name, v in (("n_draws", n_draws), ("n_bootstrap", n_bootstrap)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ValueError(f"{name} must be an integer >= 1; got {v!r}")
+    x = np.asarray(bin_centres, dtype=np.float64)
+    packs, inverse = np.unique(packs_of, return_inverse=True)
+    n_p = packs.size
+    sums = np.zeros((n_p, g.shape[1]))
+    np.add.at(sums, inverse, g)
+    counts = np.bincount(inverse, minlength=n_p).astype(np.float64)
+    build = np.array(
+        [float(pack_cost.get(int(p), math.nan)) if pack_cost else math.nan for p in packs]
+    )
+    realisation_cost = float(realisation_cost)
+
+    full = light_cone_angle(
+        g, x, depth, seed=derive_rng(seed, "ensemble_size", label, "full"),
+        n_bootstrap=n_bootstrap, central_window=central_window,
+    )  # fmt: skip
+    sizes = subset_sizes(n_p) if sizes is None else sorted({int(s) for s in sizes})
+    if any(s < 1 or s > n_p for s in sizes):
+        raise ValueError(f"sizes must lie in 1..{n_p} (packs); got {list(sizes)}")
+    orders = [derive_rng(seed, "ensemble_size", label, "order", d).permutation(n_p)
+              for d in range(n_draws)]  # fmt: skip
+    subsets = []
+    for k in sizes:
+        phis, singles, pboot, rboot, nreal, cost = [], 0, [], [], [], []
+        for d, order in enumerate(orders):
+            chosen = order[:k]
+            mean = sums[chosen].sum(axis=0) / counts[chosen].sum()
+            phi, status = _phi_of_mean(mean, x, depth, central_window)
+            phis.append(phi)
+            singles += status == "single_peak"
+            rng = derive_rng(seed, "ensemble_size", label, "bootstrap", k, d)
+            boot = np.empty(n_bootstrap)
+            for b in range(n_bootstrap):
+                pick = chosen[rng.integers(0, k, size=k)]
+                boot[b] = _phi_of_mean(
+                    sums[pick].sum(axis=0) / counts[pick].sum(), x, depth, central_window
+                )[0]
+            pboot.append(float(boot.std(ddof=1)) if n_bootstrap > 1 else 0.0)
+            rows = np.isin(inverse, chosen)
+            if rows.sum() >= 2:
+                rboot.append(
+                    light_cone_angle(
+                        g[rows], x, depth, seed=rng, n_bootstrap=n_bootstrap,
+                        central_window=central_window,
+                    ).bootstrap_std
+                )  # fmt: skip
+            nreal.append(float(counts[chosen].sum()))
+            cost.append(float(build[chosen].sum() + realisation_cost * counts[chosen].sum()))
+        phis_a = np.asarray(phis)
+        subsets.append(
+            SubsetRecord(
+                n_packs=int(k),
+                n_realisations=float(np.mean(nreal)),
+                phi_mean=float(phis_a.mean()),
+                phi_spread=float(phis_a.std(ddof=1)) if n_draws > 1 else math.nan,
+                pack_bootstrap_std=float(np.mean(pboot)) if k > 1 else math.nan,
+                row_bootstrap_std=float(np.mean(rboot)) if rboot else math.nan,
+                rms_deviation=float(np.sqrt(np.mean((phis_a - full.phi) ** 2))),
+                single_peak_fraction=singles / n_draws,
+                cost=float(np.mean(cost)),
+            )
+        )
+    fit_rows = [s for s in subsets if s.n_packs >= min_fit_packs]
+    a, b, p = fit_inverse_sqrt(
+        np.array([s.n_realisations for s in fit_rows]),
+        np.array([s.pack_bootstrap_std for s in fit_rows]),
+    )
+    per_real = float(counts.mean())  # realisations per pack
+    cost_pack = float(np.nanmean(build)) if np.any(np.isfinite(build)) else math.nan
+    target_rows = []
+    for t in targets:
+        t = float(t)
+        if not (math.isfinite(t) and t > 0):
+            raise ValueError(f"targets must be positive degrees; got {t!r}")
+        r_stat = (a / t) ** 2 if math.isfinite(a) else math.nan
+        reachable = t > full.resolution and math.isfinite(a)
+        r_tot = a**2 / (t**2 - full.resolution**2) if reachable else None
+        row = {"target_deg": t, "R_statistical": r_stat, "R_total": r_tot,
+               "reachable": bool(reachable)}  # fmt: skip
+        # The same inversion with the free power law p R^-b (None when b <= 0.05: the error
+        # does not fall measurably over the subsets, so no R can be promised).
+        row["R_total_free_fit"] = (
+            (p / math.sqrt(t**2 - full.resolution**2)) ** (1.0 / b)
+            if t > full.resolution and math.isfinite(b) and b > 0.05
+            else None
+        )
+        if r_tot is not None:
+            n_packs_needed = math.ceil(r_tot / per_real)
+            row["packs_total"] = n_packs_needed
+            row["cost_total"] = n_packs_needed * cost_pack + r_tot * realisation_cost
+        else:
+            row["packs_total"] = None
+            row["cost_total"] = None
+            row["why"] = (
+                f"the bin resolution alone gives {full.resolution:.2f} deg >= {t:g} deg: "
+                "use finer bins (response.bin_width), not more realisations"
+                if math.isfinite(a)
+                else "no fit"
+            )
+        target_rows.append(row)
+
+    r = g.shape[0]
+    nr = [2**j for j in range(int(math.log2(r // 2)) + 1)] if r >= 2 else []
+    noise: dict[str, Any] = {}
+    if nr:
+        nf = noise_function(
+            g, nr, n_splits=noise_splits, seed=derive_rng(seed, "ensemble_size_noise", label)
+        )
+        noise = {"N_R": nf.n_realisations.tolist(), "c_mean": nf.mean.tolist(),
+                 "c_std": nf.std.tolist()}  # fmt: skip
+        ok = np.isfinite(nf.mean) & (nf.mean > 0)
+        if ok.sum() >= 2:
+            noise["slope"] = float(np.polyfit(np.log(nf.n_realisations[ok]),
+                                              np.log(nf.mean[ok]), 1)[0])  # fmt: skip
+    return EnsembleSizeStudy(
+        label=label,
+        family=family,
+        n_packs=int(n_p),
+        n_realisations=int(r),
+        phi=float(full.phi),
+        phi_error=float(full.phi_error),
+        status=full.status,
+        resolution=float(full.resolution),
+        subsets=tuple(subsets),
+        fit_a=a,
+        fit_exponent=b,
+        fit_prefactor=p,
+        fit_consistent=bool(math.isfinite(b) and 0.3 <= b <= 0.7),
+        targets=tuple(target_rows),
+        cost_per_pack=cost_pack,
+        cost_per_realisation=realisation_cost,
+        cost_source=cost_source,
+        noise=noise,
+    )
+
+
+def read_benchmark(path: str | os.PathLike) -> dict[str, float] | None:
+    """Last row of a Snakemake benchmark TSV (``s`` wall seconds, ``cpu_time`` core-seconds,
+    ...) as floats, or None when the file does not exist."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh, delimiter="\t"))
+    if not rows:
+        return None
+    out = {}
+    for k, v in rows[-1].items():
+        try:
+            out[k] = float(v)
+        except (TypeError, ValueError):
+            continue
+    return out
+
+
+def point_costs(
+    scalars: Mapping[str, np.ndarray],
+    n_attempted: int,
+    build_benchmark: Mapping[str, float] | None,
+    respond_benchmark: Mapping[str, float] | None,
+) -> tuple[dict[int, float], float, str]:
+    """Build cost per pack and solve cost per realisation of a sweep point (core-seconds).
+
+    Build: the per-pack ``build_time_s`` / ``build_time`` of the ensemble store when present
+    (time inside the builder), else the build job's benchmark ``cpu_time`` divided by the packs.
+    Solve: the respond job's benchmark ``cpu_time`` divided by the attempted realisations (no
+    per-realisation time is stored). Benchmark-based costs include the job's start-up (imports,
+    Dask cluster, store I/O), so they are upper bounds.
+
+    Returns
+    -------
+    pack_cost : dict pack index -> core-seconds
+    realisation_cost : float
+    source : str
+    """
+    idx = np.asarray(scalars.get("pack_index", []), dtype=np.int64)
+    n_p = idx.size
+    parts = []
+    per_pack = None
+    for name in ("build_time_s", "build_time"):
+        if name in scalars:
+            per_pack = np.asarray(scalars[name], dtype=np.float64)
+            parts.append(f"build: per-pack {name} of the ensemble store")
+            break
+    if per_pack is None:
+        if build_benchmark and "cpu_time" in build_benchmark and n_p:
+            per_pack = np.full(n_p, build_benchmark["cpu_time"] / n_p)
+            parts.append("build: job benchmark cpu_time / packs (includes job start-up)")
+        else:
+            per_pack = np.full(n_p, math.nan)
+            parts.append("build: unknown (no per-pack times, no benchmark)")
+    if respond_benchmark and "cpu_time" in respond_benchmark and n_attempted:
+        per_real = respond_benchmark["cpu_time"] / n_attempted
+        parts.append("solve: respond benchmark cpu_time / attempted realisations "
+                     "(includes job start-up)")  # fmt: skip
+    else:
+        per_real = math.nan
+        parts.append("solve: unknown (no benchmark)")
+    costs = dict(zip(idx.tolist(), per_pack.tolist(), strict=True))
+    return costs, float(per_real), "; ".join(parts)
+
+
+def ensemble_size_inputs(point) -> dict[str, str]:
+    """Workflow paths of a sequential or lattice :class:`~isostatic.config.SweepPoint` for
+    :func:`ensemble_size_job`: ``id``, ``kind`` (dispersity or lattice kind), ``response``,
+    ``ensemble``, ``build_benchmark``, ``respond_benchmark``."""
+    kind = point.parameters.get("dispersity", point.parameters.get("kind", ""))
+    return {
+        "id": point.id,
+        "kind": str(kind),
+        "response": f"results/responses/{point.id}.zarr",
+        "ensemble": f"results/ensembles/{point.id}.zarr",
+        "build_benchmark": f"results/benchmarks/build/{point.id}.tsv",
+        "respond_benchmark": f"results/benchmarks/respond/{point.id}.tsv",
+    }
+
+
+def ensemble_size_job(
+    points: Sequence[Mapping[str, str]],
+    seed: int,
+    png_path,
+    json_path,
+    *,
+    n_draws: int = 6,
+    n_bootstrap: int = 100,
+    targets: Sequence[float] = (0.5, 1.0, 2.0, 5.0),
+    logger=None,
+) -> list[EnsembleSizeStudy]:
+    """Chart 2 from stores: ``points`` items hold ``id``, ``kind`` (table type), ``response``,
+    ``ensemble``, ``build_benchmark``, ``respond_benchmark`` paths; writes the PNG and JSON."""
+    from .experiments import CENTRAL_WINDOW, read_responses
+    from .store import read_scalars
+
+    studies = []
+    for pt in points:
+        t0 = time.perf_counter()
+        arrays, attrs = read_responses(pt["response"])
+        scalars = read_scalars(pt["ensemble"])
+        pack_cost, real_cost, source = point_costs(
+            scalars,
+            int(attrs.get("n_attempted", np.asarray(arrays["profiles"]).shape[0])),
+            read_benchmark(pt["build_benchmark"]),
+            read_benchmark(pt["respond_benchmark"]),
+        )
+        if np.asarray(arrays["profiles"]).shape[0] < 2:
+            if logger:
+                logger.warning("%s: fewer than 2 realisations, skipped", pt["id"])
+            continue
+        study = ensemble_size_study(
+            arrays["profiles"], arrays["bin_centres"], float(attrs["depth"]),
+            arrays["pack_index"], seed=int(seed), label=pt["id"],
+            family=str(attrs.get("family", "")),
+            central_window=CENTRAL_WINDOW.get(pt.get("kind", ""), 0.0),
+            n_draws=n_draws, n_bootstrap=n_bootstrap, pack_cost=pack_cost,
+            realisation_cost=real_cost, cost_source=source, targets=targets,
+        )  # fmt: skip
+        studies.append(study)
+        if logger:
+            logger.info(
+                "%s: phi %.2f +- %.2f (%s), a = %.2f deg, exponent %.2f, %.1fs",
+                pt["id"], study.phi, study.phi_error, study.status, study.fit_a,
+                study.fit_exponent, time.perf_counter() - t0,
+            )  # fmt: skip
+    plot_ensemble_size(studies, png_path)
+    _write_json(
+        json_path,
+        {
+            "description": (
+                "light-cone angle phi (degrees) of nested random subsets of packs; "
+                "pack_bootstrap_std is the statistical error, fitted as a R^-1/2 (R "
+                "realisations); total error = hypot(a R^-1/2, resolution); costs in "
+                "core-seconds (see cost_source)"
+            ),
+            "config_seed": int(seed),
+            "n_draws": n_draws,
+            "n_bootstrap": n_bootstrap,
+            "points": [dataclasses.asdict(s) for s in studies],
+        },
+    )
+    return studies
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _colours(studies):
+    plt = _pyplot()
+    seq = [s for s in studies if s.family != "lattice"]
+    lat = [s for s in studies if s.family == "lattice"]
+    out = {}
+    for s, c in zip(seq, plt.cm.viridis(np.linspace(0, 0.85, max(1, len(seq)))), strict=False):
+        out[s.label] = (c, "o", "-")
+    for s, c in zip(lat, ("C3", "C1", "C6", "C5"), strict=False):
+        out[s.label] = (c, "s", "--")
+    return out
+
+
+def plot_ensemble_size(studies: Sequence[EnsembleSizeStudy], path) -> None:
+    """Four panels: phi(R), its error against R, c(N_R), and the error against compute cost."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(12.5, 9.5), constrained_layout=True)
+    style = _colours(studies)
+    ax_phi, ax_err, ax_c, ax_cost = axes.ravel()
+    for s in studies:
+        colour, marker, ls = style[s.label]
+        short = s.label.split("/", 1)[-1]
+        r = np.array([x.n_realisations for x in s.subsets])
+        phi = np.array([x.phi_mean for x in s.subsets])
+        spread = np.array([x.phi_spread for x in s.subsets])
+        err = np.array([x.pack_bootstrap_std for x in s.subsets])
+        cost = np.array([x.cost for x in s.subsets])
+        ax_phi.errorbar(r, phi, yerr=np.nan_to_num(spread), color=colour, marker=marker, ms=4,
+                        ls=ls, lw=1, capsize=2, label=short)  # fmt: skip
+        ok = np.isfinite(err) & (err > 0)
+        ax_err.loglog(r[ok], err[ok], marker=marker, color=colour, ls="", ms=5)
+        if math.isfinite(s.fit_a):
+            rr = np.geomspace(r.min(), r.max(), 20)
+            total = np.hypot(s.fit_a / np.sqrt(rr), s.resolution)
+            ax_err.loglog(rr, s.fit_a / np.sqrt(rr), color=colour, ls=ls, lw=1)
+            ax_err.loglog(rr, total, color=colour, ls=":", lw=0.8)
+        ok_c = np.isfinite(cost) & ok
+        if np.any(ok_c):
+            ax_cost.loglog(cost[ok_c], np.hypot(err[ok_c], s.resolution), marker=marker,
+                           color=colour, ls=ls, lw=1, ms=4)  # fmt: skip
+        if s.noise.get("N_R"):
+            ax_c.errorbar(s.noise["N_R"], s.noise["c_mean"], yerr=s.noise["c_std"], color=colour,
+                          marker=marker, ms=4, ls=ls, lw=1, capsize=2)  # fmt: skip
+    if studies:
+        n = np.geomspace(1, max(s.n_realisations for s in studies) / 2, 20)
+        ax_c.loglog(n, 1.0 * n**-0.5, "k:", lw=1, label=r"$N_R^{-1/2}$")
+        handles, labels = ax_phi.get_legend_handles_labels()
+        handles.append(ax_c.get_lines()[-1])
+        labels.append(r"$N_R^{-1/2}$")
+        ax_c.legend(handles, labels, fontsize=7, ncol=2, loc="lower left")
+        for t in (1.0, 2.0):
+            ax_cost.axhline(t, color="0.5", lw=0.8, ls="-.")
+            ax_cost.text(ax_cost.get_xlim()[0], t * 1.04, f" {t:g} deg", fontsize=8, color="0.4")
+        res = np.median([s.resolution for s in studies])
+        ax_err.axhline(res, color="0.5", lw=0.8, ls="-.")
+        ax_err.text(ax_err.get_xlim()[0] * 1.1 if ax_err.get_xlim()[0] > 0 else 1, res * 1.08,
+                    f"bin resolution ~{res:.2f} deg", fontsize=8, color="0.4")  # fmt: skip
+    ax_phi.set_xscale("log")
+    ax_phi.set_xlabel("realisations R (nested random subsets of whole packs)")
+    ax_phi.set_ylabel(r"light-cone angle $\phi$ (deg); bars: spread over draws")
+    ax_phi.set_title("light-cone angle against ensemble size")
+    ax_err.set_xlabel("realisations R")
+    ax_err.set_ylabel(r"statistical error of $\phi$ (deg, bootstrap over packs)")
+    ax_err.set_title(r"error: points, fit $aR^{-1/2}$ (lines), with resolution (dotted)")
+    ax_c.set_xscale("log")
+    ax_c.set_yscale("log")
+    ax_c.set_xlabel(r"$N_R$ (realisations per average)")
+    ax_c.set_ylabel(r"noise function $c(N_R)$ (dimensionless)")
+    ax_c.set_title("noise function of the G_y profiles")
+    ax_cost.set_xlabel("compute cost of the subset (core-seconds: builds + solves)")
+    ax_cost.set_ylabel(r"total error of $\phi$ (deg, with bin resolution)")
+    ax_cost.set_title("accuracy against compute cost")
+    for ax in axes.ravel():
+        ax.grid(True, which="major", alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ============================================================================ chart 3
+@dataclasses.dataclass(frozen=True)
+class PackBuildRecord:
+    """One jammed pack built with one setting.
+
+    ``status``: ``"isostatic"``, ``"gave_up"`` (builder's own verdict) or ``"error"`` (the
+    builder raised; ``reason`` holds the exception). ``build_time``: wall seconds inside the
+    builder; ``cpu_time``: CPU seconds of this process around the call (insensitive to other
+    processes sharing the cores); phi is the packing fraction of all beads at acceptance (an
+    estimate of phi_J); pressure in eps / d^2.
+    """
+
+    n_beads: int
+    pack: int
+    scan: str
+    force_tol: float
+    dphi_min: float
+    status: str
+    reason: str
+    build_time: float
+    cpu_time: float
+    minimisations: int
+    minimiser_steps: int
+    phi: float
+    pressure: float
+    excess: int
+    rattlers: int
+
+
+@dataclasses.dataclass(frozen=True)
+class SettingSummary:
+    """Packs of one N and one setting.
+
+    ``success_fraction`` = isostatic packs / packs built; phi statistics over the isostatic
+    packs; ``phi_paired_deviation``: median over packs isostatic in both of
+    ``|phi - phi(reference setting)|``.
+    """
+
+    n_beads: int
+    scan: str
+    force_tol: float
+    dphi_min: float
+    n_packs: int
+    n_isostatic: int
+    success_fraction: float
+    build_time_median: float
+    build_time_mean: float
+    cpu_time_median: float
+    minimisations_mean: float
+    minimiser_steps_median: float
+    phi_mean: float
+    phi_std: float
+    phi_paired_deviation: float
+    statuses: dict
+
+
+def build_settings(
+    force_tols: Sequence[float] = (1e-8, 1e-10, 1e-12, 1e-13, 1e-14),
+    dphi_mins: Sequence[float] = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12),
+    default_force_tol: float = DEFAULT_FORCE_TOL,
+    default_dphi_min: float = DEFAULT_DPHI_MIN,
+) -> list[tuple[str, float, float]]:
+    """``(scan, force_tol, dphi_min)`` settings: one parameter varied at a time, the other at
+    its default; the reference (both defaults) is listed once, as scan ``"reference"``."""
+    out = [("reference", float(default_force_tol), float(default_dphi_min))]
+    for ft in force_tols:
+        if float(ft) != default_force_tol:
+            out.append(("force_tol", float(ft), float(default_dphi_min)))
+    for dm in dphi_mins:
+        if float(dm) != default_dphi_min:
+            out.append(("dphi_min", float(default_force_tol), float(dm)))
+    for _, ft, dm in out:
+        if not (math.isfinite(ft) and ft > 0 and math.isfinite(dm) and dm > 0):
+            raise ValueError(f"force_tol and dphi_min must be positive; got {ft!r}, {dm!r}")
+    return out
+
+
+def _build_one(seed: int, n_beads: int, pack: int, scan: str, force_tol: float,
+               dphi_min: float, alpha: float) -> PackBuildRecord:  # fmt: skip
+    from .packs.jammed import jammed
+
+    ss = derive_seed_sequence(int(seed), "pack_building", float(alpha), int(n_beads), int(pack))
+    t0, c0 = time.perf_counter(), time.process_time()
+    try:
+        net = jammed(int(n_beads), float(alpha), seed=ss, force_tol=force_tol, dphi_min=dphi_min)
+    except ValueError:
+        raise  # a bad setting is the caller's error, not an outcome
+    except Exception as exc:  # a numerical failure: recorded with its reason, never dropped
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return PackBuildRecord(n_beads, pack, scan, force_tol, dphi_min, "error",
+                               f"{type(exc).__name__}: {exc}", wall, cpu, 0, 0, math.nan,
+                               math.nan, 0, 0)  # fmt: skip
+    cpu = time.process_time() - c0
+    i = net.info
+    return PackBuildRecord(
+        int(n_beads), int(pack), scan, force_tol, dphi_min, str(i["status"]), str(i["reason"]),
+        float(i["build_time"]), cpu, int(i["minimisations"]), int(i["minimiser_steps"]),
+        float(i["phi"]), float(i["pressure"]), int(i["excess"]), int(i["rattlers"]),
+    )  # fmt: skip
+
+
+def pack_building_study(
+    seed: int,
+    *,
+    sizes: Sequence[int] = (64, 128),
+    n_packs: int = 8,
+    alpha: float = 1.4,
+    settings: Sequence[tuple[str, float, float]] | None = None,
+    threads: int = 1,
+    logger=None,
+) -> list[PackBuildRecord]:
+    """Build ``n_packs`` jammed packs of each size with every setting (module docstring).
+
+    ``threads == 1`` runs serially (cleanest timings); otherwise one Dask task per pack on
+    :func:`~isostatic.parallel.dask_client`.
+    """
+    if isinstance(n_packs, bool) or not isinstance(n_packs, (int, np.integer)) or n_packs < 1:
+        raise ValueError(f"n_packs must be an integer >= 1; got {n_packs!r}")
+    settings = build_settings() if settings is None else list(settings)
+    # Warm-up (not recorded): the first build of a process loads numba's compiled kernels.
+    from .packs.jammed import jammed
+
+    jammed(32, float(alpha), seed=derive_seed_sequence(int(seed), "pack_building", "warm-up"))
+    args = [(int(seed), int(n), p, scan, ft, dm, float(alpha))
+            for n in sizes for (scan, ft, dm) in settings for p in range(n_packs)]  # fmt: skip
+    if threads <= 1:
+        out = []
+        for a in args:
+            out.append(_build_one(*a))
+            if logger:
+                r = out[-1]
+                logger.info("N=%d pack %d force_tol=%g dphi_min=%g: %s %.3fs", r.n_beads,
+                            r.pack, r.force_tol, r.dphi_min, r.status, r.build_time)  # fmt: skip
+        return out
+    from .parallel import dask_client
+
+    with dask_client(int(threads)) as client:
+        futures = [client.submit(_build_one, *a, pure=False) for a in args]
+        return [f.result() for f in futures]
+
+
+def summarise_pack_building(records: Sequence[PackBuildRecord]) -> list[SettingSummary]:
+    """One :class:`SettingSummary` per (N, setting), in first-seen order."""
+    keys: list[tuple] = []
+    groups: dict[tuple, list[PackBuildRecord]] = {}
+    for r in records:
+        k = (r.n_beads, r.scan, r.force_tol, r.dphi_min)
+        if k not in groups:
+            keys.append(k)
+            groups[k] = []
+        groups[k].append(r)
+    ref_phi = {}
+    for (n, scan, _, _), rs in groups.items():
+        if scan == "reference":
+            ref_phi[n] = {r.pack: r.phi for r in rs if r.status == "isostatic"}
+    out = []
+    for k in keys:
+        rs = groups[k]
+        n, scan, ft, dm = k
+        iso = [r for r in rs if r.status == "isostatic"]
+        times = np.array([r.build_time for r in rs])
+        phis = np.array([r.phi for r in iso])
+        ref = ref_phi.get(n, {})
+        paired = [abs(r.phi - ref[r.pack]) for r in iso if r.pack in ref]
+        statuses: dict[str, int] = {}
+        for r in rs:
+            statuses[r.status] = statuses.get(r.status, 0) + 1
+        out.append(
+            SettingSummary(
+                n_beads=n, scan=scan, force_tol=ft, dphi_min=dm, n_packs=len(rs),
+                n_isostatic=len(iso), success_fraction=len(iso) / len(rs),
+                build_time_median=float(np.median(times)), build_time_mean=float(times.mean()),
+                cpu_time_median=float(np.median([r.cpu_time for r in rs])),
+                minimisations_mean=float(np.mean([r.minimisations for r in rs])),
+                minimiser_steps_median=float(np.median([r.minimiser_steps for r in rs])),
+                phi_mean=float(phis.mean()) if phis.size else math.nan,
+                phi_std=float(phis.std(ddof=1)) if phis.size > 1 else math.nan,
+                phi_paired_deviation=float(np.median(paired)) if paired else math.nan,
+                statuses=statuses,
+            )
+        )  # fmt: skip
+    return out
+
+
+def plot_pack_building(summaries: Sequence[SettingSummary], path) -> None:
+    """Two rows (force_tol scan, dphi_min scan) x three panels: build time, success fraction,
+    phi (mean +- spread over packs, and the paired deviation from the reference)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 3, figsize=(14, 8.5), constrained_layout=True)
+    sizes = sorted({s.n_beads for s in summaries})
+    colours = {n: f"C{i}" for i, n in enumerate(sizes)}
+    for row, (scan, xname, xlabel) in enumerate(
+        (("force_tol", "force_tol", "FIRE force tolerance max|F_i| (eps/d)"),
+         ("dphi_min", "dphi_min", "smallest packing-fraction step dphi_min"))
+    ):  # fmt: skip
+        ax_t, ax_s, ax_p = axes[row]
+        for n in sizes:
+            mine = [s for s in summaries if s.n_beads == n and s.scan in (scan, "reference")]
+            rows = sorted(mine, key=lambda s: getattr(s, xname))
+            if not rows:
+                continue
+            xv = np.array([getattr(s, xname) for s in rows])
+            c = colours[n]
+            ax_t.loglog(xv, [s.cpu_time_median for s in rows], "o-", color=c, label=f"N={n}")
+            ax_s.semilogx(xv, [s.success_fraction for s in rows], "o-", color=c, label=f"N={n}")
+            ax_p.semilogy(xv, [s.phi_std for s in rows], "o-", color=c,
+                          label=f"N={n}: std over packs")  # fmt: skip
+            dev = np.array([s.phi_paired_deviation for s in rows])
+            ok = np.isfinite(dev) & (dev > 0)
+            ax_p.semilogy(xv[ok], dev[ok], "s--", color=c, mfc="none",
+                          label=f"N={n}: median |phi - phi(default)|, same seeds")  # fmt: skip
+            if not np.any(ok):
+                ax_p.text(0.03, 0.30 + 0.07 * sizes.index(n),
+                          f"N={n}: every isostatic pack identical to the default (deviation 0)",
+                          transform=ax_p.transAxes, fontsize=8, color=c)  # fmt: skip
+            ref = [s for s in rows if s.scan == "reference"]
+            if ref:
+                for ax in (ax_t, ax_s, ax_p):
+                    ax.axvline(getattr(ref[0], xname), color="0.7", lw=0.8, ls=":")
+        ax_p.set_xscale("log")
+        ax_t.set_xlabel(xlabel)
+        ax_s.set_xlabel(xlabel)
+        ax_p.set_xlabel(xlabel)
+        ax_t.set_ylabel("median CPU time per pack build (s)")
+        ax_s.set_ylabel("fraction of packs reaching the isostatic count")
+        ax_s.set_ylim(-0.05, 1.05)
+        ax_p.set_ylabel(r"$\phi_J$ (packing fraction at acceptance): spread, deviation")
+        other = "dphi_min" if scan == "force_tol" else "force_tol"
+        ax_t.set_title(f"scan of {scan} ({other} at default; dotted: default)", fontsize=10)
+        for ax in (ax_t, ax_s, ax_p):
+            ax.grid(True, which="major", alpha=0.3)
+            ax.legend(fontsize=8)
+    fig.suptitle("Jammed pack building: cost and outcome against the minimiser settings "
+                 "(same pack seeds for every setting)", fontsize=11)  # fmt: skip
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def pack_building_job(
+    seed: int,
+    png_path,
+    json_path,
+    *,
+    sizes: Sequence[int] = (64, 128),
+    n_packs: int = 8,
+    alpha: float = 1.4,
+    force_tols: Sequence[float] = (1e-8, 1e-10, 1e-12, 1e-13, 1e-14),
+    dphi_mins: Sequence[float] = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12),
+    threads: int = 1,
+    logger=None,
+) -> list[SettingSummary]:
+    """Chart 3: build, summarise, plot and write the JSON (records and summaries)."""
+    t0 = time.perf_counter()
+    settings = build_settings(force_tols, dphi_mins)
+    records = pack_building_study(seed, sizes=sizes, n_packs=n_packs, alpha=alpha,
+                                  settings=settings, threads=threads, logger=logger)  # fmt: skip
+    summaries = summarise_pack_building(records)
+    plot_pack_building(summaries, png_path)
+    _write_json(
+        json_path,
+        {
+            "description": (
+                "jammed packs (isostatic.packs.jammed, bidisperse) built with one minimiser "
+                "setting varied at a time; same pack seeds for every setting; build_time is "
+                "wall time inside the builder (s), cpu_time CPU seconds of the build; phi the "
+                "packing fraction of all beads at acceptance; success = status 'isostatic' "
+                "(contact count 2 N')"
+            ),
+            "config_seed": int(seed),
+            "alpha": alpha,
+            "sizes": list(sizes),
+            "n_packs": n_packs,
+            "defaults": {"force_tol": DEFAULT_FORCE_TOL, "dphi_min": DEFAULT_DPHI_MIN},
+            "total_seconds": time.perf_counter() - t0,
+            "summaries": [dataclasses.asdict(s) for s in summaries],
+            "records": [dataclasses.asdict(r) for r in records],
+        },
+    )
+    return summaries

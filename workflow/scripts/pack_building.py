@@ -1,0 +1,26 @@
+"""Script of the Snakemake rule pack_building: a thin call into isostatic.ensemble_study."""
+
+import logging
+
+from isostatic.ensemble_study import pack_building_job
+
+
+def main(sm) -> None:
+    logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
+    pack_building_job(
+        sm.params.seed,
+        sm.output.png,
+        sm.output.json,
+        sizes=sm.params.sizes,
+        n_packs=sm.params.n_packs,
+        alpha=sm.params.alpha,
+        force_tols=sm.params.force_tols,
+        dphi_mins=sm.params.dphi_mins,
+        threads=sm.threads,
+        logger=logging.getLogger("pack_building"),
+    )
+
+
+# The guard matters: with threads > 1 Dask's worker processes re-import this (main) module.
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake's script directive
