@@ -43,6 +43,8 @@ array                   shape           dtype    meaning
 ``forcing_position``    (R, 2)          float64  its centre
 ``residual``            (R,)            float64  relative force-balance residual |Mf - F| / |F|
 ``max_abs_force``       (R,)            float64  max |f|
+``backward_error``      (R,)            float64  |Mf - F| / (|M|_2 |f| + |F|)
+``condition_estimate``  (R,)            float64  condition estimate of the pack's M (per pack)
 ``cluster_beads``       (R,)            int64    beads the load was spread over (1: point force)
 ``integral``            (R, 2)          float64  sum of the profile times the bin width
 ``method``, ``status``  (R,)            str      solver method; "ok"
@@ -330,7 +332,7 @@ class PackResponses:
     profiles : ndarray (k, nbins, 2)
         NaN rows for failed realisations.
     bin_edges : ndarray (nbins + 1,)
-    residual, max_abs_force : ndarray (k,)
+    residual, max_abs_force, backward_error, condition_estimate : ndarray (k,)
     cluster_beads : ndarray (k,) int64
     integral : ndarray (k, 2)
     bin_width : float
@@ -348,6 +350,8 @@ class PackResponses:
     bin_edges: np.ndarray
     residual: np.ndarray
     max_abs_force: np.ndarray
+    backward_error: np.ndarray
+    condition_estimate: np.ndarray
     cluster_beads: np.ndarray
     integral: np.ndarray
     bin_width: float
@@ -402,6 +406,8 @@ def pack_responses(
     profiles = np.full((k, nbins, 2), np.nan)
     residual = np.full(k, np.nan)
     fmax = np.full(k, np.nan)
+    backward = np.full(k, np.nan)
+    condition = np.full(k, np.nan)
     n_cluster = np.zeros(k, dtype=np.int64)
     integral = np.full((k, 2), np.nan)
     positions = network.positions[beads] if k else np.zeros((0, 2))
@@ -409,7 +415,8 @@ def pack_responses(
     def finish() -> PackResponses:
         return PackResponses(
             int(pack_index), beads, np.array(positions, dtype=np.float64), tuple(status),
-            tuple(reason), tuple(method), profiles, edges, residual, fmax, n_cluster, integral,
+            tuple(reason), tuple(method), profiles, edges, residual, fmax, backward, condition,
+            n_cluster, integral,
             float((hi - lo) / nbins), time.perf_counter() - start,
         )  # fmt: skip
 
@@ -456,6 +463,7 @@ def pack_responses(
             for j, i in enumerate(todo):
                 forces[i] = sol.forces[j]
                 residual[i], fmax[i], method[i] = sol.residual[j], sol.max_abs_force[j], sol.method
+                backward[i], condition[i] = sol.backward_error[j], sol.condition_estimate
     except Exception:  # isolate the failing loads
         for i in todo:
             try:
@@ -465,6 +473,7 @@ def pack_responses(
                 continue
             forces[i] = sol.forces
             residual[i], fmax[i], method[i] = sol.residual, sol.max_abs_force, sol.method
+            backward[i], condition[i] = sol.backward_error, sol.condition_estimate
     done = sorted(forces)
     if done:
         f = np.stack([forces[i] for i in done])
@@ -622,6 +631,8 @@ def write_responses(
         "forcing_position": col(ok_rows, lambda r, i: r.forcing_position[i], np.float64, (2,)),
         "residual": col(ok_rows, lambda r, i: r.residual[i], np.float64),
         "max_abs_force": col(ok_rows, lambda r, i: r.max_abs_force[i], np.float64),
+        "backward_error": col(ok_rows, lambda r, i: r.backward_error[i], np.float64),
+        "condition_estimate": col(ok_rows, lambda r, i: r.condition_estimate[i], np.float64),
         "cluster_beads": col(ok_rows, lambda r, i: r.cluster_beads[i], np.int64),
         "integral": col(ok_rows, lambda r, i: r.integral[i], np.float64, (2,)),
         "method": np.array([r.method[i] for r, i in ok_rows] or [""], dtype=str)[: len(ok_rows)],

@@ -120,13 +120,20 @@ def _onenorm_condition(matrix: sp.spmatrix, solve) -> float:
         rmatvec=lambda v: solve(np.asarray(v, dtype=np.float64).ravel(), trans="T"),
         dtype=np.float64,
     )
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        inv_norm = (
-            spla.onenormest(op)
-            if size > 4
-            else np.abs(np.column_stack([solve(e) for e in np.eye(size)])).sum(axis=0).max()
-        )
+    # onenormest draws its start vectors from numpy's legacy global RNG: seed it for this call
+    # only (and restore it) so that the estimate, which is stored, is reproducible.
+    saved = np.random.get_state()  # noqa: NPY002 - scipy uses the legacy RNG
+    np.random.seed(0)  # noqa: NPY002
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            inv_norm = (
+                spla.onenormest(op)
+                if size > 4
+                else np.abs(np.column_stack([solve(e) for e in np.eye(size)])).sum(axis=0).max()
+            )
+    finally:
+        np.random.set_state(saved)  # noqa: NPY002
     a_norm = abs(matrix).sum(axis=0).max()
     return float(a_norm * inv_norm) if np.isfinite(inv_norm) else np.inf
 

@@ -29,7 +29,7 @@ def dask_client(threads: int, scheduler: str | None = None) -> Iterator:
                     n_workers=int(threads),
                     threads_per_worker=1,
                     processes=True,
-                    dashboard_address=None,
+                    dashboard_address=":0",
                     silence_logs=logging.ERROR,
                 )
             )
