@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from .cluster import cluster_force
 from .errors import IsostaticError
 from .forces import ForceSolver
 from .network import ContactNetwork
@@ -102,6 +103,19 @@ def compare_solvers(
         beads = rng.choice(free, size=min(n_loads, free.size), replace=False)
         loads = np.zeros((beads.size, net.n_beads, 2))
         loads[np.arange(beads.size), beads, 1] = -1.0
+        auto_solver = ForceSolver(net, "auto")
+        if auto_solver.floppy_modes is not None and auto_solver.floppy_modes.shape[1]:
+            # Floppy network (e.g. a floor cut with a free top): point forces are not
+            # balanceable, so each load is spread over a cluster (paper Sec. IV.B).
+            for k, bead in enumerate(beads):
+                loads[k] = 0.0
+                try:
+                    loads[k] = cluster_force(
+                        net, int(bead), (0.0, -1.0), solver=auto_solver
+                    ).applied
+                except IsostaticError:
+                    continue
+            loads = loads[np.any(loads != 0.0, axis=(1, 2))]
         rhs = applied_vector(net, loads)
         try:
             ref, references[label] = reference_forces(net, rhs, dense_limit=dense_limit)
@@ -109,7 +123,7 @@ def compare_solvers(
             references[label] = f"no reference: {exc}"
             continue
         m, n = contact_matrix(net).shape
-        auto_method = ForceSolver(net, "auto").method
+        auto_method = auto_solver.method
         candidates: list[tuple[str, float | None]] = [("auto", None)]
         candidates += [(meth, None) for meth in ("lu", "normal", "deflated")]
         if m + n <= dense_limit:
@@ -332,6 +346,8 @@ def study_networks(seed: int, *, sizes=(250, 1000, 2000)) -> dict[str, ContactNe
         pack = jammed(n, 1.4, seed=derive_seed_sequence(seed, label))
         if pack.info.get("status") == "isostatic":
             nets[label] = hard_ceiling(floor_cut(pack, 0.0))
+            # The same pack with a free top: floppy, cluster forces, exponentially large forces.
+            nets[f"isotropic 1.4 N={n} floor only"] = floor_cut(pack, 0.0)
     return nets
 
 
