@@ -135,3 +135,34 @@ def test_huge_forces_pass_on_backward_error_not_on_a_loose_residual():
     net = henneberg(200, seed=6)
     with pytest.raises(iso.ForceBalanceError, match="backward error"):
         iso.solve_forces(net, _down_on_last(net), method="lsqr", iterative_tol=1e-4)
+
+
+def test_floor_cut_isotropic_pack_auto_stays_accurate_where_iterative_solvers_stall():
+    from isostatic.boundaries import floor_cut
+    from isostatic.cluster import cluster_force
+    from isostatic.packs import jammed
+
+    pack = jammed(96, 1.4, seed=11)
+    assert pack.info["status"] == "isostatic"
+    net = floor_cut(pack, 0.0)
+    solver = ForceSolver(net)
+    assert solver.method == "deflated" and solver.floppy_modes.shape[1] > 0
+    top = int(np.argmax(net.positions[:, 1]))
+    with pytest.raises(iso.InconsistentLoadError):
+        solver.solve(_point(net, top))
+    load = cluster_force(net, top, (0.0, -1.0), solver=solver).applied
+    sol = solver.solve(load)
+    rhs = iso.applied_vector(net, load)
+    ref = np.linalg.pinv(iso.contact_matrix(net).toarray(), rcond=RANK_RTOL) @ rhs
+    assert np.linalg.norm(sol.forces - ref) / np.linalg.norm(ref) < 1e-9
+    assert np.isfinite(sol.condition_estimate) and sol.max_abs_force > 0
+    loose = ForceSolver(net, "lsqr", iterative_tol=1e-6, residual_tol=1e300).solve_rhs(rhs)
+    assert np.linalg.norm(loose.forces - ref) / np.linalg.norm(ref) > 1e3 * np.linalg.norm(
+        sol.forces - ref
+    ) / np.linalg.norm(ref)
+
+
+def _point(net, bead):
+    load = np.zeros((net.n_beads, 2))
+    load[bead] = (0.0, -1.0)
+    return load

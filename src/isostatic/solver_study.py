@@ -193,13 +193,15 @@ def compare_solvers(
 
 
 def plot_solver_comparison(records: list[SolverRecord], path) -> None:
-    """Log-log chart: time per right-hand side against error in f, a point per method and size."""
+    """Log-log chart, a point per method and pack: error in f and force-balance residual against
+    the wall time per right-hand side, and the error against the factorisation time."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    fig, all_axes = plt.subplots(1, 3, figsize=(16, 5), constrained_layout=True)
+    axes = all_axes[:2]
     methods = sorted({r.method for r in records})
     markers = dict(zip(methods, "osD^v<>ph*", strict=False))
     labels = sorted({r.label for r in records})
@@ -218,6 +220,23 @@ def plot_solver_comparison(records: list[SolverRecord], path) -> None:
                 facecolors="none" if r.method == "auto" else colour,
                 linewidths=1.5,
             )
+        if np.isfinite(r.factor_seconds) and r.factor_seconds > 0:
+            all_axes[2].scatter(
+                r.factor_seconds,
+                max(r.error, 1e-17),
+                marker=markers[r.method],
+                color=colour,
+                s=90 if r.method == "auto" else 40,
+                facecolors="none" if r.method == "auto" else colour,
+                linewidths=1.5,
+            )
+    ax = all_axes[2]
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time of the factorisation (s; iterative: set-up only)")
+    ax.set_ylabel("relative error in f vs reference")
+    ax.set_title("accuracy against factorisation cost")
+    ax.grid(True, which="major", alpha=0.3)
     for ax, name in zip(
         axes, ("relative error in f vs reference", "relative residual |Mf-F|/|F|"), strict=True
     ):
@@ -242,7 +261,7 @@ def plot_solver_comparison(records: list[SolverRecord], path) -> None:
         plt.Line2D([], [], marker="s", ls="", color=c, label=lab)
         for lab, c in zip(labels, colours, strict=False)
     ]
-    axes[1].legend(handles=handles, fontsize=7, loc="best", ncol=2)
+    fig.legend(handles=handles, fontsize=7, loc="outside lower center", ncol=7)
     axes[0].set_title("accuracy (open circle: auto)")
     axes[1].set_title("force balance")
     fig.savefig(path, dpi=120)
