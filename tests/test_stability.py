@@ -166,3 +166,33 @@ def _point(net, bead):
     load = np.zeros((net.n_beads, 2))
     load[bead] = (0.0, -1.0)
     return load
+
+
+def test_stores_of_real_packs_hold_no_nan_or_inf(tmp_path):
+    import zarr
+
+    from isostatic.packs import jammed, sequential
+    from isostatic.store import write_ensemble
+
+    packs = {
+        "jammed": [jammed(48, 1.4, seed=s) for s in range(2)],
+        "sequential": [sequential(60, 8.0, 1.4, seed=s) for s in range(2)],
+        "lattice": [lattice("kagome_vertical", 60, 0.2, seed=s) for s in range(2)],
+    }
+    for family, nets in packs.items():
+        path = write_ensemble(
+            tmp_path / f"{family}.zarr",
+            nets,
+            attrs={"family": family, "parameters": {}, "config_seed": 1},
+        )
+
+        def walk(group, prefix=""):
+            for name, array in group.arrays():
+                yield prefix + name, array
+            for name, sub in group.groups():
+                yield from walk(sub, prefix + name + "/")
+
+        for name, array in walk(zarr.open_group(str(path), mode="r")):
+            values = array[...]
+            if values.dtype.kind == "f":
+                assert np.all(np.isfinite(values)), (family, name)

@@ -49,7 +49,8 @@ P ~ 1e-12. Its top, 1e-3, is needed by small packs only (above) and keeps them w
 phi of jamming. Stage 1 aims at P ~ 1e-7 (1e-8 .. 1e-6), where the design notes' prototype
 found n - 2 N' between -2 and +2.
 ``info["min_contact_overlap"]`` and ``info["max_gap_overlap"]`` (the largest overlap of a pair of
-returned beads that is not a contact, ``-inf`` when none) record how clean the separation is.
+returned beads that is not a contact, 0 when none; both 0 for a pack without contacts) record
+how clean the separation is.
 
 Returned network: rattlers removed, positions in [0, L), box (L, L), periodic (True, True), and
 lengths rescaled so that ``2 * mean(radii)`` of the returned beads is exactly 1.
@@ -485,7 +486,7 @@ def _finish(x, radii, box, *, status, reason, target, contact_overlap, info_extr
     both = alive[pairs[:, 0]] & alive[pairs[:, 1]]
     kept_contacts = new_index[pairs[both & is_contact]]
     gap = overlap[both & ~is_contact]
-    min_contact = float(overlap[both & is_contact].min()) if kept_contacts.size else math.nan
+    min_contact = float(overlap[both & is_contact].min()) if kept_contacts.size else 0.0
     phi_all = float(np.pi * np.sum(radii**2) / box**2)
 
     if keep.size:
@@ -521,7 +522,8 @@ def _finish(x, radii, box, *, status, reason, target, contact_overlap, info_extr
         nonrattlers=int(keep.size),
         rattlers=int(n_beads - keep.size),
         min_contact_overlap=min_contact,
-        max_gap_overlap=float(gap.max()) if gap.size else -math.inf,
+        # 0 when no pair of returned beads overlaps without being a contact (keeps stores finite).
+        max_gap_overlap=float(gap.max()) if gap.size else 0.0,
     )
     info.update(info_extra)
     return ContactNetwork(
