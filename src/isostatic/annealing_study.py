@@ -1,0 +1,467 @@
+"""Annealed floors of the isotropic packs (issue 6, "Annealed floors"; paper Sec. IV.C).
+
+For every doubly periodic isotropic pack and a few starting heights, :func:`anneal_floor`
+anneals a floor path minimising dim null M. Per run the study records the start energy (dim null
+M of the shortest once-wrapping start path at that height), the best energy, the number of
+distinct zero-null-space floors, the acceptance rate and the wall time. For every pack with at
+least one zero-null-space floor, :func:`choose_floor` picks among them (distinct floors of all
+the pack's runs) by the lowest eigenvalues of D = M M^T against sequential packs of the same
+size (``sequential(N, sqrt(N), 1.4)``, ``n_reference`` of them), and the chosen floor's null
+space is verified to be 0 by a dense SVD (:func:`isostatic.rank.rank_analysis`,
+``method="dense"``).
+
+Heights are given as fractions of the box height L_y (size independent); the run at fraction h
+starts at ``y = h L_y``. Each run is seeded with
+``derive_rng(seed, "annealing", N, pack, height_index)``; the reference sequential packs with
+``derive_rng(seed, "annealing-reference", N, r)``. A run or a choice that fails records its
+reason (``failure``) and never contributes numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .annealing import _canonical, anneal_floor, choose_floor, floor_from_path, lowest_eigenvalues
+from .network import ContactNetwork
+from .rank import rank_analysis
+from .seeding import derive_rng
+
+__all__ = [
+    "AnnealRun",
+    "AnnealingStudy",
+    "PackChoice",
+    "annealing_study",
+    "plot_annealing",
+    "run_annealing_job",
+]
+
+
+@dataclasses.dataclass(frozen=True)
+class AnnealRun:
+    """One annealing run (one pack, one starting height).
+
+    Attributes
+    ----------
+    n_beads : int
+        Nominal N of the sweep point.
+    pack : int
+        Index of the pack within its size.
+    height : float
+        Starting height (mean diameters); ``height_fraction`` times L_y.
+    height_fraction : float
+    start_energy, best_energy : int
+        dim null M of the start floor and the lowest met (-1 if the run failed).
+    n_zero_floors : int
+        Distinct floors with dim null M = 0 met by this run.
+    steps : int
+    acceptance_rate : float
+    n_reduced, n_full : int
+        Null-space counts by the reduced SVD and by the full fallback.
+    band_size : int
+    seconds : float
+        Wall time of the run.
+    energies : ndarray, shape (steps + 1,), int64
+        Energy history (empty if the run failed).
+    failure : str
+        Empty, or the reason the run failed.
+    """
+
+    n_beads: int
+    pack: int
+    height: float
+    height_fraction: float
+    start_energy: int
+    best_energy: int
+    n_zero_floors: int
+    steps: int
+    acceptance_rate: float
+    n_reduced: int
+    n_full: int
+    band_size: int
+    seconds: float
+    energies: np.ndarray
+    failure: str = ""
+
+    def to_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out["energies"] = [int(e) for e in self.energies]
+        return out
+
+
+@dataclasses.dataclass(frozen=True)
+class PackChoice:
+    """The floor chosen for one pack among its zero-null-space floors.
+
+    Attributes
+    ----------
+    n_beads, pack : int
+    n_candidates : int
+        Distinct zero-null-space floors of all the pack's runs (at most ``max_candidates`` used).
+    path : tuple of int
+        The chosen floor path (empty on failure).
+    eigenvalues : tuple of float
+        Its lowest eigenvalues of D.
+    distance : float
+        RMS log distance of its eigenvalues from the reference.
+    verified_null_dimension : int
+        dim null M of the chosen floor by dense SVD (must be 0; -1 on failure).
+    verified_method : str
+    failure : str
+    """
+
+    n_beads: int
+    pack: int
+    n_candidates: int
+    path: tuple
+    eigenvalues: tuple
+    distance: float
+    verified_null_dimension: int
+    verified_method: str
+    failure: str = ""
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class AnnealingStudy:
+    """All runs, choices and reference eigenvalues of :func:`annealing_study`.
+
+    Attributes
+    ----------
+    runs : tuple of AnnealRun
+    choices : tuple of PackChoice
+    reference_eigenvalues : dict int -> ndarray (n_reference, k)
+        Lowest eigenvalues of D of the sequential reference packs per N.
+    parameters : dict
+    """
+
+    runs: tuple
+    choices: tuple
+    reference_eigenvalues: dict
+    parameters: dict
+
+    @property
+    def sizes(self) -> list[int]:
+        return sorted({r.n_beads for r in self.runs})
+
+    def zero_fraction(self, n_beads: int) -> tuple[float, int]:
+        """Fraction of successful (pack, height) starts of size N that reached a zero floor,
+        and the number of such starts."""
+        ok = [r for r in self.runs if r.n_beads == n_beads and not r.failure]
+        if not ok:
+            return float("nan"), 0
+        return sum(r.n_zero_floors > 0 for r in ok) / len(ok), len(ok)
+
+    def summary(self) -> dict:
+        out = {}
+        for n in self.sizes:
+            ok = [r for r in self.runs if r.n_beads == n and not r.failure]
+            frac, count = self.zero_fraction(n)
+            packs = {r.pack for r in ok}
+            packs_zero = {r.pack for r in ok if r.n_zero_floors > 0}
+            out[str(n)] = {
+                "starts": count,
+                "failed_runs": sum(r.n_beads == n and bool(r.failure) for r in self.runs),
+                "fraction_starts_zero": frac,
+                "packs": len(packs),
+                "packs_with_zero_floor": len(packs_zero),
+                "mean_start_energy": float(np.mean([r.start_energy for r in ok]))
+                if ok
+                else float("nan"),
+                "mean_best_energy": float(np.mean([r.best_energy for r in ok]))
+                if ok
+                else float("nan"),
+                "mean_acceptance_rate": float(np.mean([r.acceptance_rate for r in ok]))
+                if ok
+                else float("nan"),
+                "mean_seconds_per_run": float(np.mean([r.seconds for r in ok]))
+                if ok
+                else float("nan"),
+                "chosen_floors_verified_zero": sum(
+                    c.n_beads == n and c.verified_null_dimension == 0 for c in self.choices
+                ),
+            }
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "parameters": dict(self.parameters),
+            "summary": self.summary(),
+            "runs": [r.to_dict() for r in self.runs],
+            "choices": [c.to_dict() for c in self.choices],
+            "reference_eigenvalues": {
+                str(n): np.asarray(v).tolist() for n, v in self.reference_eigenvalues.items()
+            },
+        }
+
+
+def _reference_eigenvalues(n_beads: int, n_reference: int, k: int, seed) -> np.ndarray:
+    from .packs import sequential
+
+    rows = []
+    for r in range(n_reference):
+        pack = sequential(
+            n_beads,
+            math.sqrt(n_beads),
+            1.4,
+            seed=derive_rng(seed, "annealing-reference", n_beads, r),
+        )
+        rows.append(lowest_eigenvalues(pack, k))
+    return np.array(rows, dtype=np.float64)
+
+
+def annealing_study(
+    packs_by_N: Mapping[int, Sequence[ContactNetwork]],
+    *,
+    seed,
+    steps: int = 500,
+    heights: Sequence[float] = (0.0, 0.5),
+    n_reference: int = 3,
+    max_packs: int | None = None,
+    n_eigenvalues: int = 6,
+    max_candidates: int = 10,
+    anneal_options: Mapping | None = None,
+) -> AnnealingStudy:
+    """Anneal floors of isotropic packs and choose among the zero-null-space floors.
+
+    Parameters
+    ----------
+    packs_by_N : mapping int -> sequence of ContactNetwork
+        Doubly periodic packs without boundary, by nominal N.
+    seed : int
+        Config seed; runs use ``derive_rng(seed, "annealing", N, pack, height_index)``.
+    steps : int
+        Annealing steps per run.
+    heights : sequence of float in [0, 1)
+        Starting heights as fractions of the box height L_y.
+    n_reference : int
+        Sequential reference packs per N for :func:`choose_floor`.
+    max_packs : int, optional
+        Use only the first ``max_packs`` packs of each size.
+    n_eigenvalues : int
+        k lowest eigenvalues of D compared.
+    max_candidates : int
+        At most this many zero floors per pack (first found) enter :func:`choose_floor`.
+    anneal_options : mapping, optional
+        Further keyword arguments of :func:`anneal_floor` (``band_half_width``, ...).
+
+    Returns
+    -------
+    AnnealingStudy
+    """
+    if int(steps) != steps or steps < 1:
+        raise ValueError(f"steps must be a positive integer; got steps={steps!r}")
+    heights = tuple(float(h) for h in heights)
+    if not heights or any(not (0.0 <= h < 1.0) for h in heights):
+        raise ValueError(f"heights must be fractions of L_y in [0, 1); got heights={heights!r}")
+    if int(n_reference) != n_reference or n_reference < 1:
+        raise ValueError(f"n_reference must be a positive integer; got {n_reference!r}")
+    if max_packs is not None and (int(max_packs) != max_packs or max_packs < 1):
+        raise ValueError(f"max_packs must be a positive integer or None; got {max_packs!r}")
+    if int(max_candidates) != max_candidates or max_candidates < 1:
+        raise ValueError(f"max_candidates must be a positive integer; got {max_candidates!r}")
+    options = dict(anneal_options or {})
+    runs: list[AnnealRun] = []
+    choices: list[PackChoice] = []
+    references: dict[int, np.ndarray] = {}
+    for n_nominal in sorted(packs_by_N):
+        packs = list(packs_by_N[n_nominal])[: max_packs or None]
+        for p_idx, net in enumerate(packs):
+            floors: dict[tuple, np.ndarray] = {}
+            for h_idx, frac in enumerate(heights):
+                height = frac * float(net.box[1])
+                rng = derive_rng(seed, "annealing", int(n_nominal), p_idx, h_idx)
+                t0 = time.perf_counter()
+                try:
+                    res = anneal_floor(net, steps=steps, seed=rng, height=height, **options)
+                except Exception as exc:  # recorded, never stored as a result
+                    runs.append(
+                        AnnealRun(
+                            int(n_nominal), p_idx, height, frac, -1, -1, 0, int(steps),
+                            float("nan"), 0, 0, 0, time.perf_counter() - t0,
+                            np.zeros(0, np.int64), f"{type(exc).__name__}: {exc}",
+                        )
+                    )  # fmt: skip
+                    continue
+                seconds = time.perf_counter() - t0
+                for path in res.zero_null_floors:
+                    floors.setdefault(_canonical(list(path)), path)
+                runs.append(
+                    AnnealRun(
+                        n_beads=int(n_nominal),
+                        pack=p_idx,
+                        height=height,
+                        height_fraction=frac,
+                        start_energy=int(res.energies[0]),
+                        best_energy=int(res.best_energy),
+                        n_zero_floors=len(res.zero_null_floors),
+                        steps=int(steps),
+                        acceptance_rate=res.acceptance_rate,
+                        n_reduced=res.n_reduced,
+                        n_full=res.n_full,
+                        band_size=res.band_size,
+                        seconds=seconds,
+                        energies=res.energies,
+                    )
+                )
+            if floors:
+                if n_nominal not in references:
+                    references[n_nominal] = _reference_eigenvalues(
+                        int(n_nominal), int(n_reference), int(n_eigenvalues), seed
+                    )
+                choices.append(
+                    _choose(int(n_nominal), p_idx, net, list(floors.values()), references,
+                            max_candidates)
+                )  # fmt: skip
+    params = {
+        "seed": seed if isinstance(seed, int) else repr(seed),
+        "steps": int(steps),
+        "height_fractions": list(heights),
+        "n_reference": int(n_reference),
+        "reference_builder": "sequential(N, sqrt(N), 1.4, bidisperse)",
+        "max_packs": max_packs,
+        "n_eigenvalues": int(n_eigenvalues),
+        "max_candidates": int(max_candidates),
+        "anneal_options": options,
+    }
+    return AnnealingStudy(tuple(runs), tuple(choices), references, params)
+
+
+def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackChoice:
+    used = paths[:max_candidates]
+    try:
+        candidates = [floor_from_path(net, p) for p in used]
+        choice = choose_floor(candidates, references[n_nominal])
+        check = rank_analysis(choice.network, method="dense")
+    except Exception as exc:
+        return PackChoice(
+            n_nominal, p_idx, len(paths), (), (), float("nan"), -1, "",
+            f"{type(exc).__name__}: {exc}",
+        )  # fmt: skip
+    dim = int(check.null_space_dimension)
+    return PackChoice(
+        n_beads=n_nominal,
+        pack=p_idx,
+        n_candidates=len(paths),
+        path=tuple(int(i) for i in used[choice.index]),
+        eigenvalues=tuple(float(e) for e in choice.eigenvalues[choice.index]),
+        distance=float(choice.distances[choice.index]),
+        verified_null_dimension=dim,
+        verified_method=str(check.method),
+        failure="" if dim == 0 else f"dense SVD finds dim null M = {dim}, not 0",
+    )
+
+
+def plot_annealing(study: AnnealingStudy, path: str | os.PathLike) -> None:
+    """Median energy history per N (left) and fraction of starts reaching zero (right); PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4))
+    sizes = study.sizes
+    for n in sizes:
+        hist = [r.energies for r in study.runs if r.n_beads == n and not r.failure]
+        if not hist:
+            continue
+        e = np.array(hist, dtype=np.float64)
+        med = np.median(e, axis=0)
+        q25, q75 = np.percentile(e, [25, 75], axis=0)
+        steps = np.arange(e.shape[1])
+        (line,) = ax0.plot(steps, med, label=f"N = {n} ({len(hist)} runs)")
+        ax0.fill_between(steps, q25, q75, color=line.get_color(), alpha=0.15, step=None)
+    ax0.set_xlabel("annealing step")
+    ax0.set_ylabel("dim null M of current floor\n(median over runs; band: quartiles)")
+    ax0.set_title("energy history")
+    ax0.legend()
+    fracs, counts = (
+        zip(*(study.zero_fraction(n) for n in sizes), strict=True) if sizes else ((), ())
+    )
+    if sizes:
+        err = [math.sqrt(f * (1 - f) / c) if c else 0.0 for f, c in zip(fracs, counts, strict=True)]
+        ax1.errorbar(sizes, fracs, yerr=err, marker="o", capsize=3)
+        for n, f, c in zip(sizes, fracs, counts, strict=True):
+            ax1.annotate(f"{c} starts", (n, f), textcoords="offset points", xytext=(4, 6))
+    ax1.set_xscale("log", base=2)
+    ax1.set_xticks(sizes, [str(n) for n in sizes])
+    ax1.minorticks_off()
+    ax1.set_ylim(-0.05, 1.05)
+    ax1.set_xlabel("N (beads)")
+    ax1.set_ylabel(
+        "fraction of (pack, height) starts\nreaching dim null M = 0 (bars: binomial s.e.)"
+    )
+    ax1.set_title(f"zero-null-space floors ({study.parameters.get('steps')} steps)")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_annealing_job(
+    ensemble_paths: Sequence[str | os.PathLike],
+    json_path: str | os.PathLike,
+    figure_path: str | os.PathLike,
+    *,
+    seed: int,
+    steps: int,
+    heights: Sequence[float],
+    n_reference: int,
+    max_packs: int,
+    log_path: str | os.PathLike | None = None,
+) -> AnnealingStudy:
+    """Read isotropic stores, run :func:`annealing_study`, write JSON (atomically) and figure.
+
+    Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted.
+    """
+    from .store import read_ensemble
+
+    t0 = time.perf_counter()
+    packs: dict[int, list[ContactNetwork]] = {}
+    skipped: dict[str, int] = {}
+    for path in ensemble_paths:
+        for net in read_ensemble(path):
+            n_nominal = int(net.info.get("n_beads", net.n_beads))
+            if net.info.get("status", "isostatic") != "isostatic":
+                skipped[str(n_nominal)] = skipped.get(str(n_nominal), 0) + 1
+                continue
+            packs.setdefault(n_nominal, []).append(net)
+    study = annealing_study(
+        packs,
+        seed=seed,
+        steps=steps,
+        heights=heights,
+        n_reference=n_reference,
+        max_packs=max_packs,
+    )
+    out = study.to_dict()
+    out["inputs"] = [str(p) for p in ensemble_paths]
+    out["skipped_packs_not_isostatic"] = skipped
+    out["seconds"] = time.perf_counter() - t0
+    json_path = Path(json_path)
+    json_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = json_path.with_suffix(json_path.suffix + ".tmp")
+    tmp.write_text(json.dumps(out, indent=2))
+    os.replace(tmp, json_path)
+    plot_annealing(study, figure_path)
+    if log_path is not None:
+        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
+        lines = [f"annealed floors: sizes {study.sizes}, {len(study.runs)} runs, "
+                 f"{out['seconds']:.1f} s"]  # fmt: skip
+        lines += [f"N={n}: {json.dumps(s)}" for n, s in out["summary"].items()]
+        lines += [f"failed run N={r.n_beads} pack={r.pack}: {r.failure}"
+                  for r in study.runs if r.failure]  # fmt: skip
+        lines += [f"failed choice N={c.n_beads} pack={c.pack}: {c.failure}"
+                  for c in study.choices if c.failure]  # fmt: skip
+        Path(log_path).write_text("\n".join(lines) + "\n")
+    return study

@@ -1,0 +1,33 @@
+"""Script of the Snakemake rule annealed_floors: a thin call into isostatic.annealing_study.
+
+Everything (reading the isotropic ensemble stores, annealing floors from a few heights, choosing
+among zero-null-space floors against sequential packs, JSON and figure) lives in
+:func:`isostatic.annealing_study.run_annealing_job`. BLAS is limited to one thread before numpy
+is imported: the rule runs with ``threads: 1`` and the many small dense SVDs of the null-space
+count only contend with threads.
+"""
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from isostatic.annealing_study import run_annealing_job  # noqa: E402
+
+
+def main(sm) -> None:
+    run_annealing_job(
+        list(sm.input),
+        sm.output.json,
+        sm.output.figure,
+        seed=int(sm.params.seed),
+        steps=int(sm.params.steps),
+        heights=[float(h) for h in sm.params.heights],
+        n_reference=int(sm.params.n_reference),
+        max_packs=int(sm.params.max_packs),
+        log_path=sm.log[0],
+    )
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake's script directive
