@@ -744,11 +744,14 @@ def run_nullspace_job(
     *,
     spacing: float = 2.0,
     heights_per_pack: int | None = None,
+    max_packs: int | None = None,
     log_path: str | os.PathLike | None = None,
 ) -> NullSpaceStatistics:
     """Read isotropic ensemble stores, compute the statistics, write JSON and figures.
 
-    Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted in the JSON.
+    Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted in the JSON;
+    ``max_packs`` keeps only the first isostatic packs of each size (store order), which bounds
+    the cost at paper ensemble sizes.
     The JSON is written atomically (temporary file, then rename).
     """
     import time
@@ -765,7 +768,9 @@ def run_nullspace_job(
             if status != "isostatic":
                 skipped[str(n_nominal)] = skipped.get(str(n_nominal), 0) + 1
                 continue
-            packs.setdefault(n_nominal, []).append(net)
+            group = packs.setdefault(n_nominal, [])
+            if max_packs is None or len(group) < max_packs:
+                group.append(net)
     stats = null_space_statistics(packs, spacing=spacing, heights_per_pack=heights_per_pack)
     out = stats.to_dict()
     out["inputs"] = [str(p) for p in ensemble_paths]

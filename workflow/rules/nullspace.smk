@@ -26,5 +26,8 @@ rule null_space_statistics:
         "../envs/isostatic.yaml"
     params:
         spacing=2.0,
+        # At most this many packs per size: the statistics converge long before the paper's
+        # ensemble sizes, and all 600 paper-size packs take tens of minutes.
+        max_packs=30,
     script:
         "../scripts/nullspace.py"

@@ -20,6 +20,7 @@ def main(sm) -> None:
         sm.output.json,
         list(sm.output.figures),
         spacing=float(sm.params.spacing),
+        max_packs=int(sm.params.max_packs),
         log_path=sm.log[0],
     )
 
