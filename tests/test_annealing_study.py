@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from isostatic.annealing import _canonical, floor_from_path
+from isostatic.annealing import canonical_path, floor_from_path
 from isostatic.annealing_study import annealing_study, plot_annealing
 from isostatic.packs.jammed import jammed
 from isostatic.rank import rank_analysis
@@ -102,7 +102,7 @@ def test_distinct_zero_floors_counted_once(packs):
     res = anneal_floor(
         net, steps=60, seed=derive_rng(7, "annealing", 64, 0, 2), height=0.5 * net.box[1]
     )
-    keys = [_canonical(list(p)) for p in res.zero_null_floors]
+    keys = [canonical_path(list(p)) for p in res.zero_null_floors]
     assert len(keys) == len(set(keys))
 
 

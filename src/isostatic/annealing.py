@@ -102,6 +102,7 @@ __all__ = [
     "NullCount",
     "anneal_floor",
     "band_beads",
+    "canonical_path",
     "choose_floor",
     "floor_cut_ends",
     "floor_from_path",
@@ -724,7 +725,8 @@ def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, 
     return candidate, ""
 
 
-def _canonical(path: Sequence[int]) -> tuple[int, ...]:
+def canonical_path(path: Sequence[int]) -> tuple[int, ...]:
+    """A floor cycle rotated to start at its smallest bead index: one key per distinct floor."""
     p = list(path)
     k = p.index(min(p))
     return tuple(p[k:] + p[:k])
@@ -813,7 +815,7 @@ def anneal_floor(
     floors: dict[tuple[int, ...], np.ndarray] = {}
     best_path, best_energy = list(path), energy
     if energy == 0:
-        floors[_canonical(path)] = np.array(path, dtype=np.int64)
+        floors[canonical_path(path)] = np.array(path, dtype=np.int64)
     visited: list[np.ndarray] = []
     for t in range(1, steps + 1):
         p = len(path)
@@ -835,7 +837,7 @@ def anneal_floor(
             if energy < best_energy:
                 best_path, best_energy = list(path), energy
             if energy == 0 and len(floors) < max_floors:
-                key = _canonical(path)
+                key = canonical_path(path)
                 if key not in floors:
                     floors[key] = np.array(path, dtype=np.int64)
         energies.append(energy)

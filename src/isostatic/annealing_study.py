@@ -29,7 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .annealing import _canonical, anneal_floor, choose_floor, floor_from_path, lowest_eigenvalues
+from .annealing import (
+    anneal_floor,
+    canonical_path,
+    choose_floor,
+    floor_from_path,
+    lowest_eigenvalues,
+)
 from .network import ContactNetwork
 from .rank import rank_analysis
 from .seeding import derive_rng
@@ -294,7 +300,7 @@ def annealing_study(
                     continue
                 seconds = time.perf_counter() - t0
                 for path in res.zero_null_floors:
-                    floors.setdefault(_canonical(list(path)), path)
+                    floors.setdefault(canonical_path(list(path)), path)
                 runs.append(
                     AnnealRun(
                         n_beads=int(n_nominal),
