@@ -73,6 +73,7 @@ def count_benchmark(n_beads: int, seed: int, half_widths, n_floors: int, dense: 
                     band_half_width=hw,
                     temperature=50.0,
                     record_paths=True,
+                    confine=True,
                 )
                 break
             except ValueError:
@@ -138,11 +139,20 @@ def count_benchmark(n_beads: int, seed: int, half_widths, n_floors: int, dense: 
     return out
 
 
-def annealing_benchmark(n_beads: int, seed: int, steps: int, half_width: float) -> dict:
+def annealing_benchmark(
+    n_beads: int, seed: int, steps: int, half_width: float, confine: bool = False
+) -> dict:
     net = jammed(n_beads, 1.4, seed)
     height = 0.25 * net.box[1]
     res, wall, cpu = _timed(
-        lambda: anneal_floor(net, steps=steps, seed=seed, height=height, band_half_width=half_width)
+        lambda: anneal_floor(
+            net,
+            steps=steps,
+            seed=seed,
+            height=height,
+            band_half_width=half_width,
+            confine=confine,
+        )
     )
     zero_ok = [
         rank_analysis(floor_from_path(net, p), method="dense").null_space_dimension == 0
@@ -153,7 +163,9 @@ def annealing_benchmark(n_beads: int, seed: int, steps: int, half_width: float) 
         "n_beads": net.n_beads,
         "steps": steps,
         "band_half_width": half_width,
+        "confine": confine,
         "band_beads": res.band_size,
+        "counters_built": res.counters_built,
         "seconds": wall,
         "cpu_seconds": cpu,
         "start_energy": int(res.energies[0]),
@@ -181,10 +193,13 @@ def main() -> None:
     }
     n_count = 500 if args.quick else 2000
     results["count"] = count_benchmark(
-        n_count, 7, (1.0, 1.25, 1.5), 20 if args.quick else 50, not args.skip_dense
+        n_count, 7, (1.0, 1.5, 2.0), 20 if args.quick else 50, not args.skip_dense
     )
+    steps = 200 if args.quick else 1000
     results["anneal"] = [
-        annealing_benchmark(500, s, 200 if args.quick else 1000, 1.5) for s in (1, 2)
+        annealing_benchmark(500, s, steps, hw, confine)
+        for s in (1, 2, 3)
+        for hw, confine in ((2.0, False), (1.5, True))
     ]
     results["load_average_end"] = os.getloadavg()
     path = Path(__file__).parent / "results" / "bench_annealing.json"
@@ -204,8 +219,10 @@ def main() -> None:
         print(f"dense SVD: {c['dense']['seconds']:.1f} s, equal {c['dense']['equal']}")
     for a in results["anneal"]:
         print(
-            f"anneal N={a['n_beads']} {a['steps']} steps: {a['seconds']:.1f} s, energy "
-            f"{a['start_energy']} -> {a['best_energy']}, {a['zero_null_floors']} zero floors"
+            f"anneal N={a['n_beads']} {a['steps']} steps, band +-{a['band_half_width']}"
+            f"{' confined' if a['confine'] else ''}: {a['seconds']:.1f} s, "
+            f"{a['counters_built']} counters, energy {a['start_energy']} -> "
+            f"{a['best_energy']}, {a['zero_null_floors']} zero floors"
         )
     print(f"load average {load} -> {results['load_average_end']}; wrote {path}")
 

@@ -15,6 +15,7 @@ from isostatic.annealing import (
     choose_floor,
     floor_from_path,
     lowest_eigenvalues,
+    path_band,
     path_winding,
     shortest_floor_path,
 )
@@ -136,6 +137,7 @@ def _random_floors(net, height, half_width, count, seed):
         band_half_width=half_width,
         temperature=50.0,
         record_paths=True,
+        confine=True,
     )
     seen, paths = set(), []
     for p in res.visited:
@@ -180,6 +182,44 @@ def test_counter_rejects_path_outside_band(pack):
     far = shortest_floor_path(pack, 7.0, band_half_width=1.5)
     with pytest.raises(ValueError, match="band"):
         counter.count(far)
+
+
+def test_path_band_follows_the_path(pack):
+    path = shortest_floor_path(pack, 3.0, band_half_width=1.5)
+    band = path_band(pack, path, 1.0)
+    assert band[path].all()
+    # Every band bead is within 1 of the path's piecewise-linear height at its x, and beads
+    # well away from the path are not in the band.
+    pos = pack.positions
+    ly = pack.box[1]
+    dy = np.abs(((pos[:, 1] - 3.0) + 0.5 * ly) % ly - 0.5 * ly)
+    far = dy > 1.0 + dy[path].max()
+    assert not band[far].any()
+    assert 0 < band.sum() < pack.n_beads // 2
+    wide = path_band(pack, path, 2.0)
+    assert np.all(wide[band]) and wide.sum() > band.sum()
+    with pytest.raises(ValueError, match="half_width"):
+        path_band(pack, path, 0.5 * pack.box[1])
+
+
+def test_unconfined_annealing_counts_exactly_where_the_floor_migrates(pack):
+    res = anneal_floor(pack, steps=300, seed=3, height=2.0, band_half_width=1.0, record_paths=True)
+    start_band = band_beads(pack, 2.0, 1.0)
+    distinct = {tuple(p.tolist()): p for p in res.visited}
+    left = [p for p in distinct.values() if not start_band[p].all()]
+    assert left, "the floor never left its starting band"
+    assert res.counters_built >= 2
+    # Energies of the recorded floors (several counters answered) equal a dense SVD.
+    for t in np.flatnonzero(res.accepted)[:12]:
+        p = res.visited[t]
+        assert res.energies[t + 1] == _dense_dim(floor_from_path(pack, p))
+    for p in left[:4]:
+        assert path_winding(pack, p) == (1, 0)
+    confined = anneal_floor(
+        pack, steps=300, seed=3, height=2.0, band_half_width=1.0, record_paths=True, confine=True
+    )
+    assert confined.counters_built == 1
+    assert all(start_band[p].all() for p in confined.visited)
 
 
 # --------------------------------------------------------------------------- annealing

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from isostatic.annealing import canonical_path, floor_from_path
+from isostatic.annealing import canonical_path, floor_from_path, floor_key
 from isostatic.annealing_study import annealing_study, plot_annealing
 from isostatic.packs.jammed import jammed
 from isostatic.rank import rank_analysis
@@ -104,6 +104,9 @@ def test_distinct_zero_floors_counted_once(packs):
     )
     keys = [canonical_path(list(p)) for p in res.zero_null_floors]
     assert len(keys) == len(set(keys))
+    # Distinct floors are distinct networks: their cut ends differ.
+    cuts = [floor_key(net, p) for p in res.zero_null_floors]
+    assert len(cuts) == len(set(cuts))
 
 
 @pytest.mark.parametrize(

@@ -14,23 +14,30 @@ change.
 
 Annealing
 ---------
-The directed contact graph has an edge u -> v for every contact whose minimum-image dx from u to
-v is positive. Paths are confined to a *band* of beads whose centres lie within
-``band_half_width`` of a height (minimum image in y), which keeps the moves local and the band
-from wrapping y. The start is the shortest (Euclidean length) once-wrapping cycle through the
-band bead nearest the height. A move picks two beads i = path[a], j = path[a + k],
-``2 <= k <= max_span``, and replaces the path between them by the shortest directed path from i
-to j in the band graph with the current path's edges between i and j and the other path beads
-removed. A proposal is rejected without evaluation when no such path is at most
-``max_stretch`` times as long (Euclidean) as the segment it replaces ("much longer"), when the
-new cycle repeats a bead, or when its x winding is not exactly one or its y winding not zero
-("wraps twice"). The energy is dim null M of the floor network; a proposal is kept with the
-Metropolis rule at temperature ``T_t = temperature / ln(t + 1)`` at step ``t = 1, 2, ...``.
-Every distinct floor (cycle up to rotation) with zero null space is remembered.
+The directed contact graph G has an edge u -> v for every contact whose minimum-image dx from
+u to v is positive. The start is the shortest (Euclidean length) once-wrapping cycle through the
+bead nearest a height, among the beads within ``band_half_width`` of that height. A move picks
+two beads i = path[a], j = path[a + k], ``2 <= k <= max_span``, and replaces the path between
+them by the shortest directed path from i to j in G' = G without the current path's edges
+between i and j (the paper's rule) and without the other path beads (such a detour would make
+the cycle repeat a bead and be rejected anyway). A proposal is rejected without evaluation when
+no such path is at most ``max_stretch`` times as long (Euclidean) as the segment it replaces
+("much longer"), when the new cycle repeats a bead, or when its x winding is not exactly one or
+its y winding not zero ("wraps twice"). The energy is dim null M of the floor network; a
+proposal is kept with the Metropolis rule at temperature ``T_t = temperature / ln(t + 1)`` at
+step ``t = 1, 2, ...``. Every distinct floor (distinct cut ends, :func:`floor_key`) with zero
+null space is remembered.
 
-The proposals are deterministic given (i, j), and most have no directed detour at all (measured:
-60-75 % of proposals in jammed packs), so the reachable set of floors is limited; run from
-several heights (the paper: "a variety of starting points") when no zero floor turns up.
+Each floor is counted by a :class:`FloorNullCounter` whose band is the beads within
+``band_half_width`` of a floor's height profile (:func:`path_band`); a new counter is built only
+when no cached one holds the floor, so the floor can migrate anywhere while every count stays
+small. ``confine=True`` instead keeps every detour inside the starting horizontal band (one
+counter; the behaviour of the first version). Measured on jammed packs: in the starting band
+(+-1.5 d) 60-75 % of proposals have no directed detour at all and no zero-null floor turned up
+at N = 512; in the whole graph about half do, and zero floors are found at every size tried
+(``benchmarks/bench_annealing.py``, README). Proposals are deterministic given (i, j) unless
+``jitter`` > 0 randomises the metric; run from several heights (the paper: "a variety of
+starting points").
 
 Exact fast null-space count
 ---------------------------
@@ -106,7 +113,9 @@ __all__ = [
     "choose_floor",
     "floor_cut_ends",
     "floor_from_path",
+    "floor_key",
     "lowest_eigenvalues",
+    "path_band",
     "path_winding",
     "shortest_floor_path",
 ]
@@ -270,15 +279,64 @@ def band_beads(network: ContactNetwork, height: float, half_width: float) -> np.
     """
     if not (math.isfinite(half_width) and half_width > 0):
         raise ValueError(f"half_width must be finite and positive; got half_width={half_width!r}")
-    if 2 * half_width >= 0.5 * network.box[1]:
-        raise ValueError(
-            f"half_width={half_width!r} is too large for the box height {network.box[1]:.3g}: "
-            "the band must stay below a quarter of it so that paths cannot wrap y"
-        )
+    _check_band_fits(network, half_width)
     dy = network.positions[:, 1] - float(height)
     ly = network.box[1]
     dy -= ly * np.floor(dy / ly + 0.5)
     return np.abs(dy) <= half_width
+
+
+def path_band(network: ContactNetwork, path: Sequence[int], half_width: float) -> np.ndarray:
+    """Beads within ``half_width`` in y of a floor path's height profile (a band that follows it).
+
+    The path's bead centres, unwrapped along the cycle, define a piecewise-linear height
+    y_p(x) over one period in x (single valued: every path step has dx > 0). A bead is in the
+    band when ``|y - y_p(x)| <= half_width`` (minimum image in y); the path beads always are.
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Periodic in x and y.
+    path : sequence of int, length p
+        Floor cycle winding x once (not validated here).
+    half_width : float
+        Half height of the band (mean diameters).
+
+    Returns
+    -------
+    ndarray, shape (N,), bool
+    """
+    if not (math.isfinite(half_width) and half_width > 0):
+        raise ValueError(f"half_width must be finite and positive; got half_width={half_width!r}")
+    _check_band_fits(network, half_width)
+    p = np.asarray(path, dtype=np.int64)
+    steps = minimum_image(
+        network.positions[np.roll(p, -1)] - network.positions[p], network.box, network.periodic
+    )
+    lx, ly = network.box
+    xy = network.positions[p[0]] + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+    x0 = xy[0, 0]
+    # Node q sits at x offset xy[q, 0] - x0 in [0, Lx]; the closing node repeats node 0 at Lx.
+    xs, ys = xy[:, 0] - x0, xy[:, 1]
+    dx_bead = np.mod(network.positions[:, 0] - x0, lx)
+    y_path = np.interp(dx_bead, xs, ys)
+    dy = network.positions[:, 1] - y_path
+    dy -= ly * np.floor(dy / ly + 0.5)
+    band = np.abs(dy) <= half_width
+    band[p] = True
+    return band
+
+
+def _check_band_fits(network: ContactNetwork, half_width: float) -> None:
+    # Paths inside the band cannot wrap y as long as no contact bridges the gap the band
+    # leaves in the periodic y direction.
+    longest = float(np.linalg.norm(network.contact_vectors(), axis=1).max(initial=0.0))
+    if 2 * half_width + 2 * longest >= network.box[1]:
+        raise ValueError(
+            f"half_width={half_width!r} is too large for the box height {network.box[1]:.3g}: "
+            f"the band must leave a gap of more than two contact lengths ({2 * longest:.3g}) "
+            "so that paths cannot wrap y"
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -519,6 +577,54 @@ class FloorNullCounter:
         return self.count_detail(path).dimension
 
 
+class _CounterCache:
+    """Exact floor null-space counts from a few :class:`FloorNullCounter` bands.
+
+    A floor is counted by the most recently used counter whose band holds all its beads; if
+    none does, a counter for ``path_band(floor, half_width)`` is built (the count is exact for
+    any band containing the floor, so which counter answers never changes a result).
+    """
+
+    def __init__(self, network, half_width, max_size, fixed_band=None):
+        self.network = network
+        self.half_width = float(half_width)
+        self.max_size = int(max_size)
+        self._counters: list[FloorNullCounter] = []
+        self._done_reduced = self._done_full = 0
+        self.n_built = 0
+        if fixed_band is not None:
+            self._add(FloorNullCounter(network, fixed_band))
+        self._fixed = fixed_band is not None
+
+    def _add(self, counter):
+        self._counters.insert(0, counter)
+        self.n_built += 1
+        while len(self._counters) > self.max_size:
+            old = self._counters.pop()
+            self._done_reduced += old.n_reduced
+            self._done_full += old.n_full
+
+    def count(self, path) -> int:
+        p = np.asarray(path, dtype=np.int64)
+        for q, counter in enumerate(self._counters):
+            if counter.band[p].all():
+                if q:
+                    self._counters.insert(0, self._counters.pop(q))
+                return counter.count(p)
+        if self._fixed:
+            raise ValueError("path leaves the band of the counter")
+        self._add(FloorNullCounter(self.network, path_band(self.network, p, self.half_width)))
+        return self._counters[0].count(p)
+
+    @property
+    def n_reduced(self) -> int:
+        return self._done_reduced + sum(c.n_reduced for c in self._counters)
+
+    @property
+    def n_full(self) -> int:
+        return self._done_full + sum(c.n_full for c in self._counters)
+
+
 # --------------------------------------------------------------------------- graph and paths
 class _BandGraph:
     """Directed left-to-right contact graph restricted to a band of beads."""
@@ -657,7 +763,8 @@ class AnnealResult:
     Attributes
     ----------
     zero_null_floors : tuple of ndarray (p_k,), int64
-        Every distinct floor path (cycle) met with dim null M = 0, in the order found.
+        A path of every distinct floor (:func:`floor_key`: distinct cut ends, hence distinct
+        M) met with dim null M = 0, in the order found.
     energies : ndarray, shape (steps + 1,), int64
         dim null M of the current floor before the first and after every step.
     accepted : ndarray, shape (steps,), bool
@@ -675,7 +782,10 @@ class AnnealResult:
     n_reduced, n_full : int
         Null-space counts by the reduced SVD and by the full fallback.
     band_size : int
-        Number of band beads.
+        Number of beads of the starting band.
+    counters_built : int
+        :class:`FloorNullCounter` objects built (one per band; ``confine=False`` builds a
+        new one when a floor leaves every cached band).
     visited : tuple of ndarray
         The current path after every step (only with ``record_paths=True``).
     """
@@ -692,6 +802,7 @@ class AnnealResult:
     n_reduced: int
     n_full: int
     band_size: int
+    counters_built: int = 1
     visited: tuple = ()
 
     @property
@@ -725,6 +836,16 @@ def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, 
     return candidate, ""
 
 
+def floor_key(network: ContactNetwork, path: Sequence[int]) -> tuple[int, ...]:
+    """One key per distinct floor *network*: the sorted cut contact ends ``2 * contact + end``.
+
+    Different cycles can cut exactly the same ends (a bead whose only contacts above lead to
+    other path beads cuts nothing), and then give the same M; they are one floor.
+    """
+    contacts, ends = floor_cut_ends(network, path)
+    return tuple(sorted((2 * contacts + ends).tolist()))
+
+
 def canonical_path(path: Sequence[int]) -> tuple[int, ...]:
     """A floor cycle rotated to start at its smallest bead index: one key per distinct floor."""
     p = list(path)
@@ -739,13 +860,15 @@ def anneal_floor(
     seed,
     start: Sequence[int] | None = None,
     height: float = 0.0,
-    band_half_width: float = 1.5,
+    band_half_width: float = 2.0,
     max_span: int = 6,
     max_stretch: float = 3.0,
     temperature: float = 1.0,
     max_floors: int = 1000,
     record_paths: bool = False,
     jitter: float = 0.0,
+    confine: bool = False,
+    max_counters: int = 16,
 ) -> AnnealResult:
     """Simulated annealing of a floor path minimising dim null M (module docstring).
 
@@ -762,7 +885,10 @@ def anneal_floor(
     height : float
         Centre of the band (mean diameters); with ``start`` it defaults to the start's height.
     band_half_width : float
-        Paths stay among beads with centres within this distance of ``height`` (diameters).
+        Half width (diameters) of the starting band around ``height`` and of every counter's
+        band around a floor (:func:`path_band`). Wider bands cost more per count (one dense
+        SVD of about 2 x band beads rows) but need fewer counters: 2.0 was fastest at N = 512
+        (9-24 counters per 1,000 steps against ~75 at 1.5).
     max_span : int
         A move rewires the path between beads at most ``max_span`` (>= 2) path steps apart.
     max_stretch : float
@@ -777,6 +903,15 @@ def anneal_floor(
         0 (default) proposes the shortest detour, as the paper; > 0 the shortest detour in a
         random metric (each contact length times ``exp(jitter * g)``, g standard normal, drawn
         afresh for every proposal), which diversifies the proposals.
+    confine : bool
+        False (default): detours are searched in the whole directed contact graph (the paper's
+        G'), and each floor is counted by a :class:`FloorNullCounter` whose band is the beads
+        within ``band_half_width`` of a floor's height profile (:func:`path_band`), built
+        when no cached counter's band contains the floor. True: detours stay inside the
+        starting horizontal band and one counter serves the whole run (faster per step, but
+        far fewer proposals have a detour).
+    max_counters : int
+        Counters kept in the cache (oldest dropped first); only with ``confine=False``.
 
     Returns
     -------
@@ -793,6 +928,8 @@ def anneal_floor(
         raise ValueError(f"jitter must be finite and >= 0; got jitter={jitter!r}")
     if not (temperature > 0 and math.isfinite(temperature)):
         raise ValueError(f"temperature must be finite and positive; got {temperature!r}")
+    if int(max_counters) != max_counters or max_counters < 1:
+        raise ValueError(f"max_counters must be an integer >= 1; got {max_counters!r}")
     rng = as_generator(seed)
     if start is not None:
         start_p = _validated_path(network, start)
@@ -804,8 +941,13 @@ def anneal_floor(
     else:
         band = band_beads(network, height, band_half_width)
         path = _start_path(network, band, height)
-    graph = _BandGraph(network, band)
-    counter = FloorNullCounter(network, band)
+    band_size = int(band.sum())
+    if confine:
+        graph = _BandGraph(network, band)
+        counter = _CounterCache(network, band_half_width, 1, fixed_band=band)
+    else:
+        graph = _BandGraph(network, np.ones(network.n_beads, dtype=bool))
+        counter = _CounterCache(network, band_half_width, max_counters)
 
     energy = counter.count(path)
     energies = [energy]
@@ -815,7 +957,7 @@ def anneal_floor(
     floors: dict[tuple[int, ...], np.ndarray] = {}
     best_path, best_energy = list(path), energy
     if energy == 0:
-        floors[canonical_path(path)] = np.array(path, dtype=np.int64)
+        floors[floor_key(network, path)] = np.array(path, dtype=np.int64)
     visited: list[np.ndarray] = []
     for t in range(1, steps + 1):
         p = len(path)
@@ -837,7 +979,7 @@ def anneal_floor(
             if energy < best_energy:
                 best_path, best_energy = list(path), energy
             if energy == 0 and len(floors) < max_floors:
-                key = canonical_path(path)
+                key = floor_key(network, path)
                 if key not in floors:
                     floors[key] = np.array(path, dtype=np.int64)
         energies.append(energy)
@@ -855,7 +997,8 @@ def anneal_floor(
         temperature=float(temperature),
         n_reduced=counter.n_reduced,
         n_full=counter.n_full,
-        band_size=int(band.sum()),
+        band_size=band_size,
+        counters_built=counter.n_built,
         visited=tuple(visited),
     )
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from .annealing import (
     anneal_floor,
-    canonical_path,
+    floor_key,
     choose_floor,
     floor_from_path,
     lowest_eigenvalues,
@@ -78,6 +78,8 @@ class AnnealRun:
         Energy history (empty if the run failed).
     failure : str
         Empty, or the reason the run failed.
+    counters_built : int
+        Null-space counters (bands) the run built (:func:`isostatic.annealing.anneal_floor`).
     """
 
     n_beads: int
@@ -95,6 +97,7 @@ class AnnealRun:
     seconds: float
     energies: np.ndarray
     failure: str = ""
+    counters_built: int = 0
 
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
@@ -167,6 +170,12 @@ class AnnealingStudy:
             return float("nan"), 0
         return sum(r.n_zero_floors > 0 for r in ok) / len(ok), len(ok)
 
+    def zero_floors_per_pack(self, n_beads: int) -> list[int]:
+        """Distinct zero-null-space floors found in each pack of size N over all its starts."""
+        ok = [r for r in self.runs if r.n_beads == n_beads and not r.failure]
+        found = {c.pack: c.n_candidates for c in self.choices if c.n_beads == n_beads}
+        return [int(found.get(p, 0)) for p in sorted({r.pack for r in ok})]
+
     def summary(self) -> dict:
         out = {}
         for n in self.sizes:
@@ -195,6 +204,8 @@ class AnnealingStudy:
                 "chosen_floors_verified_zero": sum(
                     c.n_beads == n and c.verified_null_dimension == 0 for c in self.choices
                 ),
+                "fraction_packs_zero": len(packs_zero) / len(packs) if packs else float("nan"),
+                "distinct_zero_floors_per_pack": self.zero_floors_per_pack(n),
             }
         return out
 
@@ -234,7 +245,7 @@ def annealing_study(
     n_reference: int = 3,
     max_packs: int | None = None,
     n_eigenvalues: int = 6,
-    max_candidates: int = 10,
+    max_candidates: int = 20,
     anneal_options: Mapping | None = None,
 ) -> AnnealingStudy:
     """Anneal floors of isotropic packs and choose among the zero-null-space floors.
@@ -300,7 +311,7 @@ def annealing_study(
                     continue
                 seconds = time.perf_counter() - t0
                 for path in res.zero_null_floors:
-                    floors.setdefault(canonical_path(list(path)), path)
+                    floors.setdefault(floor_key(net, path), path)
                 runs.append(
                     AnnealRun(
                         n_beads=int(n_nominal),
@@ -317,6 +328,7 @@ def annealing_study(
                         band_size=res.band_size,
                         seconds=seconds,
                         energies=res.energies,
+                        counters_built=res.counters_built,
                     )
                 )
             if floors:
@@ -343,7 +355,9 @@ def annealing_study(
 
 
 def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackChoice:
-    used = paths[:max_candidates]
+    # Floors met in succession differ by one move: spread the candidates over the whole list.
+    pick = np.unique(np.linspace(0, len(paths) - 1, min(len(paths), max_candidates)).round())
+    used = [paths[int(i)] for i in pick]
     try:
         candidates = [floor_from_path(net, p) for p in used]
         choice = choose_floor(candidates, references[n_nominal])
@@ -368,13 +382,13 @@ def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackCho
 
 
 def plot_annealing(study: AnnealingStudy, path: str | os.PathLike) -> None:
-    """Median energy history per N (left) and fraction of starts reaching zero (right); PNG."""
+    """Energy history per N, fraction of starts reaching zero, zero floors per pack; PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (ax0, ax1, ax2) = plt.subplots(1, 3, figsize=(15, 4))
     sizes = study.sizes
     for n in sizes:
         hist = [r.energies for r in study.runs if r.n_beads == n and not r.failure]
@@ -407,6 +421,29 @@ def plot_annealing(study: AnnealingStudy, path: str | os.PathLike) -> None:
         "fraction of (pack, height) starts\nreaching dim null M = 0 (bars: binomial s.e.)"
     )
     ax1.set_title(f"zero-null-space floors ({study.parameters.get('steps')} steps)")
+    for n in sizes:
+        per_pack = np.array(study.zero_floors_per_pack(n), dtype=np.float64)
+        if not per_pack.size:
+            continue
+        jitter = 1.0 + 0.04 * (np.arange(per_pack.size) - 0.5 * (per_pack.size - 1))
+        ax2.scatter(n * jitter, np.maximum(per_pack, 0.5), color="C0", alpha=0.7, s=18)
+        ax2.plot(n, max(float(np.median(per_pack)), 0.5), "k_", markersize=16)
+        found = int(np.count_nonzero(per_pack))
+        ax2.annotate(
+            f"{found}/{per_pack.size} packs",
+            (n, max(float(per_pack.max()), 0.5)),
+            textcoords="offset points",
+            xytext=(-14, 8),
+            fontsize=8,
+        )
+    ax2.set_xscale("log", base=2)
+    ax2.set_yscale("log")
+    if sizes:
+        ax2.set_xticks(sizes, [str(n) for n in sizes])
+    ax2.minorticks_off()
+    ax2.set_xlabel("N (beads)")
+    ax2.set_ylabel("distinct zero-null floors found per pack\n(all starts; 0 drawn at 0.5; bar: median)")
+    ax2.set_title("zero floors per pack (paper App. B: grows with N)")
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -1,11 +1,8 @@
 # Annealed floors of the isotropic packs (issue 6, "Annealed floors"; paper Sec. IV.C):
-# isostatic.annealing_study.run_annealing_job. Sizes <= 256 only, few packs and steps (cost).
+# isostatic.annealing_study.run_annealing_job: the first 3 packs of every isotropic size,
+# 4 start heights, 1000 steps each (the paper: "on the order of 10^3").
 
-ANNEALING_POINTS = [
-    point
-    for point in POINTS.values()
-    if point.family == "isotropic" and int(point.parameters["n_beads"]) <= 256
-]
+ANNEALING_POINTS = [point for point in POINTS.values() if point.family == "isotropic"]
 ANNEALING_JSON = "results/annealing/annealed_floors.json"
 ANNEALING_FIGURE = "results/figures/annealed_floors.png"
 
@@ -33,7 +30,7 @@ rule annealed_floors:
     params:
         seed=CONFIG["seed"],
         max_packs=3,
-        steps=500,
+        steps=1000,
         heights=[0.0, 0.25, 0.5, 0.75],
         n_reference=3,
     script:
