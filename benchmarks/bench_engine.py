@@ -89,22 +89,30 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d"),
         "numpy": np.__version__,
         "point_force": point_force_solves(2000, repeats),
-        "null_space": [null_space_count(n, repeats, dense=(n <= 2000 or not args.quick))
-                       for n in (1000, 2000, 4000)],
+        "null_space": [
+            null_space_count(n, repeats, dense=(n <= 2000 or not args.quick))
+            for n in (1000, 2000, 4000)
+        ],
     }
     pf = out["point_force"]
-    print(f"point forces, N={pf['n_free']} ({pf['matrix'][0]}x{pf['matrix'][1]}, {pf['method']}):"
-          f" factor {pf['factor_s'] * 1e3:.1f} ms, {pf['batched_solves_per_s']:.0f} solves/s"
-          f" batched, {pf['single_solves_per_s']:.0f} solves/s one by one,"
-          f" dense lstsq {pf['dense_lstsq_s']:.2f} s/solve"
-          f" (x{pf['speedup_vs_dense_lstsq_single']:.0f})")
+    print(
+        f"point forces, N={pf['n_free']} ({pf['matrix'][0]}x{pf['matrix'][1]}, {pf['method']}):"
+        f" factor {pf['factor_s'] * 1e3:.1f} ms, {pf['batched_solves_per_s']:.0f} solves/s"
+        f" batched, {pf['single_solves_per_s']:.0f} solves/s one by one,"
+        f" dense lstsq {pf['dense_lstsq_s']:.2f} s/solve"
+        f" (x{pf['speedup_vs_dense_lstsq_single']:.0f})"
+    )
     for row in out["null_space"]:
         extra = ""
         if "dense_svd_s" in row:
-            extra = (f", dense SVD {row['dense_svd_s']:.2f} s (x{row['speedup_vs_dense_svd']:.0f}),"
-                     f" agree={row['dense_null_space_dimension'] == row['null_space_dimension']}")
-        print(f"null space, M {row['matrix'][0]}x{row['matrix'][1]}: sparse "
-              f"{row['sparse_s'] * 1e3:.0f} ms, dim {row['null_space_dimension']}{extra}")
+            extra = (
+                f", dense SVD {row['dense_svd_s']:.2f} s (x{row['speedup_vs_dense_svd']:.0f}),"
+                f" agree={row['dense_null_space_dimension'] == row['null_space_dimension']}"
+            )
+        print(
+            f"null space, M {row['matrix'][0]}x{row['matrix'][1]}: sparse "
+            f"{row['sparse_s'] * 1e3:.0f} ms, dim {row['null_space_dimension']}{extra}"
+        )
     path = Path(__file__).parent / "results" / "bench_engine.json"
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps(out, indent=2))

@@ -31,9 +31,9 @@ import numpy as np
 
 from .annealing import (
     anneal_floor,
-    floor_key,
     choose_floor,
     floor_from_path,
+    floor_key,
     lowest_eigenvalues,
 )
 from .network import ContactNetwork
@@ -442,7 +442,9 @@ def plot_annealing(study: AnnealingStudy, path: str | os.PathLike) -> None:
         ax2.set_xticks(sizes, [str(n) for n in sizes])
     ax2.minorticks_off()
     ax2.set_xlabel("N (beads)")
-    ax2.set_ylabel("distinct zero-null floors found per pack\n(all starts; 0 drawn at 0.5; bar: median)")
+    ax2.set_ylabel(
+        "distinct zero-null floors found per pack\n(all starts; 0 drawn at 0.5; bar: median)"
+    )
     ax2.set_title("zero floors per pack (paper App. B: grows with N)")
     fig.tight_layout()
     path = Path(path)
