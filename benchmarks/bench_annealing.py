@@ -199,7 +199,7 @@ def main() -> None:
     results["anneal"] = [
         annealing_benchmark(500, s, steps, hw, confine)
         for s in (1, 2, 3)
-        for hw, confine in ((2.0, False), (1.5, True))
+        for hw, confine in ((1.5, False), (2.0, False), (1.5, True))
     ]
     results["load_average_end"] = os.getloadavg()
     path = Path(__file__).parent / "results" / "bench_annealing.json"

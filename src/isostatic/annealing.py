@@ -860,7 +860,7 @@ def anneal_floor(
     seed,
     start: Sequence[int] | None = None,
     height: float = 0.0,
-    band_half_width: float = 2.0,
+    band_half_width: float = 1.5,
     max_span: int = 6,
     max_stretch: float = 3.0,
     temperature: float = 1.0,
@@ -887,8 +887,9 @@ def anneal_floor(
     band_half_width : float
         Half width (diameters) of the starting band around ``height`` and of every counter's
         band around a floor (:func:`path_band`). Wider bands cost more per count (one dense
-        SVD of about 2 x band beads rows) but need fewer counters: 2.0 was fastest at N = 512
-        (9-24 counters per 1,000 steps against ~75 at 1.5).
+        SVD of about 2 x band beads rows: 7 ms at N = 1,900 for 1.5, 15 ms for 2.0) but need
+        fewer counters (at N = 512, 9-24 per 1,000 steps for 2.0 against ~75 for 1.5, each
+        ~0.1 s to build); the success rates measured were the same.
     max_span : int
         A move rewires the path between beads at most ``max_span`` (>= 2) path steps apart.
     max_stretch : float
