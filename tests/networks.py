@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import Delaunay
 
-from isostatic import ContactNetwork
+from isostatic import ContactNetwork, applied_vector, contact_matrix
 
 
 def henneberg(n_free: int, seed: int, *, width: float | None = None) -> ContactNetwork:
@@ -87,3 +87,13 @@ def dense_min_norm(network: ContactNetwork, rhs: np.ndarray, rtol: float = 1e-10
 
     a = contact_matrix(network).toarray()
     return np.linalg.pinv(a, rcond=rtol) @ rhs
+
+
+def dense_forces(network: ContactNetwork, applied: np.ndarray) -> np.ndarray:
+    """Independent dense least-squares solve of M f = F for loads ``applied`` (N, 2) or
+    (k, N, 2); checks the residual and returns f of shape (n,) or (k, n)."""
+    m = contact_matrix(network).toarray()
+    rhs = applied_vector(network, applied)
+    f, *_ = np.linalg.lstsq(m, rhs, rcond=None)
+    assert np.max(np.abs(m @ f - rhs)) < 1e-10
+    return f.T if f.ndim == 2 else f

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isostatic import ContactNetwork, applied_vector, contact_matrix
+from isostatic import ContactNetwork, contact_matrix
 from isostatic.response import (
     average_profiles,
     depth_profile,
@@ -13,6 +13,7 @@ from isostatic.response import (
     noise_function,
     response_vectors,
 )
+from networks import dense_forces
 
 S = 1.0 / np.sqrt(2.0)
 SQ3 = np.sqrt(3.0)
@@ -63,15 +64,6 @@ def diagonal_lattice(width: int, height: int, *, noise: float = 0.0, seed: int =
         periodic=(True, False),
         fixed=fixed,
     )
-
-
-def dense_forces(network: ContactNetwork, applied: np.ndarray) -> np.ndarray:
-    """Independent dense least-squares solve of M f = F; checks the residual."""
-    m = contact_matrix(network).toarray()
-    rhs = applied_vector(network, applied)
-    f, *_ = np.linalg.lstsq(m, rhs, rcond=None)
-    assert np.max(np.abs(m @ f - rhs)) < 1e-10
-    return f.T if f.ndim == 2 else f
 
 
 def point_force(network: ContactNetwork, bead: int, force) -> np.ndarray:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isostatic import ContactNetwork, applied_vector, contact_matrix
+from isostatic import ContactNetwork, contact_matrix
 from isostatic.stress import chord_length, coarse_grained_stress, region_average_stress
+from networks import dense_forces
 
 H3 = np.sqrt(3.0) / 2
 
@@ -44,14 +45,6 @@ def triangular_lattice(width: int, rows: int, *, floor: bool, noise: float = 0.0
         periodic=(True, not floor),
         fixed=fixed,
     )
-
-
-def dense_forces(network: ContactNetwork, applied: np.ndarray) -> np.ndarray:
-    m = contact_matrix(network).toarray()
-    rhs = applied_vector(network, applied)
-    f, *_ = np.linalg.lstsq(m, rhs, rcond=None)
-    assert np.max(np.abs(m @ f - rhs)) < 1e-10
-    return f.T if f.ndim == 2 else f
 
 
 # ---------------------------------------------------------------------------- chord lengths
