@@ -12,8 +12,10 @@ from isostatic.annealing import (
     _propose,
     anneal_floor,
     band_beads,
+    canonical_path,
     choose_floor,
     floor_from_path,
+    floor_key,
     lowest_eigenvalues,
     path_band,
     path_winding,
@@ -295,6 +297,27 @@ def test_annealing_pack_history_and_zero_floors(good_pack):
         assert _dense_dim(floor_from_path(pack, p)) == 0
     keys = {tuple(sorted(p.tolist())) for p in res.zero_null_floors}
     assert len(keys) == len(res.zero_null_floors)
+
+
+def test_floor_key_identifies_floors_with_the_same_matrix(good_pack):
+    pack = good_pack
+    res = anneal_floor(pack, steps=500, seed=0, height=1.0, band_half_width=2.0, record_paths=True)
+    by_key: dict = {}
+    for p in res.visited:
+        by_key.setdefault(floor_key(pack, p), {})[canonical_path(p.tolist())] = p
+    shared = [paths for paths in by_key.values() if len(paths) > 1]
+    assert shared, "expected distinct cycles that cut the same ends"
+    for paths in shared[:5]:
+        first, *others = paths.values()
+        m0 = contact_matrix(floor_from_path(pack, first))
+        for p in others:
+            assert (contact_matrix(floor_from_path(pack, p)) != m0).nnz == 0
+    # Different keys are different matrices.
+    keys = list(by_key)[:6]
+    mats = [contact_matrix(floor_from_path(pack, next(iter(by_key[k].values())))) for k in keys]
+    for i in range(len(mats)):
+        for j in range(i):
+            assert (mats[i] != mats[j]).nnz > 0
 
 
 def test_annealing_is_reproducible_from_seed(pack):

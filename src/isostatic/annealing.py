@@ -291,7 +291,10 @@ def path_band(network: ContactNetwork, path: Sequence[int], half_width: float) -
 
     The path's bead centres, unwrapped along the cycle, define a piecewise-linear height
     y_p(x) over one period in x (single valued: every path step has dx > 0). A bead is in the
-    band when ``|y - y_p(x)| <= half_width`` (minimum image in y); the path beads always are.
+    band when ``|y - y_p(x)| <= half_width`` (minimum image in y); the path beads always are
+    (for a path with a step of dx <= 0, e.g. a user's start path, the profile is not single
+    valued and the band may be ragged, but it still holds the path, which is all a
+    :class:`FloorNullCounter` needs to count exactly).
 
     Parameters
     ----------
