@@ -445,7 +445,7 @@ def plot_annealing(study: AnnealingStudy, path: str | os.PathLike) -> None:
     ax2.set_ylabel(
         "distinct zero-null floors found per pack\n(all starts; 0 drawn at 0.5; bar: median)"
     )
-    ax2.set_title("zero floors per pack (paper App. B: grows with N)")
+    ax2.set_title("zero floors found per pack\n(App. B: the number that exist grows with N)")
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
