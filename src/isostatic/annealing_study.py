@@ -438,6 +438,8 @@ def plot_annealing(study: AnnealingStudy, path: str | os.PathLike) -> None:
         )
     ax2.set_xscale("log", base=2)
     ax2.set_yscale("log")
+    tops = [max(study.zero_floors_per_pack(n), default=0) for n in sizes]
+    ax2.set_ylim(0.3, 5.0 * max([1.0, *tops]))  # room for the annotations
     if sizes:
         ax2.set_xticks(sizes, [str(n) for n in sizes])
     ax2.minorticks_off()
