@@ -96,6 +96,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .boundaries import check_periodic_without_boundary, offset_from_line
 from .errors import ConvergenceError, RankDeterminationError
 from .network import ContactNetwork, minimum_image
 from .rank import GAP_FACTOR, RANK_RTOL, largest_singular_value, rank_analysis
@@ -123,15 +124,14 @@ __all__ = [
 
 # --------------------------------------------------------------------------- paths and floors
 def _check_base(network: ContactNetwork) -> None:
-    if network.periodic != (True, True):
-        raise ValueError(
-            f"floors from paths need a network periodic in x and y; got periodic={network.periodic}"
-        )
-    if not np.all(network.end_active) or np.any(network.fixed):
-        raise ValueError(
-            "floors from paths need a network without cut ends or fixed beads "
-            f"(it already has a boundary: info['boundary']={network.info.get('boundary')!r})"
-        )
+    check_periodic_without_boundary(network, "floors from paths need")
+
+
+def _path_steps(network: ContactNetwork, p: np.ndarray) -> np.ndarray:
+    """Minimum-image steps from each path bead to the next around the cycle, shape (p, 2)."""
+    return minimum_image(
+        network.positions[np.roll(p, -1)] - network.positions[p], network.box, network.periodic
+    )
 
 
 def _contact_lookup(network: ContactNetwork) -> dict[tuple[int, int], int]:
@@ -157,11 +157,7 @@ def path_winding(network: ContactNetwork, path: Sequence[int]) -> tuple[int, int
     (int, int)
         Sum of the minimum-image steps along the cycle divided by the box lengths (rounded).
     """
-    p = np.asarray(path, dtype=np.int64)
-    steps = minimum_image(
-        network.positions[np.roll(p, -1)] - network.positions[p], network.box, network.periodic
-    )
-    total = steps.sum(axis=0)
+    total = _path_steps(network, np.asarray(path, dtype=np.int64)).sum(axis=0)
     return round(float(total[0] / network.box[0])), round(float(total[1] / network.box[1]))
 
 
@@ -277,13 +273,8 @@ def band_beads(network: ContactNetwork, height: float, half_width: float) -> np.
     -------
     ndarray, shape (N,), bool
     """
-    if not (math.isfinite(half_width) and half_width > 0):
-        raise ValueError(f"half_width must be finite and positive; got half_width={half_width!r}")
     _check_band_fits(network, half_width)
-    dy = network.positions[:, 1] - float(height)
-    ly = network.box[1]
-    dy -= ly * np.floor(dy / ly + 0.5)
-    return np.abs(dy) <= half_width
+    return np.abs(offset_from_line(network, float(height))) <= half_width
 
 
 def path_band(network: ContactNetwork, path: Sequence[int], half_width: float) -> np.ndarray:
@@ -309,28 +300,22 @@ def path_band(network: ContactNetwork, path: Sequence[int], half_width: float) -
     -------
     ndarray, shape (N,), bool
     """
-    if not (math.isfinite(half_width) and half_width > 0):
-        raise ValueError(f"half_width must be finite and positive; got half_width={half_width!r}")
     _check_band_fits(network, half_width)
     p = np.asarray(path, dtype=np.int64)
-    steps = minimum_image(
-        network.positions[np.roll(p, -1)] - network.positions[p], network.box, network.periodic
-    )
-    lx, ly = network.box
+    steps = _path_steps(network, p)
     xy = network.positions[p[0]] + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
     x0 = xy[0, 0]
     # Node q sits at x offset xy[q, 0] - x0 in [0, Lx]; the closing node repeats node 0 at Lx.
     xs, ys = xy[:, 0] - x0, xy[:, 1]
-    dx_bead = np.mod(network.positions[:, 0] - x0, lx)
-    y_path = np.interp(dx_bead, xs, ys)
-    dy = network.positions[:, 1] - y_path
-    dy -= ly * np.floor(dy / ly + 0.5)
-    band = np.abs(dy) <= half_width
+    dx_bead = np.mod(network.positions[:, 0] - x0, network.box[0])
+    band = np.abs(offset_from_line(network, np.interp(dx_bead, xs, ys))) <= half_width
     band[p] = True
     return band
 
 
 def _check_band_fits(network: ContactNetwork, half_width: float) -> None:
+    if not (math.isfinite(half_width) and half_width > 0):
+        raise ValueError(f"half_width must be finite and positive; got half_width={half_width!r}")
     # Paths inside the band cannot wrap y as long as no contact bridges the gap the band
     # leaves in the periodic y direction.
     longest = float(np.linalg.norm(network.contact_vectors(), axis=1).max(initial=0.0))
@@ -745,9 +730,7 @@ def shortest_floor_path(
 
 def _start_path(network, band, height):
     graph = _BandGraph(network, band)
-    dy = network.positions[:, 1] - height
-    ly = network.box[1]
-    dy -= ly * np.floor(dy / ly + 0.5)
+    dy = offset_from_line(network, height)
     for s in np.flatnonzero(band)[np.argsort(np.abs(dy[band]))][:20]:
         path = graph.shortest_cycle(int(s))
         if path is not None:

@@ -34,9 +34,11 @@ from scipy.spatial import cKDTree
 from .network import ContactNetwork, minimum_image
 
 __all__ = [
+    "check_periodic_without_boundary",
     "floor_cut",
     "hard_ceiling",
     "nearest_neighbour_contacts",
+    "offset_from_line",
     "periodic_triangular_lattice",
     "straight_floor_beads",
     "top_surface_beads",
@@ -53,13 +55,31 @@ def _check_height(height: float) -> float:
     return h
 
 
-def _offset_from_line(network: ContactNetwork, height: float) -> np.ndarray:
-    """``y_i - height``, minimum image along y when y is periodic, shape (N,)."""
+def offset_from_line(network: ContactNetwork, height) -> np.ndarray:
+    """``y_i - height``, minimum image along y when y is periodic, shape (N,).
+
+    ``height`` is a float, or an array of shape (N,) (one reference height per bead, e.g. a
+    floor path's profile at each bead's x).
+    """
     dy = network.positions[:, 1] - height
     if network.periodic[1]:
         ly = network.box[1]
         dy = dy - ly * np.floor(dy / ly + 0.5)
     return dy
+
+
+def check_periodic_without_boundary(network: ContactNetwork, who: str) -> None:
+    """Raise ValueError unless the network is periodic in x and y and has no boundary yet.
+
+    ``who`` starts the message, e.g. ``"floor_cut needs"``.
+    """
+    if network.periodic != (True, True):
+        raise ValueError(f"{who} a network periodic in x and y; got periodic={network.periodic}")
+    if not np.all(network.end_active) or np.any(network.fixed):
+        raise ValueError(
+            f"{who} a network without cut ends or fixed beads (it already has a "
+            f"boundary: info['boundary']={network.info.get('boundary')!r})"
+        )
 
 
 def straight_floor_beads(network: ContactNetwork, height: float) -> np.ndarray:
@@ -78,7 +98,7 @@ def straight_floor_beads(network: ContactNetwork, height: float) -> np.ndarray:
         y is periodic).
     """
     h = _check_height(height)
-    dy = _offset_from_line(network, h)
+    dy = offset_from_line(network, h)
     return np.flatnonzero(np.abs(dy) < network.radii).astype(np.int64)
 
 
@@ -130,16 +150,8 @@ def floor_cut(network: ContactNetwork, height: float = 0.0) -> ContactNetwork:
         line crosses no bead.
     """
     h = _check_height(height)
-    if network.periodic != (True, True):
-        raise ValueError(
-            f"floor_cut needs a network periodic in x and y; got periodic={network.periodic}"
-        )
-    if not np.all(network.end_active) or np.any(network.fixed):
-        raise ValueError(
-            "floor_cut needs a network without cut ends or fixed beads (it already has a "
-            f"boundary: info['boundary']={network.info.get('boundary')!r})"
-        )
-    dy = _offset_from_line(network, h)
+    check_periodic_without_boundary(network, "floor_cut needs")
+    dy = offset_from_line(network, h)
     boundary = np.abs(dy) < network.radii
     if not np.any(boundary):
         raise ValueError(f"the line y = height = {h!r} crosses no bead")
@@ -319,7 +331,7 @@ def nearest_neighbour_contacts(network: ContactNetwork, *, factor: float = 1.2) 
     if network.info.get("boundary") in ("floor", "floor+ceiling") and "floor_height" in info:
         boundary = np.zeros(n_beads, dtype=bool)
         boundary[np.asarray(info["boundary_beads"], dtype=np.int64)] = True
-        dy = _offset_from_line(out, float(info["floor_height"]))
+        dy = offset_from_line(out, float(info["floor_height"]))
         cut = _cut_ends(out, boundary, dy)
         cut[: network.n_contacts] = network.end_active
         out = out.replace(end_active=cut)
