@@ -18,14 +18,12 @@ signatures.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import logging
 import math
 import os
 import shutil
 import time
-import uuid
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -34,6 +32,7 @@ import numpy as np
 
 from .config import SweepPoint, point_by_id, validate_config
 from .errors import IsostaticError
+from .joblog import job_logger
 from .network import ContactNetwork
 from .seeding import derive_seed_sequence
 from .store import is_complete, read_attrs, write_ensemble
@@ -273,29 +272,6 @@ class EnsembleBuild:
         }
 
 
-@contextlib.contextmanager
-def _logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[logging.Logger]:
-    if isinstance(log, logging.Logger):
-        yield log
-        return
-    logger = logging.getLogger(f"isostatic.ensemble.{uuid.uuid4().hex}")
-    logger.setLevel(logging.INFO)
-    logger.propagate = log is None
-    handler: logging.Handler | None = None
-    if log is not None:
-        Path(log).parent.mkdir(parents=True, exist_ok=True)
-        handler = logging.FileHandler(log, mode="a", encoding="utf-8")
-        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
-        logger.addHandler(handler)
-    try:
-        yield logger
-    finally:
-        if handler is not None:
-            logger.removeHandler(handler)
-            handler.close()
-        logging.Logger.manager.loggerDict.pop(logger.name, None)
-
-
 def _log_outcome(logger: logging.Logger, o: PackOutcome, done: int, total: int) -> None:
     if o.ok:
         logger.info("pack %d done (%d/%d) in %.2f s", o.pack_index, done, total, o.seconds)
@@ -364,7 +340,7 @@ def build_ensemble(
 
     start = time.perf_counter()
     outcomes: dict[int, PackOutcome] = {}
-    with _logger(log) as logger:
+    with job_logger(log) as logger:
         where = scheduler or ("serial" if threads == 1 else f"LocalCluster({threads} processes)")
         logger.info("building %s: %d packs, seed %d, on %s", point.id, n_packs, seed, where)
         if scheduler is None and threads == 1:
@@ -478,7 +454,7 @@ def run_build_job(
         "config_seed": config["seed"],
         "n_requested": n_packs,
     }
-    with _logger(log_path) as logger:
+    with job_logger(log_path) as logger:
         if is_complete(out_path):
             attrs = read_attrs(out_path)
             if all(attrs.get(k) == v for k, v in expected.items()):

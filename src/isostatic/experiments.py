@@ -84,6 +84,7 @@ from .cluster import cluster_force
 from .config import SweepPoint, point_by_id, validate_config
 from .errors import IsostaticError
 from .forces import ForceSolver
+from .joblog import job_logger
 from .network import ContactNetwork
 from .response import depth_profile, response_vectors
 from .seeding import derive_rng
@@ -678,25 +679,6 @@ def read_responses(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, A
 
 
 # ------------------------------------------------------------------------------ jobs
-@contextlib.contextmanager
-def _file_logger(log_path: str | os.PathLike | None) -> Iterator[logging.Logger]:
-    logger = logging.getLogger(f"isostatic.experiments.{os.getpid()}.{id(log_path)}")
-    logger.setLevel(logging.INFO)
-    handler: logging.Handler | None = None
-    if log_path is not None:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        handler = logging.FileHandler(log_path, mode="a", encoding="utf-8")
-        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
-        logger.addHandler(handler)
-        logger.propagate = False
-    try:
-        yield logger
-    finally:
-        if handler is not None:
-            logger.removeHandler(handler)
-            handler.close()
-
-
 def _run_experiment(
     point: SweepPoint,
     config: Mapping[str, Any],
@@ -848,7 +830,7 @@ def run_response_job(
     if point.family not in ("sequential", "lattice"):
         raise ValueError(f"point must be a sequential or lattice point; got {point.id!r}")
     settings = ResponseSettings.from_config(config, point.family)
-    with _file_logger(log_path) as logger:
+    with job_logger(log_path) as logger:
         networks, idx = _load(ensemble_path)
         return _run_experiment(
             point, config, networks, idx, settings, out_path, "point", (point.id,), None,
@@ -937,7 +919,7 @@ def run_isotropic_job(
         (name, (point.id, ISOTROPIC_EXPERIMENTS[name][1]), ISOTROPIC_PREPARE[name], out)
         for name, out in outputs.items()
     ]
-    with _file_logger(log_path) as logger:
+    with job_logger(log_path) as logger:
         networks, idx = _load(ensemble_path)
         paths = _run_experiments(
             point, config, networks, idx, settings, experiments, threads, logger,

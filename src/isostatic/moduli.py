@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import math
 import os
 import tempfile
@@ -58,6 +57,7 @@ import numpy as np
 from .boundaries import floor_cut, hard_ceiling, straight_floor_beads
 from .errors import IsostaticError
 from .forces import ForceSolver
+from .joblog import job_logger
 from .network import ContactNetwork
 from .stress import region_average_stress
 
@@ -533,21 +533,6 @@ def _write_json_atomic(data: dict, path: str | os.PathLike) -> None:
         raise
 
 
-def _job_logger(log_path: str | os.PathLike | None, name: str) -> logging.Logger:
-    logger = logging.getLogger(f"isostatic.moduli.{name}")
-    logger.setLevel(logging.INFO)
-    logger.propagate = False
-    for handler in list(logger.handlers):
-        logger.removeHandler(handler)
-        handler.close()
-    if log_path is not None:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        handler = logging.FileHandler(log_path, mode="w")
-        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
-        logger.addHandler(handler)
-    return logger
-
-
 def ensemble_moduli(
     networks: Sequence[ContactNetwork], *, margin: float = 0.1, method: str = "auto"
 ) -> list[dict]:
@@ -599,41 +584,43 @@ def run_moduli_job(
     from . import __version__
     from .store import read_attrs, read_ensemble
 
-    logger = _job_logger(log_path, "job")
-    start = time.perf_counter()
-    networks = read_ensemble(store_path)
-    attrs = read_attrs(store_path)
-    logger.info("%s: %d packs from %s", point_id, len(networks), store_path)
-    records = ensemble_moduli(networks, margin=margin)
-    for rec in records:
-        logger.info(
-            "pack %d: status=%s K=%s G=%s nu=%s G_shear=%s %s",
-            rec["pack"],
-            rec["status"],
-            rec["K"],
-            rec["G"],
-            rec["nu"],
-            rec["G_shear"],
-            rec.get("reason", ""),
-        )
-    n_ok = sum(r["status"] == "ok" for r in records)
-    out = {
-        "point_id": point_id,
-        "parameters": dict(parameters),
-        "margin": float(margin),
-        "region_height": 0.5 - 2.0 * float(margin),
-        "units": "moduli per unit spring constant k = 1 (2-D: force per length)",
-        "procedure": "isostatic.moduli.effective_moduli (paper Sec. V.A, Eqn. IndividualModuli)",
-        "packs": records,
-        "n_ok": int(n_ok),
-        "n_failed": len(records) - int(n_ok),
-        "build_failures": attrs.get("failures", []),
-        "package_version": __version__,
-        "seconds": round(time.perf_counter() - start, 3),
-    }
-    _write_json_atomic(out, output_path)
-    logger.info("wrote %s (%d ok, %d failed)", output_path, n_ok, len(records) - n_ok)
-    return out
+    with job_logger(log_path, mode="w") as logger:
+        start = time.perf_counter()
+        networks = read_ensemble(store_path)
+        attrs = read_attrs(store_path)
+        logger.info("%s: %d packs from %s", point_id, len(networks), store_path)
+        records = ensemble_moduli(networks, margin=margin)
+        for rec in records:
+            logger.info(
+                "pack %d: status=%s K=%s G=%s nu=%s G_shear=%s %s",
+                rec["pack"],
+                rec["status"],
+                rec["K"],
+                rec["G"],
+                rec["nu"],
+                rec["G_shear"],
+                rec.get("reason", ""),
+            )
+        n_ok = sum(r["status"] == "ok" for r in records)
+        out = {
+            "point_id": point_id,
+            "parameters": dict(parameters),
+            "margin": float(margin),
+            "region_height": 0.5 - 2.0 * float(margin),
+            "units": "moduli per unit spring constant k = 1 (2-D: force per length)",
+            "procedure": (
+                "isostatic.moduli.effective_moduli (paper Sec. V.A, Eqn. IndividualModuli)"
+            ),
+            "packs": records,
+            "n_ok": int(n_ok),
+            "n_failed": len(records) - int(n_ok),
+            "build_failures": attrs.get("failures", []),
+            "package_version": __version__,
+            "seconds": round(time.perf_counter() - start, 3),
+        }
+        _write_json_atomic(out, output_path)
+        logger.info("wrote %s (%d ok, %d failed)", output_path, n_ok, len(records) - n_ok)
+        return out
 
 
 def _collect(point_files: Sequence[str | os.PathLike]) -> dict[str, np.ndarray]:
@@ -675,92 +662,92 @@ def run_moduli_fit_job(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    logger = _job_logger(log_path, "fit")
-    data = _collect(point_files)
-    fits: dict[str, dict] = {}
-    for key in ("K", "G", "G_shear"):
-        try:
-            fit = fit_power_law(data["n_beads"], data[key], n_bootstrap=n_bootstrap, seed=seed)
-            fits[key] = {"status": "ok", **fit.as_dict()}
-        except ValueError as exc:
-            fits[key] = {"status": "failed", "reason": str(exc)}
-        logger.info("%s: %s", key, fits[key])
-    sizes = np.unique(data["n_beads"])
-    nu = []
-    for s in sizes:
-        v = data["nu"][(data["n_beads"] == s) & np.isfinite(data["nu"])]
-        nu.append(
-            {
-                "n_beads": int(s),
-                "count": int(v.size),
-                "mean": float(v.mean()) if v.size else None,
-                "sem": float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else None,
-            }
-        )
-    out = {
-        "model": "value = A * N**-B, least squares on log(mean) vs log(N)",
-        "fits": fits,
-        "poisson_ratio": nu,
-        "paper": PAPER_EXPONENTS,
-        "inputs": [str(p) for p in point_files],
-        "n_bootstrap": int(n_bootstrap),
-        "seed": int(seed),
-    }
-
-    fig, ax = plt.subplots(figsize=(5.5, 4.2), dpi=120)
-    styles = {
-        "K": ("C0", "o", "K"),
-        "G": ("C3", "s", "G (Eqn. IndividualModuli)"),
-        "G_shear": ("C2", "^", "G (shear forcing)"),
-    }
-    for key, (color, marker, label) in styles.items():
-        means, sems, xs = [], [], []
+    with job_logger(log_path, mode="w") as logger:
+        data = _collect(point_files)
+        fits: dict[str, dict] = {}
+        for key in ("K", "G", "G_shear"):
+            try:
+                fit = fit_power_law(data["n_beads"], data[key], n_bootstrap=n_bootstrap, seed=seed)
+                fits[key] = {"status": "ok", **fit.as_dict()}
+            except ValueError as exc:
+                fits[key] = {"status": "failed", "reason": str(exc)}
+            logger.info("%s: %s", key, fits[key])
+        sizes = np.unique(data["n_beads"])
+        nu = []
         for s in sizes:
-            v = data[key][(data["n_beads"] == s) & np.isfinite(data[key])]
-            if v.size == 0 or v.mean() <= 0:
-                continue
-            xs.append(s)
-            means.append(v.mean())
-            sems.append(v.std(ddof=1) / math.sqrt(v.size) if v.size > 1 else 0.0)
-        if xs:
-            ax.errorbar(xs, means, yerr=sems, fmt=marker, color=color, capsize=3, label=label)
-        f = fits[key]
-        if f["status"] == "ok":
-            grid = np.geomspace(sizes.min(), sizes.max(), 50)
-            ax.plot(
-                grid,
-                f["A"] * grid ** -f["B"],
-                "--",
-                color=color,
-                label=f"{key} fit: B = {f['B']:.2f} ± {f['B_err'] or float('nan'):.2f}",
+            v = data["nu"][(data["n_beads"] == s) & np.isfinite(data["nu"])]
+            nu.append(
+                {
+                    "n_beads": int(s),
+                    "count": int(v.size),
+                    "mean": float(v.mean()) if v.size else None,
+                    "sem": float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else None,
+                }
             )
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("number of beads N")
-    ax.set_ylabel("modulus / spring constant k")
-    paper = PAPER_EXPONENTS
-    counts = [int(np.count_nonzero(data["n_beads"] == s)) for s in sizes]
-    ax.set_title(
-        f"paper: B_K = {paper['K']['B']} ± {paper['K']['B_err']}, "
-        f"B_G = {paper['G']['B']} ± {paper['G']['B_err']}\n"
-        f"packs per size: {', '.join(map(str, counts))} (mean ± s.e.m.)",
-        fontsize=9,
-    )
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    figure_path = Path(figure_path)
-    figure_path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{figure_path.name}.", suffix=".png", dir=figure_path.parent
-    )
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png")
-        os.replace(tmp, figure_path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    _write_json_atomic(out, output_path)
-    logger.info("wrote %s and %s", output_path, figure_path)
-    return out
+        out = {
+            "model": "value = A * N**-B, least squares on log(mean) vs log(N)",
+            "fits": fits,
+            "poisson_ratio": nu,
+            "paper": PAPER_EXPONENTS,
+            "inputs": [str(p) for p in point_files],
+            "n_bootstrap": int(n_bootstrap),
+            "seed": int(seed),
+        }
+
+        fig, ax = plt.subplots(figsize=(5.5, 4.2), dpi=120)
+        styles = {
+            "K": ("C0", "o", "K"),
+            "G": ("C3", "s", "G (Eqn. IndividualModuli)"),
+            "G_shear": ("C2", "^", "G (shear forcing)"),
+        }
+        for key, (color, marker, label) in styles.items():
+            means, sems, xs = [], [], []
+            for s in sizes:
+                v = data[key][(data["n_beads"] == s) & np.isfinite(data[key])]
+                if v.size == 0 or v.mean() <= 0:
+                    continue
+                xs.append(s)
+                means.append(v.mean())
+                sems.append(v.std(ddof=1) / math.sqrt(v.size) if v.size > 1 else 0.0)
+            if xs:
+                ax.errorbar(xs, means, yerr=sems, fmt=marker, color=color, capsize=3, label=label)
+            f = fits[key]
+            if f["status"] == "ok":
+                grid = np.geomspace(sizes.min(), sizes.max(), 50)
+                ax.plot(
+                    grid,
+                    f["A"] * grid ** -f["B"],
+                    "--",
+                    color=color,
+                    label=f"{key} fit: B = {f['B']:.2f} ± {f['B_err'] or float('nan'):.2f}",
+                )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("number of beads N")
+        ax.set_ylabel("modulus / spring constant k")
+        paper = PAPER_EXPONENTS
+        counts = [int(np.count_nonzero(data["n_beads"] == s)) for s in sizes]
+        ax.set_title(
+            f"paper: B_K = {paper['K']['B']} ± {paper['K']['B_err']}, "
+            f"B_G = {paper['G']['B']} ± {paper['G']['B_err']}\n"
+            f"packs per size: {', '.join(map(str, counts))} (mean ± s.e.m.)",
+            fontsize=9,
+        )
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        figure_path = Path(figure_path)
+        figure_path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{figure_path.name}.", suffix=".png", dir=figure_path.parent
+        )
+        os.close(fd)
+        try:
+            fig.savefig(tmp, format="png")
+            os.replace(tmp, figure_path)
+        finally:
+            plt.close(fig)
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        _write_json_atomic(out, output_path)
+        logger.info("wrote %s and %s", output_path, figure_path)
+        return out

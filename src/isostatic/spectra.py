@@ -409,14 +409,15 @@ def density_of_states_job(
     Writes ``json_path`` (the :func:`spectra_summary` record plus the point, the store and the
     timing) and the three-panel figure ``png_path``; returns the record.
     """
-    from .experiments import HYPERSTATIC_FACTOR, _file_logger, _json_dump, _load
+    from .experiments import HYPERSTATIC_FACTOR, _json_dump, _load
+    from .joblog import job_logger
 
     if isinstance(n_packs, bool) or not isinstance(n_packs, int) or n_packs < 1:
         raise ValueError(f"n_packs must be an integer >= 1; got {n_packs!r}")
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()
-    with _file_logger(log_path) as logger:
+    with job_logger(log_path) as logger:
         networks, idx = _load(ensemble_path)
         if not networks:
             raise IsostaticError(f"{ensemble_path}: the ensemble store holds no pack")

@@ -1,0 +1,53 @@
+"""The log of one job: a logger that writes to the rule's ``log:`` file for one ``with`` block."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+__all__ = ["job_logger"]
+
+
+@contextlib.contextmanager
+def job_logger(
+    log: str | os.PathLike | logging.Logger | None, *, mode: str = "a"
+) -> Iterator[logging.Logger]:
+    """A fresh INFO logger for one job, writing ``time LEVEL message`` lines to ``log``.
+
+    Parameters
+    ----------
+    log : path, Logger or None
+        A path: the file is opened with ``mode`` (its folder created), the logger does not
+        propagate, and the file is closed when the block ends. A Logger: used as it is. None:
+        no file; records propagate to the root logger.
+    mode : str
+        ``"a"`` (append) or ``"w"`` (start the file afresh).
+
+    Yields
+    ------
+    logging.Logger
+    """
+    if isinstance(log, logging.Logger):
+        yield log
+        return
+    # A unique name per job: two jobs in one process never share handlers.
+    logger = logging.getLogger(f"isostatic.job.{uuid.uuid4().hex}")
+    logger.setLevel(logging.INFO)
+    logger.propagate = log is None
+    handler: logging.Handler | None = None
+    if log is not None:
+        Path(log).parent.mkdir(parents=True, exist_ok=True)
+        handler = logging.FileHandler(log, mode=mode, encoding="utf-8")
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+        logger.addHandler(handler)
+    try:
+        yield logger
+    finally:
+        if handler is not None:
+            logger.removeHandler(handler)
+            handler.close()
+        logging.Logger.manager.loggerDict.pop(logger.name, None)
