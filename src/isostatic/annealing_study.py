@@ -36,6 +36,7 @@ from .annealing import (
     floor_key,
     lowest_eigenvalues,
 )
+from .jsonfile import write_json_atomic
 from .network import ContactNetwork
 from .rank import rank_analysis
 from .seeding import derive_rng
@@ -495,11 +496,7 @@ def run_annealing_job(
     out["inputs"] = [str(p) for p in ensemble_paths]
     out["skipped_packs_not_isostatic"] = skipped
     out["seconds"] = time.perf_counter() - t0
-    json_path = Path(json_path)
-    json_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = json_path.with_suffix(json_path.suffix + ".tmp")
-    tmp.write_text(json.dumps(out, indent=2))
-    os.replace(tmp, json_path)
+    write_json_atomic(json_path, out)
     plot_annealing(study, figure_path)
     if log_path is not None:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)

@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from .jsonfile import write_json_atomic
 from .response import light_cone_angle, noise_function
 from .seeding import derive_rng, derive_seed_sequence
 
@@ -81,31 +82,6 @@ __all__ = [
 #: Defaults of :func:`isostatic.packs.jammed.jammed` for N <= 1024.
 DEFAULT_FORCE_TOL = 1e-13
 DEFAULT_DPHI_MIN = 1e-12
-
-
-def _clean(v: Any) -> Any:
-    """JSON-safe copy: NaN/inf -> None, numpy scalars -> Python, tuples -> lists."""
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _clean(v.tolist())
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
-def _write_json(path, data) -> None:
-    import json
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(json.dumps(_clean(data), indent=2) + "\n")
-    os.replace(tmp, path)
 
 
 # ============================================================================ chart 2
@@ -553,7 +529,7 @@ def ensemble_size_job(
                 study.fit_exponent, time.perf_counter() - t0,
             )  # fmt: skip
     plot_ensemble_size(studies, png_path)
-    _write_json(
+    write_json_atomic(
         json_path,
         {
             "description": (
@@ -567,6 +543,7 @@ def ensemble_size_job(
             "n_bootstrap": n_bootstrap,
             "points": [dataclasses.asdict(s) for s in studies],
         },
+        safe=True,
     )
     return studies
 
@@ -915,7 +892,7 @@ def pack_building_job(
                                   settings=settings, threads=threads, logger=logger)  # fmt: skip
     summaries = summarise_pack_building(records)
     plot_pack_building(summaries, png_path)
-    _write_json(
+    write_json_atomic(
         json_path,
         {
             "description": (
@@ -934,5 +911,6 @@ def pack_building_job(
             "summaries": [dataclasses.asdict(s) for s in summaries],
             "records": [dataclasses.asdict(r) for r in records],
         },
+        safe=True,
     )
     return summaries

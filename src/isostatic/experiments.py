@@ -85,6 +85,7 @@ from .config import SweepPoint, point_by_id, validate_config
 from .errors import IsostaticError
 from .forces import ForceSolver
 from .joblog import job_logger
+from .jsonfile import write_json_atomic
 from .network import ContactNetwork
 from .response import depth_profile, response_vectors
 from .seeding import derive_rng
@@ -1156,24 +1157,6 @@ def noise_curve(arrays: Mapping[str, Any], seed: int, label: str, n_splits: int 
 
 
 # ------------------------------------------------------------------------------ analysis jobs
-def _json_dump(path, data) -> None:
-    import json
-
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        if isinstance(v, np.generic):
-            return clean(v.item())
-        return v
-
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(clean(data), indent=2) + "\n")
-
-
 def _mean_profile(profiles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mean and standard error of G_y over realisations (nan error for one realisation)."""
     g = np.asarray(profiles)[:, :, 1]
@@ -1200,7 +1183,7 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
         title=f"{point.id}: response at depth {depth:g} diameters",
         paper_phi=paper[2],
     )  # fmt: skip
-    _json_dump(
+    write_json_atomic(
         json_path,
         {
             "point": point.id,
@@ -1213,6 +1196,7 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
             "paper_phi": paper[2],
             "paper_phi_err": paper[3],
         },
+        safe=True,
     )
 
 
@@ -1262,7 +1246,7 @@ def noise_function_job(
         curves, png_path,
         title=f"Noise function of the response at depth {depth:g} diameters",
     )  # fmt: skip
-    _json_dump(json_path, {"n_splits": n_splits, "curves": record})
+    write_json_atomic(json_path, {"n_splits": n_splits, "curves": record}, safe=True)
 
 
 def _profile_entry(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> dict[str, Any]:
@@ -1364,7 +1348,7 @@ def hard_top_job(
                  "(shaded: standard error)", fontsize=10)  # fmt: skip
     fig.tight_layout()
     _save(fig, png_path)
-    _json_dump(json_path, record)
+    write_json_atomic(json_path, record, safe=True)
 
 
 # ------------------------------------------------------------------------------ workflow paths

@@ -58,6 +58,7 @@ from .boundaries import floor_cut, hard_ceiling, straight_floor_beads
 from .errors import IsostaticError
 from .forces import ForceSolver
 from .joblog import job_logger
+from .jsonfile import write_json_atomic
 from .network import ContactNetwork
 from .stress import region_average_stress
 
@@ -517,22 +518,6 @@ def fit_power_law(
 
 
 # ---------------------------------------------------------------------------------- workflow
-def _write_json_atomic(data: dict, path: str | os.PathLike) -> None:
-    """Write JSON to a temporary file next to ``path``, then rename it (atomic on POSIX)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=1, allow_nan=False)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def ensemble_moduli(
     networks: Sequence[ContactNetwork], *, margin: float = 0.1, method: str = "auto"
 ) -> list[dict]:
@@ -618,7 +603,7 @@ def run_moduli_job(
             "package_version": __version__,
             "seconds": round(time.perf_counter() - start, 3),
         }
-        _write_json_atomic(out, output_path)
+        write_json_atomic(output_path, out, indent=1, allow_nan=False)
         logger.info("wrote %s (%d ok, %d failed)", output_path, n_ok, len(records) - n_ok)
         return out
 
@@ -748,6 +733,6 @@ def run_moduli_fit_job(
             plt.close(fig)
             if os.path.exists(tmp):
                 os.unlink(tmp)
-        _write_json_atomic(out, output_path)
+        write_json_atomic(output_path, out, indent=1, allow_nan=False)
         logger.info("wrote %s and %s", output_path, figure_path)
         return out

@@ -24,7 +24,6 @@ Heights above the floor are those of the contact points in the frame of ``floor_
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -35,6 +34,7 @@ import scipy.optimize as sopt
 import scipy.stats as sst
 
 from .boundaries import floor_cut
+from .jsonfile import write_json_atomic
 from .network import ContactNetwork
 from .rank import rank_analysis
 
@@ -776,11 +776,7 @@ def run_nullspace_job(
     out["inputs"] = [str(p) for p in ensemble_paths]
     out["skipped_packs_not_isostatic"] = skipped
     out["seconds"] = time.perf_counter() - t0
-    json_path = Path(json_path)
-    json_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = json_path.with_suffix(json_path.suffix + ".tmp")
-    tmp.write_text(json.dumps(out, indent=2))
-    os.replace(tmp, json_path)
+    write_json_atomic(json_path, out)
     plot_null_space(stats, figure_paths)
     if log_path is not None:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)

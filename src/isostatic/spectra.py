@@ -409,8 +409,9 @@ def density_of_states_job(
     Writes ``json_path`` (the :func:`spectra_summary` record plus the point, the store and the
     timing) and the three-panel figure ``png_path``; returns the record.
     """
-    from .experiments import HYPERSTATIC_FACTOR, _json_dump, _load
+    from .experiments import HYPERSTATIC_FACTOR, _load
     from .joblog import job_logger
+    from .jsonfile import write_json_atomic
 
     if isinstance(n_packs, bool) or not isinstance(n_packs, int) or n_packs < 1:
         raise ValueError(f"n_packs must be an integer >= 1; got {n_packs!r}")
@@ -451,7 +452,7 @@ def density_of_states_job(
             f"(N = {n} before rattler removal), mean over packs +- standard error"
         )
         _plot(record, title, png_path)
-        _json_dump(json_path, record)
+        write_json_atomic(json_path, record, safe=True)
         for v, e in summary["variants"].items():
             logger.info(
                 "%s: zero modes %s, low-frequency D %.3f, onset exponent %.2f",

@@ -1,9 +1,8 @@
 """Script of the Snakemake rule speed_accuracy: solver and null-space-count studies."""
 
-import json
 import logging
-import os
 
+from isostatic.jsonfile import write_json_atomic
 from isostatic.solver_study import (
     compare_rank_methods,
     compare_solvers,
@@ -14,14 +13,6 @@ from isostatic.solver_study import (
 )
 
 
-def _write_json(path, data):
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    tmp = f"{path}.partial"
-    with open(tmp, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, path)
-
-
 def main(sm) -> None:
     logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
     log = logging.getLogger("speed_accuracy")
@@ -30,7 +21,7 @@ def main(sm) -> None:
     records, refs = compare_solvers(nets, n_loads=sm.params.n_loads)
     for r in records:
         log.info("%s %s tol=%s: %s", r.label, r.method, r.tolerance, r.status)
-    _write_json(sm.output.solvers_json, records_to_json(records, refs))
+    write_json_atomic(sm.output.solvers_json, records_to_json(records, refs))
     plot_solver_comparison(records, sm.output.solvers_png)
     ranks = compare_rank_methods(nets)
     for r in ranks:
@@ -41,7 +32,7 @@ def main(sm) -> None:
             r.dense_seconds,
             r.agree,
         )
-    _write_json(sm.output.rank_json, records_to_json(ranks))
+    write_json_atomic(sm.output.rank_json, records_to_json(ranks))
     plot_rank_comparison(ranks, sm.output.rank_png)
 
 
