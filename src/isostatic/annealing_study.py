@@ -51,6 +51,12 @@ __all__ = [
 ]
 
 
+def _mean(values) -> float:
+    """Mean of the values, NaN when there are none."""
+    v = list(values)
+    return float(np.mean(v)) if v else float("nan")
+
+
 @dataclasses.dataclass(frozen=True)
 class AnnealRun:
     """One annealing run (one pack, one starting height).
@@ -190,18 +196,10 @@ class AnnealingStudy:
                 "fraction_starts_zero": frac,
                 "packs": len(packs),
                 "packs_with_zero_floor": len(packs_zero),
-                "mean_start_energy": float(np.mean([r.start_energy for r in ok]))
-                if ok
-                else float("nan"),
-                "mean_best_energy": float(np.mean([r.best_energy for r in ok]))
-                if ok
-                else float("nan"),
-                "mean_acceptance_rate": float(np.mean([r.acceptance_rate for r in ok]))
-                if ok
-                else float("nan"),
-                "mean_seconds_per_run": float(np.mean([r.seconds for r in ok]))
-                if ok
-                else float("nan"),
+                "mean_start_energy": _mean(r.start_energy for r in ok),
+                "mean_best_energy": _mean(r.best_energy for r in ok),
+                "mean_acceptance_rate": _mean(r.acceptance_rate for r in ok),
+                "mean_seconds_per_run": _mean(r.seconds for r in ok),
                 "chosen_floors_verified_zero": sum(
                     c.n_beads == n and c.verified_null_dimension == 0 for c in self.choices
                 ),
