@@ -3,7 +3,7 @@
     snakemake --cores 2            # everything in config.yaml
     snakemake --cores 2 -n         # dry run: lists one build job per sweep point
 
-The config is validated by isostatic.config before any job is scheduled; an invalid key or value
+The config is validated by isostatic.workflow.config before any job is scheduled; an invalid key or value
 stops the workflow with a message naming it. Each heavy job uses Dask inside, sized from the
 rule's threads (or sends its tasks to dask.scheduler when that is set).
 """
@@ -11,7 +11,7 @@ rule's threads (or sends its tasks to dask.scheduler when that is set).
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version
 
-from isostatic.config import sweep_points, validate_config
+from isostatic.workflow.config import sweep_points, validate_config
 from isostatic.errors import ConfigError
 
 min_version("9.0")

@@ -24,15 +24,12 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from isostatic.annealing import (  # noqa: E402
-    FloorNullCounter,
-    anneal_floor,
-    band_beads,
-    floor_from_path,
-)
 from isostatic.errors import ConvergenceError  # noqa: E402
+from isostatic.floors.annealing import anneal_floor
+from isostatic.floors.null_count import FloorNullCounter
+from isostatic.floors.paths import band_beads, floor_from_path
+from isostatic.mechanics.rank import rank_analysis
 from isostatic.packs.jammed import jammed  # noqa: E402
-from isostatic.rank import rank_analysis  # noqa: E402
 
 
 def _timed(fn):

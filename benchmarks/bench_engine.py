@@ -23,9 +23,9 @@ import numpy as np  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
 
 import isostatic as iso  # noqa: E402
-from isostatic.forces import ForceSolver  # noqa: E402
+from isostatic.mechanics.rank import rank_analysis
+from isostatic.mechanics.solvers import ForceSolver
 from isostatic.packs.sequential import sequential  # noqa: E402
-from isostatic.rank import rank_analysis  # noqa: E402
 
 
 def _median_time(fn, repeats):

@@ -17,9 +17,9 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from isostatic.angles import angle_distribution, mean_contact_angle, mean_downward_angle
+from isostatic.mechanics.matrices import applied_vector, contact_matrix
+from isostatic.observables.angles import angle_distribution, mean_contact_angle, mean_downward_angle
 from isostatic.packs.lattices import LATTICE_KINDS, lattice
-from isostatic.rigidity import applied_vector, contact_matrix
 
 REPEAT = 3
 OUT = pathlib.Path(__file__).parent / "results" / "bench_lattices.json"

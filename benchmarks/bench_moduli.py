@@ -1,4 +1,4 @@
-"""Timings of the effective-moduli procedure (isostatic.moduli.effective_moduli).
+"""Timings of the effective-moduli procedure (isostatic.observables.moduli.effective_moduli).
 
 Run as ``python benchmarks/bench_moduli.py``; prints a table and writes
 ``benchmarks/results/bench_moduli.json``. Timings are best of ``REPEAT`` wall-clock runs (floor
@@ -16,9 +16,10 @@ import pathlib
 import platform
 import time
 
-from isostatic.boundaries import floor_cut, hard_ceiling, periodic_triangular_lattice
-from isostatic.moduli import effective_moduli
+from isostatic.floors.cuts import floor_cut, hard_ceiling
+from isostatic.observables.moduli import effective_moduli
 from isostatic.packs.jammed import jammed
+from isostatic.packs.triangular import periodic_triangular_lattice
 
 REPEAT = 3
 OUT = pathlib.Path(__file__).parent / "results" / "bench_moduli.json"

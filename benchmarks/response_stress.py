@@ -22,9 +22,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np
 
 from isostatic import ContactNetwork
-from isostatic.response import depth_profile, response_vectors
-from isostatic.spectrum import density_of_states
-from isostatic.stress import coarse_grained_stress, region_average_stress
+from isostatic.observables.response import depth_profile, response_vectors
+from isostatic.observables.spectrum import density_of_states
+from isostatic.observables.stress import coarse_grained_stress, region_average_stress
 
 H3 = np.sqrt(3.0) / 2
 

@@ -21,11 +21,11 @@ from pathlib import Path
 import cloudpickle
 import numpy as np
 
-from isostatic.config import SweepPoint
-from isostatic.ensemble import build_ensemble
 from isostatic.network import ContactNetwork
 from isostatic.seeding import as_generator
-from isostatic.store import read_ensemble, read_scalars, write_ensemble
+from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.jobs.build import build_ensemble
+from isostatic.workflow.stores import read_ensemble, read_scalars, write_ensemble
 
 REPEAT = 3
 OUT = Path(__file__).parent / "results" / "store_io.json"

@@ -1,20 +1,27 @@
-"""isostatic: force propagation in isostatic granular packs.
+"""isostatic: force propagation in isostatic granular packs (the physics library).
 
 The public API is re-exported here; see the README for the conventions (lengths in mean bead
-diameters, forces per unit applied force, f > 0 compressive).
+diameters, forces per unit applied force, f > 0 compressive, stress compression-positive).
+
+Layout (each subpackage one subject; nothing here opens files, logs, or imports zarr, Dask or
+matplotlib):
+
+- :mod:`isostatic.network`: :class:`ContactNetwork`, the one data type.
+- :mod:`isostatic.mechanics`: the contact matrix M, D = M M^T, force solvers, ranks and null
+  spaces, cluster forces.
+- :mod:`isostatic.observables`: what is measured on a solved network: responses G and depth
+  profiles, light cones, the noise function, stress, contact angles, moduli, null-space
+  statistics, the density of states.
+- :mod:`isostatic.floors`: floor cuts, hard ceilings, floor paths, annealed floors.
+- :mod:`isostatic.packs`: pack builders (sequential, jammed, lattices) and pack transformations.
+- :mod:`isostatic.statistics`: small fitting helpers (power laws, exponentials, Poisson).
+
+:mod:`isostatic.plotting` (figures) and :mod:`isostatic.workflow` (config, stores, jobs) sit on
+top and are not imported here. ``import isostatic`` stays light: the pack builders and their
+numba kernels load on first use (``isostatic.sequential``, ``isostatic.packs.jammed``, ...).
 """
 
-from . import packs
-from .angles import (
-    angle_distribution,
-    contact_angles,
-    contact_angles_from_beads,
-    mean_contact_angle,
-    mean_downward_angle,
-    size_resolved_angle_distribution,
-)
-from .cluster import ClusterForce, cluster_force
-from .errors import (
+from isostatic.errors import (
     ConfigError,
     ConvergenceError,
     ForceBalanceError,
@@ -23,54 +30,96 @@ from .errors import (
     NetworkValidationError,
     RankDeterminationError,
 )
-from .forces import ForceSolution, ForceSolver, factorize, solve_forces
-from .network import ContactNetwork, minimum_image
-from .rank import (
+from isostatic.floors.annealing import AnnealResult, FloorChoice, anneal_floor, choose_floor
+from isostatic.floors.cuts import floor_cut, hard_ceiling, top_surface_beads, with_floor_and_ceiling
+from isostatic.floors.null_count import FloorNullCounter
+from isostatic.floors.paths import floor_from_path
+from isostatic.mechanics.cluster_forces import ClusterForce, cluster_force
+from isostatic.mechanics.matrices import applied_vector, bead_rows, contact_matrix, dynamical_matrix
+from isostatic.mechanics.rank import (
     RANK_RTOL,
     RankAnalysis,
     floppy_mode_count,
     null_space_dimension,
     rank_analysis,
 )
-from .response import (
+from isostatic.mechanics.solvers import ForceSolution, ForceSolver, factorize, solve_forces
+from isostatic.network import ContactNetwork, minimum_image
+from isostatic.observables.angles import (
+    angle_distribution,
+    contact_angles,
+    contact_angles_from_beads,
+    mean_contact_angle,
+    mean_downward_angle,
+    size_resolved_angle_distribution,
+)
+from isostatic.observables.light_cone import LightCone, light_cone_angle
+from isostatic.observables.moduli import Moduli, effective_moduli, ensemble_moduli
+from isostatic.observables.noise import NoiseFunction, noise_function
+from isostatic.observables.null_space import (
+    FloorNullSpace,
+    NullSpaceStatistics,
+    floor_null_space,
+    null_space_statistics,
+)
+from isostatic.observables.response import (
     DepthProfile,
-    LightCone,
-    NoiseFunction,
     average_profiles,
     depth_profile,
-    light_cone_angle,
-    noise_function,
     response_vectors,
 )
-from .rigidity import applied_vector, bead_rows, contact_matrix, dynamical_matrix
-from .spectrum import DensityOfStates, density_of_states
-from .stress import coarse_grained_stress, region_average_stress
+from isostatic.observables.spectrum import DensityOfStates, density_of_states
+from isostatic.observables.stress import coarse_grained_stress, region_average_stress
+from isostatic.statistics import PowerLawFit, fit_power_law
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+
+#: Builders loaded on first use (they compile numba kernels): name -> module.
+_LAZY = ("packs", "sequential", "jammed", "lattice", "nearest_neighbour_contacts")
+
+
+def __getattr__(name: str):
+    # PEP 562: keep `import isostatic` free of numba until a builder is asked for.
+    if name in _LAZY:
+        import importlib
+
+        packs = importlib.import_module("isostatic.packs")
+        return packs if name == "packs" else getattr(packs, name)
+    raise AttributeError(f"module 'isostatic' has no attribute {name!r}")
+
 
 __all__ = [
     "RANK_RTOL",
+    "AnnealResult",
     "ClusterForce",
     "ConfigError",
     "ContactNetwork",
     "ConvergenceError",
     "DensityOfStates",
     "DepthProfile",
+    "FloorChoice",
+    "FloorNullCounter",
+    "FloorNullSpace",
     "ForceBalanceError",
     "ForceSolution",
     "ForceSolver",
     "InconsistentLoadError",
     "IsostaticError",
     "LightCone",
+    "Moduli",
     "NetworkValidationError",
     "NoiseFunction",
+    "NullSpaceStatistics",
+    "PowerLawFit",
     "RankAnalysis",
     "RankDeterminationError",
     "__version__",
     "angle_distribution",
+    "anneal_floor",
     "applied_vector",
     "average_profiles",
     "bead_rows",
+    "choose_floor",
     "cluster_force",
     "coarse_grained_stress",
     "contact_angles",
@@ -79,18 +128,32 @@ __all__ = [
     "density_of_states",
     "depth_profile",
     "dynamical_matrix",
+    "effective_moduli",
+    "ensemble_moduli",
     "factorize",
+    "fit_power_law",
+    "floor_cut",
+    "floor_from_path",
+    "floor_null_space",
     "floppy_mode_count",
+    "hard_ceiling",
+    "jammed",
+    "lattice",
     "light_cone_angle",
     "mean_contact_angle",
     "mean_downward_angle",
     "minimum_image",
+    "nearest_neighbour_contacts",
     "noise_function",
     "null_space_dimension",
+    "null_space_statistics",
     "packs",
     "rank_analysis",
     "region_average_stress",
     "response_vectors",
+    "sequential",
     "size_resolved_angle_distribution",
     "solve_forces",
+    "top_surface_beads",
+    "with_floor_and_ceiling",
 ]

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import NetworkValidationError
+from isostatic.errors import NetworkValidationError
 
 __all__ = ["ContactNetwork", "minimum_image"]
 

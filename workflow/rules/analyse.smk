@@ -1,7 +1,7 @@
 # Final rules: read stores only (no heavy compute). Figures and tables go into the HTML report
 # (snakemake --report results/report.html) with the captions under workflow/report/.
 
-from isostatic.experiments import noise_inputs
+from isostatic.workflow.jobs.respond import noise_inputs
 
 
 report: "../report/workflow.rst"

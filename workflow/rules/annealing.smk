@@ -1,5 +1,5 @@
 # Annealed floors of the isotropic packs (issue 6, "Annealed floors"; paper Sec. IV.C):
-# isostatic.annealing_study.run_annealing_job: the first 3 packs of every isotropic size,
+# isostatic.workflow.jobs.annealing.run_annealing_job: the first 3 packs of every isotropic size,
 # 4 start heights, 1000 steps each (the paper: "on the order of 10^3").
 
 ANNEALING_POINTS = [point for point in POINTS.values() if point.family == "isotropic"]

@@ -1,5 +1,5 @@
 # Null-space statistics of straight floors in the isotropic packs (paper Figs.
-# HyperstaticNullVectors, NumberNullVectors; Appendix B): isostatic.nullspace.run_nullspace_job.
+# HyperstaticNullVectors, NumberNullVectors; Appendix B): isostatic.workflow.jobs.null_space.run_nullspace_job.
 
 ISOTROPIC_POINTS = [point for point in POINTS.values() if point.family == "isotropic"]
 NULLSPACE_JSON = "results/nullspace/null_space_statistics.json"

@@ -1,7 +1,7 @@
 # Response jobs: one per sweep point (Dask inside: one task = one pack with all its forcings).
-# Stores: results/responses/{family}/{point}.zarr (schema in isostatic.experiments).
+# Stores: results/responses/{family}/{point}.zarr (schema in isostatic.workflow.jobs.respond).
 
-from isostatic.experiments import response_store_path as response_store
+from isostatic.workflow.jobs.respond import response_store_path as response_store
 
 RESPONSE_POINTS = [p for p in POINTS.values() if p.family in ("sequential", "lattice")]
 ISOTROPIC_POINTS = [p for p in POINTS.values() if p.family == "isotropic"]

@@ -1,8 +1,8 @@
 # Density of states before and after the hard ceiling, and of the hyperstatic comparison packs
 # (paper Figs. HardTopDoS and CompareDensityOfStates). One job: dense SVDs of M for the first
-# isostatic.spectra.DOS_PACKS packs of the largest isotropic point whose 2N fits the dense limit.
+# isostatic.workflow.jobs.spectrum.DOS_PACKS packs of the largest isotropic point whose 2N fits the dense limit.
 
-from isostatic.spectra import DOS_PACKS, dos_point
+from isostatic.workflow.jobs.spectrum import DOS_PACKS, dos_point
 
 DOS_POINT = dos_point(list(POINTS.values()))
 

@@ -44,7 +44,7 @@ rule speed_accuracy:
 # (no re-solving). Costs from the ensemble stores' per-pack build times, else the build/respond
 # benchmark files (read if present; they are written by the jobs that make the inputs).
 
-from isostatic.ensemble_study import ensemble_size_inputs
+from isostatic.workflow.jobs.ensemble_size import ensemble_size_inputs
 
 ENSEMBLE_SIZE_POINTS = [p for p in POINTS.values() if p.family in ("sequential", "lattice")]
 SPEED_ACCURACY_STUDY = {

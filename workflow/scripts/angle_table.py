@@ -1,7 +1,7 @@
 """Script of the Snakemake rule angle_table (reads ensemble and response stores)."""
 
-from isostatic.config import point_by_id, validate_config
-from isostatic.experiments import angle_table_job
+from isostatic.workflow.config import point_by_id, validate_config
+from isostatic.workflow.jobs.analyse import angle_table_job
 
 
 def main(sm) -> None:

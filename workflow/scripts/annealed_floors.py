@@ -1,8 +1,8 @@
-"""Script of the Snakemake rule annealed_floors: a thin call into isostatic.annealing_study.
+"""Script of the Snakemake rule annealed_floors: a thin call into isostatic.workflow.jobs.annealing.
 
 Everything (reading the isotropic ensemble stores, annealing floors from a few heights, choosing
 among zero-null-space floors against sequential packs, JSON and figure) lives in
-:func:`isostatic.annealing_study.run_annealing_job`. BLAS is limited to one thread before numpy
+:func:`isostatic.workflow.jobs.annealing.run_annealing_job`. BLAS is limited to one thread before numpy
 is imported: the rule runs with ``threads: 1`` and the many small dense SVDs of the null-space
 count only contend with threads.
 """
@@ -12,7 +12,7 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from isostatic.annealing_study import run_annealing_job  # noqa: E402
+from isostatic.workflow.jobs.annealing import run_annealing_job
 
 
 def main(sm) -> None:

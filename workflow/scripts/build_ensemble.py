@@ -1,10 +1,10 @@
-"""Script of the Snakemake rule build_ensemble: a thin call into isostatic.ensemble.
+"""Script of the Snakemake rule build_ensemble: a thin call into isostatic.workflow.jobs.build.
 
 Everything (seeding, Dask, failure bookkeeping, atomic store writing) lives in
-:func:`isostatic.ensemble.run_build_job`; this file only unpacks the ``snakemake`` object.
+:func:`isostatic.workflow.jobs.build.run_build_job`; this file only unpacks the ``snakemake`` object.
 """
 
-from isostatic.ensemble import run_build_job
+from isostatic.workflow.jobs.build import run_build_job
 
 
 def main(sm) -> None:

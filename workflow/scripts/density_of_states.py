@@ -1,7 +1,7 @@
-"""Script of the Snakemake rule density_of_states: a thin call into isostatic.spectra."""
+"""Script of the Snakemake rule density_of_states: a thin call into isostatic.workflow.jobs.spectrum."""
 
-from isostatic.config import point_by_id, validate_config
-from isostatic.spectra import density_of_states_job
+from isostatic.workflow.config import point_by_id, validate_config
+from isostatic.workflow.jobs.spectrum import density_of_states_job
 
 
 def main(sm) -> None:

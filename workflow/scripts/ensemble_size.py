@@ -1,8 +1,8 @@
-"""Script of the Snakemake rule ensemble_size: a thin call into isostatic.ensemble_study."""
+"""Script of the Snakemake rule ensemble_size: a thin call into isostatic.workflow.jobs.ensemble_size."""
 
 import logging
 
-from isostatic.ensemble_study import ensemble_size_job
+from isostatic.workflow.jobs.ensemble_size import ensemble_size_job
 
 
 def main(sm) -> None:

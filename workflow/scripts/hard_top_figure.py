@@ -1,7 +1,7 @@
 """Script of the Snakemake rule hard_top_figure (reads the three isotropic response stores)."""
 
-from isostatic.config import point_by_id, validate_config
-from isostatic.experiments import hard_top_job
+from isostatic.workflow.config import point_by_id, validate_config
+from isostatic.workflow.jobs.analyse import hard_top_job
 
 
 def main(sm) -> None:

@@ -1,7 +1,7 @@
 """Script of the Snakemake rule light_cone_figure (reads one response store)."""
 
-from isostatic.config import point_by_id, validate_config
-from isostatic.experiments import light_cone_job
+from isostatic.workflow.config import point_by_id, validate_config
+from isostatic.workflow.jobs.analyse import light_cone_job
 
 
 def main(sm) -> None:

@@ -1,6 +1,6 @@
-"""Script of the Snakemake rules moduli and moduli_fit: thin calls into isostatic.moduli."""
+"""Script of the Snakemake rules moduli and moduli_fit: thin calls into isostatic.observables.moduli."""
 
-from isostatic.moduli import run_moduli_fit_job, run_moduli_job
+from isostatic.workflow.jobs.moduli import run_moduli_fit_job, run_moduli_job
 
 
 def main(sm) -> None:

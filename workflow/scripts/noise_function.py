@@ -1,6 +1,6 @@
 """Script of the Snakemake rule noise_function_figure (reads response stores)."""
 
-from isostatic.experiments import noise_function_job
+from isostatic.workflow.jobs.analyse import noise_function_job
 
 
 def main(sm) -> None:

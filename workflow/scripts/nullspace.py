@@ -1,7 +1,7 @@
-"""Script of the Snakemake rule null_space_statistics: a thin call into isostatic.nullspace.
+"""Script of the Snakemake rule null_space_statistics: a thin call into isostatic.observables.null_space.
 
 Everything (reading the isotropic ensemble stores, straight floors every ``spacing`` diameters,
-null vectors, fits, JSON and figures) lives in :func:`isostatic.nullspace.run_nullspace_job`.
+null vectors, fits, JSON and figures) lives in :func:`isostatic.workflow.jobs.null_space.run_nullspace_job`.
 BLAS is limited to one thread before numpy is imported: the rule runs with ``threads: 1`` and
 many small dense SVDs only contend with threads.
 """
@@ -11,7 +11,7 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from isostatic.nullspace import run_nullspace_job  # noqa: E402
+from isostatic.workflow.jobs.null_space import run_nullspace_job
 
 
 def main(sm) -> None:

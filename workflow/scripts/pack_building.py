@@ -1,8 +1,8 @@
-"""Script of the Snakemake rule pack_building: a thin call into isostatic.ensemble_study."""
+"""Script of the Snakemake rule pack_building: a thin call into isostatic.workflow.jobs.ensemble_size."""
 
 import logging
 
-from isostatic.ensemble_study import pack_building_job
+from isostatic.workflow.jobs.pack_building import pack_building_job
 
 
 def main(sm) -> None:

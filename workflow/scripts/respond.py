@@ -1,6 +1,6 @@
-"""Script of the Snakemake rule respond: a thin call into isostatic.experiments."""
+"""Script of the Snakemake rule respond: a thin call into isostatic.workflow.jobs.respond."""
 
-from isostatic.experiments import run_response_job
+from isostatic.workflow.jobs.respond import run_response_job
 
 
 def main(sm) -> None:

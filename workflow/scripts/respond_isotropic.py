@@ -1,6 +1,6 @@
-"""Script of the Snakemake rule respond_isotropic: a thin call into isostatic.experiments."""
+"""Script of the Snakemake rule respond_isotropic: a thin call into isostatic.workflow.jobs.respond."""
 
-from isostatic.experiments import run_isotropic_job
+from isostatic.workflow.jobs.respond import run_isotropic_job
 
 
 def main(sm) -> None:

@@ -2,15 +2,14 @@
 
 import logging
 
-from isostatic.jsonfile import write_json_atomic
-from isostatic.solver_study import (
+from isostatic.plotting.speed_accuracy import plot_rank_comparison, plot_solver_comparison
+from isostatic.workflow.jobs.solver_study import (
     compare_rank_methods,
     compare_solvers,
-    plot_rank_comparison,
-    plot_solver_comparison,
     records_to_json,
     study_networks,
 )
+from isostatic.workflow.jsonfile import write_json_atomic
 
 
 def main(sm) -> None:

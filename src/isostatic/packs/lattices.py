@@ -76,8 +76,8 @@ import numbers
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..network import ContactNetwork, minimum_image
-from ..seeding import as_generator
+from isostatic.network import ContactNetwork, minimum_image
+from isostatic.seeding import as_generator
 
 __all__ = ["LATTICE_KINDS", "lattice", "lattice_shape"]
 

@@ -55,8 +55,8 @@ from typing import Any
 import numba
 import numpy as np
 
-from ..network import ContactNetwork
-from ..seeding import as_generator
+from isostatic.network import ContactNetwork
+from isostatic.seeding import as_generator
 
 __all__ = ["DISPERSITIES", "FLOORS", "PLACEMENTS", "minimum_width", "sequential"]
 

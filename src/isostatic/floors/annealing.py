@@ -1,0 +1,565 @@
+"""Floors from contact paths and their simulated annealing (paper Sec. IV.C, Fig. ModifyFloor).
+
+Floors from paths
+-----------------
+A *floor path* is a cycle of bead indices of a doubly periodic pack, consecutive beads in
+contact, that wraps the periodic x direction exactly once from left to right and does not wrap
+y. Its beads are the boundary beads. At a path bead A with path neighbours P (previous) and N
+(next), a contact to a non-path bead C is *above* the path when the direction A->C lies in the
+sector swept counter-clockwise from A->N to A->P (for a straight path P is to the left, N to the
+right and the sector is the upper half plane). For each such contact A's end is made inactive,
+exactly as in :func:`isostatic.floors.cuts.floor_cut`; contacts between path beads and contacts
+to beads below are unchanged. M keeps its rows and columns; only entries of path-bead rows
+change.
+
+Annealing
+---------
+The directed contact graph G has an edge u -> v for every contact whose minimum-image dx from
+u to v is positive. The start is the shortest (Euclidean length) once-wrapping cycle through the
+bead nearest a height, among the beads within ``band_half_width`` of that height. A move picks
+two beads i = path[a], j = path[a + k], ``2 <= k <= max_span``, and replaces the path between
+them by the shortest directed path from i to j in G' = G without the current path's edges
+between i and j (the paper's rule) and without the other path beads (such a detour would make
+the cycle repeat a bead and be rejected anyway). A proposal is rejected without evaluation when
+no such path is at most ``max_stretch`` times as long (Euclidean) as the segment it replaces
+("much longer"), when the new cycle repeats a bead, or when its x winding is not exactly one or
+its y winding not zero ("wraps twice"). The energy is dim null M of the floor network; a
+proposal is kept with the Metropolis rule at temperature ``T_t = temperature / ln(t + 1)`` at
+step ``t = 1, 2, ...``. Every distinct floor (distinct cut ends, :func:`floor_key`) with zero
+null space is remembered.
+
+Each floor is counted by a :class:`FloorNullCounter` whose band is the beads within
+``band_half_width`` of a floor's height profile (:func:`path_band`); a new counter is built only
+when no cached one holds the floor, so the floor can migrate anywhere while every count stays
+small. ``confine=True`` instead keeps every detour inside the starting horizontal band (one
+counter; the behaviour of the first version). Measured on jammed packs: in the starting band
+(+-1.5 d) 60-75 % of proposals have no directed detour at all and no zero-null floor turned up
+at N = 512; in the whole graph about half do, and zero floors are found at every size tried
+(``benchmarks/bench_annealing.py``, README). Proposals are deterministic given (i, j) unless
+``jitter`` > 0 randomises the metric; run from several heights (the paper: "a variety of
+starting points").
+
+Exact fast null-space count
+---------------------------
+Let S be the band beads (every path lies in S). The rows of M outside S do not depend on the
+path: call that block K (rows of beads not in S, all n columns), and let N_K be an orthonormal
+basis of null K, computed once. Then exactly
+
+    null M_floor = N_K . null(M_floor[S rows] N_K),  so  dim null M_floor = dim null K - rank H,
+
+with H = M_floor[S rows] N_K, a dense 2|S| x dim(null K) matrix. Contacts with both ends in S
+have zero columns in K, so N_K holds them as unit vectors and H holds their columns of M as they
+are; the others enter through a once-computed basis of the null space of K restricted to them
+(:func:`isostatic.mechanics.rank.rank_analysis`, method "auto"). A floor changes only entries of M in the
+rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
+dense SVD of a matrix of that size.
+
+Why the count follows the package's tolerance rule (a singular value of M_floor at most
+``RANK_RTOL * s_max`` is zero, :mod:`isostatic.mechanics.rank`), not just exact arithmetic: in the
+orthonormal frame ``[N_K, W]`` (W spans the row space of K) ``M_floor = [[0, A], [H, B]]`` with
+``A = K W`` of full column rank and smallest singular value sigma_K. Eliminating the W part
+exactly gives the Schur form ``F(y) = y^T H^T S H y``, ``S = (I + Y X Y^T)^-1`` with
+``Y = M_floor[S rows]`` and ``X = (K^T K)^+`` (only its block on the contacts touching S is
+needed; computed once from a bordered sparse system). With ``T = I + Y X Y^T = L L^T`` and
+``mu_j`` the singular values of ``L^-1 H``, ascending, Courant-Fischer gives, for every small
+singular value sigma_j of M_floor,
+
+    sigma_j <= mu_j <= sigma_j / sqrt(1 - (sigma_j / sigma_K)^2),
+
+so near the tolerance mu_j equals sigma_j to a relative ``(sigma_j / sigma_K)^2 / 2``. s_max of
+M_floor is bracketed without computing it: the cut removes a matrix that is block diagonal over
+path beads, of 2-norm at most ``sqrt(max cut ends of one bead)``, so ``s_lo <= s_max <= s_hi``
+from s_max of the uncut M. A value ``mu <= RANK_RTOL * s_lo`` is then certainly zero and
+``mu > 1.01 * GAP_FACTOR * RANK_RTOL * s_hi`` certainly nonzero and outside the dense rule's
+ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or has
+``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
+then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor (which raises
+:class:`~isostatic.errors.RankDeterminationError` where the dense rule is ambiguous) and counts
+the fallback (``n_full``); that full rank retries a non-converged sparse iteration with a larger
+budget and then, for m + n <= 8000, the dense SVD. Nothing is assumed about the localisation of
+the null vectors; it only explains why a narrow band already gives small matrices.
+
+Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
+``benchmarks/bench_annealing.py`` sets it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import heapq
+import itertools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from isostatic.floors.cuts import offset_from_line
+from isostatic.floors.null_count import _CounterCache
+from isostatic.floors.paths import (
+    _check_base,
+    _validated_path,
+    band_beads,
+    floor_from_path,
+    floor_key,
+    path_winding,
+)
+from isostatic.mechanics.matrices import dynamical_matrix
+from isostatic.network import ContactNetwork
+from isostatic.seeding import as_generator
+
+__all__ = [
+    "AnnealResult",
+    "FloorChoice",
+    "anneal_floor",
+    "choose_floor",
+    "lowest_eigenvalues",
+    "shortest_floor_path",
+]
+
+
+# --------------------------------------------------------------------------- graph and paths
+class _BandGraph:
+    """Directed left-to-right contact graph restricted to a band of beads."""
+
+    def __init__(self, network: ContactNetwork, band: np.ndarray) -> None:
+        self.network = network
+        self.lx = network.box[0]
+        vec = network.contact_vectors()
+        length = np.linalg.norm(vec, axis=1)
+        self.adj: dict[int, list[tuple[int, float, float]]] = {
+            int(i): [] for i in np.flatnonzero(band)
+        }
+        for (a, b), v, w in zip(network.contacts, vec, length, strict=True):
+            if not (band[a] and band[b]) or v[0] == 0.0:
+                continue
+            a, b = int(a), int(b)
+            if v[0] > 0:
+                self.adj[a].append((b, float(w), float(v[0])))
+            else:
+                self.adj[b].append((a, float(w), float(-v[0])))
+        self.length = {}
+        for (a, b), w in zip(network.contacts, length, strict=True):
+            self.length[(int(a), int(b))] = self.length[(int(b), int(a))] = float(w)
+
+    def shortest(
+        self, i, j, *, removed=frozenset(), excluded=frozenset(), cutoff=np.inf, noise=None
+    ):
+        """Shortest directed path i -> j (list of beads, length, total dx), or None.
+
+        ``noise``: optional ``(rng, jitter)``; each edge weight examined is multiplied by
+        ``exp(jitter * g)``, g standard normal (a random metric). ``cutoff`` applies to the
+        true lengths.
+        """
+        dist = {i: 0.0}
+        dxs = {i: 0.0}
+        true_len = {i: 0.0}
+        pred = {}
+        heap = [(0.0, i)]
+        done = set()
+        while heap:
+            d, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            done.add(u)
+            if u == j:
+                path = [j]
+                while path[-1] != i:
+                    path.append(pred[path[-1]])
+                return path[::-1], true_len[j], dxs[j]
+            for v, w, dx in self.adj[u]:
+                if v in excluded or (u, v) in removed or v in done:
+                    continue
+                if true_len[u] + w > cutoff:
+                    continue
+                nd = d + (
+                    w if noise is None else w * math.exp(noise[1] * noise[0].standard_normal())
+                )
+                if nd < dist.get(v, np.inf):
+                    dist[v], dxs[v], pred[v] = nd, dxs[u] + dx, u
+                    true_len[v] = true_len[u] + w
+                    heapq.heappush(heap, (nd, v))
+        return None
+
+    def shortest_cycle(self, s: int):
+        """Shortest once-wrapping cycle through s (list of beads starting at s), or None."""
+        x0 = self.network.positions[s, 0]
+        xr = {u: (self.network.positions[u, 0] - x0) % self.lx for u in self.adj}
+        xr[s] = 0.0
+        dist, pred, done = {s: 0.0}, {}, set()
+        heap = [(0.0, s, False)]
+        while heap:
+            d, u, closed = heapq.heappop(heap)
+            if closed:
+                path = [pred["end"]]
+                while path[-1] != s:
+                    path.append(pred[path[-1]])
+                return path[::-1]
+            if u in done:
+                continue
+            done.add(u)
+            for v, w, dx in self.adj[u]:
+                crosses = xr[u] + dx >= self.lx - 1e-9
+                nd = d + w
+                if crosses:
+                    if v == s and nd < dist.get("end", np.inf):
+                        dist["end"], pred["end"] = nd, u
+                        heapq.heappush(heap, (nd, s, True))
+                    continue
+                if v != s and v not in done and nd < dist.get(v, np.inf):
+                    dist[v], pred[v] = nd, u
+                    heapq.heappush(heap, (nd, v, False))
+        return None
+
+
+def shortest_floor_path(
+    network: ContactNetwork, height: float = 0.0, *, band_half_width: float = 1.5
+) -> np.ndarray:
+    """Shortest once-wrapping left-to-right contact cycle in the band around ``height``.
+
+    Returns
+    -------
+    ndarray, shape (p,), int64
+        The cycle, starting at the band bead nearest ``y = height``.
+
+    Raises
+    ------
+    ValueError
+        If the band graph has no such cycle (widen ``band_half_width``).
+    """
+    _check_base(network)
+    band = band_beads(network, height, band_half_width)
+    path = _start_path(network, band, height)
+    return np.asarray(path, dtype=np.int64)
+
+
+def _start_path(network, band, height):
+    graph = _BandGraph(network, band)
+    dy = offset_from_line(network, height)
+    for s in np.flatnonzero(band)[np.argsort(np.abs(dy[band]))][:20]:
+        path = graph.shortest_cycle(int(s))
+        if path is not None:
+            return path
+    raise ValueError(
+        f"no once-wrapping contact path in the band |y - {height:g}| <= half width; "
+        "widen band_half_width"
+    )
+
+
+# --------------------------------------------------------------------------- annealing
+@dataclasses.dataclass(frozen=True)
+class AnnealResult:
+    """Outcome of :func:`anneal_floor`.
+
+    Attributes
+    ----------
+    zero_null_floors : tuple of ndarray (p_k,), int64
+        A path of every distinct floor (:func:`floor_key`: distinct cut ends, hence distinct
+        M) met with dim null M = 0, in the order found.
+    energies : ndarray, shape (steps + 1,), int64
+        dim null M of the current floor before the first and after every step.
+    accepted : ndarray, shape (steps,), bool
+        Whether each step's proposal was kept.
+    proposed_energy : ndarray, shape (steps,), int64
+        Energy of each step's proposal; -1 where it was rejected before evaluation.
+    rejections : dict
+        Counts of proposals rejected before evaluation by reason (``no_path`` = no path within
+        ``max_stretch``, ``wraps`` = winding not (1, 0), ``repeats`` = repeated bead).
+    final_path, best_path : ndarray (p,), int64
+        Last and lowest-energy floor paths.
+    best_energy : int
+    temperature : float
+        T0 of the schedule ``T_t = T0 / ln(t + 1)``.
+    n_reduced, n_full : int
+        Null-space counts by the reduced SVD and by the full fallback.
+    band_size : int
+        Number of beads of the starting band.
+    counters_built : int
+        :class:`FloorNullCounter` objects built (one per band; ``confine=False`` builds a
+        new one when a floor leaves every cached band).
+    visited : tuple of ndarray
+        The current path after every step (only with ``record_paths=True``).
+    """
+
+    zero_null_floors: tuple
+    energies: np.ndarray
+    accepted: np.ndarray
+    proposed_energy: np.ndarray
+    rejections: dict
+    final_path: np.ndarray
+    best_path: np.ndarray
+    best_energy: int
+    temperature: float
+    n_reduced: int
+    n_full: int
+    band_size: int
+    counters_built: int = 1
+    visited: tuple = ()
+
+    @property
+    def acceptance_rate(self) -> float:
+        return float(self.accepted.mean()) if self.accepted.size else float("nan")
+
+
+def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, noise=None):
+    """Rewire ``path`` between positions a and a + k: (new cycle, "") or (None, reason)."""
+    network = graph.network
+    p = len(path)
+    seg = [path[(a + q) % p] for q in range(k + 1)]
+    rest = [path[(a + k + q) % p] for q in range(1, p - k)]
+    removed = frozenset(itertools.pairwise(seg))
+    old_len = sum(graph.length[(u, v)] for u, v in removed)
+    found = graph.shortest(
+        seg[0],
+        seg[-1],
+        removed=removed,
+        excluded=frozenset(rest),
+        cutoff=max_stretch * old_len,
+        noise=noise,
+    )
+    if found is None:
+        return None, "no_path"
+    candidate = found[0] + rest
+    if len(set(candidate)) != len(candidate):
+        return None, "repeats"
+    if path_winding(network, candidate) != (1, 0):
+        return None, "wraps"
+    return candidate, ""
+
+
+def anneal_floor(
+    network: ContactNetwork,
+    *,
+    steps: int = 1000,
+    seed,
+    start: Sequence[int] | None = None,
+    height: float = 0.0,
+    band_half_width: float = 1.5,
+    max_span: int = 6,
+    max_stretch: float = 3.0,
+    temperature: float = 1.0,
+    max_floors: int = 1000,
+    record_paths: bool = False,
+    jitter: float = 0.0,
+    confine: bool = False,
+    max_counters: int = 16,
+) -> AnnealResult:
+    """Simulated annealing of a floor path minimising dim null M (module docstring).
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Periodic in x and y, no boundary yet (e.g. :func:`isostatic.packs.jammed.jammed`).
+    steps : int
+        Number of proposals.
+    seed : int, SeedSequence or Generator
+        Seeds the move choices and the Metropolis draws.
+    start : sequence of int, optional
+        Initial floor path (must lie in the band); default: :func:`shortest_floor_path`.
+    height : float
+        Centre of the band (mean diameters); with ``start`` it defaults to the start's height.
+    band_half_width : float
+        Half width (diameters) of the starting band around ``height`` and of every counter's
+        band around a floor (:func:`path_band`). Wider bands cost more per count (one dense
+        SVD of about 2 x band beads rows: 7 ms at N = 1,900 for 1.5, 15 ms for 2.0) but need
+        fewer counters (at N = 512, 9-24 per 1,000 steps for 2.0 against ~75 for 1.5, each
+        ~0.1 s to build); the success rates measured were the same.
+    max_span : int
+        A move rewires the path between beads at most ``max_span`` (>= 2) path steps apart.
+    max_stretch : float
+        Reject a new segment longer than ``max_stretch`` times the replaced one (Euclidean).
+    temperature : float
+        T0 of ``T_t = T0 / ln(t + 1)`` (energy units: null vectors).
+    max_floors : int
+        Stop remembering new zero-null-space floors after this many.
+    record_paths : bool
+        Keep the current path after every step in ``AnnealResult.visited``.
+    jitter : float
+        0 (default) proposes the shortest detour, as the paper; > 0 the shortest detour in a
+        random metric (each contact length times ``exp(jitter * g)``, g standard normal, drawn
+        afresh for every proposal), which diversifies the proposals.
+    confine : bool
+        False (default): detours are searched in the whole directed contact graph (the paper's
+        G'), and each floor is counted by a :class:`FloorNullCounter` whose band is the beads
+        within ``band_half_width`` of a floor's height profile (:func:`path_band`), built
+        when no cached counter's band contains the floor. True: detours stay inside the
+        starting horizontal band and one counter serves the whole run (faster per step, but
+        far fewer proposals have a detour).
+    max_counters : int
+        Counters kept in the cache (oldest dropped first); only with ``confine=False``.
+
+    Returns
+    -------
+    AnnealResult
+    """
+    _check_base(network)
+    if int(steps) != steps or steps < 0:
+        raise ValueError(f"steps must be a non-negative integer; got steps={steps!r}")
+    if int(max_span) != max_span or max_span < 2:
+        raise ValueError(f"max_span must be an integer >= 2; got max_span={max_span!r}")
+    if not (max_stretch >= 1.0 and math.isfinite(max_stretch)):
+        raise ValueError(f"max_stretch must be finite and >= 1; got max_stretch={max_stretch!r}")
+    if not (jitter >= 0 and math.isfinite(jitter)):
+        raise ValueError(f"jitter must be finite and >= 0; got jitter={jitter!r}")
+    if not (temperature > 0 and math.isfinite(temperature)):
+        raise ValueError(f"temperature must be finite and positive; got {temperature!r}")
+    if int(max_counters) != max_counters or max_counters < 1:
+        raise ValueError(f"max_counters must be an integer >= 1; got {max_counters!r}")
+    rng = as_generator(seed)
+    if start is not None:
+        start_p = _validated_path(network, start)
+        floor_h = floor_from_path(network, start_p).info["floor_height"]
+        band = band_beads(network, floor_h, band_half_width)
+        if not band[start_p].all():
+            raise ValueError("start path leaves the band; widen band_half_width")
+        path = [int(i) for i in start_p]
+    else:
+        band = band_beads(network, height, band_half_width)
+        path = _start_path(network, band, height)
+    band_size = int(band.sum())
+    if confine:
+        graph = _BandGraph(network, band)
+        counter = _CounterCache(network, band_half_width, 1, fixed_band=band)
+    else:
+        graph = _BandGraph(network, np.ones(network.n_beads, dtype=bool))
+        counter = _CounterCache(network, band_half_width, max_counters)
+
+    energy = counter.count(path)
+    energies = [energy]
+    accepted = np.zeros(steps, dtype=bool)
+    proposed = np.full(steps, -1, dtype=np.int64)
+    rejections = {"no_path": 0, "wraps": 0, "repeats": 0}
+    floors: dict[tuple[int, ...], np.ndarray] = {}
+    best_path, best_energy = list(path), energy
+    if energy == 0:
+        floors[floor_key(network, path)] = np.array(path, dtype=np.int64)
+    visited: list[np.ndarray] = []
+    for t in range(1, steps + 1):
+        p = len(path)
+        a = int(rng.integers(p))
+        k = int(rng.integers(2, min(max_span, p - 1) + 1)) if p > 3 else 2
+        temp = temperature / math.log(t + 1)
+        candidate, reason = _propose(
+            graph, path, a, k, max_stretch, (rng, jitter) if jitter > 0 else None
+        )
+        if candidate is None:
+            rejections[reason] += 1
+            energies.append(energy)
+            continue
+        e_new = counter.count(candidate)
+        proposed[t - 1] = e_new
+        if e_new <= energy or rng.random() < math.exp(-(e_new - energy) / temp):
+            path, energy = candidate, e_new
+            accepted[t - 1] = True
+            if energy < best_energy:
+                best_path, best_energy = list(path), energy
+            if energy == 0 and len(floors) < max_floors:
+                key = floor_key(network, path)
+                if key not in floors:
+                    floors[key] = np.array(path, dtype=np.int64)
+        energies.append(energy)
+        if record_paths:
+            visited.append(np.array(path, dtype=np.int64))
+    return AnnealResult(
+        zero_null_floors=tuple(floors.values()),
+        energies=np.array(energies, dtype=np.int64),
+        accepted=accepted,
+        proposed_energy=proposed,
+        rejections=rejections,
+        final_path=np.array(path, dtype=np.int64),
+        best_path=np.array(best_path, dtype=np.int64),
+        best_energy=int(best_energy),
+        temperature=float(temperature),
+        n_reduced=counter.n_reduced,
+        n_full=counter.n_full,
+        band_size=band_size,
+        counters_built=counter.n_built,
+        visited=tuple(visited),
+    )
+
+
+# --------------------------------------------------------------------------- choosing a floor
+def lowest_eigenvalues(network: ContactNetwork, k: int = 6) -> np.ndarray:
+    """The ``k`` lowest eigenvalues of D = M M^T (unit spring constants), ascending.
+
+    Shift-invert ``eigsh`` about a small negative shift ``-1e-6 * s_max^2``, so that D - sigma I
+    is positive definite even when D is singular; exact zero modes come out as ~0.
+
+    Returns
+    -------
+    ndarray, shape (k,), float64
+    """
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive integer; got k={k!r}")
+    d = dynamical_matrix(network).tocsc()
+    size = d.shape[0]
+    if k >= size - 1:
+        return np.linalg.eigvalsh(d.toarray())[:k]
+    scale = float(abs(d).sum(axis=1).max()) or 1.0
+    sigma = -1e-6 * scale
+    lu = spla.splu((d - sigma * sp.identity(size, format="csc")).tocsc())
+    op = spla.LinearOperator(d.shape, matvec=lu.solve, dtype=np.float64)
+    v0 = np.ones(size) / math.sqrt(size)
+    vals = spla.eigsh(
+        d, k=k, sigma=sigma, OPinv=op, which="LM", v0=v0, return_eigenvectors=False, tol=1e-10
+    )
+    return np.sort(vals)
+
+
+@dataclasses.dataclass(frozen=True)
+class FloorChoice:
+    """The floor chosen by :func:`choose_floor`.
+
+    Attributes
+    ----------
+    index : int
+        Position of the chosen floor in the candidates.
+    network : ContactNetwork
+    eigenvalues : ndarray, shape (C, k)
+        Lowest eigenvalues of D of every candidate.
+    distances : ndarray, shape (C,)
+        RMS difference of log eigenvalues from the reference.
+    """
+
+    index: int
+    network: ContactNetwork
+    eigenvalues: np.ndarray
+    distances: np.ndarray
+
+
+def choose_floor(
+    candidates: Sequence[ContactNetwork], reference_eigenvalues: np.ndarray
+) -> FloorChoice:
+    """Pick the floor whose lowest eigenvalues of D are closest to a reference.
+
+    Parameters
+    ----------
+    candidates : sequence of ContactNetwork
+        Zero-null-space floor networks (e.g. ``floor_from_path`` of
+        ``AnnealResult.zero_null_floors``).
+    reference_eigenvalues : ndarray, shape (k,) or (P, k)
+        Lowest eigenvalues of D of sequential packs of the same size
+        (:func:`lowest_eigenvalues`); with P packs their geometric mean is used.
+
+    Returns
+    -------
+    FloorChoice
+        Distance = RMS over the k eigenvalues of ``ln(lambda_candidate / lambda_reference)``.
+    """
+    ref = np.asarray(reference_eigenvalues, dtype=np.float64)
+    if ref.ndim == 2:
+        if np.any(ref <= 0):
+            raise ValueError("reference_eigenvalues must be positive")
+        ref = np.exp(np.log(ref).mean(axis=0))
+    if ref.ndim != 1 or ref.size == 0 or np.any(ref <= 0) or not np.all(np.isfinite(ref)):
+        raise ValueError("reference_eigenvalues must be a positive array of shape (k,) or (P, k)")
+    if len(candidates) == 0:
+        raise ValueError("candidates is empty: annealing found no zero-null-space floor")
+    k = ref.size
+    eig = np.array([lowest_eigenvalues(c, k) for c in candidates])
+    if np.any(eig <= 0):
+        raise ValueError("a candidate floor has a zero eigenvalue of D (a floppy mode)")
+    dist = np.sqrt(np.mean(np.log(eig / ref) ** 2, axis=1))
+    best = int(np.argmin(dist))
+    return FloorChoice(best, candidates[best], eig, dist)

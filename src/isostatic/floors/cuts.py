@@ -1,0 +1,283 @@
+"""Boundaries of contact networks: floor cut, hard ceiling, hyperstatic comparison packs
+(paper Sec. IV.A, Fig. AddFloor; Sec. V, Fig. HardTopContours).
+
+Every operation returns a new :class:`~isostatic.network.ContactNetwork` with the same beads in
+the same order; boundaries are expressed only through ``fixed`` (no force-balance rows) and
+``end_active`` (a contact end left out of one bead's force balance), so the rigidity and force
+code needs no special cases.
+
+Floor cut (Fig. AddFloor)
+-------------------------
+A horizontal line ``y = height`` crosses a pack periodic in x and y. The beads it crosses
+(``|y_i - height| < r_i``, minimum image along y) are the *boundary beads*. A boundary bead's
+force balance leaves out its contacts with non-boundary beads above the line, while those beads
+keep the contact: the boundary bead is their floor. Contacts between two boundary beads and
+between a boundary bead and beads below the line are unchanged, so the boundary layer is at the
+same time the top of the pack (it rests on the beads just below the line). M keeps its 2N rows
+and n columns; only the entries of the cut ends become zero.
+
+Hard ceiling
+------------
+The boundary beads of a floor-cut pack absorb any force (``fixed``): they are a rigid floor and,
+through the periodic y axis, a rigid ceiling on top of the pack. A sequential pack (fixed floor
+beads, free top) gets a ceiling of the same kind: its top surface layer is fixed (see
+:func:`top_surface_beads`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from isostatic.network import ContactNetwork
+
+__all__ = [
+    "check_periodic_without_boundary",
+    "floor_cut",
+    "hard_ceiling",
+    "offset_from_line",
+    "straight_floor_beads",
+    "top_surface_beads",
+    "with_floor_and_ceiling",
+]
+
+
+def _check_height(height: float) -> float:
+    try:
+        h = float(height)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"height must be a finite number; got height={height!r}") from exc
+    if not math.isfinite(h):
+        raise ValueError(f"height must be a finite number; got height={height!r}")
+    return h
+
+
+def offset_from_line(network: ContactNetwork, height) -> np.ndarray:
+    """``y_i - height``, minimum image along y when y is periodic, shape (N,).
+
+    ``height`` is a float, or an array of shape (N,) (one reference height per bead, e.g. a
+    floor path's profile at each bead's x).
+    """
+    dy = network.positions[:, 1] - height
+    if network.periodic[1]:
+        ly = network.box[1]
+        dy = dy - ly * np.floor(dy / ly + 0.5)
+    return dy
+
+
+def check_periodic_without_boundary(network: ContactNetwork, who: str) -> None:
+    """Raise ValueError unless the network is periodic in x and y and has no boundary yet.
+
+    ``who`` starts the message, e.g. ``"floor_cut needs"``.
+    """
+    if network.periodic != (True, True):
+        raise ValueError(f"{who} a network periodic in x and y; got periodic={network.periodic}")
+    if not np.all(network.end_active) or np.any(network.fixed):
+        raise ValueError(
+            f"{who} a network without cut ends or fixed beads (it already has a "
+            f"boundary: info['boundary']={network.info.get('boundary')!r})"
+        )
+
+
+def straight_floor_beads(network: ContactNetwork, height: float) -> np.ndarray:
+    """Beads crossed by the horizontal line ``y = height``.
+
+    Parameters
+    ----------
+    network : ContactNetwork
+    height : float
+        Height of the line (mean diameters).
+
+    Returns
+    -------
+    ndarray, shape (k,), int64
+        Ascending indices of the beads with ``|y_i - height| < r_i`` (minimum image along y when
+        y is periodic).
+    """
+    h = _check_height(height)
+    dy = offset_from_line(network, h)
+    return np.flatnonzero(np.abs(dy) < network.radii).astype(np.int64)
+
+
+def _cut_ends(network: ContactNetwork, boundary: np.ndarray, dy: np.ndarray) -> np.ndarray:
+    """end_active after the floor-cut rule, shape (n, 2), for the given boundary mask."""
+    c = network.contacts
+    active = np.array(network.end_active, dtype=bool, copy=True)
+    if c.shape[0] == 0:
+        return active
+    b0, b1 = boundary[c[:, 0]], boundary[c[:, 1]]
+    above0, above1 = dy[c[:, 0]] > 0, dy[c[:, 1]] > 0
+    # end 0 is a boundary bead, end 1 a non-boundary bead above the line: cut end 0.
+    active[b0 & ~b1 & above1, 0] = False
+    active[b1 & ~b0 & above0, 1] = False
+    return active
+
+
+def floor_cut(network: ContactNetwork, height: float = 0.0) -> ContactNetwork:
+    """Cut a doubly periodic pack along ``y = height`` (paper Fig. AddFloor).
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Periodic in x and y, with no cut ends yet.
+    height : float
+        Height of the cutting line (mean diameters).
+
+    Returns
+    -------
+    ContactNetwork
+        Same beads (same order), same contacts (same order), ``periodic=(True, True)`` and the
+        same box, so that contact vectors (minimum image) stay right for contacts across the cut.
+        For every contact between a boundary bead A and a non-boundary bead C whose centre is
+        above the line (minimum image), A's end is inactive; all other ends are unchanged.
+
+        Frame: x is unchanged; y is unwrapped so that the floor is at the bottom and the pack
+        runs upward. Boundary beads have ``y - height`` in ``(-r_i, r_i)`` (their minimum image
+        offset from the line) and every other bead ``y - height = (y_i - height) mod Ly``, in
+        ``[r_i, Ly - r_i]``. The pack thus spans ``height - r`` to ``height + Ly``; the beads at
+        the top rest against the boundary beads from below, through the periodic y axis.
+
+        ``info`` gains ``boundary="floor"``, ``floor_height`` (float) and ``boundary_beads``
+        (list of int).
+
+    Raises
+    ------
+    ValueError
+        If the network is not periodic in both axes, already has cut ends or fixed beads, or the
+        line crosses no bead.
+    """
+    h = _check_height(height)
+    check_periodic_without_boundary(network, "floor_cut needs")
+    dy = offset_from_line(network, h)
+    boundary = np.abs(dy) < network.radii
+    if not np.any(boundary):
+        raise ValueError(f"the line y = height = {h!r} crosses no bead")
+    ly = network.box[1]
+    y_new = np.where(boundary, h + dy, h + np.mod(network.positions[:, 1] - h, ly))
+    positions = np.column_stack([network.positions[:, 0], y_new])
+    info = dict(network.info)
+    info.update(
+        boundary="floor",
+        floor_height=h,
+        boundary_beads=[int(i) for i in np.flatnonzero(boundary)],
+    )
+    return network.replace(
+        positions=positions, end_active=_cut_ends(network, boundary, dy), info=info
+    )
+
+
+def top_surface_beads(network: ContactNetwork, *, depth: float = 1.0) -> np.ndarray:
+    """Beads of the top surface layer of a pack with a free top.
+
+    Bead i belongs to the layer when its top ``y_i + r_i`` lies within ``depth`` of the local top
+    of the pack above it, ``h_i = max_j (y_j + r_j)`` over beads j whose horizontal distance
+    (minimum image along periodic x) is below ``r_i + r_j`` (beads that overlap bead i's column).
+    Only beads that are not already ``fixed`` are returned.
+
+    Parameters
+    ----------
+    network : ContactNetwork
+    depth : float
+        Thickness of the layer (mean diameters), > 0; default 1 (one mean diameter).
+
+    Returns
+    -------
+    ndarray, shape (k,), int64
+        Ascending bead indices.
+    """
+    depth = float(depth)
+    if not (math.isfinite(depth) and depth > 0):
+        raise ValueError(f"depth must be finite and positive; got depth={depth!r}")
+    x = network.positions[:, 0]
+    top = network.positions[:, 1] + network.radii
+    r = network.radii
+    local_top = np.empty(x.size)
+    for start in range(0, x.size, 512):  # blocks keep the memory at 512 N
+        sl = slice(start, start + 512)
+        dx = x[None, :] - x[sl, None]
+        if network.periodic[0]:
+            lx = network.box[0]
+            dx -= lx * np.floor(dx / lx + 0.5)
+        overlap = np.abs(dx) < (r[sl, None] + r[None, :])
+        local_top[sl] = np.max(np.where(overlap, top[None, :], -np.inf), axis=1)
+    layer = (top >= local_top - depth) & ~network.fixed
+    return np.flatnonzero(layer).astype(np.int64)
+
+
+def hard_ceiling(
+    network: ContactNetwork, *, kind: str = "auto", depth: float = 1.0
+) -> ContactNetwork:
+    """Add a hard ceiling: boundary beads that absorb any force (``fixed``, no rows at all).
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        A floor-cut network (``info["boundary"] == "floor"``) or a sequential pack (fixed floor,
+        free top; ``info["builder"] == "sequential"``).
+    kind : {"auto", "floor_cut", "sequential"}
+        Which construction to use; ``"auto"`` decides from ``info``.
+    depth : float
+        Sequential packs only: thickness of the fixed top layer (:func:`top_surface_beads`),
+        mean diameters.
+
+    Returns
+    -------
+    ContactNetwork
+        ``floor_cut``: the boundary beads become fixed (floor and, through periodic y, ceiling);
+        every end and contact is unchanged. ``info["boundary"] = "floor+ceiling"`` and
+        ``info["ceiling_beads"]`` = the boundary beads.
+        ``sequential``: the top surface layer becomes fixed (Sec. V, Fig. HardTopContours);
+        ``info["boundary"] = "floor+ceiling"``, ``info["ceiling_beads"]`` and
+        ``info["ceiling_depth"]``.
+        Contacts among fixed beads are kept (their columns are zero; they carry no force).
+    """
+    if kind not in ("auto", "floor_cut", "sequential"):
+        raise ValueError(f"kind must be 'auto', 'floor_cut' or 'sequential'; got kind={kind!r}")
+    if kind == "auto":
+        if network.info.get("boundary") == "floor":
+            kind = "floor_cut"
+        elif network.info.get("builder") == "sequential" and "boundary" not in network.info:
+            kind = "sequential"
+        else:
+            raise ValueError(
+                "hard_ceiling needs a floor-cut network (info['boundary']='floor') or a "
+                f"sequential pack; got builder={network.info.get('builder')!r}, "
+                f"boundary={network.info.get('boundary')!r}"
+            )
+    fixed = np.array(network.fixed, dtype=bool, copy=True)
+    info = dict(network.info)
+    if kind == "floor_cut":
+        if network.info.get("boundary") != "floor":
+            raise ValueError(
+                "kind='floor_cut' needs info['boundary']='floor'; got "
+                f"{network.info.get('boundary')!r}"
+            )
+        beads = np.asarray(network.info["boundary_beads"], dtype=np.int64)
+    else:
+        beads = top_surface_beads(network, depth=depth)
+        info["ceiling_depth"] = float(depth)
+    fixed[beads] = True
+    info.update(boundary="floor+ceiling", ceiling_beads=[int(i) for i in beads])
+    return network.replace(fixed=fixed, info=info)
+
+
+def with_floor_and_ceiling(network: ContactNetwork, *, floor_height: float = 0.0) -> ContactNetwork:
+    """The network with a floor and a hard ceiling, as the moduli procedure needs it.
+
+    A doubly periodic network without boundary is cut at ``floor_height`` and its boundary beads
+    fixed; a floor-cut network gets its ceiling; a ``"floor+ceiling"`` network is returned as is.
+    """
+    boundary = network.info.get("boundary")
+    if boundary == "floor+ceiling":
+        if "floor_height" not in network.info:
+            raise ValueError(
+                "the moduli procedure needs a floor-cut network (info['floor_height'] missing); "
+                "sequential packs with a ceiling are not supported"
+            )
+        return network
+    if boundary == "floor":
+        return hard_ceiling(network)
+    if boundary is None:
+        return hard_ceiling(floor_cut(network, floor_height))
+    raise ValueError(f"unsupported boundary info['boundary']={boundary!r}")

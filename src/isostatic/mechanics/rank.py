@@ -1,0 +1,328 @@
+"""Rank, states of self-stress and floppy modes of the contact matrix.
+
+The tolerance rule, used by every method in the package
+--------------------------------------------------------
+A singular value ``s`` of M counts as zero when ``s <= RANK_RTOL * s_max`` with
+``RANK_RTOL = 1e-10`` and ``s_max`` the largest singular value of M. A load on a network whose M
+has a singular value below that bound would need contact forces above ``1e10`` per unit load,
+beyond what a float64 solve can resolve (its relative error is about ``kappa * eps = 1e-6``), so
+such a direction is treated as floppy. A singular value within a factor ``GAP_FACTOR = 10`` above
+the bound makes the count ambiguous: :func:`rank_analysis` flags it and the counting functions
+raise :class:`~isostatic.errors.RankDeterminationError` instead of guessing.
+
+Methods
+-------
+``dense``
+    LAPACK SVD of the dense M: the reference, O(m n min(m, n)).
+``sparse``
+    Shift-invert block subspace iteration on the symmetric Jordan-Wielandt matrix
+    ``A = [[0, M], [M^T, 0]]`` whose eigenvalues are ``+-s_i`` plus ``|m - n|`` zeros. One sparse
+    LU of ``A - delta I`` with a tiny shift ``delta = 1e-7 s_max`` amplifies the zero eigenspace by
+    ``~1/delta``; a block (not single-vector Lanczos, which misses multiplicities: the design notes
+    saw ``eigsh`` report 13 zero modes where SVD found 76) is iterated until the Ritz values of the
+    zero cluster have residuals below a tenth of the tolerance, and grown until it holds at least
+    one Ritz value clearly outside the zero cluster, so that the whole cluster is captured. Working
+    on A rather than on ``M^T M`` keeps the accuracy at ``eps * s_max`` instead of
+    ``sqrt(eps) * s_max``, so the same tolerance rule applies.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from isostatic.errors import ConvergenceError, RankDeterminationError
+from isostatic.mechanics.matrices import contact_matrix
+from isostatic.network import ContactNetwork
+
+__all__ = [
+    "GAP_FACTOR",
+    "RANK_RTOL",
+    "RankAnalysis",
+    "floppy_mode_count",
+    "largest_singular_value",
+    "null_space_dimension",
+    "rank_analysis",
+]
+
+
+RANK_RTOL = 1e-10
+
+
+GAP_FACTOR = 10.0
+
+
+_DENSE_AUTO_LIMIT = 400  # m + n below which the dense SVD is cheaper than the sparse route
+
+
+_DENSE_FALLBACK_LIMIT = 8000  # largest m + n for which auto falls back to the dense SVD
+
+
+@dataclasses.dataclass(frozen=True)
+class RankAnalysis:
+    """Rank information of a contact matrix M of shape (m, n).
+
+    Attributes
+    ----------
+    n_rows, n_columns : int
+        m = 2 N_free force-balance equations, n contacts.
+    rank : int
+    null_space_dimension : int
+        dim null M = n - rank: states of self-stress.
+    floppy_mode_count : int
+        dim null M^T = m - rank: floppy modes (loads that no contact forces can balance).
+    s_max : float
+        Largest singular value of M.
+    s_min_nonzero : float
+        Smallest singular value above the tolerance (NaN when every singular value is zero or
+        the method did not resolve it).
+    tolerance : float
+        Absolute tolerance ``RANK_RTOL * s_max``.
+    ambiguous : bool
+        A singular value lies in ``(tolerance, GAP_FACTOR * tolerance]``.
+    method : str
+        ``"dense"`` or ``"sparse"``.
+    null_space : ndarray (n, n - rank) or None
+        Orthonormal basis of null M, when vectors were requested.
+    left_null_space : ndarray (m, m - rank) or None
+        Orthonormal basis of null M^T (floppy modes), when vectors were requested.
+    """
+
+    n_rows: int
+    n_columns: int
+    rank: int
+    null_space_dimension: int
+    floppy_mode_count: int
+    s_max: float
+    s_min_nonzero: float
+    tolerance: float
+    ambiguous: bool
+    method: str
+    null_space: np.ndarray | None = None
+    left_null_space: np.ndarray | None = None
+
+    @property
+    def condition_number(self) -> float:
+        """``s_max / s_min_nonzero`` (the 2-norm condition number on the range of M)."""
+        return float(self.s_max / self.s_min_nonzero) if self.s_min_nonzero > 0 else np.inf
+
+    def summary(self) -> dict:
+        """Scalars only (no vectors), for logs and stores."""
+        d = dataclasses.asdict(self)
+        d.pop("null_space")
+        d.pop("left_null_space")
+        return d
+
+
+def largest_singular_value(matrix: sp.spmatrix) -> float:
+    """Largest singular value of a sparse matrix (to about 1e-6 relative)."""
+    m, n = matrix.shape
+    if min(m, n) == 0 or matrix.nnz == 0:
+        return 0.0
+    small = matrix if m <= n else matrix.T
+    gram = (small @ small.T).tocsr()
+    if gram.shape[0] <= 64:
+        return float(np.sqrt(max(np.linalg.eigvalsh(gram.toarray())[-1], 0.0)))
+    v0 = np.ones(gram.shape[0]) / np.sqrt(gram.shape[0])
+    val = spla.eigsh(gram, k=1, which="LA", tol=1e-8, v0=v0, return_eigenvectors=False)
+    return float(np.sqrt(max(val[0], 0.0)))
+
+
+def _as_matrix(network_or_matrix) -> sp.csc_matrix:
+    if isinstance(network_or_matrix, ContactNetwork):
+        return contact_matrix(network_or_matrix)
+    return sp.csc_matrix(network_or_matrix, dtype=np.float64)
+
+
+def _dense(matrix: sp.csc_matrix, rtol: float, vectors: bool) -> RankAnalysis:
+    m, n = matrix.shape
+    a = matrix.toarray()
+    if vectors:
+        u, s, vt = sla.svd(a, full_matrices=True, lapack_driver="gesdd")
+    else:
+        s = sla.svdvals(a)
+    s_max = float(s[0]) if s.size else 0.0
+    tol = rtol * s_max
+    rank = int(np.count_nonzero(s > tol))
+    nonzero = s[s > tol]
+    s_min = float(nonzero[-1]) if nonzero.size else np.nan
+    ambiguous = bool(np.any((s > tol) & (s <= GAP_FACTOR * tol)))
+    null = left = None
+    if vectors:
+        null = np.ascontiguousarray(vt[rank:].T)
+        left = np.ascontiguousarray(u[:, rank:])
+    return RankAnalysis(
+        m, n, rank, n - rank, m - rank, s_max, s_min, tol, ambiguous, "dense", null, left
+    )
+
+
+def _orthonormal_part(block: np.ndarray, dim: int) -> np.ndarray:
+    if dim == 0:
+        return np.zeros((block.shape[0], 0))
+    u, _, _ = np.linalg.svd(block, full_matrices=False)
+    return np.ascontiguousarray(u[:, :dim])
+
+
+def _sparse(
+    matrix: sp.csc_matrix, rtol: float, vectors: bool, max_iterations: int, seed: int
+) -> RankAnalysis:
+    m, n = matrix.shape
+    size = m + n
+    s_max = largest_singular_value(matrix)
+    tol = rtol * s_max
+    if s_max == 0.0:
+        return _dense(matrix, rtol, vectors)
+    jw = sp.bmat([[None, matrix], [matrix.T, None]], format="csc")
+    # The shift is irrational-ish relative to s_max so that it cannot coincide with a
+    # singular value of a structured (lattice) matrix.
+    delta = 1e-7 * s_max * 0.7853981633974483
+    lu = spla.splu((jw - delta * sp.identity(size, format="csc")).tocsc())
+    rng = np.random.Generator(np.random.PCG64(seed))
+    block = max(16, abs(m - n) + 8)
+    while True:
+        block = min(block, size)
+        x = np.linalg.qr(rng.standard_normal((size, block)))[0]
+        theta = resid = None
+        for _ in range(max_iterations):
+            x = np.linalg.qr(lu.solve(x))[0]
+            ax = jw @ x
+            h = x.T @ ax
+            theta, y = np.linalg.eigh(0.5 * (h + h.T))
+            x = x @ y
+            ax = ax @ y
+            resid = np.linalg.norm(ax - x * theta, axis=0)
+            near = np.abs(theta) <= GAP_FACTOR * 10 * tol
+            if np.all(resid[near] <= 0.1 * tol):
+                break
+        else:
+            raise ConvergenceError(
+                f"sparse rank: subspace iteration did not converge in {max_iterations} "
+                f"iterations (block {block}, max residual {resid.max():.3g}, tolerance {tol:.3g})"
+            )
+        zero = np.abs(theta) <= tol
+        outside = np.abs(theta - delta) > delta + tol
+        if np.any(outside & ~zero) or block == size:
+            break
+        block *= 2
+    z = int(np.count_nonzero(zero))
+    if (m + n - z) % 2:
+        raise RankDeterminationError(
+            f"sparse rank: {z} zero eigenvalues of the Jordan-Wielandt matrix for a {m}x{n} "
+            "matrix is not consistent with any rank; use method='dense'"
+        )
+    rank = (m + n - z) // 2
+    others = np.abs(theta[~zero])
+    s_min = float(others.min()) if others.size else np.nan
+    ambiguous = bool(np.any((np.abs(theta) > tol) & (np.abs(theta) <= GAP_FACTOR * tol)))
+    null = left = None
+    if vectors:
+        e = x[:, zero]
+        left = _orthonormal_part(e[:m], m - rank)
+        null = _orthonormal_part(e[m:], n - rank)
+    return RankAnalysis(
+        m, n, rank, n - rank, m - rank, s_max, s_min, tol, ambiguous, "sparse", null, left
+    )
+
+
+def rank_analysis(
+    network_or_matrix,
+    *,
+    method: str = "auto",
+    rtol: float = RANK_RTOL,
+    vectors: bool = False,
+    max_iterations: int = 200,
+    seed: int = 0,
+) -> RankAnalysis:
+    """Rank of M with the package's tolerance rule (module docstring).
+
+    Parameters
+    ----------
+    network_or_matrix : ContactNetwork or sparse/dense matrix (m, n)
+    method : {"auto", "dense", "sparse"}
+        ``auto`` uses dense SVD when ``m + n <= 400`` and the sparse method otherwise, falling
+        back to the dense SVD (``method="dense (sparse fallback)"``) when the sparse iteration
+        does not converge and ``m + n <= 8000``.
+    rtol : float
+        Relative tolerance (default :data:`RANK_RTOL`).
+    vectors : bool
+        Also return orthonormal bases of null M and null M^T.
+    max_iterations : int
+        Subspace-iteration budget of the sparse method (it typically needs 3-8; floors with
+        many tiny singular values can need far more).
+    seed : int
+        Seed of the start block of the sparse method (results do not depend on it beyond
+        round-off; fixed for reproducibility).
+
+    Returns
+    -------
+    RankAnalysis
+    """
+    matrix = _as_matrix(network_or_matrix)
+    if method not in ("auto", "dense", "sparse"):
+        raise ValueError(f"method must be 'auto', 'dense' or 'sparse'; got {method!r}")
+    if not (0 < rtol < 1):
+        raise ValueError(f"rtol must lie in (0, 1); got {rtol!r}")
+    m, n = matrix.shape
+    auto = method == "auto"
+    if auto:
+        method = "dense" if m + n <= _DENSE_AUTO_LIMIT else "sparse"
+    if min(m, n) == 0:
+        return RankAnalysis(
+            m,
+            n,
+            0,
+            n,
+            m,
+            0.0,
+            np.nan,
+            0.0,
+            False,
+            method,
+            np.eye(n) if vectors else None,
+            np.eye(m) if vectors else None,
+        )
+    if method == "dense":
+        return _dense(matrix, rtol, vectors)
+    if not auto:
+        return _sparse(matrix, rtol, vectors, max_iterations, seed)
+    try:
+        return _sparse(matrix, rtol, vectors, max_iterations, seed)
+    except ConvergenceError:
+        # A dense cluster of tiny non-zero singular values slows the subspace iteration; the
+        # SVD is exact and still affordable here. Larger matrices re-raise.
+        if m + n > _DENSE_FALLBACK_LIMIT:
+            raise
+        return dataclasses.replace(_dense(matrix, rtol, vectors), method="dense (sparse fallback)")
+
+
+def _checked(analysis: RankAnalysis) -> RankAnalysis:
+    if analysis.ambiguous:
+        raise RankDeterminationError(
+            f"rank of the {analysis.n_rows}x{analysis.n_columns} contact matrix is ambiguous: a "
+            f"singular value ({analysis.s_min_nonzero:.3g}) lies within a factor {GAP_FACTOR:g} "
+            f"of the zero tolerance {analysis.tolerance:.3g} (= {RANK_RTOL:g} s_max)"
+        )
+    return analysis
+
+
+def null_space_dimension(network: ContactNetwork, *, method: str = "auto") -> int:
+    """dim null M: the number of independent states of self-stress.
+
+    Raises
+    ------
+    RankDeterminationError
+        When a singular value lies too close to the tolerance to decide.
+    """
+    return _checked(rank_analysis(network, method=method)).null_space_dimension
+
+
+def floppy_mode_count(network: ContactNetwork, *, method: str = "auto") -> int:
+    """dim null M^T: the number of floppy modes (unbalanceable load directions).
+
+    Periodic packs without fixed beads have at least the two uniform translations.
+    """
+    return _checked(rank_analysis(network, method=method)).floppy_mode_count

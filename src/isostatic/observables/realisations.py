@@ -1,0 +1,278 @@
+"""Response experiments per pack (one Dask task = one pack) and the ensemble-level analysis.
+
+Per-pack computation
+--------------------
+:func:`pack_responses` takes one network and the beads to force. It factorises the network once
+(:class:`~isostatic.mechanics.solvers.ForceSolver`), builds one unit downward load per forcing (a point force,
+or with ``cluster=True`` the same net force spread by :func:`~isostatic.mechanics.cluster_forces.cluster_force` over
+the fewest nearby beads that make it balanceable), solves all loads as one stack, turns the forces
+into response vectors G (:func:`~isostatic.observables.response.response_vectors`) and bins G along the line
+``depth`` below each forcing bead (:func:`~isostatic.observables.response.depth_profile`, x relative to the
+forcing bead, wrapped across the periodic x axis, common bins for the whole sweep point). A stack
+that fails is re-solved load by load so that only the failing realisations are lost; every failure
+is kept with its status and reason, never as a profile.
+
+Forcing beads
+-------------
+* ``"surface"`` (sequential packs and lattices, the paper's realisations): free beads whose centre
+  is within ``surface_band`` of the local top surface (the highest free-bead centre within about one
+  diameter in x) and at least ``depth + floor_margin`` above the floor (the highest fixed bead
+  centre below the middle of the pack; ``info["floor_height"]`` for a floor cut).
+* ``"interior"`` (isotropic packs with a floor, and with a ceiling): free beads at least
+  ``depth + floor_margin`` above the floor and in the upper half of the region between the floor and
+  the top free bead.
+
+``n`` distinct beads are drawn with ``derive_rng(config seed, "response", point id, pack index)``
+(isotropic experiments add the experiment name to the identity), so the choice does not depend on
+the number of workers.
+
+Response stores (``schema = "isostatic.responses"``), one per sweep point and experiment
+---------------------------------------------------------------------------------------------
+R successful realisations, F failed ones, ``nbins`` bins. Lengths in mean bead diameters; G per
+unit applied force (dimensionless line density per unit length along x).
+
+======================  ==============  =======  ===================================================
+array                   shape           dtype    meaning
+======================  ==============  =======  ===================================================
+``profiles``            (R, nbins, 2)   float64  G_x, G_y line density at depth (negative G_y: a
+                                                 compressive response to a downward force)
+``bin_centres``         (nbins,)        float64  x relative to the forcing bead
+``bin_edges``           (nbins+1,)      float64
+``pack_index``          (R,)            int64    builder's pack index (``scalars/pack_index``)
+``forcing_bead``        (R,)            int64    pack-local index of the forced bead
+``forcing_position``    (R, 2)          float64  its centre
+``residual``            (R,)            float64  relative force-balance residual |Mf - F| / |F|
+``max_abs_force``       (R,)            float64  max |f|
+``backward_error``      (R,)            float64  |Mf - F| / (|M|_2 |f| + |F|)
+``condition_estimate``  (R,)            float64  condition estimate of the pack's M (per pack)
+``cluster_beads``       (R,)            int64    beads the load was spread over (1: point force)
+``integral``            (R, 2)          float64  sum of the profile times the bin width
+``method``, ``status``  (R,)            str      solver method; "ok"
+``failures/*``          (F,)            various  ``pack_index``, ``forcing_bead``, ``status``,
+                                                 ``reason`` of the failed realisations
+======================  ==============  =======  ===================================================
+
+Root attributes: ``family``, ``experiment``, ``point_id``, ``parameters``, ``config_seed``,
+``depth``, ``bin_width`` (actual), ``requested_bin_width``, ``strip_height``, ``forcing_rule``,
+``n_packs``, ``n_attempted``, ``n_failed``, ``failure_rate``, ``max_failure_rate``, ``units``,
+``skipped`` (a reason when no pack of the point can hold the experiment, else ""),
+``mean_coordination`` (Z = 2n/N of the prepared networks, all beads and contacts, mean over packs)
+and ``mean_contacts``, plus the generic ``schema``, ``created``, ``package_version``.
+
+Isotropic experiments (:func:`run_isotropic_job`, :data:`ISOTROPIC_EXPERIMENTS`): ``floor`` (floor
+cut, free top), ``ceiling`` (floor cut + hard ceiling) and ``hyperstatic_ceiling`` (floor cut +
+contacts between all nearest-neighbour pairs, factor :data:`HYPERSTATIC_FACTOR`, + hard ceiling;
+forced at the same beads as ``ceiling``; min-norm forces).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from isostatic.forcing import DOWN, ResponseSettings
+from isostatic.mechanics.cluster_forces import cluster_force
+from isostatic.mechanics.solvers import ForceSolver
+from isostatic.network import ContactNetwork
+from isostatic.observables.response import depth_profile, response_vectors
+
+__all__ = ["PackResponses", "common_x_range", "pack_responses"]
+
+
+def common_x_range(networks: Sequence[ContactNetwork], bin_width: float) -> tuple[float, float]:
+    """Symmetric bin span shared by all packs of a point, with a bin centred on x = 0.
+
+    ``(-(m + 1/2) h, (m + 1/2) h)`` with the largest m that fits in half the narrowest periodic
+    width (or, for non-periodic packs, half their narrowest x extent).
+    """
+    halves = []
+    for net in networks:
+        if net.periodic[0]:
+            halves.append(0.5 * net.box[0])
+        else:
+            halves.append(0.5 * float(np.ptp(net.positions[:, 0])) + 1.0)
+    if not halves:
+        raise ValueError("networks must hold at least one network")
+    m = max(0, math.floor(min(halves) / bin_width - 0.5))
+    return (-(m + 0.5) * bin_width, (m + 0.5) * bin_width)
+
+
+# ------------------------------------------------------------------------------ one pack
+@dataclasses.dataclass(frozen=True, eq=False)
+class PackResponses:
+    """All realisations of one pack.
+
+    Attributes
+    ----------
+    pack_index : int
+    forcing_bead : ndarray (k,) int64
+    forcing_position : ndarray (k, 2)
+    status, reason, method : tuple of str, length k
+        ``status`` is "ok" or the failure kind.
+    profiles : ndarray (k, nbins, 2)
+        NaN rows for failed realisations.
+    bin_edges : ndarray (nbins + 1,)
+    residual, max_abs_force, backward_error, condition_estimate : ndarray (k,)
+    cluster_beads : ndarray (k,) int64
+    integral : ndarray (k, 2)
+    bin_width : float
+        Actual bin width.
+    seconds : float
+    """
+
+    pack_index: int
+    forcing_bead: np.ndarray
+    forcing_position: np.ndarray
+    status: tuple[str, ...]
+    reason: tuple[str, ...]
+    method: tuple[str, ...]
+    profiles: np.ndarray
+    bin_edges: np.ndarray
+    residual: np.ndarray
+    max_abs_force: np.ndarray
+    backward_error: np.ndarray
+    condition_estimate: np.ndarray
+    cluster_beads: np.ndarray
+    integral: np.ndarray
+    bin_width: float
+    seconds: float
+
+    @property
+    def ok(self) -> np.ndarray:
+        return np.array([s == "ok" for s in self.status], dtype=bool)
+
+
+def _reason(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"
+
+
+def pack_responses(
+    network: ContactNetwork,
+    beads: Sequence[int],
+    settings: ResponseSettings,
+    x_range: tuple[float, float],
+    pack_index: int = 0,
+    *,
+    pack_status: str | None = None,
+) -> PackResponses:
+    """Responses of one pack to a unit downward force at each of ``beads``.
+
+    Parameters
+    ----------
+    network : ContactNetwork
+    beads : sequence of int, length k
+        Forced beads (free).
+    settings : ResponseSettings
+    x_range : (xmin, xmax)
+        Bin span relative to the forcing bead (:func:`common_x_range`), mean diameters.
+    pack_index : int
+    pack_status : str, optional
+        When given, every realisation fails with this status (e.g. ``"no_candidate"``).
+
+    Returns
+    -------
+    PackResponses
+        One entry per bead, in the order given; never raises for a numerical failure.
+    """
+    start = time.perf_counter()
+    beads = np.asarray(beads, dtype=np.int64).reshape(-1)
+    k = beads.size
+    lo, hi = float(x_range[0]), float(x_range[1])
+    nbins = max(1, round((hi - lo) / settings.bin_width))
+    edges = np.linspace(lo, hi, nbins + 1)
+    status = ["ok"] * k
+    reason = [""] * k
+    method = [""] * k
+    profiles = np.full((k, nbins, 2), np.nan)
+    residual = np.full(k, np.nan)
+    fmax = np.full(k, np.nan)
+    backward = np.full(k, np.nan)
+    condition = np.full(k, np.nan)
+    n_cluster = np.zeros(k, dtype=np.int64)
+    integral = np.full((k, 2), np.nan)
+    positions = network.positions[beads] if k else np.zeros((0, 2))
+
+    def finish() -> PackResponses:
+        return PackResponses(
+            int(pack_index), beads, np.array(positions, dtype=np.float64), tuple(status),
+            tuple(reason), tuple(method), profiles, edges, residual, fmax, backward, condition,
+            n_cluster, integral,
+            float((hi - lo) / nbins), time.perf_counter() - start,
+        )  # fmt: skip
+
+    def fail_all(kind: str, why: str) -> PackResponses:
+        for i in range(k):
+            status[i], reason[i] = kind, why
+        return finish()
+
+    if pack_status is not None:
+        return fail_all(pack_status, pack_status)
+    if k == 0:
+        return finish()
+    try:
+        solver = ForceSolver(network)
+    except Exception as exc:  # a factorisation failure loses this pack's realisations
+        return fail_all("factorisation_failed", _reason(exc))
+
+    loads = np.zeros((k, network.n_beads, 2))
+    floppy = solver.floppy_modes
+    has_floppy = floppy is not None and floppy.shape[1] > 0
+    use_cluster = settings.cluster is True or (settings.cluster == "auto" and has_floppy)
+    for i, b in enumerate(beads):
+        if network.fixed[b]:
+            status[i], reason[i] = "fixed_bead", f"bead {int(b)} is fixed"
+            continue
+        if use_cluster:
+            try:
+                cf = cluster_force(
+                    network, int(b), DOWN, solver=solver, max_beads=settings.cluster_max_beads
+                )
+            except Exception as exc:
+                status[i], reason[i] = "unreachable", _reason(exc)
+                continue
+            loads[i] = cf.applied
+            n_cluster[i] = cf.n_beads
+        else:
+            loads[i, b] = DOWN
+            n_cluster[i] = 1
+    todo = [i for i in range(k) if status[i] == "ok"]
+    forces: dict[int, np.ndarray] = {}
+    try:
+        if todo:
+            sol = solver.solve(loads[todo])
+            for j, i in enumerate(todo):
+                forces[i] = sol.forces[j]
+                residual[i], fmax[i], method[i] = sol.residual[j], sol.max_abs_force[j], sol.method
+                backward[i], condition[i] = sol.backward_error[j], sol.condition_estimate
+    except Exception:  # isolate the failing loads
+        for i in todo:
+            try:
+                sol = solver.solve(loads[i])
+            except Exception as exc:
+                status[i], reason[i] = "solve_failed", _reason(exc)
+                continue
+            forces[i] = sol.forces
+            residual[i], fmax[i], method[i] = sol.residual, sol.max_abs_force, sol.method
+            backward[i], condition[i] = sol.backward_error, sol.condition_estimate
+    done = sorted(forces)
+    if done:
+        f = np.stack([forces[i] for i in done])
+        net = np.tile(np.asarray(DOWN), (len(done), 1))
+        G, loc = response_vectors(network, f, net)
+        for j, i in enumerate(done):
+            try:
+                prof = depth_profile(
+                    network, G[j], loc, network.positions[beads[i]], settings.depth,
+                    bin_width=settings.bin_width, strip_height=settings.strip_height,
+                    x_range=(lo, hi),
+                )  # fmt: skip
+            except Exception as exc:
+                status[i], reason[i] = "profile_failed", _reason(exc)
+                continue
+            profiles[i] = prof.profile
+            integral[i] = prof.integral
+    return finish()

@@ -1,0 +1,390 @@
+"""Effective bulk and shear moduli of packs with a floor and a ceiling (paper Sec. V.A, Eqn.
+IndividualModuli), and the power-law fit K, G = A N^-B (Fig. ModulusDecay).
+
+Procedure
+---------
+A doubly periodic pack is cut along ``y = h`` (:func:`~isostatic.floors.cuts.floor_cut`) and the
+boundary beads are fixed (:func:`~isostatic.floors.cuts.hard_ceiling`): they are the floor and,
+through the periodic y axis, the ceiling, a height ``Ly`` above it. Every bead crossed by the
+horizontal line through the middle, ``y = h + Ly / 2``, gets the same force: in total ``F = 1``
+split equally over the ``n_line`` beads (the moduli are independent of the scale of F), along
+``-y`` (compression load) or ``+x`` (shear load). The min-norm contact forces
+(:class:`~isostatic.mechanics.solvers.ForceSolver`) are those of a network of springs of unit stiffness
+``k = 1`` (``f = M^T u``, energy ``E = |f|^2 / (2k)``). The stress is averaged over the region
+``0 <= x < Lx``, ``h + Ly/2 + margin Ly <= y < h + Ly/2 + (margin + region_height) Ly`` (defaults
+0.1 and 0.3: the paper's L x 3L/10 between the line and the ceiling, excluding L/10 at each side).
+
+Derivation (2-D linear elasticity, compression-positive stress)
+-----------------------------------------------------------------
+*Compression load.* Pushing the middle line down by delta strains the lower half by
+``-2 delta / Ly`` and the upper half by ``+2 delta / Ly`` along y, with no lateral strain (the
+periodic width is fixed): uniaxial strain ``eps_yy = e``, ``eps_xx = 0`` in both halves, so that
+``sigma_yy = (K + G) e``, ``sigma_xx = (K - G) e`` and ``sigma_xx / sigma_yy = (K - G)/(K + G)``,
+the 2-D Poisson ratio ``nu``. The elastic energy of the whole pack (area ``A = Lx Ly``, floor to
+ceiling) is ``A sigma_yy^2 / (2 (K + G))``; equating it to ``|f|^2 / (2k)`` gives
+``K + G = k A sigma_yy^2 / |f|^2`` and hence the paper's Eqn. IndividualModuli
+
+    K = (k/2) A sigma_yy^2 / |f|^2 (1 + sigma_xx / sigma_yy),
+    G = (k/2) A sigma_yy^2 / |f|^2 (1 - sigma_xx / sigma_yy),    nu = sigma_xx / sigma_yy,
+
+with the paper's ``L^2`` the area ``A`` of the whole L x L pack.
+
+*Shear load.* A force along x on the middle line shears both halves uniformly in opposite
+senses (simple shear between the fixed floor and ceiling), ``sigma_xy = G gamma``; the energy is
+``A sigma_xy^2 / (2 G)``, so ``G_shear = k A sigma_xy^2 / |f|^2``.
+
+For a perfect triangular spring lattice (bond length 1) both loads give affine strains, every
+horizontal bond stays unstretched, and the procedure returns the closed forms ``K = sqrt(3)/2``,
+``G = G_shear = sqrt(3)/4``, ``nu = 1/3`` (per unit spring constant) up to round-off with the
+default ``"segment"`` stress weighting (tests/test_moduli.py). The ``"point"`` weighting (a
+contact counts when its contact point is in the region) discretises the region by rows of
+contact points and is off by O(row spacing / region height) on lattices.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.optimize as sopt
+import scipy.stats as sst
+
+__all__ = [
+    "ExponentialFit",
+    "PoissonFit",
+    "PowerLawFit",
+    "fit_exponential",
+    "fit_power_law",
+    "poisson_fit",
+]
+
+
+# ---------------------------------------------------------------------------------- fitting
+@dataclasses.dataclass(frozen=True)
+class PowerLawFit:
+    """Fit of ``value = A N^-B`` to per-size means.
+
+    Attributes
+    ----------
+    A, B : float
+        Least-squares fit of ``log mean(value)`` against ``log N`` (weighted by the standard
+        error of the log mean when every size has >= 2 packs, else unweighted).
+    A_err, B_err : float
+        Standard deviations of A and B over bootstrap resamples of the packs within each size.
+    chi2_dof : float
+        Chi-square per degree of freedom of the weighted fit (NaN when unweighted or with fewer
+        than 3 sizes).
+    r2 : float
+        Coefficient of determination of the fit on log-log axes.
+    sizes : ndarray (S,)
+        Distinct N used, ascending.
+    counts : ndarray (S,)
+        Packs used at each size (finite values).
+    means, sems : ndarray (S,)
+        Per-size mean and standard error of the mean (NaN for a single pack).
+    n_excluded : int
+        Non-finite values (failed packs) left out.
+    n_bootstrap : int
+        Bootstrap resamples drawn.
+    n_bootstrap_rejected : int
+        Resamples left out because a per-size mean was not positive (no logarithm).
+    weighted : bool
+    """
+
+    A: float
+    B: float
+    A_err: float
+    B_err: float
+    chi2_dof: float
+    r2: float
+    sizes: np.ndarray
+    counts: np.ndarray
+    means: np.ndarray
+    sems: np.ndarray
+    n_excluded: int
+    n_bootstrap: int
+    n_bootstrap_rejected: int
+    weighted: bool
+
+    def as_dict(self) -> dict:
+        def clean(v):
+            v = float(v)
+            return v if math.isfinite(v) else None
+
+        return {
+            "A": clean(self.A),
+            "B": clean(self.B),
+            "A_err": clean(self.A_err),
+            "B_err": clean(self.B_err),
+            "chi2_dof": clean(self.chi2_dof),
+            "r2": clean(self.r2),
+            "sizes": [int(s) for s in self.sizes],
+            "counts": [int(c) for c in self.counts],
+            "means": [clean(v) for v in self.means],
+            "sems": [clean(v) for v in self.sems],
+            "n_excluded": int(self.n_excluded),
+            "n_bootstrap": int(self.n_bootstrap),
+            "n_bootstrap_rejected": int(self.n_bootstrap_rejected),
+            "weighted": bool(self.weighted),
+        }
+
+
+def _line_fit(x: np.ndarray, y: np.ndarray, w: np.ndarray | None) -> tuple[float, float]:
+    """Intercept and slope of a (weighted) straight-line fit."""
+    if w is None:
+        w = np.ones_like(x)
+    sw = w.sum()
+    xm, ym = (w * x).sum() / sw, (w * y).sum() / sw
+    slope = (w * (x - xm) * (y - ym)).sum() / (w * (x - xm) ** 2).sum()
+    return float(ym - slope * xm), float(slope)
+
+
+def fit_power_law(
+    n_beads: Sequence[float],
+    values: Sequence[float],
+    *,
+    n_bootstrap: int = 1000,
+    seed: int = 0,
+) -> PowerLawFit:
+    """Fit ``value = A N^-B`` with bootstrap uncertainties over packs within each size.
+
+    Parameters
+    ----------
+    n_beads : array-like, shape (P,)
+        Size of each pack (the paper's N).
+    values : array-like, shape (P,)
+        The quantity of each pack (e.g. K); non-finite entries (failed packs) are excluded and
+        counted.
+    n_bootstrap : int
+        Resamples (>= 10): packs are drawn with replacement within each size, the per-size means
+        recomputed and the fit repeated.
+    seed : int
+        Seed of the bootstrap generator.
+
+    Returns
+    -------
+    PowerLawFit
+
+    Raises
+    ------
+    ValueError
+        Fewer than two sizes, a non-positive per-size mean (no power law on log axes), or bad
+        parameters.
+    """
+    n = np.asarray(n_beads, dtype=np.float64).ravel()
+    v = np.asarray(values, dtype=np.float64).ravel()
+    if n.shape != v.shape:
+        raise ValueError(f"n_beads and values must have the same length; got {n.size}, {v.size}")
+    if int(n_bootstrap) != n_bootstrap or n_bootstrap < 10:
+        raise ValueError(f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}")
+    if not np.all(np.isfinite(n) & (n > 0)):
+        raise ValueError("n_beads must be finite and positive")
+    good = np.isfinite(v)
+    n_excluded = int(np.count_nonzero(~good))
+    n, v = n[good], v[good]
+    sizes = np.unique(n)
+    if sizes.size < 2:
+        raise ValueError(f"need at least two sizes with finite values; got sizes {sizes.tolist()}")
+    groups = [v[n == s] for s in sizes]
+    counts = np.array([g.size for g in groups])
+    means = np.array([g.mean() for g in groups])
+    sems = np.array([g.std(ddof=1) / math.sqrt(g.size) if g.size > 1 else np.nan for g in groups])
+    if np.any(means <= 0):
+        raise ValueError(
+            f"per-size means must be positive for a power-law fit; got {means.tolist()} at "
+            f"sizes {sizes.tolist()}"
+        )
+    x = np.log(sizes)
+    y = np.log(means)
+    weighted = bool(np.all(counts > 1) and np.all(sems > 0))
+    w = 1.0 / (sems / means) ** 2 if weighted else None
+    intercept, slope = _line_fit(x, y, w)
+    pred = intercept + slope * x
+    ss_res = float(((y - pred) ** 2).sum())
+    ss_tot = float(((y - y.mean()) ** 2).sum())
+    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else np.nan
+    dof = sizes.size - 2
+    chi2_dof = float((w * (y - pred) ** 2).sum() / dof) if weighted and dof > 0 else np.nan
+    rng = np.random.Generator(np.random.PCG64(seed))
+    boot = []
+    for _ in range(int(n_bootstrap)):
+        bm = np.array([rng.choice(g, size=g.size, replace=True).mean() for g in groups])
+        if np.any(bm <= 0):
+            continue
+        bi, bs = _line_fit(x, np.log(bm), w)
+        boot.append((math.exp(bi), -bs))
+    boot = np.array(boot).reshape(-1, 2)
+    a_err, b_err = boot.std(axis=0, ddof=1) if boot.shape[0] > 1 else (np.nan, np.nan)
+    return PowerLawFit(
+        A=math.exp(intercept),
+        B=-slope,
+        A_err=float(a_err),
+        B_err=float(b_err),
+        chi2_dof=chi2_dof,
+        r2=float(r2),
+        sizes=sizes,
+        counts=counts,
+        means=means,
+        sems=sems,
+        n_excluded=n_excluded,
+        n_bootstrap=int(n_bootstrap),
+        n_bootstrap_rejected=int(n_bootstrap) - int(boot.shape[0]),
+        weighted=weighted,
+    )
+
+
+# --------------------------------------------------------------------------- fits
+@dataclasses.dataclass(frozen=True)
+class ExponentialFit:
+    """``y = amplitude * exp(-z / decay_length)``; errors are 1-sigma from the covariance.
+
+    ``chi2`` uses the supplied ``sigma`` (or unit weights), ``dof`` = points - 2.
+    ``decay_length_error_scaled`` is the error times ``sqrt(chi2 / dof)`` when that exceeds 1
+    (the data are not a pure exponential within their errors).
+    """
+
+    amplitude: float
+    decay_length: float
+    amplitude_error: float
+    decay_length_error: float
+    chi2: float
+    dof: int
+    decay_length_error_scaled: float = float("nan")
+
+
+def fit_exponential(z, y, sigma=None) -> ExponentialFit:
+    """Least-squares fit of ``A exp(-z / xi)`` to positive data.
+
+    Parameters
+    ----------
+    z : array (k,)
+        Positions (mean diameters).
+    y : array (k,)
+        Values (positive; non-finite or non-positive points are dropped).
+    sigma : array (k,), optional
+        1-sigma errors of y (absolute).
+
+    Returns
+    -------
+    ExponentialFit
+    """
+    z = np.asarray(z, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    s = None if sigma is None else np.asarray(sigma, dtype=np.float64)
+    ok = np.isfinite(z) & np.isfinite(y) & (y > 0)
+    if s is not None:
+        ok &= np.isfinite(s) & (s > 0)
+    if ok.sum() < 3:
+        raise ValueError(f"fit_exponential needs at least 3 positive points; got {int(ok.sum())}")
+    z, y = z[ok], y[ok]
+    s = None if s is None else s[ok]
+    slope, intercept = np.polyfit(z, np.log(y), 1)
+    xi0 = -1.0 / slope if slope < 0 else float(np.ptp(z)) or 1.0
+    p0 = (float(np.exp(intercept)), float(xi0))
+
+    def model(zz, a, xi):
+        return a * np.exp(-zz / xi)
+
+    popt, pcov = sopt.curve_fit(
+        model, z, y, p0=p0, sigma=s, absolute_sigma=s is not None, maxfev=10000
+    )
+    resid = (y - model(z, *popt)) / (1.0 if s is None else s)
+    err = np.sqrt(np.diag(pcov))
+    chi2 = float(resid @ resid)
+    dof = z.size - 2
+    scale = math.sqrt(max(1.0, chi2 / dof)) if (s is not None and dof > 0) else 1.0
+    return ExponentialFit(
+        float(popt[0]),
+        float(popt[1]),
+        float(err[0]),
+        float(err[1]),
+        chi2,
+        dof,
+        float(err[1]) * scale,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class PoissonFit:
+    """Poisson law with the sample mean fitted to integer counts (maximum likelihood).
+
+    Attributes
+    ----------
+    mean, mean_error : float
+        Fitted lambda and its standard error sqrt(lambda / n).
+    values : ndarray (k,)
+        0 .. max count.
+    observed : ndarray (k,)
+        Observed frequencies (fractions).
+    expected : ndarray (k,)
+        Poisson probabilities at ``values``.
+    dispersion : float
+        variance / mean of the counts (1 for a Poisson law).
+    chi2, dof, p_value : float, int, float
+        Pearson chi-square over bins pooled to expected counts >= 5 (the last bin holds the
+        upper tail); NaN and dof 0 when fewer than two bins remain.
+    n_samples : int
+    """
+
+    mean: float
+    mean_error: float
+    values: np.ndarray
+    observed: np.ndarray
+    expected: np.ndarray
+    dispersion: float
+    chi2: float
+    dof: int
+    p_value: float
+    n_samples: int
+
+
+def poisson_fit(counts) -> PoissonFit:
+    """Fit a Poisson law to non-negative integer counts (see :class:`PoissonFit`)."""
+    c = np.asarray(counts)
+    if c.ndim != 1 or c.size == 0:
+        raise ValueError("counts must be a non-empty 1-d array")
+    if np.any(c < 0) or not np.all(np.equal(np.mod(c, 1), 0)):
+        raise ValueError("counts must be non-negative integers")
+    c = c.astype(np.int64)
+    n = c.size
+    lam = float(c.mean())
+    values = np.arange(c.max() + 1)
+    observed = np.bincount(c, minlength=values.size) / n
+    expected = sst.poisson.pmf(values, lam) if lam > 0 else (values == 0).astype(float)
+    var = float(c.var(ddof=1)) if n > 1 else float("nan")
+    disp = var / lam if lam > 0 else float("nan")
+    # Pool bins left to right until each has expected count >= 5; the last takes the tail.
+    obs_n = np.bincount(c, minlength=values.size).astype(float)
+    exp_n = expected * n
+    exp_n[-1] += (1.0 - expected.sum()) * n
+    pooled_o, pooled_e, acc_o, acc_e = [], [], 0.0, 0.0
+    for o, e in zip(obs_n, exp_n, strict=True):
+        acc_o, acc_e = acc_o + o, acc_e + e
+        if acc_e >= 5:
+            pooled_o.append(acc_o)
+            pooled_e.append(acc_e)
+            acc_o = acc_e = 0.0
+    if acc_e > 0 and pooled_e:
+        pooled_o[-1] += acc_o
+        pooled_e[-1] += acc_e
+    if len(pooled_e) >= 2:
+        po, pe = np.array(pooled_o), np.array(pooled_e)
+        chi2 = float(np.sum((po - pe) ** 2 / pe))
+        dof = len(pe) - 2  # one constraint (total) and one fitted parameter
+        p_value = float(sst.chi2.sf(chi2, dof)) if dof > 0 else float("nan")
+    else:
+        chi2, dof, p_value = float("nan"), 0, float("nan")
+    return PoissonFit(
+        lam,
+        math.sqrt(lam / n) if lam > 0 else 0.0,
+        values,
+        observed,
+        expected,
+        disp,
+        chi2,
+        int(max(dof, 0)),
+        p_value,
+        n,
+    )

@@ -1,0 +1,545 @@
+"""Workflow configuration: JSON schema, semantic checks and the sweep points it expands to.
+
+:data:`CONFIG_SCHEMA` (JSON Schema draft 2020-12) is the single source of truth; the copy in
+``workflow/schemas/config.schema.json`` is written from it (``python -m isostatic.workflow.config``) and a
+test keeps the two equal. Every object forbids unknown keys. :func:`validate_config` fills
+defaults, checks types and ranges, and raises :class:`~isostatic.errors.ConfigError` naming the
+offending key path and value, e.g. ``sweep.sequential.bidisperse_alpha[2] = 0.5: must be >= 1``.
+
+Sweep points
+------------
+:func:`sweep_points` expands the sweep into :class:`SweepPoint` items, one ensemble store each.
+Their ids (``family/point``) are built from the parameter values alone, so they are stable
+across runs and any value works (``alpha = 1.75`` gives ``sequential/bidisperse_alpha1.75_N512``).
+
+Sequential width: ``width: null`` stays ``None`` in the point's parameters and the ensemble runner
+uses ``max(sqrt(n_beads), minimum_width(alpha))`` mean diameters: a roughly square pack (beads
+per unit area is close to 1 at these packing fractions), widened where the builder needs it
+(large alpha, small N). A null width is not part of the id, an explicit one is
+(``..._N512_W30.0``).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from isostatic.errors import ConfigError
+
+__all__ = [
+    "CONFIG_SCHEMA",
+    "DISPERSITIES",
+    "FAMILIES",
+    "LATTICE_KINDS",
+    "SweepPoint",
+    "default_config",
+    "format_value",
+    "load_config",
+    "point_by_id",
+    "schema_json",
+    "sweep_points",
+    "validate_config",
+]
+
+
+FAMILIES = ("sequential", "lattice", "isotropic")
+
+
+LATTICE_KINDS = ("diagonal", "kagome_horizontal", "kagome_vertical")
+
+
+DISPERSITIES = {"bidisperse_alpha": "bidisperse", "polydisperse_alpha": "polydisperse"}
+
+
+def _list(item: dict, description: str, default: list) -> dict:
+    return {
+        "type": "array",
+        "items": item,
+        "uniqueItems": True,
+        "default": default,
+        "description": description,
+    }
+
+
+_ALPHA = {"type": "number", "minimum": 1, "description": "radius ratio large : small (>= 1)"}
+
+
+_N_BEADS = {"type": "integer", "minimum": 1, "description": "number of beads"}
+
+
+def _per_family(kind: dict, description: str, defaults: dict) -> dict:
+    return {
+        "type": "object",
+        "description": description,
+        "additionalProperties": False,
+        "properties": {
+            f: {**kind, "default": defaults[f], "description": f"{description}: {f} packs"}
+            for f in FAMILIES
+        },
+        "default": defaults,
+    }
+
+
+CONFIG_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "$id": "https://isostatic.invalid/config.schema.json",
+    "title": "isostatic workflow configuration",
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["seed", "sweep"],
+    "properties": {
+        "seed": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": 2**63 - 1,
+            "description": "config seed: every pack's generator derives from it",
+        },
+        "sweep": {
+            "type": "object",
+            "description": "pack families and the parameter values to sweep (one store each)",
+            "additionalProperties": False,
+            "properties": {
+                "sequential": {
+                    "type": "object",
+                    "description": "sequential (deposition) packs, paper Sec. III",
+                    "additionalProperties": False,
+                    "properties": {
+                        "bidisperse_alpha": _list(_ALPHA, "bidisperse radius ratios", []),
+                        "polydisperse_alpha": _list(
+                            _ALPHA, "polydisperse: radii uniform in [R, alpha R]", []
+                        ),
+                        "n_beads": _list(_N_BEADS, "pack sizes", [512]),
+                        "width": {
+                            "type": ["number", "null"],
+                            "exclusiveMinimum": 0,
+                            "default": None,
+                            "description": "pack width in mean diameters; null: "
+                            "max(sqrt(n_beads), the builder's minimum width for alpha)",
+                        },
+                    },
+                },
+                "lattice": {
+                    "type": "object",
+                    "description": "perturbed isostatic lattices, paper Sec. VI",
+                    "additionalProperties": False,
+                    "properties": {
+                        "kind": _list(
+                            {"enum": list(LATTICE_KINDS)}, "lattice kinds", list(LATTICE_KINDS)
+                        ),
+                        "beta": _list(
+                            {"type": "number", "minimum": 0},
+                            "position noise, in bead radii (>= 0)",
+                            [0.2],
+                        ),
+                        "n_beads": _list(_N_BEADS, "pack sizes", [2340]),
+                    },
+                },
+                "isotropic": {
+                    "type": "object",
+                    "description": "jammed periodic (isotropic) packs, paper Sec. IV",
+                    "additionalProperties": False,
+                    "properties": {
+                        "alpha": _list(_ALPHA, "bidisperse radius ratios", [1.4]),
+                        "n_beads": _list(_N_BEADS, "pack sizes", [256]),
+                    },
+                },
+            },
+        },
+        "ensemble": {
+            "type": "object",
+            "description": "ensemble sizes",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "packs": _per_family(
+                    {"type": "integer", "minimum": 1},
+                    "packs per sweep point (>= 1)",
+                    {"sequential": 20, "lattice": 10, "isotropic": 20},
+                ),
+                "forcings_per_pack": _per_family(
+                    {"type": "integer", "minimum": 1},
+                    "point forcings per pack (>= 1)",
+                    {"sequential": 10, "lattice": 20, "isotropic": 5},
+                ),
+                "max_failure_rate": {
+                    "type": "number",
+                    "minimum": 0,
+                    "maximum": 1,
+                    "default": 0.5,
+                    "description": "largest tolerated fraction of failed packs per sweep point",
+                },
+            },
+        },
+        "response": {
+            "type": "object",
+            "description": "response measurement (lengths in mean bead diameters)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "depth": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 5.0,
+                    "description": "depth below the forcing point of the response line",
+                },
+                "bin_width": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 0.5,
+                    "description": "horizontal bin width of response profiles",
+                },
+                "strip_height": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 1.0,
+                    "description": "height of the strip that contacts are collected from",
+                },
+                "surface_band": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 2.0,
+                    "description": "sequential and lattice packs: forcing beads lie within this "
+                    "distance below the local top surface",
+                },
+                "floor_margin": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 1.0,
+                    "description": "sequential and lattice packs: forcing beads lie at least "
+                    "depth + floor_margin above the floor",
+                },
+                "isotropic_floor_margin": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 2.0,
+                    "description": "isotropic packs: forcing beads lie at least depth + "
+                    "isotropic_floor_margin above the floor (and in the upper half of the pack)",
+                },
+                "cluster_max_beads": {
+                    "type": ["integer", "null"],
+                    "minimum": 1,
+                    "default": None,
+                    "description": "isotropic packs: largest cluster a point force may be spread "
+                    "over (cluster_force); null: floppy modes + 2",
+                },
+                "isotropic_n_splits": {
+                    "type": "integer",
+                    "minimum": 2,
+                    "default": 25,
+                    "description": "random splits per N_R for the noise function c(N_R) and its "
+                    "error bars",
+                },
+            },
+        },
+        "moduli": {
+            "type": "object",
+            "description": "effective moduli of isotropic packs (paper Sec. V.A)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "bootstrap": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 1000,
+                    "description": "bootstrap resamples over packs for the power-law fit errors",
+                },
+                "margin": {
+                    "type": "number",
+                    "minimum": 0,
+                    "exclusiveMaximum": 0.5,
+                    "default": 0.1,
+                    "description": "fraction of the width L excluded at each side of the stress "
+                    "averaging region (paper: L/10)",
+                },
+            },
+        },
+        "dask": {
+            "type": "object",
+            "description": "parallel execution inside a job",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "scheduler": {
+                    "type": ["string", "null"],
+                    "pattern": "^[a-z][a-z0-9+]*://\\S+$",
+                    "default": None,
+                    "description": "address of an existing Dask scheduler (e.g. "
+                    "tcp://host:8786); null: a local cluster sized from the rule's threads",
+                },
+            },
+        },
+    },
+}
+
+
+# ------------------------------------------------------------------------------ validation
+def _key_path(parts) -> str:
+    out = ""
+    for part in parts:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "<config>"
+
+
+def _fill_defaults(schema: Mapping[str, Any], instance: Any) -> Any:
+    """Recursively add the schema's defaults for absent object keys."""
+    if not isinstance(instance, dict) or "properties" not in schema:
+        return instance
+    for key, sub in schema["properties"].items():
+        if key not in instance and "default" in sub:
+            instance[key] = copy.deepcopy(sub["default"])
+        if key in instance:
+            instance[key] = _fill_defaults(sub, instance[key])
+    return instance
+
+
+def _describe(error) -> str:
+    path = _key_path(error.absolute_path)
+    value = error.instance
+    kind = error.validator
+    limit = error.validator_value
+    if kind == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = sorted(k for k in value if k not in allowed)
+        where = f"{path}." if error.absolute_path else ""
+        return f"{where}{extra[0]}: unknown key (allowed at {path}: {', '.join(allowed)})"
+    if kind == "minimum":
+        return f"{path} = {value!r}: must be >= {limit}"
+    if kind == "maximum":
+        return f"{path} = {value!r}: must be <= {limit}"
+    if kind == "exclusiveMinimum":
+        return f"{path} = {value!r}: must be > {limit}"
+    if kind == "exclusiveMaximum":
+        return f"{path} = {value!r}: must be < {limit}"
+    if kind == "enum":
+        return f"{path} = {value!r}: must be one of {', '.join(map(str, limit))}"
+    if kind == "type":
+        types = limit if isinstance(limit, list) else [limit]
+        return f"{path} = {value!r}: must be of type {' or '.join(types)}"
+    if kind == "required":
+        return f"{path}: {error.message}"
+    if kind == "uniqueItems":
+        return f"{path} = {value!r}: values must be distinct (each gives one sweep point)"
+    if kind == "pattern":
+        return f"{path} = {value!r}: must look like scheme://address (e.g. tcp://host:8786)"
+    return f"{path} = {value!r}: {error.message}"
+
+
+def validate_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """Check a configuration and return a copy with defaults filled in.
+
+    Parameters
+    ----------
+    config : mapping
+        Parsed YAML/JSON (e.g. Snakemake's ``config``).
+
+    Returns
+    -------
+    dict
+        The validated config with defaults; integers where the schema says integer.
+
+    Raises
+    ------
+    ConfigError
+        On the first problem (in key order), naming the key path and its value.
+    """
+    import jsonschema
+
+    if not isinstance(config, Mapping):
+        raise ConfigError(f"<config> = {config!r}: must be a mapping")
+    instance = _fill_defaults(CONFIG_SCHEMA, json.loads(json.dumps(_plain(config, ()))))
+    validator = jsonschema.Draft202012Validator(CONFIG_SCHEMA)
+    errors = sorted(
+        validator.iter_errors(instance), key=lambda e: [str(p) for p in e.absolute_path]
+    )
+    if errors:
+        raise ConfigError(_describe(errors[0]))
+    _semantic_checks(instance)
+    return instance
+
+
+def _plain(value: Any, path: tuple) -> Any:
+    """Mappings and sequences as plain dict/list (JSON types); refuses NaN and infinities."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v, (*path, k)) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, (*path, i)) for i, v in enumerate(value)]
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(f"{_key_path(path)} = {value!r}: must be finite")
+    return value
+
+
+def _semantic_checks(config: dict[str, Any]) -> None:
+    """Checks JSON schema does not express; also turns integral floats into ints."""
+    sweep = config["sweep"]
+    for family, entry in sweep.items():
+        for key in ("n_beads",):
+            entry[key] = [int(v) for v in entry.get(key, [])]
+        if family == "sequential":
+            width = entry.get("width")
+            for i, n in enumerate(entry["n_beads"]):
+                if width is not None and width > n:
+                    raise ConfigError(
+                        f"sweep.sequential.width = {width!r}: must not exceed "
+                        f"n_beads ({n} at sweep.sequential.n_beads[{i}]): a pack needs at least "
+                        "one bead per unit width"
+                    )
+    if not any(_family_points(f, e) for f, e in sweep.items()):
+        raise ConfigError(f"sweep = {sweep!r}: no sweep point (every parameter list is empty)")
+    for key in ("packs", "forcings_per_pack"):
+        block = config["ensemble"][key]
+        for f in block:
+            block[f] = int(block[f])
+    config["seed"] = int(config["seed"])
+
+
+def load_config(path: str | Path) -> dict[str, Any]:
+    """Read a YAML config file and validate it."""
+    import yaml
+
+    with open(path) as fh:
+        data = yaml.safe_load(fh)
+    return validate_config(data if data is not None else {})
+
+
+def default_config() -> dict[str, Any]:
+    """The schema's defaults with the paper's default sweep (as in ``config.yaml``)."""
+    return validate_config(
+        {
+            "seed": 2012,
+            "sweep": {
+                "sequential": {
+                    "bidisperse_alpha": [1.4, 2.0, 2.5, 3.0, 3.5],
+                    "polydisperse_alpha": [1.1, 2.0, 3.0, 6.0],
+                },
+                "lattice": {},
+                "isotropic": {"n_beads": [64, 128, 256, 512]},
+            },
+        }
+    )
+
+
+# ---------------------------------------------------------------------------- sweep points
+def format_value(value: Any) -> str:
+    """A parameter value as it appears in ids: ints plainly, floats by their shortest repr.
+
+    ``2`` and ``2.0`` both give ``"2.0"`` for float parameters because the config normalises
+    float parameters to float before formatting.
+    """
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        text = repr(value)
+        return text.replace("+", "")
+    return str(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepPoint:
+    """One ensemble to build: a pack family and its parameters.
+
+    Attributes
+    ----------
+    family : str
+        One of :data:`FAMILIES`.
+    parameters : mapping
+        Builder parameters (read-only), e.g. ``{"dispersity": "bidisperse", "alpha": 1.4,
+        "n_beads": 512, "width": None}``.
+    id : str
+        ``family/point``, stable and safe in file names (``sequential/bidisperse_alpha1.4_N512``).
+    """
+
+    family: str
+    parameters: Mapping[str, Any]
+    id: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parameters", MappingProxyType(dict(self.parameters)))
+
+    @property
+    def name(self) -> str:
+        """The point part of the id (the file stem under the family directory)."""
+        return self.id.split("/", 1)[1]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (for store attributes and Snakemake params)."""
+        return {"family": self.family, "parameters": dict(self.parameters), "id": self.id}
+
+    def __hash__(self) -> int:
+        return hash(self.id)
+
+    def __reduce__(self):
+        return (SweepPoint, (self.family, dict(self.parameters), self.id))
+
+
+def _family_points(family: str, entry: Mapping[str, Any]) -> list[SweepPoint]:
+    points = []
+    if family == "sequential":
+        width = entry.get("width")
+        for key, dispersity in DISPERSITIES.items():
+            for alpha in entry.get(key, []):
+                for n in entry.get("n_beads", []):
+                    w = None if width is None else float(width)
+                    name = f"{dispersity}_alpha{format_value(float(alpha))}_N{n}"
+                    if w is not None:
+                        name += f"_W{format_value(w)}"
+                    params = {
+                        "dispersity": dispersity,
+                        "alpha": float(alpha),
+                        "n_beads": int(n),
+                        "width": w,
+                    }
+                    points.append(SweepPoint(family, params, f"{family}/{name}"))
+    elif family == "lattice":
+        for kind in entry.get("kind", []):
+            for beta in entry.get("beta", []):
+                for n in entry.get("n_beads", []):
+                    name = f"{kind}_beta{format_value(float(beta))}_N{n}"
+                    params = {"kind": kind, "beta": float(beta), "n_beads": int(n)}
+                    points.append(SweepPoint(family, params, f"{family}/{name}"))
+    elif family == "isotropic":
+        for alpha in entry.get("alpha", []):
+            for n in entry.get("n_beads", []):
+                name = f"alpha{format_value(float(alpha))}_N{n}"
+                params = {"alpha": float(alpha), "n_beads": int(n)}
+                points.append(SweepPoint(family, params, f"{family}/{name}"))
+    else:  # pragma: no cover - the schema rejects other families
+        raise ConfigError(f"sweep.{family}: unknown family")
+    return points
+
+
+def sweep_points(config: Mapping[str, Any]) -> list[SweepPoint]:
+    """All sweep points of a config, in config order (family, list order); ids are unique.
+
+    The config is validated first, so a raw parsed YAML mapping is accepted.
+    """
+    config = validate_config(config)
+    points = []
+    for family in FAMILIES:
+        if family in config["sweep"]:
+            points.extend(_family_points(family, config["sweep"][family]))
+    ids = [p.id for p in points]
+    dup = sorted({i for i in ids if ids.count(i) > 1})
+    if dup:
+        raise ConfigError(f"sweep gives duplicate sweep points {dup} (repeated values?)")
+    return points
+
+
+def point_by_id(config: Mapping[str, Any], point_id: str) -> SweepPoint:
+    """The sweep point with id ``point_id`` (``family/point``)."""
+    for point in sweep_points(config):
+        if point.id == point_id:
+            return point
+    raise ConfigError(f"sweep point {point_id!r} is not in the config's sweep")
+
+
+def schema_json() -> str:
+    """:data:`CONFIG_SCHEMA` as the text of ``workflow/schemas/config.schema.json``."""
+    return json.dumps(CONFIG_SCHEMA, indent=2) + "\n"

@@ -1,0 +1,526 @@
+"""Response experiments per pack (one Dask task = one pack) and the ensemble-level analysis.
+
+Per-pack computation
+--------------------
+:func:`pack_responses` takes one network and the beads to force. It factorises the network once
+(:class:`~isostatic.mechanics.solvers.ForceSolver`), builds one unit downward load per forcing (a point force,
+or with ``cluster=True`` the same net force spread by :func:`~isostatic.mechanics.cluster_forces.cluster_force` over
+the fewest nearby beads that make it balanceable), solves all loads as one stack, turns the forces
+into response vectors G (:func:`~isostatic.observables.response.response_vectors`) and bins G along the line
+``depth`` below each forcing bead (:func:`~isostatic.observables.response.depth_profile`, x relative to the
+forcing bead, wrapped across the periodic x axis, common bins for the whole sweep point). A stack
+that fails is re-solved load by load so that only the failing realisations are lost; every failure
+is kept with its status and reason, never as a profile.
+
+Forcing beads
+-------------
+* ``"surface"`` (sequential packs and lattices, the paper's realisations): free beads whose centre
+  is within ``surface_band`` of the local top surface (the highest free-bead centre within about one
+  diameter in x) and at least ``depth + floor_margin`` above the floor (the highest fixed bead
+  centre below the middle of the pack; ``info["floor_height"]`` for a floor cut).
+* ``"interior"`` (isotropic packs with a floor, and with a ceiling): free beads at least
+  ``depth + floor_margin`` above the floor and in the upper half of the region between the floor and
+  the top free bead.
+
+``n`` distinct beads are drawn with ``derive_rng(config seed, "response", point id, pack index)``
+(isotropic experiments add the experiment name to the identity), so the choice does not depend on
+the number of workers.
+
+Response stores (``schema = "isostatic.responses"``), one per sweep point and experiment
+---------------------------------------------------------------------------------------------
+R successful realisations, F failed ones, ``nbins`` bins. Lengths in mean bead diameters; G per
+unit applied force (dimensionless line density per unit length along x).
+
+======================  ==============  =======  ===================================================
+array                   shape           dtype    meaning
+======================  ==============  =======  ===================================================
+``profiles``            (R, nbins, 2)   float64  G_x, G_y line density at depth (negative G_y: a
+                                                 compressive response to a downward force)
+``bin_centres``         (nbins,)        float64  x relative to the forcing bead
+``bin_edges``           (nbins+1,)      float64
+``pack_index``          (R,)            int64    builder's pack index (``scalars/pack_index``)
+``forcing_bead``        (R,)            int64    pack-local index of the forced bead
+``forcing_position``    (R, 2)          float64  its centre
+``residual``            (R,)            float64  relative force-balance residual |Mf - F| / |F|
+``max_abs_force``       (R,)            float64  max |f|
+``backward_error``      (R,)            float64  |Mf - F| / (|M|_2 |f| + |F|)
+``condition_estimate``  (R,)            float64  condition estimate of the pack's M (per pack)
+``cluster_beads``       (R,)            int64    beads the load was spread over (1: point force)
+``integral``            (R, 2)          float64  sum of the profile times the bin width
+``method``, ``status``  (R,)            str      solver method; "ok"
+``failures/*``          (F,)            various  ``pack_index``, ``forcing_bead``, ``status``,
+                                                 ``reason`` of the failed realisations
+======================  ==============  =======  ===================================================
+
+Root attributes: ``family``, ``experiment``, ``point_id``, ``parameters``, ``config_seed``,
+``depth``, ``bin_width`` (actual), ``requested_bin_width``, ``strip_height``, ``forcing_rule``,
+``n_packs``, ``n_attempted``, ``n_failed``, ``failure_rate``, ``max_failure_rate``, ``units``,
+``skipped`` (a reason when no pack of the point can hold the experiment, else ""),
+``mean_coordination`` (Z = 2n/N of the prepared networks, all beads and contacts, mean over packs)
+and ``mean_contacts``, plus the generic ``schema``, ``created``, ``package_version``.
+
+Isotropic experiments (:func:`run_isotropic_job`, :data:`ISOTROPIC_EXPERIMENTS`): ``floor`` (floor
+cut, free top), ``ceiling`` (floor cut + hard ceiling) and ``hyperstatic_ceiling`` (floor cut +
+contacts between all nearest-neighbour pairs, factor :data:`HYPERSTATIC_FACTOR`, + hard ceiling;
+forced at the same beads as ``ceiling``; min-norm forces).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from isostatic.network import ContactNetwork
+from isostatic.seeding import derive_rng
+from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.jobs.respond import _load, _quiet_snakemake_marker, read_responses
+from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.stores import read_scalars
+
+__all__ = [
+    "CENTRAL_WINDOW",
+    "LATTICE_ANGLE_WINDOW",
+    "PAPER_VALUES",
+    "TABLE_COLUMNS",
+    "angle_table_job",
+    "angle_table_row",
+    "contact_angle_summary",
+    "hard_top_job",
+    "light_cone_fit",
+    "light_cone_job",
+    "noise_curve",
+    "noise_function_job",
+    "packing_fraction_summary",
+    "point_type",
+    "write_angle_table",
+]
+
+
+# ------------------------------------------------------------------------------ analysis
+#: Paper values (Table AnglesVsPeakPositions and Sec. VI): point id stem -> (theta, err, phi, err).
+PAPER_VALUES: dict[tuple[str, str, float], tuple[float, float, float, float]] = {
+    ("sequential", "bidisperse", 1.4): (43.4, 0.6, 40.0, 3.0),
+    ("sequential", "bidisperse", 2.0): (41.7, 0.6, 38.0, 4.0),
+    ("sequential", "bidisperse", 2.5): (39.4, 1.0, 40.0, 5.0),
+    ("sequential", "bidisperse", 3.0): (42.8, 1.1, 40.0, 5.0),
+    ("sequential", "bidisperse", 3.5): (45.8, 1.1, 38.0, 4.0),
+    ("sequential", "polydisperse", 1.1): (44.0, 0.4, 44.0, 2.0),
+    ("sequential", "polydisperse", 2.0): (43.0, 0.4, 40.0, 3.0),
+    ("sequential", "polydisperse", 3.0): (42.5, 0.6, 40.0, 5.0),
+    ("sequential", "polydisperse", 6.0): (43.5, 0.6, 39.0, 4.0),
+    ("lattice", "kagome_horizontal", 0.2): (30.0, 1.4, 30.0, 3.0),
+    ("lattice", "kagome_vertical", 0.2): (59.8, 2.9, 60.0, 3.0),
+    ("lattice", "diagonal", 0.2): (45.0, math.nan, 45.0, math.nan),
+}
+
+
+#: Light-cone fits: half-width of the excluded central window as a fraction of the depth. The
+#: vertical-strut kagome lattice has a central peak from forcings on the struts (paper Sec. VI)
+#: besides its light cones at 60 degrees.
+CENTRAL_WINDOW = {"kagome_vertical": 0.3}
+
+
+#: Lattices: folded contact angles kept for <theta> (degrees): the non-horizontal and
+#: non-vertical bond families, cut midway between the lattice's peaks.
+LATTICE_ANGLE_WINDOW = {
+    "diagonal": (0.0, 90.0),
+    "kagome_horizontal": (0.0, 60.0),
+    "kagome_vertical": (30.0, 90.0),
+}
+
+
+def point_type(point: SweepPoint) -> str:
+    """Table "type": bidisperse / polydisperse / the lattice kind / isotropic."""
+    p = point.parameters
+    if point.family == "sequential":
+        return str(p["dispersity"])
+    if point.family == "lattice":
+        return str(p["kind"])
+    return "isotropic"
+
+
+def contact_angle_summary(
+    networks: Sequence[ContactNetwork], point: SweepPoint
+) -> tuple[float, float, str]:
+    """``(<theta>, standard error over packs, rule)`` in degrees for the angle table.
+
+    Sequential bidisperse: the paper's large-bead downward angle
+    (:func:`~isostatic.observables.angles.mean_downward_angle`); sequential polydisperse: the folded angle of
+    all bead-bead contacts (:func:`~isostatic.observables.angles.mean_contact_angle`); lattices: the mean
+    folded angle of the bonds inside :data:`LATTICE_ANGLE_WINDOW` (pack means, error over packs).
+    """
+    from isostatic.observables.angles import contact_angles, mean_contact_angle, mean_downward_angle
+
+    if point.family == "sequential":
+        if point.parameters["dispersity"] == "bidisperse" and point.parameters["alpha"] > 1:
+            m = mean_downward_angle(networks, beads="large")
+            return m.mean, m.sem, "large-bead downward contacts"
+        m = mean_contact_angle(networks)
+        return m.mean, m.sem, "all contacts"
+    if point.family == "lattice":
+        lo, hi = LATTICE_ANGLE_WINDOW[point.parameters["kind"]]
+        means = []
+        for net in networks:
+            keep = ~net.fixed[net.contacts].any(axis=1)
+            theta = np.degrees(contact_angles(net)[keep])
+            theta = theta[(theta > lo) & (theta < hi)]
+            if theta.size:
+                means.append(float(theta.mean()))
+        if not means:
+            return math.nan, math.nan, f"bonds with theta in ({lo:g}, {hi:g}) deg"
+        m = np.asarray(means)
+        sem = float(m.std(ddof=1) / math.sqrt(m.size)) if m.size > 1 else math.nan
+        return float(m.mean()), sem, f"bonds with theta in ({lo:g}, {hi:g}) deg"
+    m = mean_contact_angle(networks)
+    return m.mean, m.sem, "all contacts"
+
+
+def packing_fraction_summary(scalars: Mapping[str, np.ndarray]) -> tuple[float, float, str]:
+    """Mean and standard error of the ensemble's packing fraction and its scalar name."""
+    for name in ("packing_fraction", "phi"):
+        if name in scalars:
+            v = np.asarray(scalars[name], dtype=np.float64)
+            v = v[np.isfinite(v)]
+            if v.size:
+                sem = float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+                return float(v.mean()), sem, name
+    return math.nan, math.nan, ""
+
+
+def light_cone_fit(arrays: Mapping[str, Any], attrs: Mapping[str, Any], seed: int, kind: str = ""):
+    """:func:`~isostatic.observables.light_cone.light_cone_angle` of a response store's profiles (G_y).
+
+    The bootstrap generator is ``derive_rng(seed, "light_cone", point id)``. Returns None when
+    the store has fewer than 2 realisations.
+    """
+    from isostatic.observables.light_cone import light_cone_angle
+
+    profiles = np.asarray(arrays["profiles"])
+    if profiles.shape[0] < 2:
+        return None
+    return light_cone_angle(
+        profiles,
+        arrays["bin_centres"],
+        float(attrs["depth"]),
+        seed=derive_rng(int(seed), "light_cone", str(attrs["point_id"])),
+        central_window=CENTRAL_WINDOW.get(kind, 0.0),
+    )
+
+
+def _fmt(mean: float, err: float, digits: int = 1) -> str:
+    if not math.isfinite(mean):
+        return "-"
+    if not math.isfinite(err):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} +- {err:.{digits}f}"
+
+
+TABLE_COLUMNS = (
+    "point", "family", "type", "parameter", "value", "N", "packs", "realisations",
+    "theta_mean_deg", "theta_err_deg", "theta_rule", "theta_all_deg", "theta_all_err_deg",
+    "phi_deg", "phi_err_deg", "phi_status",
+    "packing_fraction", "packing_fraction_err", "paper_theta_deg", "paper_theta_err_deg",
+    "paper_phi_deg", "paper_phi_err_deg",
+)  # fmt: skip
+
+
+def angle_table_row(
+    point: SweepPoint, ensemble_path: str | os.PathLike, response_path: str | os.PathLike
+) -> dict[str, Any]:
+    """One row of ``contact_angle_vs_light_cone`` (see :data:`TABLE_COLUMNS`)."""
+    networks, _ = _load(ensemble_path)
+    with _quiet_snakemake_marker():
+        scalars = read_scalars(ensemble_path)
+    arrays, attrs = read_responses(response_path)
+    theta, theta_err, rule = contact_angle_summary(networks, point)
+    from isostatic.observables.angles import mean_contact_angle
+
+    # The folded angle of every bead-bead contact, beside the paper's rule, for comparison.
+    theta_all = mean_contact_angle(networks)
+    kind = point_type(point)
+    cone = light_cone_fit(arrays, attrs, attrs["config_seed"], kind)
+    pf, pf_err, _ = packing_fraction_summary(scalars)
+    p = point.parameters
+    value = float(p["alpha"] if point.family == "sequential" else p["beta"])
+    paper = PAPER_VALUES.get((point.family, kind, value), (math.nan,) * 4)
+    return {
+        "point": point.id,
+        "family": point.family,
+        "type": kind,
+        "parameter": "alpha" if point.family == "sequential" else "beta",
+        "value": value,
+        "N": int(p["n_beads"]),
+        "packs": len(networks),
+        "realisations": int(np.asarray(arrays["profiles"]).shape[0]),
+        "theta_mean_deg": theta,
+        "theta_err_deg": theta_err,
+        "theta_rule": rule,
+        "theta_all_deg": theta_all.mean,
+        "theta_all_err_deg": theta_all.sem,
+        "phi_deg": cone.phi if cone else math.nan,
+        "phi_err_deg": cone.phi_error if cone else math.nan,
+        "phi_status": cone.status if cone else "too few realisations",
+        "packing_fraction": pf,
+        "packing_fraction_err": pf_err,
+        "paper_theta_deg": paper[0],
+        "paper_theta_err_deg": paper[1],
+        "paper_phi_deg": paper[2],
+        "paper_phi_err_deg": paper[3],
+    }
+
+
+def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> None:
+    """The angle table as CSV (all columns, full precision) and Markdown (rounded)."""
+    import csv
+
+    for path in (csv_path, md_path):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    with open(csv_path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=TABLE_COLUMNS)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else v)
+                             for k, v in row.items()})  # fmt: skip
+    head = ("family", "type", "alpha / beta", "N", "packs", "realisations", "<theta> (deg)",
+            "theta from", "<theta> all contacts", "phi (deg)", "packing fraction", "paper <theta>",
+            "paper phi")  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [
+            r["family"], r["type"], f"{r['parameter']} = {r['value']:g}", str(r["N"]),
+            str(r["packs"]), str(r["realisations"]),
+            _fmt(r["theta_mean_deg"], r["theta_err_deg"]), r["theta_rule"],
+            _fmt(r["theta_all_deg"], r["theta_all_err_deg"]),
+            _fmt(r["phi_deg"], r["phi_err_deg"]) + ("" if r["phi_status"] == "two_peaks"
+                                                    else f" ({r['phi_status']})"),
+            _fmt(r["packing_fraction"], r["packing_fraction_err"], 4),
+            _fmt(r["paper_theta_deg"], r["paper_theta_err_deg"]),
+            _fmt(r["paper_phi_deg"], r["paper_phi_err_deg"], 0),
+        ]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    note = (
+        "\n\nErrors: <theta> standard error over packs; phi bootstrap over realisations combined "
+        "with the bin resolution (isostatic.observables.light_cone.light_cone_angle); packing fraction "
+        "standard error over packs (sequential: bulk packing fraction; lattices: none).\n"
+    )
+    Path(md_path).write_text("\n".join(lines) + note)
+
+
+def noise_curve(arrays: Mapping[str, Any], seed: int, label: str, n_splits: int = 25, sizes=None):
+    """:func:`~isostatic.observables.noise.noise_function` of a store's G_y profiles.
+
+    ``sizes`` default: powers of two up to R // 2. Returns None when R < 2.
+    """
+    from isostatic.observables.noise import noise_function
+
+    profiles = np.asarray(arrays["profiles"])
+    r = profiles.shape[0]
+    if r < 2:
+        return None
+    if sizes is None:
+        sizes = [2**k for k in range(int(math.log2(r // 2)) + 1)]
+    sizes = [int(s) for s in sizes if 1 <= int(s) <= r // 2]
+    return noise_function(
+        profiles, sizes, n_splits=n_splits, seed=derive_rng(int(seed), "noise", label)
+    )
+
+
+# ------------------------------------------------------------------------------ analysis jobs
+def _mean_profile(profiles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard error of G_y over realisations (nan error for one realisation)."""
+    g = np.asarray(profiles)[:, :, 1]
+    if g.shape[0] == 0:
+        nb = g.shape[1]
+        return np.full(nb, np.nan), np.full(nb, np.nan)
+    sem = g.std(axis=0, ddof=1) / math.sqrt(g.shape[0]) if g.shape[0] > 1 else 0 * g[0]
+    return g.mean(axis=0), sem
+
+
+def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> None:
+    """Averaged light-cone profile figure and its fit (JSON) of one sweep point."""
+    from isostatic.plotting.response import plot_light_cone
+
+    arrays, attrs = read_responses(response_path)
+    kind = point_type(point)
+    cone = light_cone_fit(arrays, attrs, attrs["config_seed"], kind)
+    value = float(point.parameters.get("alpha", point.parameters.get("beta", math.nan)))
+    paper = PAPER_VALUES.get((point.family, kind, value), (math.nan,) * 4)
+    mean, sem = _mean_profile(arrays["profiles"])
+    depth = float(attrs["depth"])
+    plot_light_cone(
+        arrays["bin_centres"], mean, sem, depth, cone, png_path,
+        title=f"{point.id}: response at depth {depth:g} diameters",
+        paper_phi=paper[2],
+    )  # fmt: skip
+    write_json_atomic(
+        json_path,
+        {
+            "point": point.id,
+            "depth": depth,
+            "bin_width": attrs["bin_width"],
+            "n_realisations": int(np.asarray(arrays["profiles"]).shape[0]),
+            "n_failed": attrs["n_failed"],
+            "central_window": CENTRAL_WINDOW.get(kind, 0.0),
+            "fit": None if cone is None else dataclasses.asdict(cone),
+            "paper_phi": paper[2],
+            "paper_phi_err": paper[3],
+        },
+        safe=True,
+    )
+
+
+def angle_table_job(
+    points: Sequence[SweepPoint], ensemble_paths, response_paths, csv_path, md_path
+) -> list[dict[str, Any]]:
+    """The contact-angle vs light-cone table of the sequential and lattice points."""
+    rows = [
+        angle_table_row(p, e, r)
+        for p, e, r in zip(points, ensemble_paths, response_paths, strict=True)
+    ]
+    write_angle_table(rows, csv_path, md_path)
+    return rows
+
+
+def noise_function_job(
+    labelled_paths: Sequence[tuple[str, str | os.PathLike]],
+    seed: int,
+    n_splits: int,
+    png_path,
+    json_path,
+) -> None:
+    """Fig. NoiseFunction: c(N_R) of each store's G_y profiles, one curve each."""
+    from isostatic.plotting.response import plot_noise_function
+
+    curves, record, depth = [], [], None
+    for label, path in labelled_paths:
+        arrays, attrs = read_responses(path)
+        depth = attrs["depth"]
+        nf = noise_curve(arrays, seed, label, n_splits=n_splits)
+        entry = {
+            "label": label,
+            "store": str(path),
+            "n_realisations_total": int(np.asarray(arrays["profiles"]).shape[0]),
+            "skipped": attrs.get("skipped", ""),
+        }
+        if nf is not None and nf.n_realisations.size:
+            curves.append((label, nf))
+            entry.update(N_R=nf.n_realisations.tolist(), c_mean=nf.mean.tolist(),
+                         c_std=nf.std.tolist())  # fmt: skip
+            if nf.n_realisations.size >= 2:
+                ok = np.isfinite(nf.mean) & (nf.mean > 0)
+                slope = np.polyfit(np.log(nf.n_realisations[ok]), np.log(nf.mean[ok]), 1)[0]
+                entry["log_log_slope"] = float(slope)
+        record.append(entry)
+    plot_noise_function(
+        curves, png_path,
+        title=f"Noise function of the response at depth {depth:g} diameters",
+    )  # fmt: skip
+    write_json_atomic(json_path, {"n_splits": n_splits, "curves": record}, safe=True)
+
+
+def _profile_entry(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """Peak, concentration and cluster size of a response store's averaged -G_y (JSON)."""
+    r = int(np.asarray(arrays["profiles"]).shape[0])
+    entry: dict[str, Any] = {
+        "n_realisations": r,
+        "n_failed": attrs.get("n_failed"),
+        "skipped": attrs.get("skipped", ""),
+        "mean_coordination": attrs.get("mean_coordination"),
+    }
+    if r:
+        mean, _ = _mean_profile(arrays["profiles"])
+        x = np.asarray(arrays["bin_centres"])
+        depth = float(attrs["depth"])
+        k = int(np.argmax(-mean))
+        total = float(-mean.sum())
+        near = float(-mean[np.abs(x) <= depth].sum())
+        entry.update(
+            peak_x=float(x[k]),
+            peak_value=float(-mean[k]),
+            fraction_within_one_depth=near / total if total else math.nan,
+            mean_cluster_beads=float(np.mean(arrays["cluster_beads"])),
+            max_residual=float(np.max(arrays["residual"])),
+        )
+    return entry
+
+
+def hard_top_job(
+    point: SweepPoint, ceiling_path, floor_path, png_path, json_path, hyperstatic_path=None
+) -> None:
+    """Fig. HardTopResponse: averaged profiles with a hard ceiling, and with a free top.
+
+    Left panel: the isostatic packs with a hard ceiling and (``hyperstatic_path``) the
+    hyperstatic comparison packs with a hard ceiling, each ``-G_y`` normalised to its own
+    maximum (the paper's normalisation); right panel: the free top on its own scale (its average
+    does not converge and is far larger). The JSON holds, per experiment, the peak position and
+    height (unnormalised), the fraction of the line integral within one depth of the forcing
+    point, the mean cluster size, the largest residual and the mean coordination Z = 2n/N.
+    """
+    from isostatic.plotting.response import _pyplot, _save
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.2))
+    record: dict[str, Any] = {"point": point.id}
+    depth = math.nan
+    left = [("isostatic, hard ceiling", "hard_ceiling", ceiling_path, "C3", "o-")]
+    if hyperstatic_path is not None:
+        left.append(
+            ("hyperstatic, hard ceiling", "hyperstatic_hard_ceiling", hyperstatic_path, "C2", "s--")
+        )
+    empty = []
+    for label, key, path, colour, style in left:
+        arrays, attrs = read_responses(path)
+        depth = float(attrs["depth"])
+        entry = _profile_entry(arrays, attrs)
+        record[key] = entry
+        r = entry["n_realisations"]
+        if not r:
+            empty.append(label)
+            continue
+        mean, sem = _mean_profile(arrays["profiles"])
+        peak = entry["peak_value"]
+        u = np.asarray(arrays["bin_centres"]) / depth
+        z = attrs.get("mean_coordination")
+        z_text = f", Z = {z:.2f}" if isinstance(z, (int, float)) else ""
+        axes[0].fill_between(u, (-mean - sem) / peak, (-mean + sem) / peak, color=colour,
+                             alpha=0.2, lw=0)  # fmt: skip
+        axes[0].plot(u, -mean / peak, style, ms=3, color=colour,
+                     label=f"{label}{z_text} ({r} realisations)")  # fmt: skip
+    if empty:
+        axes[0].text(0.5, 0.5, "no realisation:\npack too small for this depth",
+                     ha="center", va="center", transform=axes[0].transAxes)  # fmt: skip
+    axes[0].set_ylabel(r"$-G_y$ / its maximum (dimensionless)")
+    axes[0].set_title("hard ceiling: isostatic vs hyperstatic (each normalised)", fontsize=10)
+    arrays, attrs = read_responses(floor_path)
+    depth = float(attrs["depth"])
+    entry = _profile_entry(arrays, attrs)
+    record["free_top"] = entry
+    if entry["n_realisations"]:
+        mean, sem = _mean_profile(arrays["profiles"])
+        u = np.asarray(arrays["bin_centres"]) / depth
+        axes[1].fill_between(u, -mean - sem, -mean + sem, color="C0", alpha=0.25, lw=0,
+                             label="standard error")  # fmt: skip
+        r = entry["n_realisations"]
+        label = f"isostatic, free top ({r} realisations)"
+        axes[1].plot(u, -mean, "o-", ms=3, color="C0", label=label)
+    else:
+        axes[1].text(0.5, 0.5, "no realisation:\npack too small for this depth",
+                     ha="center", va="center", transform=axes[1].transAxes)  # fmt: skip
+    axes[1].set_ylabel(r"$-G_y$ (per unit force per mean diameter)")
+    axes[1].set_title("free top (no ceiling)", fontsize=10)
+    for ax in axes:
+        ax.axhline(0, color="0.6", lw=0.6)
+        ax.set_xlabel("x / depth  (offset from the forcing point / depth)")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    fig.suptitle(f"{point.id}: floor-cut packs, response at depth {depth:g} diameters "
+                 "(shaded: standard error)", fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    _save(fig, png_path)
+    write_json_atomic(json_path, record, safe=True)

@@ -1,0 +1,250 @@
+"""Effective bulk and shear moduli of packs with a floor and a ceiling (paper Sec. V.A, Eqn.
+IndividualModuli), and the power-law fit K, G = A N^-B (Fig. ModulusDecay).
+
+Procedure
+---------
+A doubly periodic pack is cut along ``y = h`` (:func:`~isostatic.floors.cuts.floor_cut`) and the
+boundary beads are fixed (:func:`~isostatic.floors.cuts.hard_ceiling`): they are the floor and,
+through the periodic y axis, the ceiling, a height ``Ly`` above it. Every bead crossed by the
+horizontal line through the middle, ``y = h + Ly / 2``, gets the same force: in total ``F = 1``
+split equally over the ``n_line`` beads (the moduli are independent of the scale of F), along
+``-y`` (compression load) or ``+x`` (shear load). The min-norm contact forces
+(:class:`~isostatic.mechanics.solvers.ForceSolver`) are those of a network of springs of unit stiffness
+``k = 1`` (``f = M^T u``, energy ``E = |f|^2 / (2k)``). The stress is averaged over the region
+``0 <= x < Lx``, ``h + Ly/2 + margin Ly <= y < h + Ly/2 + (margin + region_height) Ly`` (defaults
+0.1 and 0.3: the paper's L x 3L/10 between the line and the ceiling, excluding L/10 at each side).
+
+Derivation (2-D linear elasticity, compression-positive stress)
+-----------------------------------------------------------------
+*Compression load.* Pushing the middle line down by delta strains the lower half by
+``-2 delta / Ly`` and the upper half by ``+2 delta / Ly`` along y, with no lateral strain (the
+periodic width is fixed): uniaxial strain ``eps_yy = e``, ``eps_xx = 0`` in both halves, so that
+``sigma_yy = (K + G) e``, ``sigma_xx = (K - G) e`` and ``sigma_xx / sigma_yy = (K - G)/(K + G)``,
+the 2-D Poisson ratio ``nu``. The elastic energy of the whole pack (area ``A = Lx Ly``, floor to
+ceiling) is ``A sigma_yy^2 / (2 (K + G))``; equating it to ``|f|^2 / (2k)`` gives
+``K + G = k A sigma_yy^2 / |f|^2`` and hence the paper's Eqn. IndividualModuli
+
+    K = (k/2) A sigma_yy^2 / |f|^2 (1 + sigma_xx / sigma_yy),
+    G = (k/2) A sigma_yy^2 / |f|^2 (1 - sigma_xx / sigma_yy),    nu = sigma_xx / sigma_yy,
+
+with the paper's ``L^2`` the area ``A`` of the whole L x L pack.
+
+*Shear load.* A force along x on the middle line shears both halves uniformly in opposite
+senses (simple shear between the fixed floor and ceiling), ``sigma_xy = G gamma``; the energy is
+``A sigma_xy^2 / (2 G)``, so ``G_shear = k A sigma_xy^2 / |f|^2``.
+
+For a perfect triangular spring lattice (bond length 1) both loads give affine strains, every
+horizontal bond stays unstretched, and the procedure returns the closed forms ``K = sqrt(3)/2``,
+``G = G_shear = sqrt(3)/4``, ``nu = 1/3`` (per unit spring constant) up to round-off with the
+default ``"segment"`` stress weighting (tests/test_moduli.py). The ``"point"`` weighting (a
+contact counts when its contact point is in the region) discretises the region by rows of
+contact points and is off by O(row spacing / region height) on lattices.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from isostatic.observables.moduli import PAPER_EXPONENTS, ensemble_moduli
+from isostatic.statistics import fit_power_law
+from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.logs import job_logger
+
+__all__ = ["run_moduli_fit_job", "run_moduli_job"]
+
+
+def run_moduli_job(
+    store_path: str | os.PathLike,
+    output_path: str | os.PathLike,
+    *,
+    point_id: str,
+    parameters: dict,
+    margin: float = 0.1,
+    log_path: str | os.PathLike | None = None,
+) -> dict:
+    """Moduli of every pack of an isotropic ensemble store, written as one JSON file.
+
+    The JSON holds ``point_id``, ``parameters`` (of the sweep point: ``n_beads`` requested,
+    ``alpha``), ``margin`` and ``region_height`` (fractions of Ly), ``packs`` (per-pack records of
+    :func:`ensemble_moduli`: K, G, nu, G_shear per unit spring constant, status, reason, ...),
+    ``n_ok``, ``n_failed``, ``build_failures`` (packs the builder could not make, from the
+    store's attributes) and the package version. Written atomically.
+    """
+    from isostatic import __version__
+    from isostatic.workflow.stores import read_attrs, read_ensemble
+
+    with job_logger(log_path, mode="w") as logger:
+        start = time.perf_counter()
+        networks = read_ensemble(store_path)
+        attrs = read_attrs(store_path)
+        logger.info("%s: %d packs from %s", point_id, len(networks), store_path)
+        records = ensemble_moduli(networks, margin=margin)
+        for rec in records:
+            logger.info(
+                "pack %d: status=%s K=%s G=%s nu=%s G_shear=%s %s",
+                rec["pack"],
+                rec["status"],
+                rec["K"],
+                rec["G"],
+                rec["nu"],
+                rec["G_shear"],
+                rec.get("reason", ""),
+            )
+        n_ok = sum(r["status"] == "ok" for r in records)
+        out = {
+            "point_id": point_id,
+            "parameters": dict(parameters),
+            "margin": float(margin),
+            "region_height": 0.5 - 2.0 * float(margin),
+            "units": "moduli per unit spring constant k = 1 (2-D: force per length)",
+            "procedure": (
+                "isostatic.observables.moduli.effective_moduli (paper Sec. V.A, Eqn. IndividualModuli)"
+            ),
+            "packs": records,
+            "n_ok": int(n_ok),
+            "n_failed": len(records) - int(n_ok),
+            "build_failures": attrs.get("failures", []),
+            "package_version": __version__,
+            "seconds": round(time.perf_counter() - start, 3),
+        }
+        write_json_atomic(output_path, out, indent=1, allow_nan=False)
+        logger.info("wrote %s (%d ok, %d failed)", output_path, n_ok, len(records) - n_ok)
+        return out
+
+
+def _collect(point_files: Sequence[str | os.PathLike]) -> dict[str, np.ndarray]:
+    sizes, vals = [], {k: [] for k in ("K", "G", "nu", "G_shear")}
+    for path in point_files:
+        with open(path) as fh:
+            data = json.load(fh)
+        n_req = int(data["parameters"]["n_beads"])
+        for rec in data["packs"]:
+            if rec["status"] != "ok":
+                continue
+            sizes.append(n_req)
+            for k in vals:
+                vals[k].append(np.nan if rec[k] is None else float(rec[k]))
+    out = {k: np.array(v, dtype=np.float64) for k, v in vals.items()}
+    out["n_beads"] = np.array(sizes, dtype=np.float64)
+    return out
+
+
+def run_moduli_fit_job(
+    point_files: Sequence[str | os.PathLike],
+    output_path: str | os.PathLike,
+    figure_path: str | os.PathLike,
+    *,
+    n_bootstrap: int = 1000,
+    seed: int = 0,
+    log_path: str | os.PathLike | None = None,
+) -> dict:
+    """Fit K, G (and G_shear) = A N^-B over the per-point moduli files; JSON and a PNG figure.
+
+    N is the sweep point's requested bead count (the paper's N; rattlers removed by the builder
+    are not subtracted). Only packs with ``status == "ok"`` enter. A quantity whose fit is
+    impossible (fewer than two sizes, a non-positive mean) gets ``status="failed"`` and the
+    reason instead of A and B. The JSON also holds the paper's values (:data:`PAPER_EXPONENTS`)
+    and the mean Poisson ratio per size.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with job_logger(log_path, mode="w") as logger:
+        data = _collect(point_files)
+        fits: dict[str, dict] = {}
+        for key in ("K", "G", "G_shear"):
+            try:
+                fit = fit_power_law(data["n_beads"], data[key], n_bootstrap=n_bootstrap, seed=seed)
+                fits[key] = {"status": "ok", **fit.as_dict()}
+            except ValueError as exc:
+                fits[key] = {"status": "failed", "reason": str(exc)}
+            logger.info("%s: %s", key, fits[key])
+        sizes = np.unique(data["n_beads"])
+        nu = []
+        for s in sizes:
+            v = data["nu"][(data["n_beads"] == s) & np.isfinite(data["nu"])]
+            nu.append(
+                {
+                    "n_beads": int(s),
+                    "count": int(v.size),
+                    "mean": float(v.mean()) if v.size else None,
+                    "sem": float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else None,
+                }
+            )
+        out = {
+            "model": "value = A * N**-B, least squares on log(mean) vs log(N)",
+            "fits": fits,
+            "poisson_ratio": nu,
+            "paper": PAPER_EXPONENTS,
+            "inputs": [str(p) for p in point_files],
+            "n_bootstrap": int(n_bootstrap),
+            "seed": int(seed),
+        }
+
+        fig, ax = plt.subplots(figsize=(5.5, 4.2), dpi=120)
+        styles = {
+            "K": ("C0", "o", "K"),
+            "G": ("C3", "s", "G (Eqn. IndividualModuli)"),
+            "G_shear": ("C2", "^", "G (shear forcing)"),
+        }
+        for key, (color, marker, label) in styles.items():
+            means, sems, xs = [], [], []
+            for s in sizes:
+                v = data[key][(data["n_beads"] == s) & np.isfinite(data[key])]
+                if v.size == 0 or v.mean() <= 0:
+                    continue
+                xs.append(s)
+                means.append(v.mean())
+                sems.append(v.std(ddof=1) / math.sqrt(v.size) if v.size > 1 else 0.0)
+            if xs:
+                ax.errorbar(xs, means, yerr=sems, fmt=marker, color=color, capsize=3, label=label)
+            f = fits[key]
+            if f["status"] == "ok":
+                grid = np.geomspace(sizes.min(), sizes.max(), 50)
+                ax.plot(
+                    grid,
+                    f["A"] * grid ** -f["B"],
+                    "--",
+                    color=color,
+                    label=f"{key} fit: B = {f['B']:.2f} ± {f['B_err'] or float('nan'):.2f}",
+                )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("number of beads N")
+        ax.set_ylabel("modulus / spring constant k")
+        paper = PAPER_EXPONENTS
+        counts = [int(np.count_nonzero(data["n_beads"] == s)) for s in sizes]
+        ax.set_title(
+            f"paper: B_K = {paper['K']['B']} ± {paper['K']['B_err']}, "
+            f"B_G = {paper['G']['B']} ± {paper['G']['B_err']}\n"
+            f"packs per size: {', '.join(map(str, counts))} (mean ± s.e.m.)",
+            fontsize=9,
+        )
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        figure_path = Path(figure_path)
+        figure_path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{figure_path.name}.", suffix=".png", dir=figure_path.parent
+        )
+        os.close(fd)
+        try:
+            fig.savefig(tmp, format="png")
+            os.replace(tmp, figure_path)
+        finally:
+            plt.close(fig)
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        write_json_atomic(output_path, out, indent=1, allow_nan=False)
+        logger.info("wrote %s and %s", output_path, figure_path)
+        return out

@@ -1,0 +1,86 @@
+"""Null spaces of M created by a straight floor (paper Figs. HyperstaticNullVectors,
+NumberNullVectors; Appendix B).
+
+A doubly periodic isostatic pack cut by a straight floor (:func:`isostatic.floors.cuts.floor_cut`)
+has states of self-stress, dim null M > 0, localised near the floor. For floors at several
+heights (``spacing`` = 2 diameters apart, as in the paper) and several N this module computes
+
+* the null vectors (orthonormal basis from :func:`isostatic.mechanics.rank.rank_analysis` with
+  ``vectors=True``; each has unit L2 norm);
+* the mean |f| of the null vectors' contact forces against the height of the contact point above
+  the floor (mean over every basis vector of every floor and every contact in a height bin), with
+  an exponential fit ``A exp(-z / xi)`` (paper: xi = 2-3 diameters). The mean |f| of a basis
+  depends on the basis chosen within a null space of dimension > 1 (the SVD basis here, as any
+  numerical code would produce); the root mean square |f|, which does not, is reported too;
+* the mean null-space dimension against sqrt(N), the distribution of dimensions at each N against
+  a Poisson law of the same mean, and the density ``alpha = dim / L_x`` per unit floor length
+  (paper: about 0.3).
+
+Heights above the floor are those of the contact points in the frame of ``floor_cut`` (floor at
+``height``, pack running upward through the periodic y axis), in mean diameters, in
+``[-r, L_y)``; contacts just below the floor, reached through y, sit near ``L_y``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+from isostatic.network import ContactNetwork
+from isostatic.observables.null_space import NullSpaceStatistics, null_space_statistics
+from isostatic.plotting.null_space import plot_null_space
+from isostatic.workflow.jsonfile import write_json_atomic
+
+__all__ = ["run_nullspace_job"]
+
+
+def run_nullspace_job(
+    ensemble_paths: Sequence[str | os.PathLike],
+    json_path: str | os.PathLike,
+    figure_paths: Sequence[str | os.PathLike],
+    *,
+    spacing: float = 2.0,
+    heights_per_pack: int | None = None,
+    max_packs: int | None = None,
+    log_path: str | os.PathLike | None = None,
+) -> NullSpaceStatistics:
+    """Read isotropic ensemble stores, compute the statistics, write JSON and figures.
+
+    Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted in the JSON;
+    ``max_packs`` keeps only the first isostatic packs of each size (store order), which bounds
+    the cost at paper ensemble sizes.
+    The JSON is written atomically (temporary file, then rename).
+    """
+    import time
+
+    from isostatic.workflow.stores import read_ensemble
+
+    t0 = time.perf_counter()
+    packs: dict[int, list[ContactNetwork]] = {}
+    skipped: dict[str, int] = {}
+    for path in ensemble_paths:
+        for net in read_ensemble(path):
+            status = net.info.get("status", "isostatic")
+            n_nominal = int(net.info.get("n_beads", net.n_beads))
+            if status != "isostatic":
+                skipped[str(n_nominal)] = skipped.get(str(n_nominal), 0) + 1
+                continue
+            group = packs.setdefault(n_nominal, [])
+            if max_packs is None or len(group) < max_packs:
+                group.append(net)
+    stats = null_space_statistics(packs, spacing=spacing, heights_per_pack=heights_per_pack)
+    out = stats.to_dict()
+    out["inputs"] = [str(p) for p in ensemble_paths]
+    out["skipped_packs_not_isostatic"] = skipped
+    out["seconds"] = time.perf_counter() - t0
+    write_json_atomic(json_path, out)
+    plot_null_space(stats, figure_paths)
+    if log_path is not None:
+        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(log_path).write_text(
+            f"null-space statistics: {sum(len(v) for v in packs.values())} packs, "
+            f"sizes {sorted(packs)}, {len(stats.failures)} failed floors, "
+            f"{out['seconds']:.1f} s\n"
+        )
+    return stats

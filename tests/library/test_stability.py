@@ -1,0 +1,198 @@
+"""Where the numerical methods fail: each failure is detected and reported with its reason."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import isostatic as iso
+from isostatic.mechanics.rank import RANK_RTOL, rank_analysis
+from isostatic.mechanics.solvers import ForceSolver
+from isostatic.packs import lattice
+from networks import henneberg
+
+
+def _pinned_chain(height: float) -> iso.ContactNetwork:
+    """Bead 0 held by two bars to fixed beads at (-1, 0) and (1, 0), raised by ``height``.
+
+    The vertical stiffness vanishes as the bars become collinear: the smallest singular value
+    of M is ~height, so ``height`` tunes the distance to singularity exactly.
+    """
+    pos = [[0.0, height], [-1.0, 0.0], [1.0, 0.0]]
+    return iso.ContactNetwork(pos, [0.5] * 3, [[0, 1], [0, 2]], fixed=[False, True, True])
+
+
+def test_kagome_without_disorder_has_null_modes_and_reports_them():
+    net = lattice("kagome_horizontal", rows=4, columns=3, beta=0.0)
+    analysis = rank_analysis(net, method="dense")
+    assert analysis.null_space_dimension == 4  # one self-stress per horizontal line of bonds
+    assert iso.null_space_dimension(net, method="sparse") == 4
+    solver = ForceSolver(net)
+    assert solver.method == "deflated" and solver.floppy_modes.shape[1] == 4
+    load = np.random.default_rng(0).standard_normal((net.n_beads, 2))  # a generic load
+    with pytest.raises(iso.InconsistentLoadError, match="floppy mode"):
+        solver.solve(load)
+
+
+def test_disorder_removes_the_kagome_null_modes():
+    net = lattice("kagome_horizontal", rows=4, columns=3, beta=0.2, seed=1)
+    assert iso.null_space_dimension(net) == 0
+    load = np.zeros((net.n_beads, 2))
+    load[int(np.argmax(net.positions[:, 1])), 1] = -1.0
+    sol = iso.solve_forces(net, load)
+    assert sol.method == "lu" and sol.residual < 1e-10 and np.isfinite(sol.condition_estimate)
+
+
+def test_coincident_beads_are_rejected_before_any_solve():
+    with pytest.raises(iso.NetworkValidationError, match="zero length"):
+        iso.ContactNetwork([[0, 0], [0, 0], [1, 0]], [0.5] * 3, [[0, 1], [1, 2]])
+
+
+@pytest.mark.parametrize("height", [0.0, 1e-14])
+def test_collinear_bars_are_floppy_and_loads_across_them_are_refused(height):
+    net = _pinned_chain(height)
+    assert iso.floppy_mode_count(net) == 1
+    load = np.zeros((3, 2))
+    load[0] = (0.0, -1.0)
+    with pytest.raises(iso.InconsistentLoadError):
+        iso.solve_forces(net, load)
+    # Along the bars the load is balanceable: tension in one, compression in the other.
+    load[0] = (1.0, 0.0)
+    sol = iso.solve_forces(net, load)
+    np.testing.assert_allclose(sol.forces, [-0.5, 0.5], atol=1e-12)
+
+
+def test_singular_value_near_the_tolerance_is_ambiguous_not_guessed():
+    # Smallest singular value ~ 3 x RANK_RTOL x s_max: within the factor-10 gap.
+    net = _pinned_chain(3 * RANK_RTOL * np.sqrt(2))
+    analysis = rank_analysis(net, method="dense")
+    assert analysis.ambiguous
+    with pytest.raises(iso.RankDeterminationError, match="ambiguous"):
+        iso.null_space_dimension(net)
+
+
+def test_ill_conditioned_but_regular_network_solves_with_large_forces_reported():
+    net = _pinned_chain(1e-6)
+    load = np.zeros((3, 2))
+    load[0] = (0.0, -1.0)
+    sol = iso.solve_forces(net, load)
+    assert sol.method == "lu"
+    assert sol.max_abs_force == pytest.approx(0.5e6, rel=1e-6)  # f = 1 / (2 sin theta)
+    assert sol.condition_estimate > 1e5
+    assert sol.residual < 1e-9
+
+
+def test_iterative_solver_out_of_iterations_raises_convergence_error():
+    net = henneberg(200, seed=3)
+    load = np.zeros((net.n_beads, 2))
+    load[-1] = (0.0, -1.0)
+    with pytest.raises(iso.ConvergenceError, match="iteration limit"):
+        iso.solve_forces(net, load, method="lsqr", iterative_maxiter=5)
+
+
+def test_residual_bound_is_enforced_and_nothing_non_finite_is_returned():
+    net = henneberg(200, seed=4)
+    load = np.zeros((net.n_beads, 2))
+    load[-1] = (0.0, -1.0)
+    with pytest.raises(iso.ForceBalanceError, match="exceeds the bound"):
+        iso.solve_forces(net, load, method="lsqr", iterative_tol=1e-4)
+    sol = iso.solve_forces(net, load)
+    assert np.all(np.isfinite(sol.forces))
+
+
+def test_sparse_rank_non_convergence_falls_back_to_dense_or_raises(monkeypatch):
+    import isostatic.mechanics.rank as rank_module
+
+    def stalled(*args, **kwargs):
+        raise iso.ConvergenceError("sparse rank: subspace iteration did not converge")
+
+    monkeypatch.setattr(rank_module, "_sparse", stalled)
+    net = henneberg(300, seed=5)
+    analysis = rank_analysis(net)  # auto: 1,200 > 400 rows + columns, so sparse first
+    assert analysis.method == "dense (sparse fallback)" and analysis.rank == 600
+    with pytest.raises(iso.ConvergenceError, match="did not converge"):
+        rank_analysis(net, method="sparse")
+
+
+def _down_on_last(net):
+    load = np.zeros((net.n_beads, 2))
+    load[-1] = (0.0, -1.0)
+    return load
+
+
+def test_huge_forces_pass_on_backward_error_not_on_a_loose_residual():
+    # At |f| ~ 1e8 rounding alone can leave |Mf - F|/|F| above residual_tol; the solve is still
+    # backward stable, so it is accepted and its backward error reported.
+    net = _pinned_chain(1e-8)
+    load = np.zeros((3, 2))
+    load[0] = (0.3, -1.0)
+    sol = iso.solve_forces(net, load)
+    assert sol.max_abs_force > 1e7
+    assert sol.backward_error < 1e-13
+    # Horizontal balance: the two bars' x components carry the 0.3 load exactly.
+    np.testing.assert_allclose(-sol.forces[0] + sol.forces[1], 0.3, rtol=1e-6)
+    # A genuinely inaccurate solve is still refused.
+    net = henneberg(200, seed=6)
+    with pytest.raises(iso.ForceBalanceError, match="backward error"):
+        iso.solve_forces(net, _down_on_last(net), method="lsqr", iterative_tol=1e-4)
+
+
+def test_floor_cut_isotropic_pack_auto_stays_accurate_where_iterative_solvers_stall():
+    from isostatic.floors.cuts import floor_cut
+    from isostatic.mechanics.cluster_forces import cluster_force
+    from isostatic.packs import jammed
+
+    pack = jammed(96, 1.4, seed=11)
+    assert pack.info["status"] == "isostatic"
+    net = floor_cut(pack, 0.0)
+    solver = ForceSolver(net)
+    assert solver.method == "deflated" and solver.floppy_modes.shape[1] > 0
+    top = int(np.argmax(net.positions[:, 1]))
+    with pytest.raises(iso.InconsistentLoadError):
+        solver.solve(_point(net, top))
+    load = cluster_force(net, top, (0.0, -1.0), solver=solver).applied
+    sol = solver.solve(load)
+    rhs = iso.applied_vector(net, load)
+    ref = np.linalg.pinv(iso.contact_matrix(net).toarray(), rcond=RANK_RTOL) @ rhs
+    assert np.linalg.norm(sol.forces - ref) / np.linalg.norm(ref) < 1e-9
+    assert np.isfinite(sol.condition_estimate) and sol.max_abs_force > 0
+    loose = ForceSolver(net, "lsqr", iterative_tol=1e-6, residual_tol=1e300).solve_rhs(rhs)
+    assert np.linalg.norm(loose.forces - ref) / np.linalg.norm(ref) > 1e3 * np.linalg.norm(
+        sol.forces - ref
+    ) / np.linalg.norm(ref)
+
+
+def _point(net, bead):
+    load = np.zeros((net.n_beads, 2))
+    load[bead] = (0.0, -1.0)
+    return load
+
+
+def test_stores_of_real_packs_hold_no_nan_or_inf(tmp_path):
+    import zarr
+
+    from isostatic.packs import jammed, sequential
+    from isostatic.workflow.stores import write_ensemble
+
+    packs = {
+        "jammed": [jammed(48, 1.4, seed=s) for s in range(2)],
+        "sequential": [sequential(60, 8.0, 1.4, seed=s) for s in range(2)],
+        "lattice": [lattice("kagome_vertical", 60, 0.2, seed=s) for s in range(2)],
+    }
+    for family, nets in packs.items():
+        path = write_ensemble(
+            tmp_path / f"{family}.zarr",
+            nets,
+            attrs={"family": family, "parameters": {}, "config_seed": 1},
+        )
+
+        def walk(group, prefix=""):
+            for name, array in group.arrays():
+                yield prefix + name, array
+            for name, sub in group.groups():
+                yield from walk(sub, prefix + name + "/")
+
+        for name, array in walk(zarr.open_group(str(path), mode="r")):
+            values = array[...]
+            if values.dtype.kind == "f":
+                assert np.all(np.isfinite(values)), (family, name)

@@ -1,0 +1,126 @@
+"""Annealed-floor study (issue 6): consistent, reproducible records on tiny jammed packs."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from isostatic.floors.paths import canonical_path, floor_from_path, floor_key
+from isostatic.mechanics.rank import rank_analysis
+from isostatic.packs.jammed import jammed
+from isostatic.plotting.annealing import plot_annealing
+from isostatic.workflow.jobs.annealing import annealing_study
+
+HEIGHTS = (0.0, 0.25, 0.5, 0.75)
+
+
+@pytest.fixture(scope="module")
+def packs():
+    out = {64: [], 96: []}
+    for n in out:
+        for s in range(2):
+            net = jammed(n, 1.4, seed=100 + 10 * n + s)
+            assert net.info["status"] == "isostatic"
+            out[n].append(net)
+    return out
+
+
+@pytest.fixture(scope="module")
+def study(packs):
+    return annealing_study(packs, seed=7, steps=60, heights=HEIGHTS, n_reference=2)
+
+
+def test_records_are_consistent(study, packs):
+    assert len(study.runs) == sum(len(v) for v in packs.values()) * len(HEIGHTS)
+    for run in study.runs:
+        assert run.failure == ""
+        net = packs[run.n_beads][run.pack]
+        assert math.isclose(run.height, run.height_fraction * net.box[1])
+        assert run.energies.shape == (run.steps + 1,)
+        assert run.energies[0] == run.start_energy
+        assert run.best_energy == run.energies.min() >= 0
+        assert (run.n_zero_floors > 0) == (run.best_energy == 0)
+        assert 0.0 <= run.acceptance_rate <= 1.0
+        assert run.n_reduced + run.n_full >= 1
+    for n in study.sizes:
+        frac, count = study.zero_fraction(n)
+        assert count == len(packs[n]) * len(HEIGHTS)
+        assert 0.0 <= frac <= 1.0
+        zero = sum(r.n_zero_floors > 0 for r in study.runs if r.n_beads == n)
+        assert frac == zero / count
+
+
+def test_chosen_floors_have_zero_null_space_by_dense_svd(study, packs):
+    packs_with_zero = {(r.n_beads, r.pack) for r in study.runs if r.n_zero_floors > 0}
+    assert packs_with_zero, "no zero-null-space floor at all: the test needs one"
+    assert {(c.n_beads, c.pack) for c in study.choices} == packs_with_zero
+    for choice in study.choices:
+        assert choice.failure == ""
+        net = packs[choice.n_beads][choice.pack]
+        floor = floor_from_path(net, choice.path)
+        dense = rank_analysis(floor, method="dense")
+        assert dense.null_space_dimension == 0 == choice.verified_null_dimension
+        assert len(choice.eigenvalues) == study.reference_eigenvalues[choice.n_beads].shape[1]
+        assert all(e > 0 for e in choice.eigenvalues)
+        ref = np.exp(np.log(study.reference_eigenvalues[choice.n_beads]).mean(axis=0))
+        dist = np.sqrt(np.mean(np.log(np.array(choice.eigenvalues) / ref) ** 2))
+        assert math.isclose(dist, choice.distance, rel_tol=1e-9)
+        assert 1 <= choice.n_candidates
+
+
+def test_reproducible_and_json(study, packs, tmp_path):
+    # runs are seeded per (N, pack, height): re-running one size reproduces its records exactly
+    again = annealing_study({64: packs[64]}, seed=7, steps=60, heights=HEIGHTS, n_reference=2)
+
+    def strip(d):
+        d = dict(d)
+        d.pop("seconds")
+        return d
+
+    full = study.to_dict()
+    part = again.to_dict()
+    assert [strip(r) for r in part["runs"]] == [
+        strip(r) for r in full["runs"] if r["n_beads"] == 64
+    ]
+    assert part["choices"] == [c for c in full["choices"] if c["n_beads"] == 64]
+    assert part["reference_eigenvalues"]["64"] == full["reference_eigenvalues"]["64"]
+    json.loads(json.dumps(full))
+    other = annealing_study({64: packs[64]}, seed=8, steps=60, heights=HEIGHTS, n_reference=2)
+    assert [r.energies.tolist() for r in other.runs] != [
+        r.energies.tolist() for r in study.runs if r.n_beads == 64
+    ]
+    png = tmp_path / "a.png"
+    plot_annealing(study, png)
+    assert png.stat().st_size > 10_000
+
+
+def test_distinct_zero_floors_counted_once(packs):
+    from isostatic.floors.annealing import anneal_floor
+    from isostatic.seeding import derive_rng
+
+    net = packs[64][0]
+    res = anneal_floor(
+        net, steps=60, seed=derive_rng(7, "annealing", 64, 0, 2), height=0.5 * net.box[1]
+    )
+    keys = [canonical_path(list(p)) for p in res.zero_null_floors]
+    assert len(keys) == len(set(keys))
+    # Distinct floors are distinct networks: their cut ends differ.
+    cuts = [floor_key(net, p) for p in res.zero_null_floors]
+    assert len(cuts) == len(set(cuts))
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"steps": 0}, "steps"),
+        ({"heights": (1.0,)}, "heights"),
+        ({"heights": ()}, "heights"),
+        ({"n_reference": 0}, "n_reference"),
+        ({"max_packs": 0}, "max_packs"),
+    ],
+)
+def test_bad_parameters(packs, kwargs, name):
+    args = {"seed": 1, "steps": 5, "heights": (0.0,), "n_reference": 1, **kwargs}
+    with pytest.raises(ValueError, match=name):
+        annealing_study({64: packs[64][:1]}, **args)

@@ -1,0 +1,228 @@
+"""Speed/accuracy charts 2 (ensemble size) and 3 (pack building) record honest numbers."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from isostatic.packs.sequential import sequential
+from isostatic.workflow.jobs.ensemble_size import (
+    ensemble_size_job,
+    ensemble_size_study,
+    fit_inverse_sqrt,
+    point_costs,
+    read_benchmark,
+    subset_sizes,
+)
+from isostatic.workflow.jobs.pack_building import (
+    build_settings,
+    pack_building_job,
+    pack_building_study,
+    summarise_pack_building,
+)
+from isostatic.workflow.jobs.respond import RESPONSE_SCHEMA
+from isostatic.workflow.stores import write_arrays, write_ensemble
+
+DEPTH = 5.0
+X0 = DEPTH * math.tan(math.radians(30.0))  # true light cone: phi = 30 degrees
+
+
+def synthetic_profiles(n_packs, per_pack, *, row_noise, pack_shift, seed):
+    """G_y profiles (R, nbins, 2) with two Gaussian peaks at +-(X0 + shift) (negative: a
+    compressive response), a per-pack peak shift of std ``pack_shift`` and additive per-row
+    noise of std ``row_noise``; returns (profiles, bin_centres, pack_index)."""
+    rng = np.random.default_rng(seed)
+    x = np.arange(-12.0, 12.0 + 1e-9, 0.25)
+    rows, packs = [], []
+    for p in range(n_packs):
+        s = X0 + pack_shift * rng.standard_normal()
+        for _ in range(per_pack):
+            g = -(np.exp(-((x - s) ** 2) / 2) + np.exp(-((x + s) ** 2) / 2))
+            g = g + row_noise * rng.standard_normal(x.size)
+            rows.append(np.stack([np.zeros_like(g), g], axis=1))
+            packs.append(p)
+    return np.array(rows), x, np.array(packs)
+
+
+def test_phi_error_shrinks_as_inverse_sqrt_with_known_additive_noise():
+    prof, x, packs = synthetic_profiles(40, 5, row_noise=1.0, pack_shift=0.0, seed=1)
+    study = ensemble_size_study(
+        prof, x, DEPTH, packs, seed=3, label="synthetic", n_draws=4, n_bootstrap=60,
+        pack_cost={p: 0.5 for p in range(40)}, realisation_cost=0.01,
+    )  # fmt: skip
+    assert study.status == "two_peaks" and study.n_realisations == 200
+    assert abs(study.phi - 30.0) < 3 * study.phi_error
+    errs = [s.pack_bootstrap_std for s in study.subsets if s.n_packs >= 3]
+    assert errs[-1] < 0.5 * errs[0]  # 40 packs vs 3: sqrt(40/3) = 3.7 expected
+    assert 0.3 < study.fit_exponent < 0.75 and study.fit_consistent
+    # Inverting the fit: R_statistical = (a / T)^2, a total target below the resolution is not
+    # reachable by more realisations.
+    by = {t["target_deg"]: t for t in study.targets}
+    assert by[2.0]["R_statistical"] == pytest.approx((study.fit_a / 2.0) ** 2)
+    assert by[2.0]["R_total"] == pytest.approx(study.fit_a**2 / (4.0 - study.resolution**2))
+    b, p = study.fit_exponent, study.fit_prefactor
+    free = (p / math.sqrt(4.0 - study.resolution**2)) ** (1 / b)
+    assert by[2.0]["R_total_free_fit"] == pytest.approx(free)
+    low = min(by)
+    assert low > study.resolution or (by[low]["R_total"] is None and not by[low]["reachable"])
+    # Costs add up exactly: 40 builds of 0.5 plus 200 solves of 0.01 for the whole set.
+    assert study.subsets[-1].cost == pytest.approx(40 * 0.5 + 200 * 0.01)
+    assert study.subsets[-1].rms_deviation == pytest.approx(0.0, abs=1e-9)
+    # Additive finite-variance noise: c(N_R) falls, towards N_R^-1/2 at large N_R.
+    c = np.array(study.noise["c_mean"])
+    assert c[-1] < 0.5 * c[0] and -0.8 < study.noise["slope"] < -0.2
+
+
+def test_pack_bootstrap_sees_correlated_realisations_that_the_row_bootstrap_misses():
+    # Realisations of one pack share its disorder (here: the whole peak shift); the bootstrap
+    # over rows then underestimates the error by about sqrt(realisations per pack).
+    prof, x, packs = synthetic_profiles(30, 10, row_noise=0.01, pack_shift=0.5, seed=2)
+    study = ensemble_size_study(
+        prof, x, DEPTH, packs, seed=4, label="correlated", n_draws=3, n_bootstrap=80,
+        sizes=[3, 10, 30],
+    )  # fmt: skip
+    full = study.subsets[-1]
+    assert full.pack_bootstrap_std > 2.0 * full.row_bootstrap_std
+    # The pack bootstrap agrees with the scatter of phi over disjoint-ish small subsets.
+    small = study.subsets[0]
+    assert 0.4 < small.pack_bootstrap_std / small.phi_spread < 2.5
+    assert math.isnan(study.cost_per_pack)  # no costs given: recorded as unknown, not zero
+
+
+def test_study_is_reproducible_from_the_seed_and_rejects_bad_input():
+    prof, x, packs = synthetic_profiles(8, 3, row_noise=0.5, pack_shift=0.1, seed=5)
+    a = ensemble_size_study(prof, x, DEPTH, packs, seed=7, label="p", n_draws=2, n_bootstrap=10)
+    b = ensemble_size_study(prof, x, DEPTH, packs, seed=7, label="p", n_draws=2, n_bootstrap=10)
+    assert repr(a) == repr(b)  # NaN fields (no costs given) compare unequal with ==
+    with pytest.raises(ValueError, match="pack_index"):
+        ensemble_size_study(prof, x, DEPTH, packs[:-1], seed=7, label="p")
+    with pytest.raises(ValueError, match="sizes"):
+        ensemble_size_study(prof, x, DEPTH, packs, seed=7, label="p", sizes=[9])
+    bad = prof.copy()
+    bad[0, 0, 1] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        ensemble_size_study(bad, x, DEPTH, packs, seed=7, label="p")
+    with pytest.raises(ValueError, match="n_packs"):
+        subset_sizes(0)
+    assert subset_sizes(60) == sorted(set(subset_sizes(60)))
+    assert subset_sizes(60)[0] == 1 and subset_sizes(60)[-1] == 60
+
+
+def test_fit_inverse_sqrt_recovers_prefactor_and_exponent():
+    n = np.array([10.0, 40.0, 160.0, 640.0])
+    a, b, p = fit_inverse_sqrt(n, 3.0 / np.sqrt(n))
+    assert a == pytest.approx(3.0) and b == pytest.approx(0.5) and p == pytest.approx(3.0)
+    a, b, _ = fit_inverse_sqrt(n, np.array([np.nan, 0.0, 1.0, np.inf]))
+    assert a == pytest.approx(math.sqrt(160.0)) and math.isnan(b)
+
+
+def test_costs_from_per_pack_times_else_benchmarks(tmp_path):
+    tsv = tmp_path / "b.tsv"
+    tsv.write_text("s\th:m:s\tmax_rss\tcpu_time\n3.0\t0:00:03\t10.0\t4.0\n")
+    bench = read_benchmark(tsv)
+    assert bench["s"] == 3.0 and bench["cpu_time"] == 4.0
+    assert read_benchmark(tmp_path / "missing.tsv") is None
+    scal = {"pack_index": np.array([0, 1]), "build_time_s": np.array([0.1, 0.3])}
+    packs, per_real, src = point_costs(scal, 40, {"cpu_time": 9.0}, bench)
+    assert packs == {0: 0.1, 1: 0.3} and per_real == pytest.approx(0.1) and "per-pack" in src
+    no_times = {"pack_index": np.array([0, 1])}
+    packs, per_real, src = point_costs(no_times, 40, {"cpu_time": 9.0}, None)
+    assert packs == {0: 4.5, 1: 4.5} and math.isnan(per_real) and "unknown" in src
+
+
+def test_ensemble_size_job_on_tiny_stores(tmp_path):
+    prof, x, packs = synthetic_profiles(6, 4, row_noise=0.3, pack_shift=0.1, seed=8)
+    resp = tmp_path / "resp.zarr"
+    write_arrays(
+        resp,
+        {"profiles": prof, "bin_centres": x, "pack_index": packs},
+        {"depth": DEPTH, "point_id": "sequential/tiny", "family": "sequential",
+         "n_attempted": prof.shape[0]},
+        schema=RESPONSE_SCHEMA,
+    )  # fmt: skip
+    nets = [sequential(30, 8.0, 1.4, seed=k) for k in range(6)]
+    ens = tmp_path / "ens.zarr"
+    write_ensemble(
+        ens, nets, attrs={"family": "sequential", "parameters": {}, "config_seed": 1},
+        scalars={"pack_index": np.arange(6), "build_time_s": np.full(6, 0.2)},
+    )  # fmt: skip
+    bench = tmp_path / "respond.tsv"
+    bench.write_text("s\tcpu_time\n1.0\t2.4\n")
+    point = {"id": "sequential/tiny", "kind": "bidisperse", "response": str(resp),
+             "ensemble": str(ens), "build_benchmark": str(tmp_path / "none.tsv"),
+             "respond_benchmark": str(bench)}  # fmt: skip
+    png, js = tmp_path / "es.png", tmp_path / "es.json"
+    ensemble_size_job([point], 11, png, js, n_draws=2, n_bootstrap=10)
+    data = json.loads(js.read_text())  # strict JSON: NaN written as null
+    (rec,) = data["points"]
+    assert rec["n_packs"] == 6 and rec["n_realisations"] == 24
+    assert rec["cost_per_pack"] == pytest.approx(0.2)
+    assert rec["cost_per_realisation"] == pytest.approx(0.1)
+    assert rec["subsets"][-1]["cost"] == pytest.approx(6 * 0.2 + 24 * 0.1)
+    assert png.stat().st_size > 20_000
+
+
+def test_pack_building_records_outcomes_of_each_setting(tmp_path):
+    settings = build_settings(force_tols=(1e-8,), dphi_mins=(1e-4,))
+    assert [s[0] for s in settings] == ["reference", "force_tol", "dphi_min"]
+    records = pack_building_study(5, sizes=(32,), n_packs=2, settings=settings)
+    assert len(records) == 6
+    for r in records:
+        assert r.status in ("isostatic", "gave_up", "error")
+        assert (r.status == "isostatic") == (r.reason == "")
+        if r.status == "isostatic":
+            assert r.excess == 0 and 0.75 < r.phi < 0.9 and r.build_time > 0
+    summaries = summarise_pack_building(records)
+    assert len(summaries) == 3
+    for s in summaries:
+        assert 0.0 <= s.success_fraction <= 1.0
+        assert s.success_fraction == s.n_isostatic / s.n_packs
+        assert sum(s.statuses.values()) == s.n_packs == 2
+    ref = summaries[0]
+    assert ref.scan == "reference" and ref.force_tol == 1e-13 and ref.dphi_min == 1e-12
+    if ref.n_isostatic:
+        assert ref.phi_paired_deviation == 0.0
+    # A step floor of 1e-4 keeps the contact-count bisection from landing (measured: every pack
+    # at N = 32, 64 and 128 gave up, on the step floor or the minimisation budget); the failure
+    # is recorded with its reason.
+    coarse = [r for r in records if r.scan == "dphi_min"]
+    assert all(r.status == "gave_up" and r.reason for r in coarse)
+    assert all(("dphi_min" in r.reason) or ("max_minimisations" in r.reason) for r in coarse)
+    # Same seeds, same settings: the same pack.
+    again = pack_building_study(5, sizes=(32,), n_packs=1, settings=settings[:1])
+    assert again[0].phi == records[0].phi and again[0].excess == records[0].excess
+    with pytest.raises(ValueError, match="n_packs"):
+        pack_building_study(5, sizes=(32,), n_packs=0)
+    with pytest.raises(ValueError, match="force_tol"):
+        build_settings(force_tols=(-1.0,))
+
+
+def test_pack_building_job_writes_chart_and_json(tmp_path):
+    png, js = tmp_path / "pb.png", tmp_path / "pb.json"
+    pack_building_job(3, png, js, sizes=(32,), n_packs=2, force_tols=(1e-10,), dphi_mins=(1e-8,))
+    data = json.loads(js.read_text())
+    assert len(data["records"]) == 6 and len(data["summaries"]) == 3
+    assert all(0 <= s["success_fraction"] <= 1 for s in data["summaries"])
+    assert png.stat().st_size > 20_000
+
+
+def test_workflow_inputs_of_a_sweep_point():
+    from pathlib import Path
+
+    import yaml
+
+    from isostatic.workflow.config import sweep_points, validate_config
+    from isostatic.workflow.jobs.ensemble_size import ensemble_size_inputs
+
+    with open(Path(__file__).resolve().parents[2] / "config.yaml") as fh:
+        config = validate_config(yaml.safe_load(fh))
+    points = {p.id: p for p in sweep_points(config) if p.family in ("sequential", "lattice")}
+    for pid, point in points.items():
+        got = ensemble_size_inputs(point)
+        assert got["response"] == f"results/responses/{pid}.zarr"
+        assert got["respond_benchmark"] == f"results/benchmarks/respond/{pid}.tsv"
+        expected = point.parameters.get("dispersity", point.parameters.get("kind"))
+        assert got["kind"] == expected

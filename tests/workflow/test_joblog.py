@@ -1,0 +1,33 @@
+"""The per-job logger shared by the workflow's jobs."""
+
+from __future__ import annotations
+
+import logging
+
+from isostatic.workflow.logs import job_logger
+
+
+def test_job_logger_writes_appends_or_starts_afresh_and_closes(tmp_path):
+    path = tmp_path / "logs" / "job.log"
+    with job_logger(path, mode="w") as logger:
+        logger.info("first")
+        name = logger.name
+        assert not logger.propagate
+    with job_logger(path) as logger:
+        logger.info("second")
+        assert logger.name != name  # a fresh logger per job
+    lines = path.read_text().splitlines()
+    assert [line.split(" INFO ")[1] for line in lines] == ["first", "second"]
+    assert name not in logging.Logger.manager.loggerDict  # nothing left behind
+    with job_logger(path, mode="w") as logger:
+        logger.info("third")
+    assert path.read_text().count("INFO") == 1
+
+
+def test_job_logger_passes_a_logger_through_and_propagates_without_a_file(caplog):
+    given = logging.getLogger("isostatic.test.given")
+    with job_logger(given) as logger:
+        assert logger is given
+    with caplog.at_level(logging.INFO), job_logger(None) as logger:
+        logger.info("to the root logger")
+    assert "to the root logger" in caplog.text

@@ -1,0 +1,38 @@
+"""The solver speed/accuracy study records every method honestly, failures included."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isostatic.plotting.speed_accuracy import plot_solver_comparison
+from isostatic.workflow.jobs.solver_study import compare_solvers, reference_forces
+from networks import henneberg, hyperstatic
+
+
+def test_compare_solvers_records_all_methods_and_direct_methods_are_exact(tmp_path):
+    nets = {"iso": henneberg(80, seed=1), "hyper": hyperstatic(henneberg(80, seed=2), 15, seed=3)}
+    records, refs = compare_solvers(nets, n_loads=4, repeats=1, iterative_tolerances=(1e-6, 1e-12))
+    assert refs == {"iso": "dense SVD", "hyper": "dense SVD"}
+    by = {(r.label, r.method, r.tolerance): r for r in records}
+    assert ("iso", "lu", None) in by and ("hyper", "lu", None) not in by  # lu needs square M
+    for label in nets:
+        for method in ("auto", "normal", "deflated", "dense"):
+            r = by[(label, method, None)]
+            assert r.status == "ok" and r.error < 1e-12 and r.residual < 1e-12, (label, method)
+        # A loose iterative tolerance is visibly less accurate than a tight one.
+        assert by[(label, "lsqr", 1e-6)].error > by[(label, "lsqr", 1e-12)].error
+    assert by[("iso", "lu", None)].is_auto_choice and by[("hyper", "normal", None)].is_auto_choice
+    out = tmp_path / "chart.png"
+    plot_solver_comparison(records, out)
+    assert out.stat().st_size > 10_000
+
+
+def test_extended_precision_reference_matches_dense():
+    net = henneberg(300, seed=4)
+    rhs = np.zeros((2 * net.free_beads().size, 2))
+    rhs[-1, 0] = -1.0
+    rhs[-3, 1] = 1.0
+    dense, name_dense = reference_forces(net, rhs, dense_limit=10_000)
+    refined, name_refined = reference_forces(net, rhs, dense_limit=0)
+    assert name_dense == "dense SVD" and "extended-precision" in name_refined
+    np.testing.assert_allclose(refined, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
