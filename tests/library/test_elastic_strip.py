@@ -191,3 +191,23 @@ def test_argument_validation():
         strip.displacement(np.array([[0.0, H]]))
     with pytest.raises(ValueError, match="radius"):
         strip.averaged_stress(np.array([[0.0, H / 2 - 1.0]]), 2.0)
+
+
+def test_averaged_stress_matches_brute_force_quadrature():
+    # Exact chord integrals + Gauss in y against a plain product quadrature of `stress`.
+    strip = elastic_strip(0.9, W, H, load_width=S)
+    clear = np.array([[8.0, 3.0], [-5.0, -6.0], [11.0, 1.5]])  # disks away from the source
+    straddle = np.array([[2.0, 1.0], [0.0, 0.0]])  # disks over the loaded part of y = 0
+    ref = disk_average(strip.stress, clear, 4.0, radial_nodes=40, angular_nodes=80)
+    np.testing.assert_allclose(strip.averaged_stress(clear, 4.0), ref, rtol=0, atol=1e-13)
+    # Brute force sees the jump of sigma_yy inside the disk and converges only algebraically
+    # (relative error ~3e-4 at 120 x 240 nodes); the chord method integrates the jump exactly.
+    ref = disk_average(strip.stress, straddle, 4.0, radial_nodes=120, angular_nodes=240)
+    got = strip.averaged_stress(straddle, 4.0)
+    assert np.abs(got - ref).max() < 1e-3 * np.abs(got).max()
+    # Spectral convergence in the number of Gauss nodes.
+    fine = strip.averaged_stress(straddle, 4.0, nodes=64)
+    assert np.abs(strip.averaged_stress(straddle, 4.0, nodes=16) - fine).max() < 1e-9
+    assert np.abs(got - fine).max() < 1e-14
+    # A disk under the load carries, on average, the compression of the column below it.
+    assert strip.averaged_stress(np.array([[0.0, -5.0]]), 4.0)[0, 1, 1] > 0

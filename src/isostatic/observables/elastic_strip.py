@@ -130,6 +130,33 @@ def _side_basis(
     return tuple(np.concatenate([a, b], axis=-1) for a, b in zip(g, d, strict=True))
 
 
+def _side_fields(
+    q: np.ndarray, y: np.ndarray, coef: np.ndarray, half: float, kappa: float, upper: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """U, V, U'/q, V'/q of one side's solution, shape (k, m), for y of shape (k,).
+
+    The same combination as ``_side_basis(...) @ coef`` without the (k, m, 4) intermediates:
+    with A = (c1 + c2 q eta_g) e_g, B = c2 e_g, C = (c3 + c4 q eta_d) e_d, D = c4 e_d,
+    U = A + C, V = -A + kappa B + C + kappa D, U'/q = A + B - C + D,
+    V'/q = -A + (kappa - 1) B - C + (1 - kappa) D.
+    """
+    yg, yd = (half, 0.0) if upper else (0.0, -half)
+    qg = q * (y[:, None] - yg)
+    qd = q * (y[:, None] - yd)
+    eg = np.exp(qg)
+    ed = np.exp(-qd)
+    c1, c2, c3, c4 = coef.T
+    b = c2 * eg
+    a = c1 * eg + qg * b
+    d = c4 * ed
+    c = c3 * ed + qd * d
+    u = a + c
+    v = c - a + kappa * (b + d)
+    du = a + b - c + d
+    dv = (kappa - 1.0) * (b - d) - a - c
+    return u, v, du, dv
+
+
 @dataclass(frozen=True, eq=False)
 class ElasticStrip:
     """A solved elastic strip; build it with :func:`elastic_strip`.
@@ -194,62 +221,69 @@ class ElasticStrip:
                 f"points must lie in the strip |y| <= height/2 = {half}; got y = {y!r}"
             )
 
-    def _fields(self, pts: np.ndarray, want_stress: bool) -> np.ndarray:
-        """Evaluate the series: stress (k, 2, 2) or displacement (k, 2)."""
-        k = pts.shape[0]
-        out = np.zeros((k, 2, 2)) if want_stress else np.zeros((k, 2))
-        if k == 0:
-            return out
+    def _profiles(self, y: np.ndarray, want_stress: bool) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Per-mode y-profiles: the field is ``uniform + sum_n profile_n(y) trig(q_n x)``.
+
+        Returns
+        -------
+        uniform : ndarray, shape (k, 3) for stress (xx, yy, xy) or (k, 2) for displacement
+            The n = 0 term.
+        profile : list of 3 (stress: xx, yy, xy) or 2 (u_x, u_y) ndarrays, shape (k, modes)
+            Coefficients of cos(q x) (xx, yy; u_y) and sin(q x) (xy; u_x), compression-positive
+            stress or displacement for G = 1.
+        """
         nu = self.nu
         half = 0.5 * self.height
         lam = 2.0 * nu / (1.0 - nu)  # Lame lambda = K - G for G = 1
         lam2g = lam + 2.0
-        x = pts[:, 0]
-        y = pts[:, 1]
+        k = y.shape[0]
         up = y > 0.0  # the load line itself belongs to the (compressed) lower side
-
-        # Uniform mode: u_x = 0, u_y = A (h/2 - |y|) with A = -p0 (1 - nu) / 4 (see docs).
         p0 = self.load_coefficients[0]
+        # Uniform mode: u_x = 0, u_y = A (h/2 - |y|) with A = -p0 (1 - nu) / 4 (see docs).
         if want_stress:
             syy = np.where(up, -0.5 * p0, 0.5 * p0)
-            out[:, 1, 1] = syy
-            out[:, 0, 0] = nu * syy
+            uniform = np.column_stack([nu * syy, syy, np.zeros(k)])
         else:
-            out[:, 1] = -0.25 * p0 * (1.0 - nu) * (half - np.abs(y))
-
-        if self.modes == 0:
-            return out
+            uniform = np.column_stack([np.zeros(k), -0.25 * p0 * (1.0 - nu) * (half - np.abs(y))])
+        profile = [np.zeros((k, self.modes)) for _ in range(3 if want_stress else 2)]
+        if self.modes == 0 or k == 0:
+            return uniform, profile
         q = self.q
-        block = max(1, _BLOCK_ENTRIES // (4 * self.modes))
+        for side, mask in ((True, up), (False, ~up)):
+            if not np.any(mask):
+                continue
+            coef = self.upper if side else self.lower  # (modes, 4), scaled by p_n / q
+            u, v, du, dv = _side_fields(q, y[mask], coef, half, self.kappa, upper=side)
+            if want_stress:
+                # Tension-positive tau from Hooke's law (the derivatives carry 1/q), then
+                # sigma = -tau (compression positive).
+                profile[0][mask] = -q * (lam2g * u + lam * dv)
+                profile[1][mask] = -q * (lam * u + lam2g * dv)
+                profile[2][mask] = -q * (du - v)
+            else:
+                profile[0][mask] = u
+                profile[1][mask] = v
+        return uniform, profile
+
+    def _point_fields(self, pts: np.ndarray, want_stress: bool) -> np.ndarray:
+        k = pts.shape[0]
+        ncomp = 3 if want_stress else 2
+        comp = np.zeros((k, ncomp))
+        block = max(1, _BLOCK_ENTRIES // (4 * max(1, self.modes)))
         for start in range(0, k, block):
             sl = slice(start, min(k, start + block))
-            yb = y[sl, None]
-            cos = np.cos(x[sl, None] * q)
-            sin = np.sin(x[sl, None] * q)
-            upb = up[sl]
-            # The coefficients scale as p_n / q (displacement); stress rows carry one more q.
-            coef = np.where(upb[:, None, None], self.upper[None], self.lower[None])
-            bu = _side_basis(q, yb, half, self.kappa, upper=True)
-            bl = _side_basis(q, yb, half, self.kappa, upper=False)
-            u, v, du, dv = (np.where(upb[:, None, None], a, b) for a, b in zip(bu, bl, strict=True))
+            uniform, profile = self._profiles(pts[sl, 1], want_stress)
+            phase = pts[sl, 0, None] * self.q
+            cos, sin = np.cos(phase), np.sin(phase)
+            comp[sl] = uniform
             if want_stress:
-                uq = np.einsum("kmj,kmj->km", u, coef) * q
-                dvq = np.einsum("kmj,kmj->km", dv, coef) * q
-                duq = np.einsum("kmj,kmj->km", du, coef) * q
-                vq = np.einsum("kmj,kmj->km", v, coef) * q
-                # Tension-positive tau from Hooke's law, then sigma = -tau (compression positive).
-                txx = lam2g * uq + lam * dvq
-                tyy = lam * uq + lam2g * dvq
-                txy = duq - vq
-                out[sl, 0, 0] -= np.sum(txx * cos, axis=1)
-                out[sl, 1, 1] -= np.sum(tyy * cos, axis=1)
-                sxy = -np.sum(txy * sin, axis=1)
-                out[sl, 0, 1] += sxy
-                out[sl, 1, 0] += sxy
+                comp[sl, 0] += np.sum(profile[0] * cos, axis=1)
+                comp[sl, 1] += np.sum(profile[1] * cos, axis=1)
+                comp[sl, 2] += np.sum(profile[2] * sin, axis=1)
             else:
-                out[sl, 0] += np.sum(np.einsum("kmj,kmj->km", u, coef) * sin, axis=1)
-                out[sl, 1] += np.sum(np.einsum("kmj,kmj->km", v, coef) * cos, axis=1)
-        return out
+                comp[sl, 0] += np.sum(profile[0] * sin, axis=1)
+                comp[sl, 1] += np.sum(profile[1] * cos, axis=1)
+        return _tensor(comp) if want_stress else comp
 
     def stress(self, points: np.ndarray) -> np.ndarray:
         """Stress at points, compression positive.
@@ -267,7 +301,7 @@ class ElasticStrip:
         """
         pts = _points(points)
         self._check_inside(pts)
-        return self._fields(pts, want_stress=True)
+        return self._point_fields(pts, want_stress=True)
 
     def displacement(self, points: np.ndarray) -> np.ndarray:
         """Displacement at points for shear modulus G = 1.
@@ -284,21 +318,16 @@ class ElasticStrip:
         """
         pts = _points(points)
         self._check_inside(pts)
-        return self._fields(pts, want_stress=False)
+        return self._point_fields(pts, want_stress=False)
 
-    def averaged_stress(
-        self,
-        points: np.ndarray,
-        radius: float,
-        *,
-        radial_nodes: int = 16,
-        angular_nodes: int = 32,
-    ) -> np.ndarray:
+    def averaged_stress(self, points: np.ndarray, radius: float, *, nodes: int = 24) -> np.ndarray:
         """Stress averaged over the disk of ``radius`` about each point (the paper's w kernel).
 
-        The disks must lie inside the strip. Quadrature (see :func:`disk_average`) is spectrally
-        accurate for disks that stay clear of the source; a disk over the load line near the
-        source sees the jump of sigma_yy and converges only algebraically in ``radial_nodes``.
+        The x integral over each horizontal chord of the disk is done exactly per Fourier mode
+        (``integral cos(q x) dx = 2 cos(q x0) sin(q a) / q`` over ``|x - x0| <= a``); the y
+        integral uses ``y = y0 + radius sin(t)`` and Gauss-Legendre in t on the parts of the
+        disk above and below the load line separately, so the jump of sigma_yy is integrated
+        exactly and the quadrature converges spectrally in ``nodes``.
 
         Parameters
         ----------
@@ -306,15 +335,18 @@ class ElasticStrip:
             Disk centres, bead diameters, with ``|y| <= height/2 - radius``.
         radius : float
             Disk radius w (> 0), bead diameters.
-        radial_nodes, angular_nodes : int
-            Gauss-Legendre nodes in r and equispaced nodes in the angle.
+        nodes : int
+            Gauss-Legendre nodes on each of the two parts (>= 1).
 
         Returns
         -------
         ndarray, shape (k, 2, 2)
+            ``(1 / (pi w^2)) integral_disk sigma``, compression positive.
         """
         pts = _points(points)
         r = _positive(radius, "radius")
+        if not isinstance(nodes, (int, np.integer)) or isinstance(nodes, bool) or nodes < 1:
+            raise ValueError(f"nodes must be a positive integer; got {nodes!r}")
         half = 0.5 * self.height
         bad = np.abs(pts[:, 1]) > half - r
         if np.any(bad):
@@ -323,9 +355,52 @@ class ElasticStrip:
                 f"points must be at least radius = {r} from the walls (|y| <= {half - r}); "
                 f"got y = {y!r}"
             )
-        return disk_average(
-            self.stress, pts, r, radial_nodes=radial_nodes, angular_nodes=angular_nodes
-        )
+        tau, omega = np.polynomial.legendre.leggauss(int(nodes))
+        k = pts.shape[0]
+        comp = np.zeros((k, 3))
+        n_nodes = 2 * int(nodes)
+        block = max(1, _BLOCK_ENTRIES // (4 * n_nodes * max(1, self.modes)))
+        q = self.q
+        for start in range(0, k, block):
+            sl = slice(start, min(k, start + block))
+            x0, y0 = pts[sl, 0], pts[sl, 1]
+            # Split at the load line if the disk crosses it, else at the centre line.
+            t_split = np.where(np.abs(y0) < r, np.arcsin(np.clip(-y0 / r, -1.0, 1.0)), 0.0)
+            lo = np.stack([np.full_like(y0, -0.5 * np.pi), t_split], axis=1)  # (b, 2)
+            hi = np.stack([t_split, np.full_like(y0, 0.5 * np.pi)], axis=1)
+            t = lo[:, :, None] + (hi - lo)[:, :, None] * 0.5 * (1.0 + tau)  # (b, 2, nodes)
+            wt = (hi - lo)[:, :, None] * 0.5 * omega
+            t = t.reshape(t.shape[0], -1)
+            wt = wt.reshape(t.shape)
+            y = y0[:, None] + r * np.sin(t)
+            # Gauss nodes are interior and at least ~1e-4 rad from the split, so no node lands on
+            # (or, by rounding, across) the load line.
+            half_chord = r * np.cos(t)  # a(y)
+            uniform, profile = self._profiles(y.ravel(), want_stress=True)
+            uniform = uniform.reshape(*y.shape, 3)
+            profile = [c.reshape(*y.shape, self.modes) for c in profile]
+            # dy = r cos(t) dt = a dt, and 1 / (pi r^2) for the mean; the chord integral of the
+            # uniform mode is 2 a, of mode q it is 2 sin(q a) / q times cos or sin(q x0).
+            jac = wt * half_chord / (np.pi * r * r)
+            comp[sl] = np.einsum("bj,bjc->bc", jac * 2.0 * half_chord, uniform)
+            if self.modes:
+                chord = 2.0 * np.sin(q * half_chord[..., None]) / q  # (b, j, m)
+                weight = jac[..., None] * chord
+                phase = x0[:, None] * q
+                cos, sin = np.cos(phase), np.sin(phase)
+                comp[sl, 0] += np.sum(np.sum(weight * profile[0], axis=1) * cos, axis=1)
+                comp[sl, 1] += np.sum(np.sum(weight * profile[1], axis=1) * cos, axis=1)
+                comp[sl, 2] += np.sum(np.sum(weight * profile[2], axis=1) * sin, axis=1)
+        return _tensor(comp)
+
+
+def _tensor(comp: np.ndarray) -> np.ndarray:
+    """(k, 3) components xx, yy, xy -> (k, 2, 2)."""
+    out = np.empty((comp.shape[0], 2, 2))
+    out[:, 0, 0] = comp[:, 0]
+    out[:, 1, 1] = comp[:, 1]
+    out[:, 0, 1] = out[:, 1, 0] = comp[:, 2]
+    return out
 
 
 def disk_average(
