@@ -1,4 +1,12 @@
-"""Effective bulk and shear moduli of packs with a floor and a ceiling (paper Sec. V.A, Eqn.
+"""Fits shared by the observables: power laws, exponentials, Poisson counts, and heavy tails.
+
+Heavy tails (:func:`hill_tail_exponent`, :func:`top_share`) serve the light-cone analysis: when
+the response magnitudes of an ensemble have a tail ``P(m > t) ~ t^-a`` with ``a < 2`` their variance
+diverges and the mean profile is ruled by a few realisations (paper Sec. IV.B; design note "When
+averages do not exist").
+
+The rest of this docstring describes the moduli procedure that :func:`fit_power_law` serves:
+effective bulk and shear moduli of packs with a floor and a ceiling (paper Sec. V.A, Eqn.
 IndividualModuli), and the power-law fit K, G = A N^-B (Fig. ModulusDecay).
 
 Procedure
@@ -9,10 +17,11 @@ through the periodic y axis, the ceiling, a height ``Ly`` above it. Every bead c
 horizontal line through the middle, ``y = h + Ly / 2``, gets the same force: in total ``F = 1``
 split equally over the ``n_line`` beads (the moduli are independent of the scale of F), along
 ``-y`` (compression load) or ``+x`` (shear load). The min-norm contact forces
-(:class:`~isostatic.mechanics.solvers.ForceSolver`) are those of a network of springs of unit stiffness
-``k = 1`` (``f = M^T u``, energy ``E = |f|^2 / (2k)``). The stress is averaged over the region
-``0 <= x < Lx``, ``h + Ly/2 + margin Ly <= y < h + Ly/2 + (margin + region_height) Ly`` (defaults
-0.1 and 0.3: the paper's L x 3L/10 between the line and the ceiling, excluding L/10 at each side).
+(:class:`~isostatic.mechanics.solvers.ForceSolver`) are those of a network of springs of unit
+stiffness ``k = 1`` (``f = M^T u``, energy ``E = |f|^2 / (2k)``). The stress is averaged over the
+region ``0 <= x < Lx``, ``h + Ly/2 + margin Ly <= y < h + Ly/2 + (margin + region_height) Ly``
+(defaults 0.1 and 0.3: the paper's L x 3L/10 between the line and the ceiling, excluding L/10 at
+each side).
 
 Derivation (2-D linear elasticity, compression-positive stress)
 -----------------------------------------------------------------
@@ -55,9 +64,12 @@ __all__ = [
     "ExponentialFit",
     "PoissonFit",
     "PowerLawFit",
+    "TailExponent",
     "fit_exponential",
     "fit_power_law",
+    "hill_tail_exponent",
     "poisson_fit",
+    "top_share",
 ]
 
 
@@ -388,3 +400,106 @@ def poisson_fit(counts) -> PoissonFit:
         p_value,
         n,
     )
+
+
+# ---------------------------------------------------------------------------------- heavy tails
+@dataclasses.dataclass(frozen=True)
+class TailExponent:
+    """Hill's estimate of the tail exponent ``a`` of ``P(X > t) ~ t^-a``.
+
+    Attributes
+    ----------
+    alpha : float
+        ``1 / mean(log(X_(i) / X_(k+1)), i = 1..k)`` over the k largest values ``X_(1) >= ...``
+        (Hill 1975); ``a < 2``: infinite variance, ``a < 1``: infinite mean.
+    alpha_error : float
+        Asymptotic standard error ``alpha / sqrt(k)`` (exact Pareto tail, large k).
+    k : int
+        Tail size: the number of largest values used.
+    n : int
+        Number of positive finite values the estimate was drawn from.
+    threshold : float
+        ``X_(k+1)``, the value the tail is measured from.
+    rule : str
+        How k was chosen (e.g. ``"k = round(sqrt(n))"``).
+    """
+
+    alpha: float
+    alpha_error: float
+    k: int
+    n: int
+    threshold: float
+    rule: str
+
+
+def hill_tail_exponent(values, k: int | None = None, *, fraction: float | None = None):
+    """Hill's estimator of the tail exponent of positive values.
+
+    Parameters
+    ----------
+    values : array_like
+        Samples (any shape; non-finite and non-positive values are left out, since the tail is
+        that of the magnitudes).
+    k : int, optional
+        Tail size (1 <= k < n). Default ``round(sqrt(n))`` (at least 2), the usual compromise
+        between the bias of a large k (the body of the distribution enters) and the variance
+        of a small one (error ``alpha / sqrt(k)``).
+    fraction : float, optional
+        Instead of k: the fraction of the largest values used, ``k = max(2, round(fraction n))``.
+
+    Returns
+    -------
+    TailExponent
+
+    Raises
+    ------
+    ValueError
+        If fewer than 3 positive finite values remain, or k / fraction is out of range, or the
+        tail is degenerate (all k + 1 largest values equal).
+    """
+    x = np.asarray(values, dtype=np.float64).ravel()
+    x = x[np.isfinite(x) & (x > 0)]
+    n = x.size
+    if n < 3:
+        raise ValueError(f"values must hold at least 3 positive finite numbers; got {n}")
+    if k is not None and fraction is not None:
+        raise ValueError(f"give k or fraction, not both; got k={k!r}, fraction={fraction!r}")
+    if fraction is not None:
+        if not (isinstance(fraction, (int, float)) and 0 < fraction < 1):
+            raise ValueError(f"fraction must lie in (0, 1); got {fraction!r}")
+        k = max(2, round(fraction * n))
+        rule = f"k = round({fraction:g} n)"
+    elif k is None:
+        k = max(2, round(math.sqrt(n)))
+        rule = "k = round(sqrt(n))"
+    else:
+        rule = "k given"
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k < n:
+        raise ValueError(f"k must be an integer with 1 <= k < n = {n}; got {k!r}")
+    k = int(k)
+    top = np.sort(x)[::-1][: k + 1]
+    logs = np.log(top[:k] / top[k])
+    mean_log = float(logs.mean())
+    if mean_log <= 0.0:
+        raise ValueError(
+            f"the {k + 1} largest values are all equal ({top[k]!r}): no tail to measure"
+        )
+    alpha = 1.0 / mean_log
+    return TailExponent(alpha, alpha / math.sqrt(k), k, n, float(top[k]), rule)
+
+
+def top_share(values, fraction: float = 0.01) -> float:
+    """Share of ``sum(|values|)`` carried by the largest ``fraction`` of them.
+
+    The top set holds ``max(1, ceil(fraction * n))`` values, so one realisation counts even in a
+    small ensemble. Returns NaN for an empty input or a zero sum.
+    """
+    if not (isinstance(fraction, (int, float)) and 0 < fraction <= 1):
+        raise ValueError(f"fraction must lie in (0, 1]; got {fraction!r}")
+    x = np.abs(np.asarray(values, dtype=np.float64).ravel())
+    x = x[np.isfinite(x)]
+    total = float(x.sum())
+    if x.size == 0 or total == 0.0:
+        return math.nan
+    m = max(1, math.ceil(fraction * x.size))
+    return float(np.sort(x)[::-1][:m].sum() / total)

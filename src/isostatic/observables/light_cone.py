@@ -1,4 +1,18 @@
-"""Response vectors G, their depth profiles, light-cone angles and the noise function c.
+"""Light-cone angles of realisation-averaged (mean or median) response profiles, at one depth
+(:func:`light_cone_angle`) or fitted over several depths (:func:`light_cone_depths`), and the
+tail of the response magnitudes (:func:`response_tail`).
+
+Angular resolution (derived here, tested): ``phi = atan(x_peak / depth)``, so
+``d phi / d x_peak = cos^2(phi) / depth``. A peak located to within one bin of width h has a
+position error uniform over the bin, standard deviation ``h / sqrt(12)``; hence
+``resolution = h cos^2(phi) / (sqrt(12) depth)`` (radians). The two peaks of a symmetric profile
+on a grid symmetric about x = 0 have the same quantisation error, so averaging them does not
+reduce it (no 1/sqrt(2)).
+
+Why the median (design note "When averages do not exist"): where realisations have a heavy tail
+(tail exponent of the per-realisation magnitudes below 2, or the largest 1 % of realisations
+carrying more than half of the total |G|), the mean profile is ruled by a few realisations and does
+not settle as realisations are added; the bin-wise median does.
 
 The response of a pack to an applied force F (paper Sec. II, Eqn. DefineG) is, for each contact,
 
@@ -19,6 +33,7 @@ floor, ``T = F`` and the integral is **-1** whatever the direction of F.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -26,7 +41,33 @@ import numpy as np
 from isostatic.observables.response import DepthProfile, _check_positive, _stack_profiles
 from isostatic.seeding import as_generator
 
-__all__ = ["LightCone", "light_cone_angle"]
+__all__ = [
+    "ConeDepthFit",
+    "LightCone",
+    "ResponseTail",
+    "angular_resolution",
+    "light_cone_angle",
+    "light_cone_depths",
+    "response_tail",
+]
+
+STATISTICS = ("mean", "median")
+
+
+def _centre(arr: np.ndarray, statistic: str) -> np.ndarray:
+    """Bin-wise mean or median over realisations (axis 0), ignoring NaN rows."""
+    if statistic == "mean":
+        return np.nanmean(arr, axis=0) if np.isnan(arr).any() else arr.mean(axis=0)
+    return np.nanmedian(arr, axis=0) if np.isnan(arr).any() else np.median(arr, axis=0)
+
+
+def angular_resolution(phi_deg: float, bin_width: float, depth: float) -> float:
+    """Bin-resolution error of a light-cone angle, degrees: ``h cos^2(phi) / (sqrt(12) depth)``.
+
+    See the module docstring for the derivation.
+    """
+    c = math.cos(math.radians(phi_deg))
+    return math.degrees(bin_width * c * c / (math.sqrt(12.0) * depth))
 
 
 # ---------------------------------------------------------------------------- light cones
@@ -119,11 +160,13 @@ def light_cone_angle(
     component: int = 1,
     central_window: float = 0.0,
     orientation: str = "auto",
+    statistic: str = "mean",
 ) -> LightCone:
     """Angle of the two light-cone peaks of the realisation-averaged profile.
 
-    Method: average the chosen component over realisations and orient it so that its sum is
-    positive (``orientation="auto"``; G_y of a downward compressive response is negative). On
+    Method: average (``statistic="mean"``) or take the bin-wise median (``"median"``) of the
+    chosen component over realisations and orient it so that its sum is positive
+    (``orientation="auto"``; G_y of a downward compressive response is negative). On
     each side of x = 0, outside ``|x| <= central_window * depth``, take the maximum and refine it
     by a parabola through it and its two neighbours (shift clipped to half a bin). The profile
     has two peaks when both side maxima are local maxima with a lower dip between them;
@@ -149,6 +192,8 @@ def light_cone_angle(
         Half-width of the excluded central window, as a fraction of depth (>= 0).
     orientation : {"auto", "positive", "negative"}
         ``"positive"`` looks for maxima of the profile, ``"negative"`` for minima.
+    statistic : {"mean", "median"}
+        How realisations are combined bin by bin (the median resists heavy tails).
 
     Returns
     -------
@@ -177,8 +222,10 @@ def light_cone_angle(
         raise ValueError(
             f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
         )
+    if statistic not in STATISTICS:
+        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
     rng = as_generator(seed)
-    mean = arr.mean(axis=0)
+    mean = _centre(arr, statistic)
     if orientation == "auto":
         sign = -1.0 if mean.sum() < 0 else 1.0
     else:
@@ -192,19 +239,17 @@ def light_cone_angle(
             return status, float(phi), x_l, x_r, x_s
         return status, float(np.degrees(np.arctan(abs(x_s) / depth))), x_l, x_r, x_s
 
-    status, phi, x_l, x_r, x_s = angle(mean)
+    status, phi, x_l, x_r, _ = angle(mean)
     boot = np.empty(n_bootstrap)
     singles = 0
     for b in range(n_bootstrap):
         rows = rng.integers(0, r, size=r)
-        s_b, phi_b, *_ = angle(arr[rows].mean(axis=0))
+        s_b, phi_b, *_ = angle(_centre(arr[rows], statistic))
         boot[b] = phi_b
         singles += s_b == "single_peak"
     boot_std = float(np.std(boot, ddof=1)) if n_bootstrap > 1 else 0.0
     h = float(steps[0])
-    x_peak = 0.5 * (abs(x_l) + x_r) if status == "two_peaks" else abs(x_s)
-    dphi_dx = depth / (depth**2 + x_peak**2)
-    resolution = float(np.degrees(dphi_dx * h / np.sqrt(12.0)))
+    resolution = angular_resolution(phi, h, depth)
     if status == "two_peaks":
         phi_l = float(np.degrees(np.arctan(abs(x_l) / depth)))
         phi_r = float(np.degrees(np.arctan(x_r / depth)))
@@ -223,4 +268,299 @@ def light_cone_angle(
         single_peak_fraction=float(singles / n_bootstrap) if n_bootstrap else 0.0,
         n_realisations=int(r),
         n_bootstrap=int(n_bootstrap),
+    )
+
+
+# ---------------------------------------------------------------------------- several depths
+@dataclasses.dataclass(frozen=True, eq=False)
+class ConeDepthFit:
+    """Light-cone angle from the peak positions at several depths (a line through the forcing
+    point, ``x_peak = slope * depth``).
+
+    Attributes
+    ----------
+    phi, phi_error : float
+        ``atan(slope)`` and its error (degrees); NaN when fewer than 2 depths have two peaks.
+    slope, slope_error : float
+        Fitted ``x_peak / depth`` and ``hypot(slope_bootstrap_std, slope_resolution)``.
+    slope_bootstrap_std : float
+        Standard deviation of the slope over bootstrap resamples of the realisations (rows drawn
+        jointly at all depths, so the correlation between depths is kept).
+    slope_resolution : float
+        Bin quantisation ``h / sqrt(12)`` per depth, taken independent between depths,
+        propagated through the weighted fit.
+    chi2_dof : float
+        ``sum w (x_peak - slope depth)^2 / (n_used - 1)`` with ``w = 1 / x_peak_error^2``
+        (NaN for fewer than 2 depths used).
+    depths : ndarray, shape (D,)
+    x_peak, x_peak_error : ndarray, shape (D,)
+        ``(|x_left| + x_right) / 2`` at each depth (NaN without two peaks) and
+        ``hypot(bootstrap std, h / sqrt(12))``.
+    phi_by_depth : ndarray, shape (D,)
+        ``atan(x_peak / depth)`` (degrees).
+    status : tuple of str, length D
+        ``"two_peaks"``, ``"single_peak"`` or ``"too_few_realisations"``.
+    used : ndarray, shape (D,), bool
+        Depths that entered the fit.
+    n_realisations : ndarray, shape (D,), int
+        Realisations with a finite profile at each depth.
+    statistic : str
+    n_bootstrap : int
+    """
+
+    phi: float
+    phi_error: float
+    slope: float
+    slope_error: float
+    slope_bootstrap_std: float
+    slope_resolution: float
+    chi2_dof: float
+    depths: np.ndarray
+    x_peak: np.ndarray
+    x_peak_error: np.ndarray
+    phi_by_depth: np.ndarray
+    status: tuple
+    used: np.ndarray
+    n_realisations: np.ndarray
+    statistic: str
+    n_bootstrap: int
+
+
+def _slope(d: np.ndarray, x: np.ndarray, w: np.ndarray) -> float:
+    return float(np.sum(w * d * x) / np.sum(w * d * d))
+
+
+def light_cone_depths(
+    profiles: np.ndarray,
+    bin_centres: np.ndarray,
+    depths: Sequence[float] | np.ndarray,
+    *,
+    statistic: str = "mean",
+    seed: int | np.random.SeedSequence | np.random.Generator = 0,
+    n_bootstrap: int = 200,
+    component: int = 1,
+    central_window: float = 0.0,
+    orientation: str = "auto",
+) -> ConeDepthFit:
+    """Fit the light-cone peak positions at several depths with a line through the forcing point.
+
+    At each depth the profile is combined over realisations (``statistic``), oriented and searched
+    for two peaks exactly as in :func:`light_cone_angle`; ``x_peak = (|x_left| + x_right) / 2``.
+    The depths with two peaks are fitted by weighted least squares with ``x_peak = s * depth``
+    (the cones start at the forcing point), weights ``1 / x_peak_error^2``; ``phi = atan(s)``.
+
+    Parameters
+    ----------
+    profiles : ndarray, shape (R, D, nbins) or (R, D, nbins, 2)
+        One profile per realisation and depth; a row of NaN marks a realisation without a profile
+        at that depth (e.g. the line would lie below the floor).
+    bin_centres : ndarray, shape (nbins,)
+        Equally spaced, relative to the forcing point (mean diameters).
+    depths : sequence of float, length D
+        Depths below the forcing point (> 0), same unit.
+    statistic : {"mean", "median"}
+    seed, n_bootstrap, component, central_window, orientation
+        As in :func:`light_cone_angle` (``central_window`` is a fraction of each depth).
+
+    Returns
+    -------
+    ConeDepthFit
+    """
+    arr = np.asarray(profiles, dtype=np.float64)
+    if arr.ndim == 4:
+        if component not in (0, 1):
+            raise ValueError(f"component must be 0 or 1; got {component!r}")
+        arr = arr[..., component]
+    if arr.ndim != 3:
+        raise ValueError(
+            f"profiles must have shape (R, D, nbins) or (R, D, nbins, 2); got {arr.shape}"
+        )
+    r, n_d, nbins = arr.shape
+    d = np.asarray(depths, dtype=np.float64).reshape(-1)
+    if d.shape != (n_d,) or not np.all(np.isfinite(d) & (d > 0)):
+        raise ValueError(f"depths must be {n_d} finite positive numbers; got {depths!r}")
+    x = np.asarray(bin_centres, dtype=np.float64)
+    if x.shape != (nbins,) or nbins < 3:
+        raise ValueError(f"bin_centres must have shape ({nbins},) with nbins >= 3; got {x.shape}")
+    steps = np.diff(x)
+    if not np.allclose(steps, steps[0], rtol=1e-9, atol=0.0) or steps[0] <= 0:
+        raise ValueError("bin_centres must be increasing and equally spaced")
+    if statistic not in STATISTICS:
+        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
+    if orientation not in ("auto", "positive", "negative"):
+        raise ValueError(
+            f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
+        )
+    if not (np.isfinite(central_window) and central_window >= 0):
+        raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
+    if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
+        raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
+    ok = np.all(np.isfinite(arr), axis=2)  # (R, D)
+    h = float(steps[0])
+    quant = h / math.sqrt(12.0)
+    signs = np.ones(n_d)
+    for j in range(n_d):
+        if orientation != "auto":
+            signs[j] = 1.0 if orientation == "positive" else -1.0
+        elif ok[:, j].any() and _centre(arr[ok[:, j], j], statistic).sum() < 0:
+            signs[j] = -1.0
+
+    def peaks(rows: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        xp = np.full(n_d, np.nan)
+        status = []
+        for j in range(n_d):
+            sel = rows[ok[rows, j]]
+            if sel.size < 2:
+                status.append("too_few_realisations")
+                continue
+            c = signs[j] * _centre(arr[sel, j], statistic)
+            st, x_l, x_r, _ = _peaks(c, x, central_window * d[j])
+            status.append(st)
+            if st == "two_peaks":
+                xp[j] = 0.5 * (abs(x_l) + x_r)
+        return xp, status
+
+    rng = as_generator(seed)
+    all_rows = np.arange(r)
+    xp, status = peaks(all_rows)
+    boot = np.full((n_bootstrap, n_d), np.nan)
+    for b in range(n_bootstrap):
+        boot[b], _ = peaks(rng.integers(0, r, size=r))
+    spread = np.zeros(n_d)
+    for j in range(n_d):
+        c = boot[:, j][np.isfinite(boot[:, j])]
+        if c.size > 1:
+            spread[j] = float(np.std(c, ddof=1))
+    x_err = np.hypot(spread, quant)
+    used = np.isfinite(xp)
+    phi_by_depth = np.degrees(np.arctan(xp / d))
+    nan = float("nan")
+    if used.sum() < 2:
+        s = s_err = s_boot = s_res = chi2 = phi = phi_err = nan
+    else:
+        w = 1.0 / x_err[used] ** 2
+        du = d[used]
+        s = _slope(du, xp[used], w)
+        s_res = float(quant * np.sqrt(np.sum(w * w * du * du)) / np.sum(w * du * du))
+        slopes = []
+        for b in range(n_bootstrap):
+            keep = used & np.isfinite(boot[b])
+            if keep.sum() >= 2:
+                slopes.append(_slope(d[keep], boot[b, keep], 1.0 / x_err[keep] ** 2))
+        s_boot = float(np.std(slopes, ddof=1)) if len(slopes) > 1 else 0.0
+        s_err = float(np.hypot(s_boot, s_res))
+        chi2 = float(np.sum(w * (xp[used] - s * du) ** 2) / (used.sum() - 1))
+        phi = float(np.degrees(np.arctan(s)))
+        phi_err = float(np.degrees(s_err / (1.0 + s * s)))
+    return ConeDepthFit(
+        phi=phi,
+        phi_error=phi_err,
+        slope=s,
+        slope_error=s_err,
+        slope_bootstrap_std=s_boot,
+        slope_resolution=s_res,
+        chi2_dof=chi2,
+        depths=d,
+        x_peak=xp,
+        x_peak_error=x_err,
+        phi_by_depth=phi_by_depth,
+        status=tuple(status),
+        used=used,
+        n_realisations=ok.sum(axis=0).astype(np.int64),
+        statistic=statistic,
+        n_bootstrap=int(n_bootstrap),
+    )
+
+
+# ---------------------------------------------------------------------------- heavy tails
+@dataclasses.dataclass(frozen=True)
+class ResponseTail:
+    """Tail of the per-realisation response magnitudes ``m = sum_bins |G| * bin_width``.
+
+    Attributes
+    ----------
+    alpha, alpha_error : float
+        Hill's tail exponent of m and its asymptotic error
+        (:func:`~isostatic.statistics.hill_tail_exponent`).
+    k, n : int
+        Tail size and number of realisations.
+    rule : str
+        Tail-size rule (``"k = round(sqrt(n))"`` by default).
+    top_fraction, top_share : float
+        The largest ``top_fraction`` of the realisations (at least one) carry ``top_share`` of
+        ``sum(m)``.
+    dominated : bool
+        ``top_share > share_limit`` or ``alpha < alpha_limit``: the mean profile is ruled by a few
+        realisations (the median is the estimator to rely on).
+    criterion : str
+        The definition of ``dominated`` with its limits.
+    """
+
+    alpha: float
+    alpha_error: float
+    k: int
+    n: int
+    rule: str
+    top_fraction: float
+    top_share: float
+    dominated: bool
+    criterion: str
+
+
+def response_tail(
+    profiles: np.ndarray | Sequence[DepthProfile],
+    bin_width: float,
+    *,
+    component: int = 1,
+    top_fraction: float = 0.01,
+    k: int | None = None,
+    share_limit: float = 0.5,
+    alpha_limit: float = 2.0,
+) -> ResponseTail:
+    """Tail exponent and dominance of the per-realisation magnitudes of a response profile.
+
+    Parameters
+    ----------
+    profiles : ndarray, shape (R, nbins) or (R, nbins, 2), or a sequence of DepthProfile
+    bin_width : float
+        Bin width (mean diameters); m is ``sum |G| * bin_width`` over the strip, the total
+        |G| of a realisation along the line (>= 1 for a unit force carried to the floor).
+    component : {0, 1}
+    top_fraction : float
+        Fraction of realisations whose share of ``sum(m)`` is reported (default 1 %).
+    k : int, optional
+        Hill tail size; default ``round(sqrt(R))``.
+    share_limit, alpha_limit : float
+        Dominance thresholds (defaults 0.5 and 2: half the total in 1 % of the realisations, or
+        an infinite variance).
+
+    Returns
+    -------
+    ResponseTail
+    """
+    from isostatic.statistics import hill_tail_exponent, top_share
+
+    arr = _stack_profiles(profiles)
+    if arr.ndim == 3:
+        if component not in (0, 1):
+            raise ValueError(f"component must be 0 or 1; got {component!r}")
+        arr = arr[:, :, component]
+    bw = _check_positive("bin_width", bin_width)
+    m = np.abs(arr).sum(axis=1) * bw
+    tail = hill_tail_exponent(m, k)
+    share = top_share(m, top_fraction)
+    dominated = bool(share > share_limit or tail.alpha < alpha_limit)
+    return ResponseTail(
+        alpha=tail.alpha,
+        alpha_error=tail.alpha_error,
+        k=tail.k,
+        n=tail.n,
+        rule=tail.rule,
+        top_fraction=float(top_fraction),
+        top_share=share,
+        dominated=dominated,
+        criterion=(
+            f"largest {top_fraction:.0%} of realisations carry > {share_limit:g} of sum|G|, "
+            f"or Hill tail exponent < {alpha_limit:g}"
+        ),
     )

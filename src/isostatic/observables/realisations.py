@@ -140,6 +140,11 @@ class PackResponses:
     integral: np.ndarray
     bin_width: float
     seconds: float
+    #: Optional profiles at several depths (``pack_responses(..., depths=...)``): shape
+    #: (k, D, nbins, 2), NaN rows for failed realisations and for depths whose line lies below
+    #: the lowest free bead; ``depths`` the D depths (mean diameters). None when not asked for.
+    depth_profiles: np.ndarray | None = None
+    depths: np.ndarray | None = None
 
     @property
     def ok(self) -> np.ndarray:
@@ -158,6 +163,7 @@ def pack_responses(
     pack_index: int = 0,
     *,
     pack_status: str | None = None,
+    depths: Sequence[float] | None = None,
 ) -> PackResponses:
     """Responses of one pack to a unit downward force at each of ``beads``.
 
@@ -172,6 +178,10 @@ def pack_responses(
     pack_index : int
     pack_status : str, optional
         When given, every realisation fails with this status (e.g. ``"no_candidate"``).
+    depths : sequence of float, optional
+        Also bin G at each of these depths (same bins, strip and weighting); the result's
+        ``depth_profiles`` has shape (k, D, nbins, 2), NaN where a realisation failed or the
+        line ``depth`` below the forcing bead lies below the lowest free bead.
 
     Returns
     -------
@@ -196,7 +206,17 @@ def pack_responses(
     integral = np.full((k, 2), np.nan)
     positions = network.positions[beads] if k else np.zeros((0, 2))
 
+    extra_depths = None if depths is None else np.asarray(depths, dtype=np.float64).reshape(-1)
+    if extra_depths is not None and not np.all(np.isfinite(extra_depths) & (extra_depths > 0)):
+        raise ValueError(f"depths must be finite positive numbers; got {depths!r}")
+    multi = None if extra_depths is None else np.full((k, extra_depths.size, nbins, 2), np.nan)
+
     def finish() -> PackResponses:
+        if multi is not None:
+            return dataclasses.replace(_finish(), depth_profiles=multi, depths=extra_depths)
+        return _finish()
+
+    def _finish() -> PackResponses:
         return PackResponses(
             int(pack_index), beads, np.array(positions, dtype=np.float64), tuple(status),
             tuple(reason), tuple(method), profiles, edges, residual, fmax, backward, condition,
@@ -275,4 +295,16 @@ def pack_responses(
                 continue
             profiles[i] = prof.profile
             integral[i] = prof.integral
+            if multi is not None:
+                free_y = network.positions[~network.fixed, 1]
+                lowest = float(free_y.min()) if free_y.size else -np.inf
+                for jd, dj in enumerate(extra_depths):
+                    if network.positions[beads[i], 1] - dj < lowest:
+                        continue
+                    multi[i, jd] = depth_profile(
+                        network, G[j], loc,
+                        network.positions[beads[i]], float(dj),
+                        bin_width=settings.bin_width, strip_height=settings.strip_height,
+                        x_range=(lo, hi),
+                    ).profile  # fmt: skip
     return finish()
