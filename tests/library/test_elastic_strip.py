@@ -202,9 +202,11 @@ def test_averaged_stress_matches_brute_force_quadrature():
     np.testing.assert_allclose(strip.averaged_stress(clear, 4.0), ref, rtol=0, atol=1e-13)
     # Brute force sees the jump of sigma_yy inside the disk and converges only algebraically
     # (relative error ~3e-4 at 120 x 240 nodes); the chord method integrates the jump exactly.
-    ref = disk_average(strip.stress, straddle, 4.0, radial_nodes=120, angular_nodes=240)
+    ref = disk_average(strip.stress, straddle[:1], 4.0, radial_nodes=120, angular_nodes=240)
     got = strip.averaged_stress(straddle, 4.0)
-    assert np.abs(got - ref).max() < 1e-3 * np.abs(got).max()
+    assert np.abs(got[:1] - ref).max() < 1e-3 * np.abs(got).max()
+    # The disk centred on the source averages odd-in-y components to zero.
+    assert np.abs(got[1]).max() < 1e-15
     # Spectral convergence in the number of Gauss nodes.
     fine = strip.averaged_stress(straddle, 4.0, nodes=64)
     assert np.abs(strip.averaged_stress(straddle, 4.0, nodes=16) - fine).max() < 1e-9
