@@ -11,6 +11,9 @@ from isostatic.mechanics.matrices import contact_matrix
 from isostatic.observables.angles import angle_distribution, contact_angles
 from isostatic.packs.lattices import LATTICE_KINDS, lattice, lattice_shape
 
+#: The paper's three isostatic lattices (the open-line kagome is hyperstatic by design).
+ISOSTATIC_KINDS = tuple(k for k in LATTICE_KINDS if k != "kagome_horizontal_open")
+
 SQRT3 = math.sqrt(3.0)
 COLUMN_WIDTH = {"diagonal": math.sqrt(2.0), "kagome_horizontal": 2.0, "kagome_vertical": 2 * SQRT3}
 # Bond angles with the vertical (degrees) and how many bonds of each per (row, column),
@@ -30,7 +33,7 @@ def singular_values(network):
 
 
 # ---------------------------------------------------------------------------- perfect lattices
-@pytest.mark.parametrize("kind", LATTICE_KINDS)
+@pytest.mark.parametrize("kind", ISOSTATIC_KINDS)
 @pytest.mark.parametrize(("rows", "columns"), [(3, 2), (4, 5)])
 def test_perfect_lattice_geometry(kind, rows, columns):
     net = lattice(kind, rows=rows, columns=columns)
@@ -61,7 +64,7 @@ def test_perfect_lattice_geometry(kind, rows, columns):
     assert sum(BOND_ANGLES[kind].values()) * rows * columns == net.n_contacts
 
 
-@pytest.mark.parametrize("kind", LATTICE_KINDS)
+@pytest.mark.parametrize("kind", ISOSTATIC_KINDS)
 def test_perfect_lattice_coordination(kind):
     rows, columns = 6, 4
     net = lattice(kind, rows=rows, columns=columns)
@@ -89,7 +92,7 @@ def test_perfect_lattice_coordination(kind):
 
 def test_every_free_bead_rests_on_two_bonds():
     # Each free bead owns exactly two bonds: down, or (horizontal bonds) to the right.
-    for kind in LATTICE_KINDS:
+    for kind in ISOSTATIC_KINDS:
         net = lattice(kind, rows=5, columns=3)
         v = net.contact_vectors()
         first_is_owner = (v[:, 1] < -1e-9) | ((np.abs(v[:, 1]) <= 1e-9) & (v[:, 0] > 0))
@@ -299,3 +302,29 @@ def test_kagome_horizontal_conditioning_falls_with_height():
     high = near_null_pair(18, 15, seed=1)[0]
     assert 1e-5 < low < 1e-3
     assert high < 1e-8
+
+
+@pytest.mark.parametrize("beta", [0.0, 0.2])
+@pytest.mark.parametrize(("rows", "columns"), [(2, 2), (4, 5), (6, 3)])
+def test_open_kagome_constraint_count(rows, columns, beta):
+    # One bead per horizontal line is pinned (fixed): N_free = 3 rows columns - rows; every bond
+    # of the closed-line lattice stays except the bottom pinned bead's single bond to the floor
+    # (fixed-fixed), so n = 6 rows columns - 1. M (2 N_free x n) has full row rank (every load
+    # balanceable, no floppy mode) and n - 2 N_free = 2 rows - 1 states of self-stress.
+    net = lattice("kagome_horizontal_open", rows=rows, columns=columns, beta=beta, seed=3)
+    n_free = int(np.count_nonzero(~net.fixed))
+    assert n_free == 3 * rows * columns - rows == net.info["n_free"]
+    assert net.n_contacts == 6 * rows * columns - 1
+    assert not net.fixed[net.contacts].all(axis=1).any()
+    pinned = np.asarray(net.info["pinned_beads"])
+    assert pinned.size == rows and net.fixed[pinned].all()
+    # Pinned beads are the x = 0 bead of each horizontal line (one line per row; floor-bead
+    # centres at y = 0, lines at (k + 1/2) sqrt(3)).
+    ideal = lattice("kagome_horizontal_open", rows=rows, columns=columns)
+    assert np.allclose(ideal.positions[pinned], np.column_stack([np.zeros(rows),
+                       (np.arange(rows) + 0.5) * np.sqrt(3.0)]))  # fmt: skip
+    m = contact_matrix(net).toarray()
+    assert m.shape == (2 * n_free, net.n_contacts)
+    rank = np.linalg.matrix_rank(m)
+    assert rank == 2 * n_free
+    assert net.n_contacts - rank == 2 * rows - 1

@@ -122,6 +122,20 @@ _GEOMETRY = {
             "numerically singular for beta=0.5 from 12 rows); check residuals"
         ),
     ),
+    "kagome_horizontal_open": _Geometry(
+        row_height=_SQRT3,
+        column_width=2.0,
+        beads_per_cell=3,
+        min_columns=2,
+        null_modes_beta0=(
+            "no floppy mode; 2 rows - 1 states of self-stress (hyperstatic: one bead per line "
+            "pinned), min-norm forces"
+        ),
+        conditioning=(
+            "open lines: no closed ring amplifies a load; min-norm forces, max |f| <= ~20 at "
+            "beta=0.2, N=2340 (see the module docstring)"
+        ),
+    ),
     "kagome_vertical": _Geometry(
         row_height=1.0,
         column_width=2.0 * _SQRT3,
@@ -194,7 +208,7 @@ def _sites(kind: str, rows: int, columns: int) -> tuple[np.ndarray, np.ndarray, 
             for r in range(rows)
         ]
         floor = np.column_stack([(c + 0.5) * _SQRT2, np.full(columns, -1.0 / _SQRT2)])
-    elif kind == "kagome_horizontal":
+    elif kind in ("kagome_horizontal", "kagome_horizontal_open"):
         width = 2.0 * columns
         j = np.arange(2 * columns, dtype=np.float64)
         m = np.arange(columns)
@@ -350,6 +364,15 @@ def lattice(
     fixed = np.arange(n_total) >= n_free
     if pairs.shape[0] != 2 * n_free:  # pragma: no cover - guaranteed by the lattice geometry
         raise AssertionError(f"{pairs.shape[0]} bonds for {n_free} free beads")
+    pinned = np.zeros(0, dtype=np.int64)
+    if kind == "kagome_horizontal_open":
+        # Open every periodic horizontal line: its first bead (x = 0 at beta = 0) becomes a
+        # fixed bead, anchored to the floor like a wall post. A bond between two fixed beads
+        # carries nothing and is dropped (the bottom line's pinned bead on its floor bead).
+        pinned = np.arange(rows, dtype=np.int64) * (3 * columns)
+        fixed[pinned] = True
+        pairs = pairs[~fixed[pairs].all(axis=1)]
+        n_free -= rows
 
     y_floor = points[fixed, 1].min()
     points[:, 1] -= y_floor
@@ -385,6 +408,9 @@ def lattice(
             "bond_length": 1.0,
             "null_modes_beta0": geom.null_modes_beta0,
             "conditioning": geom.conditioning,
+            "pinned_beads": pinned.tolist(),
+            # Forcings far from the pinned column keep the cones off it to ~depth 20 at 30 deg.
+            "forcing_x_range": (0.25 * width, 0.75 * width) if pinned.size else None,
         },
     )
     if beta > 0:
