@@ -19,7 +19,11 @@ from isostatic.observables.null_space import (
     null_space_statistics,
 )
 from isostatic.packs.jammed import jammed
-from isostatic.plotting.null_space import plot_null_space
+from isostatic.plotting.null_space import (
+    plot_null_dimension_histograms,
+    plot_null_dimension_scaling,
+    plot_null_vector_decay,
+)
 from isostatic.statistics import fit_exponential, poisson_fit
 
 
@@ -110,7 +114,7 @@ def test_floor_null_space_vectors_are_true_null_vectors(packs):
     np.testing.assert_allclose(floor_heights(net, 2.0), np.arange(0, net.box[1], 2.0))
 
 
-def test_null_space_statistics_on_small_packs(packs, tmp_path):
+def test_null_space_statistics_on_small_packs(packs):
     stats = null_space_statistics(packs, spacing=2.0)
     d = stats.dimensions
     n_floors = [sum(len(floor_heights(n)) for n in packs[k]) for k in (64, 128)]
@@ -122,5 +126,10 @@ def test_null_space_statistics_on_small_packs(packs, tmp_path):
     assert 0.1 < d.alpha_all < 0.6
     out = stats.to_dict()
     json.dumps(out)
-    paths = plot_null_space(stats, [tmp_path / f"{k}.png" for k in ("a", "b", "c")])
-    assert all(p.stat().st_size > 1000 for p in paths)
+    # The figures draw these statistics (one errorbar set per N, one histogram per N).
+    ax = plot_null_vector_decay(stats.profiles, stats.profile)
+    assert [c.get_label() for c in ax.containers] == ["N = 64", "N = 128"]
+    ax = plot_null_dimension_scaling(d)
+    np.testing.assert_array_equal(ax.containers[0].lines[0].get_ydata(), d.mean_dimension)
+    ax = plot_null_dimension_histograms(d)
+    assert len(ax.get_lines()) == 2 * len(d.n_beads)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from isostatic.plotting.speed_accuracy import plot_solver_comparison
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jobs.solver_study import compare_solvers, reference_forces
 from networks import henneberg, hyperstatic
 
@@ -22,9 +23,12 @@ def test_compare_solvers_records_all_methods_and_direct_methods_are_exact(tmp_pa
         # A loose iterative tolerance is visibly less accurate than a tight one.
         assert by[(label, "lsqr", 1e-6)].error > by[(label, "lsqr", 1e-12)].error
     assert by[("iso", "lu", None)].is_auto_choice and by[("hyper", "normal", None)].is_auto_choice
-    out = tmp_path / "chart.png"
-    plot_solver_comparison(records, out)
-    assert out.stat().st_size > 10_000
+    axes = plot_solver_comparison(records)
+    # One point per successful record in each of the two time-per-rhs panels.
+    n_ok = sum(r.status == "ok" for r in records)
+    assert [len(ax.collections) for ax in axes[:2]] == [n_ok, n_ok]
+    out = save_figure(axes[0].figure, tmp_path / "chart.png")
+    assert out.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_extended_precision_reference_matches_dense():

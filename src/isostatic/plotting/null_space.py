@@ -1,74 +1,72 @@
-"""Null spaces of M created by a straight floor (paper Figs. HyperstaticNullVectors,
-NumberNullVectors; Appendix B).
+"""Null spaces of M created by a straight floor (paper Fig. HyperstaticNullVectors, right panel,
+and Fig. NumberNullVectors a and b; Appendix B).
 
-A doubly periodic isostatic pack cut by a straight floor (:func:`isostatic.floors.cuts.floor_cut`)
-has states of self-stress, dim null M > 0, localised near the floor. For floors at several
-heights (``spacing`` = 2 diameters apart, as in the paper) and several N this module computes
+* :func:`plot_null_vector_decay`: mean |f| of unit-norm null vectors against height above the
+  floor, per N, with the exponential fit of all N pooled (Fig. HyperstaticNullVectors, right);
+* :func:`plot_null_dimension_scaling`: mean dim null M against sqrt(N) with the fit through the
+  origin (Fig. NumberNullVectors a);
+* :func:`plot_null_dimension_histograms`: distribution of dim null M per N against a Poisson law
+  of the same mean (Fig. NumberNullVectors b).
 
-* the null vectors (orthonormal basis from :func:`isostatic.mechanics.rank.rank_analysis` with
-  ``vectors=True``; each has unit L2 norm);
-* the mean |f| of the null vectors' contact forces against the height of the contact point above
-  the floor (mean over every basis vector of every floor and every contact in a height bin), with
-  an exponential fit ``A exp(-z / xi)`` (paper: xi = 2-3 diameters). The mean |f| of a basis
-  depends on the basis chosen within a null space of dimension > 1 (the SVD basis here, as any
-  numerical code would produce); the root mean square |f|, which does not, is reported too;
-* the mean null-space dimension against sqrt(N), the distribution of dimensions at each N against
-  a Poisson law of the same mean, and the density ``alpha = dim / L_x`` per unit floor length
-  (paper: about 0.3).
-
-Heights above the floor are those of the contact points in the frame of ``floor_cut`` (floor at
-``height``, pack running upward through the periodic y axis), in mean diameters, in
-``[-r, L_y)``; contacts just below the floor, reached through y, sit near ``L_y``.
+The inputs are the result objects of :mod:`isostatic.observables.null_space`. Heights in mean
+bead diameters d.
 """
 
 from __future__ import annotations
 
-import os
-from collections.abc import Sequence
-from pathlib import Path
+from collections.abc import Mapping
 
 import numpy as np
+from matplotlib.axes import Axes
 
-from isostatic.observables.null_space import NullSpaceStatistics
+from isostatic.observables.null_space import DecayProfile, DimensionStatistics
+from isostatic.plotting._figure import panels
 
-__all__ = ["plot_null_space"]
+__all__ = [
+    "plot_null_dimension_histograms",
+    "plot_null_dimension_scaling",
+    "plot_null_vector_decay",
+]
 
 
-# --------------------------------------------------------------------------- figures and job
-def plot_null_space(stats: NullSpaceStatistics, paths: Sequence[str | os.PathLike]) -> list[Path]:
-    """Write the three figures (decay profile, mean dim vs sqrt N, histograms with Poisson).
+def plot_null_vector_decay(
+    profiles: Mapping[int, DecayProfile],
+    pooled: DecayProfile | None = None,
+    *,
+    ax: Axes | None = None,
+) -> Axes:
+    """Mean |f| of unit-norm null vectors against height z above the floor, log y axis.
 
     Parameters
     ----------
-    paths : three paths
-        PNG files for the decay profile, the dimension scaling and the histograms.
+    profiles : mapping N -> DecayProfile
+        One set of error bars per N (``NullSpaceStatistics.profiles``), drawn as the points
+        ``(centres, mean_abs)`` of the bins with ``counts > 0``, in increasing N.
+    pooled : DecayProfile, optional
+        The profile of all N pooled (``NullSpaceStatistics.profile``); its exponential fit
+        ``A exp(-z / xi)``, when there is one, is drawn dashed over its ``fit_range``.
+    ax : Axes, optional
+        A new figure when None.
+
+    Returns
+    -------
+    Axes
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    paths = [Path(p) for p in paths]
-    if len(paths) != 3:
-        raise ValueError(f"plot_null_space needs 3 output paths; got {len(paths)}")
-    for p in paths:
-        p.parent.mkdir(parents=True, exist_ok=True)
-
-    fig, ax = plt.subplots(figsize=(5.5, 4.0))
-    for k, prof in sorted(stats.profiles.items()):
-        ok = prof.counts > 0
+    ax = panels(ax, 1, 1, figsize=(5.5, 4.0), name="plot_null_vector_decay")[0, 0]
+    for n_beads, prof in sorted(profiles.items()):
+        ok = np.asarray(prof.counts) > 0
         ax.errorbar(
-            prof.centres[ok],
-            prof.mean_abs[ok],
-            yerr=prof.sem_abs[ok],
+            np.asarray(prof.centres)[ok],
+            np.asarray(prof.mean_abs)[ok],
+            yerr=np.asarray(prof.sem_abs)[ok],
             fmt="o",
             ms=3,
             capsize=2,
-            label=f"N = {k}",
+            label=f"N = {n_beads}",
         )
-    fit = stats.profile.fit
+    fit = pooled.fit if pooled is not None else None
     if fit is not None:
-        zz = np.linspace(*stats.profile.fit_range, 100)
+        zz = np.linspace(*pooled.fit_range, 100)
         ax.plot(
             zz,
             fit.amplitude * np.exp(-zz / fit.decay_length),
@@ -80,37 +78,70 @@ def plot_null_space(stats: NullSpaceStatistics, paths: Sequence[str | os.PathLik
     ax.set_xlabel("height above floor z (mean bead diameters d)")
     ax.set_ylabel("mean |f| of unit-norm null vectors")
     ax.set_title("Null vectors of M with a straight floor")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(paths[0], dpi=120)
-    plt.close(fig)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    return ax
 
-    d = stats.dimensions
-    fig, ax = plt.subplots(figsize=(5.0, 4.0))
+
+def plot_null_dimension_scaling(dimensions: DimensionStatistics, *, ax: Axes | None = None) -> Axes:
+    """Mean dim null M against sqrt(N) with the fitted line through the origin.
+
+    Parameters
+    ----------
+    dimensions : DimensionStatistics
+        Drawn as the points ``(sqrt_n, mean_dimension)`` with ``sem_dimension`` error bars and
+        the line ``slope * sqrt(N)``; the title gives alpha = dim / L_x over every floor.
+    ax : Axes, optional
+        A new figure when None.
+
+    Returns
+    -------
+    Axes
+    """
+    d = dimensions
+    ax = panels(ax, 1, 1, figsize=(5.0, 4.0), name="plot_null_dimension_scaling")[0, 0]
     ax.errorbar(
-        d.sqrt_n,
-        d.mean_dimension,
-        yerr=d.sem_dimension,
-        fmt="o",
-        capsize=3,
-        label="straight floors",
-    )
-    xx = np.linspace(0, d.sqrt_n.max() * 1.05, 50)
+        d.sqrt_n, d.mean_dimension, yerr=d.sem_dimension, fmt="o", capsize=3,
+        label="straight floors (mean $\\pm$ s.e.m.)",
+    )  # fmt: skip
+    xx = np.linspace(0, float(np.max(d.sqrt_n)) * 1.05, 50)
     ax.plot(
         xx,
         d.slope * xx,
         "k--",
         label=f"dim = ({d.slope:.3f} $\\pm$ {d.slope_error:.3f}) $\\sqrt{{N}}$",
     )
-    ax.set_xlabel(r"$\sqrt{N}$")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel(r"$\sqrt{N}$ (N beads)")
     ax.set_ylabel("mean dim null M")
-    ax.set_title(f"alpha = dim / L = {d.alpha_all:.3f} $\\pm$ {d.sem_alpha_all:.3f} per d")
+    ax.set_title(
+        f"$\\alpha$ = dim / $L_x$ = {d.alpha_all:.3f} $\\pm$ {d.sem_alpha_all:.3f} per d",
+        fontsize=10,
+    )
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(paths[1], dpi=120)
-    plt.close(fig)
+    return ax
 
-    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+
+def plot_null_dimension_histograms(
+    dimensions: DimensionStatistics, *, ax: Axes | None = None
+) -> Axes:
+    """Observed probability of each dim null M per N against the Poisson law of the same mean.
+
+    Parameters
+    ----------
+    dimensions : DimensionStatistics
+        Each ``poisson`` fit (one per N, colours C0, C1, ...) is drawn as the points
+        ``(values, observed)`` and the line ``(values, expected)``.
+    ax : Axes, optional
+        A new figure when None.
+
+    Returns
+    -------
+    Axes
+    """
+    d = dimensions
+    ax = panels(ax, 1, 1, figsize=(5.5, 4.0), name="plot_null_dimension_histograms")[0, 0]
     for k, (n_beads, f) in enumerate(zip(d.n_beads, d.poisson, strict=True)):
         colour = f"C{k}"
         ax.plot(f.values, f.observed, "o", color=colour, label=f"N = {n_beads} (measured)")
@@ -121,7 +152,4 @@ def plot_null_space(stats: NullSpaceStatistics, paths: Sequence[str | os.PathLik
     ax.set_ylabel("probability")
     ax.set_title("Null-space dimensions of straight floors")
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(paths[2], dpi=120)
-    plt.close(fig)
-    return paths
+    return ax

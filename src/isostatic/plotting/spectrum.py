@@ -1,47 +1,56 @@
-"""Density of states of isotropic packs before and after the hard ceiling, and of their
-hyperstatic versions (paper Sec. V, Figs. HardTopDoS and CompareDensityOfStates).
+"""Densities of states of D = M M^T (paper Figs. HardTopDoS and CompareDensityOfStates).
 
-For each of the first ``n_packs`` packs of an isotropic ensemble store (store order, no random
-choice) three networks are built with the boundary preparations of the response experiments
-(:data:`~isostatic.floors.preparations.ISOTROPIC_PREPARE`):
-
-``floor``
-    the floor cut (:func:`~isostatic.floors.cuts.floor_cut` at y = 0): 2N rows, the floor-cut
-    zero modes (floppy modes, dim null M^T) included;
-``ceiling``
-    floor cut + hard ceiling (:func:`~isostatic.floors.cuts.hard_ceiling`): the boundary beads
-    lose their rows, which removes the zero modes;
-``hyperstatic_ceiling``
-    floor cut + contacts between all nearest-neighbour pairs
-    (:func:`~isostatic.packs.hyperstatic.nearest_neighbour_contacts`, factor
-    :data:`~isostatic.floors.preparations.HYPERSTATIC_FACTOR`, Z ~ 5.7) + hard ceiling.
-
-The eigenvalues of D = M M^T come from :func:`~isostatic.observables.spectrum.density_of_states` (dense SVD
-of M, exact zero-mode rule). Every pack and network is histogrammed on common linear frequency
-bins ``[0, omega_max]`` (omega_max the largest frequency of all of them) so that the zero modes
-fall in the first bin, as in the paper, and on logarithmic bins of the non-zero frequencies
-(for the low-frequency onset). Per-pack densities ``counts / (2N d_omega)`` are averaged over
-packs with equal weight; the error is the standard error over packs. Frequencies are in units of
-sqrt(k / m) with unit spring constant k and unit bead mass m.
+:func:`plot_density_of_states` draws three panels from the record of
+:func:`isostatic.workflow.jobs.spectrum.spectra_summary`: floor only against floor + hard ceiling
+(Fig. HardTopDoS), isostatic against hyperstatic with a hard ceiling (Fig.
+CompareDensityOfStates), both on linear frequency bins whose first bin holds the zero modes, and
+all three networks on logarithmic bins of the non-zero modes (the low-frequency onset).
+Frequencies in units of sqrt(k / m) (unit spring constant and bead mass).
 """
 
 from __future__ import annotations
 
-import os
-from collections.abc import Mapping
-from pathlib import Path
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
+
+from isostatic.plotting._figure import panels
+
+__all__ = ["plot_density_of_states"]
 
 
-def _plot(summary: Mapping[str, Any], title: str, path: str | os.PathLike) -> Path:
+def plot_density_of_states(
+    summary: Mapping[str, Any],
+    *,
+    title: str | None = None,
+    axes: Sequence[Axes] | None = None,
+) -> np.ndarray:
     """Three panels: floor vs floor + ceiling, isostatic vs hyperstatic (linear bins, zero
-    modes in the first bin), and all three on logarithmic bins of the non-zero modes."""
-    from isostatic.plotting.response import _pyplot, _save
+    modes in the first bin), and all three on logarithmic bins of the non-zero modes.
 
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(16.0, 5.0))
+    Parameters
+    ----------
+    summary : mapping
+        The record of :func:`~isostatic.workflow.jobs.spectrum.spectra_summary`:
+        ``bin_edges`` (nbins+1,) and ``log_bin_edges`` (nlog+1,) in sqrt(k/m),
+        ``onset_fit_range`` (lo, hi), and ``variants``, a mapping from ``"floor"``,
+        ``"ceiling"``, ``"hyperstatic_ceiling"`` to entries with ``density``,
+        ``density_sem`` (nbins,), ``log_density``, ``log_density_sem`` (nlog,) (fraction of the
+        2N modes per unit omega), ``coordination`` (per pack), ``zero_modes_mean`` and
+        ``onset_exponent``. Each variant is drawn as the line (bin centres, density);
+        logarithmic bins with zero density are left out (log axis).
+    title : str, optional
+        Figure title (set on the figure of the axes).
+    axes : three Axes, optional
+        A new figure when None.
+
+    Returns
+    -------
+    ndarray of Axes, shape (3,)
+    """
+    axes = panels(axes, 1, 3, figsize=(16.0, 5.0), name="plot_density_of_states")[0]
     edges = np.asarray(summary["bin_edges"])
     centres = 0.5 * (edges[:-1] + edges[1:])
     log_edges = np.asarray(summary["log_bin_edges"])
@@ -102,6 +111,6 @@ def _plot(summary: Mapping[str, Any], title: str, path: str | os.PathLike) -> Pa
     for ax in axes:
         ax.set_xlabel(r"$\omega$ (units of $\sqrt{k/m}$)")
         ax.set_ylabel(r"$D(\omega)$ (fraction of the 2N modes per unit $\omega$)")
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path)
+    if title:
+        axes[0].figure.suptitle(title, fontsize=10)
+    return axes

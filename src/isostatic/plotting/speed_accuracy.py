@@ -1,14 +1,18 @@
-"""Speed against accuracy of the force solvers (issue: speed/accuracy study, chart 1).
+"""Charts of the speed/accuracy studies (issue "speed/accuracy study"; no paper figure).
 
-For each network every applicable method of :class:`~isostatic.mechanics.solvers.ForceSolver` is timed
-(factorisation and per right-hand side) and its forces compared with a high-accuracy reference:
+* :func:`plot_solver_comparison` (chart 1): error and force-balance residual of every
+  :class:`~isostatic.mechanics.solvers.ForceSolver` method against its time per right-hand side
+  and its factorisation time;
+* :func:`plot_rank_comparison`: time of the sparse and dense null-space counts against the
+  number of equations;
+* :func:`plot_ensemble_size` (chart 2): light-cone angle, its error and the noise function
+  against the number of realisations, and the error against compute cost;
+* :func:`plot_pack_building` (chart 3): build time, success fraction and packing-fraction
+  spread of the jammed-pack builder against its minimiser settings.
 
-- networks with ``m + n <= dense_limit``: the dense SVD pseudo-inverse (``method="dense"``);
-- larger networks: the ``auto`` solution refined once with a residual accumulated in extended
-  precision (``numpy.longdouble``), which removes the rounding of the residual itself.
-
-A method that fails (ForceBalanceError, ConvergenceError, InconsistentLoadError, a singular
-factorisation) is recorded with its reason instead of a time and an error.
+The inputs are the records of :mod:`isostatic.workflow.jobs.solver_study`,
+:mod:`~isostatic.workflow.jobs.ensemble_size` and :mod:`~isostatic.workflow.jobs.pack_building`
+(duck-typed: only the attributes named in each docstring are read). Times in seconds.
 """
 
 from __future__ import annotations
@@ -17,7 +21,12 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import matplotlib
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.lines import Line2D
+
+from isostatic.plotting._figure import panels
 
 __all__ = [
     "plot_ensemble_size",
@@ -27,20 +36,34 @@ __all__ = [
 ]
 
 
-def plot_solver_comparison(records: list[Any], path) -> None:
+def plot_solver_comparison(
+    records: Sequence[Any], *, axes: Sequence[Axes] | None = None
+) -> np.ndarray:
     """Log-log chart, a point per method and pack: error in f and force-balance residual against
-    the wall time per right-hand side, and the error against the factorisation time."""
-    import matplotlib
+    the wall time per right-hand side, and the error against the factorisation time.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Parameters
+    ----------
+    records : sequence of SolverRecord
+        Read: ``method``, ``label`` (network), ``status`` (only ``"ok"`` is drawn),
+        ``seconds_per_rhs``, ``factor_seconds`` (s), ``error`` (relative error in f against the
+        reference) and ``residual`` (|Mf - F| / |F|). Values below 1e-17 are drawn at 1e-17
+        (log axes). Panel k holds one collection per drawn record with the offset
+        ``(seconds_per_rhs, error)``, ``(seconds_per_rhs, residual)`` and
+        ``(factor_seconds, error)`` (the last only for a positive factorisation time).
+    axes : three Axes, optional
+        A new figure when None; the legend of methods and networks goes below the panels.
 
-    fig, all_axes = plt.subplots(1, 3, figsize=(16, 5), constrained_layout=True)
+    Returns
+    -------
+    ndarray of Axes, shape (3,)
+    """
+    all_axes = panels(axes, 1, 3, figsize=(16, 5), name="plot_solver_comparison")[0]
     axes = all_axes[:2]
     methods = sorted({r.method for r in records})
     markers = dict(zip(methods, "osD^v<>ph*", strict=False))
     labels = sorted({r.label for r in records})
-    colours = plt.cm.viridis(np.linspace(0, 0.9, max(1, len(labels))))
+    colours = matplotlib.colormaps["viridis"](np.linspace(0, 0.9, max(1, len(labels))))
     for r in records:
         if r.status != "ok":
             continue
@@ -81,7 +104,7 @@ def plot_solver_comparison(records: list[Any], path) -> None:
         ax.set_ylabel(name)
         ax.grid(True, which="major", alpha=0.3)
     handles = [
-        plt.Line2D(
+        Line2D(
             [],
             [],
             marker=markers[m],
@@ -93,24 +116,32 @@ def plot_solver_comparison(records: list[Any], path) -> None:
         for m in methods
     ]
     handles += [
-        plt.Line2D([], [], marker="s", ls="", color=c, label=lab)
+        Line2D([], [], marker="s", ls="", color=c, label=lab)
         for lab, c in zip(labels, colours, strict=False)
     ]
-    fig.legend(handles=handles, fontsize=7, loc="outside lower center", ncol=7)
+    all_axes[0].figure.legend(handles=handles, fontsize=7, loc="outside lower center", ncol=7)
     axes[0].set_title("accuracy (open circle: auto)")
     axes[1].set_title("force balance")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return all_axes
 
 
-def plot_rank_comparison(records: list[Any], path) -> None:
-    """Time of the sparse and dense null-space counts against the number of equations."""
-    import matplotlib
+def plot_rank_comparison(records: Sequence[Any], *, ax: Axes | None = None) -> Axes:
+    """Time of the sparse and dense null-space counts against the number of equations.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Parameters
+    ----------
+    records : sequence of RankRecord
+        Read: ``n_equations``, ``sparse_seconds``, ``dense_seconds`` (NaN: not run) and
+        ``agree`` (sparse and dense counts equal; a disagreement is annotated in red). Drawn as
+        the lines ``(n_equations, sparse_seconds)`` and ``(n_equations, dense_seconds)``.
+    ax : Axes, optional
+        A new figure when None.
 
-    fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
+    Returns
+    -------
+    Axes
+    """
+    ax = panels(ax, 1, 1, figsize=(6, 4.5), name="plot_rank_comparison")[0, 0]
     m = np.array([r.n_equations for r in records])
     ax.loglog(m, [r.sparse_seconds for r in records], "o", label="sparse (shift-invert block)")
     dense = [(r.n_equations, r.dense_seconds) for r in records if np.isfinite(r.dense_seconds)]
@@ -124,35 +155,41 @@ def plot_rank_comparison(records: list[Any], path) -> None:
     ax.set_title("null-space dimension of M: sparse vs dense")
     ax.legend()
     ax.grid(True, which="major", alpha=0.3)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return ax
 
 
 def _colours(studies):
-    plt = _pyplot()
     seq = [s for s in studies if s.family != "lattice"]
     lat = [s for s in studies if s.family == "lattice"]
     out = {}
-    for s, c in zip(seq, plt.cm.viridis(np.linspace(0, 0.85, max(1, len(seq)))), strict=False):
+    viridis = matplotlib.colormaps["viridis"](np.linspace(0, 0.85, max(1, len(seq))))
+    for s, c in zip(seq, viridis, strict=False):
         out[s.label] = (c, "o", "-")
     for s, c in zip(lat, ("C3", "C1", "C6", "C5"), strict=False):
         out[s.label] = (c, "s", "--")
     return out
 
 
-def plot_ensemble_size(studies: Sequence[Any], path) -> None:
-    """Four panels: phi(R), its error against R, c(N_R), and the error against compute cost."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(12.5, 9.5), constrained_layout=True)
+def plot_ensemble_size(studies: Sequence[Any], *, axes: Any = None) -> np.ndarray:
+    """Four panels: phi(R), its error against R, c(N_R), and the error against compute cost.
+
+    Parameters
+    ----------
+    studies : sequence of EnsembleSizeStudy
+        Read: ``label`` ("family/point"), ``family`` (lattices drawn with squares and dashes),
+        ``n_realisations``, ``resolution`` (bin resolution of phi, degrees), ``fit_a`` (a of
+        the fit ``a R^-1/2``, NaN when none), ``noise`` (mapping with ``N_R``, ``c_mean``,
+        ``c_std`` lists) and ``subsets``, each with ``n_realisations`` R, ``phi_mean`` and
+        ``phi_spread`` (degrees), ``pack_bootstrap_std`` (degrees) and ``cost``
+        (core-seconds). The first panel draws the line ``(R, phi_mean)`` per study.
+    axes : 2 x 2 Axes, optional
+        A new figure when None.
+
+    Returns
+    -------
+    ndarray of Axes, shape (2, 2)
+    """
+    axes = panels(axes, 2, 2, figsize=(12.5, 9.5), name="plot_ensemble_size")
     style = _colours(studies)
     ax_phi, ax_err, ax_c, ax_cost = axes.ravel()
     for s in studies:
@@ -210,15 +247,29 @@ def plot_ensemble_size(studies: Sequence[Any], path) -> None:
     ax_cost.set_title("accuracy against compute cost")
     for ax in axes.ravel():
         ax.grid(True, which="major", alpha=0.3)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return axes
 
 
-def plot_pack_building(summaries: Sequence[Any], path) -> None:
+def plot_pack_building(summaries: Sequence[Any], *, axes: Any = None) -> np.ndarray:
     """Two rows (force_tol scan, dphi_min scan) x three panels: build time, success fraction,
-    phi (mean +- spread over packs, and the paired deviation from the reference)."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 3, figsize=(14, 8.5), constrained_layout=True)
+    phi_J (spread over packs, and the paired deviation from the reference).
+
+    Parameters
+    ----------
+    summaries : sequence of PackBuildingSummary
+        Read: ``n_beads``, ``scan`` (``"force_tol"``, ``"dphi_min"`` or ``"reference"``, the
+        default settings, which belongs to both rows), ``force_tol``, ``dphi_min``,
+        ``cpu_time_median`` (s), ``success_fraction``, ``phi_std`` and
+        ``phi_paired_deviation``. Row 0 draws, per N, the line ``(force_tol,
+        cpu_time_median)`` in its first panel (sorted by the scanned setting).
+    axes : 2 x 3 Axes, optional
+        A new figure when None.
+
+    Returns
+    -------
+    ndarray of Axes, shape (2, 3)
+    """
+    axes = panels(axes, 2, 3, figsize=(14, 8.5), name="plot_pack_building")
     sizes = sorted({s.n_beads for s in summaries})
     colours = {n: f"C{i}" for i, n in enumerate(sizes)}
     for row, (scan, xname, xlabel) in enumerate(
@@ -262,7 +313,9 @@ def plot_pack_building(summaries: Sequence[Any], path) -> None:
         for ax in (ax_t, ax_s, ax_p):
             ax.grid(True, which="major", alpha=0.3)
             ax.legend(fontsize=8)
-    fig.suptitle("Jammed pack building: cost and outcome against the minimiser settings "
-                 "(same pack seeds for every setting)", fontsize=11)  # fmt: skip
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    axes[0, 0].figure.suptitle(
+        "Jammed pack building: cost and outcome against the minimiser settings "
+        "(same pack seeds for every setting)",
+        fontsize=11,
+    )
+    return axes

@@ -345,6 +345,7 @@ def _mean_profile(profiles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> None:
     """Averaged light-cone profile figure and its fit (JSON) of one sweep point."""
     from isostatic.plotting.response import plot_light_cone
+    from isostatic.workflow.figures import save_figure
 
     arrays, attrs = read_responses(response_path)
     kind = point_type(point)
@@ -353,11 +354,12 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
     paper = PAPER_VALUES.get((point.family, kind, value), (math.nan,) * 4)
     mean, sem = _mean_profile(arrays["profiles"])
     depth = float(attrs["depth"])
-    plot_light_cone(
-        arrays["bin_centres"], mean, sem, depth, cone, png_path,
+    ax = plot_light_cone(
+        arrays["bin_centres"], mean, sem, depth, cone,
         title=f"{point.id}: response at depth {depth:g} diameters",
         paper_phi=paper[2],
     )  # fmt: skip
+    save_figure(ax.figure, png_path)
     write_json_atomic(
         json_path,
         {
@@ -396,6 +398,7 @@ def noise_function_job(
 ) -> None:
     """Fig. NoiseFunction: c(N_R) of each store's G_y profiles, one curve each."""
     from isostatic.plotting.response import plot_noise_function
+    from isostatic.workflow.figures import save_figure
 
     curves, record, depth = [], [], None
     for label, path in labelled_paths:
@@ -417,10 +420,10 @@ def noise_function_job(
                 slope = np.polyfit(np.log(nf.n_realisations[ok]), np.log(nf.mean[ok]), 1)[0]
                 entry["log_log_slope"] = float(slope)
         record.append(entry)
-    plot_noise_function(
-        curves, png_path,
-        title=f"Noise function of the response at depth {depth:g} diameters",
-    )  # fmt: skip
+    ax = plot_noise_function(
+        curves, title=f"Noise function of the response at depth {depth:g} diameters"
+    )
+    save_figure(ax.figure, png_path)
     write_json_atomic(json_path, {"n_splits": n_splits, "curves": record}, safe=True)
 
 
@@ -462,65 +465,35 @@ def hard_top_job(
     height (unnormalised), the fraction of the line integral within one depth of the forcing
     point, the mean cluster size, the largest residual and the mean coordination Z = 2n/N.
     """
-    from isostatic.plotting.response import _pyplot, _save
+    from isostatic.plotting.response import ProfileCurve, plot_hard_top
+    from isostatic.workflow.figures import save_figure
 
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.2))
     record: dict[str, Any] = {"point": point.id}
     depth = math.nan
-    left = [("isostatic, hard ceiling", "hard_ceiling", ceiling_path, "C3", "o-")]
-    if hyperstatic_path is not None:
-        left.append(
-            ("hyperstatic, hard ceiling", "hyperstatic_hard_ceiling", hyperstatic_path, "C2", "s--")
-        )
-    empty = []
-    for label, key, path, colour, style in left:
+
+    def curve(label: str, key: str, path) -> ProfileCurve:
+        nonlocal depth
         arrays, attrs = read_responses(path)
         depth = float(attrs["depth"])
         entry = _profile_entry(arrays, attrs)
         record[key] = entry
-        r = entry["n_realisations"]
-        if not r:
-            empty.append(label)
-            continue
         mean, sem = _mean_profile(arrays["profiles"])
-        peak = entry["peak_value"]
-        u = np.asarray(arrays["bin_centres"]) / depth
         z = attrs.get("mean_coordination")
-        z_text = f", Z = {z:.2f}" if isinstance(z, (int, float)) else ""
-        axes[0].fill_between(u, (-mean - sem) / peak, (-mean + sem) / peak, color=colour,
-                             alpha=0.2, lw=0)  # fmt: skip
-        axes[0].plot(u, -mean / peak, style, ms=3, color=colour,
-                     label=f"{label}{z_text} ({r} realisations)")  # fmt: skip
-    if empty:
-        axes[0].text(0.5, 0.5, "no realisation:\npack too small for this depth",
-                     ha="center", va="center", transform=axes[0].transAxes)  # fmt: skip
-    axes[0].set_ylabel(r"$-G_y$ / its maximum (dimensionless)")
-    axes[0].set_title("hard ceiling: isostatic vs hyperstatic (each normalised)", fontsize=10)
-    arrays, attrs = read_responses(floor_path)
-    depth = float(attrs["depth"])
-    entry = _profile_entry(arrays, attrs)
-    record["free_top"] = entry
-    if entry["n_realisations"]:
-        mean, sem = _mean_profile(arrays["profiles"])
-        u = np.asarray(arrays["bin_centres"]) / depth
-        axes[1].fill_between(u, -mean - sem, -mean + sem, color="C0", alpha=0.25, lw=0,
-                             label="standard error")  # fmt: skip
-        r = entry["n_realisations"]
-        label = f"isostatic, free top ({r} realisations)"
-        axes[1].plot(u, -mean, "o-", ms=3, color="C0", label=label)
-    else:
-        axes[1].text(0.5, 0.5, "no realisation:\npack too small for this depth",
-                     ha="center", va="center", transform=axes[1].transAxes)  # fmt: skip
-    axes[1].set_ylabel(r"$-G_y$ (per unit force per mean diameter)")
-    axes[1].set_title("free top (no ceiling)", fontsize=10)
-    for ax in axes:
-        ax.axhline(0, color="0.6", lw=0.6)
-        ax.set_xlabel("x / depth  (offset from the forcing point / depth)")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
-    fig.suptitle(f"{point.id}: floor-cut packs, response at depth {depth:g} diameters "
-                 "(shaded: standard error)", fontsize=10)  # fmt: skip
-    fig.tight_layout()
-    _save(fig, png_path)
+        return ProfileCurve(
+            label, np.asarray(arrays["bin_centres"]), mean, sem, entry["n_realisations"],
+            coordination=float(z) if isinstance(z, (int, float)) else None,
+        )  # fmt: skip
+
+    ceiling = [curve("isostatic, hard ceiling", "hard_ceiling", ceiling_path)]
+    if hyperstatic_path is not None:
+        ceiling.append(
+            curve("hyperstatic, hard ceiling", "hyperstatic_hard_ceiling", hyperstatic_path)
+        )
+    free_top = curve("isostatic, free top", "free_top", floor_path)
+    axes = plot_hard_top(
+        ceiling, free_top, depth,
+        title=f"{point.id}: floor-cut packs, response at depth {depth:g} diameters "
+        "(shaded: standard error)",
+    )  # fmt: skip
+    save_figure(axes[0].figure, png_path)
     write_json_atomic(json_path, record, safe=True)

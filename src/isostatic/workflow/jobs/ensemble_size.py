@@ -57,6 +57,7 @@ from isostatic.observables.light_cone import light_cone_angle
 from isostatic.observables.noise import noise_function
 from isostatic.plotting.speed_accuracy import plot_ensemble_size
 from isostatic.seeding import derive_rng
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 
 __all__ = [
@@ -526,7 +527,7 @@ def ensemble_size_job(
                 pt["id"], study.phi, study.phi_error, study.status, study.fit_a,
                 study.fit_exponent, time.perf_counter() - t0,
             )  # fmt: skip
-    plot_ensemble_size(studies, png_path)
+    save_figure(plot_ensemble_size(studies)[0, 0].figure, png_path, dpi=110)
     write_json_atomic(
         json_path,
         {

@@ -46,15 +46,15 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 import time
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
 from isostatic.observables.moduli import PAPER_EXPONENTS, ensemble_moduli
+from isostatic.plotting.moduli import MODULUS_STYLES, plot_moduli
 from isostatic.statistics import fit_power_law
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 
@@ -154,11 +154,6 @@ def run_moduli_fit_job(
     reason instead of A and B. The JSON also holds the paper's values (:data:`PAPER_EXPONENTS`)
     and the mean Poisson ratio per size.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     with job_logger(log_path, mode="w") as logger:
         data = _collect(point_files)
         fits: dict[str, dict] = {}
@@ -191,60 +186,10 @@ def run_moduli_fit_job(
             "seed": int(seed),
         }
 
-        fig, ax = plt.subplots(figsize=(5.5, 4.2), dpi=120)
-        styles = {
-            "K": ("C0", "o", "K"),
-            "G": ("C3", "s", "G (Eqn. IndividualModuli)"),
-            "G_shear": ("C2", "^", "G (shear forcing)"),
-        }
-        for key, (color, marker, label) in styles.items():
-            means, sems, xs = [], [], []
-            for s in sizes:
-                v = data[key][(data["n_beads"] == s) & np.isfinite(data[key])]
-                if v.size == 0 or v.mean() <= 0:
-                    continue
-                xs.append(s)
-                means.append(v.mean())
-                sems.append(v.std(ddof=1) / math.sqrt(v.size) if v.size > 1 else 0.0)
-            if xs:
-                ax.errorbar(xs, means, yerr=sems, fmt=marker, color=color, capsize=3, label=label)
-            f = fits[key]
-            if f["status"] == "ok":
-                grid = np.geomspace(sizes.min(), sizes.max(), 50)
-                ax.plot(
-                    grid,
-                    f["A"] * grid ** -f["B"],
-                    "--",
-                    color=color,
-                    label=f"{key} fit: B = {f['B']:.2f} ± {f['B_err'] or float('nan'):.2f}",
-                )
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("number of beads N")
-        ax.set_ylabel("modulus / spring constant k")
-        paper = PAPER_EXPONENTS
-        counts = [int(np.count_nonzero(data["n_beads"] == s)) for s in sizes]
-        ax.set_title(
-            f"paper: B_K = {paper['K']['B']} ± {paper['K']['B_err']}, "
-            f"B_G = {paper['G']['B']} ± {paper['G']['B_err']}\n"
-            f"packs per size: {', '.join(map(str, counts))} (mean ± s.e.m.)",
-            fontsize=9,
+        ax = plot_moduli(
+            data["n_beads"], {k: data[k] for k in MODULUS_STYLES}, fits, paper=PAPER_EXPONENTS
         )
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        figure_path = Path(figure_path)
-        figure_path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(
-            prefix=f".{figure_path.name}.", suffix=".png", dir=figure_path.parent
-        )
-        os.close(fd)
-        try:
-            fig.savefig(tmp, format="png")
-            os.replace(tmp, figure_path)
-        finally:
-            plt.close(fig)
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        save_figure(ax.figure, figure_path)
         write_json_atomic(output_path, out, indent=1, allow_nan=False)
         logger.info("wrote %s and %s", output_path, figure_path)
         return out

@@ -29,10 +29,15 @@ from pathlib import Path
 
 from isostatic.network import ContactNetwork
 from isostatic.observables.null_space import NullSpaceStatistics, null_space_statistics
-from isostatic.plotting.null_space import plot_null_space
+from isostatic.plotting.null_space import (
+    plot_null_dimension_histograms,
+    plot_null_dimension_scaling,
+    plot_null_vector_decay,
+)
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 
-__all__ = ["run_nullspace_job"]
+__all__ = ["run_nullspace_job", "save_figures"]
 
 
 def run_nullspace_job(
@@ -56,6 +61,9 @@ def run_nullspace_job(
 
     from isostatic.workflow.stores import read_ensemble
 
+    if len(figure_paths) != 3:
+        # Checked before the statistics, which take minutes at paper sizes.
+        raise ValueError(f"figure_paths must hold 3 paths; got {len(figure_paths)}")
     t0 = time.perf_counter()
     packs: dict[int, list[ContactNetwork]] = {}
     skipped: dict[str, int] = {}
@@ -75,7 +83,7 @@ def run_nullspace_job(
     out["skipped_packs_not_isostatic"] = skipped
     out["seconds"] = time.perf_counter() - t0
     write_json_atomic(json_path, out)
-    plot_null_space(stats, figure_paths)
+    save_figures(stats, figure_paths)
     if log_path is not None:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)
         Path(log_path).write_text(
@@ -84,3 +92,24 @@ def run_nullspace_job(
             f"{out['seconds']:.1f} s\n"
         )
     return stats
+
+
+def save_figures(stats: NullSpaceStatistics, paths: Sequence[str | os.PathLike]) -> list[Path]:
+    """Write the three figures: decay profile, mean dimension vs sqrt(N), histograms.
+
+    Parameters
+    ----------
+    paths : three paths
+        Image files for :func:`~isostatic.plotting.null_space.plot_null_vector_decay`,
+        :func:`~isostatic.plotting.null_space.plot_null_dimension_scaling` and
+        :func:`~isostatic.plotting.null_space.plot_null_dimension_histograms`.
+    """
+    paths = [Path(p) for p in paths]
+    if len(paths) != 3:
+        raise ValueError(f"paths must hold 3 figure paths; got {len(paths)}: {paths}")
+    axes = (
+        plot_null_vector_decay(stats.profiles, stats.profile),
+        plot_null_dimension_scaling(stats.dimensions),
+        plot_null_dimension_histograms(stats.dimensions),
+    )
+    return [save_figure(ax.figure, path) for ax, path in zip(axes, paths, strict=True)]

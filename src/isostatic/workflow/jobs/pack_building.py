@@ -51,6 +51,7 @@ import numpy as np
 
 from isostatic.plotting.speed_accuracy import plot_pack_building
 from isostatic.seeding import derive_seed_sequence
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jobs.ensemble_size import DEFAULT_DPHI_MIN, DEFAULT_FORCE_TOL
 from isostatic.workflow.jsonfile import write_json_atomic
 
@@ -267,7 +268,7 @@ def pack_building_job(
     records = pack_building_study(seed, sizes=sizes, n_packs=n_packs, alpha=alpha,
                                   settings=settings, threads=threads, logger=logger)  # fmt: skip
     summaries = summarise_pack_building(records)
-    plot_pack_building(summaries, png_path)
+    save_figure(plot_pack_building(summaries)[0, 0].figure, png_path, dpi=110)
     write_json_atomic(
         json_path,
         {

@@ -39,8 +39,9 @@ import numpy as np
 from isostatic.errors import IsostaticError
 from isostatic.network import ContactNetwork
 from isostatic.observables.spectrum import MAX_DENSE_ROWS, DensityOfStates, density_of_states
-from isostatic.plotting.spectrum import _plot
+from isostatic.plotting.spectrum import plot_density_of_states
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.figures import save_figure
 
 __all__ = [
     "DOS_BINS",
@@ -392,7 +393,8 @@ def density_of_states_job(
             f"{point.id}: density of states of D = M M^T, first {len(chosen)} packs "
             f"(N = {n} before rattler removal), mean over packs +- standard error"
         )
-        _plot(record, title, png_path)
+        axes = plot_density_of_states(record, title=title)
+        save_figure(axes[0].figure, png_path)
         write_json_atomic(json_path, record, safe=True)
         for v, e in summary["variants"].items():
             logger.info(
