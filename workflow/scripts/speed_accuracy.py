@@ -3,6 +3,7 @@
 import logging
 
 from isostatic.plotting.speed_accuracy import plot_rank_comparison, plot_solver_comparison
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jobs.solver_study import (
     compare_rank_methods,
     compare_solvers,
@@ -21,7 +22,7 @@ def main(sm) -> None:
     for r in records:
         log.info("%s %s tol=%s: %s", r.label, r.method, r.tolerance, r.status)
     write_json_atomic(sm.output.solvers_json, records_to_json(records, refs))
-    plot_solver_comparison(records, sm.output.solvers_png)
+    save_figure(plot_solver_comparison(records)[0].figure, sm.output.solvers_png)
     ranks = compare_rank_methods(nets)
     for r in ranks:
         log.info(
@@ -32,7 +33,7 @@ def main(sm) -> None:
             r.agree,
         )
     write_json_atomic(sm.output.rank_json, records_to_json(ranks))
-    plot_rank_comparison(ranks, sm.output.rank_png)
+    save_figure(plot_rank_comparison(ranks).figure, sm.output.rank_png)
 
 
 if __name__ == "__main__":
