@@ -24,6 +24,9 @@ CASES = [
     dict(n_beads=300, width=12.0, alpha=3.5, dispersity="bidisperse", placement="anywhere"),
     # this one needs the fallback (no position reachable by a vertical drop) at least once
     dict(n_beads=400, width=12.0, alpha=6.0, dispersity="bidisperse", seed=3),
+    # floors drawn from the pack's own size distribution
+    dict(n_beads=300, width=12.0, alpha=3.5, dispersity="bidisperse", floor="drawn"),
+    dict(n_beads=300, width=12.0, alpha=6.0, dispersity="polydisperse", floor="drawn"),
 ]
 
 
@@ -265,7 +268,8 @@ def test_floor_blocks_every_bead(pack):
     width = pack.box[0]
     nxt = np.roll(fl, -1, axis=0)
     dist = np.hypot(_wrap(nxt[:, 0] - fl[:, 0], width), nxt[:, 1] - fl[:, 1])
-    gaps = dist - 1.0  # floor beads have diameter 1
+    fr = pack.radii[:nf]
+    gaps = dist - fr - np.roll(fr, -1)  # surface gaps between x-neighbours
     d_min = 2 * pack.radii[nf:].min()
     assert np.all(gaps > 0) and np.all(gaps < d_min)
     assert np.all(pack.positions[nf:, 1] > fl[:, 1].min())
@@ -283,6 +287,7 @@ def test_floor_blocks_every_bead(pack):
         dict(n_beads=60, width=11.0, alpha=6.0, dispersity="polydisperse"),
         dict(n_beads=60, width=10.0, alpha=3.5, dispersity="bidisperse", placement="anywhere"),
         dict(n_beads=60, width=11.0, alpha=6.0, dispersity="polydisperse", placement="anywhere"),
+        dict(n_beads=60, width=10.0, alpha=3.5, dispersity="bidisperse", floor="drawn"),
     ],
     ids=_ids,
 )
@@ -414,3 +419,17 @@ def test_contact_angle_table_slow(alpha, dispersity, paper):
     """Table AnglesVsPeakPositions within 3 degrees (the paper's values scatter by that much)."""
     th = [_angles_deg(sequential(2000, 40.0, alpha, dispersity, seed=s)) for s in range(30)]
     assert np.concatenate(th).mean() == pytest.approx(paper, abs=3.0)
+
+
+@pytest.mark.parametrize(("alpha", "dispersity"), [(3.5, "bidisperse"), (3.0, "polydisperse")])
+def test_drawn_floor_radii_follow_the_size_distribution(alpha, dispersity):
+    net = sequential(300, 14.0, alpha, dispersity, seed=5, floor="drawn")
+    nf = net.info["n_floor"]
+    fr, dep = net.radii[:nf], net.radii[nf:]
+    scale = net.info["radius_rescale"]
+    lo, hi = scale / (1 + alpha), scale * alpha / (1 + alpha)
+    assert np.all(fr >= lo - 1e-12) and np.all(fr <= hi + 1e-12)
+    if dispersity == "bidisperse":
+        assert set(np.round(fr, 12)) <= set(np.round(dep, 12))
+    assert np.ptp(fr) > 0.3 * (hi - lo)  # sizes vary (not the unit floor)
+    assert net.info["parameters"]["floor"] == "drawn"

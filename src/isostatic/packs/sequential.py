@@ -61,7 +61,7 @@ from isostatic.seeding import as_generator
 __all__ = ["DISPERSITIES", "FLOORS", "PLACEMENTS", "minimum_width", "sequential"]
 
 DISPERSITIES = ("bidisperse", "polydisperse")
-FLOORS = ("bumpy", "flat")
+FLOORS = ("bumpy", "flat", "drawn")
 PLACEMENTS = ("from_above", "anywhere")
 
 #: Width requirement in largest nominal diameters (keeps minimum-image neighbour searches exact).
@@ -555,6 +555,66 @@ def _make_floor(rng: np.random.Generator, width: float, d_min: float, floor: str
     return fx, fy, fr, spacing, jitter
 
 
+def _make_drawn_floor(
+    rng: np.random.Generator,
+    width: float,
+    d_min: float,
+    alpha: float,
+    dispersity: str,
+    rescale: float,
+):
+    """Floor beads with radii drawn from the pack's own size distribution.
+
+    Radii: small or large with probability 1/2 each (bidisperse) or uniform on [R, alpha R]
+    (polydisperse), times the sample's ``rescale``. Surface gaps between x-neighbours are drawn in
+    ``[0.1, 0.6] d_min`` and scaled to close the periodic width; centres at ``0.5 + U(0, 0.5)``,
+    redrawn until every neighbouring pair's surface gap is at most ``0.8 d_min`` (so no deposited
+    bead passes; after 200 tries all centres at 0.5, which satisfies it).
+    """
+    lo, hi = _FLOOR_SPACING
+    g_lo, g_hi = lo * d_min, hi * d_min
+    big_r = 1.0 / (1.0 + alpha)
+
+    def one() -> float:
+        if dispersity == "bidisperse":
+            return rescale * big_r * (alpha if rng.integers(2) else 1.0)
+        return rescale * float(rng.uniform(big_r, alpha * big_r))
+
+    radii = [one(), one()]
+    while True:
+        r_new = one()
+        if 2.0 * (sum(radii) + r_new) + (len(radii) + 1) * g_lo > width:
+            break
+        radii.append(r_new)
+    fr = np.asarray(radii)
+    n = fr.size
+    slack = width - 2.0 * fr.sum() - n * g_lo
+    if slack < 0 or slack > n * (g_hi - g_lo):
+        raise ValueError(
+            f"width={width!r} is too small for a floor drawn from the size distribution "
+            f"(alpha={alpha!r}): {n} floor beads leave a slack of {slack:.3g}; use a larger width"
+        )
+    for _ in range(200):
+        u = rng.uniform(size=n)
+        extra = slack * u / u.sum()
+        if np.all(extra <= g_hi - g_lo):
+            break
+    else:
+        extra = np.full(n, slack / n)
+    gaps = g_lo + extra  # gap between bead k and bead k + 1 (cyclic)
+    centre_steps = fr + np.roll(fr, -1) + gaps
+    fx = np.concatenate([[0.0], np.cumsum(centre_steps[:-1])]) + fr[0]
+    limit = (fr + np.roll(fr, -1) + _FLOOR_MAX_GAP * d_min) ** 2 - centre_steps**2
+    jitter = _FLOOR_MAX_JITTER
+    for _ in range(200):
+        dy = rng.uniform(0.0, jitter, size=n)
+        if np.all((dy - np.roll(dy, -1)) ** 2 <= limit):
+            break
+    else:
+        dy = np.zeros(n)
+    return np.mod(fx, width), 0.5 + dy, fr, float(np.mean(centre_steps)), jitter
+
+
 def _band_area(yc: np.ndarray, rad: np.ndarray, y_lo: float, y_hi: float) -> float:
     def below(a):
         t = np.clip((a - yc) / rad, -1.0, 1.0)
@@ -615,10 +675,13 @@ def sequential(
     dispersity : {"bidisperse", "polydisperse"}
     seed : int, SeedSequence or Generator
         Required. All random draws (radii, their order, floor heights) come from it.
-    floor : {"bumpy", "flat"}
+    floor : {"bumpy", "flat", "drawn"}
         Floor beads of diameter 1, centres equally spaced in x (spacing in
         ``1 + [0.1, 0.6] d_min``) at heights ``0.5 + U(0, h)`` ("bumpy") or ``0.5`` ("flat"),
         with ``h`` chosen so that neighbouring floor centres are at most ``1 + 0.8 d_min`` apart.
+        ``"drawn"``: a more irregular floor whose bead radii are drawn from the pack's own size
+        distribution, surface gaps in ``[0.1, 0.6] d_min`` and centres at ``0.5 + U(0, 0.5)``
+        with every surface gap at most ``0.8 d_min`` (:func:`_make_drawn_floor`).
         Every gap between floor beads is thus narrower than the smallest deposited bead, which
         cannot pass it; and a stable bead's centre lies above the segment joining its supports,
         so by induction no centre goes below the lowest floor centre.
@@ -668,7 +731,12 @@ def sequential(
     # Floor gaps must be narrower than the smallest bead present; using the nominal diameter
     # when it is smaller keeps the floor independent of the sample's rescaling.
     d_floor = min(d_min, _nominal_diameters(alpha)[0])
-    fx, fy, fr, spacing, jitter = _make_floor(rng, width, d_floor, floor)
+    if floor == "drawn":
+        fx, fy, fr, spacing, jitter = _make_drawn_floor(
+            rng, width, d_floor, alpha, dispersity, rescale
+        )
+    else:
+        fx, fy, fr, spacing, jitter = _make_floor(rng, width, d_floor, floor)
     n_floor = fx.size
     # No centre can lie below the lowest floor centre (see `floor` above).
     y_base = float(fy.min())
@@ -713,7 +781,7 @@ def sequential(
         "n_deposited": n_beads,
         "floor_spacing": spacing,
         "floor_jitter": jitter,
-        "floor_bead_diameter": 1.0,
+        "floor_bead_diameter": 1.0 if floor != "drawn" else "drawn from the size distribution",
         "radius_R": rescale / (1.0 + alpha),
         "radius_rescale": rescale,
         "pack_height": top,
