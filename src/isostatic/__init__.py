@@ -80,6 +80,10 @@ _LAZY = ("packs", "sequential", "jammed", "lattice", "nearest_neighbour_contacts
 
 def __getattr__(name: str):
     # PEP 562: keep `import isostatic` free of numba until a builder is asked for.
+    if name == "swap_contacts":  # lives with the pack transformations (imports isostatic.packs)
+        from isostatic.packs.contact_swaps import swap_contacts
+
+        return swap_contacts
     if name in _LAZY:
         import importlib
 
@@ -154,6 +158,7 @@ __all__ = [
     "sequential",
     "size_resolved_angle_distribution",
     "solve_forces",
+    "swap_contacts",
     "top_surface_beads",
     "with_floor_and_ceiling",
 ]
