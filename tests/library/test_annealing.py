@@ -15,7 +15,7 @@ from isostatic.floors.annealing import (
     shortest_floor_path,
 )
 from isostatic.floors.cuts import floor_cut
-from isostatic.floors.null_count import FloorNullCounter
+from isostatic.floors.null_count import FloorNullCounter, upper_null_dimension
 from isostatic.floors.paths import (
     band_beads,
     canonical_path,
@@ -384,3 +384,119 @@ def test_counter_falls_back_to_full_rank_when_undecided(pack):
     assert res.method == "full"
     assert counter.n_full == 1
     assert res.dimension == _dense_dim(floor_from_path(pack, path))
+
+
+# --------------------------------------------------------------------------- ambiguous counts
+def test_upper_null_dimension_counts_the_ambiguous_zone_as_zero():
+    # Singular values 1, 0.5, 5e-10 (within GAP_FACTOR = 10 of the tolerance 1e-10: the package
+    # rule cannot decide) and 0: the package count is 1 and ambiguous, the upper count 2.
+    u = np.linalg.qr(np.random.default_rng(0).standard_normal((5, 5)))[0]
+    v = np.linalg.qr(np.random.default_rng(1).standard_normal((4, 4)))[0]
+    s = np.zeros((5, 4))
+    s[np.arange(4), np.arange(4)] = [1.0, 0.5, 5e-10, 0.0]
+    a = u @ s @ v.T
+    ra = rank_analysis(a, method="dense")
+    assert ra.ambiguous and ra.null_space_dimension == 1
+    assert upper_null_dimension(a) == 2
+    s[2, 2] = 1e-3  # an unambiguous matrix: the upper count is the package count
+    assert upper_null_dimension(u @ s @ v.T) == 1
+
+
+def _ambiguous_full_rank(monkeypatch):
+    """Make every full count report the package rule's ambiguity (as on the N = 1,024 floor
+    of issue 12, smallest nonzero singular value 6.0e-10 against the tolerance 2.3e-10)."""
+    import dataclasses
+
+    import isostatic.floors.null_count as nc
+
+    real = nc._robust_rank
+
+    def fake(floor, rtol):
+        ra = real(floor, rtol)
+        return dataclasses.replace(ra, ambiguous=rtol == nc.RANK_RTOL)
+
+    monkeypatch.setattr(nc, "_robust_rank", fake)
+
+
+def test_ambiguous_floor_is_counted_at_its_upper_value(pack, monkeypatch):
+    _ambiguous_full_rank(monkeypatch)
+    counter = FloorNullCounter(pack, band_beads(pack, 2.0, 1.5))
+    counter._sigma_k = 1e-12  # force the full route
+    path = shortest_floor_path(pack, 2.0)
+    res = counter.count_detail(path)  # must not raise
+    assert res.method == "ambiguous"
+    assert counter.n_ambiguous == 1 and counter.n_full == 1
+    floor = floor_from_path(pack, path)
+    # Upper value: singular values up to GAP_FACTOR * tolerance taken as zero; never below
+    # the package count (here the floor is unambiguous in truth, so they agree).
+    assert res.dimension == upper_null_dimension(floor) >= _dense_dim(floor)
+
+
+def test_annealing_goes_on_through_ambiguous_floors(pack, monkeypatch):
+    import isostatic.floors.null_count as nc
+
+    _ambiguous_full_rank(monkeypatch)
+    # Every count takes the full route (as for a band whose rest cannot certify a count).
+    monkeypatch.setattr(nc.FloorNullCounter, "_reduced", lambda self, p: (None, 0.0, np.inf))
+    res = anneal_floor(pack, steps=15, seed=3, height=5.0)
+    assert res.energies.shape == (16,)
+    evaluated = int((res.proposed_energy >= 0).sum()) + 1
+    assert res.n_ambiguous == res.n_full == evaluated
+    for p in res.zero_null_floors:  # an ambiguous floor is never a zero floor
+        assert upper_null_dimension(floor_from_path(pack, p)) == 0
+
+
+# --------------------------------------------------------------------------- search options
+def test_null_weights_locate_the_null_vectors(pack):
+    band = band_beads(pack, 2.0, 2.0)
+    counter = FloorNullCounter(pack, band)
+    path = shortest_floor_path(pack, 2.0, band_half_width=2.0)
+    dim = counter.count(path)
+    assert dim >= 1
+    contacts, weights = counter.null_weights(path, dim)
+    # Independent: the dense null space of the floor's M, weight per contact.
+    floor = floor_from_path(pack, path)
+    null = rank_analysis(floor, method="dense", vectors=True).null_space
+    assert null.shape[1] == dim
+    dense_w = (null**2).sum(axis=1)
+    # The reduced weights are the dense ones on the band's contacts (the reduced frame's null
+    # vectors are M's, up to a rotation within the null space that the sum of squares does not
+    # see), and the band holds most of the weight (null vectors decay over ~3 d from a floor).
+    np.testing.assert_allclose(weights, dense_w[contacts], atol=1e-8)
+    assert dense_w.sum() == pytest.approx(dim, rel=1e-10)
+    assert dense_w[contacts].sum() > 0.5 * dim
+
+
+def test_search_options_keep_the_history_consistent(good_pack):
+    res = anneal_floor(
+        good_pack, steps=300, seed=2, height=1.0, band_half_width=2.0, jitter=0.3,
+        max_span=10, local_detours=True, aim=0.7, restart_after=40,
+    )  # fmt: skip
+    assert res.energies.shape == (301,)
+    assert res.best_energy == res.energies.min() == 0
+    assert res.first_zero_step == int(np.argmax(res.energies == 0))
+    for p in res.zero_null_floors[:5]:
+        assert _dense_dim(floor_from_path(good_pack, p)) == 0
+    again = anneal_floor(
+        good_pack, steps=300, seed=2, height=1.0, band_half_width=2.0, jitter=0.3,
+        max_span=10, local_detours=True, aim=0.7, restart_after=40,
+    )  # fmt: skip
+    np.testing.assert_array_equal(res.energies, again.energies)
+
+
+def test_restarts_return_to_the_best_floor(pack):
+    res = anneal_floor(
+        pack, steps=200, seed=1, height=5.0, restart_after=10, schedule="constant",
+        temperature=0.05, record_paths=True,
+    )  # fmt: skip
+    assert res.restarts >= 1
+    assert res.best_energy == res.energies.min()
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [({"aim": 1.5}, "aim"), ({"restart_after": 0}, "restart_after"), ({"schedule": "x"}, "schedule")],
+)
+def test_anneal_rejects_bad_search_options(pack, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        anneal_floor(pack, seed=0, **kwargs)

@@ -73,10 +73,12 @@ from s_max of the uncut M. A value ``mu <= RANK_RTOL * s_lo`` is then certainly 
 ``mu > 1.01 * GAP_FACTOR * RANK_RTOL * s_hi`` certainly nonzero and outside the dense rule's
 ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or has
 ``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
-then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor (which raises
-:class:`~isostatic.errors.RankDeterminationError` where the dense rule is ambiguous) and counts
+then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor and counts
 the fallback (``n_full``); that full rank retries a non-converged sparse iteration with a larger
-budget and then, for m + n <= 8000, the dense SVD. Nothing is assumed about the localisation of
+budget and then, for m + n <= 8000, the dense SVD. A floor that the package rule itself cannot
+decide (a singular value within ``GAP_FACTOR`` above the tolerance) is counted at its upper
+value (:func:`upper_null_dimension`; ``n_ambiguous``), never raised: it is a fact about that
+floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed about the localisation of
 the null vectors; it only explains why a narrow band already gives small matrices.
 
 Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
@@ -144,13 +146,21 @@ class _BandGraph:
             self.length[(int(a), int(b))] = self.length[(int(b), int(a))] = float(w)
 
     def shortest(
-        self, i, j, *, removed=frozenset(), excluded=frozenset(), cutoff=np.inf, noise=None
+        self,
+        i,
+        j,
+        *,
+        removed=frozenset(),
+        excluded=frozenset(),
+        cutoff=np.inf,
+        noise=None,
+        allowed=None,
     ):
         """Shortest directed path i -> j (list of beads, length, total dx), or None.
 
         ``noise``: optional ``(rng, jitter)``; each edge weight examined is multiplied by
         ``exp(jitter * g)``, g standard normal (a random metric). ``cutoff`` applies to the
-        true lengths.
+        true lengths. ``allowed``: optional bool mask (N,); only those beads may be used.
         """
         dist = {i: 0.0}
         dxs = {i: 0.0}
@@ -170,6 +180,8 @@ class _BandGraph:
                 return path[::-1], true_len[j], dxs[j]
             for v, w, dx in self.adj[u]:
                 if v in excluded or (u, v) in removed or v in done:
+                    continue
+                if allowed is not None and not allowed[v]:
                     continue
                 if true_len[u] + w > cutoff:
                     continue
@@ -275,11 +287,21 @@ class AnnealResult:
         Null-space counts by the reduced SVD and by the full fallback.
     band_size : int
         Number of beads of the starting band.
+    n_ambiguous : int
+        Floors the package rank rule could not decide, counted at their upper value
+        (:func:`isostatic.floors.null_count.upper_null_dimension`) and never remembered as
+        zero floors.
+    restarts : int
+        Times the run went back to its best floor and restarted the schedule
+        (``restart_after``).
+    first_zero_step : int
+        Step at which the first zero-null-space floor was met (0: the start; -1: never).
     counters_built : int
         :class:`FloorNullCounter` objects built (one per band; ``confine=False`` builds a
         new one when a floor leaves every cached band).
     visited : tuple of ndarray
-        The current path after every step (only with ``record_paths=True``).
+        The current path after every step (only with ``record_paths=True``; ``visited[t]``
+        is the floor whose energy is ``energies[t + 1]``).
     """
 
     zero_null_floors: tuple
@@ -296,28 +318,41 @@ class AnnealResult:
     band_size: int
     counters_built: int = 1
     visited: tuple = ()
+    n_ambiguous: int = 0
+    restarts: int = 0
+    first_zero_step: int = -1
 
     @property
     def acceptance_rate(self) -> float:
         return float(self.accepted.mean()) if self.accepted.size else float("nan")
 
 
-def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, noise=None):
-    """Rewire ``path`` between positions a and a + k: (new cycle, "") or (None, reason)."""
+def _propose(
+    graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, noise=None, allowed=None
+):
+    """Rewire ``path`` between positions a and a + k: (new cycle, "") or (None, reason).
+
+    ``allowed`` (bool mask, N): search the detour among those beads first, and in the whole
+    graph only when they hold none.
+    """
     network = graph.network
     p = len(path)
     seg = [path[(a + q) % p] for q in range(k + 1)]
     rest = [path[(a + k + q) % p] for q in range(1, p - k)]
     removed = frozenset(itertools.pairwise(seg))
     old_len = sum(graph.length[(u, v)] for u, v in removed)
-    found = graph.shortest(
-        seg[0],
-        seg[-1],
-        removed=removed,
-        excluded=frozenset(rest),
-        cutoff=max_stretch * old_len,
-        noise=noise,
-    )
+    excluded = frozenset(rest)
+    found = None
+    if allowed is not None:
+        found = graph.shortest(
+            seg[0], seg[-1], removed=removed, excluded=excluded, cutoff=max_stretch * old_len,
+            noise=noise, allowed=allowed,
+        )  # fmt: skip
+    if found is None:
+        found = graph.shortest(
+            seg[0], seg[-1], removed=removed, excluded=excluded, cutoff=max_stretch * old_len,
+            noise=noise,
+        )  # fmt: skip
     if found is None:
         return None, "no_path"
     candidate = found[0] + rest
@@ -326,6 +361,25 @@ def _propose(graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, 
     if path_winding(network, candidate) != (1, 0):
         return None, "wraps"
     return candidate, ""
+
+
+def _null_profile(network, cache, path, energy) -> np.ndarray:
+    """Probability over path beads of lying where the floor's null vectors live (``aim``)."""
+    p = np.asarray(path, dtype=np.int64)
+    counter = cache.counter_of(p)
+    contacts, weights = (
+        counter.null_weights(p, energy) if counter is not None else (np.zeros(0, np.int64), ())
+    )
+    if contacts.size == 0 or not np.sum(weights) > 0:
+        return np.full(p.size, 1.0 / p.size)
+    a = network.contacts[contacts, 0]
+    mid_x = network.positions[a, 0] + 0.5 * network.contact_vectors()[contacts, 0]
+    lx = network.box[0]
+    dx = (mid_x[:, None] - network.positions[p, 0][None, :] + 0.5 * lx) % lx - 0.5 * lx
+    w = (np.asarray(weights)[:, None] * np.exp(-0.5 * dx**2)).sum(axis=0)
+    # Keep every bead possible: a tenth of the mass spread uniformly.
+    prob = 0.9 * w / w.sum() + 0.1 / p.size
+    return prob / prob.sum()
 
 
 def anneal_floor(
@@ -344,6 +398,10 @@ def anneal_floor(
     jitter: float = 0.0,
     confine: bool = False,
     max_counters: int = 16,
+    restart_after: int | None = None,
+    schedule: str = "log",
+    local_detours: bool = False,
+    aim: float = 0.0,
 ) -> AnnealResult:
     """Simulated annealing of a floor path minimising dim null M (module docstring).
 
@@ -388,6 +446,24 @@ def anneal_floor(
         far fewer proposals have a detour).
     max_counters : int
         Counters kept in the cache (oldest dropped first); only with ``confine=False``.
+    restart_after : int, optional
+        When the best energy has not improved for this many steps (and is not 0), go back to
+        the best floor and restart the schedule at t = 1 (a reheat); None (default): never.
+    schedule : {"log", "constant"}
+        ``"log"`` (the paper): ``T_t = temperature / ln(t + 1)``; ``"constant"``: ``T_t =
+        temperature`` (a fixed-temperature walk; with ``restart_after`` a restart then only
+        returns to the best floor).
+    local_detours : bool
+        With ``confine=False``: search each detour first among the beads of the band of the
+        counter that holds the current floor, and in the whole graph only when that band has
+        none. The floor still migrates anywhere (the band follows it), but far fewer
+        proposals need a new counter (a counter costs ~100 counts to build at N = 1,024).
+    aim : float in [0, 1]
+        Probability that a move is centred on where the current floor's null vectors live
+        (:meth:`FloorNullCounter.null_weights`, each band contact's weight put on the path
+        beads within about one diameter of it in x) instead of on a uniformly drawn path bead.
+        Appendix B: null vectors come from local floor configurations, so rewiring there is
+        what can remove them. 0 (default): the paper's uniform choice.
 
     Returns
     -------
@@ -406,6 +482,14 @@ def anneal_floor(
         raise ValueError(f"temperature must be finite and positive; got {temperature!r}")
     if int(max_counters) != max_counters or max_counters < 1:
         raise ValueError(f"max_counters must be an integer >= 1; got {max_counters!r}")
+    if restart_after is not None and (int(restart_after) != restart_after or restart_after < 1):
+        raise ValueError(
+            f"restart_after must be a positive integer or None; got restart_after={restart_after!r}"
+        )
+    if not (0.0 <= aim <= 1.0):
+        raise ValueError(f"aim must lie in [0, 1]; got aim={aim!r}")
+    if schedule not in ("log", "constant"):
+        raise ValueError(f"schedule must be 'log' or 'constant'; got schedule={schedule!r}")
     rng = as_generator(seed)
     if start is not None:
         start_p = _validated_path(network, start)
@@ -435,17 +519,37 @@ def anneal_floor(
     if energy == 0:
         floors[floor_key(network, path)] = np.array(path, dtype=np.int64)
     visited: list[np.ndarray] = []
+    first_zero = 0 if energy == 0 else -1
+    t_schedule, since_best, restarts = 0, 0, 0
+    aimed = None  # (path object, probabilities over its beads) of the current floor
     for t in range(1, steps + 1):
+        t_schedule += 1
+        since_best += 1
+        if restart_after is not None and since_best > restart_after and best_energy > 0:
+            # Reheat from the best floor: the log schedule has frozen the walk in a basin.
+            path, energy = list(best_path), best_energy
+            t_schedule, since_best, restarts = 1, 1, restarts + 1
         p = len(path)
-        a = int(rng.integers(p))
+        aiming = aim > 0 and energy > 0 and rng.random() < aim
+        if aiming:
+            if aimed is None or aimed[0] is not path:
+                aimed = (path, _null_profile(network, counter, path, energy))
+            a = int(rng.choice(p, p=aimed[1]))
+        else:
+            a = int(rng.integers(p))
         k = int(rng.integers(2, min(max_span, p - 1) + 1)) if p > 3 else 2
-        temp = temperature / math.log(t + 1)
+        if aiming:  # centre the rewired stretch on the drawn bead
+            a = (a - k // 2) % p
+        temp = temperature / math.log(t_schedule + 1) if schedule == "log" else temperature
+        allowed = counter.band_of(path) if (local_detours and not confine) else None
         candidate, reason = _propose(
-            graph, path, a, k, max_stretch, (rng, jitter) if jitter > 0 else None
+            graph, path, a, k, max_stretch, (rng, jitter) if jitter > 0 else None, allowed
         )
         if candidate is None:
             rejections[reason] += 1
             energies.append(energy)
+            if record_paths:
+                visited.append(np.array(path, dtype=np.int64))
             continue
         e_new = counter.count(candidate)
         proposed[t - 1] = e_new
@@ -454,6 +558,9 @@ def anneal_floor(
             accepted[t - 1] = True
             if energy < best_energy:
                 best_path, best_energy = list(path), energy
+                since_best = 0
+            if energy == 0 and first_zero < 0:
+                first_zero = t
             if energy == 0 and len(floors) < max_floors:
                 key = floor_key(network, path)
                 if key not in floors:
@@ -476,6 +583,9 @@ def anneal_floor(
         band_size=band_size,
         counters_built=counter.n_built,
         visited=tuple(visited),
+        n_ambiguous=counter.n_ambiguous,
+        restarts=restarts,
+        first_zero_step=first_zero,
     )
 
 

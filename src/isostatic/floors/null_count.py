@@ -73,10 +73,12 @@ from s_max of the uncut M. A value ``mu <= RANK_RTOL * s_lo`` is then certainly 
 ``mu > 1.01 * GAP_FACTOR * RANK_RTOL * s_hi`` certainly nonzero and outside the dense rule's
 ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or has
 ``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
-then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor (which raises
-:class:`~isostatic.errors.RankDeterminationError` where the dense rule is ambiguous) and counts
+then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor and counts
 the fallback (``n_full``); that full rank retries a non-converged sparse iteration with a larger
-budget and then, for m + n <= 8000, the dense SVD. Nothing is assumed about the localisation of
+budget and then, for m + n <= 8000, the dense SVD. A floor that the package rule itself cannot
+decide (a singular value within ``GAP_FACTOR`` above the tolerance) is counted at its upper
+value (:func:`upper_null_dimension`; ``n_ambiguous``), never raised: it is a fact about that
+floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed about the localisation of
 the null vectors; it only explains why a narrow band already gives small matrices.
 
 Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
@@ -100,12 +102,14 @@ from isostatic.mechanics.matrices import contact_matrix
 from isostatic.mechanics.rank import GAP_FACTOR, RANK_RTOL, largest_singular_value, rank_analysis
 from isostatic.network import ContactNetwork
 
-__all__ = ["FloorNullCounter", "NullCount"]
+__all__ = ["FloorNullCounter", "NullCount", "upper_null_dimension"]
 
 
 @dataclasses.dataclass(frozen=True)
 class NullCount:
-    """One null-space count: ``dimension`` and the route (``"reduced"`` or ``"full"``)."""
+    """One null-space count: ``dimension`` and the route (``"reduced"``, ``"full"``, or
+    ``"ambiguous"``: a full count that the package rule cannot decide, given at its upper value,
+    see :meth:`FloorNullCounter._full`)."""
 
     dimension: int
     method: str
@@ -125,6 +129,9 @@ class FloorNullCounter:
     ----------
     n_reduced, n_full : int
         Counts done by the reduced SVD and by the full fallback.
+    n_ambiguous : int
+        Full counts the package rule could not decide, given at their upper value (included
+        in ``n_full``).
     reduced_shape : (int, int)
         Shape of H.
     """
@@ -138,6 +145,7 @@ class FloorNullCounter:
         self.band = band
         self.n_reduced = 0
         self.n_full = 0
+        self.n_ambiguous = 0
         m_ref = contact_matrix(network).tocsr()
         self._s_ref = largest_singular_value(m_ref)
         c = network.contacts
@@ -173,9 +181,16 @@ class FloorNullCounter:
         self._col_int[int_cols] = np.arange(int_cols.size)
         self._col_t = np.full(network.n_contacts, -1, dtype=np.int64)
         self._col_t[t_cols] = np.arange(t_cols.size)
+        self._int_cols, self._t_cols = int_cols, t_cols
         # X_T = [(K^T K)^+] on the touching contacts, from the bordered system
         # [[K^T K, N'], [N'^T, 0]] [x; l] = [e_t; 0] (nonsingular because N' spans null K).
-        self._x_t = self._pinv_gram_block(k_out, null_out, pos_out[t_cols])
+        try:
+            self._x_t = self._pinv_gram_block(k_out, null_out, pos_out[t_cols])
+        except RankDeterminationError:
+            # An ill-conditioned rest of the pack: every count of this band takes the full
+            # route instead (exact, slower); nothing is lost but time.
+            self._reliable = False
+            self._x_t = np.zeros((t_cols.size, t_cols.size))
         bt = sp.coo_matrix(self._b_t)
         self._bt_rows, self._bt_cols, self._bt_vals = bt.row, bt.col, bt.data
         # Per-bead contact tables for the cut rule: contact, end, other bead, direction angle.
@@ -254,26 +269,25 @@ class FloorNullCounter:
     def reduced_shape(self) -> tuple[int, int]:
         return tuple(self._h0.shape)
 
-    def _full(self, path: np.ndarray) -> int:
-        """Full rank of M_floor: sparse, then with a larger iteration budget, then dense."""
+    def _full(self, path: np.ndarray) -> NullCount:
+        """Full rank of M_floor: sparse, then with a larger iteration budget, then dense.
+
+        A floor whose count is ambiguous under the package rule (a singular value within
+        ``GAP_FACTOR`` above the zero tolerance) is counted at its *upper* value, every
+        singular value up to ``GAP_FACTOR * RANK_RTOL * s_max`` taken as zero
+        (:func:`upper_null_dimension`), and reported with method ``"ambiguous"``. Why upper and
+        not a rejected move: the floor is a fact of the search space, and counting it high
+        keeps the Metropolis rule well defined (the same floor always gets the same energy)
+        while it can never be remembered as a zero-null-space floor (its upper count is >= 1),
+        which the responses need: a nearly floppy floor would carry huge forces.
+        """
         self.n_full += 1
         floor = floor_from_path(self.network, path)
-        try:
-            ra = rank_analysis(floor)
-        except ConvergenceError:
-            try:
-                ra = rank_analysis(floor, method="sparse", max_iterations=400)
-            except ConvergenceError:
-                if 2 * floor.n_beads + floor.n_contacts > 8000:
-                    raise
-                ra = rank_analysis(floor, method="dense")
+        ra = _robust_rank(floor, RANK_RTOL)
         if ra.ambiguous:
-            raise RankDeterminationError(
-                "null-space count of a floor is ambiguous under the package tolerance rule "
-                f"(smallest nonzero singular value {ra.s_min_nonzero:.3g}, tolerance "
-                f"{ra.tolerance:.3g})"
-            )
-        return ra.null_space_dimension
+            self.n_ambiguous += 1
+            return NullCount(upper_null_dimension(floor), "ambiguous")
+        return NullCount(ra.null_space_dimension, "full")
 
     def count_detail(self, path: Sequence[int]) -> NullCount:
         """dim null M of ``floor_from_path(network, path)``, and the route taken.
@@ -285,7 +299,52 @@ class FloorNullCounter:
         if not self.band[p].all():
             raise ValueError("path leaves the band of the counter")
         if not self._reliable:
-            return NullCount(self._full(p), "full")
+            return self._full(p)
+        h, zero_lo, nonzero_hi = self._reduced(p)
+        if nonzero_hi > 0.1 * self._sigma_k:
+            return self._full(p)
+        mu = sla.svdvals(h, check_finite=False) if h.size else np.zeros(0)
+        if np.any((mu > zero_lo) & (mu <= nonzero_hi)):
+            return self._full(p)
+        self.n_reduced += 1
+        rank = int(np.count_nonzero(mu > nonzero_hi))
+        return NullCount(self._dim_k - rank, "reduced")
+
+    def null_weights(self, path: Sequence[int], dimension: int) -> tuple[np.ndarray, np.ndarray]:
+        """Where the null vectors of a floor live: weight per band contact.
+
+        The ``dimension`` right singular vectors of the scaled reduced matrix with the smallest
+        singular values (``dimension`` = dim null M, from :meth:`count`) are mapped to contact
+        components (internal contacts directly, contacts leaving the band through the null
+        basis of the rest); the weight of a contact is the sum of its squared components over
+        those vectors (total ``dimension``: they are orthonormal in the reduced frame, and
+        components on contacts far outside the band are not returned). Used only to aim
+        annealing moves, never to count.
+
+        Returns
+        -------
+        contacts : ndarray (c,), int64
+        weights : ndarray (c,), float64
+        """
+        p = np.asarray(path, dtype=np.int64)
+        if not self.band[p].all():
+            raise ValueError("path leaves the band of the counter")
+        empty = (np.zeros(0, np.int64), np.zeros(0))
+        if dimension <= 0 or not self._reliable:
+            return empty
+        h, _, _ = self._reduced(p)
+        if h.shape[1] == 0:
+            return empty
+        _, _, vt = sla.svd(h, full_matrices=True, check_finite=False)
+        v = vt[-int(dimension) :].T  # (dim_k, d): smallest singular values last
+        comp_int = v[: self._n_int]
+        comp_t = self._null_t @ v[self._n_int :]
+        contacts = np.concatenate([self._int_cols, self._t_cols])
+        weights = np.concatenate([(comp_int**2).sum(axis=1), (comp_t**2).sum(axis=1)])
+        return contacts, weights
+
+    def _reduced(self, p: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """Scaled reduced matrix of a floor and its zero / nonzero thresholds (docstring)."""
         cut_c, cut_e = self._cut_ends(p)
         h = self._h0.copy()
         beads = self.network.contacts[cut_c, cut_e]
@@ -327,18 +386,48 @@ class FloorNullCounter:
         s_lo = max(self._s_ref - delta, 1.0)
         zero_lo = RANK_RTOL * s_lo
         nonzero_hi = 1.01 * GAP_FACTOR * RANK_RTOL * s_hi
-        if nonzero_hi > 0.1 * self._sigma_k:
-            return NullCount(self._full(p), "full")
-        mu = sla.svdvals(h, check_finite=False) if h.size else np.zeros(0)
-        if np.any((mu > zero_lo) & (mu <= nonzero_hi)):
-            return NullCount(self._full(p), "full")
-        self.n_reduced += 1
-        rank = int(np.count_nonzero(mu > nonzero_hi))
-        return NullCount(self._dim_k - rank, "reduced")
+        return h, zero_lo, nonzero_hi
 
     def count(self, path: Sequence[int]) -> int:
         """dim null M of the floor of ``path`` (see :meth:`count_detail`)."""
         return self.count_detail(path).dimension
+
+
+def _robust_rank(floor: ContactNetwork, rtol: float):
+    """rank_analysis of a floor: sparse, a larger iteration budget, then the dense SVD."""
+    small = 2 * floor.n_beads + floor.n_contacts <= 8000
+    try:
+        return rank_analysis(floor, rtol=rtol)
+    except (ConvergenceError, RankDeterminationError):
+        try:
+            return rank_analysis(floor, method="sparse", max_iterations=400, rtol=rtol)
+        except (ConvergenceError, RankDeterminationError):
+            if not small:
+                raise
+            return rank_analysis(floor, method="dense", rtol=rtol)
+
+
+def upper_null_dimension(floor: ContactNetwork | sp.spmatrix | np.ndarray) -> int:
+    """dim null M counting every singular value <= ``GAP_FACTOR * RANK_RTOL * s_max`` as zero.
+
+    The upper end of an ambiguous count under the package rule (:mod:`isostatic.mechanics.rank`):
+    the rule counts a singular value <= ``RANK_RTOL * s_max`` as zero and calls values up to
+    ``GAP_FACTOR`` times that ambiguous; this counts the ambiguous ones as zero too. For an
+    unambiguous M it equals the package count.
+
+    Parameters
+    ----------
+    floor : ContactNetwork or matrix (m, n)
+
+    Returns
+    -------
+    int
+    """
+    # The rank at the wider tolerance may itself be "ambiguous" one decade further up; that
+    # flag is about the wider rule and is ignored here on purpose.
+    if isinstance(floor, ContactNetwork):
+        return int(_robust_rank(floor, GAP_FACTOR * RANK_RTOL).null_space_dimension)
+    return int(rank_analysis(floor, rtol=GAP_FACTOR * RANK_RTOL).null_space_dimension)
 
 
 class _CounterCache:
@@ -354,7 +443,7 @@ class _CounterCache:
         self.half_width = float(half_width)
         self.max_size = int(max_size)
         self._counters: list[FloorNullCounter] = []
-        self._done_reduced = self._done_full = 0
+        self._done_reduced = self._done_full = self._done_ambiguous = 0
         self.n_built = 0
         if fixed_band is not None:
             self._add(FloorNullCounter(network, fixed_band))
@@ -367,6 +456,7 @@ class _CounterCache:
             old = self._counters.pop()
             self._done_reduced += old.n_reduced
             self._done_full += old.n_full
+            self._done_ambiguous += old.n_ambiguous
 
     def count(self, path) -> int:
         p = np.asarray(path, dtype=np.int64)
@@ -380,6 +470,22 @@ class _CounterCache:
         self._add(FloorNullCounter(self.network, path_band(self.network, p, self.half_width)))
         return self._counters[0].count(p)
 
+    def counter_of(self, path) -> FloorNullCounter | None:
+        """The most recently used counter holding ``path``, or None."""
+        p = np.asarray(path, dtype=np.int64)
+        for counter in self._counters:
+            if counter.band[p].all():
+                return counter
+        return None
+
+    def band_of(self, path) -> np.ndarray | None:
+        """Band of the most recently used counter holding ``path``, or None."""
+        p = np.asarray(path, dtype=np.int64)
+        for counter in self._counters:
+            if counter.band[p].all():
+                return counter.band
+        return None
+
     @property
     def n_reduced(self) -> int:
         return self._done_reduced + sum(c.n_reduced for c in self._counters)
@@ -387,3 +493,7 @@ class _CounterCache:
     @property
     def n_full(self) -> int:
         return self._done_full + sum(c.n_full for c in self._counters)
+
+    @property
+    def n_ambiguous(self) -> int:
+        return self._done_ambiguous + sum(c.n_ambiguous for c in self._counters)

@@ -73,10 +73,12 @@ from s_max of the uncut M. A value ``mu <= RANK_RTOL * s_lo`` is then certainly 
 ``mu > 1.01 * GAP_FACTOR * RANK_RTOL * s_hi`` certainly nonzero and outside the dense rule's
 ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or has
 ``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
-then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor (which raises
-:class:`~isostatic.errors.RankDeterminationError` where the dense rule is ambiguous) and counts
+then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor and counts
 the fallback (``n_full``); that full rank retries a non-converged sparse iteration with a larger
-budget and then, for m + n <= 8000, the dense SVD. Nothing is assumed about the localisation of
+budget and then, for m + n <= 8000, the dense SVD. A floor that the package rule itself cannot
+decide (a singular value within ``GAP_FACTOR`` above the tolerance) is counted at its upper
+value (:func:`upper_null_dimension`; ``n_ambiguous``), never raised: it is a fact about that
+floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed about the localisation of
 the null vectors; it only explains why a narrow band already gives small matrices.
 
 Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
