@@ -2,8 +2,10 @@
 
 Run as ``python benchmarks/store_io.py``; prints a table and writes
 ``benchmarks/results/store_io.json``. Measures, for P packs of N beads (random positions, 2N
-random contacts), ``write_ensemble`` (temporary store, rename), ``read_ensemble`` (rebuilding and
-validating every ContactNetwork), ``read_scalars`` and the number of files; and the runner's cost
+random contacts), ``write_ensemble`` (temporary store, manifest, rename), ``read_ensemble``
+(layout check, CRC-32C of every chunk, content hash of every array read, rebuilding and
+validating every ContactNetwork), ``read_scalars``, ``verify_store`` (full: decode and hash
+everything; layout only) and the number of files; and the runner's cost
 per pack for a trivial builder, serially and on a 2-process LocalCluster (start-up included).
 Wall-clock best-of-``REPEAT`` on a shared 2-core machine: expect noise from other jobs.
 """
@@ -25,7 +27,7 @@ from isostatic.network import ContactNetwork
 from isostatic.seeding import as_generator
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.jobs.build import build_ensemble
-from isostatic.workflow.stores import read_ensemble, read_scalars, write_ensemble
+from isostatic.workflow.stores import read_ensemble, read_scalars, verify_store, write_ensemble
 
 REPEAT = 3
 OUT = Path(__file__).parent / "results" / "store_io.json"
@@ -79,6 +81,8 @@ def main() -> None:
             t_write, _ = best_of(write)
             t_read, back = best_of(lambda path=path: read_ensemble(path))
             t_scalars, _ = best_of(lambda path=path: read_scalars(path))
+            t_verify, _ = best_of(lambda path=path: verify_store(path))
+            t_layout, _ = best_of(lambda path=path: verify_store(path, data=False))
             assert back[-1].positions.tobytes() == nets[-1].positions.tobytes()
             files = sum(1 for p in path.rglob("*") if p.is_file())
             size = sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
@@ -88,6 +92,8 @@ def main() -> None:
                     "write_s": t_write,
                     "read_ensemble_s": t_read,
                     "read_scalars_s": t_scalars,
+                    "verify_store_s": t_verify,
+                    "verify_layout_s": t_layout,
                     "files": files,
                     "megabytes": size / 1e6,
                 }
@@ -105,12 +111,16 @@ def main() -> None:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
-    print(f"{'case':42s} {'write s':>8s} {'read s':>8s} {'scal s':>8s} {'files':>6s} {'MB':>7s}")
+    print(
+        f"{'case':42s} {'write s':>8s} {'read s':>8s} {'scal s':>8s} {'verify s':>8s} "
+        f"{'layout s':>8s} {'files':>6s} {'MB':>7s}"
+    )
     for r in rows:
         if "write_s" in r:
             print(
                 f"{r['case']:42s} {r['write_s']:8.3f} {r['read_ensemble_s']:8.3f} "
-                f"{r['read_scalars_s']:8.3f} {r['files']:6d} {r['megabytes']:7.2f}"
+                f"{r['read_scalars_s']:8.3f} {r['verify_store_s']:8.3f} "
+                f"{r['verify_layout_s']:8.3f} {r['files']:6d} {r['megabytes']:7.2f}"
             )
         else:
             print(f"{r['case']:42s} total {r['total_s']:.3f} s")
