@@ -24,6 +24,10 @@ try:
     CONFIG = validate_config(config)
 except ConfigError as exc:
     raise WorkflowError(f"invalid configuration: {exc}") from None
+# Jobs see the validated config (defaults filled): scripts read only dask.scheduler from it;
+# every value that shapes a result reaches its job through the rule's params.
+config.clear()
+config.update(CONFIG)
 
 #: Sweep points by id ("family/point"); every rule looks its parameters up here.
 POINTS = {point.id: point for point in sweep_points(CONFIG)}

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
+from isostatic.errors import ConvergenceError
 from isostatic.network import ContactNetwork
 from isostatic.seeding import as_generator, derive_seed_sequence
 from isostatic.workflow.config import SweepPoint, point_by_id, validate_config
@@ -37,7 +38,7 @@ def toy_builder(parameters, seed) -> ContactNetwork:
     n = int(parameters["n_beads"])
     u = rng.random()
     if u < parameters["fail_p"] / 2:
-        raise RuntimeError(f"toy builder gave up (u={u:.3f})")
+        raise ConvergenceError(f"toy builder gave up (u={u:.3f})")
     pts = rng.uniform(0.0, 5.0, size=(n, 2))
     edges = set()
     for s in Delaunay(pts).simplices:
@@ -96,7 +97,7 @@ def test_failures_are_recorded_not_fatal(tmp_path):
     assert 0 < len(failures) < 20
     assert {f.status for f in failures} <= {"error", "gave_up"}
     assert any(
-        f.status == "error" and "RuntimeError: toy builder gave up" in f.reason for f in failures
+        f.status == "error" and "ConvergenceError: toy builder gave up" in f.reason for f in failures
     )
     assert any(f.status == "gave_up" and f.reason == "toy: not isostatic" for f in failures)
     assert result.failure_rate == pytest.approx(len(failures) / 20)
@@ -128,6 +129,17 @@ def job_config(packs: int = 5, fail_rate: float = 0.5) -> dict:
     )
 
 
+def _run_build(point_id, config, out, threads, log, *, builder):
+    """run_build_job with the values the Snakefile passes as params, taken from a config."""
+    config = validate_config(config)
+    point = point_by_id(config, point_id)
+    return run_build_job(
+        point, out, n_packs=config["ensemble"]["packs"][point.family], seed=config["seed"],
+        max_failure_rate=config["ensemble"]["max_failure_rate"], threads=threads, log_path=log,
+        scheduler=config["dask"]["scheduler"], builder=builder,
+    )  # fmt: skip
+
+
 def toy_job_builder(parameters, seed):
     return toy_builder({"n_beads": parameters["n_beads"], "fail_p": 0.0}, seed)
 
@@ -136,7 +148,7 @@ def test_run_build_job_writes_and_then_skips(tmp_path):
     config = job_config()
     out = tmp_path / "results" / "ensembles" / "isotropic" / "alpha1.4_N14.zarr"
     log = tmp_path / "logs" / "build.log"
-    run_build_job("isotropic/alpha1.4_N14", config, out, 1, log, builder=toy_job_builder)
+    _run_build("isotropic/alpha1.4_N14", config, out, 1, log, builder=toy_job_builder)
     assert is_complete(out)
     attrs = read_attrs(out)
     assert attrs["family"] == "isotropic" and attrs["point_id"] == "isotropic/alpha1.4_N14"
@@ -156,11 +168,11 @@ def test_run_build_job_writes_and_then_skips(tmp_path):
         words = [int(w) for w in scalars["seed_entropy"][k]]
         assert words == list(pack_seed_sequence(99, point, k).entropy)
     stamp = (out / "positions" / "zarr.json").stat().st_mtime_ns
-    run_build_job("isotropic/alpha1.4_N14", config, out, 1, log, builder=toy_job_builder)
+    _run_build("isotropic/alpha1.4_N14", config, out, 1, log, builder=toy_job_builder)
     assert (out / "positions" / "zarr.json").stat().st_mtime_ns == stamp
     assert "skipping" in log.read_text().splitlines()[-1]
     # other settings: rebuilt, not skipped
-    run_build_job(
+    _run_build(
         "isotropic/alpha1.4_N14", job_config(packs=3), out, 1, log, builder=toy_job_builder
     )
     assert read_attrs(out)["n_requested"] == 3 and len(read_ensemble(out)) == 3
@@ -170,7 +182,7 @@ def test_run_build_job_replaces_an_incomplete_directory(tmp_path):
     out = tmp_path / "p.zarr"
     out.mkdir()
     (out / "junk").write_text("left by a crashed tool")
-    run_build_job("isotropic/alpha1.4_N14", job_config(), out, 1, None, builder=toy_job_builder)
+    _run_build("isotropic/alpha1.4_N14", job_config(), out, 1, None, builder=toy_job_builder)
     assert is_complete(out) and not (out / "junk").exists()
 
 
@@ -182,7 +194,7 @@ def test_run_build_job_over_failure_threshold_writes_nothing(tmp_path):
     out = tmp_path / "p.zarr"
     log = tmp_path / "b.log"
     with pytest.raises(EnsembleFailureError, match=r"max_failure_rate 0\.5"):
-        run_build_job(
+        _run_build(
             "isotropic/alpha1.4_N14", job_config(), out, 1, log, builder=failing_job_builder
         )
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["b.log"]
@@ -202,10 +214,10 @@ def test_one_and_two_workers_give_identical_bytes(tmp_path):
     """A real two-process LocalCluster against the serial path (a few seconds)."""
     config = job_config(packs=6)
     serial, parallel = tmp_path / "serial.zarr", tmp_path / "parallel.zarr"
-    run_build_job(
+    _run_build(
         "isotropic/alpha1.4_N14", config, serial, 1, tmp_path / "s.log", builder=toy_job_builder
     )
-    run_build_job(
+    _run_build(
         "isotropic/alpha1.4_N14", config, parallel, 2, tmp_path / "p.log", builder=toy_job_builder
     )
     a, b = _array_bytes(serial), _array_bytes(parallel)
@@ -220,7 +232,7 @@ def test_one_and_two_workers_give_identical_bytes(tmp_path):
 def test_all_failed_but_tolerated_writes_an_empty_store(tmp_path):
     out = tmp_path / "p.zarr"
     config = job_config(fail_rate=1.0)
-    run_build_job("isotropic/alpha1.4_N14", config, out, 1, None, builder=failing_job_builder)
+    _run_build("isotropic/alpha1.4_N14", config, out, 1, None, builder=failing_job_builder)
     attrs = read_attrs(out)
     assert attrs["n_packs"] == 0 and attrs["n_failed"] == 5 and attrs["failure_rate"] == 1.0
     assert [f["pack_index"] for f in attrs["failures"]] == list(range(5))

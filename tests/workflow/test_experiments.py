@@ -170,13 +170,24 @@ def ensemble_store(tmp_path, networks, name="e.zarr"):
     )
 
 
+def _run_response(point_id, config, store, out, threads=1, log_path=None):
+    """run_response_job with the values the Snakefile passes as params, taken from a config."""
+    config = validate_config(config)
+    point = point_by_id(config, point_id)
+    return run_response_job(
+        point, store, out, settings=ResponseSettings.from_config(config, point.family),
+        seed=config["seed"], max_failure_rate=config["ensemble"]["max_failure_rate"],
+        threads=threads, log_path=log_path,
+    )  # fmt: skip
+
+
 def test_job_gives_identical_arrays_with_one_or_two_workers(tmp_path):
     config = tiny_config()
     store = ensemble_store(tmp_path, [small_pack(seed=s) for s in (1, 2, 3)])
     point = "sequential/bidisperse_alpha1.4_N80"
-    one = run_response_job(point, config, store, tmp_path / "one.zarr", threads=1)
-    two = run_response_job(point, config, store, tmp_path / "two.zarr", threads=2,
-                           log_path=tmp_path / "log.txt")  # fmt: skip
+    one = _run_response(point, config, store, tmp_path / "one.zarr", threads=1)
+    two = _run_response(point, config, store, tmp_path / "two.zarr", threads=2,
+                        log_path=tmp_path / "log.txt")  # fmt: skip
     a1, attrs1 = read_arrays(one)
     a2, attrs2 = read_arrays(two)
     assert sorted(a1) == sorted(a2)
@@ -214,7 +225,7 @@ def test_job_fails_above_the_failure_rate_and_writes_nothing(tmp_path):
     store = ensemble_store(tmp_path, shallow)
     out = tmp_path / "r.zarr"
     with pytest.raises(ResponseFailureError, match="max_failure_rate"):
-        run_response_job("sequential/bidisperse_alpha1.4_N80", config, store, out)
+        _run_response("sequential/bidisperse_alpha1.4_N80", config, store, out)
     assert not out.exists()
 
 

@@ -63,9 +63,12 @@ def test_hyperstatic_ceiling_experiment_on_tiny_packs(tmp_path, packs):
     config = iso_config()
     store = iso_store(tmp_path, packs)
     out = {k: tmp_path / f"{k}.zarr" for k in ("floor", "ceiling", "hyper")}
+    config = validate_config(config)
     paths = run_isotropic_job(
-        POINT, config, store, out["floor"], out["ceiling"], threads=1,
-        hyperstatic_path=out["hyper"],
+        point_by_id(config, POINT), store,
+        {"floor": out["floor"], "ceiling": out["ceiling"], "hyperstatic_ceiling": out["hyper"]},
+        settings=ResponseSettings.from_config(config, "isotropic"), seed=config["seed"],
+        max_failure_rate=config["ensemble"]["max_failure_rate"], threads=1,
     )  # fmt: skip
     assert len(paths) == 3
     hyp, hattrs = read_responses(out["hyper"])

@@ -1,13 +1,10 @@
 # Final rules: read stores only (no heavy compute). Figures and tables go into the HTML report
 # (snakemake --report results/report.html) with the captions under workflow/report/.
 
-from isostatic.workflow.jobs.respond import noise_inputs
-
-
 report: "../report/workflow.rst"
 
 
-NOISE_INPUTS = noise_inputs(list(POINTS.values()))
+NOISE_INPUTS = noise_inputs()
 TABLE_POINTS = RESPONSE_POINTS
 
 if TABLE_POINTS:
@@ -40,7 +37,7 @@ rule light_cone_figure:
     conda:
         "../envs/isostatic.yaml"
     params:
-        point_id=lambda wildcards: sweep_point(wildcards).id,
+        point=point_record,
     script:
         "../scripts/light_cone_figure.py"
 
@@ -61,7 +58,7 @@ rule angle_table:
     conda:
         "../envs/isostatic.yaml"
     params:
-        point_ids=[p.id for p in TABLE_POINTS],
+        points=[p.to_dict() for p in TABLE_POINTS],
     script:
         "../scripts/angle_table.py"
 
@@ -106,6 +103,6 @@ rule hard_top_figure:
     conda:
         "../envs/isostatic.yaml"
     params:
-        point_id=lambda wildcards: f"isotropic/{wildcards.point}",
+        point=isotropic_record,
     script:
         "../scripts/hard_top_figure.py"

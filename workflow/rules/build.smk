@@ -17,9 +17,9 @@ rule build_ensemble:
     conda:
         "../envs/isostatic.yaml"
     params:
-        point_id=lambda wildcards: sweep_point(wildcards).id,
-        parameters=lambda wildcards: dict(sweep_point(wildcards).parameters),
-        n_packs=lambda wildcards: CONFIG["ensemble"]["packs"][wildcards.family],
+        point=point_record,
+        n_packs=n_packs,
         seed=CONFIG["seed"],
+        max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
     script:
         "../scripts/build_ensemble.py"

@@ -1,9 +1,9 @@
 # Effective moduli of the isotropic packs (paper Sec. V.A, Fig. ModulusDecay): one cheap job per
 # isotropic sweep point (milliseconds a pack), then the power-law fit over the sizes.
-# Config: CONFIG["moduli"] with "bootstrap" (resamples, default 1000) and "margin" (default 0.1).
+# Config: moduli.bootstrap (resamples) and moduli.margin (schema defaults 1000 and 0.1).
 
-MODULI = CONFIG.get("moduli", {})
-MODULI_POINTS = [p for p in POINTS.values() if p.family == "isotropic"]
+MODULI = CONFIG["moduli"]
+MODULI_POINTS = ISOTROPIC_POINTS
 #: Per-pack moduli of each isotropic sweep point.
 MODULI_JSONS = [f"results/moduli/{p.id}.json" for p in MODULI_POINTS]
 
@@ -28,9 +28,8 @@ rule moduli:
     conda:
         "../envs/isostatic.yaml"
     params:
-        point_id=lambda wildcards: f"isotropic/{wildcards.point}",
-        parameters=lambda wildcards: dict(POINTS[f"isotropic/{wildcards.point}"].parameters),
-        margin=MODULI.get("margin", 0.1),
+        point=isotropic_record,
+        margin=MODULI["margin"],
     script:
         "../scripts/moduli.py"
 
@@ -54,7 +53,7 @@ rule moduli_fit:
     conda:
         "../envs/isostatic.yaml"
     params:
-        bootstrap=MODULI.get("bootstrap", 1000),
+        bootstrap=MODULI["bootstrap"],
         seed=CONFIG["seed"],
     script:
         "../scripts/moduli.py"

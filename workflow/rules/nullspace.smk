@@ -1,7 +1,6 @@
 # Null-space statistics of straight floors in the isotropic packs (paper Figs.
 # HyperstaticNullVectors, NumberNullVectors; Appendix B): isostatic.workflow.jobs.null_space.run_nullspace_job.
 
-ISOTROPIC_POINTS = [point for point in POINTS.values() if point.family == "isotropic"]
 NULLSPACE_JSON = "results/nullspace/null_space_statistics.json"
 NULLSPACE_FIGURES = [
     f"results/figures/null_space_{name}.png" for name in ("decay", "dimension", "histogram")
@@ -25,9 +24,9 @@ rule null_space_statistics:
     conda:
         "../envs/isostatic.yaml"
     params:
-        spacing=2.0,
+        spacing=CONFIG["null_space"]["spacing"],
         # At most this many packs per size: the statistics converge long before the paper's
         # ensemble sizes, and all 600 paper-size packs take tens of minutes.
-        max_packs=30,
+        max_packs=CONFIG["null_space"]["max_packs"],
     script:
         "../scripts/nullspace.py"

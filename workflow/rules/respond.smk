@@ -1,16 +1,10 @@
 # Response jobs: one per sweep point (Dask inside: one task = one pack with all its forcings).
-# Stores: results/responses/{family}/{point}.zarr (schema in isostatic.workflow.jobs.respond).
-
-from isostatic.workflow.jobs.respond import response_store_path as response_store
-
-RESPONSE_POINTS = [p for p in POINTS.values() if p.family in ("sequential", "lattice")]
-ISOTROPIC_POINTS = [p for p in POINTS.values() if p.family == "isotropic"]
+# Stores: results/responses/{family}/{point}.zarr (schema: isostatic.workflow.jobs.respond).
 
 
 ALL_TARGETS.extend(response_store(p) for p in RESPONSE_POINTS)
-ALL_TARGETS.extend(response_store(p, "isotropic_floor") for p in ISOTROPIC_POINTS)
-ALL_TARGETS.extend(response_store(p, "isotropic_ceiling") for p in ISOTROPIC_POINTS)
-ALL_TARGETS.extend(response_store(p, "isotropic_hyperstatic_ceiling") for p in ISOTROPIC_POINTS)
+for _experiment in ("isotropic_floor", "isotropic_ceiling", "isotropic_hyperstatic_ceiling"):
+    ALL_TARGETS.extend(response_store(p, _experiment) for p in ISOTROPIC_POINTS)
 
 
 rule respond:
@@ -30,7 +24,10 @@ rule respond:
     conda:
         "../envs/isostatic.yaml"
     params:
-        point_id=lambda wildcards: sweep_point(wildcards).id,
+        point=point_record,
+        settings=response_settings,
+        seed=CONFIG["seed"],
+        max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
     script:
         "../scripts/respond.py"
 
@@ -54,6 +51,9 @@ rule respond_isotropic:
     conda:
         "../envs/isostatic.yaml"
     params:
-        point_id=lambda wildcards: f"isotropic/{wildcards.point}",
+        point=isotropic_record,
+        settings=response_settings,
+        seed=CONFIG["seed"],
+        max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
     script:
         "../scripts/respond_isotropic.py"

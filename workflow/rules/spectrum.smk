@@ -1,8 +1,8 @@
 # Density of states before and after the hard ceiling, and of the hyperstatic comparison packs
 # (paper Figs. HardTopDoS and CompareDensityOfStates). One job: dense SVDs of M for the first
-# isostatic.workflow.jobs.spectrum.DOS_PACKS packs of the largest isotropic point whose 2N fits the dense limit.
+# spectrum.packs packs of the largest isotropic point whose 2N fits the dense limit.
 
-from isostatic.workflow.jobs.spectrum import DOS_PACKS, dos_point
+from isostatic.workflow.jobs.spectrum import dos_point
 
 DOS_POINT = dos_point(list(POINTS.values()))
 
@@ -31,7 +31,7 @@ if DOS_POINT is not None:
         conda:
             "../envs/isostatic.yaml"
         params:
-            point_id=DOS_POINT.id,
-            n_packs=DOS_PACKS,
+            point=DOS_POINT.to_dict(),
+            n_packs=CONFIG["spectrum"]["packs"],
         script:
             "../scripts/density_of_states.py"

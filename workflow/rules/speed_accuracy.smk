@@ -34,7 +34,8 @@ rule speed_accuracy:
         "../envs/isostatic.yaml"
     params:
         seed=CONFIG["seed"],
-        n_loads=10,
+        n_loads=CONFIG["speed_accuracy"]["n_loads"],
+        sizes=CONFIG["speed_accuracy"]["sizes"],
     script:
         "../scripts/speed_accuracy.py"
 
@@ -46,7 +47,7 @@ rule speed_accuracy:
 
 from isostatic.workflow.jobs.ensemble_size import ensemble_size_inputs
 
-ENSEMBLE_SIZE_POINTS = [p for p in POINTS.values() if p.family in ("sequential", "lattice")]
+ENSEMBLE_SIZE_POINTS = RESPONSE_POINTS
 SPEED_ACCURACY_STUDY = {
     "ensemble_size_json": "results/speed_accuracy/ensemble_size.json",
     "ensemble_size_png": "results/figures/ensemble_size.png",
@@ -77,9 +78,9 @@ rule ensemble_size:
     params:
         seed=CONFIG["seed"],
         points=[ensemble_size_inputs(p) for p in ENSEMBLE_SIZE_POINTS],
-        n_draws=6,
-        n_bootstrap=100,
-        targets=[0.5, 1.0, 2.0, 5.0],
+        n_draws=CONFIG["speed_accuracy"]["ensemble_draws"],
+        n_bootstrap=CONFIG["speed_accuracy"]["ensemble_bootstrap"],
+        targets=CONFIG["speed_accuracy"]["ensemble_targets"],
     script:
         "../scripts/ensemble_size.py"
 
@@ -106,10 +107,10 @@ rule pack_building:
         "../envs/isostatic.yaml"
     params:
         seed=CONFIG["seed"],
-        sizes=[64, 128],
-        n_packs=12,
-        alpha=1.4,
-        force_tols=[1e-8, 1e-10, 1e-12, 1e-13, 1e-14],
-        dphi_mins=[1e-4, 1e-6, 1e-8, 1e-10, 1e-12],
+        sizes=CONFIG["speed_accuracy"]["pack_building_sizes"],
+        n_packs=CONFIG["speed_accuracy"]["pack_building_packs"],
+        alpha=CONFIG["speed_accuracy"]["pack_building_alpha"],
+        force_tols=CONFIG["speed_accuracy"]["force_tols"],
+        dphi_mins=CONFIG["speed_accuracy"]["dphi_mins"],
     script:
         "../scripts/pack_building.py"

@@ -1,15 +1,17 @@
 """Script of the Snakemake rule angle_table (reads ensemble and response stores)."""
 
-from isostatic.workflow.config import point_by_id, validate_config
+from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.jobs.analyse import angle_table_job
+from isostatic.workflow.logs import logged_job
 
 
 def main(sm) -> None:
-    config = validate_config(sm.config)
-    points = [point_by_id(config, pid) for pid in sm.params.point_ids]
-    angle_table_job(
-        points, list(sm.input.ensembles), list(sm.input.responses), sm.output.csv, sm.output.md
-    )
+    points = [SweepPoint(**record) for record in sm.params.points]
+    with logged_job(sm.log[0], "angle_table"):
+        angle_table_job(
+            points, list(sm.input.ensembles), list(sm.input.responses), sm.output.csv,
+            sm.output.md,
+        )  # fmt: skip
 
 
 if __name__ == "__main__":

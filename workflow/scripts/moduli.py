@@ -1,15 +1,22 @@
-"""Script of the Snakemake rules moduli and moduli_fit: thin calls into isostatic.observables.moduli."""
+"""Script of the Snakemake rules moduli and moduli_fit: thin calls into
+isostatic.workflow.jobs.moduli."""
 
 from isostatic.workflow.jobs.moduli import run_moduli_fit_job, run_moduli_job
+from isostatic.workflow.logs import logged_job
 
 
 def main(sm) -> None:
+    with logged_job(sm.log[0], sm.rule):
+        _run(sm)
+
+
+def _run(sm) -> None:
     if sm.rule == "moduli":
         run_moduli_job(
             sm.input[0],
             sm.output[0],
-            point_id=sm.params.point_id,
-            parameters=sm.params.parameters,
+            point_id=sm.params.point["id"],
+            parameters=sm.params.point["parameters"],
             margin=sm.params.margin,
             log_path=sm.log[0],
         )

@@ -1,19 +1,31 @@
-"""Script of the Snakemake rule respond_isotropic: a thin call into isostatic.workflow.jobs.respond."""
+"""Script of the Snakemake rule respond_isotropic: a thin call into
+isostatic.workflow.jobs.respond."""
 
+from isostatic.forcing import ResponseSettings
+from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.jobs.respond import run_isotropic_job
+from isostatic.workflow.logs import logged_job
 
 
 def main(sm) -> None:
-    run_isotropic_job(
-        sm.params.point_id,
-        sm.config,
-        sm.input[0],
-        sm.output.floor,
-        sm.output.ceiling,
-        threads=sm.threads,
-        log_path=sm.log[0],
-        hyperstatic_path=sm.output.hyperstatic,
-    )
+    point = SweepPoint(**sm.params.point)
+    outputs = {
+        "floor": sm.output.floor,
+        "ceiling": sm.output.ceiling,
+        "hyperstatic_ceiling": sm.output.hyperstatic,
+    }
+    with logged_job(sm.log[0], f"respond_isotropic {point.id}"):
+        run_isotropic_job(
+            point,
+            sm.input[0],
+            outputs,
+            settings=ResponseSettings(**sm.params.settings),
+            seed=int(sm.params.seed),
+            max_failure_rate=float(sm.params.max_failure_rate),
+            threads=sm.threads,
+            log_path=sm.log[0],
+            scheduler=sm.config["dask"]["scheduler"],
+        )
 
 
 # The guard matters: Dask's worker processes are spawned and re-import this (main) module.

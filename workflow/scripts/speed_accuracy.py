@@ -1,7 +1,5 @@
 """Script of the Snakemake rule speed_accuracy: solver and null-space-count studies."""
 
-import logging
-
 from isostatic.plotting.speed_accuracy import plot_rank_comparison, plot_solver_comparison
 from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jobs.solver_study import (
@@ -11,12 +9,16 @@ from isostatic.workflow.jobs.solver_study import (
     study_networks,
 )
 from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.logs import logged_job
 
 
 def main(sm) -> None:
-    logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
-    log = logging.getLogger("speed_accuracy")
-    nets = study_networks(sm.params.seed)
+    with logged_job(sm.log[0], "speed_accuracy") as log:
+        _run(sm, log)
+
+
+def _run(sm, log) -> None:
+    nets = study_networks(sm.params.seed, sizes=tuple(sm.params.sizes))
     log.info("built %d networks: %s", len(nets), ", ".join(nets))
     records, refs = compare_solvers(nets, n_loads=sm.params.n_loads)
     for r in records:

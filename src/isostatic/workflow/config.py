@@ -51,10 +51,19 @@ __all__ = [
 FAMILIES = ("sequential", "lattice", "isotropic")
 
 
-LATTICE_KINDS = ("diagonal", "kagome_horizontal", "kagome_vertical")
+LATTICE_KINDS = ("diagonal", "kagome_horizontal", "kagome_vertical", "kagome_horizontal_open")
 
 
 DISPERSITIES = {"bidisperse_alpha": "bidisperse", "polydisperse_alpha": "polydisperse"}
+
+
+#: Sequential-pack variants (``isostatic.packs.sequential``): where a bead may go and the floor.
+#: The sweep's defaults are the variant closest to the paper's text (Sec. III: "the lowest point
+#: in the system where they will have exactly two contacts", "an irregular floor"); a non-default
+#: value is part of the point id (``..._N512_from_above``, ``..._N512_floordrawn``).
+SEQUENTIAL_PLACEMENTS = ("anywhere", "from_above")
+SEQUENTIAL_FLOORS = ("bumpy", "flat", "drawn")
+SEQUENTIAL_DEFAULTS = {"placement": "anywhere", "floor": "bumpy"}
 
 
 def _list(item: dict, description: str, default: list) -> dict:
@@ -122,6 +131,19 @@ CONFIG_SCHEMA: dict[str, Any] = {
                             "description": "pack width in mean diameters; null: "
                             "max(sqrt(n_beads), the builder's minimum width for alpha)",
                         },
+                        "placement": {
+                            "enum": list(SEQUENTIAL_PLACEMENTS),
+                            "default": SEQUENTIAL_DEFAULTS["placement"],
+                            "description": "where a bead may go: 'anywhere' (the lowest stable "
+                            "two-contact position in the pack, the paper's wording) or "
+                            "'from_above' (only positions reachable by a vertical drop)",
+                        },
+                        "floor": {
+                            "enum": list(SEQUENTIAL_FLOORS),
+                            "default": SEQUENTIAL_DEFAULTS["floor"],
+                            "description": "floor beads: 'bumpy' (diameter 1, jittered heights), "
+                            "'flat', or 'drawn' (radii from the pack's own size distribution)",
+                        },
                     },
                 },
                 "lattice": {
@@ -188,6 +210,12 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "default": 5.0,
                     "description": "depth below the forcing point of the response line",
                 },
+                "depths": _list(
+                    {"type": "number", "exclusiveMinimum": 0},
+                    "depths of the extra response lines whose light-cone peaks are fitted "
+                    "against depth (sequential and lattice packs); [] for none",
+                    [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0],
+                ),
                 "bin_width": {
                     "type": "number",
                     "exclusiveMinimum": 0,
@@ -256,6 +284,200 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "default": 0.1,
                     "description": "fraction of the width L excluded at each side of the stress "
                     "averaging region (paper: L/10)",
+                },
+            },
+        },
+        "null_space": {
+            "type": "object",
+            "description": "null-space statistics of straight floors (paper Figs. "
+            "HyperstaticNullVectors, NumberNullVectors; Appendix B)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "spacing": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 2.0,
+                    "description": "distance between floor heights in mean diameters (paper: 2)",
+                },
+                "max_packs": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 30,
+                    "description": "at most this many packs per size (the statistics converge "
+                    "long before the paper's ensemble sizes)",
+                },
+            },
+        },
+        "spectrum": {
+            "type": "object",
+            "description": "density of states (paper Figs. HardTopDoS, CompareDensityOfStates)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "packs": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 10,
+                    "description": "packs of the largest isotropic point that fits the dense "
+                    "limit whose spectra are computed (dense SVD each)",
+                },
+            },
+        },
+        "speed_accuracy": {
+            "type": "object",
+            "description": "speed against accuracy studies (solvers, ensemble size, pack "
+            "building)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "n_loads": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 10,
+                    "description": "solver study: point loads per network",
+                },
+                "sizes": _list(
+                    {"type": "integer", "minimum": 16},
+                    "solver study: network sizes (beads) per family",
+                    [250, 1000, 2000],
+                ),
+                "ensemble_draws": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 6,
+                    "description": "ensemble-size study: random subsets per size",
+                },
+                "ensemble_bootstrap": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 100,
+                    "description": "ensemble-size study: bootstrap resamples per subset",
+                },
+                "ensemble_targets": _list(
+                    {"type": "number", "exclusiveMinimum": 0},
+                    "ensemble-size study: light-cone errors (degrees) to extrapolate to",
+                    [0.5, 1.0, 2.0, 5.0],
+                ),
+                "pack_building_sizes": _list(
+                    {"type": "integer", "minimum": 16},
+                    "pack-building study: jammed pack sizes",
+                    [64, 128],
+                ),
+                "pack_building_packs": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 12,
+                    "description": "pack-building study: packs per size and setting",
+                },
+                "pack_building_alpha": {
+                    "type": "number",
+                    "minimum": 1,
+                    "default": 1.4,
+                    "description": "pack-building study: bidisperse radius ratio",
+                },
+                "force_tols": _list(
+                    {"type": "number", "exclusiveMinimum": 0},
+                    "pack-building study: FIRE force tolerances scanned",
+                    [1e-8, 1e-10, 1e-12, 1e-13, 1e-14],
+                ),
+                "dphi_mins": _list(
+                    {"type": "number", "exclusiveMinimum": 0},
+                    "pack-building study: smallest packing-fraction steps scanned",
+                    [1e-4, 1e-6, 1e-8, 1e-10, 1e-12],
+                ),
+            },
+        },
+        "contact_swaps": {
+            "type": "object",
+            "description": "contact-swap experiments (paper Sec. VI, Fig. FixContactAngles; "
+            "isostatic.workflow.jobs.contact_swaps)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "enabled": {
+                    "type": "boolean",
+                    "default": True,
+                    "description": "run the experiments (they need a sequential point; the "
+                    "isotropic ones also an isotropic point)",
+                },
+                "sequential_point": {
+                    "type": ["string", "null"],
+                    "default": None,
+                    "description": "id of the sequential point to swap; null: bidisperse alpha "
+                    "1.4 (else the first sequential point)",
+                },
+                "isotropic_point": {
+                    "type": ["string", "null"],
+                    "default": None,
+                    "description": "id of the isotropic point to swap; null: the one with the "
+                    "most beads",
+                },
+                "packs": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 6,
+                    "description": "packs per experiment (the first ones of each ensemble)",
+                },
+                "forcings_per_pack": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 20,
+                    "description": "point forcings per pack (the same beads in every variant)",
+                },
+                "bins": {
+                    "type": "integer",
+                    "minimum": 2,
+                    "default": 45,
+                    "description": "bins of the folded P(theta) on [0, pi/2] (45: 2 degrees)",
+                },
+                "target": {
+                    "type": ["array", "null"],
+                    "items": {"type": "number", "minimum": 0},
+                    "minItems": 2,
+                    "default": None,
+                    "description": "first-stage target of the sequential packs: a histogram "
+                    "on equal bins of [0, pi/2] (any scale; its length sets the bins); null: flat",
+                },
+                "neighbour_factor": {
+                    "type": "number",
+                    "minimum": 1,
+                    "default": 1.4,
+                    "description": "candidate pairs: centre distance < factor (r_i + r_j)",
+                },
+                "hyperstatic_factor": {
+                    "type": "number",
+                    "minimum": 1,
+                    "default": 1.4,
+                    "description": "hyperstatic packs: contacts between all pairs closer than "
+                    "factor (r_i + r_j)",
+                },
+                "hyperstatic_neighbour_factor": {
+                    "type": "number",
+                    "minimum": 1,
+                    "default": 1.8,
+                    "description": "candidate pairs of the hyperstatic packs' swaps (above "
+                    "hyperstatic_factor, else no pair is free)",
+                },
+                "stop_rate": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "maximum": 1,
+                    "default": 0.01,
+                    "description": "stop when fewer than this fraction of the last window "
+                    "attempts was accepted (paper: 1 %)",
+                },
+                "window": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 1000,
+                    "description": "attempts over which the acceptance rate is measured",
+                },
+                "max_attempts": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 200000,
+                    "description": "hard cap on attempted moves per swap run",
                 },
             },
         },
@@ -490,11 +712,19 @@ def _family_points(family: str, entry: Mapping[str, Any]) -> list[SweepPoint]:
                     name = f"{dispersity}_alpha{format_value(float(alpha))}_N{n}"
                     if w is not None:
                         name += f"_W{format_value(w)}"
+                    placement = entry.get("placement", SEQUENTIAL_DEFAULTS["placement"])
+                    floor = entry.get("floor", SEQUENTIAL_DEFAULTS["floor"])
+                    if placement != SEQUENTIAL_DEFAULTS["placement"]:
+                        name += f"_{placement}"
+                    if floor != SEQUENTIAL_DEFAULTS["floor"]:
+                        name += f"_floor{floor}"
                     params = {
                         "dispersity": dispersity,
                         "alpha": float(alpha),
                         "n_beads": int(n),
                         "width": w,
+                        "placement": placement,
+                        "floor": floor,
                     }
                     points.append(SweepPoint(family, params, f"{family}/{name}"))
     elif family == "lattice":

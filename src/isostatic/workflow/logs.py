@@ -9,7 +9,7 @@ import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["job_logger"]
+__all__ = ["job_logger", "logged_job"]
 
 
 @contextlib.contextmanager
@@ -51,3 +51,18 @@ def job_logger(
             logger.removeHandler(handler)
             handler.close()
         logging.Logger.manager.loggerDict.pop(logger.name, None)
+
+
+@contextlib.contextmanager
+def logged_job(log: str | os.PathLike | None, what: str) -> Iterator[logging.Logger]:
+    """The frame of every workflow script: ``what`` started/finished lines in the rule's log,
+    and the full traceback of a failing job written there before the exception propagates
+    (Snakemake then shows the log and marks the job failed)."""
+    with job_logger(log) as logger:
+        logger.info("%s: started", what)
+        try:
+            yield logger
+        except BaseException:
+            logger.exception("%s: FAILED", what)
+            raise
+        logger.info("%s: finished", what)

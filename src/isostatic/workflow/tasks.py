@@ -1,28 +1,72 @@
-"""The one place that opens a Dask client for the package's jobs.
+"""Serial or Dask execution of a job's tasks: :func:`map_tasks`, the one map every job uses.
 
 A job with ``threads`` cores starts ``LocalCluster(n_workers=threads, threads_per_worker=1)``
 (processes, no dashboard), so ``snakemake --cores 2`` never runs more than two busy workers; with
-a scheduler address the same tasks go to an existing cluster instead.
+a scheduler address (config ``dask.scheduler``) the same tasks go to an existing cluster
+instead. ``threads == 1`` without a scheduler runs the tasks in this process, one after another.
+
+Tasks are submitted with ``pure=False`` (identical arguments are still separate tasks) and every
+task carries its own seed in its arguments, so results do not depend on the worker count or the
+completion order. A task is a whole pack (build it, or compute all its responses): at ~2 ms of
+Dask overhead per task, never a single solve.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
-__all__ = ["dask_client"]
+from isostatic.errors import IsostaticError
+
+__all__ = ["WorkerVersionError", "dask_client", "map_tasks"]
+
+
+class WorkerVersionError(IsostaticError):
+    """A Dask worker imports another version of isostatic than the client."""
+
+
+def _worker_version() -> str:
+    import isostatic
+
+    return isostatic.__version__
+
+
+def check_worker_versions(client) -> None:
+    """Raise :class:`WorkerVersionError` unless every worker runs this process's isostatic.
+
+    Workers of an external cluster need the package importable (``pip install`` of the same
+    checkout on every worker, or a shared environment); a worker without it, or with another
+    version, would compute with other code.
+    """
+    import isostatic
+
+    try:
+        versions = client.run(_worker_version)
+    except ModuleNotFoundError as exc:  # raised on the client when a worker cannot import it
+        raise WorkerVersionError(
+            f"a Dask worker cannot import isostatic ({exc}); install the package on every worker"
+        ) from None
+    other = {w: v for w, v in versions.items() if v != isostatic.__version__}
+    if other:
+        raise WorkerVersionError(
+            f"Dask workers run isostatic {sorted(set(other.values()))} but this client runs "
+            f"{isostatic.__version__} (workers: {sorted(other)}); install the same version on "
+            "every worker"
+        )
 
 
 @contextlib.contextmanager
 def dask_client(threads: int, scheduler: str | None = None) -> Iterator:
     """A ``distributed.Client`` on a local cluster of ``threads`` single-threaded workers, or on
-    ``scheduler`` when given; closed (and the cluster shut down) on exit."""
+    ``scheduler`` when given (its workers' isostatic version checked); closed on exit."""
     from distributed import Client, LocalCluster
 
     with contextlib.ExitStack() as stack:
         if scheduler is not None:
             client = stack.enter_context(Client(scheduler))
+            check_worker_versions(client)
         else:
             cluster = stack.enter_context(
                 LocalCluster(
@@ -35,3 +79,78 @@ def dask_client(threads: int, scheduler: str | None = None) -> Iterator:
             )
             client = stack.enter_context(Client(cluster))
         yield client
+
+
+def map_tasks(
+    func: Callable[..., Any],
+    arguments: Sequence[tuple],
+    *,
+    threads: int = 1,
+    scheduler: str | None = None,
+    logger: logging.Logger | None = None,
+    label: str = "task",
+    on_result: Callable[[int, Any, int], None] | None = None,
+    killed: Callable[[int, BaseException], Any] | None = None,
+) -> list[Any]:
+    """``[func(*a) for a in arguments]``, one task per item, results in input order.
+
+    Parameters
+    ----------
+    func : callable
+        The task (picklable, module-level).
+    arguments : sequence of tuple
+        Positional arguments of each task.
+    threads : int
+        Local worker processes; 1 (and no scheduler) runs serially in this process. More
+        workers than tasks are never started.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:port``).
+    logger : logging.Logger, optional
+        Receives one progress line per finished task (``label i done (k/n)``).
+    on_result : callable, optional
+        ``on_result(i, result, k)`` after task i finished as the k-th, in completion order
+        (progress reporting with task-specific content).
+    killed : callable, optional
+        ``killed(i, exc)`` gives the value recorded for task i when its worker died
+        (``distributed.KilledWorker``); without it the death fails the job. Any exception raised
+        by ``func`` itself always propagates, with its traceback: a bug is not an outcome.
+
+    Returns
+    -------
+    list
+        The results, in the order of ``arguments``.
+    """
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads must be an integer >= 1; got {threads!r}")
+    n = len(arguments)
+    threads = max(1, min(threads, max(n, 1)))
+    log = logger or logging.getLogger("isostatic.workflow.tasks")
+    out: list[Any] = [None] * n
+
+    def finished(i: int, value: Any, k: int) -> None:
+        out[i] = value
+        if on_result is not None:
+            on_result(i, value, k)
+        else:
+            log.info("%s %d done (%d/%d)", label, i, k, n)
+
+    if scheduler is None and threads == 1:
+        for i, args in enumerate(arguments):
+            finished(i, func(*args), i + 1)
+        return out
+    from distributed import KilledWorker, as_completed
+
+    with dask_client(threads, scheduler) as client:
+        futures = {client.submit(func, *args, pure=False): i for i, args in enumerate(arguments)}
+        for k, future in enumerate(as_completed(futures), start=1):
+            i = futures[future]
+            try:
+                value = future.result()
+            except KilledWorker as exc:
+                if killed is None:
+                    raise
+                value = killed(i, exc)
+            finally:
+                future.release()
+            finished(i, value, k)
+    return out

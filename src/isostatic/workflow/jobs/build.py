@@ -24,7 +24,7 @@ import math
 import os
 import shutil
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,9 +33,10 @@ import numpy as np
 from isostatic.errors import IsostaticError
 from isostatic.network import ContactNetwork
 from isostatic.seeding import derive_seed_sequence
-from isostatic.workflow.config import SweepPoint, point_by_id, validate_config
+from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import is_complete, read_attrs, write_ensemble
+from isostatic.workflow.tasks import map_tasks
 
 __all__ = [
     "BUILDERS",
@@ -186,7 +187,8 @@ def build_pack(
     start = time.perf_counter()
     try:
         network = builder(parameters, ss)
-    except Exception as exc:  # a failed pack must not kill the ensemble
+    except (IsostaticError, np.linalg.LinAlgError, FloatingPointError) as exc:
+        # A numerical failure of one pack is an outcome; anything else is a bug and propagates.
         return PackOutcome(
             int(pack_index),
             "error",
@@ -352,17 +354,25 @@ def build_ensemble(
     with job_logger(log) as logger:
         where = scheduler or ("serial" if threads == 1 else f"LocalCluster({threads} processes)")
         logger.info("building %s: %d packs, seed %d, on %s", point.id, n_packs, seed, where)
-        if scheduler is None and threads == 1:
-            for k in range(n_packs):
-                o = build_pack(build, point.family, params, seed, k)
-                outcomes[k] = o
-                if progress or not o.ok:
-                    _log_outcome(logger, o, len(outcomes), n_packs)
-        else:
-            for o in _run_dask(build, point, params, seed, n_packs, threads, scheduler):
-                outcomes[o.pack_index] = o
-                if progress or not o.ok:
-                    _log_outcome(logger, o, len(outcomes), n_packs)
+        def report(k: int, o: PackOutcome, done: int) -> None:
+            if progress or not o.ok:
+                _log_outcome(logger, o, done, n_packs)
+
+        def killed(k: int, exc: BaseException) -> PackOutcome:
+            # A dead worker (KilledWorker) loses that pack only; it is recorded, never dropped.
+            ss = pack_seed_sequence(seed, point, k)
+            entropy = tuple(int(w) for w in np.atleast_1d(ss.entropy))
+            return PackOutcome(k, "error", f"{type(exc).__name__}: {exc}", None, entropy, 0.0)
+
+        built = map_tasks(
+            build_pack,
+            [(build, point.family, params, seed, k) for k in range(n_packs)],
+            threads=threads,
+            scheduler=scheduler,
+            on_result=report,
+            killed=killed,
+        )
+        outcomes = dict(enumerate(built))
         result = EnsembleBuild(
             point, seed, tuple(outcomes[k] for k in range(n_packs)), time.perf_counter() - start
         )
@@ -386,64 +396,42 @@ def build_ensemble(
     return result
 
 
-def _run_dask(
-    build: Builder,
-    point: SweepPoint,
-    params: dict[str, Any],
-    seed: int,
-    n_packs: int,
-    threads: int,
-    scheduler: str | None,
-) -> Iterator[PackOutcome]:
-    """Yield outcomes as Dask tasks complete (any order)."""
-    from distributed import as_completed
-
-    from isostatic.workflow.tasks import dask_client
-
-    with dask_client(threads, scheduler) as client:
-        futures = {
-            client.submit(build_pack, build, point.family, params, seed, k, pure=False): k
-            for k in range(n_packs)
-        }
-        for future in as_completed(futures):
-            k = futures[future]
-            try:
-                yield future.result()
-            except Exception as exc:  # a worker died (e.g. KilledWorker): record, go on
-                ss = pack_seed_sequence(seed, point, k)
-                entropy = tuple(int(w) for w in np.atleast_1d(ss.entropy))
-                yield PackOutcome(k, "error", f"{type(exc).__name__}: {exc}", None, entropy, 0.0)
-            finally:
-                future.release()
-
-
 # ------------------------------------------------------------------------- Snakemake job
 def run_build_job(
-    point: SweepPoint | str,
-    config: Mapping[str, Any],
+    point: SweepPoint,
     out_path: str | os.PathLike,
-    threads: int,
-    log_path: str | os.PathLike | None,
     *,
+    n_packs: int,
+    seed: int,
+    max_failure_rate: float,
+    threads: int = 1,
+    log_path: str | os.PathLike | None = None,
+    scheduler: str | None = None,
     builder: Builder | None = None,
 ) -> Path:
     """Build one sweep point's ensemble store (the body of Snakemake's ``build_ensemble``).
 
     Skips the work when a complete store for the same point, seed and pack count exists. An
     incomplete directory at ``out_path`` (not written by :func:`write_ensemble`) is removed.
+    Every value that shapes the store arrives as an argument (the rule's ``params``).
 
     Parameters
     ----------
-    point : SweepPoint or str
-        The point, or its id (``family/point``) looked up in ``config``.
-    config : mapping
-        The workflow config (validated here).
+    point : SweepPoint
     out_path : path-like
         Final store path.
+    n_packs : int
+        Packs to build (config ``ensemble.packs.<family>``).
+    seed : int
+        Config seed.
+    max_failure_rate : float
+        Config ``ensemble.max_failure_rate``: above it the job fails and writes nothing.
     threads : int
         Dask worker processes (see :func:`build_ensemble`).
     log_path : path-like or None
         Progress log file.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (config ``dask.scheduler``).
     builder : callable, optional
         Override of the family's builder (tests).
 
@@ -452,16 +440,12 @@ def run_build_job(
     Path
         ``out_path``.
     """
-    config = validate_config(config)
-    if isinstance(point, str):
-        point = point_by_id(config, point)
     out_path = Path(out_path)
-    n_packs = config["ensemble"]["packs"][point.family]
     expected = {
         "family": point.family,
         "parameters": dict(point.parameters),
-        "config_seed": config["seed"],
-        "n_requested": n_packs,
+        "config_seed": int(seed),
+        "n_requested": int(n_packs),
     }
     with job_logger(log_path) as logger:
         if is_complete(out_path):
@@ -475,16 +459,16 @@ def run_build_job(
             shutil.rmtree(out_path)
         result = build_ensemble(
             point,
-            n_packs,
-            config["seed"],
+            int(n_packs),
+            int(seed),
             threads=threads,
-            scheduler=config["dask"]["scheduler"],
+            scheduler=scheduler,
             log=logger,
-            max_failure_rate=config["ensemble"]["max_failure_rate"],
+            max_failure_rate=max_failure_rate,
             builder=builder,
         )
         attrs = {**result.attrs(), "threads": int(threads)}
-        attrs["max_failure_rate"] = config["ensemble"]["max_failure_rate"]
+        attrs["max_failure_rate"] = max_failure_rate
         write_ensemble(
             out_path, result.networks, attrs=attrs, scalars=result.scalars(), overwrite=True
         )

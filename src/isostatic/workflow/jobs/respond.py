@@ -89,15 +89,15 @@ from isostatic.observables.realisations import (
     pack_responses,
 )
 from isostatic.seeding import derive_rng
-from isostatic.workflow.config import SweepPoint, point_by_id, validate_config
+from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_arrays, read_ensemble, read_scalars, write_arrays
+from isostatic.workflow.tasks import map_tasks
 
 __all__ = [
     "ISOTROPIC_EXPERIMENTS",
     "RESPONSE_SCHEMA",
     "ResponseFailureError",
-    "map_packs",
     "noise_inputs",
     "read_responses",
     "response_store_path",
@@ -127,7 +127,7 @@ def _pack_task(
     if prepare is not None:
         try:
             network = prepare(network)
-        except Exception as exc:
+        except IsostaticError as exc:  # the boundary cannot be built on this pack
             return pack_responses(
                 network, np.zeros(1, np.int64), settings, x_range, pack_index,
                 pack_status=f"boundary_failed: {_reason(exc)}",
@@ -171,7 +171,7 @@ def _multi_pack_task(
     for identity, prepare in experiments:
         try:
             prepared = prepare(network) if prepare is not None else network
-        except Exception as exc:  # recorded like _pack_task records it
+        except IsostaticError as exc:  # recorded like _pack_task records it
             failed = pack_responses(
                 network, np.zeros(1, np.int64), settings, x_range, pack_index,
                 pack_status=f"boundary_failed: {_reason(exc)}",
@@ -180,46 +180,6 @@ def _multi_pack_task(
             continue
         result = _pack_task(prepared, settings, x_range, pack_index, seed, identity, None)
         out.append((result, _network_summary(prepared)))
-    return out
-
-
-# ------------------------------------------------------------------------------ Dask mapping
-def map_packs(
-    func: Callable[..., Any],
-    arguments: Sequence[tuple],
-    *,
-    threads: int = 1,
-    scheduler: str | None = None,
-    logger: logging.Logger | None = None,
-    label: str = "pack",
-) -> list[Any]:
-    """``[func(*a) for a in arguments]``, one Dask task per item, results in input order.
-
-    ``threads == 1`` without a scheduler runs serially in this process; otherwise a
-    ``LocalCluster(n_workers=threads, threads_per_worker=1)`` (processes) is started, or the tasks
-    go to ``scheduler``. Tasks are submitted with ``pure=False``. One progress line per finished
-    task goes to ``logger``.
-    """
-    n = len(arguments)
-    threads = max(1, min(int(threads), max(n, 1)))
-    log = logger or logging.getLogger("isostatic.workflow.jobs.respond")
-    out: list[Any] = [None] * n
-    if scheduler is None and threads == 1:
-        for i, args in enumerate(arguments):
-            out[i] = func(*args)
-            log.info("%s %d done (%d/%d)", label, i, i + 1, n)
-        return out
-    from distributed import as_completed
-
-    from isostatic.workflow.tasks import dask_client
-
-    with dask_client(threads, scheduler) as client:
-        futures = {client.submit(func, *args, pure=False): i for i, args in enumerate(arguments)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            i = futures[future]
-            out[i] = future.result()  # func records numerical failures itself
-            future.release()
-            log.info("%s %d done (%d/%d)", label, i, done, n)
     return out
 
 
@@ -300,7 +260,7 @@ def read_responses(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, A
 # ------------------------------------------------------------------------------ jobs
 def _run_experiment(
     point: SweepPoint,
-    config: Mapping[str, Any],
+    run: Mapping[str, Any],
     networks: list[ContactNetwork],
     pack_index: np.ndarray,
     settings: ResponseSettings,
@@ -315,14 +275,14 @@ def _run_experiment(
 ) -> Path:
     """One experiment of a sweep point (:func:`_run_experiments` with one entry)."""
     return _run_experiments(
-        point, config, networks, pack_index, settings,
+        point, run, networks, pack_index, settings,
         [(experiment, identity, prepare, out_path)], threads, logger, allow_skip=allow_skip,
     )[0]  # fmt: skip
 
 
 def _run_experiments(
     point: SweepPoint,
-    config: Mapping[str, Any],
+    run: Mapping[str, Any],
     networks: list[ContactNetwork],
     pack_index: np.ndarray,
     settings: ResponseSettings,
@@ -336,10 +296,12 @@ def _run_experiments(
 
     One Dask task per pack runs every experiment of that pack (:func:`_multi_pack_task`); each
     experiment is then checked against ``ensemble.max_failure_rate`` and written to its store.
-    No store is written unless every experiment passes the check.
+    No store is written unless every experiment passes the check. ``run`` holds ``seed``,
+    ``max_failure_rate`` and ``scheduler`` (None: local workers).
     """
-    seed = int(config["seed"])
-    max_rate = float(config["ensemble"]["max_failure_rate"])
+    seed = int(run["seed"])
+    max_rate = float(run["max_failure_rate"])
+    scheduler = run.get("scheduler")
     if not networks:
         raise ResponseFailureError(f"{point.id}: the ensemble store holds no pack")
     names = [e[0] for e in experiments]
@@ -349,15 +311,15 @@ def _run_experiments(
         "%s %s: %d packs x %d forcings, depth %g, bins %g over %s, on %s",
         point.id, names, len(networks), settings.forcings, settings.depth,
         settings.bin_width, x_range,
-        config["dask"]["scheduler"] or (f"{threads} worker(s)"),
+        scheduler or (f"{threads} worker(s)"),
     )  # fmt: skip
     specs = tuple((identity, prepare) for _, identity, prepare, _ in experiments)
     args = [
         (net, settings, x_range, int(p), seed, specs)
         for net, p in zip(networks, pack_index, strict=True)
     ]
-    per_pack = map_packs(
-        _multi_pack_task, args, threads=threads, scheduler=config["dask"]["scheduler"],
+    per_pack = map_tasks(
+        _multi_pack_task, args, threads=threads, scheduler=scheduler,
         logger=logger, label=f"{point.id} {names} pack",
     )  # fmt: skip
     pending = []
@@ -431,28 +393,31 @@ def _load(ensemble_path) -> tuple[list[ContactNetwork], np.ndarray]:
 
 
 def run_response_job(
-    point: SweepPoint | str,
-    config: Mapping[str, Any],
+    point: SweepPoint,
     ensemble_path: str | os.PathLike,
     out_path: str | os.PathLike,
+    *,
+    settings: ResponseSettings,
+    seed: int,
+    max_failure_rate: float,
     threads: int = 1,
     log_path: str | os.PathLike | None = None,
+    scheduler: str | None = None,
 ) -> Path:
     """Body of the Snakemake rule ``respond`` (sequential and lattice points).
 
     Point forces near the top of every pack of ``ensemble_path``; one response store at
-    ``out_path``. Raises :class:`ResponseFailureError` above ``ensemble.max_failure_rate``.
+    ``out_path``. Every value that shapes the result arrives as an argument (the rule's
+    ``params``), so Snakemake re-runs the job exactly when one of them changes. Raises
+    :class:`ResponseFailureError` above ``max_failure_rate``.
     """
-    config = validate_config(config)
-    if isinstance(point, str):
-        point = point_by_id(config, point)
     if point.family not in ("sequential", "lattice"):
         raise ValueError(f"point must be a sequential or lattice point; got {point.id!r}")
-    settings = ResponseSettings.from_config(config, point.family)
+    run = {"seed": seed, "max_failure_rate": max_failure_rate, "scheduler": scheduler}
     with job_logger(log_path) as logger:
         networks, idx = _load(ensemble_path)
         return _run_experiment(
-            point, config, networks, idx, settings, out_path, "point", (point.id,), None,
+            point, run, networks, idx, settings, out_path, "point", (point.id,), None,
             threads, logger,
         )  # fmt: skip
 
@@ -468,17 +433,21 @@ ISOTROPIC_EXPERIMENTS = {
 
 
 def run_isotropic_job(
-    point: SweepPoint | str,
-    config: Mapping[str, Any],
+    point: SweepPoint,
     ensemble_path: str | os.PathLike,
-    floor_path: str | os.PathLike,
-    ceiling_path: str | os.PathLike,
+    outputs: Mapping[str, str | os.PathLike],
+    *,
+    settings: ResponseSettings,
+    seed: int,
+    max_failure_rate: float,
     threads: int = 1,
     log_path: str | os.PathLike | None = None,
-    hyperstatic_path: str | os.PathLike | None = None,
+    scheduler: str | None = None,
 ) -> tuple[Path, ...]:
-    """Body of ``respond_isotropic``: floor with a free top, floor with a hard ceiling, and
-    (with ``hyperstatic_path``) the hyperstatic comparison packs with a hard ceiling.
+    """Body of ``respond_isotropic``: ``outputs`` maps experiment names of
+    :data:`ISOTROPIC_EXPERIMENTS` (``floor``: floor with a free top; ``ceiling``: floor and hard
+    ceiling; ``hyperstatic_ceiling``: the hyperstatic comparison packs with a hard ceiling) to
+    store paths.
 
     Each load is a unit downward net force made reachable with
     :func:`~isostatic.mechanics.cluster_forces.cluster_force` (the cluster size is stored). The hyperstatic packs
@@ -492,25 +461,24 @@ def run_isotropic_job(
     Returns
     -------
     tuple of Path
-        ``(floor, ceiling)`` or ``(floor, ceiling, hyperstatic)``.
+        The stores, in the order of ``outputs``.
     """
-    config = validate_config(config)
-    if isinstance(point, str):
-        point = point_by_id(config, point)
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
-    settings = ResponseSettings.from_config(config, "isotropic")
-    outputs = {"floor": floor_path, "ceiling": ceiling_path}
-    if hyperstatic_path is not None:
-        outputs["hyperstatic_ceiling"] = hyperstatic_path
+    unknown = sorted(set(outputs) - set(ISOTROPIC_EXPERIMENTS))
+    if unknown:
+        raise ValueError(
+            f"unknown isotropic experiments {unknown}; known: {list(ISOTROPIC_EXPERIMENTS)}"
+        )
     experiments = [
         (name, (point.id, ISOTROPIC_EXPERIMENTS[name][1]), ISOTROPIC_PREPARE[name], out)
         for name, out in outputs.items()
     ]
+    run = {"seed": seed, "max_failure_rate": max_failure_rate, "scheduler": scheduler}
     with job_logger(log_path) as logger:
         networks, idx = _load(ensemble_path)
         paths = _run_experiments(
-            point, config, networks, idx, settings, experiments, threads, logger,
+            point, run, networks, idx, settings, experiments, threads, logger,
             allow_skip=True,
         )  # fmt: skip
     return tuple(paths)
