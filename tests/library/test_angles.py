@@ -248,3 +248,67 @@ def test_pack_without_countable_contacts():
     with pytest.raises(ValueError, match="include_fixed"):
         angle_distribution(net)
     assert mean_contact_angle(net, include_fixed=True).mean == pytest.approx(0.0)
+
+
+# ---------------------------------------------------------------------------- ordering, carriers
+def test_bond_order_of_a_triangular_crystal_is_perfect():
+    from isostatic.observables.angles import bond_order_profile
+    from isostatic.packs.triangular import periodic_triangular_lattice
+
+    # Rows horizontal: bonds at 90 (in-row) and 30 degrees (folded) from the vertical.
+    crystal = periodic_triangular_lattice(6, 8)
+    prof = bond_order_profile(crystal, 3, window=1.0)
+    assert np.allclose(prof.near_fraction, 1.0)
+    assert np.allclose(prof.psi6, 1.0)
+    assert prof.near_uniform == pytest.approx(3 * 1.0 / 90)
+    # The diagonal lattice (bonds at 45 degrees) has none near 30/90, and bonds at 45 + 90 m give
+    # exp(6 i t) = -i, +i alternately: opposite pairs cancel, psi6 = 0 for every bead (floor
+    # contacts are left out, so bottom beads keep their two upward bonds, a cancelling pair).
+    diag = bond_order_profile(lattice("diagonal", rows=6, columns=4), 2)
+    assert np.allclose(diag.near_fraction, 0.0)
+    assert np.allclose(diag.psi6, 0.0, atol=1e-12)
+
+
+def _downward_closure(net, bead):
+    """Beads below ``bead`` through support chains of a sequential pack (contacts 2t, 2t+1 are
+    (support, bead t)), including ``bead`` itself; floor beads are left out."""
+    supports = {}
+    for c in range(0, net.n_contacts, 2):
+        supports[int(net.contacts[c, 1])] = (int(net.contacts[c, 0]), int(net.contacts[c + 1, 0]))
+    seen, stack = set(), [bead]
+    while stack:
+        b = stack.pop()
+        if b in seen or net.fixed[b]:
+            continue
+        seen.add(b)
+        stack.extend(supports[b])
+    return seen
+
+
+def test_force_carrying_fractions_follow_the_support_tree():
+    from isostatic.mechanics.solvers import ForceSolver
+    from isostatic.observables.angles import force_carrying_fractions
+    from isostatic.packs.sequential import sequential
+
+    net = sequential(200, 10.0, 2.0, seed=4)
+    big = large_beads(net)
+    free = ~net.fixed
+    solver = ForceSolver(net)
+    top = int(np.argmax(np.where(free, net.positions[:, 1], -np.inf)))
+    load = np.zeros((net.n_beads, 2))
+    load[top, 1] = -1.0
+    forces = solver.solve(load).forces
+    # A downward point force in a sequential pack reaches exactly the beads of its support
+    # tree (M is block triangular in deposition order); generic packs have no exact zeros there.
+    tree = _downward_closure(net, top)
+    carried = np.zeros(net.n_beads, dtype=bool)
+    carried[sorted(tree)] = True
+    expect_large = carried[big & free].mean()
+    expect_small = carried[~big & free].mean()
+    got_large, got_small = force_carrying_fractions(net, forces)
+    assert got_large == pytest.approx(expect_large)
+    assert got_small == pytest.approx(expect_small)
+    stacked = force_carrying_fractions(net, np.stack([forces, forces]))
+    assert stacked[0].shape == (2,) and stacked[0][1] == pytest.approx(expect_large)
+    with pytest.raises(ValueError, match="contacts per load"):
+        force_carrying_fractions(net, forces[:-1])

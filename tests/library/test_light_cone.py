@@ -111,3 +111,28 @@ def test_median_resists_a_few_huge_realisations_and_tail_flags_them():
     assert not clean.dominated and clean.alpha > 2
     with pytest.raises(ValueError, match="statistic"):
         light_cone_angle(prof, X, 5.0, statistic="mode")
+
+
+def test_noise_function_one_realisation_per_pack_restores_inverse_sqrt():
+    from isostatic.observables.noise import noise_function, noise_slope
+
+    # 256 packs x 8 forcings whose profiles are identical within a pack (perfectly correlated).
+    # One per pack gives independent Gaussian noise on a fixed signal, for which
+    # c = <|e1 - e2|> / <|2 s|> ~ sigma sqrt(2 / N_R) sqrt(2 / pi) / (2 |s|): slope -1/2.
+    rng = np.random.default_rng(9)
+    signal = cones(-3.0, 3.0) - 0.3  # no bin with zero signal
+    per_pack = signal[None] + rng.normal(0.0, 0.2, size=(256, X.size))
+    profiles = np.repeat(per_pack, 8, axis=0)
+    groups = np.repeat(np.arange(256), 8)
+    sizes = [1, 2, 4, 8, 16, 32, 64, 128]
+    one = noise_slope(noise_function(profiles, sizes, seed=1, groups=groups, one_per_group=True))
+    # Noise of the estimate: each c averages |noise| over 81 bins (relative spread ~ 0.75 / 9),
+    # 25 splits cut that to ~1.7 % per point; over ln(128) = 4.9 the slope is good to ~0.01.
+    assert one.slope == pytest.approx(-0.5, abs=0.05)
+    # Every set of a one-per-pack split holds distinct packs: at N_R = 128 the two sets use all
+    # 256 packs, so c equals that of the pack profiles themselves split in halves.
+    c128 = noise_function(profiles, [128], seed=2, groups=groups, one_per_group=True).values
+    ref = noise_function(per_pack, [128], seed=3).values
+    assert np.mean(c128) == pytest.approx(np.mean(ref), rel=0.05)
+    with pytest.raises(ValueError, match="n_groups"):
+        noise_function(profiles, [200], groups=groups, one_per_group=True)

@@ -42,11 +42,14 @@ from isostatic.network import ContactNetwork
 
 __all__ = [
     "AngleDistribution",
+    "BondOrderProfile",
     "MeanAngle",
     "SizeResolvedAngles",
     "angle_distribution",
+    "bond_order_profile",
     "contact_angles",
     "contact_angles_from_beads",
+    "force_carrying_fractions",
     "large_beads",
     "mean_contact_angle",
     "mean_downward_angle",
@@ -335,6 +338,151 @@ def mean_downward_angle(
             )
         means.append(float((weight * theta).sum() / total))
     return _over_packs(means)
+
+
+# ---------------------------------------------------------------------------- ordering
+class BondOrderProfile(NamedTuple):
+    """Crystalline order of bead-bead contacts against height (pooled over packs).
+
+    ``height_edges`` (H+1,) in mean diameters above the lowest free bead; per height bin (H,):
+    ``near_fraction``, the fraction of contacts (located at their midpoints) whose folded angle
+    lies within ``window`` degrees of 30 or 90 (the bond angles of a triangular crystal with a
+    horizontal row direction), and its value for isotropic angles, ``near_uniform``;
+    ``psi6``, the mean over beads of ``|<exp(6 i theta_b)>|`` over each bead's contacts (1 for a
+    perfect triangular crystal of any orientation), beads binned by their centre;
+    ``contacts`` and ``beads``, the counts in each bin.
+    """
+
+    height_edges: np.ndarray
+    near_fraction: np.ndarray
+    near_uniform: float
+    psi6: np.ndarray
+    contacts: np.ndarray
+    beads: np.ndarray
+    window: float
+
+
+def bond_order_profile(
+    networks: ContactNetwork | Iterable[ContactNetwork],
+    height_edges: np.ndarray | int = 10,
+    *,
+    window: float = 3.0,
+) -> BondOrderProfile:
+    """Fraction of contacts near 30/90 degrees and bond-orientational order psi_6 vs height.
+
+    Parameters
+    ----------
+    networks : ContactNetwork or iterable of ContactNetwork
+    height_edges : int or array_like
+        Bin edges in mean diameters above each pack's lowest free bead, or a number of equal
+        bins spanning the tallest pack.
+    window : float
+        Half width (degrees) of the windows around 30 and 90 degrees.
+
+    Returns
+    -------
+    BondOrderProfile
+        Contacts touching a fixed bead are left out.
+    """
+    packs = _as_networks(networks)
+    if not (isinstance(window, numbers.Real) and 0 < window < 30):
+        raise ValueError(f"window must be in (0, 30) degrees; got {window!r}")
+    heights, near, b_heights, b_psi = [], [], [], []
+    for net in packs:
+        free = ~net.fixed
+        base = float(net.positions[free, 1].min())
+        keep = _counted(net, False)
+        c = net.contacts[keep]
+        theta = np.degrees(contact_angles(net)[keep])
+        mid = net.positions[c[:, 0], 1] + 0.5 * net.contact_vectors()[keep, 1] - base
+        heights.append(mid)
+        near.append((np.abs(theta - 30.0) <= window) | (theta >= 90.0 - window))
+        # Bond angle in the plane for psi_6 (orientation of the line of centres, mod 60 deg).
+        n = net.contact_normals()[keep]
+        z = np.exp(6j * np.arctan2(n[:, 1], n[:, 0]))
+        acc = np.zeros(net.n_beads, dtype=complex)
+        cnt = np.zeros(net.n_beads)
+        for end in (0, 1):
+            np.add.at(acc, c[:, end], z)
+            np.add.at(cnt, c[:, end], 1.0)
+        has = cnt > 0
+        b_heights.append(net.positions[has, 1] - base)
+        b_psi.append(np.abs(acc[has] / cnt[has]))
+    heights = np.concatenate(heights)
+    near = np.concatenate(near)
+    b_heights = np.concatenate(b_heights)
+    b_psi = np.concatenate(b_psi)
+    if isinstance(height_edges, numbers.Integral):
+        top = float(max(heights.max(), b_heights.max())) if heights.size else 1.0
+        edges = np.linspace(0.0, top + 1e-9, int(height_edges) + 1)
+    else:
+        edges = np.asarray(height_edges, dtype=np.float64)
+    idx = np.digitize(heights, edges) - 1
+    bidx = np.digitize(b_heights, edges) - 1
+    nb = edges.size - 1
+    counts = np.bincount(idx[(idx >= 0) & (idx < nb)], minlength=nb)
+    hits = np.bincount(idx[(idx >= 0) & (idx < nb)], weights=near[(idx >= 0) & (idx < nb)],
+                       minlength=nb)  # fmt: skip
+    ok_b = (bidx >= 0) & (bidx < nb)
+    bcounts = np.bincount(bidx[ok_b], minlength=nb)
+    psum = np.bincount(bidx[ok_b], weights=b_psi[ok_b], minlength=nb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = hits / counts
+        psi = psum / bcounts
+    # Folded angles of isotropic contacts are uniform on [0, 90]: windows of 2w + w degrees.
+    return BondOrderProfile(edges, frac, 3.0 * window / 90.0, psi, counts, bcounts, float(window))
+
+
+# ---------------------------------------------------------------------------- force carriers
+def force_carrying_fractions(
+    network: ContactNetwork,
+    forces: np.ndarray,
+    *,
+    threshold: float = 1e-9,
+    size_threshold: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fractions of the large and of the small free beads that carry a contact force.
+
+    A bead carries force when one of its contacts has ``|f| > threshold`` (per unit applied
+    force: scale ``forces`` by the load first). Size classes as in :func:`large_beads`.
+
+    Parameters
+    ----------
+    network : ContactNetwork
+    forces : ndarray, shape (n,) or (k, n)
+        Contact forces of one or k loads.
+    threshold : float
+    size_threshold : float, optional
+        Radius above which a bead is large (default: the midpoint, :func:`large_beads`).
+
+    Returns
+    -------
+    large, small : ndarray, shape () or (k,)
+        Fractions (NaN when a class has no free bead).
+    """
+    f = np.asarray(forces, dtype=np.float64)
+    single = f.ndim == 1
+    f = np.atleast_2d(f)
+    if f.shape[1] != network.n_contacts:
+        raise ValueError(
+            f"forces must have {network.n_contacts} contacts per load; got shape {f.shape}"
+        )
+    if not (isinstance(threshold, numbers.Real) and threshold >= 0):
+        raise ValueError(f"threshold must be a number >= 0; got {threshold!r}")
+    big = large_beads(network, size_threshold)
+    free = ~network.fixed
+    loaded = np.zeros((f.shape[0], network.n_beads), dtype=bool)
+    carries = np.abs(f) > threshold
+    for end in (0, 1):
+        for k in range(f.shape[0]):
+            loaded[k, network.contacts[carries[k], end]] = True
+    out = []
+    for cls in (big & free, ~big & free):
+        n = int(cls.sum())
+        out.append(loaded[:, cls].sum(axis=1) / n if n else np.full(f.shape[0], np.nan))
+    if single:
+        return out[0][0], out[1][0]
+    return out[0], out[1]
 
 
 # ---------------------------------------------------------------------------- helpers

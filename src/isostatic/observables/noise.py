@@ -1,19 +1,10 @@
-"""Response vectors G, their depth profiles, light-cone angles and the noise function c.
+"""The paper's noise function c(N_R) (Sec. IV.B, Eqn. Noise) and its log-log slope.
 
-The response of a pack to an applied force F (paper Sec. II, Eqn. DefineG) is, for each contact,
-
-    G_ij = f_ij / |F| * R_ij * n_ij (n_ij . F_hat),
-
-located at the contact point; R_ij is the centre-to-centre length in mean bead diameters and
-f_ij > 0 is compressive. G is quadratic in n_ij, so it does not depend on the orientation of a
-contact. Summing G with the coarse-graining weights gives ``F_hat . sigma / |F|`` (Eqn.
-ProportionalStress), so with the paper's sign convention (compression positive) a compressive
-downward response has **negative** G_y: for the paper's 3-bead example G_A = (-1/4, -sqrt3/4).
-
-Line-integral identity used throughout (and tested): along a horizontal line between the forcing
-point and the floor, ``integral dx G_y = -F_hat . T / |F|`` where T is the force the material
-above the line exerts on the material below it. For a unit force that is carried entirely to a
-floor, ``T = F`` and the integral is **-1** whatever the direction of F.
+``c(N_R) = sum|G1 - G2| / sum|G1 + G2|`` over bins, G1 and G2 averaged over two disjoint random
+sets of N_R realisations. For independent realisations of finite variance c ~ N_R^(-1/2).
+Realisations drawn from the same pack (several forcings of one pack) are correlated, which slows
+the fall of c; ``groups`` with ``one_per_group=True`` draws every realisation of a set from a
+different pack (and the two sets from disjoint packs), which restores independence.
 """
 
 from __future__ import annotations
@@ -26,7 +17,7 @@ import numpy as np
 from isostatic.observables.response import DepthProfile, _stack_profiles
 from isostatic.seeding import as_generator
 
-__all__ = ["NoiseFunction", "noise_function"]
+__all__ = ["NoiseFunction", "NoiseSlope", "noise_function", "noise_slope"]
 
 
 # ---------------------------------------------------------------------------- noise function
@@ -57,6 +48,8 @@ def noise_function(
     n_splits: int = 25,
     seed: int | np.random.SeedSequence | np.random.Generator = 0,
     component: int = 1,
+    groups: np.ndarray | Sequence[int] | None = None,
+    one_per_group: bool = False,
 ) -> NoiseFunction:
     """The noise function ``c(N_R) = sum|G1 - G2| / sum|G1 + G2|`` over bins.
 
@@ -74,6 +67,11 @@ def noise_function(
     seed : int, SeedSequence or Generator
     component : {0, 1}
         Component of a (R, nbins, 2) array (default G_y).
+    groups : array_like of int, shape (R,), optional
+        Group (pack) of each realisation; needed for ``one_per_group``.
+    one_per_group : bool
+        Draw each set's N_R realisations from N_R distinct groups, one realisation per group
+        chosen at random, the two sets from disjoint groups; then ``1 <= N_R <= n_groups // 2``.
 
     Returns
     -------
@@ -89,9 +87,21 @@ def noise_function(
     sizes = np.atleast_1d(np.asarray(n_realisations))
     if sizes.ndim != 1 or sizes.size == 0 or not np.issubdtype(sizes.dtype, np.integer):
         raise ValueError(f"n_realisations must be integers; got {n_realisations!r}")
-    if np.any(sizes < 1) or np.any(2 * sizes > r):
+    members = None
+    units = r
+    if one_per_group:
+        if groups is None:
+            raise ValueError("one_per_group=True needs groups (the pack of each realisation)")
+        g = np.asarray(groups).reshape(-1)
+        if g.shape != (r,):
+            raise ValueError(f"groups must have shape ({r},); got {g.shape}")
+        _, inverse = np.unique(g, return_inverse=True)
+        members = [np.flatnonzero(inverse == u) for u in range(int(inverse.max()) + 1)]
+        units = len(members)
+    if np.any(sizes < 1) or np.any(2 * sizes > units):
+        what = "n_groups" if one_per_group else "R"
         raise ValueError(
-            f"n_realisations must lie in 1..R//2 = 1..{r // 2} (R = {r} profiles); "
+            f"n_realisations must lie in 1..{what}//2 = 1..{units // 2} ({what} = {units}); "
             f"got {sizes.tolist()}"
         )
     if not (isinstance(n_splits, (int, np.integer)) and n_splits >= 1):
@@ -100,7 +110,9 @@ def noise_function(
     values = np.empty((sizes.size, n_splits))
     for a, size in enumerate(sizes.tolist()):
         for s in range(n_splits):
-            perm = rng.permutation(r)
+            perm = rng.permutation(units)
+            if members is not None:
+                perm = np.array([members[u][rng.integers(members[u].size)] for u in perm])
             g1 = arr[perm[:size]].mean(axis=0)
             g2 = arr[perm[size : 2 * size]].mean(axis=0)
             num = np.abs(g1 - g2).sum()
@@ -113,3 +125,47 @@ def noise_function(
         std=std,
         values=values,
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class NoiseSlope:
+    """Straight-line fit of ``log c`` against ``log N_R``.
+
+    Attributes
+    ----------
+    slope, slope_error : float
+        Weighted least squares with ``sigma(log c) = std(c) / mean(c)`` (the spread over
+        splits, the paper's error bars); the error is the fit's, scaled by
+        ``sqrt(chi2 / dof)`` when that exceeds 1. NaN for fewer than 3 usable N_R.
+    intercept : float
+    chi2_dof : float
+    n_points : int
+    """
+
+    slope: float
+    slope_error: float
+    intercept: float
+    chi2_dof: float
+    n_points: int
+
+
+def noise_slope(noise: NoiseFunction, *, min_size: int = 1) -> NoiseSlope:
+    """Log-log slope of c(N_R) over the N_R >= ``min_size`` with finite positive c."""
+    n = noise.n_realisations.astype(np.float64)
+    c, s = noise.mean, noise.std
+    ok = (n >= min_size) & np.isfinite(c) & (c > 0) & np.isfinite(s)
+    if ok.sum() < 3:
+        nan = float("nan")
+        return NoiseSlope(nan, nan, nan, nan, int(ok.sum()))
+    x, y = np.log(n[ok]), np.log(c[ok])
+    sig = np.maximum(s[ok] / c[ok], 1e-12)
+    w = 1.0 / sig**2
+    sw, sx, sy = w.sum(), (w * x).sum(), (w * y).sum()
+    sxx, sxy = (w * x * x).sum(), (w * x * y).sum()
+    det = sw * sxx - sx * sx
+    slope = (sw * sxy - sx * sy) / det
+    intercept = (sxx * sy - sx * sxy) / det
+    dof = int(ok.sum()) - 2
+    chi2 = float((w * (y - intercept - slope * x) ** 2).sum() / dof)
+    err = float(np.sqrt(sw / det) * max(1.0, np.sqrt(chi2)))
+    return NoiseSlope(float(slope), err, float(intercept), chi2, int(ok.sum()))
