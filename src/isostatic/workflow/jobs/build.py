@@ -94,6 +94,10 @@ def _sequential(p: Mapping[str, Any], seed: np.random.SeedSequence) -> ContactNe
         alpha=p["alpha"],
         dispersity=p["dispersity"],
         seed=seed,
+        # The sweep's variant (config sweep.sequential.placement / floor); points built before
+        # these parameters existed used the builder's defaults.
+        placement=p.get("placement", "from_above"),
+        floor=p.get("floor", "bumpy"),
     )
 
 
