@@ -9,8 +9,10 @@ sweep:
     polydisperse_alpha: [1.1, 2.0, 3.0, 6.0]
     n_beads: [512]
     width: null        # null -> max(sqrt(n_beads), the builder's minimum width for alpha)
+    placement: anywhere  # the paper's "lowest point with two contacts"; from_above: vertical drop only
+    floor: drawn       # floor beads drawn from the pack's size distribution; bumpy | flat: unit beads
   lattice:
-    kind: [diagonal, kagome_horizontal, kagome_vertical]
+    kind: [diagonal, kagome_horizontal, kagome_vertical, kagome_horizontal_open]
     beta: [0.2]        # position noise, in bead radii
     n_beads: [2340]
   isotropic:
@@ -26,6 +28,7 @@ ensemble:
 
 response:
   depth: 5.0           # depth of the response line below the forcing point
+  depths: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12]   # lines whose cone peaks are fitted against depth
   bin_width: 0.5
   strip_height: 1.0
   surface_band: 2.0    # sequential/lattice forcing beads: within this of the local top surface

@@ -58,12 +58,14 @@ DISPERSITIES = {"bidisperse_alpha": "bidisperse", "polydisperse_alpha": "polydis
 
 
 #: Sequential-pack variants (``isostatic.packs.sequential``): where a bead may go and the floor.
-#: The sweep's defaults are the variant closest to the paper's text (Sec. III: "the lowest point
-#: in the system where they will have exactly two contacts", "an irregular floor"); a non-default
-#: value is part of the point id (``..._N512_from_above``, ``..._N512_floordrawn``).
+#: The sweep's defaults: placement "anywhere", the paper's text (Sec. III: "the lowest point in
+#: the system where they will have exactly two contacts"); floor "drawn" (beads from the pack's
+#: own size distribution), an "irregular floor" that does not template order the way a floor of
+#: unit beads does in near-monodisperse packs (README, issue 11). A non-default value is part of
+#: the point id (``..._N512_from_above``, ``..._N512_floorbumpy``).
 SEQUENTIAL_PLACEMENTS = ("anywhere", "from_above")
-SEQUENTIAL_FLOORS = ("bumpy", "flat", "drawn")
-SEQUENTIAL_DEFAULTS = {"placement": "anywhere", "floor": "bumpy"}
+SEQUENTIAL_FLOORS = ("drawn", "bumpy", "flat")
+SEQUENTIAL_DEFAULTS = {"placement": "anywhere", "floor": "drawn"}
 
 
 def _list(item: dict, description: str, default: list) -> dict:
@@ -141,8 +143,8 @@ CONFIG_SCHEMA: dict[str, Any] = {
                         "floor": {
                             "enum": list(SEQUENTIAL_FLOORS),
                             "default": SEQUENTIAL_DEFAULTS["floor"],
-                            "description": "floor beads: 'bumpy' (diameter 1, jittered heights), "
-                            "'flat', or 'drawn' (radii from the pack's own size distribution)",
+                            "description": "floor beads: 'drawn' (radii from the pack's own size "
+                            "distribution), 'bumpy' (diameter 1, jittered heights) or 'flat'",
                         },
                     },
                 },
