@@ -495,8 +495,37 @@ def test_restarts_return_to_the_best_floor(pack):
 
 @pytest.mark.parametrize(
     "kwargs,match",
-    [({"aim": 1.5}, "aim"), ({"restart_after": 0}, "restart_after"), ({"schedule": "x"}, "schedule")],
+    [
+        ({"aim": 1.5}, "aim"),
+        ({"restart_after": 0}, "restart_after"),
+        ({"schedule": "x"}, "schedule"),
+    ],
 )
 def test_anneal_rejects_bad_search_options(pack, kwargs, match):
     with pytest.raises(ValueError, match=match):
         anneal_floor(pack, seed=0, **kwargs)
+
+
+def test_floor_frame_puts_the_floor_at_the_bottom(good_pack):
+    from isostatic.floors.paths import floor_frame
+
+    res = anneal_floor(good_pack, steps=100, seed=0, height=1.0, band_half_width=2.0)
+    path = res.best_path
+    floor = floor_from_path(good_pack, path)
+    framed = floor_frame(floor)
+    # Only whole periods in y: same contact vectors, same M.
+    shift = (framed.positions - floor.positions) / np.array(good_pack.box)
+    np.testing.assert_allclose(shift, np.round(shift), atol=1e-12)
+    np.testing.assert_allclose(framed.contact_vectors(), floor.contact_vectors(), atol=1e-12)
+    np.testing.assert_allclose(
+        contact_matrix(framed).toarray(), contact_matrix(floor).toarray(), atol=1e-12
+    )  # round-off of the shifted positions only
+    # Path beads within one contact of each other along the cycle, the rest above the floor
+    # and within one period of it.
+    y = framed.positions[:, 1]
+    others = np.setdiff1d(np.arange(good_pack.n_beads), path)
+    assert y[others].min() >= y[path].min() - 1.0
+    assert y[others].max() <= y[path].max() + good_pack.box[1]
+    assert abs(framed.info["floor_height"] - y[path].mean()) < 1e-12
+    with pytest.raises(ValueError, match="floor_path"):
+        floor_frame(good_pack)

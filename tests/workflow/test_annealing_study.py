@@ -10,7 +10,8 @@ from isostatic.floors.paths import canonical_path, floor_from_path, floor_key
 from isostatic.mechanics.rank import rank_analysis
 from isostatic.packs.jammed import jammed
 from isostatic.plotting.annealing import plot_annealing
-from isostatic.workflow.jobs.annealing import annealing_study
+from isostatic.workflow.figures import save_figure
+from isostatic.workflow.jobs.annealing import annealing_study, start_heights
 
 HEIGHTS = (0.0, 0.25, 0.5, 0.75)
 
@@ -76,6 +77,7 @@ def test_reproducible_and_json(study, packs, tmp_path):
     def strip(d):
         d = dict(d)
         d.pop("seconds")
+        d.pop("cpu_seconds")
         return d
 
     full = study.to_dict()
@@ -91,7 +93,7 @@ def test_reproducible_and_json(study, packs, tmp_path):
         r.energies.tolist() for r in study.runs if r.n_beads == 64
     ]
     png = tmp_path / "a.png"
-    plot_annealing(study, png)
+    save_figure(plot_annealing(study)[0, 0].figure, png)
     assert png.stat().st_size > 10_000
 
 
@@ -124,3 +126,58 @@ def test_bad_parameters(packs, kwargs, name):
     args = {"seed": 1, "steps": 5, "heights": (0.0,), "n_reference": 1, **kwargs}
     with pytest.raises(ValueError, match=name):
         annealing_study({64: packs[64][:1]}, **args)
+
+
+def test_appendix_b_statistics_from_straight_floors(study, packs):
+    from isostatic.floors.cuts import floor_cut
+
+    for n in study.sizes:
+        runs = [r for r in study.runs if r.n_beads == n]
+        for r in runs[:3]:  # independent count: dense SVD of the straight floor
+            net = packs[n][r.pack]
+            assert (
+                r.straight_null
+                == rank_analysis(floor_cut(net, r.height), method="dense").null_space_dimension
+            )
+        b = study.appendix_b(n)
+        dims = np.array([r.straight_null for r in runs], dtype=float)
+        length = np.mean([packs[n][r.pack].box[0] for r in runs])
+        alpha = dims.mean() / length
+        assert math.isclose(b["alpha_per_diameter"], alpha, rel_tol=1e-12)
+        assert math.isclose(b["p_no_null_measured"], np.mean(dims == 0), rel_tol=1e-12)
+        assert math.isclose(b["p_no_null_binomial"], (1 - alpha) ** length, rel_tol=1e-12)
+        e0 = 3 * math.sqrt(2 / (math.pi * length)) * 2**length * (1 - alpha) ** length
+        assert math.isclose(b["E0_estimate"], e0, rel_tol=1e-9)
+        crit = study.eigenvalue_criterion(n)
+        chosen = [c.distance for c in study.choices if c.n_beads == n]
+        assert crit["chosen_distances"] == chosen
+        assert all(min(c.candidate_distances) == c.distance
+                   for c in study.choices if c.n_beads == n)  # fmt: skip
+
+
+def test_start_heights():
+    assert start_heights(10.0, fractions=(0.0, 0.5)) == [0.0, 5.0]
+    assert start_heights(10.0, spacing=2.0) == [0.0, 2.0, 4.0, 6.0, 8.0]
+    assert start_heights(10.0, spacing=2.0, max_starts=2) == [0.0, 4.0]
+    with pytest.raises(ValueError, match="start_spacing"):
+        start_heights(10.0, spacing=0.0)
+
+
+def test_responses_on_annealed_and_straight_floors(packs):
+    from isostatic.forcing import ResponseSettings
+
+    settings = ResponseSettings(depth=2.0, forcings=4, rule="interior", floor_margin=0.5,
+                                cluster=True)  # fmt: skip
+    st = annealing_study({64: packs[64]}, seed=7, steps=60, heights=HEIGHTS, n_reference=2,
+                         responses=settings, response_splits=5)  # fmt: skip
+    assert st.choices, "the test needs a chosen floor"
+    entry = st.responses["64"]
+    for kind in ("annealed", "straight"):
+        e = entry[kind]
+        assert e["packs"] == len([c for c in st.choices if not c.failure])
+        assert e["realisations"] + e["failed"] >= 1
+        if e["realisations"]:
+            prof = np.array(e["profiles_Gy"])
+            assert prof.shape == (e["realisations"], len(e["bin_centres"]))
+            np.testing.assert_allclose(prof.mean(axis=0), e["mean_Gy"], rtol=1e-12)
+    json.loads(json.dumps(st.to_dict()))

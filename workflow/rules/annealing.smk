@@ -1,13 +1,21 @@
-# Annealed floors of the isotropic packs (issue 6, "Annealed floors"; paper Sec. IV.C):
-# isostatic.workflow.jobs.annealing.run_annealing_job: the first 3 packs of every isotropic size,
-# 4 start heights, 1000 steps each (the paper: "on the order of 10^3").
+# Annealed floors of the isotropic packs (paper Sec. IV.C, App. B; issues 6 and 12):
+# isostatic.workflow.jobs.annealing.run_annealing_job on the first `annealing.packs` packs of
+# every isotropic size up to `annealing.max_n_beads`; starts, moves, schedule, restarts and the
+# responses on the chosen floors all come from the config's `annealing` section.
 
-ANNEALING_POINTS = [point for point in POINTS.values() if point.family == "isotropic"]
+_ANNEALING = CONFIG["annealing"]
+ANNEALING_POINTS = [
+    point
+    for point in POINTS.values()
+    if point.family == "isotropic"
+    and (_ANNEALING["max_n_beads"] is None or point.parameters["n_beads"] <= _ANNEALING["max_n_beads"])
+]
 ANNEALING_JSON = "results/annealing/annealed_floors.json"
 ANNEALING_FIGURE = "results/figures/annealed_floors.png"
+ANNEALING_RESPONSE_FIGURE = "results/figures/annealed_floor_responses.png"
 
 if ANNEALING_POINTS:
-    ALL_TARGETS.extend([ANNEALING_JSON, ANNEALING_FIGURE])
+    ALL_TARGETS.extend([ANNEALING_JSON, ANNEALING_FIGURE, ANNEALING_RESPONSE_FIGURE])
 
 
 rule annealed_floors:
@@ -20,6 +28,11 @@ rule annealed_floors:
             caption="../report/annealed_floors.rst",
             category="Isotropic packs",
         ),
+        responses=report(
+            ANNEALING_RESPONSE_FIGURE,
+            caption="../report/annealed_floors.rst",
+            category="Isotropic packs",
+        ),
     log:
         "results/logs/annealing/annealed_floors.log",
     benchmark:
@@ -29,9 +42,21 @@ rule annealed_floors:
         "../envs/isostatic.yaml"
     params:
         seed=CONFIG["seed"],
-        max_packs=3,
-        steps=1000,
-        heights=[0.0, 0.25, 0.5, 0.75],
-        n_reference=3,
+        max_packs=_ANNEALING["packs"],
+        steps=_ANNEALING["steps"],
+        heights=_ANNEALING["height_fractions"],
+        start_spacing=_ANNEALING["start_spacing"],
+        max_starts=_ANNEALING["max_starts"],
+        n_reference=_ANNEALING["n_reference"],
+        anneal_options={
+            key: _ANNEALING[key]
+            for key in (
+                "band_half_width", "max_span", "jitter", "temperature", "schedule",
+                "restart_after", "local_detours", "aim",
+            )
+        },
+        forcings_per_floor=_ANNEALING["forcings_per_floor"],
+        response=response_settings(None),  # the isotropic settings
+        n_splits=CONFIG["response"]["isotropic_n_splits"],
     script:
         "../scripts/annealed_floors.py"

@@ -12,10 +12,20 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import dataclasses
+
+from isostatic.forcing import ResponseSettings
 from isostatic.workflow.jobs.annealing import run_annealing_job
 
 
 def main(sm) -> None:
+    forcings = int(sm.params.forcings_per_floor)
+    responses = None
+    if forcings > 0:
+        settings = ResponseSettings(**dict(sm.params.response))
+        responses = dataclasses.replace(settings, forcings=forcings)
+    spacing = sm.params.start_spacing
+    max_starts = sm.params.max_starts
     run_annealing_job(
         list(sm.input),
         sm.output.json,
@@ -26,6 +36,12 @@ def main(sm) -> None:
         n_reference=int(sm.params.n_reference),
         max_packs=int(sm.params.max_packs),
         log_path=sm.log[0],
+        start_spacing=None if spacing is None else float(spacing),
+        max_starts=None if max_starts is None else int(max_starts),
+        anneal_options=dict(sm.params.anneal_options),
+        responses=responses,
+        response_splits=int(sm.params.n_splits),
+        response_figure_path=sm.output.responses,
     )
 
 

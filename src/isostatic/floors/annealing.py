@@ -50,8 +50,8 @@ basis of null K, computed once. Then exactly
 with H = M_floor[S rows] N_K, a dense 2|S| x dim(null K) matrix. Contacts with both ends in S
 have zero columns in K, so N_K holds them as unit vectors and H holds their columns of M as they
 are; the others enter through a once-computed basis of the null space of K restricted to them
-(:func:`isostatic.mechanics.rank.rank_analysis`, method "auto"). A floor changes only entries of M in the
-rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
+(:func:`isostatic.mechanics.rank.rank_analysis`, method "auto"). A floor changes only entries of M
+in the rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
 dense SVD of a matrix of that size.
 
 Why the count follows the package's tolerance rule (a singular value of M_floor at most
@@ -78,8 +78,9 @@ the fallback (``n_full``); that full rank retries a non-converged sparse iterati
 budget and then, for m + n <= 8000, the dense SVD. A floor that the package rule itself cannot
 decide (a singular value within ``GAP_FACTOR`` above the tolerance) is counted at its upper
 value (:func:`upper_null_dimension`; ``n_ambiguous``), never raised: it is a fact about that
-floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed about the localisation of
-the null vectors; it only explains why a narrow band already gives small matrices.
+floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed
+about the localisation of the null vectors; it only explains why a narrow band already gives
+small matrices.
 
 Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
 ``benchmarks/bench_annealing.py`` sets it.

@@ -50,8 +50,8 @@ basis of null K, computed once. Then exactly
 with H = M_floor[S rows] N_K, a dense 2|S| x dim(null K) matrix. Contacts with both ends in S
 have zero columns in K, so N_K holds them as unit vectors and H holds their columns of M as they
 are; the others enter through a once-computed basis of the null space of K restricted to them
-(:func:`isostatic.mechanics.rank.rank_analysis`, method "auto"). A floor changes only entries of M in the
-rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
+(:func:`isostatic.mechanics.rank.rank_analysis`, method "auto"). A floor changes only entries of M
+in the rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
 dense SVD of a matrix of that size.
 
 Why the count follows the package's tolerance rule (a singular value of M_floor at most
@@ -78,8 +78,9 @@ the fallback (``n_full``); that full rank retries a non-converged sparse iterati
 budget and then, for m + n <= 8000, the dense SVD. A floor that the package rule itself cannot
 decide (a singular value within ``GAP_FACTOR`` above the tolerance) is counted at its upper
 value (:func:`upper_null_dimension`; ``n_ambiguous``), never raised: it is a fact about that
-floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed about the localisation of
-the null vectors; it only explains why a narrow band already gives small matrices.
+floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed
+about the localisation of the null vectors; it only explains why a narrow band already gives
+small matrices.
 
 Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
 ``benchmarks/bench_annealing.py`` sets it.
@@ -99,6 +100,7 @@ __all__ = [
     "band_beads",
     "canonical_path",
     "floor_cut_ends",
+    "floor_frame",
     "floor_from_path",
     "floor_key",
     "path_band",
@@ -247,6 +249,52 @@ def floor_from_path(network: ContactNetwork, path: Sequence[int]) -> ContactNetw
         floor_height=float(y[0] + dy[:, 1].mean()),
     )
     return network.replace(end_active=active, info=info)
+
+
+def _path_profile(network: ContactNetwork, p: np.ndarray):
+    """Unwrapped path nodes: x offsets from the first bead in [0, Lx] and heights, (p + 1,)."""
+    steps = _path_steps(network, p)
+    xy = network.positions[p[0]] + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+    return xy[:, 0] - xy[0, 0], xy[:, 1], xy
+
+
+def floor_frame(floor: ContactNetwork) -> ContactNetwork:
+    """A floor network of :func:`floor_from_path` in the frame of its floor: floor at the bottom.
+
+    The analogue of :func:`isostatic.floors.cuts.floor_cut`'s frame for a curved floor: x is
+    unchanged; the path beads get their heights unwrapped along the cycle (consecutive path
+    beads at their minimum-image offsets), and every other bead is moved by a multiple of Ly to
+    lie in ``[y_p(x), y_p(x) + Ly)`` above the path's piecewise-linear height profile y_p
+    (:func:`path_band`). Only positions change, by whole periods in y, so contact vectors
+    (minimum image), M and every count are unchanged; the frame is what depth profiles and the
+    choice of forcing beads ("interior": above the floor, upper half) need. The beads at the
+    top rest against the floor from below through the periodic y axis, as for a straight cut.
+
+    Parameters
+    ----------
+    floor : ContactNetwork
+        Output of :func:`floor_from_path` (``info["floor_path"]``).
+
+    Returns
+    -------
+    ContactNetwork
+        ``info["floor_height"]`` is the mean unwrapped height of the path beads (mean
+        diameters); ``info["frame"] = "floor"``.
+    """
+    if "floor_path" not in floor.info:
+        raise ValueError("floor_frame needs a network from floor_from_path (info['floor_path'])")
+    p = np.asarray(floor.info["floor_path"], dtype=np.int64)
+    xs, ys, xy = _path_profile(floor, p)
+    lx, ly = floor.box
+    x0 = xy[0, 0]
+    dx_bead = np.mod(floor.positions[:, 0] - x0, lx)
+    prof = np.interp(dx_bead, xs, ys)
+    y = prof + np.mod(floor.positions[:, 1] - prof, ly)
+    y[p] = ys[:-1]
+    positions = np.column_stack([floor.positions[:, 0], y])
+    info = dict(floor.info)
+    info.update(floor_height=float(ys[:-1].mean()), frame="floor")
+    return floor.replace(positions=positions, info=info)
 
 
 # --------------------------------------------------------------------------- fast exact count

@@ -483,6 +483,116 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 },
             },
         },
+        "annealing": {
+            "type": "object",
+            "description": "annealed floors of the isotropic packs (paper Sec. IV.C, App. B; "
+            "rule annealed_floors)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "packs": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 3,
+                    "description": "packs per isotropic size (the first ones of the store)",
+                },
+                "max_n_beads": {
+                    "type": ["integer", "null"],
+                    "minimum": 1,
+                    "default": None,
+                    "description": "skip isotropic sizes above this (null: every size)",
+                },
+                "steps": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 1000,
+                    "description": "annealing steps per start (paper: of order 10^3)",
+                },
+                "start_spacing": {
+                    "type": ["number", "null"],
+                    "exclusiveMinimum": 0,
+                    "default": 2.0,
+                    "description": "start heights every start_spacing mean diameters up the box; "
+                    "null: height_fractions",
+                },
+                "max_starts": {
+                    "type": ["integer", "null"],
+                    "minimum": 1,
+                    "default": 4,
+                    "description": "at most this many starts per pack, evenly spread (null: all)",
+                },
+                "height_fractions": _list(
+                    {"type": "number", "minimum": 0, "exclusiveMaximum": 1},
+                    "start heights as fractions of L_y (when start_spacing is null)",
+                    [0.0, 0.25, 0.5, 0.75],
+                ),
+                "n_reference": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 3,
+                    "description": "sequential reference packs per size for the eigenvalue "
+                    "criterion of the chosen floor",
+                },
+                "band_half_width": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 2.0,
+                    "description": "half width (mean diameters) of the null-count band that "
+                    "follows a floor",
+                },
+                "max_span": {
+                    "type": "integer",
+                    "minimum": 2,
+                    "default": 6,
+                    "description": "a move rewires at most this many floor steps",
+                },
+                "jitter": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 0.0,
+                    "description": "random-metric jitter of the detours (0: shortest detour, "
+                    "the paper)",
+                },
+                "temperature": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 1.0,
+                    "description": "T0 of the schedule (null vectors)",
+                },
+                "schedule": {
+                    "enum": ["log", "constant"],
+                    "default": "log",
+                    "description": "log: T0 / ln(t + 1) (the paper); constant: T0",
+                },
+                "restart_after": {
+                    "type": ["integer", "null"],
+                    "minimum": 1,
+                    "default": None,
+                    "description": "return to the best floor and restart the schedule after "
+                    "this many steps without improvement (null: never)",
+                },
+                "local_detours": {
+                    "type": "boolean",
+                    "default": False,
+                    "description": "search detours in the band of the current floor first",
+                },
+                "aim": {
+                    "type": "number",
+                    "minimum": 0,
+                    "maximum": 1,
+                    "default": 0.0,
+                    "description": "probability that a move is centred where the floor's null "
+                    "vectors live (0: uniform, the paper)",
+                },
+                "forcings_per_floor": {
+                    "type": "integer",
+                    "minimum": 0,
+                    "default": 10,
+                    "description": "point (cluster) forces on each chosen annealed floor and on "
+                    "the straight floor of the same pack (0: no responses)",
+                },
+            },
+        },
         "dask": {
             "type": "object",
             "description": "parallel execution inside a job",

@@ -15,6 +15,31 @@ starts at ``y = h L_y``. Each run is seeded with
 ``derive_rng(seed, "annealing", N, pack, height_index)``; the reference sequential packs with
 ``derive_rng(seed, "annealing-reference", N, r)``. A run or a choice that fails records its
 reason (``failure``) and never contributes numbers.
+
+Starts: ``heights`` (fractions of L_y) or, with ``start_spacing`` (mean diameters), every
+``start_spacing`` from y = 0 up the box (the paper's "variety of starting points"; at most
+``max_starts`` of them, evenly spread). The run options (moves, schedule, restarts) are
+``anneal_options`` (the config's ``annealing`` section).
+
+Appendix B (paper Sec. GoodFloors): for every start height the straight floor
+(:func:`isostatic.floors.cuts.floor_cut`) is counted too (``straight_null``, full rank; an
+ambiguous count is recorded at its upper value and flagged). Per N the summary compares the
+fraction of straight floors with no null vector with the paper's ``(1 - alpha)^l`` and the
+Poisson ``exp(-alpha l)``, with ``l = L_x`` (the straight floor's length in mean diameters) and
+``alpha`` = mean straight-floor null dimension / L_x (the per-length rate; the paper ~0.3),
+and the distinct zero floors found per pack with the estimate
+``E_0 = 3 sqrt(2 / (pi l)) 2^l (1 - alpha)^l`` of how many exist (same l and alpha).
+
+Eigenvalue criterion: the chosen floor minimises the RMS over the k lowest eigenvalues of D of
+``ln(lambda / lambda_ref)``, lambda_ref the geometric mean over the reference sequential packs;
+the summary gives it per N beside the same distance of each reference pack from that mean (the
+scatter among sequential packs themselves, the yardstick of "similar").
+
+Responses (paper Sec. IV.C, last paragraph): on every chosen floor (free top, frame of
+:func:`isostatic.floors.paths.floor_frame`) and on the straight floor cut at the same mean
+height of the same pack, ``forcings`` unit downward (cluster) forces on interior beads
+(:func:`isostatic.observables.realisations.pack_responses`, the isotropic response settings);
+the JSON keeps the mean G_y profiles at ``depth`` and the noise function c(N_R) of both.
 """
 
 from __future__ import annotations
@@ -29,13 +54,21 @@ from pathlib import Path
 
 import numpy as np
 
+from isostatic.errors import IsostaticError
 from isostatic.floors.annealing import anneal_floor, choose_floor, lowest_eigenvalues
-from isostatic.floors.paths import floor_from_path, floor_key
+from isostatic.floors.cuts import floor_cut
+from isostatic.floors.null_count import upper_null_dimension
+from isostatic.floors.paths import floor_frame, floor_from_path, floor_key
+from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
 from isostatic.mechanics.rank import rank_analysis
 from isostatic.network import ContactNetwork
-from isostatic.plotting.annealing import plot_annealing
+from isostatic.observables.noise import noise_function
+from isostatic.observables.realisations import common_x_range, pack_responses
 from isostatic.seeding import derive_rng
 from isostatic.workflow.jsonfile import write_json_atomic
+
+# Numerical failures a run, a choice or a response records instead of stopping the study.
+_RECORDED = (IsostaticError, ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError)
 
 __all__ = ["AnnealRun", "AnnealingStudy", "PackChoice", "annealing_study", "run_annealing_job"]
 
@@ -76,6 +109,19 @@ class AnnealRun:
         Empty, or the reason the run failed.
     counters_built : int
         Null-space counters (bands) the run built (:func:`isostatic.floors.annealing.anneal_floor`).
+    cpu_seconds : float
+        Process CPU time of the run (the machine is shared: the budget is core time).
+    first_zero_step : int
+        Step of the first zero-null-space floor (-1: none).
+    n_ambiguous : int
+        Floors whose count was ambiguous, counted at their upper value.
+    restarts : int
+        Returns to the best floor (``restart_after``).
+    straight_null : int
+        dim null M of the straight floor cut at the start height (-1 if it could not be
+        counted); ``straight_ambiguous``: that count was ambiguous and is the upper value.
+    straight_length : float
+        Its length L_x (mean diameters).
     """
 
     n_beads: int
@@ -94,6 +140,13 @@ class AnnealRun:
     energies: np.ndarray
     failure: str = ""
     counters_built: int = 0
+    cpu_seconds: float = float("nan")
+    first_zero_step: int = -1
+    n_ambiguous: int = 0
+    restarts: int = 0
+    straight_null: int = -1
+    straight_ambiguous: bool = False
+    straight_length: float = float("nan")
 
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
@@ -120,6 +173,10 @@ class PackChoice:
         dim null M of the chosen floor by dense SVD (must be 0; -1 on failure).
     verified_method : str
     failure : str
+    candidate_distances : tuple of float
+        The distance of every candidate compared (the chosen one is the smallest).
+    floor_height : float
+        Mean height of the chosen floor's beads (mean diameters, pack frame).
     """
 
     n_beads: int
@@ -131,6 +188,8 @@ class PackChoice:
     verified_null_dimension: int
     verified_method: str
     failure: str = ""
+    candidate_distances: tuple = ()
+    floor_height: float = float("nan")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -147,38 +206,102 @@ class AnnealingStudy:
     reference_eigenvalues : dict int -> ndarray (n_reference, k)
         Lowest eigenvalues of D of the sequential reference packs per N.
     parameters : dict
+    responses : dict str -> dict
+        Per N (string key): the annealed- and straight-floor responses (module docstring);
+        empty when responses were not asked for or no floor was chosen.
     """
 
     runs: tuple
     choices: tuple
     reference_eigenvalues: dict
     parameters: dict
+    responses: dict = dataclasses.field(default_factory=dict)
 
     @property
     def sizes(self) -> list[int]:
         return sorted({r.n_beads for r in self.runs})
 
+    def _ok(self, n_beads: int) -> list[AnnealRun]:
+        return [r for r in self.runs if r.n_beads == n_beads and not r.failure]
+
     def zero_fraction(self, n_beads: int) -> tuple[float, int]:
         """Fraction of successful (pack, height) starts of size N that reached a zero floor,
         and the number of such starts."""
-        ok = [r for r in self.runs if r.n_beads == n_beads and not r.failure]
+        ok = self._ok(n_beads)
         if not ok:
             return float("nan"), 0
         return sum(r.n_zero_floors > 0 for r in ok) / len(ok), len(ok)
 
     def zero_floors_per_pack(self, n_beads: int) -> list[int]:
         """Distinct zero-null-space floors found in each pack of size N over all its starts."""
-        ok = [r for r in self.runs if r.n_beads == n_beads and not r.failure]
+        ok = self._ok(n_beads)
         found = {c.pack: c.n_candidates for c in self.choices if c.n_beads == n_beads}
         return [int(found.get(p, 0)) for p in sorted({r.pack for r in ok})]
+
+    def success_per_core_minute(self, n_beads: int) -> float:
+        """Starts that reached a zero floor per CPU minute of annealing (NaN without runs)."""
+        ok = self._ok(n_beads)
+        cpu = sum(r.cpu_seconds for r in ok) / 60.0
+        return sum(r.n_zero_floors > 0 for r in ok) / cpu if cpu > 0 else float("nan")
+
+    def appendix_b(self, n_beads: int) -> dict:
+        """Straight-floor statistics against the paper's counting argument (module docstring)."""
+        ok = [r for r in self._ok(n_beads) if r.straight_null >= 0]
+        if not ok:
+            return {"straight_floors": 0}
+        dims = np.array([r.straight_null for r in ok], dtype=np.float64)
+        length = float(np.mean([r.straight_length for r in ok]))
+        alpha = float(dims.mean() / length)
+        p0 = float(np.mean(dims == 0))
+        found = self.zero_floors_per_pack(n_beads)
+        ln_e0 = (
+            math.log(3.0 * math.sqrt(2.0 / (math.pi * length)))
+            + length * math.log(2.0)
+            + (length * math.log1p(-alpha) if alpha < 1 else -math.inf)
+        )
+        return {
+            "straight_floors": len(ok),
+            "straight_ambiguous": int(sum(r.straight_ambiguous for r in ok)),
+            "l_definition": "l = L_x, the straight floor's length in mean diameters",
+            "l": length,
+            "alpha_per_diameter": alpha,
+            "mean_straight_null": float(dims.mean()),
+            "variance_straight_null": float(dims.var(ddof=1)) if dims.size > 1 else float("nan"),
+            "p_no_null_measured": p0,
+            "p_no_null_binomial": float((1.0 - alpha) ** length) if alpha < 1 else 0.0,
+            "p_no_null_poisson": float(math.exp(-alpha * length)),
+            "E0_estimate": float(math.exp(ln_e0)),
+            "E0_definition": "3 sqrt(2 / (pi l)) 2^l (1 - alpha)^l",
+            "zero_floors_found_per_pack": found,
+            "median_zero_floors_found": float(np.median(found)) if found else float("nan"),
+        }
+
+    def eigenvalue_criterion(self, n_beads: int) -> dict:
+        """How close the chosen floors' lowest eigenvalues of D get to the sequential packs'."""
+        chosen = [c for c in self.choices if c.n_beads == n_beads and not c.failure]
+        ref = self.reference_eigenvalues.get(n_beads)
+        out = {
+            "criterion": "min over candidates of RMS_k ln(lambda_k / lambda_ref_k), lambda_ref "
+            "the geometric mean of the reference sequential packs",
+            "chosen_distances": [c.distance for c in chosen],
+            "median_chosen_distance": _median(c.distance for c in chosen),
+            "median_candidate_distance": _median(d for c in chosen for d in c.candidate_distances),
+        }
+        if ref is not None and len(ref) > 1:
+            lr = np.log(np.asarray(ref))
+            spread = np.sqrt(np.mean((lr - lr.mean(axis=0)) ** 2, axis=1))
+            out["reference_spread"] = [float(v) for v in spread]
+            out["median_reference_spread"] = float(np.median(spread))
+        return out
 
     def summary(self) -> dict:
         out = {}
         for n in self.sizes:
-            ok = [r for r in self.runs if r.n_beads == n and not r.failure]
+            ok = self._ok(n)
             frac, count = self.zero_fraction(n)
             packs = {r.pack for r in ok}
             packs_zero = {r.pack for r in ok if r.n_zero_floors > 0}
+            firsts = [r.first_zero_step for r in ok if r.first_zero_step >= 0]
             out[str(n)] = {
                 "starts": count,
                 "failed_runs": sum(r.n_beads == n and bool(r.failure) for r in self.runs),
@@ -189,11 +312,17 @@ class AnnealingStudy:
                 "mean_best_energy": _mean(r.best_energy for r in ok),
                 "mean_acceptance_rate": _mean(r.acceptance_rate for r in ok),
                 "mean_seconds_per_run": _mean(r.seconds for r in ok),
+                "mean_cpu_seconds_per_run": _mean(r.cpu_seconds for r in ok),
+                "success_per_core_minute": self.success_per_core_minute(n),
+                "median_first_zero_step": _median(firsts),
+                "ambiguous_counts": int(sum(r.n_ambiguous for r in ok)),
                 "chosen_floors_verified_zero": sum(
                     c.n_beads == n and c.verified_null_dimension == 0 for c in self.choices
                 ),
                 "fraction_packs_zero": len(packs_zero) / len(packs) if packs else float("nan"),
                 "distinct_zero_floors_per_pack": self.zero_floors_per_pack(n),
+                "appendix_b": self.appendix_b(n),
+                "eigenvalue_criterion": self.eigenvalue_criterion(n),
             }
         return out
 
@@ -206,7 +335,13 @@ class AnnealingStudy:
             "reference_eigenvalues": {
                 str(n): np.asarray(v).tolist() for n, v in self.reference_eigenvalues.items()
             },
+            "responses": self.responses,
         }
+
+
+def _median(values) -> float:
+    v = list(values)
+    return float(np.median(v)) if v else float("nan")
 
 
 def _reference_eigenvalues(n_beads: int, n_reference: int, k: int, seed) -> np.ndarray:
@@ -224,6 +359,33 @@ def _reference_eigenvalues(n_beads: int, n_reference: int, k: int, seed) -> np.n
     return np.array(rows, dtype=np.float64)
 
 
+def start_heights(box_height: float, *, fractions=None, spacing=None, max_starts=None) -> list:
+    """Start heights (mean diameters): fractions of L_y, or every ``spacing`` up the box.
+
+    With ``spacing``, ``floor(L_y / spacing)`` heights ``0, spacing, 2 spacing, ...``; when
+    ``max_starts`` is smaller, that many of them evenly spread over the box.
+    """
+    if spacing is None:
+        return [float(f) * box_height for f in fractions]
+    if not (spacing > 0 and math.isfinite(spacing)):
+        raise ValueError(f"start_spacing must be finite and positive; got {spacing!r}")
+    count = max(1, int(box_height // spacing))
+    heights = [q * spacing for q in range(count)]
+    if max_starts is not None and count > max_starts:
+        pick = np.linspace(0, count, int(max_starts), endpoint=False).astype(int)
+        heights = [heights[i] for i in pick]
+    return heights
+
+
+def _straight_count(net: ContactNetwork, height: float) -> tuple[int, bool]:
+    """dim null M of the straight floor cut at ``height`` (upper value when ambiguous)."""
+    cut = floor_cut(net, height)
+    ra = rank_analysis(cut)
+    if ra.ambiguous:
+        return upper_null_dimension(cut), True
+    return int(ra.null_space_dimension), False
+
+
 def annealing_study(
     packs_by_N: Mapping[int, Sequence[ContactNetwork]],
     *,
@@ -235,6 +397,11 @@ def annealing_study(
     n_eigenvalues: int = 6,
     max_candidates: int = 20,
     anneal_options: Mapping | None = None,
+    start_spacing: float | None = None,
+    max_starts: int | None = None,
+    count_straight: bool = True,
+    responses: ResponseSettings | None = None,
+    response_splits: int = 25,
 ) -> AnnealingStudy:
     """Anneal floors of isotropic packs and choose among the zero-null-space floors.
 
@@ -247,7 +414,7 @@ def annealing_study(
     steps : int
         Annealing steps per run.
     heights : sequence of float in [0, 1)
-        Starting heights as fractions of the box height L_y.
+        Starting heights as fractions of the box height L_y (ignored with ``start_spacing``).
     n_reference : int
         Sequential reference packs per N for :func:`choose_floor`.
     max_packs : int, optional
@@ -258,6 +425,16 @@ def annealing_study(
         At most this many zero floors per pack (first found) enter :func:`choose_floor`.
     anneal_options : mapping, optional
         Further keyword arguments of :func:`anneal_floor` (``band_half_width``, ...).
+    start_spacing : float, optional
+        Start every ``start_spacing`` mean diameters up the box (:func:`start_heights`).
+    max_starts : int, optional
+        At most this many starts per pack with ``start_spacing``.
+    count_straight : bool
+        Count the straight floor at every start height (Appendix B statistics).
+    responses : ResponseSettings, optional
+        When given, responses on the chosen floors and on straight floors (module docstring).
+    response_splits : int
+        Random splits of the noise function.
 
     Returns
     -------
@@ -266,7 +443,7 @@ def annealing_study(
     if int(steps) != steps or steps < 1:
         raise ValueError(f"steps must be a positive integer; got steps={steps!r}")
     heights = tuple(float(h) for h in heights)
-    if not heights or any(not (0.0 <= h < 1.0) for h in heights):
+    if start_spacing is None and (not heights or any(not (0.0 <= h < 1.0) for h in heights)):
         raise ValueError(f"heights must be fractions of L_y in [0, 1); got heights={heights!r}")
     if int(n_reference) != n_reference or n_reference < 1:
         raise ValueError(f"n_reference must be a positive integer; got {n_reference!r}")
@@ -274,30 +451,43 @@ def annealing_study(
         raise ValueError(f"max_packs must be a positive integer or None; got {max_packs!r}")
     if int(max_candidates) != max_candidates or max_candidates < 1:
         raise ValueError(f"max_candidates must be a positive integer; got {max_candidates!r}")
+    if max_starts is not None and (int(max_starts) != max_starts or max_starts < 1):
+        raise ValueError(f"max_starts must be a positive integer or None; got {max_starts!r}")
     options = dict(anneal_options or {})
     runs: list[AnnealRun] = []
     choices: list[PackChoice] = []
     references: dict[int, np.ndarray] = {}
+    chosen_nets: dict[int, list] = {}
     for n_nominal in sorted(packs_by_N):
         packs = list(packs_by_N[n_nominal])[: max_packs or None]
         for p_idx, net in enumerate(packs):
             floors: dict[tuple, np.ndarray] = {}
-            for h_idx, frac in enumerate(heights):
-                height = frac * float(net.box[1])
+            hs = start_heights(
+                float(net.box[1]), fractions=heights, spacing=start_spacing, max_starts=max_starts
+            )
+            for h_idx, height in enumerate(hs):
+                frac = height / float(net.box[1])
+                straight, straight_amb = -1, False
+                if count_straight:
+                    try:
+                        straight, straight_amb = _straight_count(net, height)
+                    except _RECORDED:
+                        straight = -1
                 rng = derive_rng(seed, "annealing", int(n_nominal), p_idx, h_idx)
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 try:
                     res = anneal_floor(net, steps=steps, seed=rng, height=height, **options)
-                except Exception as exc:  # recorded, never stored as a result
+                except _RECORDED as exc:  # recorded, never stored as a result
                     runs.append(
                         AnnealRun(
                             int(n_nominal), p_idx, height, frac, -1, -1, 0, int(steps),
                             float("nan"), 0, 0, 0, time.perf_counter() - t0,
                             np.zeros(0, np.int64), f"{type(exc).__name__}: {exc}",
+                            cpu_seconds=time.process_time() - c0,
                         )
                     )  # fmt: skip
                     continue
-                seconds = time.perf_counter() - t0
+                seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
                 for path in res.zero_null_floors:
                     floors.setdefault(floor_key(net, path), path)
                 runs.append(
@@ -317,6 +507,13 @@ def annealing_study(
                         seconds=seconds,
                         energies=res.energies,
                         counters_built=res.counters_built,
+                        cpu_seconds=cpu,
+                        first_zero_step=int(res.first_zero_step),
+                        n_ambiguous=int(res.n_ambiguous),
+                        restarts=int(res.restarts),
+                        straight_null=int(straight),
+                        straight_ambiguous=bool(straight_amb),
+                        straight_length=float(net.box[0]),
                     )
                 )
             if floors:
@@ -324,22 +521,33 @@ def annealing_study(
                     references[n_nominal] = _reference_eigenvalues(
                         int(n_nominal), int(n_reference), int(n_eigenvalues), seed
                     )
-                choices.append(
-                    _choose(int(n_nominal), p_idx, net, list(floors.values()), references,
-                            max_candidates)
-                )  # fmt: skip
+                choice = _choose(
+                    int(n_nominal), p_idx, net, list(floors.values()), references, max_candidates
+                )
+                choices.append(choice)
+                if not choice.failure:
+                    chosen_nets.setdefault(int(n_nominal), []).append((p_idx, net, choice))
     params = {
         "seed": seed if isinstance(seed, int) else repr(seed),
         "steps": int(steps),
-        "height_fractions": list(heights),
+        "height_fractions": list(heights) if start_spacing is None else None,
+        "start_spacing": start_spacing,
+        "max_starts": max_starts,
         "n_reference": int(n_reference),
         "reference_builder": "sequential(N, sqrt(N), 1.4, bidisperse)",
         "max_packs": max_packs,
         "n_eigenvalues": int(n_eigenvalues),
         "max_candidates": int(max_candidates),
         "anneal_options": options,
+        "responses": None if responses is None else dataclasses.asdict(responses),
     }
-    return AnnealingStudy(tuple(runs), tuple(choices), references, params)
+    out_responses = {}
+    if responses is not None:
+        for n_nominal, items in chosen_nets.items():
+            out_responses[str(n_nominal)] = _responses(
+                n_nominal, items, responses, seed, response_splits
+            )
+    return AnnealingStudy(tuple(runs), tuple(choices), references, params, out_responses)
 
 
 def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackChoice:
@@ -350,7 +558,7 @@ def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackCho
         candidates = [floor_from_path(net, p) for p in used]
         choice = choose_floor(candidates, references[n_nominal])
         check = rank_analysis(choice.network, method="dense")
-    except Exception as exc:
+    except _RECORDED as exc:
         return PackChoice(
             n_nominal, p_idx, len(paths), (), (), float("nan"), -1, "",
             f"{type(exc).__name__}: {exc}",
@@ -365,8 +573,73 @@ def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackCho
         distance=float(choice.distances[choice.index]),
         verified_null_dimension=dim,
         verified_method=str(check.method),
-        failure="" if dim == 0 else f"dense SVD finds dim null M = {dim}, not 0",
+        failure=""
+        if dim == 0 and not check.ambiguous
+        else f"dense SVD: dim null M = {dim}" + (" (ambiguous)" if check.ambiguous else ""),
+        candidate_distances=tuple(float(d) for d in choice.distances),
+        floor_height=float(choice.network.info["floor_height"]),
     )
+
+
+def _responses(n_nominal, items, settings, seed, n_splits) -> dict:
+    """Annealed- and straight-floor responses of the chosen floors of one size (JSON-ready)."""
+    kinds: dict[str, list] = {"annealed": [], "straight": []}
+    for p_idx, net, choice in items:
+        annealed = floor_frame(floor_from_path(net, list(choice.path)))
+        kinds["annealed"].append((p_idx, annealed))
+        try:
+            kinds["straight"].append((p_idx, floor_cut(net, choice.floor_height)))
+        except _RECORDED:
+            continue
+    x_range = common_x_range([n for _, n in kinds["annealed"] + kinds["straight"]],
+                             settings.bin_width)  # fmt: skip
+    out: dict = {}
+    for kind, nets in kinds.items():
+        rows, status, clusters, fmax = [], [], [], []
+        edges = None
+        for p_idx, floor in nets:
+            rng = derive_rng(seed, "annealing-response", kind, int(n_nominal), int(p_idx))
+            beads = choose_forcings(forcing_candidates(floor, settings), settings.forcings, rng)
+            if beads.size == 0:
+                status.append("no_candidate")
+                continue
+            res = pack_responses(floor, beads, settings, x_range, p_idx)
+            edges = res.bin_edges
+            for i, st in enumerate(res.status):
+                status.append(st)
+                if st == "ok":
+                    rows.append(res.profiles[i])
+                    clusters.append(int(res.cluster_beads[i]))
+                    fmax.append(float(res.max_abs_force[i]))
+        entry: dict = {
+            "packs": len(nets),
+            "realisations": len(rows),
+            "failed": sum(s != "ok" for s in status),
+            "failure_kinds": sorted(set(s for s in status if s != "ok")),
+        }
+        if rows:
+            prof = np.array(rows)  # (R, nbins, 2)
+            centres = 0.5 * (edges[1:] + edges[:-1])
+            entry.update(
+                bin_centres=centres.tolist(),
+                mean_Gy=prof[:, :, 1].mean(axis=0).tolist(),
+                profiles_Gy=prof[:, :, 1].tolist(),
+                median_cluster_beads=float(np.median(clusters)),
+                median_max_abs_force=float(np.median(fmax)),
+                max_max_abs_force=float(np.max(fmax)),
+            )
+            sizes = [m for m in (1, 2, 4, 8, 16, 32, 64) if 2 * m <= len(rows)]
+            if sizes:
+                rng = derive_rng(seed, "annealing-noise", kind, int(n_nominal))
+                nf = noise_function(prof, sizes, n_splits=n_splits, seed=rng)
+                entry["noise"] = {
+                    "n_realisations": [int(v) for v in nf.n_realisations],
+                    "mean": [float(v) for v in nf.mean],
+                    "std": [float(v) for v in nf.std],
+                }
+        out[kind] = entry
+    out["depth"] = settings.depth
+    return out
 
 
 def run_annealing_job(
@@ -380,11 +653,26 @@ def run_annealing_job(
     n_reference: int,
     max_packs: int,
     log_path: str | os.PathLike | None = None,
+    start_spacing: float | None = None,
+    max_starts: int | None = None,
+    anneal_options: Mapping | None = None,
+    responses: ResponseSettings | None = None,
+    response_splits: int = 25,
+    response_figure_path: str | os.PathLike | None = None,
 ) -> AnnealingStudy:
-    """Read isotropic stores, run :func:`annealing_study`, write JSON (atomically) and figure.
+    """Read isotropic stores, run :func:`annealing_study`, write JSON (atomically) and figures.
 
-    Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted.
+    Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted. The response
+    figure (mean profiles of the largest size and c(N_R), annealed vs straight floors) is
+    written to ``response_figure_path`` when given (empty panels without responses).
     """
+    from isostatic.plotting._figure import panels
+    from isostatic.plotting.annealing import (
+        plot_annealed_noise,
+        plot_annealed_profiles,
+        plot_annealing,
+    )
+    from isostatic.workflow.figures import save_figure
     from isostatic.workflow.stores import read_ensemble
 
     t0 = time.perf_counter()
@@ -404,13 +692,24 @@ def run_annealing_job(
         heights=heights,
         n_reference=n_reference,
         max_packs=max_packs,
+        start_spacing=start_spacing,
+        max_starts=max_starts,
+        anneal_options=anneal_options,
+        responses=responses,
+        response_splits=response_splits,
     )
     out = study.to_dict()
     out["inputs"] = [str(p) for p in ensemble_paths]
     out["skipped_packs_not_isostatic"] = skipped
     out["seconds"] = time.perf_counter() - t0
     write_json_atomic(json_path, out)
-    plot_annealing(study, figure_path)
+    grid = plot_annealing(study)
+    save_figure(grid[0, 0].figure, figure_path)
+    if response_figure_path is not None:
+        pair = panels(None, 1, 2, figsize=(11.0, 4.2), name="run_annealing_job")
+        plot_annealed_profiles(study.responses, ax=pair[0, 0])
+        plot_annealed_noise(study.responses, ax=pair[0, 1])
+        save_figure(pair[0, 0].figure, response_figure_path)
     if log_path is not None:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)
         lines = [f"annealed floors: sizes {study.sizes}, {len(study.runs)} runs, "
