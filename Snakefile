@@ -51,6 +51,7 @@ include: "workflow/rules/annealing.smk"
 include: "workflow/rules/speed_accuracy.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/spectrum.smk"
+include: "workflow/rules/contact_swaps.smk"
 
 
 rule all:

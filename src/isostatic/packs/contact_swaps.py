@@ -53,8 +53,9 @@ determinant lemma ``det(B_new) = det(B) d_j``, and with 1-norms
 with ``|B^{-1}|_1`` the SuperLU-based estimate of the last factorisation plus the terms of the
 moves since.
 
-* quick accept: the bound is below ``QUICK_ACCEPT = 1e8``, a factor 100 under the package's rank
-  rule ``kappa < 1 / RANK_RTOL = 1e10``;
+* quick accept: the bound is below ``QUICK_ACCEPT = 1e9``, a factor 10 under the package's rank
+  rule ``kappa < 1 / RANK_RTOL = 1e10`` (a margin for the estimate of ``|B^{-1}|_1``, which
+  Higham's estimator can underestimate);
 * quick reject: the distance of c_new from the span of the other basis columns, ``|d_j| / |w|_2``
   with ``w = B^{-T} e_j``, is at most ``RANK_RTOL``: then ``s_min(B_new) <= RANK_RTOL <= RANK_RTOL
   s_max``, singular under the package's rule;
@@ -114,7 +115,7 @@ __all__ = [
 KAPPA_LIMIT = 1.0 / RANK_RTOL
 
 #: A move whose condition bound stays below this is accepted without a fresh factorisation.
-QUICK_ACCEPT = 1e8
+QUICK_ACCEPT = 1e9
 
 #: Default candidate rule: pairs closer than 1.4 (r_i + r_j) (the hyperstatic packs' factor).
 DEFAULT_NEIGHBOUR_FACTOR = 1.4

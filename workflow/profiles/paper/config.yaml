@@ -41,5 +41,16 @@ moduli:
   bootstrap: 1000      # bootstrap resamples over packs for the power-law fits
   margin: 0.1          # fraction of L excluded at each side of the stress region
 
+# Contact swaps: 40 packs x 20 forcings = 800 realisations per experiment (the paper gives no count).
+contact_swaps:
+  packs: 40
+  forcings_per_pack: 20
+  neighbour_factor: 1.4        # candidate pairs: centre distance < 1.4 (r_i + r_j)
+  hyperstatic_factor: 1.4      # hyperstatic packs: all pairs closer than 1.4 (r_i + r_j) in contact
+  hyperstatic_neighbour_factor: 1.8
+  stop_rate: 0.01              # stop below 1 % accepted over the last `window` attempts
+  window: 1000
+  target: null                 # null: flat; or a histogram on equal bins of [0, pi/2]
+
 dask:
   scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster
