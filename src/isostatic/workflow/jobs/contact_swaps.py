@@ -631,6 +631,10 @@ def experiment_summary(
         "two_peak_significance": sig,
         "depth": depth,
         "mean_coordination": attrs.get("mean_coordination"),
+        # Why a response stops averaging: swapped networks are ill-conditioned, forces heavy-tailed.
+        "median_condition_estimate": float(np.median(arrays["condition_estimate"])),
+        "median_max_abs_force": float(np.median(arrays["max_abs_force"])),
+        "p90_max_abs_force": float(np.percentile(arrays["max_abs_force"], 90)),
     }
 
 
