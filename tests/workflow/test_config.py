@@ -39,6 +39,7 @@ PAPER_IDS = [
     "lattice/diagonal_beta0.2_N2340",
     "lattice/kagome_horizontal_beta0.2_N2340",
     "lattice/kagome_vertical_beta0.2_N2340",
+    "lattice/kagome_horizontal_open_beta0.2_N2340",
     "isotropic/alpha1.4_N64",
     "isotropic/alpha1.4_N128",
     "isotropic/alpha1.4_N256",
@@ -81,6 +82,7 @@ def test_defaults_filled():
     assert config["ensemble"]["max_failure_rate"] == 0.5
     assert config["response"] == {
         "depth": 5.0,
+        "depths": [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0],
         "bin_width": 0.5,
         "strip_height": 1.0,
         "surface_band": 2.0,
@@ -211,6 +213,8 @@ def test_sweep_ids_are_stable_and_new_values_work():
         "alpha": 1.75,
         "n_beads": 300,
         "width": None,
+        "placement": "anywhere",
+        "floor": "drawn",
     }
     with pytest.raises(ConfigError, match=r"alpha9\.9"):
         point_by_id(config, "sequential/bidisperse_alpha9.9_N300")

@@ -14,8 +14,10 @@ sweep:
     polydisperse_alpha: [1.1, 2.0, 3.0, 6.0]
     n_beads: [512]
     width: null        # null -> max(sqrt(n_beads), the builder's minimum width for alpha)
+    placement: anywhere  # the paper's "lowest point with two contacts"; from_above: vertical drop only
+    floor: drawn       # floor beads drawn from the pack's size distribution; bumpy | flat: unit beads
   lattice:
-    kind: [diagonal, kagome_horizontal, kagome_vertical]
+    kind: [diagonal, kagome_horizontal, kagome_vertical, kagome_horizontal_open]
     beta: [0.2]        # position noise, in bead radii
     n_beads: [2340]
   isotropic:
