@@ -11,6 +11,38 @@ from scipy.spatial import Delaunay
 
 from isostatic import ContactNetwork, applied_vector, contact_matrix
 
+_S2, _S3 = np.sqrt(2.0), np.sqrt(3.0)
+
+#: The paper's Eqn. SampleM for the three-bead example (rows x, y per bead; columns A..F).
+PAPER_M = 0.5 * np.array(
+    [
+        [-1, 1, 0, 0, 0, 0],
+        [-_S3, -_S3, 0, 0, 0, 0],
+        [1, 0, 2, -1, 0, 0],
+        [_S3, 0, 0, -_S3, -2, 0],
+        [0, -1, -2, 0, 0, _S2],
+        [0, _S3, 0, 0, 0, -_S2],
+    ]
+)
+#: The paper's contact forces of a unit downward force on bead 1.
+PAPER_F = np.array([1 / _S3, 1 / _S3, (3 - _S3) / 6, 1, (1 - _S3) / 2, 1 / _S2])
+
+
+def three_bead_network() -> ContactNetwork:
+    """The paper's Fig. SampleComputation: three beads of diameter 1 on a rough floor.
+
+    Floor contacts are contacts with fixed floor beads placed one diameter away in the
+    direction of each contact (D: 30 degrees from the vertical, E: straight down, F: 45 degrees).
+    """
+    b1, b2, b3 = np.array([0.0, 0.0]), np.array([-0.5, -_S3 / 2]), np.array([0.5, -_S3 / 2])
+    floor_d = b2 + np.array([-0.5, -_S3 / 2])
+    floor_e = b2 + np.array([0.0, -1.0])
+    floor_f = b3 + np.array([_S2 / 2, -_S2 / 2])
+    positions = np.array([b1, b2, b3, floor_d, floor_e, floor_f])
+    contacts = np.array([[0, 1], [0, 2], [1, 2], [1, 3], [1, 4], [2, 5]])  # A..F
+    fixed = np.array([False, False, False, True, True, True])
+    return ContactNetwork(positions, np.full(6, 0.5), contacts, fixed=fixed)
+
 
 def henneberg(n_free: int, seed: int, *, width: float | None = None) -> ContactNetwork:
     """Isostatic network on a fixed floor: each free bead, in height order, joins two earlier ones.

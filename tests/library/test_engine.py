@@ -9,38 +9,17 @@ import isostatic as iso
 from isostatic.mechanics.cluster_forces import cluster_force
 from isostatic.mechanics.rank import RANK_RTOL, rank_analysis
 from isostatic.mechanics.solvers import ForceSolver, solve_forces
-from networks import dense_min_norm, henneberg, hyperstatic, remove_contacts
+from networks import (
+    PAPER_F,
+    PAPER_M,
+    dense_min_norm,
+    henneberg,
+    hyperstatic,
+    remove_contacts,
+    three_bead_network,
+)
 
 S3, S2 = np.sqrt(3.0), np.sqrt(2.0)
-
-
-def three_bead_network() -> iso.ContactNetwork:
-    """The paper's Fig. SampleComputation: three beads of diameter 1 on a rough floor.
-
-    Floor contacts are contacts with fixed floor beads placed one diameter away in the
-    direction of each contact (D: 30 degrees from the vertical, E: straight down, F: 45 degrees).
-    """
-    b1, b2, b3 = np.array([0.0, 0.0]), np.array([-0.5, -S3 / 2]), np.array([0.5, -S3 / 2])
-    floor_d = b2 + np.array([-0.5, -S3 / 2])
-    floor_e = b2 + np.array([0.0, -1.0])
-    floor_f = b3 + np.array([S2 / 2, -S2 / 2])
-    positions = np.array([b1, b2, b3, floor_d, floor_e, floor_f])
-    contacts = np.array([[0, 1], [0, 2], [1, 2], [1, 3], [1, 4], [2, 5]])  # A..F
-    fixed = np.array([False, False, False, True, True, True])
-    return iso.ContactNetwork(positions, np.full(6, 0.5), contacts, fixed=fixed)
-
-
-PAPER_M = 0.5 * np.array(
-    [
-        [-1, 1, 0, 0, 0, 0],
-        [-S3, -S3, 0, 0, 0, 0],
-        [1, 0, 2, -1, 0, 0],
-        [S3, 0, 0, -S3, -2, 0],
-        [0, -1, -2, 0, 0, S2],
-        [0, S3, 0, 0, 0, -S2],
-    ]
-)
-PAPER_F = np.array([1 / S3, 1 / S3, (3 - S3) / 6, 1, (1 - S3) / 2, 1 / S2])
 
 
 def unit_down(network: iso.ContactNetwork, bead: int) -> np.ndarray:

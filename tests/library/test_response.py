@@ -9,27 +9,13 @@ from isostatic import ContactNetwork, contact_matrix
 from isostatic.observables.light_cone import light_cone_angle
 from isostatic.observables.noise import noise_function
 from isostatic.observables.response import average_profiles, depth_profile, response_vectors
-from networks import dense_forces
+from networks import dense_forces, three_bead_network
 
 S = 1.0 / np.sqrt(2.0)
 SQ3 = np.sqrt(3.0)
 
 
 # ---------------------------------------------------------------------------- networks
-def three_bead_example() -> ContactNetwork:
-    """The paper's Fig. SampleComputation: contacts A..F, floor contacts as fixed floor beads."""
-    b1 = np.array([0.0, 0.0])
-    b2 = np.array([-0.5, -SQ3 / 2])
-    b3 = np.array([0.5, -SQ3 / 2])
-    n_d = np.array([-0.5, -SQ3 / 2])
-    n_e = np.array([0.0, -1.0])
-    n_f = np.array([S, -S])
-    pos = np.array([b1, b2, b3, b2 + n_d, b2 + n_e, b3 + n_f])
-    contacts = np.array([[0, 1], [0, 2], [1, 2], [1, 3], [1, 4], [2, 5]])
-    fixed = np.array([False, False, False, True, True, True])
-    return ContactNetwork(pos, np.full(6, 0.5), contacts, fixed=fixed)
-
-
 def diagonal_lattice(width: int, height: int, *, noise: float = 0.0, seed: int = 0):
     """Square lattice rotated by 45 degrees, periodic in x, bond length 1, radii 1/2.
 
@@ -70,7 +56,7 @@ def point_force(network: ContactNetwork, bead: int, force) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- response vectors
 def test_three_bead_example_matches_paper():
-    net = three_bead_example()
+    net = three_bead_network()
     m_paper = 0.5 * np.array(
         [
             [-1, 1, 0, 0, 0, 0],
@@ -97,7 +83,7 @@ def test_three_bead_example_matches_paper():
 
 
 def test_response_independent_of_contact_orientation_and_force_scale():
-    net = three_bead_example()
+    net = three_bead_network()
     f = dense_forces(net, point_force(net, 0, (0.3, -1.0)))
     G, loc = response_vectors(net, f, (0.3, -1.0))
     flipped = net.replace(contacts=net.contacts[:, ::-1].copy())
@@ -112,7 +98,7 @@ def test_response_independent_of_contact_orientation_and_force_scale():
 
 
 def test_response_vectors_stacked_and_lengths_in_mean_diameters():
-    net = three_bead_example()
+    net = three_bead_network()
     loads = np.stack([point_force(net, 0, (0, -1)), point_force(net, 1, (1, 0))])
     f = dense_forces(net, loads)
     G, _ = response_vectors(net, f, np.array([[0, -1], [1, 0]]))
@@ -129,7 +115,7 @@ def test_response_vectors_stacked_and_lengths_in_mean_diameters():
 )
 def test_response_vectors_rejects_bad_input(forces, net_force):
     with pytest.raises(ValueError, match=r"forces|net_force"):
-        response_vectors(three_bead_example(), forces, net_force)
+        response_vectors(three_bead_network(), forces, net_force)
 
 
 # ---------------------------------------------------------------------------- exact lattice

@@ -97,7 +97,8 @@ def test_failures_are_recorded_not_fatal(tmp_path):
     assert 0 < len(failures) < 20
     assert {f.status for f in failures} <= {"error", "gave_up"}
     assert any(
-        f.status == "error" and "ConvergenceError: toy builder gave up" in f.reason for f in failures
+        f.status == "error" and "ConvergenceError: toy builder gave up" in f.reason
+        for f in failures
     )
     assert any(f.status == "gave_up" and f.reason == "toy: not isostatic" for f in failures)
     assert result.failure_rate == pytest.approx(len(failures) / 20)
