@@ -92,6 +92,11 @@ def test_multi_depth_fit_skips_missing_realisations_and_single_peaks():
     assert fit.n_realisations.tolist() == [5, 5, 1]
     assert math.isnan(fit.phi)  # one usable depth cannot fix a line
     assert fit.x_peak[1] == pytest.approx(3.0)
+    # Peaks beyond 80 % of the half span (periodic images overlap there) are left out.
+    far = np.stack([cones(-d, d) for d in (4.0, 8.0, 17.0)])[None].repeat(3, axis=0)
+    edge = light_cone_depths(far, X, [4.0, 8.0, 17.0], n_bootstrap=0)
+    assert edge.status == ("two_peaks", "two_peaks", "near_edge")
+    assert edge.slope == pytest.approx(1.0, abs=1e-9)
 
 
 def test_median_resists_a_few_huge_realisations_and_tail_flags_them():

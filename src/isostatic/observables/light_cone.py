@@ -299,7 +299,7 @@ class ConeDepthFit:
     phi_by_depth : ndarray, shape (D,)
         ``atan(x_peak / depth)`` (degrees).
     status : tuple of str, length D
-        ``"two_peaks"``, ``"single_peak"`` or ``"too_few_realisations"``.
+        ``"two_peaks"``, ``"single_peak"``, ``"near_edge"`` or ``"too_few_realisations"``.
     used : ndarray, shape (D,), bool
         Depths that entered the fit.
     n_realisations : ndarray, shape (D,), int
@@ -341,6 +341,7 @@ def light_cone_depths(
     component: int = 1,
     central_window: float = 0.0,
     orientation: str = "auto",
+    edge_fraction: float = 0.8,
 ) -> ConeDepthFit:
     """Fit the light-cone peak positions at several depths with a line through the forcing point.
 
@@ -361,6 +362,10 @@ def light_cone_depths(
     statistic : {"mean", "median"}
     seed, n_bootstrap, component, central_window, orientation
         As in :func:`light_cone_angle` (``central_window`` is a fraction of each depth).
+    edge_fraction : float
+        A depth whose ``x_peak`` exceeds ``edge_fraction`` times the largest ``|bin centre|`` is
+        left out of the fit (status ``"near_edge"``): on a periodic strip the cones of the
+        neighbouring images overlap there and pull the peaks inwards.
 
     Returns
     -------
@@ -395,6 +400,9 @@ def light_cone_depths(
         raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
     if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
         raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
+    if not (np.isfinite(edge_fraction) and 0 < edge_fraction <= 1):
+        raise ValueError(f"edge_fraction must lie in (0, 1]; got {edge_fraction!r}")
+    x_edge = edge_fraction * float(np.max(np.abs(x)))
     ok = np.all(np.isfinite(arr), axis=2)  # (R, D)
     h = float(steps[0])
     quant = h / math.sqrt(12.0)
@@ -415,6 +423,8 @@ def light_cone_depths(
                 continue
             c = signs[j] * _centre(arr[sel, j], statistic)
             st, x_l, x_r, _ = _peaks(c, x, central_window * d[j])
+            if st == "two_peaks" and 0.5 * (abs(x_l) + x_r) > x_edge:
+                st = "near_edge"
             status.append(st)
             if st == "two_peaks":
                 xp[j] = 0.5 * (abs(x_l) + x_r)
