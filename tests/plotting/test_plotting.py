@@ -251,7 +251,7 @@ def test_plot_moduli_draws_mean_per_size_and_the_fit():
     xx, yy = _line(ax, "K fit: B = 0.50 ± 0.10").T
     np.testing.assert_allclose(yy, 10.0 * xx**-0.5, rtol=1e-14)
     assert (xx.min(), xx.max()) == (100, 400)
-    assert "B_K = 0.28" in ax.get_title()
+    assert "$B_K$ = 0.28" in ax.get_title()
 
 
 # --------------------------------------------------------------------------- speed/accuracy

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
 
 from isostatic.plotting._figure import panels
 
@@ -109,6 +110,11 @@ def plot_moduli(
             )
     ax.set_xscale("log")
     ax.set_yscale("log")
+    if sizes.size:
+        # The sizes themselves as ticks: a decade rarely holds more than one of them.
+        ax.xaxis.set_major_locator(FixedLocator(sizes))
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("number of beads N")
     ax.set_ylabel("modulus / spring constant k")
     counts = [int(np.count_nonzero(n_beads == s)) for s in sizes]
@@ -116,8 +122,8 @@ def plot_moduli(
     if paper is not None:
         lines.insert(
             0,
-            f"paper: B_K = {paper['K']['B']} ± {paper['K']['B_err']}, "
-            f"B_G = {paper['G']['B']} ± {paper['G']['B_err']}",
+            f"paper: $B_K$ = {paper['K']['B']} ± {paper['K']['B_err']}, "
+            f"$B_G$ = {paper['G']['B']} ± {paper['G']['B_err']}",
         )
     ax.set_title("\n".join(lines), fontsize=9)
     if ax.get_legend_handles_labels()[0]:

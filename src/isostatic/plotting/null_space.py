@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.ticker import MaxNLocator
 
 from isostatic.observables.null_space import DecayProfile, DimensionStatistics
 from isostatic.plotting._figure import panels
@@ -148,8 +149,12 @@ def plot_null_dimension_histograms(
         ax.plot(
             f.values, f.expected, "-", color=colour, alpha=0.7, label=f"Poisson, mean {f.mean:.2f}"
         )
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_ylim(bottom=0)
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi * 1.3)  # head room for the legend
     ax.set_xlabel("dim null M")
     ax.set_ylabel("probability")
     ax.set_title("Null-space dimensions of straight floors")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
     return ax

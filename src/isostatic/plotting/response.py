@@ -96,7 +96,10 @@ def plot_profile(
     ax.set_ylabel(r"$-G_y$ (per unit force per mean diameter)")
     if title:
         ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=8, loc="upper right")
+    # Head room for a two-column legend above the curve, whose peaks sit left and right.
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + 0.3 * (hi - lo))
+    ax.legend(fontsize=8, loc="upper center", ncol=2)
     return ax
 
 

@@ -96,7 +96,7 @@ def plot_density_of_states(
         ax.legend(fontsize=8, loc="upper left")
     draw(axes[2], ("floor", "ceiling", "hyperstatic_ceiling"), log=True)
     lo, hi = summary["onset_fit_range"]
-    axes[2].axvspan(lo, hi, color="0.9", zorder=0, label="onset fit range, D ~ omega^a")
+    axes[2].axvspan(lo, hi, color="0.9", zorder=0, label=r"onset fit range, $D \sim \omega^a$")
     if "hyperstatic_ceiling" in var:
         y = np.asarray(var["hyperstatic_ceiling"]["log_density"], dtype=float)
         k = int(np.argmin(np.abs(log_centres - np.sqrt(lo * hi))))

@@ -192,6 +192,7 @@ def plot_ensemble_size(studies: Sequence[Any], *, axes: Any = None) -> np.ndarra
     axes = panels(axes, 2, 2, figsize=(12.5, 9.5), name="plot_ensemble_size")
     style = _colours(studies)
     ax_phi, ax_err, ax_c, ax_cost = axes.ravel()
+    any_cost = False
     for s in studies:
         colour, marker, ls = style[s.label]
         short = s.label.split("/", 1)[-1]
@@ -211,6 +212,7 @@ def plot_ensemble_size(studies: Sequence[Any], *, axes: Any = None) -> np.ndarra
             ax_err.loglog(rr, total, color=colour, ls=":", lw=0.8)
         ok_c = np.isfinite(cost) & ok
         if np.any(ok_c):
+            any_cost = True
             ax_cost.loglog(cost[ok_c], np.hypot(err[ok_c], s.resolution), marker=marker,
                            color=colour, ls=ls, lw=1, ms=4)  # fmt: skip
         if s.noise.get("N_R"):
@@ -241,10 +243,13 @@ def plot_ensemble_size(studies: Sequence[Any], *, axes: Any = None) -> np.ndarra
     ax_c.set_yscale("log")
     ax_c.set_xlabel(r"$N_R$ (realisations per average)")
     ax_c.set_ylabel(r"noise function $c(N_R)$ (dimensionless)")
-    ax_c.set_title("noise function of the G_y profiles")
+    ax_c.set_title(r"noise function of the $G_y$ profiles")
     ax_cost.set_xlabel("compute cost of the subset (core-seconds: builds + solves)")
     ax_cost.set_ylabel(r"total error of $\phi$ (deg, with bin resolution)")
     ax_cost.set_title("accuracy against compute cost")
+    if not any_cost:
+        ax_cost.text(0.5, 0.5, "no compute cost known\n(no build times or benchmark files)",
+                     ha="center", va="center", transform=ax_cost.transAxes)  # fmt: skip
     for ax in axes.ravel():
         ax.grid(True, which="major", alpha=0.3)
     return axes
