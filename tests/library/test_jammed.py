@@ -6,6 +6,8 @@ of the numba kernels that built the pack.
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -13,6 +15,8 @@ from scipy import stats
 from isostatic.network import ContactNetwork
 from isostatic.packs import _fire
 from isostatic.packs.jammed import isostatic_target, jammed, remove_rattlers
+
+jammed_module = importlib.import_module("isostatic.packs.jammed")
 
 FAST_CASES = [(64, 0), (64, 1), (64, 2), (128, 0), (128, 1)]
 
@@ -245,3 +249,71 @@ def test_ensemble_of_1024_matches_published_statistics():
     # Folded angle with the vertical, uniform on [0, pi/2] for an isotropic pack.
     angles = np.concatenate([np.arccos(np.abs(net.contact_normals()[:, 1])) for net in ok])
     assert stats.kstest(angles, stats.uniform(0, np.pi / 2).cdf).pvalue > 1e-3
+
+
+@pytest.mark.parametrize(("n", "box", "skin"), [(40, 4.0, 0.3), (300, 14.0, 0.1), (300, 14.0, 0.0)])
+def test_cell_list_finds_exactly_the_brute_force_pairs(n, box, skin):
+    # The first case has fewer than 3 cells a side (all-pairs branch), the others a cell list.
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0, box, size=(n, 2))
+    radii = rng.uniform(0.35, 0.7, size=n)
+    found = _fire._candidate_pairs(x, radii, box, skin)
+    i, j = np.triu_indices(n, k=1)
+    d = x[j] - x[i]
+    d -= box * np.round(d / box)
+    near = np.hypot(d[:, 0], d[:, 1]) < radii[i] + radii[j] + skin
+    expected = {(a, b) for a, b in zip(i[near].tolist(), j[near].tolist(), strict=True)}
+    assert len(expected) > n // 2
+    assert found.shape[0] == len(expected)  # no pair twice
+    assert {tuple(p) for p in found.tolist()} == expected
+    assert np.all(found[:, 0] < found[:, 1])
+
+
+def _state(phi, pressure):
+    return jammed_module._Eval(phi, pressure, 0, 0, 0, 0, pressure > 0)
+
+
+def test_next_phi_extrapolates_the_linear_pressure_to_the_target():
+    # Synthetic harmonic branch P = k (phi - phi_J): two jammed states give the target exactly.
+    k, phi_j, p_star = 0.83, 0.8412, 1e-7
+    states = [_state(phi_j + p / k, p) for p in (3e-4, 2e-5)]
+    lo = _state(0.840, 0.0)
+    guess = jammed_module._next_phi(lo, states[0], states, p_star)
+    assert guess == pytest.approx(phi_j + p_star / k, abs=1e-13)
+    # One jammed state: the measured bulk slope stands in for k.
+    one = jammed_module._next_phi(lo, states[0], states[:1], p_star)
+    assert one == pytest.approx(states[0].phi - (3e-4 - p_star) / jammed_module._BULK_SLOPE)
+    # A guess outside the bracket falls back to bisection.
+    tight = _state(phi_j + 3e-4 / k - 1e-6, 0.0)
+    assert jammed_module._next_phi(tight, states[0], states[:1], p_star) == pytest.approx(
+        0.5 * (tight.phi + states[0].phi)
+    )
+
+
+def test_energy_bound_on_the_pressure_behind_the_early_stop():
+    # P = sum f r / (2 A) <= sqrt(3 N E) / A when each bead has at most 6 overlapping pairs.
+    rng = np.random.default_rng(5)
+    n = 200
+    radii = np.where(np.arange(n) < n // 2, 0.5, 0.7) / 1.2
+    box = np.sqrt(np.pi * np.sum(radii**2) / 0.845)
+    x = rng.uniform(0, box, size=(n, 2))
+    _fire.fire_minimise(x, radii, box, 1e-6, 0.05, 0.25, 10**5, 0.1)
+    pairs, overlap = _fire.overlapping_pairs(x, radii, box)
+    assert pairs.shape[0] <= 3 * n
+    energy = np.sum(overlap[overlap > 0] ** 2)
+    pressure = jammed_module._virial_pressure(x, radii, box, pairs)
+    assert 0 < pressure <= np.sqrt(3 * n * energy) / box**2
+
+
+def test_stuck_branches_restart_and_are_reported(monkeypatch):
+    # Declare every bracket stuck: the build restarts _MAX_RESTARTS times from jolted packs,
+    # then gives up and says why.
+    monkeypatch.setattr(jammed_module, "_STUCK_FRACTION", 1e12)
+    net = jammed(64, 1.4, 3)
+    info = net.info
+    if info["status"] == "isostatic":  # found without ever bracketing: nothing to test here
+        pytest.skip("pack accepted before any bracket")
+    assert info["restarts"] == jammed_module._MAX_RESTARTS
+    assert "restarts" in info["reason"] and "jumps over the target" in info["reason"]
+    again = jammed(64, 1.4, 3)
+    np.testing.assert_array_equal(again.positions, net.positions)

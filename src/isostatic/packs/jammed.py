@@ -64,15 +64,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..network import ContactNetwork
-from ..seeding import as_generator
-from . import _fire
+from isostatic.network import ContactNetwork
+from isostatic.packs import _fire
+from isostatic.seeding import as_generator
 
 __all__ = ["isostatic_target", "jammed", "remove_rattlers"]
 
 _TARGETS = ("paper", "goodrich")
 _DISPERSITIES = ("bidisperse", "polydisperse")
 _MIN_BEADS = 16
+# dP/dphi of relaxed harmonic bidisperse-1.4 packs just above jamming, measured: 0.77-0.92 at
+# N = 1,024-2,048. Used only until two jammed states give the secant.
+_BULK_SLOPE = 0.8
+# Stage 2 leaves a branch once its bracket spans less than this fraction of the pressure.
+_STUCK_FRACTION = 0.02
+# Restarts from a jolted pack when a branch has no target count; jolt amplitude (diameters).
+_MAX_RESTARTS = 5
+_KICK = 1e-2
+_TARGETED = True  # single-state pressure-targeted step in stage 1 (measured, see BENCHMARKS)
 
 
 def isostatic_target(n_nonrattlers: int, target: str = "paper") -> int:
@@ -122,6 +131,7 @@ class _Eval:
     nonrattlers: int
     excess: int  # contacts - target
     ambiguous: int  # pairs with overlap within a factor 10 of contact_overlap
+    jammed: bool  # converged with P > p_floor (not stopped early as unjammed)
 
 
 def _radii(n_beads: int, alpha: float, dispersity: str, rng: np.random.Generator) -> np.ndarray:
@@ -197,7 +207,7 @@ def jammed(
     contact_overlap: float | None = None,
     dt0: float | None = None,
     dt_max: float | None = None,
-    skin: float = 0.3,
+    skin: float = 0.1,
     max_steps: int = 2_000_000,
     max_minimisations: int = 400,
     trace: bool = False,
@@ -299,33 +309,43 @@ def jammed(
     box = math.sqrt(area / phi_init)
     x = rng.uniform(0.0, box, size=(n_beads, 2))
 
-    counters = {"steps": 0, "minimisations": 0, "unjammed_stops": 0}
+    counters = {"steps": 0, "minimisations": 0, "unjammed_stops": 0, "rebuilds": 0, "restarts": 0}
     history: list[tuple] = []
     p_lo, p_hi = kw["pressure_window"]
     a_lo, a_hi = kw["accept_window"]
     # Below this the relaxed state is unjammed: force_tol bounds its residual overlaps.
     p_floor = 100.0 * force_tol
-    # A state whose energy is below e_stop has P < sqrt(3 N E) / A < 0.2 force_tol (Cauchy-Schwarz,
-    # at most 3 N overlapping pairs, A > 0.9 N): unjammed for every decision made below, so FIRE
-    # may stop there instead of shedding its last ~1e-13 of overlap over millions of steps.
-    e_stop = n_beads * (0.1 * force_tol) ** 2
 
     class _Fail(Exception):
         pass
 
-    def relax(phi: float) -> _Eval:
+    class _Stuck(Exception):
+        """This branch of states has no target count inside the accept window."""
+
+    def relax(phi: float, stage: int) -> _Eval:
         nonlocal x, box
         if counters["minimisations"] >= max_minimisations:
             raise _Fail(f"minimisation budget max_minimisations={max_minimisations} spent")
         new_box = math.sqrt(area / phi)
         x *= new_box / box
         box = new_box
-        status, steps, fmax, _, _ = _fire.fire_minimise(
+        # FIRE may stop as soon as the energy proves the relaxed state unjammed for the decision
+        # this stage makes (P below p_lo in stage 1, below a_lo in stage 2): the virial pressure
+        # is at most sum(overlap) / A <= sqrt(3 N E) / A (Cauchy-Schwarz over at most 3 N
+        # overlapping pairs), and FIRE only lowers E further. Near jamming an unjammed state
+        # otherwise takes 1e5 steps to shed its last 1e-13 of overlap.
+        p_decision = a_lo if stage == 2 else p_lo
+        e_stop = (0.01 * p_decision * box * box) ** 2 / (3.0 * n_beads)
+        t0 = time.perf_counter()
+        status, steps, fmax, _, rebuilds = _fire.fire_minimise(
             x, radii, box, force_tol, dt0, dt_max, max_steps, skin, e_stop
         )
+        seconds = time.perf_counter() - t0
         counters["steps"] += int(steps)
         counters["minimisations"] += 1
-        if status == _fire.UNJAMMED:
+        counters["rebuilds"] += int(rebuilds)
+        unjammed = status == _fire.UNJAMMED
+        if unjammed:
             counters["unjammed_stops"] += 1
         elif status != _fire.CONVERGED:
             why = "step budget max_steps" if status == _fire.STEP_BUDGET else "FIRE stalled"
@@ -333,14 +353,24 @@ def jammed(
                 f"minimisation at phi={phi:.10f} did not converge ({why}; "
                 f"max force {fmax:.3e} > force_tol={force_tol:g} after {steps} steps)"
             )
-        ev = evaluate(phi)
+        ev = evaluate(phi, unjammed)
         if trace:
             history.append(
-                (ev.phi, ev.pressure, ev.contacts, ev.nonrattlers, ev.excess, int(steps))
+                (
+                    ev.phi,
+                    ev.pressure,
+                    ev.contacts,
+                    ev.nonrattlers,
+                    ev.excess,
+                    int(steps),
+                    stage,
+                    int(rebuilds),
+                    seconds,
+                )
             )
         return ev
 
-    def evaluate(phi: float) -> _Eval:
+    def evaluate(phi: float, unjammed: bool = False) -> _Eval:
         pairs, overlap = _fire.overlapping_pairs(x, radii, box)
         pressure = _virial_pressure(x, radii, box, pairs)
         contacts = pairs[overlap > contact_overlap]
@@ -349,21 +379,19 @@ def jammed(
         n_c = int(np.count_nonzero(alive[contacts[:, 0]] & alive[contacts[:, 1]]))
         excess = n_c - isostatic_target(n_alive, target)
         band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
-        return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)))
+        jam = not unjammed and pressure > p_floor
+        return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam)
 
-    phi = phi_init
-    status, reason = "gave_up", ""
-    try:
-        ev = relax(phi)
-        # ---- stage 1: relaxed pressure inside pressure_window
+    def reach_window(ev: _Eval) -> tuple[_Eval, list[_Eval], _Eval | None]:
+        """Stage 1: from ``ev``, a relaxed state with its pressure inside pressure_window."""
         lo: _Eval | None = None  # largest phi with P < p_lo
         hi: _Eval | None = None  # smallest phi with P > p_hi
         jammed_states: list[_Eval] = []
-        restarts = 0
-        while not (p_lo <= ev.pressure <= p_hi):
-            if ev.pressure > p_floor:
+        softenings = 0
+        while not (ev.jammed and p_lo <= ev.pressure <= p_hi):
+            if ev.jammed:
                 jammed_states.append(ev)
-            if ev.pressure < p_lo:
+            if not ev.jammed or ev.pressure < p_lo:
                 lo = ev if lo is None or ev.phi > lo.phi else lo
             else:
                 hi = ev if hi is None or ev.phi < hi.phi else hi
@@ -371,27 +399,32 @@ def jammed(
                 # Hysteresis: the jammed state above was reached by another path and the pack
                 # approached from below does not jam there. Forget it and swell again from
                 # here, more gently each time (bounded by max_minimisations).
-                restarts += 1
+                softenings += 1
                 hi = None
                 jammed_states = [s for s in jammed_states if s.phi <= lo.phi]
             if hi is None:
-                phi = ev.phi + dphi0 * 0.5**restarts
+                phi = ev.phi + dphi0 * 0.5**softenings
             elif lo is None:
                 phi = ev.phi - dphi0
             else:
                 phi = _next_phi(lo, hi, jammed_states, math.sqrt(p_lo * p_hi))
-            ev = relax(phi)
-        # ---- stage 2: the paper's bisection on the contact count
-        slope = _slope(ev, jammed_states)
-        dphi = 0.5 * ev.pressure / slope if slope > 0 else 0.5 * (ev.phi - (lo.phi if lo else 0))
+            ev = relax(phi, 1)
+        jammed_states.append(ev)
+        return ev, jammed_states, lo
+
+    def count_search(ev: _Eval, slope: float, lo: _Eval | None) -> _Eval:
+        """Stage 2: the paper's bisection on the contact count; returns the accepted state."""
+        dphi = 0.5 * ev.pressure / slope
         dphi = min(dphi, dphi0)
         direction = 0
         bracketed = False
+        p_ref = ev.pressure  # pressure of the latest jammed state
         while True:
-            jammed_ = ev.pressure > max(a_lo, p_floor)
+            jammed_ = ev.jammed and ev.pressure > a_lo
+            if jammed_:
+                p_ref = ev.pressure
             if ev.excess == 0 and jammed_ and ev.pressure <= a_hi and ev.ambiguous == 0:
-                status, reason = "isostatic", ""
-                break
+                return ev
             # Hyperstatic or over-compressed: shrink. Hypostatic, unjammed, or a contact too
             # weak to count unambiguously: swell.
             want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1
@@ -405,11 +438,49 @@ def jammed(
                 dphi *= 2.0
             direction = want
             if dphi < dphi_min:
-                raise _Fail(
+                raise _Stuck(
                     f"packing-fraction step fell below dphi_min={dphi_min:g} with "
                     f"{ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e}"
                 )
-            ev = relax(ev.phi + direction * dphi)
+            if bracketed and dphi * slope < _STUCK_FRACTION * p_ref:
+                # The bracket spans less than a few per cent of the pressure: the count jumps
+                # over the target there (or the target lies below the accept window), and
+                # halving on to dphi_min would only locate the jump.
+                raise _Stuck(
+                    f"the contact count jumps over the target near P={p_ref:.3e} "
+                    f"({ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e})"
+                )
+            ev = relax(ev.phi + direction * dphi, 2)
+
+    phi = phi_init
+    status, reason = "gave_up", ""
+    try:
+        ev = relax(phi, 1)
+        while True:
+            ev, jammed_states, lo = reach_window(ev)
+            slope = _slope(ev, jammed_states)
+            if not slope > 0:
+                slope = _BULK_SLOPE
+            try:
+                ev = count_search(ev, slope, lo)
+                status, reason = "isostatic", ""
+                break
+            except _Stuck as stuck:
+                if counters["restarts"] >= _MAX_RESTARTS:
+                    raise _Fail(f"{stuck}; gave up after {_MAX_RESTARTS} restarts") from None
+                counters["restarts"] += 1
+                # Leave this branch: decompress by dphi0 below the extrapolated jamming point
+                # (the linear P = slope (phi - phi_J) of harmonic disks), jolt every bead by up
+                # to _KICK diameters (the gaps there are ~1e-3), relax, and swell again from
+                # stage 1. Without the jolt the decompressed pack has no overlaps, re-swells
+                # affinely and lands on the same branch; a jolt of 1e-6 at the same phi (a
+                # hundred times the overlaps) was tried and did not leave it either.
+                phi_j = ev.phi - max(ev.pressure, 0.0) / slope
+                new_box = math.sqrt(area / (phi_j - dphi0))
+                x *= new_box / box
+                box = new_box
+                x += rng.uniform(-_KICK, _KICK, size=x.shape)
+                ev = relax(phi_j - dphi0, 0)
     except _Fail as fail:
         status, reason = "gave_up", str(fail)
 
@@ -429,6 +500,8 @@ def jammed(
             minimiser_steps=counters["steps"],
             minimisations=counters["minimisations"],
             unjammed_stops=counters["unjammed_stops"],
+            pair_list_builds=counters["rebuilds"],
+            restarts=counters["restarts"],
             build_time=time.perf_counter() - t_start,
             **({"trace": history} if trace else {}),
             **{k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items()},
@@ -460,17 +533,22 @@ def _slope(ev: _Eval, states: list[_Eval]) -> float:
 def _next_phi(lo: _Eval, hi: _Eval, jammed_states: list[_Eval], p_star: float) -> float:
     """Next trial phi inside (lo.phi, hi.phi).
 
-    Above jamming the harmonic pressure is close to linear in phi, so the secant through the
-    two jammed states nearest to ``p_star`` (in log P) is tried first; bisection otherwise.
+    Above jamming the harmonic pressure is close to linear in phi, ``P = k (phi - phi_J)``, so
+    phi_J is extrapolated and the phi of pressure ``p_star`` tried first: from the two jammed
+    states nearest to ``p_star`` (in log P), or from ``hi`` alone with the measured slope
+    ``_BULK_SLOPE`` while it is the only one; bisection when the guess leaves the bracket.
     """
     mid = 0.5 * (lo.phi + hi.phi)
+    margin = 0.02 * (hi.phi - lo.phi)
+    guess = None
     if len(jammed_states) >= 2:
         a, b = sorted(jammed_states, key=lambda s: abs(math.log(s.pressure / p_star)))[:2]
         if a.phi != b.phi and a.pressure != b.pressure:
             guess = a.phi + (p_star - a.pressure) * (b.phi - a.phi) / (b.pressure - a.pressure)
-            margin = 0.02 * (hi.phi - lo.phi)
-            if lo.phi + margin < guess < hi.phi - margin:
-                return guess
+    elif _TARGETED:
+        guess = hi.phi - (hi.pressure - p_star) / _BULK_SLOPE
+    if guess is not None and lo.phi + margin < guess < hi.phi - margin:
+        return guess
     return mid
 
 
