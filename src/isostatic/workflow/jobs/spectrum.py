@@ -390,8 +390,8 @@ def density_of_states_job(
         }
         n = point.parameters["n_beads"]
         title = (
-            f"{point.id}: density of states of D = M M^T, first {len(chosen)} packs "
-            f"(N = {n} before rattler removal), mean over packs +- standard error"
+            f"{point.id}: density of states of $D = M M^T$, first {len(chosen)} packs "
+            f"(N = {n} before rattler removal), mean over packs ± standard error"
         )
         axes = plot_density_of_states(record, title=title)
         save_figure(axes[0].figure, png_path)
