@@ -219,3 +219,16 @@ def test_moduli_jobs_write_json_and_figure(tmp_path):
     assert fit["paper"]["G"]["B"] == 0.85
     assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads((tmp_path / "fit.json").read_text())["fits"]["K"]["counts"]
+
+
+def test_nonrattler_sizes_are_group_means():
+    from isostatic.statistics import fit_power_law
+    from isostatic.workflow.jobs.moduli import nonrattler_sizes
+
+    req = np.array([64, 64, 128, 128, 128], dtype=float)
+    kept = np.array([62, 60, 125, 122, 122], dtype=float)
+    np.testing.assert_allclose(nonrattler_sizes(req, kept), [61, 61, 123, 123, 123])
+    # A pure power law in the kept N is recovered exactly against the group means.
+    n_kept = nonrattler_sizes(req, kept)
+    fit = fit_power_law(n_kept, 2.0 * n_kept**-0.4, n_bootstrap=10)
+    assert fit.B == pytest.approx(0.4, rel=1e-12)

@@ -106,6 +106,7 @@ from isostatic.floors.paths import (
     band_beads,
     floor_from_path,
     floor_key,
+    path_band,
     path_winding,
 )
 from isostatic.mechanics.matrices import dynamical_matrix
@@ -271,7 +272,8 @@ class AnnealResult:
         A path of every distinct floor (:func:`floor_key`: distinct cut ends, hence distinct
         M) met with dim null M = 0, in the order found.
     energies : ndarray, shape (steps + 1,), int64
-        dim null M of the current floor before the first and after every step.
+        dim null M of the current floor before the first and after every step (fewer when
+        ``stop_after_zero`` ended the run early).
     accepted : ndarray, shape (steps,), bool
         Whether each step's proposal was kept.
     proposed_energy : ndarray, shape (steps,), int64
@@ -329,12 +331,19 @@ class AnnealResult:
 
 
 def _propose(
-    graph: _BandGraph, path: list, a: int, k: int, max_stretch: float, noise=None, allowed=None
+    graph: _BandGraph,
+    path: list,
+    a: int,
+    k: int,
+    max_stretch: float,
+    noise=None,
+    allowed=None,
+    fallback: bool = True,
 ):
     """Rewire ``path`` between positions a and a + k: (new cycle, "") or (None, reason).
 
     ``allowed`` (bool mask, N): search the detour among those beads first, and in the whole
-    graph only when they hold none.
+    graph only when they hold none and ``fallback`` is true.
     """
     network = graph.network
     p = len(path)
@@ -349,7 +358,7 @@ def _propose(
             seg[0], seg[-1], removed=removed, excluded=excluded, cutoff=max_stretch * old_len,
             noise=noise, allowed=allowed,
         )  # fmt: skip
-    if found is None:
+    if found is None and (allowed is None or fallback):
         found = graph.shortest(
             seg[0], seg[-1], removed=removed, excluded=excluded, cutoff=max_stretch * old_len,
             noise=noise,
@@ -403,6 +412,8 @@ def anneal_floor(
     schedule: str = "log",
     local_detours: bool = False,
     aim: float = 0.0,
+    detour_half_width: float | None = None,
+    stop_after_zero: int | None = None,
 ) -> AnnealResult:
     """Simulated annealing of a floor path minimising dim null M (module docstring).
 
@@ -465,6 +476,16 @@ def anneal_floor(
         beads within about one diameter of it in x) instead of on a uniformly drawn path bead.
         Appendix B: null vectors come from local floor configurations, so rewiring there is
         what can remove them. 0 (default): the paper's uniform choice.
+    detour_half_width : float, optional
+        Keep every detour within this distance (mean diameters) of the current floor's height
+        profile (:func:`path_band` of the current floor, so the floor migrates step by step);
+        with ``confine=False`` only. Counters are then rebuilt only after the floor has drifted
+        about ``band_half_width - detour_half_width`` from a cached band. None (default): no
+        such limit (``local_detours`` decides).
+    stop_after_zero : int, optional
+        End the run this many steps after the first zero-null-space floor (its neighbours
+        are often zero floors too); ``energies`` then has fewer than ``steps + 1`` entries.
+        None (default): run all ``steps`` (the paper).
 
     Returns
     -------
@@ -487,6 +508,16 @@ def anneal_floor(
         raise ValueError(
             f"restart_after must be a positive integer or None; got restart_after={restart_after!r}"
         )
+    if detour_half_width is not None and not (
+        math.isfinite(detour_half_width) and 0 < detour_half_width
+    ):
+        raise ValueError(
+            f"detour_half_width must be finite and positive or None; got {detour_half_width!r}"
+        )
+    if stop_after_zero is not None and (
+        int(stop_after_zero) != stop_after_zero or stop_after_zero < 0
+    ):
+        raise ValueError(f"stop_after_zero must be an integer >= 0 or None; got {stop_after_zero!r}")
     if not (0.0 <= aim <= 1.0):
         raise ValueError(f"aim must lie in [0, 1]; got aim={aim!r}")
     if schedule not in ("log", "constant"):
@@ -523,7 +554,10 @@ def anneal_floor(
     first_zero = 0 if energy == 0 else -1
     t_schedule, since_best, restarts = 0, 0, 0
     aimed = None  # (path object, probabilities over its beads) of the current floor
+    near = None  # (path object, its detour band) with detour_half_width
     for t in range(1, steps + 1):
+        if stop_after_zero is not None and first_zero >= 0 and t > first_zero + stop_after_zero:
+            break
         t_schedule += 1
         since_best += 1
         if restart_after is not None and since_best > restart_after and best_energy > 0:
@@ -542,10 +576,17 @@ def anneal_floor(
         if aiming:  # centre the rewired stretch on the drawn bead
             a = (a - k // 2) % p
         temp = temperature / math.log(t_schedule + 1) if schedule == "log" else temperature
-        allowed = counter.band_of(path) if (local_detours and not confine) else None
+        fallback = True
+        if detour_half_width is not None and not confine:
+            if near is None or near[0] is not path:
+                near = (path, path_band(network, path, detour_half_width))
+            allowed, fallback = near[1], False
+        else:
+            allowed = counter.band_of(path) if (local_detours and not confine) else None
         candidate, reason = _propose(
-            graph, path, a, k, max_stretch, (rng, jitter) if jitter > 0 else None, allowed
-        )
+            graph, path, a, k, max_stretch, (rng, jitter) if jitter > 0 else None, allowed,
+            fallback,
+        )  # fmt: skip
         if candidate is None:
             rejections[reason] += 1
             energies.append(energy)
@@ -569,11 +610,12 @@ def anneal_floor(
         energies.append(energy)
         if record_paths:
             visited.append(np.array(path, dtype=np.int64))
+    done = len(energies) - 1  # steps taken (fewer than ``steps`` after stop_after_zero)
     return AnnealResult(
         zero_null_floors=tuple(floors.values()),
         energies=np.array(energies, dtype=np.int64),
-        accepted=accepted,
-        proposed_energy=proposed,
+        accepted=accepted[:done],
+        proposed_energy=proposed[:done],
         rejections=rejections,
         final_path=np.array(path, dtype=np.int64),
         best_path=np.array(best_path, dtype=np.int64),

@@ -44,9 +44,12 @@ def plot_energy_history(study: Any, *, ax: Axes | None = None) -> Axes:
         hist = [r.energies for r in study.runs if r.n_beads == n and not r.failure]
         if not hist:
             continue
-        e = np.array(hist, dtype=np.float64)
+        # Runs stopped early (stop_after_zero) are padded with NaN beyond their last step.
+        e = np.full((len(hist), max(len(h) for h in hist)), np.nan)
+        for i, h in enumerate(hist):
+            e[i, : len(h)] = h
         steps = np.arange(e.shape[1])
-        q25, med, q75 = np.percentile(e, [25, 50, 75], axis=0)
+        q25, med, q75 = np.nanpercentile(e, [25, 50, 75], axis=0)
         (line,) = ax.plot(steps, med, label=f"N = {n} ({len(hist)} runs)")
         ax.fill_between(steps, q25, q75, color=line.get_color(), alpha=0.15)
     ax.set_xlabel("annealing step")

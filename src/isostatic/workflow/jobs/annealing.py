@@ -97,6 +97,7 @@ class AnnealRun:
     n_zero_floors : int
         Distinct floors with dim null M = 0 met by this run.
     steps : int
+        Steps taken (``stop_after_zero`` may end a run before the steps asked for).
     acceptance_rate : float
     n_reduced, n_full : int
         Null-space counts by the reduced SVD and by the full fallback.
@@ -499,7 +500,7 @@ def annealing_study(
                         start_energy=int(res.energies[0]),
                         best_energy=int(res.best_energy),
                         n_zero_floors=len(res.zero_null_floors),
-                        steps=int(steps),
+                        steps=int(res.energies.size - 1),  # fewer with stop_after_zero
                         acceptance_rate=res.acceptance_rate,
                         n_reduced=res.n_reduced,
                         n_full=res.n_full,

@@ -58,7 +58,7 @@ from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 
-__all__ = ["run_moduli_fit_job", "run_moduli_job"]
+__all__ = ["nonrattler_sizes", "run_moduli_fit_job", "run_moduli_job"]
 
 
 def run_moduli_job(
@@ -121,7 +121,7 @@ def run_moduli_job(
 
 
 def _collect(point_files: Sequence[str | os.PathLike]) -> dict[str, np.ndarray]:
-    sizes, vals = [], {k: [] for k in ("K", "G", "nu", "G_shear")}
+    sizes, kept, vals = [], [], {k: [] for k in ("K", "G", "nu", "G_shear")}
     for path in point_files:
         with open(path) as fh:
             data = json.load(fh)
@@ -130,10 +130,28 @@ def _collect(point_files: Sequence[str | os.PathLike]) -> dict[str, np.ndarray]:
             if rec["status"] != "ok":
                 continue
             sizes.append(n_req)
+            kept.append(float(rec["n_beads"]))  # beads of the pack after rattler removal
             for k in vals:
                 vals[k].append(np.nan if rec[k] is None else float(rec[k]))
     out = {k: np.array(v, dtype=np.float64) for k, v in vals.items()}
     out["n_beads"] = np.array(sizes, dtype=np.float64)
+    out["n_nonrattlers"] = np.array(kept, dtype=np.float64)
+    return out
+
+
+def nonrattler_sizes(n_requested: np.ndarray, n_kept: np.ndarray) -> np.ndarray:
+    """Each pack's size as the mean bead count after rattler removal of its requested N.
+
+    The paper does not count rattlers in N. Packs of one requested N keep different numbers
+    of beads; the fit groups packs by size, so every pack of a requested N gets that group's
+    mean non-rattler count (shape (P,), float64).
+    """
+    n_requested = np.asarray(n_requested, dtype=np.float64)
+    n_kept = np.asarray(n_kept, dtype=np.float64)
+    out = np.empty_like(n_kept)
+    for n in np.unique(n_requested):
+        sel = n_requested == n
+        out[sel] = n_kept[sel].mean()
     return out
 
 
@@ -148,22 +166,26 @@ def run_moduli_fit_job(
 ) -> dict:
     """Fit K, G (and G_shear) = A N^-B over the per-point moduli files; JSON and a PNG figure.
 
-    N is the sweep point's requested bead count (the paper's N; rattlers removed by the builder
-    are not subtracted). Only packs with ``status == "ok"`` enter. A quantity whose fit is
-    impossible (fewer than two sizes, a non-positive mean) gets ``status="failed"`` and the
-    reason instead of A and B. The JSON also holds the paper's values (:data:`PAPER_EXPONENTS`)
+    ``fits`` use the sweep point's requested bead count as N; ``fits_nonrattler`` the mean
+    number of beads kept after rattler removal per requested N (:func:`nonrattler_sizes`; the
+    paper does not count rattlers). Both are reported. Only packs with ``status == "ok"``
+    enter. A quantity whose fit is impossible (fewer than two sizes, a non-positive mean) gets
+    ``status="failed"`` and the reason instead of A and B. The JSON also holds the paper's values (:data:`PAPER_EXPONENTS`)
     and the mean Poisson ratio per size.
     """
     with job_logger(log_path, mode="w") as logger:
         data = _collect(point_files)
         fits: dict[str, dict] = {}
+        fits_kept: dict[str, dict] = {}
+        n_kept = nonrattler_sizes(data["n_beads"], data["n_nonrattlers"])
         for key in ("K", "G", "G_shear"):
-            try:
-                fit = fit_power_law(data["n_beads"], data[key], n_bootstrap=n_bootstrap, seed=seed)
-                fits[key] = {"status": "ok", **fit.as_dict()}
-            except ValueError as exc:
-                fits[key] = {"status": "failed", "reason": str(exc)}
-            logger.info("%s: %s", key, fits[key])
+            for target, sizes in ((fits, data["n_beads"]), (fits_kept, n_kept)):
+                try:
+                    fit = fit_power_law(sizes, data[key], n_bootstrap=n_bootstrap, seed=seed)
+                    target[key] = {"status": "ok", **fit.as_dict()}
+                except ValueError as exc:
+                    target[key] = {"status": "failed", "reason": str(exc)}
+            logger.info("%s: %s; against N without rattlers: %s", key, fits[key], fits_kept[key])
         sizes = np.unique(data["n_beads"])
         nu = []
         for s in sizes:
@@ -179,6 +201,13 @@ def run_moduli_fit_job(
         out = {
             "model": "value = A * N**-B, least squares on log(mean) vs log(N)",
             "fits": fits,
+            "n_definition": "fits: N = requested beads; fits_nonrattler: N = mean beads kept "
+            "after rattler removal per requested N (the paper's N)",
+            "fits_nonrattler": fits_kept,
+            "mean_nonrattlers": {
+                str(int(s)): float(n_kept[data["n_beads"] == s][0])
+                for s in np.unique(data["n_beads"])
+            },
             "poisson_ratio": nu,
             "paper": PAPER_EXPONENTS,
             "inputs": [str(p) for p in point_files],
