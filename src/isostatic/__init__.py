@@ -26,9 +26,11 @@ from isostatic.errors import (
     ConvergenceError,
     ForceBalanceError,
     InconsistentLoadError,
+    InvalidArgumentError,
     IsostaticError,
     NetworkValidationError,
     RankDeterminationError,
+    SingularMatrixError,
 )
 from isostatic.floors.annealing import AnnealResult, FloorChoice, anneal_floor, choose_floor
 from isostatic.floors.cuts import floor_cut, hard_ceiling, top_surface_beads, with_floor_and_ceiling
@@ -108,6 +110,7 @@ __all__ = [
     "ForceSolution",
     "ForceSolver",
     "InconsistentLoadError",
+    "InvalidArgumentError",
     "IsostaticError",
     "LightCone",
     "Moduli",
@@ -117,6 +120,7 @@ __all__ = [
     "PowerLawFit",
     "RankAnalysis",
     "RankDeterminationError",
+    "SingularMatrixError",
     "__version__",
     "angle_distribution",
     "anneal_floor",

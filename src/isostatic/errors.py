@@ -10,9 +10,11 @@ __all__ = [
     "ConvergenceError",
     "ForceBalanceError",
     "InconsistentLoadError",
+    "InvalidArgumentError",
     "IsostaticError",
     "NetworkValidationError",
     "RankDeterminationError",
+    "SingularMatrixError",
 ]
 
 
@@ -22,6 +24,10 @@ class IsostaticError(Exception):
 
 class NetworkValidationError(IsostaticError, ValueError):
     """A ContactNetwork (or an array meant for one) is malformed; the message names the field."""
+
+
+class InvalidArgumentError(IsostaticError, ValueError):
+    """A library function's argument is outside its domain; the message names it and its value."""
 
 
 class InconsistentLoadError(IsostaticError):
@@ -42,6 +48,14 @@ class ForceBalanceError(IsostaticError):
     def __init__(self, message: str, residual: float | None = None):
         super().__init__(message)
         self.residual = residual
+
+
+class SingularMatrixError(IsostaticError):
+    """A direct factorisation was asked of a matrix that is singular (structurally or numerically).
+
+    Raised by the ``lu`` and ``normal`` force solvers instead of SciPy's ``RuntimeError`` ("Factor
+    is exactly singular"); the ``deflated`` and ``dense`` methods handle such matrices.
+    """
 
 
 class RankDeterminationError(IsostaticError):

@@ -52,6 +52,95 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
+def _float_array(name: str, value) -> np.ndarray:
+    """``value`` as a float64 array; anything that is not numeric names the field."""
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise NetworkValidationError(
+            f"{name} must be a numeric array; got {type(value).__name__} ({exc})"
+        ) from exc
+    return array
+
+
+def _bool_array(name: str, value) -> np.ndarray:
+    """``value`` as a bool array: booleans, or integers that are all 0 or 1."""
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise NetworkValidationError(f"{name} must be a boolean array ({exc})") from exc
+    if raw.dtype == bool:
+        return np.array(raw, dtype=bool)
+    if raw.size == 0 and raw.dtype.kind in "iuf":
+        return np.zeros(raw.shape, dtype=bool)  # an empty list arrives as float64
+    if raw.dtype.kind in "iu" and np.all((raw == 0) | (raw == 1)):
+        return raw.astype(bool)
+    raise NetworkValidationError(
+        f"{name} must be a boolean array (or integers 0/1); got dtype {raw.dtype}"
+    )
+
+
+def _index_pairs(value) -> np.ndarray:
+    """Contacts as an (n, 2) int64 array; strings, ragged lists and fractions are refused."""
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise NetworkValidationError(
+            f"contacts must be an (n, 2) array of bead indices ({exc})"
+        ) from exc
+    if raw.size == 0:
+        raw = raw.reshape(0, 2)
+    if raw.ndim != 2 or raw.shape[1] != 2:
+        raise NetworkValidationError(f"contacts must have shape (n, 2); got {raw.shape}")
+    if raw.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if raw.dtype.kind in "iu":
+        return raw.astype(np.int64)
+    if raw.dtype.kind != "f":
+        raise NetworkValidationError(
+            f"contacts must hold integer bead indices; got dtype {raw.dtype}"
+        )
+    if not (np.all(np.isfinite(raw)) and np.all(np.equal(np.mod(raw, 1), 0))):
+        raise NetworkValidationError("contacts must hold integer bead indices")
+    if np.abs(raw).max() >= 2.0**62:
+        raise NetworkValidationError("contacts hold bead indices beyond the int64 range")
+    return raw.astype(np.int64)
+
+
+def _periodic(value) -> tuple[bool, bool]:
+    """``periodic`` as two bools; a string ("no") or a wrong length is an error, not a truth."""
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != 2:
+        raise NetworkValidationError(
+            f"periodic must be a pair of bools (x, y); got periodic={value!r}"
+        )
+    if not all(isinstance(v, bool | np.bool_) for v in value):
+        raise NetworkValidationError(
+            f"periodic must be a pair of bools (x, y); got periodic={value!r}"
+        )
+    return (bool(value[0]), bool(value[1]))
+
+
+def _box(value) -> tuple[float, float] | None:
+    """``box`` as two finite positive floats (or None)."""
+    if value is None:
+        return None
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != 2:
+        raise NetworkValidationError(
+            f"box must be None or a pair (Lx, Ly) of positive lengths; got box={value!r}"
+        )
+    out = []
+    for v in value:
+        if isinstance(v, bool | np.bool_ | str | bytes):
+            raise NetworkValidationError(f"box lengths must be numbers; got box={value!r}")
+        try:
+            out.append(float(v))
+        except (TypeError, ValueError) as exc:
+            raise NetworkValidationError(f"box lengths must be numbers; got box={value!r}") from exc
+    if not all(np.isfinite(v) and v > 0 for v in out):
+        raise NetworkValidationError(f"box lengths must be finite and positive: {tuple(out)}")
+    return (out[0], out[1])
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class ContactNetwork:
     """Beads, their contacts and the boundary information that fixes the force-balance equations.
@@ -96,33 +185,27 @@ class ContactNetwork:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        positions = np.array(self.positions, dtype=np.float64)
+        positions = _float_array("positions", self.positions)
         if positions.ndim != 2 or positions.shape[1] != 2:
             raise NetworkValidationError(f"positions must have shape (N, 2); got {positions.shape}")
         n_beads = positions.shape[0]
-        radii = np.array(self.radii, dtype=np.float64)
+        radii = _float_array("radii", self.radii)
         if radii.shape != (n_beads,):
             raise NetworkValidationError(
                 f"radii must have shape ({n_beads},) to match positions; got {radii.shape}"
             )
-        contacts_in = np.asarray(self.contacts)
-        if contacts_in.size == 0:
-            contacts_in = contacts_in.reshape(0, 2)
-        if contacts_in.ndim != 2 or contacts_in.shape[1] != 2:
-            raise NetworkValidationError(
-                f"contacts must have shape (n, 2); got {contacts_in.shape}"
-            )
-        if contacts_in.size and not np.issubdtype(contacts_in.dtype, np.integer):
-            if not np.all(np.equal(np.mod(contacts_in, 1), 0)):
-                raise NetworkValidationError("contacts must hold integer bead indices")
-        contacts = contacts_in.astype(np.int64)
-        periodic = (bool(self.periodic[0]), bool(self.periodic[1]))
-        box = None if self.box is None else (float(self.box[0]), float(self.box[1]))
-        fixed = np.zeros(n_beads, dtype=bool) if self.fixed is None else np.array(self.fixed, bool)
+        contacts = _index_pairs(self.contacts)
+        periodic = _periodic(self.periodic)
+        box = _box(self.box)
+        fixed = (
+            np.zeros(n_beads, dtype=bool)
+            if self.fixed is None
+            else _bool_array("fixed", self.fixed)
+        )
         end_active = (
             np.ones((contacts.shape[0], 2), dtype=bool)
             if self.end_active is None
-            else np.array(self.end_active, dtype=bool)
+            else _bool_array("end_active", self.end_active)
         )
         set_(self, "positions", _readonly(positions))
         set_(self, "radii", _readonly(radii))
@@ -131,6 +214,8 @@ class ContactNetwork:
         set_(self, "box", box)
         set_(self, "fixed", _readonly(fixed))
         set_(self, "end_active", _readonly(end_active))
+        if not isinstance(self.info, Mapping):
+            raise NetworkValidationError(f"info must be a mapping; got {type(self.info).__name__}")
         set_(self, "info", MappingProxyType(dict(self.info)))
         self._validate()
 

@@ -147,7 +147,10 @@ def test_floor_cut_isotropic_pack_auto_stays_accurate_where_iterative_solvers_st
     net = floor_cut(pack, 0.0)
     solver = ForceSolver(net)
     assert solver.method == "deflated" and solver.floppy_modes.shape[1] > 0
-    top = int(np.argmax(net.positions[:, 1]))
+    # The free bead where the floppy modes are largest: its point force is not balanceable.
+    v, rows = solver.floppy_modes, iso.bead_rows(net)
+    weight = [np.linalg.norm(v[rows[i] : rows[i] + 2]) for i in net.free_beads()]
+    top = int(net.free_beads()[int(np.argmax(weight))])
     with pytest.raises(iso.InconsistentLoadError):
         solver.solve(_point(net, top))
     load = cluster_force(net, top, (0.0, -1.0), solver=solver).applied
@@ -196,3 +199,113 @@ def test_stores_of_real_packs_hold_no_nan_or_inf(tmp_path):
             values = array[...]
             if values.dtype.kind == "f":
                 assert np.all(np.isfinite(values)), (family, name)
+
+
+# ------------------------------------------------------------------------ issue 13: loud failures
+def _floppy_and_consistent():
+    from networks import remove_contacts
+
+    net = remove_contacts(henneberg(60, seed=10), 3, seed=11)
+    solver = ForceSolver(net)
+    assert solver.method == "deflated"
+    return net, solver
+
+
+@pytest.mark.parametrize("scale", [1e160, 1e-170, 1e300, 1e-300, 5e-324])
+@pytest.mark.parametrize("method", ["auto", "deflated", "dense", "lsqr"])
+def test_unbalanceable_load_is_refused_at_any_scale(scale, method):
+    # Before loads were scaled, x 1e160 returned forces with residual NaN and x 1e-170 forces
+    # ~0 with residual 0.
+    net, _ = _floppy_and_consistent()
+    load = _down_on_last(net) * scale
+    error = (iso.InconsistentLoadError, iso.ForceBalanceError)
+    with pytest.raises(error if method == "lsqr" else iso.InconsistentLoadError):
+        iso.solve_forces(net, load, method=method)
+
+
+@pytest.mark.parametrize("scale", [1e160, 1e-170, 2.0**-1000])
+def test_balanceable_load_scales_exactly(scale):
+    net = henneberg(80, seed=12)
+    unit = iso.solve_forces(net, _down_on_last(net))
+    big = iso.solve_forces(net, _down_on_last(net) * scale)
+    # The same solve up to rounding of the scaled load (1e160 is not a power of two).
+    top = np.abs(unit.forces).max()
+    np.testing.assert_allclose(big.forces / scale, unit.forces, rtol=1e-12, atol=1e-14 * top)
+    assert big.max_abs_force / scale == pytest.approx(top, rel=1e-12)
+    assert big.residual < 1e-12 and big.backward_error < 1e-15
+
+
+def test_forces_that_overflow_when_scaled_back_are_refused():
+    net = _pinned_chain(1e-8)  # |f| ~ 5e7 per unit load
+    load = np.zeros((3, 2))
+    load[0] = (0.0, -1e302)
+    with pytest.raises(iso.ForceBalanceError, match="overflow"):
+        iso.solve_forces(net, load)
+
+
+def test_nan_residual_fails_the_check(monkeypatch):
+    # Forces so large that M f overflows: the residual is inf and the backward error NaN. The
+    # former check ``rel > tol and backward > tol`` let NaN through.
+    net = henneberg(40, seed=13)
+    solver = ForceSolver(net)
+    monkeypatch.setattr(
+        solver.factorisation,
+        "solve",
+        lambda rhs: (np.full((net.n_contacts, rhs.shape[1]), 1e307), None),
+    )
+    with pytest.raises(iso.ForceBalanceError):
+        solver.solve(_down_on_last(net))
+
+
+def _saved_floor_cut():
+    from test_cluster import _saved_floor_cut as load
+
+    return load()
+
+
+@pytest.mark.parametrize("method", ["lu", "normal"])
+def test_direct_methods_on_singular_m_raise_the_package_error(method):
+    # Structurally singular (floor cut): refused before SuperLU sees it.
+    with pytest.raises(iso.SingularMatrixError, match="structural"):
+        ForceSolver(_saved_floor_cut(), method)
+    # Numerically singular (collinear bars): SuperLU's "exactly singular" is wrapped.
+    with pytest.raises(iso.SingularMatrixError, match="singular"):
+        ForceSolver(_pinned_chain(0.0), method)
+
+
+@pytest.mark.parametrize("maxiter", [0, -5, 2.5, True, "10"])
+def test_iterative_maxiter_is_validated(maxiter):
+    net = henneberg(20, seed=14)
+    with pytest.raises(iso.InvalidArgumentError, match="iterative_maxiter"):
+        ForceSolver(net, "lsqr", iterative_maxiter=maxiter)
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("residual_tol", 0.0), ("backward_tol", np.nan), ("consistency_tol", "x"), ("method", 3)],
+)
+def test_solver_options_are_validated(option, value):
+    net = henneberg(20, seed=14)
+    with pytest.raises(iso.InvalidArgumentError, match=option):
+        if option == "method":
+            ForceSolver(net, value)
+        else:
+            ForceSolver(net, **{option: value})
+
+
+@pytest.mark.parametrize("max_iterations", [0, -1, 1.5, None])
+def test_rank_analysis_max_iterations_is_validated(max_iterations):
+    net = henneberg(20, seed=15)
+    with pytest.raises(iso.InvalidArgumentError, match="max_iterations"):
+        rank_analysis(net, method="sparse", max_iterations=max_iterations)
+
+
+def test_one_factorisation_object_per_method():
+    net = henneberg(30, seed=16)
+    names = {}
+    for method in ("lu", "normal", "deflated", "dense", "lsqr", "lsmr"):
+        solver = ForceSolver(net, method)
+        names[method] = type(solver.factorisation).__name__
+        assert solver.method == method
+    assert len(set(names.values())) == 5  # lsqr and lsmr share the iterative object
+    assert ForceSolver(net).factorisation.name == "lu"

@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 
 __all__ = [
@@ -44,12 +45,33 @@ __all__ = [
 
 
 def _check_height(height: float) -> float:
+    if isinstance(height, bool | str | bytes):
+        raise InvalidArgumentError(f"height must be a finite number; got height={height!r}")
     try:
         h = float(height)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"height must be a finite number; got height={height!r}") from exc
+        raise InvalidArgumentError(
+            f"height must be a finite number; got height={height!r}"
+        ) from exc
     if not math.isfinite(h):
-        raise ValueError(f"height must be a finite number; got height={height!r}")
+        raise InvalidArgumentError(f"height must be a finite number; got height={height!r}")
+    return h
+
+
+def _reduced_height(network: ContactNetwork, height: float) -> float:
+    """A finite height reduced modulo L_y into ``[0, L_y)`` on a pack periodic in y.
+
+    ``math.fmod`` is exact, so a line at 1e15 cuts the same beads as the line at its remainder;
+    computing ``y_i - 1e15`` first (as the minimum image would) loses every digit of ``y_i``.
+    """
+    h = _check_height(height)
+    if network.periodic[1]:
+        ly = network.box[1]
+        h = math.fmod(h, ly)
+        if h < 0:
+            h += ly
+        if h >= ly:  # -tiny + L_y rounds to L_y
+            h -= ly
     return h
 
 
@@ -122,7 +144,9 @@ def floor_cut(network: ContactNetwork, height: float = 0.0) -> ContactNetwork:
     network : ContactNetwork
         Periodic in x and y, with no cut ends yet.
     height : float
-        Height of the cutting line (mean diameters).
+        Height of the cutting line (mean diameters); finite. It is reduced modulo L_y into
+        ``[0, L_y)`` first (the pack is periodic in y, so the line is the same), which keeps
+        heights like 1e15 exact; heights already in ``[0, L_y)`` are used as given.
 
     Returns
     -------
@@ -138,17 +162,20 @@ def floor_cut(network: ContactNetwork, height: float = 0.0) -> ContactNetwork:
         ``[r_i, Ly - r_i]``. The pack thus spans ``height - r`` to ``height + Ly``; the beads at
         the top rest against the boundary beads from below, through the periodic y axis.
 
-        ``info`` gains ``boundary="floor"``, ``floor_height`` (float) and ``boundary_beads``
-        (list of int).
+        ``info`` gains ``boundary="floor"``, ``floor_height`` (float, the reduced height) and
+        ``boundary_beads`` (list of int).
 
     Raises
     ------
+    InvalidArgumentError
+        If the height is not a finite number.
     ValueError
         If the network is not periodic in both axes, already has cut ends or fixed beads, or the
         line crosses no bead.
     """
-    h = _check_height(height)
+    _check_height(height)
     check_periodic_without_boundary(network, "floor_cut needs")
+    h = _reduced_height(network, height)
     dy = offset_from_line(network, h)
     boundary = np.abs(dy) < network.radii
     if not np.any(boundary):

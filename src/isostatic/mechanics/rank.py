@@ -29,13 +29,14 @@ Methods
 from __future__ import annotations
 
 import dataclasses
+import numbers
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from isostatic.errors import ConvergenceError, RankDeterminationError
+from isostatic.errors import ConvergenceError, InvalidArgumentError, RankDeterminationError
 from isostatic.mechanics.matrices import contact_matrix
 from isostatic.network import ContactNetwork
 
@@ -128,23 +129,38 @@ def largest_singular_value(matrix: sp.spmatrix) -> float:
     if gram.shape[0] <= 64:
         return float(np.sqrt(max(np.linalg.eigvalsh(gram.toarray())[-1], 0.0)))
     v0 = np.ones(gram.shape[0]) / np.sqrt(gram.shape[0])
-    val = spla.eigsh(gram, k=1, which="LA", tol=1e-8, v0=v0, return_eigenvectors=False)
+    try:
+        val = spla.eigsh(gram, k=1, which="LA", tol=1e-8, v0=v0, return_eigenvectors=False)
+    except spla.ArpackNoConvergence as exc:
+        raise ConvergenceError(f"largest singular value: ARPACK did not converge ({exc})") from exc
     return float(np.sqrt(max(val[0], 0.0)))
 
 
 def _as_matrix(network_or_matrix) -> sp.csc_matrix:
     if isinstance(network_or_matrix, ContactNetwork):
         return contact_matrix(network_or_matrix)
-    return sp.csc_matrix(network_or_matrix, dtype=np.float64)
+    try:
+        matrix = sp.csc_matrix(network_or_matrix, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgumentError(
+            f"network_or_matrix must be a ContactNetwork or a 2-D numeric matrix; got "
+            f"{type(network_or_matrix).__name__} ({exc})"
+        ) from exc
+    if not np.all(np.isfinite(matrix.data)):
+        raise InvalidArgumentError("network_or_matrix contains non-finite entries")
+    return matrix
 
 
 def _dense(matrix: sp.csc_matrix, rtol: float, vectors: bool) -> RankAnalysis:
     m, n = matrix.shape
     a = matrix.toarray()
-    if vectors:
-        u, s, vt = sla.svd(a, full_matrices=True, lapack_driver="gesdd")
-    else:
-        s = sla.svdvals(a)
+    try:
+        if vectors:
+            u, s, vt = sla.svd(a, full_matrices=True, lapack_driver="gesdd")
+        else:
+            s = sla.svdvals(a)
+    except np.linalg.LinAlgError as exc:
+        raise ConvergenceError(f"dense SVD of the {m}x{n} matrix did not converge: {exc}") from exc
     s_max = float(s[0]) if s.size else 0.0
     tol = rtol * s_max
     rank = int(np.count_nonzero(s > tol))
@@ -180,7 +196,11 @@ def _sparse(
     # The shift is irrational-ish relative to s_max so that it cannot coincide with a
     # singular value of a structured (lattice) matrix.
     delta = 1e-7 * s_max * 0.7853981633974483
-    lu = spla.splu((jw - delta * sp.identity(size, format="csc")).tocsc())
+    try:
+        lu = spla.splu((jw - delta * sp.identity(size, format="csc")).tocsc())
+    except RuntimeError as exc:  # SuperLU: the shift hit a singular value exactly
+        # ConvergenceError, so that ``auto`` falls back to the dense SVD.
+        raise ConvergenceError(f"sparse rank: shift-invert factorisation failed ({exc})") from exc
     rng = np.random.Generator(np.random.PCG64(seed))
     block = max(16, abs(m - n) + 8)
     while True:
@@ -251,7 +271,7 @@ def rank_analysis(
     vectors : bool
         Also return orthonormal bases of null M and null M^T.
     max_iterations : int
-        Subspace-iteration budget of the sparse method (it typically needs 3-8; floors with
+        Subspace-iteration budget (>= 1) of the sparse method (it typically needs 3-8; floors with
         many tiny singular values can need far more).
     seed : int
         Seed of the start block of the sparse method (results do not depend on it beyond
@@ -262,10 +282,17 @@ def rank_analysis(
     RankAnalysis
     """
     matrix = _as_matrix(network_or_matrix)
-    if method not in ("auto", "dense", "sparse"):
-        raise ValueError(f"method must be 'auto', 'dense' or 'sparse'; got {method!r}")
-    if not (0 < rtol < 1):
-        raise ValueError(f"rtol must lie in (0, 1); got {rtol!r}")
+    if not isinstance(method, str) or method not in ("auto", "dense", "sparse"):
+        raise InvalidArgumentError(f"method must be 'auto', 'dense' or 'sparse'; got {method!r}")
+    try:
+        rtol_ok = 0 < float(rtol) < 1
+    except (TypeError, ValueError):
+        rtol_ok = False
+    if not rtol_ok:
+        raise InvalidArgumentError(f"rtol must lie in (0, 1); got rtol={rtol!r}")
+    for name, value, low in (("max_iterations", max_iterations, 1), ("seed", seed, 0)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+            raise InvalidArgumentError(f"{name} must be an integer >= {low}; got {name}={value!r}")
     m, n = matrix.shape
     auto = method == "auto"
     if auto:

@@ -8,10 +8,20 @@ matrix and load perturbed by that relative amount, which is all float64 can offe
 forces are huge: at ``|f| ~ 1e6`` rounding alone leaves ``|M f - F| / |F| ~ 1e-9``), and a load
 with a component along the floppy modes raises
 :class:`~isostatic.errors.InconsistentLoadError`. No least-squares answer that violates force
-balance is ever returned.
+balance is ever returned. Every check is written ``not (error <= bound)`` so that a NaN fails it.
+
+Loads are scaled before any norm is taken: each right-hand side is divided by the power of two
+nearest its largest entry (exact in floating point), solved and checked at that scale, and its
+forces multiplied back. A load of ``1e160`` or ``1e-170`` is thus judged exactly like the same
+load at unit scale (no overflow to NaN residuals, no underflow to zero residuals); forces that
+overflow (or underflow below the normal range) when scaled back raise ForceBalanceError. Unit
+loads are unchanged bit for bit.
 
 Methods
 -------
+Each method is one small factorisation object (``ForceSolver.factorisation``), chosen once when
+the solver is built; solving is that object's ``solve``.
+
 ``lu``
     Square M of full rank: sparse LU (SuperLU) of M; the unique solution.
 ``normal``
@@ -33,19 +43,35 @@ Methods
     ``lu`` for square M and ``normal`` for wide M, each accepted only when a condition estimate
     shows M far from singular (``kappa < 1 / RANK_RTOL``); otherwise the rank is computed and
     ``deflated`` (or the direct method, if M proves to have full row rank) is used.
+
+Singular matrices never reach SuperLU through ``lu`` or ``normal``: the structural rank of M (a
+maximum bipartite matching of its sparsity pattern, an upper bound on the numerical rank) is
+checked first, and a structurally rank-deficient M (every floor-cut pack with a free top seen so
+far) raises :class:`~isostatic.errors.SingularMatrixError`, or, under ``auto``, goes straight to
+the rank analysis. Factorising such a matrix made SuperLU hand illegal arguments to BLAS, which
+printed "On entry to DGEMV parameter number 2 had an illegal value" to the terminal. A numerically
+singular M that SuperLU refuses raises SingularMatrixError too, never SciPy's ``RuntimeError``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import numbers
 import time
 import warnings
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import structural_rank
 
-from isostatic.errors import ConvergenceError, ForceBalanceError, InconsistentLoadError
+from isostatic.errors import (
+    ConvergenceError,
+    ForceBalanceError,
+    InconsistentLoadError,
+    InvalidArgumentError,
+    SingularMatrixError,
+)
 from isostatic.mechanics.matrices import applied_vector, contact_matrix
 from isostatic.mechanics.rank import RANK_RTOL, RankAnalysis, largest_singular_value, rank_analysis
 from isostatic.network import ContactNetwork
@@ -154,6 +180,223 @@ def _onenorm_condition(matrix: sp.spmatrix, solve) -> float:
     return float(a_norm * inv_norm) if np.isfinite(inv_norm) else np.inf
 
 
+def _splu(matrix: sp.spmatrix, what: str) -> spla.SuperLU:
+    """SuperLU of ``matrix``; SciPy's singular-factor RuntimeError becomes SingularMatrixError."""
+    try:
+        return spla.splu(matrix)
+    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular" or "failed to factorize"
+        raise SingularMatrixError(f"sparse LU of {what} failed: {exc}") from exc
+
+
+def _pivot_condition(lu: spla.SuperLU, matrix: sp.spmatrix) -> float:
+    """Condition estimate of a factorised matrix; inf when a pivot is zero or non-finite."""
+    # A zero or non-finite pivot means SuperLU factorised a numerically singular matrix:
+    # its solves are garbage (and can trip BLAS argument checks), so do not estimate.
+    pivots = np.abs(lu.U.diagonal())
+    if pivots.size and (not np.all(np.isfinite(pivots)) or pivots.min() == 0.0):
+        return np.inf
+    return _onenorm_condition(matrix, lu.solve)
+
+
+# ---------------------------------------------------------------------------- factorisations
+class _Factorisation:
+    """One method's factorisation of M: ``solve(rhs (m, k)) -> (forces (n, k), iterations)``.
+
+    Attributes shared by every method: ``name``; ``condition_estimate`` (what the solution
+    reports); ``floppy`` (orthonormal basis of null M^T, or None when the method does not know
+    it); ``full_row_rank`` (True when accepting the factorisation implies rank M = m).
+    """
+
+    name = ""
+    full_row_rank = False
+
+    def __init__(self) -> None:
+        self.condition_estimate = np.nan
+        self.floppy: np.ndarray | None = None
+
+    def solve(self, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        raise NotImplementedError
+
+
+def _require_structural_row_rank(matrix: sp.spmatrix, method: str) -> None:
+    m = matrix.shape[0]
+    if m == 0:
+        return
+    srank = int(structural_rank(sp.csr_matrix(matrix)))
+    if srank < m:
+        raise SingularMatrixError(
+            f"method {method!r} needs M of full row rank, but this {m}x{matrix.shape[1]} M is "
+            f"structurally rank deficient (structural rank {srank} < {m}: at least {m - srank} "
+            "floppy mode(s), e.g. beads with fewer than two active contacts); use 'deflated', "
+            "'dense' or 'auto'"
+        )
+
+
+class _LU(_Factorisation):
+    """Sparse LU of a square M."""
+
+    name = "lu"
+    full_row_rank = True
+
+    def __init__(self, matrix: sp.csc_matrix):
+        super().__init__()
+        m, n = matrix.shape
+        if m != n:
+            raise InvalidArgumentError(f"method 'lu' needs a square M; this M is {m}x{n}")
+        _require_structural_row_rank(matrix, "lu")
+        self.lu = _splu(matrix.tocsc(), f"the {m}x{n} contact matrix M")
+        self.raw_condition = _pivot_condition(self.lu, matrix)
+        self.condition_estimate = self.raw_condition
+        # auto accepts LU only far from singular: kappa_1(M) < 1 / RANK_RTOL.
+        self.accept_limit = 1.0 / RANK_RTOL
+
+    def solve(self, rhs):
+        return self.lu.solve(rhs), None
+
+
+class _Normal(_Factorisation):
+    """Sparse LU of D = M M^T; corrected semi-normal equations for the min-norm solution."""
+
+    name = "normal"
+    full_row_rank = True
+
+    def __init__(self, matrix_csr: sp.csr_matrix):
+        super().__init__()
+        m, n = matrix_csr.shape
+        if m > n:
+            raise InvalidArgumentError(
+                f"method 'normal' needs full row rank, impossible for this {m}x{n} M "
+                "(more equations than contacts); use 'deflated' or 'dense'"
+            )
+        _require_structural_row_rank(matrix_csr, "normal")
+        self.mat, self.mat_t = matrix_csr, matrix_csr.T
+        d = (matrix_csr @ matrix_csr.T).tocsc()
+        self.lu = _splu(d, f"D = M M^T ({m}x{m})")
+        self.raw_condition = _pivot_condition(self.lu, d)
+        self.condition_estimate = float(np.sqrt(self.raw_condition))
+        # kappa_1(D) ~ kappa(M)^2: the same 1 / RANK_RTOL bound on kappa(M).
+        self.accept_limit = 1.0 / RANK_RTOL**2
+
+    def solve(self, rhs):
+        mat, mat_t = self.mat, self.mat_t
+        f = mat_t @ self.lu.solve(rhs)
+        f = f + mat_t @ self.lu.solve(rhs - mat @ f)
+        return f, None
+
+
+class _Deflated(_Factorisation):
+    """Bordered system ``[[D, V], [V^T, -I]]`` with V an orthonormal basis of null M^T."""
+
+    name = "deflated"
+
+    def __init__(self, matrix_csr: sp.csr_matrix, analysis: RankAnalysis):
+        super().__init__()
+        v = analysis.left_null_space
+        k = v.shape[1]
+        self.mat, self.mat_t = matrix_csr, matrix_csr.T
+        d = (matrix_csr @ matrix_csr.T).tocsc()
+        if k:
+            bordered = sp.bmat(
+                [[d, sp.csc_matrix(v)], [sp.csc_matrix(v.T), -sp.identity(k)]], format="csc"
+            )
+        else:
+            bordered = d
+        self.lu = _splu(
+            bordered,
+            f"the bordered system of D = M M^T with {k} floppy mode(s) (the rank analysis "
+            f"found rank {analysis.rank}; its null-space basis may be inaccurate)",
+        )
+        self.floppy = v
+        self.condition_estimate = analysis.condition_number
+
+    def solve(self, rhs):
+        mat, mat_t = self.mat, self.mat_t
+        m = mat.shape[0]
+        pad = np.zeros((self.floppy.shape[1], rhs.shape[1]))
+
+        def solve(b):
+            return self.lu.solve(np.vstack([b, pad]))[:m]
+
+        f = mat_t @ solve(rhs)
+        f = f + mat_t @ solve(rhs - mat @ f)
+        return f, None
+
+
+class _Dense(_Factorisation):
+    """Pseudo-inverse of the dense M from LAPACK's SVD, with the package's rank tolerance."""
+
+    name = "dense"
+
+    def __init__(self, matrix: sp.csc_matrix, analysis: RankAnalysis):
+        super().__init__()
+        a = matrix.toarray()
+        try:
+            u, s, vt = np.linalg.svd(a, full_matrices=False)
+        except np.linalg.LinAlgError as exc:
+            raise ConvergenceError(f"dense SVD of the {a.shape} contact matrix: {exc}") from exc
+        r = analysis.rank
+        self.pinv = (vt[:r].T / s[:r]) @ u[:, :r].T
+        self.floppy = analysis.left_null_space
+        self.condition_estimate = analysis.condition_number
+
+    def solve(self, rhs):
+        return self.pinv @ rhs, None
+
+
+class _Iterative(_Factorisation):
+    """LSQR or LSMR from x0 = 0, one right-hand side at a time (nothing is factorised)."""
+
+    def __init__(self, name: str, matrix_csr: sp.csr_matrix, tol: float, maxiter: int):
+        super().__init__()
+        self.name = name
+        self.mat = matrix_csr
+        self.tol = tol
+        self.maxiter = maxiter
+
+    def solve(self, rhs):
+        mat = self.mat
+        solver = spla.lsqr if self.name == "lsqr" else spla.lsmr
+        out = np.zeros((mat.shape[1], rhs.shape[1]))
+        its = np.zeros(rhs.shape[1], dtype=np.int64)
+        for col in range(rhs.shape[1]):
+            if not np.any(rhs[:, col]):
+                continue
+            kw = dict(atol=self.tol, btol=self.tol)
+            kw["iter_lim" if self.name == "lsqr" else "maxiter"] = self.maxiter
+            result = solver(mat, rhs[:, col], **kw)
+            istop, its[col] = result[1], result[2]
+            if istop == 7:  # both solvers: the iteration limit was reached
+                raise ConvergenceError(
+                    f"{self.name} reached its iteration limit ({self.maxiter}) on load "
+                    f"{col} without meeting tolerance {self.tol:g}"
+                )
+            out[:, col] = result[0]
+        return out, its
+
+
+# ---------------------------------------------------------------------------- the solver
+def _positive(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = np.nan
+    if isinstance(value, bool) or not (np.isfinite(v) and v > 0):
+        raise InvalidArgumentError(f"{name} must be a positive number; got {name}={value!r}")
+    return v
+
+
+def _load_scales(b: np.ndarray) -> np.ndarray:
+    """Per column, the power of two nearest below its largest |entry| (1 for a zero column).
+
+    Dividing by a power of two is exact, and every operation of a solve commutes with it, so a
+    unit load is solved bit for bit as before while 1e160 or 1e-170 loads neither overflow nor
+    underflow in the norms.
+    """
+    peak = np.abs(b).max(axis=0) if b.shape[0] else np.zeros(b.shape[1])
+    _, exponent = np.frexp(peak)
+    return np.where(peak > 0, np.ldexp(1.0, exponent - 1), 1.0)
+
+
 class ForceSolver:
     """The force-balance problem of one network, factorised once for many loads.
 
@@ -173,9 +416,31 @@ class ForceSolver:
     iterative_tol : float
         ``atol = btol`` of LSQR/LSMR (default 1e-12).
     iterative_maxiter : int or None
-        Iteration cap of LSQR/LSMR (default ``10 * n``).
+        Iteration cap of LSQR/LSMR, an integer >= 1 (default ``max(10 n, 100)``).
     rank : RankAnalysis, optional
         A rank analysis with vectors already computed for this network (saves recomputing).
+
+    Attributes
+    ----------
+    method : str
+        The method chosen (``auto`` resolved).
+    factorisation : object
+        The chosen method's factorisation (module docstring); ``min_norm_unchecked`` and
+        ``solve_rhs`` call its ``solve``.
+    matrix, matrix_csr : sparse (m, n)
+        M in CSC and CSR form.
+    rank : RankAnalysis or None
+        The rank analysis, when one was made or given.
+    condition_estimate : float
+        What every solution reports (see :class:`ForceSolution`).
+
+    Raises
+    ------
+    InvalidArgumentError
+        Unknown method, non-positive tolerance or iteration cap, ``lu`` on a non-square M,
+        ``normal`` on a tall M.
+    SingularMatrixError
+        ``lu`` or ``normal`` on an M without full row rank.
 
     Examples
     --------
@@ -195,35 +460,35 @@ class ForceSolver:
         iterative_maxiter: int | None = None,
         rank: RankAnalysis | None = None,
     ):
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}; got {method!r}")
-        for name, value in (
-            ("residual_tol", residual_tol),
-            ("backward_tol", backward_tol),
-            ("consistency_tol", consistency_tol),
-            ("iterative_tol", iterative_tol),
-        ):
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number; got {value!r}")
+        if not isinstance(method, str) or method not in METHODS:
+            raise InvalidArgumentError(f"method must be one of {METHODS}; got {method!r}")
         self.network = network
-        self.residual_tol = float(residual_tol)
-        self.backward_tol = float(backward_tol)
-        self._norm: float | None = None
-        self.consistency_tol = float(consistency_tol)
-        self.iterative_tol = float(iterative_tol)
+        self.residual_tol = _positive("residual_tol", residual_tol)
+        self.backward_tol = _positive("backward_tol", backward_tol)
+        self.consistency_tol = _positive("consistency_tol", consistency_tol)
+        self.iterative_tol = _positive("iterative_tol", iterative_tol)
         self.matrix = contact_matrix(network)
         self.matrix_csr = self.matrix.tocsr()
         n = self.matrix.shape[1]
-        self.iterative_maxiter = iterative_maxiter or max(10 * n, 100)
-        self.rank: RankAnalysis | None = rank
-        self.condition_estimate = np.nan
-        self._floppy: np.ndarray | None = None
-        start = time.perf_counter()
-        if method == "auto":
-            method = self._choose_and_factor()
+        if iterative_maxiter is None:
+            self.iterative_maxiter = max(10 * n, 100)
+        elif (
+            isinstance(iterative_maxiter, bool)
+            or not isinstance(iterative_maxiter, numbers.Integral)
+            or iterative_maxiter < 1
+        ):
+            raise InvalidArgumentError(
+                f"iterative_maxiter must be None or an integer >= 1; got "
+                f"iterative_maxiter={iterative_maxiter!r}"
+            )
         else:
-            self._factor(method)
-        self.method = method
+            self.iterative_maxiter = int(iterative_maxiter)
+        self.rank: RankAnalysis | None = rank
+        self._norm: float | None = None
+        start = time.perf_counter()
+        self.factorisation = self._choose() if method == "auto" else self._build(method)
+        self.method = self.factorisation.name
+        self.condition_estimate = self.factorisation.condition_estimate
         self.factor_seconds = time.perf_counter() - start
 
     # ------------------------------------------------------------------ factorisation
@@ -232,95 +497,80 @@ class ForceSolver:
             self.rank = rank_analysis(self.matrix, vectors=True)
         return self.rank
 
-    def _choose_and_factor(self) -> str:
-        m, n = self.matrix.shape
-        if m == 0:
-            self._factor("dense")
-            return "dense"
-        direct = "lu" if m == n else ("normal" if m < n else None)
-        if direct is not None:
-            try:
-                self._factor(direct)
-                limit = 1.0 / RANK_RTOL if direct == "lu" else 1.0 / RANK_RTOL**2
-                if self._raw_condition < limit:
-                    return direct
-            except RuntimeError:  # SuperLU: "Factor is exactly singular"
-                pass
-        analysis = self._ensure_rank()
-        usable = hasattr(self, "_lu") and np.isfinite(getattr(self, "_raw_condition", np.inf))
-        if analysis.floppy_mode_count == 0 and direct is not None and usable:
-            # Ill-conditioned but of full row rank under the tolerance rule: keep the direct
-            # factorisation (refactor if it raised).
-            self.condition_estimate = analysis.condition_number
-            return direct
-        self._factor("deflated")
-        return "deflated"
-
-    def _factor_condition(self, matrix: sp.spmatrix) -> float:
-        # A zero or non-finite pivot means SuperLU factorised a numerically singular matrix:
-        # its solves are garbage (and can trip BLAS argument checks), so do not estimate.
-        pivots = np.abs(self._lu.U.diagonal())
-        if pivots.size and (not np.all(np.isfinite(pivots)) or pivots.min() == 0.0):
-            return np.inf
-        return _onenorm_condition(matrix, self._lu.solve)
-
-    def _factor(self, method: str) -> None:
-        m, n = self.matrix.shape
+    def _build(self, method: str) -> _Factorisation:
+        """The factorisation of an explicitly requested method."""
         if method == "lu":
-            if m != n:
-                raise ValueError(f"method 'lu' needs a square M; this M is {m}x{n}")
-            self._lu = spla.splu(self.matrix.tocsc())
-            self._raw_condition = self._factor_condition(self.matrix)
-            self.condition_estimate = self._raw_condition
+            fact = _LU(self.matrix)
         elif method == "normal":
-            if m > n:
-                raise ValueError(
-                    f"method 'normal' needs full row rank, impossible for this {m}x{n} M "
-                    "(more equations than contacts); use 'deflated' or 'dense'"
-                )
-            d = (self.matrix_csr @ self.matrix_csr.T).tocsc()
-            self._lu = spla.splu(d)
-            self._raw_condition = self._factor_condition(d)
-            self.condition_estimate = float(np.sqrt(self._raw_condition))
+            fact = _Normal(self.matrix_csr)
         elif method == "deflated":
-            analysis = self._ensure_rank()
-            v = analysis.left_null_space
-            k = v.shape[1]
-            d = (self.matrix_csr @ self.matrix_csr.T).tocsc()
-            if k:
-                bordered = sp.bmat(
-                    [[d, sp.csc_matrix(v)], [sp.csc_matrix(v.T), -sp.identity(k)]], format="csc"
-                )
-            else:
-                bordered = d
-            self._lu = spla.splu(bordered)
-            self._floppy = v
-            self.condition_estimate = analysis.condition_number
+            return _Deflated(self.matrix_csr, self._ensure_rank())
         elif method == "dense":
             analysis = self.rank
             if analysis is None or analysis.method != "dense" or analysis.null_space is None:
                 analysis = rank_analysis(self.matrix, method="dense", vectors=True)
             self.rank = analysis
-            a = self.matrix.toarray()
-            u, s, vt = np.linalg.svd(a, full_matrices=False)
-            r = analysis.rank
-            self._pinv = (vt[:r].T / s[:r]) @ u[:, :r].T
-            self._floppy = analysis.left_null_space
-            self.condition_estimate = analysis.condition_number
-        elif method in ("lsqr", "lsmr"):
-            pass
-        else:  # pragma: no cover - guarded in __init__
-            raise ValueError(method)
+            return _Dense(self.matrix, analysis)
+        else:  # lsqr, lsmr
+            return _Iterative(method, self.matrix_csr, self.iterative_tol, self.iterative_maxiter)
+        if not np.isfinite(fact.raw_condition):
+            raise SingularMatrixError(
+                f"method {method!r}: the sparse LU has a zero or non-finite pivot (M is "
+                "numerically singular); use 'deflated', 'dense' or 'auto'"
+            )
+        return fact
+
+    def _choose(self) -> _Factorisation:
+        """``auto``: one decision, made here, from the shape, structure and conditioning of M."""
+        m, n = self.matrix.shape
+        if m == 0:
+            return self._build("dense")
+        direct = None
+        if m <= n and int(structural_rank(self.matrix_csr)) == m:
+            # Only a structurally full-row-rank M is handed to SuperLU (module docstring).
+            try:
+                direct = _LU(self.matrix) if m == n else _Normal(self.matrix_csr)
+            except SingularMatrixError:
+                direct = None
+            if direct is not None and direct.raw_condition < direct.accept_limit:
+                return direct
+        analysis = self._ensure_rank()
+        if analysis.floppy_mode_count == 0 and direct is not None:
+            if np.isfinite(direct.raw_condition):
+                # Ill-conditioned but of full row rank under the tolerance rule: keep the direct
+                # factorisation, reporting the exact condition number.
+                direct.condition_estimate = analysis.condition_number
+                return direct
+        return _Deflated(self.matrix_csr, analysis)
 
     # ------------------------------------------------------------------ solving
     @property
     def floppy_modes(self) -> np.ndarray | None:
         """Orthonormal basis of null M^T (m, k) when known, else None."""
-        if self._floppy is not None:
-            return self._floppy
+        if self.factorisation.floppy is not None:
+            return self.factorisation.floppy
         if self.rank is not None and self.rank.left_null_space is not None:
             return self.rank.left_null_space
         return None
+
+    def floppy_basis(self) -> np.ndarray:
+        """Orthonormal basis of null M^T, shape (m, k), computing the rank if needed.
+
+        Zero columns for an accepted ``lu``/``normal`` factorisation (full row rank).
+        """
+        v = self.floppy_modes
+        if v is not None:
+            return v
+        if self.factorisation.full_row_rank:
+            return np.zeros((self.matrix.shape[0], 0))
+        return self._ensure_rank().left_null_space
+
+    @property
+    def norm_2(self) -> float:
+        """``|M|_2``, the largest singular value of M (computed once, to ~1e-6 relative)."""
+        if self._norm is None:
+            self._norm = largest_singular_value(self.matrix)
+        return self._norm
 
     def _check_consistency(self, rhs: np.ndarray) -> None:
         v = self.floppy_modes
@@ -329,8 +579,9 @@ class ForceSolver:
         norms = np.linalg.norm(rhs, axis=0)
         proj = np.linalg.norm(v.T @ rhs, axis=0)
         rel = np.divide(proj, norms, out=np.zeros_like(proj), where=norms > 0)
-        worst = int(np.argmax(rel))
-        if rel[worst] > self.consistency_tol:
+        bad = ~(rel <= self.consistency_tol)  # written so that NaN fails
+        if np.any(bad):
+            worst = int(np.flatnonzero(bad)[np.argmax(np.where(np.isnan(rel), np.inf, rel)[bad])])
             raise InconsistentLoadError(
                 f"the load is not in the image of M: the network has {v.shape[1]} floppy "
                 f"mode(s) and load {worst} has a relative component {rel[worst]:.3g} along them "
@@ -343,57 +594,26 @@ class ForceSolver:
         """Forces for right-hand sides (m, k) without residual or consistency checks.
 
         Returns the forces (n, k) and, for iterative methods, the iteration counts.
-        Used internally and by :func:`~isostatic.mechanics.cluster_forces.cluster_force` on projected loads.
+        Used internally and by :func:`~isostatic.mechanics.cluster_forces.cluster_force` on
+        projected loads.
         """
-        method = self.method
-        mat, mat_t = self.matrix_csr, self.matrix_csr.T
-        if method == "lu":
-            return self._lu.solve(rhs), None
-        if method == "normal":
-            f = mat_t @ self._lu.solve(rhs)
-            f = f + mat_t @ self._lu.solve(rhs - mat @ f)
-            return f, None
-        if method == "deflated":
-            k = self._floppy.shape[1]
-            pad = np.zeros((k, rhs.shape[1]))
-
-            def solve(b):
-                return self._lu.solve(np.vstack([b, pad]))[: mat.shape[0]]
-
-            f = mat_t @ solve(rhs)
-            f = f + mat_t @ solve(rhs - mat @ f)
-            return f, None
-        if method == "dense":
-            return self._pinv @ rhs, None
-        solver = spla.lsqr if method == "lsqr" else spla.lsmr
-        out = np.zeros((mat.shape[1], rhs.shape[1]))
-        its = np.zeros(rhs.shape[1], dtype=np.int64)
-        for col in range(rhs.shape[1]):
-            if not np.any(rhs[:, col]):
-                continue
-            kw = dict(
-                atol=self.iterative_tol, btol=self.iterative_tol, maxiter=self.iterative_maxiter
-            )
-            if method == "lsqr":
-                kw["iter_lim"] = kw.pop("maxiter")
-            result = solver(mat, rhs[:, col], **kw)
-            istop, its[col] = result[1], result[2]
-            if (method == "lsqr" and istop == 7) or (method == "lsmr" and istop == 7):
-                raise ConvergenceError(
-                    f"{method} reached its iteration limit ({self.iterative_maxiter}) on load "
-                    f"{col} without meeting tolerance {self.iterative_tol:g}"
-                )
-            out[:, col] = result[0]
-        return out, its
+        return self.factorisation.solve(rhs)
 
     def solve_rhs(self, rhs: np.ndarray) -> ForceSolution:
         """Solve ``M f = F`` for right-hand sides in row layout, shape (m,) or (m, k)."""
         rhs = np.asarray(rhs, dtype=np.float64)
         single = rhs.ndim == 1
         b = rhs[:, None] if single else rhs
-        if b.shape[0] != self.matrix.shape[0]:
-            raise ValueError(f"right-hand side has {b.shape[0]} rows; M has {self.matrix.shape[0]}")
+        if b.ndim != 2 or b.shape[0] != self.matrix.shape[0]:
+            raise InvalidArgumentError(
+                f"right-hand side must have shape ({self.matrix.shape[0]},) or "
+                f"({self.matrix.shape[0]}, k); got {rhs.shape}"
+            )
+        if not np.all(np.isfinite(b)):
+            raise InvalidArgumentError("right-hand side contains non-finite values")
         start = time.perf_counter()
+        scales = _load_scales(b)
+        b = b / scales  # exact: powers of two
         self._check_consistency(b)
         f, its = self.min_norm_unchecked(b)
         if not np.all(np.isfinite(f)):
@@ -402,13 +622,15 @@ class ForceSolver:
                 f"{self.condition_estimate:.3g})"
             )
         norms = np.linalg.norm(b, axis=0)
-        res = np.linalg.norm(self.matrix_csr @ f - b, axis=0)
-        rel = np.divide(res, norms, out=np.where(res > 0, np.inf, 0.0), where=norms > 0)
-        if self._norm is None:
-            self._norm = largest_singular_value(self.matrix)
-        scale = self._norm * np.linalg.norm(f, axis=0) + norms
-        backward = np.divide(res, scale, out=np.zeros_like(res), where=scale > 0)
-        rejected = (rel > self.residual_tol) & (backward > self.backward_tol)
+        # Forces near the overflow threshold make these inf or NaN: the checks below refuse
+        # both, so the floating-point warnings are not needed.
+        with np.errstate(over="ignore", invalid="ignore"):
+            res = np.linalg.norm(self.matrix_csr @ f - b, axis=0)
+            rel = np.divide(res, norms, out=np.where(res > 0, np.inf, 0.0), where=norms > 0)
+            scale = self.norm_2 * np.linalg.norm(f, axis=0) + norms
+            backward = np.divide(res, scale, out=np.zeros_like(res), where=scale > 0)
+        # Accepted when either bound holds; written so that a NaN fails both.
+        rejected = ~(rel <= self.residual_tol) & ~(backward <= self.backward_tol)
         if np.any(rejected):
             worst = int(np.flatnonzero(rejected)[np.argmax(rel[rejected])])
             raise ForceBalanceError(
@@ -419,15 +641,27 @@ class ForceSolver:
                 "result is discarded",
                 residual=float(rel[worst]),
             )
+        fmax_scaled = np.abs(f).max(axis=0) if f.shape[0] else np.zeros(f.shape[1])
+        with np.errstate(over="ignore", under="ignore"):
+            f = f * scales
+            fmax = fmax_scaled * scales
+        lost = ~np.isfinite(fmax) | ((fmax_scaled > 0) & (fmax < np.finfo(np.float64).tiny))
+        if np.any(lost):
+            worst = int(np.flatnonzero(lost)[0])
+            raise ForceBalanceError(
+                f"method {self.method!r}: the forces of load {worst} (max |f| "
+                f"{fmax_scaled[worst]:.3g} per unit of its scale {scales[worst]:.3g}) "
+                f"{'overflow' if not np.isfinite(fmax[worst]) else 'underflow'} float64; "
+                "rescale the load",
+            )
         elapsed = time.perf_counter() - start
         m, n = self.matrix.shape
         if self.rank is not None:
             rank = self.rank.rank
-        elif self.method in ("lu", "normal"):
+        elif self.factorisation.full_row_rank:
             rank = m
         else:
             rank = -1
-        fmax = np.abs(f).max(axis=0) if f.shape[0] else np.zeros(f.shape[1])
         forces = f[:, 0] if single else np.ascontiguousarray(f.T)
         return ForceSolution(
             forces=forces,
@@ -435,8 +669,8 @@ class ForceSolver:
             backward_error=float(backward[0]) if single else backward,
             max_abs_force=float(fmax[0]) if single else fmax,
             method=self.method,
-            n_equations=self.matrix.shape[0],
-            n_contacts=self.matrix.shape[1],
+            n_equations=m,
+            n_contacts=n,
             rank=self.rank,
             condition_estimate=float(self.condition_estimate),
             factor_seconds=self.factor_seconds,

@@ -3,11 +3,12 @@
 Per-pack computation
 --------------------
 :func:`pack_responses` takes one network and the beads to force. It factorises the network once
-(:class:`~isostatic.mechanics.solvers.ForceSolver`), builds one unit downward load per forcing (a point force,
-or with ``cluster=True`` the same net force spread by :func:`~isostatic.mechanics.cluster_forces.cluster_force` over
-the fewest nearby beads that make it balanceable), solves all loads as one stack, turns the forces
-into response vectors G (:func:`~isostatic.observables.response.response_vectors`) and bins G along the line
-``depth`` below each forcing bead (:func:`~isostatic.observables.response.depth_profile`, x relative to the
+(:class:`~isostatic.mechanics.solvers.ForceSolver`), builds one unit downward load per forcing
+(a point force, or with ``cluster=True`` the same net force spread by
+:func:`~isostatic.mechanics.cluster_forces.cluster_force` over the fewest nearby beads that make it
+balanceable), solves all loads as one stack, turns the forces into response vectors G
+(:func:`~isostatic.observables.response.response_vectors`) and bins G along the line ``depth``
+below each forcing bead (:func:`~isostatic.observables.response.depth_profile`, x relative to the
 forcing bead, wrapped across the periodic x axis, common bins for the whole sweep point). A stack
 that fails is re-solved load by load so that only the failing realisations are lost; every failure
 is kept with its status and reason, never as a profile.
@@ -74,6 +75,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from isostatic.errors import IsostaticError
 from isostatic.forcing import DOWN, ResponseSettings
 from isostatic.mechanics.cluster_forces import cluster_force
 from isostatic.mechanics.solvers import ForceSolver
@@ -145,6 +147,10 @@ class PackResponses:
     #: the lowest free bead; ``depths`` the D depths (mean diameters). None when not asked for.
     depth_profiles: np.ndarray | None = None
     depths: np.ndarray | None = None
+    #: Relative component ``|V^T F| / |F|`` of each bare point force along the floppy modes
+    #: (:attr:`~isostatic.mechanics.cluster_forces.ClusterForce.point_projection`), shape (k,);
+    #: NaN where no cluster was built (point forces, fixed beads). None for a failed pack.
+    point_projection: np.ndarray | None = None
 
     @property
     def ok(self) -> np.ndarray:
@@ -204,6 +210,7 @@ def pack_responses(
     condition = np.full(k, np.nan)
     n_cluster = np.zeros(k, dtype=np.int64)
     integral = np.full((k, 2), np.nan)
+    point_projection = np.full(k, np.nan)
     positions = network.positions[beads] if k else np.zeros((0, 2))
 
     extra_depths = None if depths is None else np.asarray(depths, dtype=np.float64).reshape(-1)
@@ -212,9 +219,10 @@ def pack_responses(
     multi = None if extra_depths is None else np.full((k, extra_depths.size, nbins, 2), np.nan)
 
     def finish() -> PackResponses:
+        done = dataclasses.replace(_finish(), point_projection=point_projection)
         if multi is not None:
-            return dataclasses.replace(_finish(), depth_profiles=multi, depths=extra_depths)
-        return _finish()
+            return dataclasses.replace(done, depth_profiles=multi, depths=extra_depths)
+        return done
 
     def _finish() -> PackResponses:
         return PackResponses(
@@ -233,9 +241,11 @@ def pack_responses(
         return fail_all(pack_status, pack_status)
     if k == 0:
         return finish()
+    # Only the package's errors are failures of a realisation: the solver turns every known
+    # numerical failure (SuperLU, LAPACK, ARPACK) into one; anything else is a bug and propagates.
     try:
         solver = ForceSolver(network)
-    except Exception as exc:  # a factorisation failure loses this pack's realisations
+    except IsostaticError as exc:  # a factorisation failure loses this pack's realisations
         return fail_all("factorisation_failed", _reason(exc))
 
     loads = np.zeros((k, network.n_beads, 2))
@@ -251,11 +261,14 @@ def pack_responses(
                 cf = cluster_force(
                     network, int(b), DOWN, solver=solver, max_beads=settings.cluster_max_beads
                 )
-            except Exception as exc:
+            except IsostaticError as exc:
                 status[i], reason[i] = "unreachable", _reason(exc)
+                projection = getattr(exc, "projection", None)
+                point_projection[i] = np.nan if projection is None else projection
                 continue
             loads[i] = cf.applied
             n_cluster[i] = cf.n_beads
+            point_projection[i] = cf.point_projection
         else:
             loads[i, b] = DOWN
             n_cluster[i] = 1
@@ -268,11 +281,11 @@ def pack_responses(
                 forces[i] = sol.forces[j]
                 residual[i], fmax[i], method[i] = sol.residual[j], sol.max_abs_force[j], sol.method
                 backward[i], condition[i] = sol.backward_error[j], sol.condition_estimate
-    except Exception:  # isolate the failing loads
+    except IsostaticError:  # isolate the failing loads
         for i in todo:
             try:
                 sol = solver.solve(loads[i])
-            except Exception as exc:
+            except IsostaticError as exc:
                 status[i], reason[i] = "solve_failed", _reason(exc)
                 continue
             forces[i] = sol.forces
@@ -290,7 +303,7 @@ def pack_responses(
                     bin_width=settings.bin_width, strip_height=settings.strip_height,
                     x_range=(lo, hi),
                 )  # fmt: skip
-            except Exception as exc:
+            except IsostaticError as exc:
                 status[i], reason[i] = "profile_failed", _reason(exc)
                 continue
             profiles[i] = prof.profile
