@@ -11,7 +11,10 @@ rule's threads (or sends its tasks to dask.scheduler when that is set).
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version
 
+import sys
+
 from isostatic.workflow.config import sweep_points, validate_config
+from isostatic.workflow.cost import estimate_cost
 from isostatic.errors import ConfigError
 
 min_version("9.0")
@@ -52,6 +55,11 @@ include: "workflow/rules/speed_accuracy.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/spectrum.smk"
 include: "workflow/rules/contact_swaps.smk"
+
+
+onstart:
+    # The effective sweep (config.yaml merged with any --configfile) and its estimated cost.
+    print(estimate_cost(CONFIG).summary(), file=sys.stderr)
 
 
 rule all:

@@ -124,7 +124,7 @@ def job_config(packs: int = 5, fail_rate: float = 0.5) -> dict:
     return validate_config(
         {
             "seed": 99,
-            "sweep": {"isotropic": {"alpha": [1.4], "n_beads": [14]}},
+            "sweep": {"isotropic": {"alpha": [1.4], "n_beads": [16]}},
             "ensemble": {"packs": {"isotropic": packs}, "max_failure_rate": fail_rate},
         }
     )
@@ -147,19 +147,19 @@ def toy_job_builder(parameters, seed):
 
 def test_run_build_job_writes_and_then_skips(tmp_path):
     config = job_config()
-    out = tmp_path / "results" / "ensembles" / "isotropic" / "alpha1.4_N14.zarr"
+    out = tmp_path / "results" / "ensembles" / "isotropic" / "alpha1.4_N16.zarr"
     log = tmp_path / "logs" / "build.log"
-    _run_build("isotropic/alpha1.4_N14", config, out, 1, log, builder=toy_job_builder)
+    _run_build("isotropic/alpha1.4_N16", config, out, 1, log, builder=toy_job_builder)
     assert is_complete(out)
     attrs = read_attrs(out)
-    assert attrs["family"] == "isotropic" and attrs["point_id"] == "isotropic/alpha1.4_N14"
-    assert attrs["parameters"] == {"alpha": 1.4, "n_beads": 14}
+    assert attrs["family"] == "isotropic" and attrs["point_id"] == "isotropic/alpha1.4_N16"
+    assert attrs["parameters"] == {"alpha": 1.4, "n_beads": 16}
     assert attrs["config_seed"] == 99 and attrs["n_requested"] == 5
     assert attrs["n_failed"] == 0 and attrs["failure_rate"] == 0.0 and attrs["failures"] == []
     doc = (Path(__file__).resolve().parents[2] / "docs" / "store_schema.md").read_text()
     assert not [key for key in attrs if f"`{key}`" not in doc], "undocumented attributes"
     nets = read_ensemble(out)
-    point = point_by_id(config, "isotropic/alpha1.4_N14")
+    point = point_by_id(config, "isotropic/alpha1.4_N16")
     for k, net in enumerate(nets):
         ref = toy_job_builder(point.parameters, pack_seed_sequence(99, point, k))
         assert net.positions.tobytes() == ref.positions.tobytes()
@@ -169,12 +169,12 @@ def test_run_build_job_writes_and_then_skips(tmp_path):
         words = [int(w) for w in scalars["seed_entropy"][k]]
         assert words == list(pack_seed_sequence(99, point, k).entropy)
     stamp = (out / "positions" / "zarr.json").stat().st_mtime_ns
-    _run_build("isotropic/alpha1.4_N14", config, out, 1, log, builder=toy_job_builder)
+    _run_build("isotropic/alpha1.4_N16", config, out, 1, log, builder=toy_job_builder)
     assert (out / "positions" / "zarr.json").stat().st_mtime_ns == stamp
     assert "skipping" in log.read_text().splitlines()[-1]
     # other settings: rebuilt, not skipped
     _run_build(
-        "isotropic/alpha1.4_N14", job_config(packs=3), out, 1, log, builder=toy_job_builder
+        "isotropic/alpha1.4_N16", job_config(packs=3), out, 1, log, builder=toy_job_builder
     )
     assert read_attrs(out)["n_requested"] == 3 and len(read_ensemble(out)) == 3
 
@@ -183,7 +183,7 @@ def test_run_build_job_replaces_an_incomplete_directory(tmp_path):
     out = tmp_path / "p.zarr"
     out.mkdir()
     (out / "junk").write_text("left by a crashed tool")
-    _run_build("isotropic/alpha1.4_N14", job_config(), out, 1, None, builder=toy_job_builder)
+    _run_build("isotropic/alpha1.4_N16", job_config(), out, 1, None, builder=toy_job_builder)
     assert is_complete(out) and not (out / "junk").exists()
 
 
@@ -196,7 +196,7 @@ def test_run_build_job_over_failure_threshold_writes_nothing(tmp_path):
     log = tmp_path / "b.log"
     with pytest.raises(EnsembleFailureError, match=r"max_failure_rate 0\.5"):
         _run_build(
-            "isotropic/alpha1.4_N14", job_config(), out, 1, log, builder=failing_job_builder
+            "isotropic/alpha1.4_N16", job_config(), out, 1, log, builder=failing_job_builder
         )
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["b.log"]
     assert "ERROR" in log.read_text()
@@ -216,10 +216,10 @@ def test_one_and_two_workers_give_identical_bytes(tmp_path):
     config = job_config(packs=6)
     serial, parallel = tmp_path / "serial.zarr", tmp_path / "parallel.zarr"
     _run_build(
-        "isotropic/alpha1.4_N14", config, serial, 1, tmp_path / "s.log", builder=toy_job_builder
+        "isotropic/alpha1.4_N16", config, serial, 1, tmp_path / "s.log", builder=toy_job_builder
     )
     _run_build(
-        "isotropic/alpha1.4_N14", config, parallel, 2, tmp_path / "p.log", builder=toy_job_builder
+        "isotropic/alpha1.4_N16", config, parallel, 2, tmp_path / "p.log", builder=toy_job_builder
     )
     a, b = _array_bytes(serial), _array_bytes(parallel)
     assert a.keys() == b.keys() and len(a) > 10
@@ -233,7 +233,7 @@ def test_one_and_two_workers_give_identical_bytes(tmp_path):
 def test_all_failed_but_tolerated_writes_an_empty_store(tmp_path):
     out = tmp_path / "p.zarr"
     config = job_config(fail_rate=1.0)
-    _run_build("isotropic/alpha1.4_N14", config, out, 1, None, builder=failing_job_builder)
+    _run_build("isotropic/alpha1.4_N16", config, out, 1, None, builder=failing_job_builder)
     attrs = read_attrs(out)
     assert attrs["n_packs"] == 0 and attrs["n_failed"] == 5 and attrs["failure_rate"] == 1.0
     assert [f["pack_index"] for f in attrs["failures"]] == list(range(5))

@@ -723,6 +723,8 @@ def _semantic_checks(config: dict[str, Any]) -> None:
                         f"n_beads ({n} at sweep.sequential.n_beads[{i}]): a pack needs at least "
                         "one bead per unit width"
                     )
+    _builder_checks(sweep)
+    _response_checks(config["response"])
     if not any(_family_points(f, e) for f, e in sweep.items()):
         raise ConfigError(f"sweep = {sweep!r}: no sweep point (every parameter list is empty)")
     for key in ("packs", "forcings_per_pack"):
@@ -730,6 +732,87 @@ def _semantic_checks(config: dict[str, Any]) -> None:
         for f in block:
             block[f] = int(block[f])
     config["seed"] = int(config["seed"])
+
+
+#: Largest lattice position noise accepted (bead radii): at beta = 1 the Gaussian displacement of
+#: a bead is as large as its radius, and bonds of length 2R start to reverse direction.
+MAX_LATTICE_BETA = 1.0
+#: Profile bins and strips must hold contacts: a strip thinner than this (mean diameters) holds
+#: almost none (contact points are ~0.5 d apart), and bins narrower than it exhaust memory for
+#: no resolution (the cone positions are set by bead-scale structure).
+MIN_PROFILE_LENGTH = 0.05
+MIN_STRIP_HEIGHT = 0.25
+
+
+def _builder_checks(sweep: Mapping[str, Any]) -> None:
+    """What the pack builders would reject, checked before any job runs."""
+    if "sequential" in sweep:
+        from isostatic.packs.sequential import minimum_width
+
+        entry = sweep["sequential"]
+        width = entry.get("width")
+        if width is not None:
+            for key in ("bidisperse_alpha", "polydisperse_alpha"):
+                for i, alpha in enumerate(entry.get(key, [])):
+                    if width < minimum_width(alpha):
+                        raise ConfigError(
+                            f"sweep.sequential.width = {width!r}: below the builder's minimum "
+                            f"width {minimum_width(alpha):.3f} for alpha {alpha!r} "
+                            f"(sweep.sequential.{key}[{i}]); use null or a larger width"
+                        )
+    if "isotropic" in sweep:
+        for i, n in enumerate(sweep["isotropic"].get("n_beads", [])):
+            if n < 16:
+                raise ConfigError(
+                    f"sweep.isotropic.n_beads[{i}] = {n!r}: the jammed builder needs at least 16 "
+                    "beads"
+                )
+    if "lattice" in sweep:
+        from isostatic.packs.lattices import lattice_shape
+
+        entry = sweep["lattice"]
+        for i, beta in enumerate(entry.get("beta", [])):
+            if beta > MAX_LATTICE_BETA:
+                raise ConfigError(
+                    f"sweep.lattice.beta[{i}] = {beta!r}: above {MAX_LATTICE_BETA} bead radii the "
+                    "position noise reverses bonds and the lattice is no longer the paper's"
+                )
+        for kind in entry.get("kind", []):
+            for i, n in enumerate(entry.get("n_beads", [])):
+                try:
+                    lattice_shape(kind, n)
+                except ValueError as exc:
+                    raise ConfigError(
+                        f"sweep.lattice.n_beads[{i}] = {n!r} for kind {kind!r}: {exc}"
+                    ) from None
+
+
+def _response_checks(response: Mapping[str, Any]) -> None:
+    """Profile geometry that would give empty strips or exhaust memory."""
+    depth = response["depth"]
+    for key in ("depth", "bin_width"):
+        if response[key] < MIN_PROFILE_LENGTH:
+            raise ConfigError(
+                f"response.{key} = {response[key]!r}: must be at least {MIN_PROFILE_LENGTH} mean "
+                "diameters"
+            )
+    if response["bin_width"] > depth:
+        raise ConfigError(
+            f"response.bin_width = {response['bin_width']!r}: must not exceed response.depth "
+            f"({depth!r}); a cone at depth y sits about y from the forcing point"
+        )
+    strip = response["strip_height"]
+    if not MIN_STRIP_HEIGHT <= strip <= 2 * depth:
+        raise ConfigError(
+            f"response.strip_height = {strip!r}: must be in [{MIN_STRIP_HEIGHT}, 2 * "
+            f"response.depth = {2 * depth!r}] (a thinner strip holds almost no contact; a "
+            "taller one reaches above the forcing point)"
+        )
+    for i, d in enumerate(response.get("depths", []) or []):
+        if d < MIN_PROFILE_LENGTH or d < strip / 2:
+            raise ConfigError(
+                f"response.depths[{i}] = {d!r}: must be at least strip_height / 2 = {strip / 2!r}"
+            )
 
 
 def load_config(path: str | Path) -> dict[str, Any]:
