@@ -1,7 +1,17 @@
 """Speed of the exact fast null-space count of floors and of a full annealing run.
 
 Run: ``python benchmarks/bench_annealing.py [--quick] [--skip-dense]``. Writes
-``benchmarks/results/bench_annealing.json``. Targets (issue 6): the count on a pack of N = 2,000
+``benchmarks/results/bench_annealing.json``.
+
+``--search [SIZES]`` (issue 12) instead measures the search itself against N: for each size the
+packs ``jammed(N, 1.4, seed)`` of :data:`SEARCH_PLAN` (cached as npz under ``--cache``, default
+``/tmp/isostatic_packs``: an N = 2,048 pack costs about a minute to build) go through
+:func:`isostatic.workflow.jobs.annealing.annealing_study` with starts every 2 d (at most the
+plan's number per pack) and :data:`SEARCH_OPTIONS`; it writes
+``benchmarks/results/bench_annealing_search.json`` (the study's summary per N, with process CPU
+times) and the chart ``benchmarks/results/annealing_search.png`` (fraction of starts reaching a
+zero floor and successes per core-minute against N). Run it pinned to one core
+(``taskset -c 0``). Targets (issue 6): the count on a pack of N = 2,000
 under 10 ms (a dense SVD takes ~20 s), one full annealing run (1000 steps) at N = 500 under a
 minute. BLAS is limited to one thread (the reduced SVDs are small; threads only contend). Wall
 and process CPU times are both reported, with the load average, because the machine is shared.
@@ -25,10 +35,10 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from isostatic.errors import ConvergenceError  # noqa: E402
-from isostatic.floors.annealing import anneal_floor
-from isostatic.floors.null_count import FloorNullCounter
-from isostatic.floors.paths import band_beads, floor_from_path
-from isostatic.mechanics.rank import rank_analysis
+from isostatic.floors.annealing import anneal_floor  # noqa: E402
+from isostatic.floors.null_count import FloorNullCounter  # noqa: E402
+from isostatic.floors.paths import band_beads, floor_from_path  # noqa: E402
+from isostatic.mechanics.rank import rank_analysis  # noqa: E402
 from isostatic.packs.jammed import jammed  # noqa: E402
 
 
@@ -176,11 +186,109 @@ def annealing_benchmark(
     }
 
 
+#: N -> (pack seeds, starts per pack at most, steps per start) of ``--search``.
+SEARCH_PLAN = {
+    64: ((1, 2, 3), 4, 1000),
+    128: ((1, 2, 3), 4, 1000),
+    256: ((1, 2, 3), 4, 1000),
+    512: ((1, 2, 3, 4), 6, 1000),
+    1024: ((1, 2, 3, 4, 6, 21), 4, 2000),
+    2048: ((1, 2), 4, 1500),
+}
+#: The search options of ``--search`` (:func:`isostatic.floors.annealing.anneal_floor`).
+SEARCH_OPTIONS = {
+    "band_half_width": 2.5,
+    "restart_after": 300,
+    "jitter": 0.2,
+    "max_span": 8,
+    "stop_after_zero": 200,
+}
+
+
+def cached_pack(n_beads: int, seed: int, cache: Path, alpha: float = 1.4):
+    """``jammed(n_beads, alpha, seed)``, from an npz cache when built before."""
+    from isostatic.network import ContactNetwork
+
+    f = cache / f"jammed_{n_beads}_{alpha}_{seed}.npz"
+    if f.exists():
+        d = np.load(f, allow_pickle=False)
+        return ContactNetwork(
+            d["positions"], d["radii"], d["contacts"], tuple(d["box"]), (True, True),
+            info=json.loads(str(d["info"])),
+        )  # fmt: skip
+    net = jammed(n_beads, alpha, seed)
+    cache.mkdir(parents=True, exist_ok=True)
+    tmp = f.with_suffix(".tmp.npz")
+    info = json.dumps(dict(net.info), default=lambda o: getattr(o, "tolist", lambda: repr(o))())
+    np.savez(tmp, positions=net.positions, radii=net.radii, contacts=net.contacts,
+             box=np.array(net.box), info=info)  # fmt: skip
+    os.replace(tmp, f)
+    return net
+
+
+def search_rows(summaries: dict, label: str = "") -> list[dict]:
+    """Per-N rows for :func:`isostatic.plotting.annealing.plot_search_success`."""
+    return [
+        dict(
+            n_beads=int(n),
+            starts=s["starts"],
+            fraction=s["fraction_starts_zero"],
+            per_core_minute=s["success_per_core_minute"],
+            label=label,
+        )
+        for n, s in sorted(summaries.items(), key=lambda kv: int(kv[0]))
+    ]
+
+
+def search_benchmark(sizes, cache: Path) -> dict:
+    from isostatic.forcing import ResponseSettings
+    from isostatic.workflow.jobs.annealing import annealing_study
+
+    settings = ResponseSettings(depth=5.0, forcings=10, rule="interior", floor_margin=2.0,
+                                cluster=True)  # fmt: skip
+    out = {"options": SEARCH_OPTIONS, "plan": {}, "summary": {}, "cpu_seconds": {}}
+    for n in sizes:
+        seeds, max_starts, steps = SEARCH_PLAN[n]
+        packs = [cached_pack(n, s, cache) for s in seeds]
+        packs = [p for p in packs if p.info.get("status") == "isostatic"]
+        c0 = time.process_time()
+        study = annealing_study({n: packs}, seed=2012, steps=steps, start_spacing=2.0,
+                                max_starts=max_starts, n_reference=3,
+                                anneal_options=SEARCH_OPTIONS, responses=settings)  # fmt: skip
+        out["plan"][str(n)] = {"seeds": list(seeds), "max_starts": max_starts, "steps": steps}
+        out["summary"][str(n)] = study.summary()[str(n)]
+        out["cpu_seconds"][str(n)] = time.process_time() - c0
+        s = out["summary"][str(n)]
+        print(f"N={n}: {s['fraction_starts_zero']:.2f} of {s['starts']} starts, "
+              f"{s['success_per_core_minute']:.2f} per core-minute", flush=True)  # fmt: skip
+    return out
+
+
+def search_chart(out: dict, path: Path) -> None:
+    from isostatic.plotting.annealing import plot_search_success
+    from isostatic.workflow.figures import save_figure
+
+    ax = plot_search_success(search_rows(out["summary"]))
+    save_figure(ax.figure, path)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="N = 500 count only, 200 steps")
     ap.add_argument("--skip-dense", action="store_true", help="skip the dense-SVD reference")
+    ap.add_argument("--search", nargs="?", const="64,128,256,512,1024,2048", default=None,
+                    help="measure the search against N (comma-separated sizes)")  # fmt: skip
+    ap.add_argument("--cache", default="/tmp/isostatic_packs", help="npz pack cache (--search)")
     args = ap.parse_args()
+    if args.search is not None:
+        sizes = [int(v) for v in args.search.split(",")]
+        out = search_benchmark(sizes, Path(args.cache))
+        out.update(machine=platform.platform(), load_average_end=os.getloadavg())
+        res = Path(__file__).parent / "results"
+        res.mkdir(exist_ok=True)
+        (res / "bench_annealing_search.json").write_text(json.dumps(out, indent=1, default=float))
+        search_chart(out, res / "annealing_search.png")
+        return
     load = os.getloadavg()
     results = {
         "machine": platform.platform(),
