@@ -1,43 +1,4 @@
-"""Floors from contact paths and their simulated annealing (paper Sec. IV.C, Fig. ModifyFloor).
-
-Floors from paths
------------------
-A *floor path* is a cycle of bead indices of a doubly periodic pack, consecutive beads in
-contact, that wraps the periodic x direction exactly once from left to right and does not wrap
-y. Its beads are the boundary beads. At a path bead A with path neighbours P (previous) and N
-(next), a contact to a non-path bead C is *above* the path when the direction A->C lies in the
-sector swept counter-clockwise from A->N to A->P (for a straight path P is to the left, N to the
-right and the sector is the upper half plane). For each such contact A's end is made inactive,
-exactly as in :func:`isostatic.floors.cuts.floor_cut`; contacts between path beads and contacts
-to beads below are unchanged. M keeps its rows and columns; only entries of path-bead rows
-change.
-
-Annealing
----------
-The directed contact graph G has an edge u -> v for every contact whose minimum-image dx from
-u to v is positive. The start is the shortest (Euclidean length) once-wrapping cycle through the
-bead nearest a height, among the beads within ``band_half_width`` of that height. A move picks
-two beads i = path[a], j = path[a + k], ``2 <= k <= max_span``, and replaces the path between
-them by the shortest directed path from i to j in G' = G without the current path's edges
-between i and j (the paper's rule) and without the other path beads (such a detour would make
-the cycle repeat a bead and be rejected anyway). A proposal is rejected without evaluation when
-no such path is at most ``max_stretch`` times as long (Euclidean) as the segment it replaces
-("much longer"), when the new cycle repeats a bead, or when its x winding is not exactly one or
-its y winding not zero ("wraps twice"). The energy is dim null M of the floor network; a
-proposal is kept with the Metropolis rule at temperature ``T_t = temperature / ln(t + 1)`` at
-step ``t = 1, 2, ...``. Every distinct floor (distinct cut ends, :func:`floor_key`) with zero
-null space is remembered.
-
-Each floor is counted by a :class:`FloorNullCounter` whose band is the beads within
-``band_half_width`` of a floor's height profile (:func:`path_band`); a new counter is built only
-when no cached one holds the floor, so the floor can migrate anywhere while every count stays
-small. ``confine=True`` instead keeps every detour inside the starting horizontal band (one
-counter; the behaviour of the first version). Measured on jammed packs: in the starting band
-(+-1.5 d) 60-75 % of proposals have no directed detour at all and no zero-null floor turned up
-at N = 512; in the whole graph about half do, and zero floors are found at every size tried
-(``benchmarks/bench_annealing.py``, README). Proposals are deterministic given (i, j) unless
-``jitter`` > 0 randomises the metric; run from several heights (the paper: "a variety of
-starting points").
+"""The exact fast null-space count of a floor (the annealing energy of paper Sec. IV.C).
 
 Exact fast null-space count
 ---------------------------
@@ -84,6 +45,9 @@ small matrices.
 
 Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
 ``benchmarks/bench_annealing.py`` sets it.
+
+Floor paths are :mod:`isostatic.floors.paths`; the annealing is
+:mod:`isostatic.floors.annealing`.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Floors from contact paths and their simulated annealing (paper Sec. IV.C, Fig. ModifyFloor).
+"""Floor paths: cycles of contacts that wrap once around a periodic pack, and the floors they
+cut (paper Sec. IV.C, Fig. ModifyFloor).
 
 Floors from paths
 -----------------
@@ -12,78 +13,9 @@ exactly as in :func:`isostatic.floors.cuts.floor_cut`; contacts between path bea
 to beads below are unchanged. M keeps its rows and columns; only entries of path-bead rows
 change.
 
-Annealing
----------
-The directed contact graph G has an edge u -> v for every contact whose minimum-image dx from
-u to v is positive. The start is the shortest (Euclidean length) once-wrapping cycle through the
-bead nearest a height, among the beads within ``band_half_width`` of that height. A move picks
-two beads i = path[a], j = path[a + k], ``2 <= k <= max_span``, and replaces the path between
-them by the shortest directed path from i to j in G' = G without the current path's edges
-between i and j (the paper's rule) and without the other path beads (such a detour would make
-the cycle repeat a bead and be rejected anyway). A proposal is rejected without evaluation when
-no such path is at most ``max_stretch`` times as long (Euclidean) as the segment it replaces
-("much longer"), when the new cycle repeats a bead, or when its x winding is not exactly one or
-its y winding not zero ("wraps twice"). The energy is dim null M of the floor network; a
-proposal is kept with the Metropolis rule at temperature ``T_t = temperature / ln(t + 1)`` at
-step ``t = 1, 2, ...``. Every distinct floor (distinct cut ends, :func:`floor_key`) with zero
-null space is remembered.
 
-Each floor is counted by a :class:`FloorNullCounter` whose band is the beads within
-``band_half_width`` of a floor's height profile (:func:`path_band`); a new counter is built only
-when no cached one holds the floor, so the floor can migrate anywhere while every count stays
-small. ``confine=True`` instead keeps every detour inside the starting horizontal band (one
-counter; the behaviour of the first version). Measured on jammed packs: in the starting band
-(+-1.5 d) 60-75 % of proposals have no directed detour at all and no zero-null floor turned up
-at N = 512; in the whole graph about half do, and zero floors are found at every size tried
-(``benchmarks/bench_annealing.py``, README). Proposals are deterministic given (i, j) unless
-``jitter`` > 0 randomises the metric; run from several heights (the paper: "a variety of
-starting points").
-
-Exact fast null-space count
----------------------------
-Let S be the band beads (every path lies in S). The rows of M outside S do not depend on the
-path: call that block K (rows of beads not in S, all n columns), and let N_K be an orthonormal
-basis of null K, computed once. Then exactly
-
-    null M_floor = N_K . null(M_floor[S rows] N_K),  so  dim null M_floor = dim null K - rank H,
-
-with H = M_floor[S rows] N_K, a dense 2|S| x dim(null K) matrix. Contacts with both ends in S
-have zero columns in K, so N_K holds them as unit vectors and H holds their columns of M as they
-are; the others enter through a once-computed basis of the null space of K restricted to them
-(:func:`isostatic.mechanics.rank.rank_analysis`, method "auto"). A floor changes only entries of M
-in the rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
-dense SVD of a matrix of that size.
-
-Why the count follows the package's tolerance rule (a singular value of M_floor at most
-``RANK_RTOL * s_max`` is zero, :mod:`isostatic.mechanics.rank`), not just exact arithmetic: in the
-orthonormal frame ``[N_K, W]`` (W spans the row space of K) ``M_floor = [[0, A], [H, B]]`` with
-``A = K W`` of full column rank and smallest singular value sigma_K. Eliminating the W part
-exactly gives the Schur form ``F(y) = y^T H^T S H y``, ``S = (I + Y X Y^T)^-1`` with
-``Y = M_floor[S rows]`` and ``X = (K^T K)^+`` (only its block on the contacts touching S is
-needed; computed once from a bordered sparse system). With ``T = I + Y X Y^T = L L^T`` and
-``mu_j`` the singular values of ``L^-1 H``, ascending, Courant-Fischer gives, for every small
-singular value sigma_j of M_floor,
-
-    sigma_j <= mu_j <= sigma_j / sqrt(1 - (sigma_j / sigma_K)^2),
-
-so near the tolerance mu_j equals sigma_j to a relative ``(sigma_j / sigma_K)^2 / 2``. s_max of
-M_floor is bracketed without computing it: the cut removes a matrix that is block diagonal over
-path beads, of 2-norm at most ``sqrt(max cut ends of one bead)``, so ``s_lo <= s_max <= s_hi``
-from s_max of the uncut M. A value ``mu <= RANK_RTOL * s_lo`` is then certainly zero and
-``mu > 1.01 * GAP_FACTOR * RANK_RTOL * s_hi`` certainly nonzero and outside the dense rule's
-ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or has
-``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
-then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor and counts
-the fallback (``n_full``); that full rank retries a non-converged sparse iteration with a larger
-budget and then, for m + n <= 8000, the dense SVD. A floor that the package rule itself cannot
-decide (a singular value within ``GAP_FACTOR`` above the tolerance) is counted at its upper
-value (:func:`upper_null_dimension`; ``n_ambiguous``), never raised: it is a fact about that
-floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed
-about the localisation of the null vectors; it only explains why a narrow band already gives
-small matrices.
-
-Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
-``benchmarks/bench_annealing.py`` sets it.
+The annealing of floor paths is :mod:`isostatic.floors.annealing`; their fast null-space count
+is :mod:`isostatic.floors.null_count`.
 """
 
 from __future__ import annotations

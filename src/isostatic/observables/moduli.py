@@ -9,7 +9,8 @@ through the periodic y axis, the ceiling, a height ``Ly`` above it. Every bead c
 horizontal line through the middle, ``y = h + Ly / 2``, gets the same force: in total ``F = 1``
 split equally over the ``n_line`` beads (the moduli are independent of the scale of F), along
 ``-y`` (compression load) or ``+x`` (shear load). The min-norm contact forces
-(:class:`~isostatic.mechanics.solvers.ForceSolver`) are those of a network of springs of unit stiffness
+(:class:`~isostatic.mechanics.solvers.ForceSolver`) are those of a network of springs of unit
+stiffness
 ``k = 1`` (``f = M^T u``, energy ``E = |f|^2 / (2k)``). The stress is averaged over the region
 ``0 <= x < Lx``, ``h + Ly/2 + margin Ly <= y < h + Ly/2 + (margin + region_height) Ly`` (defaults
 0.1 and 0.3: the paper's L x 3L/10 between the line and the ceiling, excluding L/10 at each side).
@@ -222,7 +223,8 @@ def effective_moduli(
     method : str
         :class:`~isostatic.mechanics.solvers.ForceSolver` method.
     weighting : {"segment", "point"}
-        :func:`~isostatic.observables.stress.region_average_stress` weighting; ``"segment"`` (default) is
+        :func:`~isostatic.observables.stress.region_average_stress` weighting; ``"segment"``
+        (default) is
         exact for the region integral (module docstring).
     floor_height : float
         Cutting height for a network without boundary (mean diameters).

@@ -99,7 +99,8 @@ def floor_null_space(
 ) -> FloorNullSpace:
     """Cut ``network`` at ``y = height`` and return the null space of M (module docstring).
 
-    The rank method is :func:`isostatic.mechanics.rank.rank_analysis`'s ``auto``; when the sparse subspace
+    The rank method is :func:`isostatic.mechanics.rank.rank_analysis`'s ``auto``; when the sparse
+    subspace
     iteration does not converge, the dense SVD is used instead if ``m + n <= dense_limit``, else
     the sparse method with 400 iterations.
 

@@ -1,27 +1,5 @@
-"""Boundaries of contact networks: floor cut, hard ceiling, hyperstatic comparison packs
-(paper Sec. IV.A, Fig. AddFloor; Sec. V, Fig. HardTopContours).
-
-Every operation returns a new :class:`~isostatic.network.ContactNetwork` with the same beads in
-the same order; boundaries are expressed only through ``fixed`` (no force-balance rows) and
-``end_active`` (a contact end left out of one bead's force balance), so the rigidity and force
-code needs no special cases.
-
-Floor cut (Fig. AddFloor)
--------------------------
-A horizontal line ``y = height`` crosses a pack periodic in x and y. The beads it crosses
-(``|y_i - height| < r_i``, minimum image along y) are the *boundary beads*. A boundary bead's
-force balance leaves out its contacts with non-boundary beads above the line, while those beads
-keep the contact: the boundary bead is their floor. Contacts between two boundary beads and
-between a boundary bead and beads below the line are unchanged, so the boundary layer is at the
-same time the top of the pack (it rests on the beads just below the line). M keeps its 2N rows
-and n columns; only the entries of the cut ends become zero.
-
-Hard ceiling
-------------
-The boundary beads of a floor-cut pack absorb any force (``fixed``): they are a rigid floor and,
-through the periodic y axis, a rigid ceiling on top of the pack. A sequential pack (fixed floor
-beads, free top) gets a ceiling of the same kind: its top surface layer is fixed (see
-:func:`top_surface_beads`).
+"""Hyperstatic comparison packs (paper Sec. V, Figs. HardTopResponse and
+CompareDensityOfStates): the same beads with contacts between all nearest-neighbour pairs.
 """
 
 from __future__ import annotations

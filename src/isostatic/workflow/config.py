@@ -1,7 +1,8 @@
 """Workflow configuration: JSON schema, semantic checks and the sweep points it expands to.
 
 :data:`CONFIG_SCHEMA` (JSON Schema draft 2020-12) is the single source of truth; the copy in
-``workflow/schemas/config.schema.json`` is written from it (``python -m isostatic.workflow.config``) and a
+``workflow/schemas/config.schema.json`` is written from it (``python -m
+isostatic.workflow.config``) and a
 test keeps the two equal. Every object forbids unknown keys. :func:`validate_config` fills
 defaults, checks types and ranges, and raises :class:`~isostatic.errors.ConfigError` naming the
 offending key path and value, e.g. ``sweep.sequential.bidisperse_alpha[2] = 0.5: must be >= 1``.

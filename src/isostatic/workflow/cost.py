@@ -55,7 +55,7 @@ class SweepCost:
     def summary(self) -> str:
         """Lines for the start of a run: one per point, then the total and any warning."""
         lines = [f"isostatic: {len(self.points)} sweep points"]
-        lines += [f"  {pid}: {packs} packs, {real} realisations" for pid, packs, real in self.points]
+        lines += [f"  {pid}: {p} packs, {r} realisations" for pid, p, r in self.points]
         lines.append(
             f"isostatic: estimated {self.core_hours:.2f} core-hours for builds and responses "
             f"(~{self.core_hours / 2:.2f} h on 2 cores), from BENCHMARKS.md per-pack costs"

@@ -1,4 +1,4 @@
-"""Speed against accuracy of the ensembles and of the pack builder (issue 5, charts 2 and 3).
+"""Speed against accuracy of the ensembles (speed/accuracy study, chart 2).
 
 Chart 2: ensemble size
 ----------------------
@@ -12,7 +12,8 @@ size the record holds
 - ``pack_bootstrap_std``: standard deviation of phi over resamples of the subset's packs with
   replacement (the honest statistical error; mean over draws),
 - ``row_bootstrap_std``: the bootstrap over realisations that
-  :func:`~isostatic.observables.light_cone.light_cone_angle` reports (ignores the correlation within a pack),
+  :func:`~isostatic.observables.light_cone.light_cone_angle` reports (ignores the correlation
+  within a pack),
 - ``rms_deviation``: root-mean-square of ``phi(subset) - phi(all packs)`` over the draws (shrinks to
   zero at the full ensemble by construction: a finite-population check, not an error estimate),
 - the compute cost of the subset (core-seconds: build of its packs plus the solves of its
@@ -24,20 +25,9 @@ check. The total error adds the bin resolution of phi in quadrature (it does not
 so the realisations needed for a total accuracy T are ``R = a^2 / (T^2 - resolution^2)`` and
 none for ``T <= resolution`` (a finer bin is needed, not more realisations).
 
-The noise function c(N_R) (:func:`~isostatic.observables.noise.noise_function`) of every point is recorded
+The noise function c(N_R) (:func:`~isostatic.observables.noise.noise_function`) of every point is
+recorded
 beside it.
-
-Chart 3: pack building
-----------------------
-Jammed packs (:func:`~isostatic.packs.jammed.jammed`) at small N built with one setting of the
-minimiser's force tolerance ``force_tol`` or the smallest packing-fraction step ``dphi_min`` varied
-at a time (the other at its default), the same pack seeds for every setting (``derive_rng``-style
-seed sequence from the config seed, ``"pack_building"``, N and the pack index), so that settings
-are compared pack by pack. Per pack: status (``"isostatic"``, ``"gave_up"`` or ``"error"`` with
-the reason), build time, minimisations, FIRE steps, phi (packing fraction at acceptance, an
-estimate of phi_J), pressure, contact excess. Per setting: the fraction that reaches the isostatic
-count, build time, phi mean and spread over packs, and the paired deviation of phi from the
-reference setting (both defaults).
 """
 
 from __future__ import annotations

@@ -1,24 +1,6 @@
-"""Null spaces of M created by a straight floor (paper Figs. HyperstaticNullVectors,
-NumberNullVectors; Appendix B).
-
-A doubly periodic isostatic pack cut by a straight floor (:func:`isostatic.floors.cuts.floor_cut`)
-has states of self-stress, dim null M > 0, localised near the floor. For floors at several
-heights (``spacing`` = 2 diameters apart, as in the paper) and several N this module computes
-
-* the null vectors (orthonormal basis from :func:`isostatic.mechanics.rank.rank_analysis` with
-  ``vectors=True``; each has unit L2 norm);
-* the mean |f| of the null vectors' contact forces against the height of the contact point above
-  the floor (mean over every basis vector of every floor and every contact in a height bin), with
-  an exponential fit ``A exp(-z / xi)`` (paper: xi = 2-3 diameters). The mean |f| of a basis
-  depends on the basis chosen within a null space of dimension > 1 (the SVD basis here, as any
-  numerical code would produce); the root mean square |f|, which does not, is reported too;
-* the mean null-space dimension against sqrt(N), the distribution of dimensions at each N against
-  a Poisson law of the same mean, and the density ``alpha = dim / L_x`` per unit floor length
-  (paper: about 0.3).
-
-Heights above the floor are those of the contact points in the frame of ``floor_cut`` (floor at
-``height``, pack running upward through the periodic y axis), in mean diameters, in
-``[-r, L_y)``; contacts just below the floor, reached through y, sit near ``L_y``.
+"""The null-space statistics job: straight floors of the isotropic ensemble stores, their null
+spaces (:mod:`isostatic.observables.null_space`), JSON and figures (paper Figs.
+HyperstaticNullVectors and NumberNullVectors; Appendix B).
 """
 
 from __future__ import annotations

@@ -1,31 +1,4 @@
-"""Speed against accuracy of the ensembles and of the pack builder (issue 5, charts 2 and 3).
-
-Chart 2: ensemble size
-----------------------
-From the stored per-realisation G_y profiles of a sweep point (no re-solving), the light-cone angle
-phi of nested random subsets of **packs** (a pack contributes all its realisations: realisations
-of one pack share its disorder and are correlated, and a pack is the unit of cost), for
-``n_draws`` random pack orders seeded from the config seed and the point id. At each subset
-size the record holds
-
-- ``phi`` of the subset's mean profile (mean and spread over the draws),
-- ``pack_bootstrap_std``: standard deviation of phi over resamples of the subset's packs with
-  replacement (the honest statistical error; mean over draws),
-- ``row_bootstrap_std``: the bootstrap over realisations that
-  :func:`~isostatic.observables.light_cone.light_cone_angle` reports (ignores the correlation within a pack),
-- ``rms_deviation``: root-mean-square of ``phi(subset) - phi(all packs)`` over the draws (shrinks to
-  zero at the full ensemble by construction: a finite-population check, not an error estimate),
-- the compute cost of the subset (core-seconds: build of its packs plus the solves of its
-  realisations, see :func:`point_costs`).
-
-The statistical error is fitted as ``err(R) = a R^(-1/2)`` (fixed exponent, least squares in log
-space over subsets of at least ``min_fit_packs`` packs); a free power law is fitted beside it as a
-check. The total error adds the bin resolution of phi in quadrature (it does not shrink with R),
-so the realisations needed for a total accuracy T are ``R = a^2 / (T^2 - resolution^2)`` and
-none for ``T <= resolution`` (a finer bin is needed, not more realisations).
-
-The noise function c(N_R) (:func:`~isostatic.observables.noise.noise_function`) of every point is recorded
-beside it.
+"""Speed against accuracy of the jammed-pack builder (speed/accuracy study, chart 3).
 
 Chart 3: pack building
 ----------------------

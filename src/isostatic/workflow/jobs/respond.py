@@ -1,32 +1,10 @@
-"""Response experiments per pack (one Dask task = one pack) and the ensemble-level analysis.
+"""Response jobs: every pack of a sweep point forced and solved (one task = one pack), the
+realisations checked against the failure rate and written to a response store.
 
-Per-pack computation
---------------------
-:func:`pack_responses` takes one network and the beads to force. It factorises the network once
-(:class:`~isostatic.mechanics.solvers.ForceSolver`), builds one unit downward load per forcing (a point force,
-or with ``cluster=True`` the same net force spread by :func:`~isostatic.mechanics.cluster_forces.cluster_force` over
-the fewest nearby beads that make it balanceable), solves all loads as one stack, turns the forces
-into response vectors G (:func:`~isostatic.observables.response.response_vectors`) and bins G along the line
-``depth`` below each forcing bead (:func:`~isostatic.observables.response.depth_profile`, x relative to the
-forcing bead, wrapped across the periodic x axis, common bins for the whole sweep point). A stack
-that fails is re-solved load by load so that only the failing realisations are lost; every failure
-is kept with its status and reason, never as a profile.
+The per-pack physics is :func:`isostatic.observables.realisations.pack_responses` and the
+forcing rules :mod:`isostatic.forcing`; this module maps it over packs
+(:func:`isostatic.workflow.tasks.map_tasks`) and owns the store layout.
 
-Forcing beads
--------------
-* ``"surface"`` (sequential packs and lattices, the paper's realisations): free beads whose centre
-  is within ``surface_band`` of the local top surface (the highest free-bead centre within about one
-  diameter in x) and at least ``depth + floor_margin`` above the floor (the highest fixed bead
-  centre below the middle of the pack; ``info["floor_height"]`` for a floor cut).
-* ``"interior"`` (isotropic packs with a floor, and with a ceiling): free beads at least
-  ``depth + floor_margin`` above the floor and in the upper half of the region between the floor and
-  the top free bead.
-
-``n`` distinct beads are drawn with ``derive_rng(config seed, "response", point id, pack index)``
-(isotropic experiments add the experiment name to the identity), so the choice does not depend on
-the number of workers.
-
-Response stores (``schema = "isostatic.responses"``), one per sweep point and experiment
 ---------------------------------------------------------------------------------------------
 R successful realisations, F failed ones, ``nbins`` bins. Lengths in mean bead diameters; G per
 unit applied force (dimensionless line density per unit length along x).
@@ -450,7 +428,8 @@ def run_isotropic_job(
     store paths.
 
     Each load is a unit downward net force made reachable with
-    :func:`~isostatic.mechanics.cluster_forces.cluster_force` (the cluster size is stored). The hyperstatic packs
+    :func:`~isostatic.mechanics.cluster_forces.cluster_force` (the cluster size is stored). The
+    hyperstatic packs
     are the floor-cut packs with contacts added between all nearest-neighbour pairs
     (:func:`~isostatic.packs.hyperstatic.nearest_neighbour_contacts`, ``factor =``
     :data:`HYPERSTATIC_FACTOR`) and then the hard ceiling; they are forced at the same beads as

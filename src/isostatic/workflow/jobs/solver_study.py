@@ -1,6 +1,7 @@
 """Speed against accuracy of the force solvers (issue: speed/accuracy study, chart 1).
 
-For each network every applicable method of :class:`~isostatic.mechanics.solvers.ForceSolver` is timed
+For each network every applicable method of :class:`~isostatic.mechanics.solvers.ForceSolver` is
+timed
 (factorisation and per right-hand side) and its forces compared with a high-accuracy reference:
 
 - networks with ``m + n <= dense_limit``: the dense SVD pseudo-inverse (``method="dense"``);

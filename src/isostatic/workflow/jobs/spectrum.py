@@ -16,7 +16,8 @@ choice) three networks are built with the boundary preparations of the response 
     (:func:`~isostatic.packs.hyperstatic.nearest_neighbour_contacts`, factor
     :data:`~isostatic.floors.preparations.HYPERSTATIC_FACTOR`, Z ~ 5.7) + hard ceiling.
 
-The eigenvalues of D = M M^T come from :func:`~isostatic.observables.spectrum.density_of_states` (dense SVD
+The eigenvalues of D = M M^T come from :func:`~isostatic.observables.spectrum.density_of_states`
+(dense SVD
 of M, exact zero-mode rule). Every pack and network is histogrammed on common linear frequency
 bins ``[0, omega_max]`` (omega_max the largest frequency of all of them) so that the zero modes
 fall in the first bin, as in the paper, and on logarithmic bins of the non-zero frequencies
