@@ -486,9 +486,10 @@ def test_doc_tables_match_real_ensemble_stores(real_stores, family):
     by_family = {
         unquote(r["family"]): r["`scalars/status`"] for r in doc_table("Ensemble stores", "family")
     }
-    status = read_scalars(path)["status"]
+    scalars = read_scalars(path)
     assert attrs["n_packs"] >= 1
-    assert set(status.tolist()) == {unquote(by_family[family]).strip('"')}
+    assert set(scalars["status"].tolist()) == {unquote(by_family[family]).strip('"')}
+    assert set(scalars["reason"].tolist()) == {""}  # documented: empty for stored packs
     # every scalars/timings array carries the documented attributes
     for name in store_arrays(path):
         if name.startswith(("scalars/", "timings/")):
