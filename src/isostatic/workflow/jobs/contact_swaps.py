@@ -797,7 +797,7 @@ def _light_cone_figure(
             sem,
             depth,
             cone,
-            title=f"{name}: two-peak significance {row['two_peak_significance']:.1f}, "
+            title=f"{name}\ntwo-peak significance {row['two_peak_significance']:.1f}, "
             f"noise slope {row['noise_slope']:.2f}",
             ax=ax,
         )
