@@ -52,7 +52,7 @@ rule annealed_floors:
             key: _ANNEALING[key]
             for key in (
                 "band_half_width", "max_span", "jitter", "temperature", "schedule",
-                "restart_after", "local_detours", "aim",
+                "restart_after", "local_detours", "aim", "stop_after_zero",
             )
         },
         forcings_per_floor=_ANNEALING["forcings_per_floor"],

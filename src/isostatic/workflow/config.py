@@ -585,12 +585,140 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "description": "probability that a move is centred where the floor's null "
                     "vectors live (0: uniform, the paper)",
                 },
+                "stop_after_zero": {
+                    "type": ["integer", "null"],
+                    "minimum": 0,
+                    "default": None,
+                    "description": "end a start this many steps after its first zero-null floor "
+                    "(null: run every step, the paper)",
+                },
                 "forcings_per_floor": {
                     "type": "integer",
                     "minimum": 0,
                     "default": 10,
                     "description": "point (cluster) forces on each chosen annealed floor and on "
                     "the straight floor of the same pack (0: no responses)",
+                },
+            },
+        },
+        "null_stress": {
+            "type": "object",
+            "description": "the null-stress test (issue 14; paper Sec. III Fig. PullAtAngle, Sec. V "
+            "Figs. HardTopContours and NullStress, the uniform load of Head et al.; rules "
+            "null_stress and pull_at_angle)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "enabled": {
+                    "type": "boolean",
+                    "default": True,
+                    "description": "run the experiments (they need a sequential and an "
+                    "isotropic point)",
+                },
+                "sequential_point": {
+                    "type": ["string", "null"],
+                    "default": None,
+                    "description": "id of the sequential point; null: bidisperse alpha 1.4 "
+                    "(else the first sequential point)",
+                },
+                "isotropic_point": {
+                    "type": ["string", "null"],
+                    "default": None,
+                    "description": "id of the isotropic point; null: the one with n_beads "
+                    "nearest 500 (the paper's N = 500)",
+                },
+                "packs": {
+                    "type": ["integer", "null"],
+                    "minimum": 1,
+                    "default": None,
+                    "description": "packs used per point (the first ones of each store); "
+                    "null: all",
+                },
+                "forcings_per_pack": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 10,
+                    "description": "point forcings per pack and experiment (realisations per "
+                    "point = packs x forcings_per_pack)",
+                },
+                "angles": _list(
+                    {"type": "number", "minimum": -90, "maximum": 90},
+                    "force directions in degrees from -y toward +x (pull at angle and uniform "
+                    "load)",
+                    [0.0, 15.0, 30.0, 45.0, 60.0],
+                ),
+                "w_map": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 1.0,
+                    "description": "coarse-graining radius w of the stress maps (mean diameters)",
+                },
+                "w_ratio": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 4.0,
+                    "description": "coarse-graining radius w of the stress ratios (paper: 4 d)",
+                },
+                "n_locations": {
+                    "type": "integer",
+                    "minimum": 3,
+                    "default": 300,
+                    "description": "random locations of the stress-ratio scatter per system",
+                },
+                "grid_spacing": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 0.5,
+                    "description": "spacing of the stress-map grid (mean diameters)",
+                },
+                "forcing_band": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 1.0,
+                    "description": "packs with a ceiling are forced at free beads within this "
+                    "of mid-height between floor and ceiling (the source in the centre)",
+                },
+                "load_width": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 0.5,
+                    "description": "elastic strip: standard deviation of the Gaussian line load "
+                    "(a bead radius)",
+                },
+                "min_sigma_yy_fraction": {
+                    "type": "number",
+                    "minimum": 0,
+                    "exclusiveMaximum": 1,
+                    "default": 0.01,
+                    "description": "scatter: drop locations with |sigma_yy| below this fraction "
+                    "of the largest (the paper drops them from its figure)",
+                },
+                "branch_min_sigma_yy_fraction": {
+                    "type": "number",
+                    "minimum": 0,
+                    "exclusiveMaximum": 1,
+                    "default": 0.001,
+                    "description": "zero-shear branches: the same threshold for the branch "
+                    "count (the ~10 branch lives where sigma_yy is small)",
+                },
+                "zero_shear_tol": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 0.05,
+                    "description": "zero-shear window on |sigma_xy / sigma_yy| for the branches",
+                },
+                "uniform_margin": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 4.0,
+                    "description": "uniform load: the bulk region keeps this distance from the "
+                    "floor and top lines",
+                },
+                "bootstrap": {
+                    "type": "integer",
+                    "minimum": 2,
+                    "default": 200,
+                    "description": "bootstrap resamples over packs (peak positions, eta)",
                 },
             },
         },
