@@ -1,0 +1,42 @@
+"""plot_response_map draws -G_y(x, depth) combined over realisations, and the cone lines."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from isostatic.plotting.light_cone_map import plot_response_map
+
+
+def test_map_draws_the_combined_profiles_and_cone_lines():
+    rng = np.random.default_rng(0)
+    x = np.arange(-10, 11) * 0.5
+    depths = np.array([2.0, 4.0, 6.0])
+    prof = rng.normal(size=(7, depths.size, x.size, 2))
+    prof[3, 2] = np.nan  # one realisation without a profile at the deepest line
+    fig, ax = plt.subplots()
+    out = plot_response_map(prof, x, depths, statistic="median", phi=30.0, paper_phi=45.0, ax=ax)
+    assert out is ax
+    image = np.asarray(ax.collections[0].get_array()).reshape(depths.size, x.size)
+    expected = -np.stack(
+        [np.median(prof[np.all(np.isfinite(prof[:, j, :, 1]), axis=1), j, :, 1], axis=0)
+         for j in range(depths.size)]
+    )  # fmt: skip
+    np.testing.assert_allclose(image, expected)
+    fit = ax.lines[0]
+    xs, ds = fit.get_data()
+    assert xs[-1] == pytest.approx(ds[-1] * math.tan(math.radians(30.0)))
+    assert ax.get_ylim()[0] > ax.get_ylim()[1]  # depth grows downwards
+    plt.close(fig)
+
+
+def test_map_refuses_mismatched_shapes():
+    with pytest.raises(ValueError, match="must match"):
+        plot_response_map(np.zeros((2, 3, 5)), np.arange(4.0), [1.0, 2.0, 3.0])
