@@ -254,9 +254,11 @@ def plot_swap_progress(
     Parameters
     ----------
     runs : sequence of (label, mapping)
-        Each mapping has ``curve_attempts`` (k,) and ``curve_rate`` (k,) (accepted fraction per
-        block of attempts), ``accepted_at`` (A,) and ``distance`` (A+1,) (rad^-1/2),
-        ``stop_rate`` (float).
+        Each mapping has ``accepted_at`` (A,) (attempt number of each accepted move),
+        ``distance`` (A+1,) (rad^-1/2), ``stop_rate`` (float) and either ``window`` and
+        ``attempts`` (the left panel then shows the accepted fraction of the last ``window``
+        attempts, the stop rule's statistic) or ``curve_attempts`` (k,) and ``curve_rate`` (k,)
+        (accepted fraction per block).
     axes : array of Axes (1, 2), optional
 
     Returns
@@ -268,15 +270,34 @@ def plot_swap_progress(
     stop = None
     for k, (label, run) in enumerate(runs):
         colour = f"C{k % 10}"
-        left.plot(run["curve_attempts"], run["curve_rate"], "-", color=colour, lw=1, label=label)
-        at = np.concatenate([[0], np.asarray(run["accepted_at"], dtype=float)])
-        right.step(at, run["distance"], where="post", color=colour, lw=1, label=label)
+        at = np.asarray(run["accepted_at"], dtype=float)
+        window = run.get("window")
+        if window:
+            # The stop statistic itself: accepted fraction of the last `window` attempts.
+            ends = np.arange(window, int(run["attempts"]) + 1, max(1, int(window) // 20))
+            rate = (
+                np.searchsorted(at, ends, side="right")
+                - np.searchsorted(at, ends - window, side="right")
+            ) / window
+            left.plot(ends, rate, "-", color=colour, lw=1, label=label)
+        else:
+            left.plot(
+                run["curve_attempts"], run["curve_rate"], "-", color=colour, lw=1, label=label
+            )
+        right.step(
+            np.concatenate([[0], at]),
+            run["distance"],
+            where="post",
+            color=colour,
+            lw=1,
+            label=label,
+        )
         stop = run.get("stop_rate", stop)
     if stop is not None:
         left.axhline(stop, color="k", ls=":", lw=1, label=f"stop rate {stop:g}")
     left.set_yscale("log")
     left.set_xlabel("attempted moves")
-    left.set_ylabel("accepted fraction per block of attempts")
+    left.set_ylabel("accepted fraction of the last window of attempts")
     right.set_xlabel("attempted moves")
     right.set_ylabel(r"L2 distance to the target (rad$^{-1/2}$)")
     right.set_ylim(bottom=0)
