@@ -147,9 +147,16 @@ def packing_fraction_summary(scalars: Mapping[str, np.ndarray]) -> tuple[float, 
     return math.nan, math.nan, ""
 
 
-def _usable(arrays: Mapping[str, Any], networks: Sequence[ContactNetwork] | None = None):
+def _usable(
+    arrays: Mapping[str, Any],
+    networks: Sequence[ContactNetwork] | None = None,
+    pack_ids: Sequence[int] | None = None,
+):
     """Rows of a response store to analyse: all, or for networks that name a forcing window
-    (``info["forcing_x_range"]``, the open-line kagome lattice) the forcings inside it."""
+    (``info["forcing_x_range"]``, the open-line kagome lattice) the forcings inside it.
+
+    ``pack_ids[q]`` is the builder's pack index of ``networks[q]`` (the store's ``pack_index``
+    values; default ``q``)."""
     r = int(np.asarray(arrays["profiles"]).shape[0])
     keep = np.ones(r, dtype=bool)
     if networks is None or r == 0:
@@ -159,7 +166,8 @@ def _usable(arrays: Mapping[str, Any], networks: Sequence[ContactNetwork] | None
         return keep
     packs = np.asarray(arrays["pack_index"])
     x = np.asarray(arrays["forcing_position"])[:, 0]
-    for p, (net, w) in enumerate(zip(networks, windows, strict=True)):
+    ids = range(len(networks)) if pack_ids is None else pack_ids
+    for p, net, w in zip(ids, networks, windows, strict=True):
         if w is None:
             continue
         rows = packs == p
@@ -237,7 +245,10 @@ def depth_cone_fit(
 
 
 def force_carrying_summary(
-    networks: Sequence[ContactNetwork], arrays: Mapping[str, Any], threshold: float = 1e-9
+    networks: Sequence[ContactNetwork],
+    arrays: Mapping[str, Any],
+    threshold: float = 1e-9,
+    pack_ids: Sequence[int] | None = None,
 ) -> dict[str, float]:
     """Fractions of large and small free beads carrying ``|f| > threshold`` per unit load.
 
@@ -246,7 +257,8 @@ def force_carrying_summary(
     surface layer (:func:`~isostatic.floors.cuts.top_surface_beads`, tops within one diameter of
     the local top), averaged over packs. Size classes
     by :func:`~isostatic.observables.angles.large_beads`. One factorisation per pack
-    (sequential packs of a few hundred beads: milliseconds).
+    (sequential packs of a few hundred beads: milliseconds). ``pack_ids[q]`` is the builder's
+    pack index of ``networks[q]`` (default ``q``).
     """
     from isostatic.floors.cuts import top_surface_beads
     from isostatic.mechanics.solvers import ForceSolver
@@ -255,7 +267,8 @@ def force_carrying_summary(
     packs = np.asarray(arrays["pack_index"])
     beads = np.asarray(arrays["forcing_bead"])
     pl, ps, ul, us = [], [], [], []
-    for p, net in enumerate(networks):
+    ids = range(len(networks)) if pack_ids is None else pack_ids
+    for p, net in zip(ids, networks, strict=True):
         solver = ForceSolver(net)
         mine = beads[packs == p]
         if mine.size:
@@ -326,7 +339,7 @@ def angle_table_row(
     from isostatic.observables.angles import mean_contact_angle
     from isostatic.observables.light_cone import response_tail
 
-    networks, _ = _load(ensemble_path)
+    networks, pack_ids = _load(ensemble_path)
     with _quiet_snakemake_marker():
         scalars = read_scalars(ensemble_path)
     arrays, attrs = read_responses(response_path)
@@ -335,7 +348,7 @@ def angle_table_row(
     theta_all = mean_contact_angle(networks)
     kind = point_type(point)
     seed = attrs["config_seed"]
-    rows = _usable(arrays, networks)
+    rows = _usable(arrays, networks, pack_ids)
     cone = light_cone_fit(arrays, attrs, seed, kind, rows=rows)
     median = light_cone_fit(arrays, attrs, seed, kind, statistic="median", rows=rows)
     multi = depth_cone_fit(arrays, attrs, seed, kind, rows=rows)
@@ -357,7 +370,7 @@ def angle_table_row(
     )  # fmt: skip
     if point.family == "sequential":
         if p["dispersity"] == "bidisperse" and p["alpha"] > 1:
-            carrying = force_carrying_summary(networks, arrays)
+            carrying = force_carrying_summary(networks, arrays, pack_ids=pack_ids)
         slopes = noise_slopes(arrays, seed, point.id)
     return {
         "point": point.id,
