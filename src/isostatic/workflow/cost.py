@@ -5,8 +5,10 @@ The per-pack costs are fits to this machine's measurements in ``BENCHMARKS.md`` 
 x86-64, 2026-12): a sequential pack ~0.05 s at N = 2,000 growing like N^1.25; a jammed pack
 ~6 s at N = 1,024 growing like N^1.95; a lattice ~0.03 s at N = 2,340; a realisation (one
 factorisation shared by a pack's loads, a solve and a profile) ~3.5 ms at N = 512 growing like
-N. They are order-of-magnitude guides: the studies (annealing, null space, speed/accuracy) add
-a few core-minutes on the default sweep.
+N (isotropic experiments, with cluster forces on floppy floors: ~21 ms at N = 1,024). They
+are order-of-magnitude guides (the paper profile is estimated at 0.38 core-hours of builds and
+responses; its whole run measured 0.95 core-hours with the studies); the studies (annealing,
+null space, speed/accuracy) add a few core-minutes on the default sweep.
 """
 
 from __future__ import annotations
@@ -28,7 +30,14 @@ _BUILD = {
     "lattice": (0.03, 2340, 1.0),
     "isotropic": (6.0, 1024, 1.95),
 }
-_REALISATION = (3.5e-3, 512, 1.0)
+_REALISATION = {
+    "sequential": (3.5e-3, 512, 1.0),
+    "lattice": (3.5e-3, 512, 1.0),
+    # Per experiment: floor-cut packs need cluster forces and rank-revealing (deflated) solves;
+    # the paper profile's respond_isotropic job at N = 1,024 took 7.6 core-minutes for
+    # 120 packs x 20 forcings x 3 experiments (README, 2026-12-13).
+    "isotropic": (2.1e-2, 1024, 1.5),
+}
 #: Isotropic packs run three experiments (floor, ceiling, hyperstatic ceiling) per forcing.
 _EXPERIMENTS = {"sequential": 1, "lattice": 1, "isotropic": 3}
 
@@ -82,6 +91,8 @@ def estimate_cost(config: Mapping[str, Any]) -> SweepCost:
         n = int(point.parameters["n_beads"])
         p, f = int(packs[point.family]), int(forcings[point.family])
         real = p * f * _EXPERIMENTS[point.family]
-        total += p * _scaled(_BUILD[point.family], n) + real * _scaled(_REALISATION, n)
+        total += p * _scaled(_BUILD[point.family], n) + real * _scaled(
+            _REALISATION[point.family], n
+        )
         rows.append((point.id, p, real))
     return SweepCost(tuple(rows), total)
