@@ -141,3 +141,17 @@ def test_floor_cut_heights_in_the_box_are_used_as_given(pack64):
 def test_floor_cut_rejects_non_finite_or_non_numeric_heights(pack64, height):
     with pytest.raises(iso.InvalidArgumentError, match="height"):
         floor_cut(pack64, height)
+
+
+def test_solver_inputs_of_the_wrong_kind_are_refused_by_name():
+    from isostatic.mechanics.solvers import ForceSolver
+
+    net = _net(fixed=[False, True, True], box=None)
+    with pytest.raises(iso.NetworkValidationError, match="applied force"):
+        iso.solve_forces(net, [["a", "b"], ["c", "d"], ["e", "f"]])
+    with pytest.raises(iso.InvalidArgumentError, match="network"):
+        ForceSolver("not a network")
+    with pytest.raises(iso.InvalidArgumentError, match="right-hand side"):
+        ForceSolver(net).solve_rhs(["x", "y"])
+    with pytest.raises(iso.InvalidArgumentError, match="right-hand side"):
+        ForceSolver(net).solve_rhs(np.zeros(5))

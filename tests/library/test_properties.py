@@ -201,3 +201,25 @@ def test_cluster_force_returns_a_balanceable_load_or_refuses(data, spec):
     except iso.IsostaticError as exc:  # an accepted load must pass the solver's own checks
         raise AssertionError(f"accepted cluster load refused by the solver: {exc}") from exc
     _check_balance(net, cf.applied, sol)
+
+
+@PROPERTY_SETTINGS
+@given(spec=networks())
+def test_sparse_rank_agrees_with_dense_or_refuses(spec):
+    net = _build(spec)
+    if net is None:
+        return
+    dense = iso.rank_analysis(net, method="dense", vectors=True)
+    try:
+        sparse = iso.rank_analysis(net, method="sparse", vectors=True)
+    except (iso.ConvergenceError, iso.RankDeterminationError):
+        return
+    if dense.ambiguous or sparse.ambiguous:
+        return  # a singular value at the tolerance: the count is not defined (documented)
+    assert sparse.rank == dense.rank
+    m = iso.contact_matrix(net)
+    for basis, matrix in ((sparse.left_null_space, m.T), (sparse.null_space, m)):
+        assert np.all(np.isfinite(basis))
+        np.testing.assert_allclose(basis.T @ basis, np.eye(basis.shape[1]), atol=1e-10)
+        if basis.shape[1] and m.nnz:
+            assert np.linalg.norm(matrix @ basis) <= 1e-9 * max(dense.s_max, 1.0)

@@ -309,3 +309,35 @@ def test_one_factorisation_object_per_method():
         assert solver.method == method
     assert len(set(names.values())) == 5  # lsqr and lsmr share the iterative object
     assert ForceSolver(net).factorisation.name == "lu"
+
+
+def test_pack_responses_records_package_errors_and_propagates_bugs(monkeypatch):
+    # Issue 10: only the package's errors become failed realisations; a programming error
+    # (TypeError, IndexError, ...) must fail loudly instead of becoming status="solve_failed".
+    import isostatic.observables.realisations as realisations
+    from isostatic.forcing import ResponseSettings
+
+    net = henneberg(120, seed=17)
+    settings = ResponseSettings(depth=2.0, forcings=2, cluster=True)
+    beads = [int(net.n_beads - 1), int(net.n_beads - 2)]
+    x_range = realisations.common_x_range([net], 0.5)
+
+    def refuse(*args, **kwargs):
+        raise iso.InconsistentLoadError("refused", projection=0.25)
+
+    monkeypatch.setattr(realisations, "cluster_force", refuse)
+    res = realisations.pack_responses(net, beads, settings, x_range)
+    assert res.status == ("unreachable", "unreachable")
+    assert res.floppy_mode_count == 0  # a Henneberg network: M is invertible
+    np.testing.assert_array_equal(res.point_projection, [0.25, 0.25])
+
+    def bug(*args, **kwargs):
+        raise TypeError("a bug, not a numerical failure")
+
+    monkeypatch.setattr(realisations, "cluster_force", bug)
+    with pytest.raises(TypeError, match="a bug"):
+        realisations.pack_responses(net, beads, settings, x_range)
+    monkeypatch.undo()
+    monkeypatch.setattr(realisations.ForceSolver, "solve", lambda self, loads: [][1])
+    with pytest.raises(IndexError):
+        realisations.pack_responses(net, beads, ResponseSettings(depth=2.0, forcings=2), x_range)

@@ -43,10 +43,14 @@ A candidate load F (including the bare point force, b = 1) is accepted when its 
 4. The load passes the solver's own check (relative residual <= ``residual_tol`` or backward
    error <= ``backward_tol``), so every accepted load also passes :meth:`ForceSolver.solve`.
 
-Measured on floor-cut jammed packs with a free top (N = 512, 120 interior point loads): the point
-loads' floppy projections are bimodal, either at rounding level (<= 3e-14: the floppy modes of a
-floor cut vanish exactly on about a quarter of the beads, whose point forces are balanceable) or
-above 1e-5, so the decision does not hinge on the bounds' exact values.
+Measured on five floor-cut jammed packs with a free top (N = 512, k = 7-9, 200 interior point
+loads): the point loads' floppy projections are bimodal, either at the accuracy of the computed
+basis (55 loads, <= 5e-11: the floppy modes of a floor cut vanish exactly on part of the beads,
+whose point forces are balanceable alone) or above 2e-5 (145 loads), so the single-bead decision
+does not hinge on the bounds' exact values (it agrees with the former fixed tolerance on every
+load). What changes: loads that needed more beads than the paper's cap, and, on a pack with an
+ambiguous rank (smallest singular value 1.5e-9, condition ~1.6e9), cluster loads whose forces
+fail the solver's bounds are refused here instead of failing later in the solve.
 
 Every result records the point load's floppy projection (:attr:`ClusterForce.point_projection`)
 and that of the accepted load, so that a workflow can report their distributions.
@@ -291,7 +295,9 @@ def cluster_force(
             a, step_error = _min_energy(constraints, target, f_cols)
         # The acceptance rule (module docstring), evaluated on the load itself.
         load = selection @ a
-        f = f_cols @ a
+        # Solved afresh rather than combined from f_cols: on an ill-conditioned M the columns
+        # can be large and inaccurate while the load itself avoids the soft directions.
+        f = solver.min_norm_unchecked((load - v @ (v.T @ load))[:, None])[0][:, 0]
         load_norm = float(np.linalg.norm(load))
         f_norm = float(np.linalg.norm(f))
         residual = float(np.linalg.norm(solver.matrix_csr @ f - load))

@@ -84,7 +84,12 @@ def applied_vector(network: ContactNetwork, applied: np.ndarray) -> np.ndarray:
     """
     from isostatic.errors import NetworkValidationError
 
-    a = np.asarray(applied, dtype=np.float64)
+    try:
+        a = np.asarray(applied, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise NetworkValidationError(
+            f"applied force must be a numeric array of shape (N, 2) or (k, N, 2) ({exc})"
+        ) from exc
     n_beads = network.n_beads
     if a.ndim == 2 and a.shape == (n_beads, 2):
         stacked = False

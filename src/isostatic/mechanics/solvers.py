@@ -460,6 +460,10 @@ class ForceSolver:
         iterative_maxiter: int | None = None,
         rank: RankAnalysis | None = None,
     ):
+        if not isinstance(network, ContactNetwork):
+            raise InvalidArgumentError(
+                f"network must be a ContactNetwork; got {type(network).__name__}"
+            )
         if not isinstance(method, str) or method not in METHODS:
             raise InvalidArgumentError(f"method must be one of {METHODS}; got {method!r}")
         self.network = network
@@ -601,7 +605,10 @@ class ForceSolver:
 
     def solve_rhs(self, rhs: np.ndarray) -> ForceSolution:
         """Solve ``M f = F`` for right-hand sides in row layout, shape (m,) or (m, k)."""
-        rhs = np.asarray(rhs, dtype=np.float64)
+        try:
+            rhs = np.asarray(rhs, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidArgumentError(f"right-hand side must be numeric ({exc})") from exc
         single = rhs.ndim == 1
         b = rhs[:, None] if single else rhs
         if b.ndim != 2 or b.shape[0] != self.matrix.shape[0]:

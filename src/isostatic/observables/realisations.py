@@ -107,6 +107,9 @@ class PackResponses:
     #: (:attr:`~isostatic.mechanics.cluster_forces.ClusterForce.point_projection`), shape (k,);
     #: NaN where no cluster was built (point forces, fixed beads). None for a failed pack.
     point_projection: np.ndarray | None = None
+    #: k = dim null M^T of the pack (-1 when the factorisation failed): the cluster sizes
+    #: ``cluster_beads`` are to be read against the paper's cap ``ceil((k + 2) / 2)``.
+    floppy_mode_count: int = -1
 
     @property
     def ok(self) -> np.ndarray:
@@ -167,6 +170,7 @@ def pack_responses(
     n_cluster = np.zeros(k, dtype=np.int64)
     integral = np.full((k, 2), np.nan)
     point_projection = np.full(k, np.nan)
+    floppy_count = [-1]
     positions = network.positions[beads] if k else np.zeros((0, 2))
 
     extra_depths = None if depths is None else np.asarray(depths, dtype=np.float64).reshape(-1)
@@ -175,7 +179,9 @@ def pack_responses(
     multi = None if extra_depths is None else np.full((k, extra_depths.size, nbins, 2), np.nan)
 
     def finish() -> PackResponses:
-        done = dataclasses.replace(_finish(), point_projection=point_projection)
+        done = dataclasses.replace(
+            _finish(), point_projection=point_projection, floppy_mode_count=floppy_count[0]
+        )
         if multi is not None:
             return dataclasses.replace(done, depth_profiles=multi, depths=extra_depths)
         return done
@@ -207,6 +213,7 @@ def pack_responses(
     loads = np.zeros((k, network.n_beads, 2))
     floppy = solver.floppy_modes
     has_floppy = floppy is not None and floppy.shape[1] > 0
+    floppy_count[0] = int(floppy.shape[1]) if floppy is not None else 0
     use_cluster = settings.cluster is True or (settings.cluster == "auto" and has_floppy)
     for i, b in enumerate(beads):
         if network.fixed[b]:
