@@ -43,6 +43,7 @@ __all__ = [
     "noise_slopes",
     "packing_fraction_summary",
     "point_type",
+    "response_map_job",
     "write_angle_table",
 ]
 
@@ -545,6 +546,41 @@ def _mean_profile(profiles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.full(nb, np.nan), np.full(nb, np.nan)
     sem = g.std(axis=0, ddof=1) / math.sqrt(g.shape[0]) if g.shape[0] > 1 else 0 * g[0]
     return g.mean(axis=0), sem
+
+
+def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) -> None:
+    """Map of ``-G_y(x, depth)`` of one sweep point (the cones at all stored depths) with the
+    cone of the multi-depth fit and the paper's angle.
+
+    The mean over realisations, or the bin-wise median where the mean is dominated by a few
+    realisations (:func:`~isostatic.observables.light_cone.response_tail` at the store's depth).
+    Needs a store with ``depth_profiles`` and ``depths``; raises ValueError without them.
+    """
+    from isostatic.observables.light_cone import response_tail
+    from isostatic.plotting.light_cone_map import plot_response_map
+    from isostatic.workflow.figures import save_figure
+
+    networks, pack_ids = _load(ensemble_path)
+    arrays, attrs = read_responses(response_path)
+    if "depth_profiles" not in arrays:
+        raise ValueError(f"{str(response_path)!r} holds no depth_profiles (response.depths)")
+    kind = point_type(point)
+    value = float(point.parameters.get("alpha", point.parameters.get("beta", math.nan)))
+    paper = PAPER_VALUES.get((point.family, kind, value), (math.nan,) * 4)
+    rows = _usable(arrays, networks, pack_ids)
+    profiles = np.asarray(arrays["profiles"])[rows]
+    dominated = (
+        profiles.shape[0] >= 3 and response_tail(profiles, float(attrs["bin_width"])).dominated
+    )
+    statistic = "median" if dominated else "mean"
+    fit = depth_cone_fit(arrays, attrs, attrs["config_seed"], kind, statistic=statistic, rows=rows)
+    ax = plot_response_map(
+        np.asarray(arrays["depth_profiles"])[rows], arrays["bin_centres"], arrays["depths"],
+        statistic=statistic, phi=fit.phi if fit else None, paper_phi=paper[2],
+        title=f"{point.id}: {statistic} of {int(rows.sum())} realisations"
+        + (" (mean dominated by a few)" if dominated else ""),
+    )  # fmt: skip
+    save_figure(ax.figure, png_path)
 
 
 def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> None:
