@@ -501,7 +501,10 @@ class ResponseTail:
         ``sum(m)``.
     dominated : bool
         ``top_share > share_limit`` or ``alpha < alpha_limit``: the mean profile is ruled by a few
-        realisations (the median is the estimator to rely on).
+        realisations and its error bars are unreliable. The bin-wise median is then the robust
+        estimator where every realisation spreads over the line (lattices); where a single
+        realisation is a few force chains (sequential packs) the median profile is ~0 away from
+        the forcing point and shows no cones.
     criterion : str
         The definition of ``dominated`` with its limits.
     """
