@@ -224,6 +224,15 @@ def light_cone_angle(
         )
     if statistic not in STATISTICS:
         raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("profiles must be finite")
+    if not np.any(arr):
+        # Issue 13: an all-zero average has its "peaks" at the first bins and would give a
+        # believable angle (atan(first bin centre / depth)); there is nothing to measure.
+        raise ValueError(
+            f"every profile is zero in all {nbins} bins (no contact in the strip of any of the "
+            f"{r} realisations): no light cone can be measured; check strip_height and depth"
+        )
     rng = as_generator(seed)
     mean = _centre(arr, statistic)
     if orientation == "auto":

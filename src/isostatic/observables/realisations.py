@@ -269,6 +269,14 @@ def pack_responses(
             except IsostaticError as exc:
                 status[i], reason[i] = "profile_failed", _reason(exc)
                 continue
+            if not np.any(prof.counts):
+                # No contact point in the strip: an all-zero profile is not a measurement.
+                status[i], reason[i] = (
+                    "empty_strip",
+                    f"no contact in the strip of height {settings.strip_height} at depth "
+                    f"{settings.depth} below bead {int(beads[i])}",
+                )
+                continue
             profiles[i] = prof.profile
             integral[i] = prof.integral
             if multi is not None:
