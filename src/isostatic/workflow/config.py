@@ -537,22 +537,22 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 "band_half_width": {
                     "type": "number",
                     "exclusiveMinimum": 0,
-                    "default": 2.0,
+                    "default": 2.5,
                     "description": "half width (mean diameters) of the null-count band that "
                     "follows a floor",
                 },
                 "max_span": {
                     "type": "integer",
                     "minimum": 2,
-                    "default": 6,
+                    "default": 8,
                     "description": "a move rewires at most this many floor steps",
                 },
                 "jitter": {
                     "type": "number",
                     "minimum": 0,
-                    "default": 0.0,
+                    "default": 0.2,
                     "description": "random-metric jitter of the detours (0: shortest detour, "
-                    "the paper)",
+                    "the paper; 0.2 measured in issue 12)",
                 },
                 "temperature": {
                     "type": "number",
@@ -568,7 +568,7 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 "restart_after": {
                     "type": ["integer", "null"],
                     "minimum": 1,
-                    "default": None,
+                    "default": 300,
                     "description": "return to the best floor and restart the schedule after "
                     "this many steps without improvement (null: never)",
                 },
@@ -588,7 +588,7 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 "stop_after_zero": {
                     "type": ["integer", "null"],
                     "minimum": 0,
-                    "default": None,
+                    "default": 100,
                     "description": "end a start this many steps after its first zero-null floor "
                     "(null: run every step, the paper)",
                 },
@@ -719,6 +719,20 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "minimum": 2,
                     "default": 200,
                     "description": "bootstrap resamples over packs (peak positions, eta)",
+                },
+                "min_sigma_yy_z": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 3.0,
+                    "description": "pack scatters: also drop locations where |sigma_yy| is below "
+                    "this many standard errors (bootstrap over packs): there the ratios are noise",
+                },
+                "peak_smoothing": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 1.0,
+                    "description": "pull at angle: Gaussian smoothing (standard deviation, mean "
+                    "diameters) of the mean G_y before the cone maxima are located; 0: none",
                 },
             },
         },
