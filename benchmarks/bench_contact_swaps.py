@@ -32,14 +32,14 @@ from isostatic.packs import minimum_width, sequential  # noqa: E402
 from isostatic.packs.contact_swaps import flat_target, swap_contacts  # noqa: E402
 
 
-def naive_test_seconds(network, repeats: int = 20) -> float:
-    """Seconds per fresh factorisation + condition estimate of a pack's square M."""
+def naive_test_seconds(network, repeats: int = 20) -> tuple[float, float]:
+    """(wall, CPU) seconds per fresh factorisation + condition estimate of a pack's square M."""
     m = contact_matrix(network).tocsc()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for _ in range(repeats):
         lu = spla.splu(m)
         _onenorm_condition(m, lu.solve)
-    return (time.perf_counter() - start) / repeats
+    return (time.perf_counter() - start) / repeats, (time.process_time() - cpu) / repeats
 
 
 def run(n_beads: int, seed: int) -> dict:
@@ -49,7 +49,7 @@ def run(n_beads: int, seed: int) -> dict:
     _, rec = swap_contacts(pack, flat_target(45), seed=seed)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     tests = rec.acceptances + rec.rejected_singular  # includes the O(1) degree rejections
-    naive = naive_test_seconds(pack)
+    naive, naive_cpu = naive_test_seconds(pack)
     return {
         "n_beads": n_beads,
         "seed": seed,
@@ -67,6 +67,10 @@ def run(n_beads: int, seed: int) -> dict:
         "rank_tests_per_s": tests / wall,
         "accepted_per_s": rec.acceptances / wall,
         "naive_test_s": naive,
+        "naive_test_cpu_s": naive_cpu,
+        "attempts_per_cpu_s": rec.attempts / cpu,
+        "rank_tests_per_cpu_s": tests / cpu,
+        "speedup_cpu": (tests * naive_cpu) / cpu,
         "naive_run_estimate_s": tests * naive,
     }
 
@@ -79,7 +83,7 @@ def main() -> None:
     rows = [run(n, s) for n in (512, 2000) for s in seeds]
     header = (
         "N", "seed", "wall s", "attempts", "accepted", "rank tests", "fallbacks", "attempts/s",
-        "tests/s", "accepted/s", "naive s/test", "D0 -> D",
+        "tests/s", "accepted/s", "naive s/test", "tests/cpu-s", "cpu speed-up", "D0 -> D",
     )  # fmt: skip
     print(" | ".join(header))
     for r in rows:
@@ -88,6 +92,7 @@ def main() -> None:
             f"{r['acceptances']} | {r['rank_tests']} | {r['fallback_checks']} | "
             f"{r['attempts_per_s']:.0f} | {r['rank_tests_per_s']:.0f} | "
             f"{r['accepted_per_s']:.0f} | {r['naive_test_s'] * 1e3:.1f} ms | "
+            f"{r['rank_tests_per_cpu_s']:.0f} | {r['speedup_cpu']:.1f}x | "
             f"{r['initial_distance']:.3f} -> {r['final_distance']:.3f}"
         )
     out = Path(__file__).parent / "results" / "bench_contact_swaps.json"
