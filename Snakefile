@@ -55,6 +55,7 @@ include: "workflow/rules/speed_accuracy.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/spectrum.smk"
 include: "workflow/rules/contact_swaps.smk"
+include: "workflow/rules/null_stress.smk"
 
 
 onstart:

@@ -734,6 +734,13 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "description": "pull at angle: Gaussian smoothing (standard deviation, mean "
                     "diameters) of the mean G_y before the cone maxima are located; 0: none",
                 },
+                "peak_window": {
+                    "type": "number",
+                    "minimum": 0,
+                    "default": 1.0,
+                    "description": "pull at angle: cone maxima are looked for at |x| > "
+                    "peak_window (mean diameters) from the forcing bead",
+                },
             },
         },
         "dask": {
