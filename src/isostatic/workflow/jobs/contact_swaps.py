@@ -609,7 +609,12 @@ def experiment_summary(
     if r < 2:
         return {**row, "phi_deg": math.nan, "noise_slope": math.nan}
     cone = light_cone_angle(profiles, x, depth, seed=derive_rng(seed, "contact_swaps_cone", name))
-    med = light_cone_angle(np.median(profiles, axis=0)[None, :], x, depth, n_bootstrap=0)
+    median = np.median(profiles, axis=0)
+    # Where most realisations carry nothing in a bin the median is 0 there; a median that is 0
+    # in every bin has no cone to measure (light_cone_angle refuses it).
+    med = (
+        light_cone_angle(median[None, :], x, depth, n_bootstrap=0) if np.any(median != 0) else None
+    )
     _, slope, c_last = noise_slope(
         profiles, derive_rng(seed, "contact_swaps_noise", name), n_splits
     )
@@ -622,8 +627,8 @@ def experiment_summary(
         "phi_err_deg": cone.phi_error,
         "cone_status": cone.status,
         "single_peak_fraction": cone.single_peak_fraction,
-        "phi_median_deg": med.phi,
-        "median_status": med.status,
+        "phi_median_deg": med.phi if med is not None else math.nan,
+        "median_status": med.status if med is not None else "zero_everywhere",
         "noise_slope": slope,
         "noise_c_at_max_n": c_last,
         "noise_max_n": int(2 ** int(math.log2(r // 2))) if r >= 2 else 0,
