@@ -24,10 +24,18 @@ array                   shape           dtype    meaning
 ``backward_error``      (R,)            float64  |Mf - F| / (|M|_2 |f| + |F|)
 ``condition_estimate``  (R,)            float64  condition estimate of the pack's M (per pack)
 ``cluster_beads``       (R,)            int64    beads the load was spread over (1: point force)
+``point_projection``    (R,)            float64  |V^T F| / |F| of the bare point force on the forcing
+                                                 bead (V: floppy modes, null M^T); NaN where no
+                                                 cluster was built (point forces)
+``floppy_modes``        (R,)            int64    k = dim null M^T of the realisation's pack (the
+                                                 cap of ``cluster_beads`` is ceil((k + 2) / 2));
+                                                 -1 when the factorisation failed
 ``integral``            (R, 2)          float64  sum of the profile times the bin width
 ``method``, ``status``  (R,)            str      solver method; "ok"
 ``failures/*``          (F,)            various  ``pack_index``, ``forcing_bead``, ``status``,
-                                                 ``reason`` of the failed realisations
+                                                 ``reason``, ``point_projection`` (NaN when
+                                                 unknown) and ``floppy_modes`` of the failed
+                                                 realisations
 ======================  ==============  =======  ===================================================
 
 Root attributes: ``family``, ``experiment``, ``point_id``, ``parameters``, ``config_seed``,
@@ -162,6 +170,13 @@ def _multi_pack_task(
 
 
 # ------------------------------------------------------------------------------ stores
+def _point_projection(result: PackResponses, i: int) -> float:
+    """Floppy projection of realisation ``i``'s bare point force (NaN when not recorded)."""
+    if result.point_projection is None:  # a pack that failed before any load was built
+        return math.nan
+    return float(result.point_projection[i])
+
+
 def write_responses(
     path: str | os.PathLike,
     results: Sequence[PackResponses],
@@ -192,11 +207,15 @@ def write_responses(
         "backward_error": col(ok_rows, lambda r, i: r.backward_error[i], np.float64),
         "condition_estimate": col(ok_rows, lambda r, i: r.condition_estimate[i], np.float64),
         "cluster_beads": col(ok_rows, lambda r, i: r.cluster_beads[i], np.int64),
+        "point_projection": col(ok_rows, _point_projection, np.float64),
+        "floppy_modes": col(ok_rows, lambda r, i: r.floppy_mode_count, np.int64),
         "integral": col(ok_rows, lambda r, i: r.integral[i], np.float64, (2,)),
         "method": np.array([r.method[i] for r, i in ok_rows] or [""], dtype=str)[: len(ok_rows)],
         "status": np.array(["ok"] * len(ok_rows) or [""], dtype=str)[: len(ok_rows)],
         "failures/pack_index": col(bad_rows, lambda r, i: r.pack_index, np.int64),
         "failures/forcing_bead": col(bad_rows, lambda r, i: r.forcing_bead[i], np.int64),
+        "failures/point_projection": col(bad_rows, _point_projection, np.float64),
+        "failures/floppy_modes": col(bad_rows, lambda r, i: r.floppy_mode_count, np.int64),
         "failures/status": np.array([r.status[i] for r, i in bad_rows] or [""], dtype=str)[
             : len(bad_rows)
         ],
