@@ -24,9 +24,9 @@ array                   shape           dtype    meaning
 ``backward_error``      (R,)            float64  |Mf - F| / (|M|_2 |f| + |F|)
 ``condition_estimate``  (R,)            float64  condition estimate of the pack's M (per pack)
 ``cluster_beads``       (R,)            int64    beads the load was spread over (1: point force)
-``point_projection``    (R,)            float64  |V^T F| / |F| of the bare point force on the forcing
-                                                 bead (V: floppy modes, null M^T); NaN where no
-                                                 cluster was built (point forces)
+``point_projection``    (R,)            float64  |V^T F| / |F| of the bare point force on the
+                                                 forcing bead (V: floppy modes, null M^T); NaN
+                                                 where no cluster was built (point forces)
 ``floppy_modes``        (R,)            int64    k = dim null M^T of the realisation's pack (the
                                                  cap of ``cluster_beads`` is ceil((k + 2) / 2));
                                                  -1 when the factorisation failed
