@@ -55,6 +55,7 @@ from isostatic.observables.angles import (
     mean_downward_angle,
     size_resolved_angle_distribution,
 )
+from isostatic.observables.elastic_strip import ElasticStrip, elastic_strip
 from isostatic.observables.light_cone import LightCone, light_cone_angle
 from isostatic.observables.moduli import Moduli, effective_moduli, ensemble_moduli
 from isostatic.observables.noise import NoiseFunction, noise_function
@@ -63,6 +64,13 @@ from isostatic.observables.null_space import (
     NullSpaceStatistics,
     floor_null_space,
     null_space_statistics,
+)
+from isostatic.observables.null_stress import (
+    NullStressFit,
+    fit_null_stress,
+    sample_locations,
+    stress_ratio_sample,
+    zero_shear_branches,
 )
 from isostatic.observables.response import (
     DepthProfile,
@@ -103,6 +111,7 @@ __all__ = [
     "ConvergenceError",
     "DensityOfStates",
     "DepthProfile",
+    "ElasticStrip",
     "FloorChoice",
     "FloorNullCounter",
     "FloorNullSpace",
@@ -117,6 +126,7 @@ __all__ = [
     "NetworkValidationError",
     "NoiseFunction",
     "NullSpaceStatistics",
+    "NullStressFit",
     "PowerLawFit",
     "RankAnalysis",
     "RankDeterminationError",
@@ -137,8 +147,10 @@ __all__ = [
     "depth_profile",
     "dynamical_matrix",
     "effective_moduli",
+    "elastic_strip",
     "ensemble_moduli",
     "factorize",
+    "fit_null_stress",
     "fit_power_law",
     "floor_cut",
     "floor_from_path",
@@ -159,10 +171,13 @@ __all__ = [
     "rank_analysis",
     "region_average_stress",
     "response_vectors",
+    "sample_locations",
     "sequential",
     "size_resolved_angle_distribution",
     "solve_forces",
+    "stress_ratio_sample",
     "swap_contacts",
     "top_surface_beads",
     "with_floor_and_ceiling",
+    "zero_shear_branches",
 ]

@@ -210,5 +210,6 @@ def plot_pull_at_angle(
         "angle; bars: cone positions",
         fontsize=9,
     )
-    ax.legend(fontsize=7, loc="upper left")
+    ax.set_ylim(top=top * (1.2 + 0.05 * len(angles)))
+    ax.legend(fontsize=7, loc="center left")
     return ax
