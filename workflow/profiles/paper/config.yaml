@@ -54,5 +54,18 @@ contact_swaps:
   window: 1000
   target: null                 # null: flat; or a histogram on equal bins of [0, pi/2]
 
+
+# The null-stress test (issue 14): 40 forcings on each of the 297 sequential packs = 11,880
+# realisations per experiment (paper: 12,474 for Fig. NullStress, 4,500 for Fig. PullAtAngle) and
+# on each of the 120 isotropic packs of N = 512 = 4,800 with a ceiling (paper: 15,254 for Fig.
+# HardTopContours); ~20x the default sweep's ~25 s of core time for these rules.
+null_stress:
+  forcings_per_pack: 40
+  angles: [0, 15, 30, 45, 60]
+  w_map: 1.0
+  w_ratio: 4.0
+  n_locations: 300
+  bootstrap: 1000
+
 dask:
   scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster
