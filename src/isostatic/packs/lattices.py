@@ -1,7 +1,7 @@
 """Isostatic lattices on a fixed floor, with Gaussian positional disorder (paper Sec. VI).
 
-Three lattices of the paper's Fig. IsostaticLattices, all with bond length 1 (one mean bead
-diameter) and equal radii 0.5:
+Three lattices of the paper's Fig. IsostaticLattices and an open-line variant, all with bond
+length 1 (one mean bead diameter) and equal radii 0.5:
 
 ``"diagonal"``
     The square lattice rotated by 45 degrees: every bond makes 45 degrees with the vertical.
@@ -12,6 +12,9 @@ diameter) and equal radii 0.5:
     one unit cell, ``sqrt(3)`` high: a straight horizontal line of beads (spacing 1) and, above
     it, a layer of beads (spacing 2) joining it to the next line. A column is 2 wide; a cell
     holds 3 beads.
+``"kagome_horizontal_open"``
+    The horizontal-bond kagome lattice with one bead of every horizontal line fixed (see
+    "Closed lines and the open-line variant" below): no closed periodic line of bonds.
 ``"kagome_vertical"``
     The same lattice turned by 90 degrees: vertical struts (angles 0 and 60 degrees). A row is 1
     high: one bead on every strut and, half a diameter above, a bead between every other pair
@@ -22,7 +25,7 @@ on a floor of fixed beads: the lattice sites just below the bottom row that are 
 Contacts are exactly the lattice bonds with at least one free end; fixed beads are never bonded
 to each other. Every lattice site has exactly two bonds going down (or, for a horizontal bond,
 to the right), so the number of contacts is exactly 2 x (number of free beads) and the contact
-matrix M is square.
+matrix M is square (except for ``kagome_horizontal_open``, hyperstatic by ``2 rows - 1``).
 
 The paper adds floors to its lattices as in its Fig. AddFloor: a horizontal layer of a doubly
 periodic lattice becomes the top of the pack and, at the same time, the floor the bottom row
@@ -63,6 +66,38 @@ height of the pack, with large scatter between realisations (15 columns, seed 1:
 top bead of the N = 2340, beta = 0.2 pack gives contact forces up to ~2e6 (SuperLU residual
 2e-9). Putting the straight lines on top instead (a line layer at the top, resting the bottom
 in-between layer on a fixed line) changes none of this. Solvers must check residuals.
+
+Closed lines and the open-line variant ``"kagome_horizontal_open"``
+----------------------------------------------------------------
+Mechanism (issue 11). Solving M f = F from the free top down, M of the horizontal-bond kagome
+lattice is block-triangular: each periodic horizontal line of n beads is one block, and going
+round the ring its force balance closes with the factor ``1 - prod_j a_j`` (``a_j`` set by the
+kink geometry at bead j). With disorder the product is a random multiplicative walk: at
+beta = 0.2 a load is amplified by a median factor ~1.7 per line on its way down and sigma_min /
+sigma_max of M falls roughly exponentially with the height (1e-3.4 at 4 rows, 1e-10 at 30).
+The forces are then heavy-tailed across realisations: the per-realisation magnitudes
+``sum |G_y| dx`` at depth 5 have a Hill tail exponent of about 1 (issue 11: ~0.8 over 450-1,800
+realisations; here 1.33 +- 0.40, k = 11, over 6 packs x 20 forcings, the top 1 % carrying 16 %
+of the total, max |f| up to 7e7 and median 2e5 per unit force), so the mean profile is ruled by a
+few realisations and its "cones" sit at 65-78 degrees (here the per-depth angles jump between 26
+and 68 degrees), while the bin-wise median shows cones at 27-31 degrees (here 29.4 +- 2.9 from
+depths 3-12). The floor is not the
+cause: the forces in the top rows are the same (to 1e-10) on a floor cut from a doubly periodic
+lattice.
+
+``"kagome_horizontal_open"`` opens every line: its first bead (x = 0 at beta = 0) is fixed,
+i.e. pinned to the ground like a wall post, so no closed ring of free beads remains. Counting:
+``N_free = 3 rows columns - rows`` and ``n = 6 rows columns - 1`` contacts (the bottom pinned
+bead's bond to its floor bead joins two fixed beads and is dropped), so M (2 N_free x n) has
+``2 rows - 1`` more columns than rows; it has full row rank (tested), every load is balanceable
+and the forces are the min-norm solution (the paper's choice for hyperstatic M). The pinned
+column is a rigid wall: forcings are restricted to the middle half of the width away from it,
+``info["forcing_x_range"] = (W/4, 3W/4)``, which keeps 30-degree cones off the wall to depth
+~22 on the paper's 52-wide pack. Measured (beta = 0.2, N = 2340, 20 packs x 20 forcings, bins
+0.5): phi = 29.3 +- 1.3 (mean profile, depth 5), 30.9 +- 1.3 (median profile), 29.86 +- 0.27
+from the peaks at depths 3-12 (chi2/dof 0.18; per depth 28.7-30.3), paper 30 +- 3; Hill tail
+exponent 3.05 +- 0.68 (k = 20), top 1 % of realisations carry 6 % of sum |G|; max |f| <= 15.5
+(median 2.0) per unit force.
 
 Units: lengths in mean bead diameters (bond length 1, radii 0.5, so ``2 * mean(radii) == 1``).
 """
