@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -235,8 +237,19 @@ def test_light_cone_angle_recovers_synthetic_peaks(sign):
     profs = _two_peak_profiles(rng, x, depth, 30.0, 300, 0.5, sign)
     cone = light_cone_angle(profs, x, depth, seed=2, n_bootstrap=100)
     assert cone.status == "two_peaks"
-    assert abs(cone.phi - 30.0) < 2.5 * cone.phi_error + 0.3
-    assert 0.1 < cone.phi_error < 3.0
+    # Fixed tolerance from the noise level, not from the reported error: the mean profile has
+    # noise sigma_m = 0.5 / sqrt(300) per bin. The vertex of the three-point parabola,
+    # x_k + h (y0 - y2) / (2 (y0 - 2 y1 + y2)), has gradient (-2.06, 1.21, 0.84) / bin in
+    # (y0, y1, y2) for these peaks (std 0.8, 0.21 bins off the grid), so each peak moves by
+    # h sigma_m |grad| = 0.037, the mean of two by 0.026, phi by cos^2(30) / 5 x 0.026 rad
+    # = 0.22 deg (1 sigma; 0.24 deg measured over 200 such ensembles). The noise-free parabola
+    # is biased by 0.07 deg. 0.07 + 5 x 0.22 < 1.2.
+    assert abs(cone.phi - 30.0) < 1.2
+    # The reported error is the bootstrap spread (~0.22 deg by the same estimate) combined with
+    # the bin resolution 0.5 cos^2(30) / (sqrt12 5) rad = 1.24 deg.
+    resolution = math.degrees(0.5 * math.cos(math.radians(30.0)) ** 2 / (math.sqrt(12) * 5.0))
+    assert cone.resolution == pytest.approx(resolution, rel=0.02)
+    assert 0.11 < cone.bootstrap_std < 0.44
     # Same seed, same answer.
     again = light_cone_angle(profs, x, depth, seed=2, n_bootstrap=100)
     assert again == cone
@@ -255,7 +268,10 @@ def test_light_cone_angle_central_window_skips_a_central_peak():
     profs = base + 0.2 * rng.normal(size=(200, x.size))
     cone = light_cone_angle(profs, x, depth, seed=1, n_bootstrap=50, central_window=0.4)
     assert cone.status == "two_peaks"
-    assert abs(cone.phi - 45.0) < 2.5 * cone.phi_error + 0.3
+    # Peaks on bin centres (no parabola bias), noise 0.2 / sqrt(200) per bin of the mean,
+    # curvature |c| = 0.166: each peak moves by 0.015, their mean by 0.011, phi by
+    # cos^2(45) / 4 x 0.011 rad = 0.08 deg (1 sigma); 5 sigma < 0.4 deg.
+    assert abs(cone.phi - 45.0) < 0.4
     single = light_cone_angle(profs, x, depth, seed=1, n_bootstrap=0)
     assert single.status == "single_peak" and single.phi < 3.0
 

@@ -24,10 +24,35 @@ def test_different_identities_give_different_streams():
 
 
 def test_entropy_is_stable_across_sessions():
-    # A fixed value: the entropy must not depend on Python's hash seed or the platform.
-    assert identity_entropy("lattice", 0.2, 3)[:2] == identity_entropy("lattice", 0.2, 3)[:2]
+    # A pinned value: the entropy must not depend on Python's hash seed or the platform. The
+    # literal is SHA-256 of the canonical JSON '["lattice",0.2,3]' cut into little-endian
+    # 32-bit words (recomputed below with hashlib, independently of the module).
+    import hashlib
+    import subprocess
+    import sys
+
+    pinned = [2723555124, 2003602737, 378959170, 2713644522]
+    assert identity_entropy("lattice", 0.2, 3)[:4] == pinned
+    digest = hashlib.sha256(b'["lattice",0.2,3]').digest()
+    assert [int.from_bytes(digest[k : k + 4], "little") for k in range(0, 16, 4)] == pinned
     seq = derive_seed_sequence(2012, "lattice", 0.2, 3)
     assert seq.entropy[0] == 2012 and len(seq.entropy) == 9
+    assert list(seq.entropy[1:5]) == pinned
+    # Another interpreter with another string-hash seed derives the same words.
+    code = (
+        "from isostatic.seeding import identity_entropy; "
+        "print(identity_entropy('lattice', 0.2, 3)[:4])"
+    )
+    for hash_seed in ("0", "12345"):
+        out = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={"PYTHONHASHSEED": hash_seed, "PATH": "/usr/bin:/bin"},
+            timeout=120,
+        ).stdout
+        assert out.strip() == str(pinned)
 
 
 @pytest.mark.parametrize("bad", [None, -1, 1.5, "7", True])

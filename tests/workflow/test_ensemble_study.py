@@ -54,7 +54,12 @@ def test_phi_error_shrinks_as_inverse_sqrt_with_known_additive_noise():
         pack_cost={p: 0.5 for p in range(40)}, realisation_cost=0.01,
     )  # fmt: skip
     assert study.status == "two_peaks" and study.n_realisations == 200
-    assert abs(study.phi - 30.0) < 3 * study.phi_error
+    # Fixed tolerance from the noise level (not the study's own error): over 200 independent
+    # ensembles of this kind (row noise 1.0, 200 rows, peaks of std 1 on bins of 0.25) phi has a
+    # standard deviation of 1.2 deg (measured once with light_cone_angle; the linear
+    # propagation through the parabola, 2.3 deg, overestimates it because the vertex shift is
+    # clipped to half a bin); the noise-free bias is 0.003 deg. 4 sigma < 5 deg.
+    assert abs(study.phi - 30.0) < 5.0
     errs = [s.pack_bootstrap_std for s in study.subsets if s.n_packs >= 3]
     assert errs[-1] < 0.5 * errs[0]  # 40 packs vs 3: sqrt(40/3) = 3.7 expected
     assert 0.3 < study.fit_exponent < 0.75 and study.fit_consistent

@@ -12,7 +12,6 @@ import pytest
 
 from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
 from isostatic.network import ContactNetwork, minimum_image
-from isostatic.observables.angles import mean_contact_angle, mean_downward_angle
 from isostatic.observables.realisations import common_x_range, pack_responses
 from isostatic.packs.sequential import sequential
 from isostatic.seeding import derive_rng
@@ -265,13 +264,37 @@ def test_angle_table_on_tiny_synthetic_stores(tmp_path):
         got = list(csv.DictReader(fh))
     assert [g["type"] for g in got] == ["bidisperse", "polydisperse"]
     bi, poly = rows
-    assert bi["theta_mean_deg"] == pytest.approx(mean_downward_angle(nets_bi).mean)
+
+    # <theta> recomputed inline from positions (not with the angles module the job calls):
+    # contacts without a fixed end; polydisperse: the folded angle arccos|n_y| of every
+    # contact; bidisperse: for every contact end at a large bead (radius above the midpoint of
+    # the pack's free radii) whose partner lies below, the angle from the downward vertical.
+    def inline_theta(net, large_only):
+        c = net.contacts[~net.fixed[net.contacts].any(axis=1)]
+        d = minimum_image(net.positions[c[:, 1]] - net.positions[c[:, 0]], net.box, net.periodic)
+        theta = np.degrees(np.arccos(np.abs(d[:, 1]) / np.linalg.norm(d, axis=1)))
+        if not large_only:
+            return theta.mean()
+        r = net.radii[~net.fixed]
+        large = net.radii > 0.5 * (r.min() + r.max())
+        # End 0 goes down to end 1 when d_y < 0, end 1 down to end 0 when d_y > 0.
+        down = np.concatenate([large[c[:, 0]] & (d[:, 1] < 0), large[c[:, 1]] & (d[:, 1] > 0)])
+        return np.concatenate([theta, theta])[down].mean()
+
+    assert bi["theta_mean_deg"] == pytest.approx(
+        np.mean([inline_theta(n, True) for n in nets_bi]), abs=1e-9
+    )
     assert bi["theta_rule"] == "large-bead downward contacts"
-    assert poly["theta_mean_deg"] == pytest.approx(mean_contact_angle(nets_poly).mean)
+    assert poly["theta_mean_deg"] == pytest.approx(
+        np.mean([inline_theta(n, False) for n in nets_poly]), abs=1e-9
+    )
     assert poly["theta_rule"] == "all contacts"
     assert bi["phi_status"] == "two_peaks"
-    assert abs(bi["phi_deg"] - 40.0) < max(2 * bi["phi_err_deg"], 1.5)
-    assert abs(poly["phi_deg"] - 30.0) < max(2 * poly["phi_err_deg"], 1.5)
+    # Fixed tolerance from the synthetic store: the three-point parabola on these Gaussian
+    # peaks (std 0.63, bins 0.5) is biased by at most 0.12 deg (noise-free), and the noise
+    # (0.05 per bin, 60 realisations) moves phi by ~0.06 deg (1 sigma): 0.12 + 5 x 0.06 < 0.5.
+    assert abs(bi["phi_deg"] - 40.0) < 0.5
+    assert abs(poly["phi_deg"] - 30.0) < 0.5
     assert bi["packs"] == 2 and bi["realisations"] == 60 and bi["N"] == 80
     assert (bi["paper_theta_deg"], bi["paper_phi_deg"]) == (43.4, 40.0)
     assert poly["paper_phi_deg"] == PAPER_VALUES[("sequential", "polydisperse", 2.0)][2]
