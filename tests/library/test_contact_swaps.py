@@ -224,3 +224,20 @@ def test_folded_density_and_neighbours(seq_pack):
     # Every touching contact is a neighbour pair at factor 1 + a little.
     have = {tuple(p) for p in neighbour_pairs(seq_pack, 1.01).tolist()}
     assert all(tuple(sorted(c)) in have for c in seq_pack.contacts.tolist())
+
+
+def test_quick_path_agrees_with_exact_fallback(seq_pack, iso_ceiling, monkeypatch):
+    """With the quick accept disabled every basis change is settled by a fresh SuperLU
+    factorisation; the accepted moves must be the same as with the product-form test."""
+    import isostatic.packs.contact_swaps as cs
+
+    cases = [
+        (seq_pack, flat_target(BINS)),
+        (iso_ceiling, folded_density(seq_pack, BINS).density),
+    ]
+    fast = [swap_contacts(net, t, seed=4, window=200)[1] for net, t in cases]
+    monkeypatch.setattr(cs, "QUICK_ACCEPT", 0.0)
+    exact = [swap_contacts(net, t, seed=4, window=200)[1] for net, t in cases]
+    for a, b in zip(fast, exact, strict=True):
+        assert b.fallback_checks > 0 and b.fallback_checks >= a.fallback_checks
+        np.testing.assert_array_equal(a.moves, b.moves)
