@@ -190,3 +190,22 @@ def test_constant_chi2_closed_forms():
     assert split.chi2 > 10 * split.chi2_diagonal
     with pytest.raises(InvalidArgumentError):
         constant_chi2(np.array([1.0]), np.eye(1))
+
+
+def test_realisation_forces_spread_loads_on_a_pack_with_floppy_modes(small_jammed_pack):
+    """A floor cut with a free top has floppy modes: the load is spread over a cluster whose
+    net force is still the requested unit force (M f summed over the free beads' rows)."""
+    from isostatic.mechanics.matrices import contact_matrix
+
+    net = floor_cut(small_jammed_pack, 0.0)
+    solver = ForceSolver(net)
+    if solver.floppy_modes is None or solver.floppy_modes.shape[1] == 0:
+        pytest.skip("this floor cut happens to have no floppy mode")
+    beads = np.flatnonzero(~net.fixed)[::7][:5]
+    rf = realisation_forces(net, beads, 20.0, solver=solver)
+    assert rf.beads.size + len(rf.failures) == beads.size
+    assert rf.beads.size > 0 and np.any(rf.cluster_beads > 1)
+    bead_forces = (contact_matrix(net) @ rf.forces.T).T.reshape(rf.beads.size, -1, 2)
+    np.testing.assert_allclose(
+        bead_forces.sum(axis=1), np.tile(force_direction(20.0), (rf.beads.size, 1)), atol=1e-8
+    )
