@@ -39,6 +39,15 @@ Stress-ratio locations: :func:`~isostatic.observables.null_stress.sample_locatio
 top the window is floor line to source height (the pack carries no stress above the source).
 The same locations serve every pack of a system; the mean stress there is the average over all
 realisations whose walls enclose the location.
+For the packs, a location is also dropped when its mean |sigma_yy| is below ``min_sigma_yy_z``
+standard errors (bootstrap over packs): far from the source the mean sigma_yy is zero within the
+noise of a finite ensemble and the ratios there are noise (the paper leaves such points out of
+its figure). eta is the mean of sigma_xx / sigma_yy over the kept locations; its error is the
+standard deviation over bootstrap resamples of the packs (same locations). The zero-shear
+branches are reported twice: clusters of the scatter at |sigma_xy / sigma_yy| <=
+``zero_shear_tol`` (:func:`~isostatic.observables.null_stress.zero_shear_branches`), and the
+ratio along the two symmetry lines x = 0 and x = W/2 (every 1 d), where the mean sigma_xy
+vanishes by the left-right symmetry of the ensemble.
 
 Stress-map store ``results/null_stress/stress_maps.zarr`` (:func:`write_arrays`):
 
