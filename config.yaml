@@ -34,7 +34,7 @@ response:
   surface_band: 2.0    # sequential/lattice forcing beads: within this of the local top surface
   floor_margin: 1.0    # ... and at least depth + floor_margin above the floor
   isotropic_floor_margin: 2.0   # isotropic forcing beads: at least depth + 2 above the floor
-  cluster_max_beads: null       # null: floppy modes + 2 (cluster_force's default)
+  cluster_max_beads: null       # null: ceil((k + 2) / 2) beads for k floppy modes (the paper's k + 2 forces)
   isotropic_n_splits: 25        # random splits per N_R of the noise function
 
 moduli:

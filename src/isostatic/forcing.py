@@ -63,7 +63,8 @@ class ResponseSettings:
         the solver's rank analysis, e.g. some horizontal-bond kagome lattices), where a point
         force is almost never balanceable. The cluster size is stored per realisation.
     cluster_max_beads : int or None
-        Largest cluster tried (None: cluster_force's default, floppy modes + 2).
+        Largest cluster tried (None: cluster_force's default, the paper's
+        ``ceil((k + 2) / 2)`` beads, i.e. k + 2 force components for k floppy modes).
     """
 
     depth: float = 5.0

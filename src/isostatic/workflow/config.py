@@ -257,7 +257,8 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "minimum": 1,
                     "default": None,
                     "description": "isotropic packs: largest cluster a point force may be spread "
-                    "over (cluster_force); null: floppy modes + 2",
+                    "over (cluster_force); null: the paper's ceil((k + 2) / 2) beads (k + 2 force "
+                    "components, k = dim null M^T)",
                 },
                 "isotropic_n_splits": {
                     "type": "integer",
@@ -309,6 +310,51 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "default": 30,
                     "description": "at most this many packs per size (the statistics converge "
                     "long before the paper's ensemble sizes)",
+                },
+            },
+        },
+        "cluster_pull": {
+            "type": "object",
+            "description": "one cluster pull drawn like the paper's Fig. ClusterPull, and the "
+            "cluster sizes and point projections of every isotropic floor response store "
+            "(paper Sec. IV.B)",
+            "additionalProperties": False,
+            "default": {},
+            "properties": {
+                "n_beads": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 512,
+                    "description": "the drawn pack comes from the isotropic sweep point whose "
+                    "n_beads is nearest this",
+                },
+                "null_space": {
+                    "type": "integer",
+                    "minimum": 0,
+                    "default": 16,
+                    "description": "wanted k = dim null M^T of the drawn floor cut (free top; "
+                    "paper: 16); the scanned cut with k nearest this is drawn",
+                },
+                "packs": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 6,
+                    "description": "packs scanned for that k (store order), each cut at every "
+                    "height_step",
+                },
+                "height_step": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "default": 2.0,
+                    "description": "floor heights scanned: 0, height_step, 2 height_step, ... "
+                    "below L_y (mean diameters)",
+                },
+                "require_cluster": {
+                    "type": "boolean",
+                    "default": True,
+                    "description": "force the candidate bead nearest the middle of the forcing "
+                    "band whose point force is not balanceable alone (a real cluster, as in the "
+                    "figure); false: the nearest candidate whatever it needs",
                 },
             },
         },
