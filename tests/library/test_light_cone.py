@@ -141,3 +141,18 @@ def test_noise_function_one_realisation_per_pack_restores_inverse_sqrt():
     assert np.mean(c128) == pytest.approx(np.mean(ref), rel=0.05)
     with pytest.raises(ValueError, match="n_groups"):
         noise_function(profiles, [200], groups=groups, one_per_group=True)
+
+
+def test_median_of_sparse_realisations_is_reported_zero_not_an_angle():
+    # Each realisation carries its response in one bin of its own (a force chain): the bin-wise
+    # median vanishes everywhere; the estimator must say so instead of returning
+    # atan(first bin / depth) (65.6 deg here).
+    r = X.size
+    prof = np.zeros((r, X.size))
+    prof[np.arange(r), np.arange(r)] = -1.0 / H
+    cone = light_cone_angle(prof, X, 5.0, statistic="median", n_bootstrap=20)
+    assert cone.status == "zero_everywhere" and math.isnan(cone.phi)
+    fit = light_cone_depths(prof[:, None, :].repeat(2, axis=1), X, [4.0, 6.0], statistic="median")
+    assert fit.status == ("zero_everywhere",) * 2 and math.isnan(fit.phi)
+    # The mean of the same realisations is flat, not zero: it is classified, never NaN.
+    assert light_cone_angle(prof, X, 5.0, n_bootstrap=0).status == "single_peak"

@@ -91,9 +91,10 @@ class LightCone:
     resolution : float
         Bin-resolution contribution, ``bin_width / sqrt(12)`` in x propagated to phi (degrees).
     status : str
-        ``"two_peaks"`` or ``"single_peak"``.
+        ``"two_peaks"``, ``"single_peak"``, or ``"zero_everywhere"`` (the combined profile is
+        zero in every bin, e.g. the median of sparse realisations: phi is NaN).
     single_peak_fraction : float
-        Fraction of bootstrap resamples classified as a single peak.
+        Fraction of bootstrap resamples without two peaks.
     n_realisations, n_bootstrap : int
     """
 
@@ -242,6 +243,11 @@ def light_cone_angle(
     window = central_window * depth
 
     def angle(m: np.ndarray) -> tuple[str, float, float, float, float]:
+        if not np.any(m):
+            # A median of sparse realisations (a few force chains each) can vanish in every
+            # bin; its argmax would be the first bin, a believable but meaningless angle.
+            nan = float("nan")
+            return "zero_everywhere", nan, nan, nan, nan
         status, x_l, x_r, x_s = _peaks(sign * m, x, window)
         if status == "two_peaks":
             phi = np.degrees(np.arctan(0.5 * (abs(x_l) + x_r) / depth))
@@ -255,8 +261,9 @@ def light_cone_angle(
         rows = rng.integers(0, r, size=r)
         s_b, phi_b, *_ = angle(_centre(arr[rows], statistic))
         boot[b] = phi_b
-        singles += s_b == "single_peak"
-    boot_std = float(np.std(boot, ddof=1)) if n_bootstrap > 1 else 0.0
+        singles += s_b != "two_peaks"
+    finite = boot[np.isfinite(boot)]
+    boot_std = float(np.std(finite, ddof=1)) if finite.size > 1 else 0.0
     h = float(steps[0])
     resolution = angular_resolution(phi, h, depth)
     if status == "two_peaks":
@@ -308,7 +315,8 @@ class ConeDepthFit:
     phi_by_depth : ndarray, shape (D,)
         ``atan(x_peak / depth)`` (degrees).
     status : tuple of str, length D
-        ``"two_peaks"``, ``"single_peak"``, ``"near_edge"`` or ``"too_few_realisations"``.
+        ``"two_peaks"``, ``"single_peak"``, ``"near_edge"``, ``"zero_everywhere"`` or
+        ``"too_few_realisations"``.
     used : ndarray, shape (D,), bool
         Depths that entered the fit.
     n_realisations : ndarray, shape (D,), int
@@ -431,6 +439,9 @@ def light_cone_depths(
                 status.append("too_few_realisations")
                 continue
             c = signs[j] * _centre(arr[sel, j], statistic)
+            if not np.any(c):
+                status.append("zero_everywhere")
+                continue
             st, x_l, x_r, _ = _peaks(c, x, central_window * d[j])
             if st == "two_peaks" and 0.5 * (abs(x_l) + x_r) > x_edge:
                 st = "near_edge"

@@ -265,8 +265,11 @@ def force_carrying_summary(
     from isostatic.mechanics.solvers import ForceSolver
     from isostatic.observables.angles import force_carrying_fractions
 
-    packs = np.asarray(arrays["pack_index"])
-    beads = np.asarray(arrays["forcing_bead"])
+    # A store without forcing beads (e.g. a synthetic one) gives the uniform load only.
+    packs = np.asarray(arrays.get("pack_index", np.zeros(0, np.int64)))
+    beads = np.asarray(arrays.get("forcing_bead", np.zeros(0, np.int64)))
+    if beads.shape != packs.shape:
+        packs = beads = np.zeros(0, np.int64)
     pl, ps, ul, us = [], [], [], []
     ids = range(len(networks)) if pack_ids is None else pack_ids
     for p, net in zip(ids, networks, strict=True):
