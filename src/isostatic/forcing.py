@@ -65,6 +65,9 @@ class ResponseSettings:
     cluster_max_beads : int or None
         Largest cluster tried (None: cluster_force's default, the paper's
         ``ceil((k + 2) / 2)`` beads, i.e. k + 2 force components for k floppy modes).
+    depths : tuple of float
+        Extra depths (mean diameters) at which each realisation is also binned, for the
+        multi-depth light-cone fit (``response.depths``; empty: none).
     """
 
     depth: float = 5.0
@@ -76,8 +79,12 @@ class ResponseSettings:
     floor_margin: float = 1.0
     cluster: bool | str = "auto"
     cluster_max_beads: int | None = None
+    depths: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "depths", tuple(float(d) for d in self.depths))
+        if not all(math.isfinite(d) and d > 0 for d in self.depths):
+            raise ValueError(f"depths must be finite positive numbers; got {self.depths!r}")
         for name in ("depth", "bin_width", "strip_height"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -140,6 +147,8 @@ class ResponseSettings:
             rule="surface",
             surface_band=float(r["surface_band"]),
             floor_margin=float(r["floor_margin"]),
+            # Profiles at several depths for the multi-depth light-cone fit (issue 11).
+            depths=tuple(float(d) for d in r.get("depths") or ()),
         )
 
 
@@ -194,6 +203,13 @@ def forcing_candidates(network: ContactNetwork, settings: ResponseSettings) -> n
         lowest = floor + settings.depth + settings.floor_margin
         upper = y >= max(lowest, 0.5 * (floor + top))
         keep = free & deep_enough & upper & (y < top)
+    window = network.info.get("forcing_x_range")
+    if window is not None:
+        # A builder can restrict forcings in x (the open-line kagome keeps them away from its
+        # pinned column: isostatic.packs.lattices).
+        lo, hi = (float(v) for v in window)
+        x = network.positions[:, 0]
+        keep = keep & (x >= lo) & (x <= hi)
     return np.flatnonzero(keep)
 
 

@@ -106,3 +106,31 @@ rule hard_top_figure:
         point=isotropic_record,
     script:
         "../scripts/hard_top_figure.py"
+
+
+# The cones at every stored depth (issue 11): -G_y(x, depth) per sweep point.
+ALL_TARGETS.extend(f"results/figures/response_map/{p.id}.png" for p in RESPONSE_POINTS)
+
+
+rule response_map:
+    input:
+        ensemble="results/ensembles/{family}/{point}.zarr",
+        responses="results/responses/{family}/{point}.zarr",
+    output:
+        report(
+            "results/figures/response_map/{family}/{point}.png",
+            caption="../report/response_map.rst",
+            category="Light cones",
+            subcategory="{family}",
+            labels={"figure": "response map", "point": "{point}"},
+        ),
+    wildcard_constraints:
+        family="sequential|lattice",
+    log:
+        "results/logs/analyse/response_map/{family}/{point}.log",
+    conda:
+        "../envs/isostatic.yaml"
+    params:
+        point=point_record,
+    script:
+        "../scripts/response_map.py"

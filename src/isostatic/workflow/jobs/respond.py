@@ -31,6 +31,10 @@ array                   shape           dtype    meaning
                                                  cap of ``cluster_beads`` is ceil((k + 2) / 2));
                                                  -1 when the factorisation failed
 ``integral``            (R, 2)          float64  sum of the profile times the bin width
+``depths``              (D,)            float64  extra depths of ``depth_profiles`` (config
+                                                 ``response.depths``; sequential and lattice)
+``depth_profiles``      (R, D, nb, 2)   float64  the profile at each of ``depths`` (nb = nbins);
+                                                 NaN rows below the lowest free bead
 ``method``, ``status``  (R,)            str      solver method; "ok"
 ``failures/*``          (F,)            various  ``pack_index``, ``forcing_bead``, ``status``,
                                                  ``reason``, ``point_projection`` (NaN when
@@ -125,7 +129,9 @@ def _pack_task(
             network, np.zeros(1, np.int64), settings, x_range, pack_index,
             pack_status="no_candidate",
         )  # fmt: skip
-    return pack_responses(network, beads, settings, x_range, pack_index)
+    return pack_responses(
+        network, beads, settings, x_range, pack_index, depths=settings.depths or None
+    )
 
 
 def _network_summary(network: ContactNetwork) -> dict[str, float]:
@@ -223,6 +229,14 @@ def write_responses(
             : len(bad_rows)
         ],
     }
+    depths = results[0].depths
+    if depths is not None and len(depths):
+        # Profiles at several depths (issue 11 multi-depth fit): NaN rows where the line lies
+        # below the lowest free bead.
+        arrays["depths"] = np.asarray(depths, dtype=np.float64)
+        arrays["depth_profiles"] = col(
+            ok_rows, lambda r, i: r.depth_profiles[i], np.float64, (len(depths), nbins, 2)
+        )
     n_att = len(ok_rows) + len(bad_rows)
     meta = {
         **dict(attrs),
