@@ -209,3 +209,20 @@ def test_realisation_forces_spread_loads_on_a_pack_with_floppy_modes(small_jamme
     np.testing.assert_allclose(
         bead_forces.sum(axis=1), np.tile(force_direction(20.0), (rf.beads.size, 1)), atol=1e-8
     )
+
+
+def test_cone_height_ratio_against_a_numerical_ray_decomposition():
+    from isostatic.observables.stress_maps import cone_height_ratio
+
+    c = 0.9
+    n_right, n_left = np.array([c, -1.0]), np.array([-c, -1.0])
+    for angle in (0.0, 10.0, 30.0, 50.0, 70.0, -25.0):
+        f = force_direction(angle)
+        a_right, a_left = np.linalg.solve(np.column_stack([n_right, n_left]), f)
+        sigma = {k: a * np.outer(n, n) for k, a, n in
+                 (("r", a_right, n_right), ("l", a_left, n_left))}  # fmt: skip
+        g = {k: (f @ sig)[1] for k, sig in sigma.items()}  # G_y = (F_hat . sigma)_y per ray
+        assert cone_height_ratio(angle, c) == pytest.approx(g["l"] / g["r"], rel=1e-12)
+    assert cone_height_ratio(0.0, c) == pytest.approx(1.0)
+    assert cone_height_ratio(math.degrees(math.atan(c)), c) == pytest.approx(0.0, abs=1e-15)
+    assert cone_height_ratio(-30.0, c) == pytest.approx(1.0 / cone_height_ratio(30.0, c))

@@ -56,6 +56,7 @@ __all__ = [
     "RealisationForces",
     "StressSum",
     "angle_profiles",
+    "cone_height_ratio",
     "constant_chi2",
     "force_direction",
     "mid_height_beads",
@@ -592,6 +593,40 @@ def side_peaks(
         k = int(side[np.argmax(p[side])])
         out.append(_refine(x, p, k, int(side[0]), int(side[-1]) + 1))
     return out[0], out[1]
+
+
+def cone_height_ratio(angle_deg: float, speed: float) -> float:
+    """Left / right cone height of G_y below a point force at ``angle_deg``, null-stress law.
+
+    Derivation (mu = 0, speed of light c = tan phi): the stress of a point force F travels
+    along the two characteristics n_+ = (c, -1) (right, downward) and n_- = (-c, -1) (left) as
+    rank-one stresses ``a_+- n n^T``; force balance at the source gives ``F = a_+ n_+ + a_- n_-``,
+    so with ``F = (sin theta, -cos theta)``: ``a_+- = (cos theta +- sin theta / c) / 2``. The
+    response ``G = F_hat . sigma`` has ``G_y = sum a (F_hat . n)(n . y)`` and ``n . y = -1`` on
+    both rays, so the ratio of the two cones is
+
+        G_y(left) / G_y(right) = a_- (cos theta - c sin theta) / (a_+ (cos theta + c sin theta)).
+
+    It is 1 at theta = 0, vanishes at tan theta = c (the left ray then carries no force) and at
+    tan theta = 1 / c (F perpendicular to the left ray), is slightly negative between the two and
+    small and positive beyond: the cones stay where they are, only their heights change (paper
+    Fig. PullAtAngle).
+
+    Parameters
+    ----------
+    angle_deg : float
+        Force direction from -y toward +x (degrees).
+    speed : float
+        c = tan(phi) > 0.
+    """
+    c = _positive(speed, "speed")
+    t = math.radians(float(angle_deg))
+    a_plus = 0.5 * (math.cos(t) + math.sin(t) / c)
+    a_minus = 0.5 * (math.cos(t) - math.sin(t) / c)
+    right = a_plus * (math.cos(t) + c * math.sin(t))
+    if right == 0:
+        return math.inf
+    return a_minus * (math.cos(t) - c * math.sin(t)) / right
 
 
 @dataclasses.dataclass(frozen=True)

@@ -94,6 +94,7 @@ from isostatic.observables.realisations import common_x_range
 from isostatic.observables.stress_maps import (
     StressSum,
     angle_profiles,
+    cone_height_ratio,
     constant_chi2,
     mid_height_beads,
     pack_walls,
@@ -101,6 +102,7 @@ from isostatic.observables.stress_maps import (
     relative_grid,
     relative_stress_sum,
     side_peaks,
+    smooth_profile,
     uniform_bulk_stress,
     uniform_top_load,
 )
@@ -973,6 +975,23 @@ def run_pull_at_angle_job(
                 for a in range(n_angles)
             ]
         err = boot.std(axis=0, ddof=1)
+        # Relative cone heights: the smoothed profiles read at the theta = 0 cone positions,
+        # against the null-stress prediction with c from those positions.
+        x0 = peaks[0]
+        c0 = 0.5 * (abs(x0[0]) + x0[1]) / response.depth
+
+        def heights(m):
+            sm = [smooth_profile(m[a], x, s.peak_smoothing) for a in range(n_angles)]
+            return np.array([np.interp(x0[0], x, p) / np.interp(x0[1], x, p) for p in sm])
+
+        ratio = heights(mean)
+        ratio_boot = np.array(
+            [
+                heights(sums[r].sum(axis=0) / counts[r].sum())
+                for r in (rng.integers(0, len(good), len(good)) for _ in range(s.bootstrap))
+            ]
+        )
+        ratio_err = ratio_boot.std(axis=0, ddof=1)
         rows = []
         for a, angle in enumerate(s.angles):
             rows.append(
@@ -984,6 +1003,9 @@ def run_pull_at_angle_job(
                     "x_right_error": float(err[a, 1]),
                     "G_y_left": float(np.interp(peaks[a, 0], x, mean[a])),
                     "G_y_right": float(np.interp(peaks[a, 1], x, mean[a])),
+                    "height_ratio_left_right": float(ratio[a]),
+                    "height_ratio_error": float(ratio_err[a]),
+                    "height_ratio_null_stress": cone_height_ratio(angle, c0),
                 }
             )
         tests = {}
@@ -1007,6 +1029,10 @@ def run_pull_at_angle_job(
             "peaks": rows,
             "constancy_test": tests,
             "positions_agree_across_angles": agree,
+            "speed_of_light_theta0": c0,
+            "height_ratio_rule": "G_y(left) / G_y(right) of the smoothed mean profile at the "
+            "theta = 0 cone positions; null-stress prediction cone_height_ratio(theta, c) with c "
+            "= mean |x_peak| / depth at theta = 0",
             "peak_smoothing": s.peak_smoothing,
             "peak_window": s.peak_window,
             "test_rule": "chi^2 of the A peak positions of each cone against their GLS constant, "
