@@ -320,8 +320,15 @@ def rank_analysis(
         return _sparse(matrix, rtol, vectors, max_iterations, seed)
     except ConvergenceError:
         # A dense cluster of tiny non-zero singular values slows the subspace iteration; the
-        # SVD is exact and still affordable here. Larger matrices re-raise.
+        # SVD is exact and still affordable here. Larger matrices get a longer iteration first
+        # (a sequential pack of N = 8,192 needs ~300-1,000 iterations: measured residual 4e-10
+        # against a tolerance of 2e-10 after 200) and re-raise if that fails too.
         if m + n > _DENSE_FALLBACK_LIMIT:
+            for budget in (5 * max_iterations, 20 * max_iterations):
+                try:
+                    return _sparse(matrix, rtol, vectors, budget, seed)
+                except ConvergenceError:
+                    continue
             raise
         return dataclasses.replace(_dense(matrix, rtol, vectors), method="dense (sparse fallback)")
 

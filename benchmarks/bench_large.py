@@ -1,0 +1,128 @@
+"""Responses and null-space counts up to N = 16,384 (issue 16): time and peak memory.
+
+    python benchmarks/bench_large.py            # all sizes, one fresh process per size
+    python benchmarks/bench_large.py --one N    # one size (used internally)
+
+Per size, in a fresh process (so ru_maxrss is that size's peak): a sequential bidisperse 1.4
+pack of N beads; `ForceSolver` (auto -> LU) factorisation; 20 point-force solves (the
+realisations of one pack, stacked); the exact sparse null-space count of M
+(`rank_analysis(method="sparse")`). Peak memory: `resource.getrusage(RUSAGE_SELF).ru_maxrss`
+(whole process, including SuperLU's C allocations) and tracemalloc's Python peak. Results go to
+benchmarks/results/large_scaling.json and the chart benchmarks/results/large_scaling.png with the
+fitted scaling exponents over N = 512-16,384. Isotropic packs are not built at these sizes
+(jamming 16,384 beads takes hours here; see the jamming section of BENCHMARKS.md).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+SIZES = (512, 1024, 2048, 4096, 8192, 16384)
+OUT = Path(__file__).parent / "results"
+
+
+def one(n: int) -> dict:
+    from isostatic import ForceSolver, rank_analysis
+    from isostatic.packs import minimum_width, sequential
+
+    sequential(64, minimum_width(1.4), 1.4, seed=0)  # compile the numba kernels first
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    pack = sequential(n, max(math.sqrt(n), minimum_width(1.4)), 1.4, seed=n)
+    t_build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    solver = ForceSolver(pack)
+    t_factor = time.perf_counter() - t0
+    free = np.flatnonzero(~pack.fixed)
+    top = free[np.argsort(pack.positions[free, 1])[-20:]]
+    loads = np.zeros((20, pack.n_beads, 2))
+    loads[np.arange(20), top, 1] = -1.0
+    t0 = time.perf_counter()
+    sol = solver.solve(loads)
+    t_solve = (time.perf_counter() - t0) / 20
+    # The default 200 iterations do not converge at N >= 8,192 (ConvergenceError, residual
+    # 4e-10 against a tolerance of 2e-10 at N = 8,192): record the first budget that does.
+    from isostatic.errors import ConvergenceError
+
+    t0 = time.perf_counter()
+    for budget in (200, 1000, 4000):
+        try:
+            rank = rank_analysis(pack, method="sparse", max_iterations=budget)
+            break
+        except ConvergenceError:
+            continue
+    else:
+        raise ConvergenceError(f"sparse rank did not converge at N = {n} in 4000 iterations")
+    t_rank = time.perf_counter() - t0
+    _, py_peak = tracemalloc.get_traced_memory()
+    return {
+        "n_beads": n,
+        "method": solver.method,
+        "build_s": t_build,
+        "factor_s": t_factor,
+        "solve_s_per_load": t_solve,
+        "rank_s": t_rank,
+        "rank_iteration_budget": budget,
+        "null_dim": int(rank.null_space_dimension),
+        "floppy": int(rank.floppy_mode_count),
+        "max_residual": float(np.max(sol.residual)),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "python_peak_mb": py_peak / 2**20,
+    }
+
+
+def exponent(ns, ts) -> float:
+    return float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
+
+
+def main() -> None:
+    rows = []
+    for n in SIZES:
+        out = subprocess.run(
+            [sys.executable, __file__, "--one", str(n)], capture_output=True, text=True, check=True
+        )
+        rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        print(rows[-1], flush=True)
+    ns = [r["n_beads"] for r in rows]
+    fits = {k: exponent(ns, [r[k] for r in rows])
+            for k in ("build_s", "factor_s", "solve_s_per_load", "rank_s", "peak_rss_mb")}  # fmt: skip
+    OUT.mkdir(exist_ok=True)
+    (OUT / "large_scaling.json").write_text(json.dumps({"rows": rows, "exponents": fits}, indent=1))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    for key, label in (("build_s", "build pack"), ("factor_s", "factorise M (LU)"),
+                       ("solve_s_per_load", "solve, per load"), ("rank_s", "exact null-space count")):  # fmt: skip
+        a.loglog(ns, [r[key] for r in rows], "o-", label=f"{label} (N^{fits[key]:.2f})")
+    a.set(xlabel="N (beads)", ylabel="time (s, one core)", title="sequential packs, one core")
+    a.legend(fontsize=8)
+    b.loglog(ns, [r["peak_rss_mb"] for r in rows], "o-", label=f"peak RSS (N^{fits['peak_rss_mb']:.2f})")
+    b.loglog(ns, [r["python_peak_mb"] for r in rows], "s--", label="tracemalloc Python peak")
+    b.set(xlabel="N (beads)", ylabel="memory (MB)", title="peak memory per size (fresh process)")
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(OUT / "large_scaling.png", dpi=110)
+    print(json.dumps(fits))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--one":
+        print(json.dumps(one(int(sys.argv[2]))))
+    else:
+        main()
