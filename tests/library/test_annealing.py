@@ -529,3 +529,10 @@ def test_floor_frame_puts_the_floor_at_the_bottom(good_pack):
     assert abs(framed.info["floor_height"] - y[path].mean()) < 1e-12
     with pytest.raises(ValueError, match="floor_path"):
         floor_frame(good_pack)
+
+
+def test_unconfined_run_starts_from_any_floor(pack):
+    # A floor that has migrated (a best floor to restart from) need not fit a horizontal band.
+    first = anneal_floor(pack, steps=150, seed=3, height=2.0, band_half_width=1.0)
+    res = anneal_floor(pack, steps=5, seed=1, start=first.final_path, band_half_width=1.0)
+    assert res.energies[0] == _dense_dim(floor_from_path(pack, first.final_path))

@@ -1,16 +1,5 @@
-"""Floors from contact paths and their simulated annealing (paper Sec. IV.C, Fig. ModifyFloor).
-
-Floors from paths
------------------
-A *floor path* is a cycle of bead indices of a doubly periodic pack, consecutive beads in
-contact, that wraps the periodic x direction exactly once from left to right and does not wrap
-y. Its beads are the boundary beads. At a path bead A with path neighbours P (previous) and N
-(next), a contact to a non-path bead C is *above* the path when the direction A->C lies in the
-sector swept counter-clockwise from A->N to A->P (for a straight path P is to the left, N to the
-right and the sector is the upper half plane). For each such contact A's end is made inactive,
-exactly as in :func:`isostatic.floors.cuts.floor_cut`; contacts between path beads and contacts
-to beads below are unchanged. M keeps its rows and columns; only entries of path-bead rows
-change.
+"""Simulated annealing of floor paths toward floors without a null space (paper Sec. IV.C,
+Fig. ModifyFloor, Eqn. BoundaryProbability), and the choice among zero floors.
 
 Annealing
 ---------
@@ -39,51 +28,9 @@ at N = 512; in the whole graph about half do, and zero floors are found at every
 ``jitter`` > 0 randomises the metric; run from several heights (the paper: "a variety of
 starting points").
 
-Exact fast null-space count
----------------------------
-Let S be the band beads (every path lies in S). The rows of M outside S do not depend on the
-path: call that block K (rows of beads not in S, all n columns), and let N_K be an orthonormal
-basis of null K, computed once. Then exactly
 
-    null M_floor = N_K . null(M_floor[S rows] N_K),  so  dim null M_floor = dim null K - rank H,
-
-with H = M_floor[S rows] N_K, a dense 2|S| x dim(null K) matrix. Contacts with both ends in S
-have zero columns in K, so N_K holds them as unit vectors and H holds their columns of M as they
-are; the others enter through a once-computed basis of the null space of K restricted to them
-(:func:`isostatic.mechanics.rank.rank_analysis`, method "auto"). A floor changes only entries of M
-in the rows of its path beads, so a count is a copy of a precomputed H, a small correction, and one
-dense SVD of a matrix of that size.
-
-Why the count follows the package's tolerance rule (a singular value of M_floor at most
-``RANK_RTOL * s_max`` is zero, :mod:`isostatic.mechanics.rank`), not just exact arithmetic: in the
-orthonormal frame ``[N_K, W]`` (W spans the row space of K) ``M_floor = [[0, A], [H, B]]`` with
-``A = K W`` of full column rank and smallest singular value sigma_K. Eliminating the W part
-exactly gives the Schur form ``F(y) = y^T H^T S H y``, ``S = (I + Y X Y^T)^-1`` with
-``Y = M_floor[S rows]`` and ``X = (K^T K)^+`` (only its block on the contacts touching S is
-needed; computed once from a bordered sparse system). With ``T = I + Y X Y^T = L L^T`` and
-``mu_j`` the singular values of ``L^-1 H``, ascending, Courant-Fischer gives, for every small
-singular value sigma_j of M_floor,
-
-    sigma_j <= mu_j <= sigma_j / sqrt(1 - (sigma_j / sigma_K)^2),
-
-so near the tolerance mu_j equals sigma_j to a relative ``(sigma_j / sigma_K)^2 / 2``. s_max of
-M_floor is bracketed without computing it: the cut removes a matrix that is block diagonal over
-path beads, of 2-norm at most ``sqrt(max cut ends of one bead)``, so ``s_lo <= s_max <= s_hi``
-from s_max of the uncut M. A value ``mu <= RANK_RTOL * s_lo`` is then certainly zero and
-``mu > 1.01 * GAP_FACTOR * RANK_RTOL * s_hi`` certainly nonzero and outside the dense rule's
-ambiguous zone. Any mu between the two, or a band whose K is itself ambiguous or has
-``sigma_K`` within a factor 10 of that bound, makes the reduced count undecided: the counter
-then falls back to the full :func:`isostatic.mechanics.rank.rank_analysis` of M_floor and counts
-the fallback (``n_full``); that full rank retries a non-converged sparse iteration with a larger
-budget and then, for m + n <= 8000, the dense SVD. A floor that the package rule itself cannot
-decide (a singular value within ``GAP_FACTOR`` above the tolerance) is counted at its upper
-value (:func:`upper_null_dimension`; ``n_ambiguous``), never raised: it is a fact about that
-floor, and counted high it can never be taken for a zero-null-space floor. Nothing is assumed
-about the localisation of the null vectors; it only explains why a narrow band already gives
-small matrices.
-
-Performance note: the dense SVD is fastest with single-threaded BLAS (``OMP_NUM_THREADS=1``);
-``benchmarks/bench_annealing.py`` sets it.
+Floor paths are :mod:`isostatic.floors.paths`; the exact count used as the energy is
+:mod:`isostatic.floors.null_count`.
 """
 
 from __future__ import annotations
@@ -426,7 +373,8 @@ def anneal_floor(
     seed : int, SeedSequence or Generator
         Seeds the move choices and the Metropolis draws.
     start : sequence of int, optional
-        Initial floor path (must lie in the band); default: :func:`shortest_floor_path`.
+        Initial floor path (with ``confine=True`` it must lie in the horizontal band around its
+        mean height); default: :func:`shortest_floor_path`.
     height : float
         Centre of the band (mean diameters); with ``start`` it defaults to the start's height.
     band_half_width : float
@@ -517,7 +465,9 @@ def anneal_floor(
     if stop_after_zero is not None and (
         int(stop_after_zero) != stop_after_zero or stop_after_zero < 0
     ):
-        raise ValueError(f"stop_after_zero must be an integer >= 0 or None; got {stop_after_zero!r}")
+        raise ValueError(
+            f"stop_after_zero must be an integer >= 0 or None; got {stop_after_zero!r}"
+        )
     if not (0.0 <= aim <= 1.0):
         raise ValueError(f"aim must lie in [0, 1]; got aim={aim!r}")
     if schedule not in ("log", "constant"):
@@ -525,10 +475,15 @@ def anneal_floor(
     rng = as_generator(seed)
     if start is not None:
         start_p = _validated_path(network, start)
-        floor_h = floor_from_path(network, start_p).info["floor_height"]
-        band = band_beads(network, floor_h, band_half_width)
-        if not band[start_p].all():
-            raise ValueError("start path leaves the band; widen band_half_width")
+        if confine:
+            floor_h = floor_from_path(network, start_p).info["floor_height"]
+            band = band_beads(network, floor_h, band_half_width)
+            if not band[start_p].all():
+                raise ValueError("start path leaves the band; widen band_half_width")
+        else:
+            # Unconfined runs count through bands that follow a floor: so does the start's
+            # (a restart from a wiggly best floor need not fit a horizontal band).
+            band = path_band(network, start_p, band_half_width)
         path = [int(i) for i in start_p]
     else:
         band = band_beads(network, height, band_half_width)
