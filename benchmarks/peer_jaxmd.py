@@ -18,7 +18,9 @@ Same problem for both minimisers:
 
 jax-md runs in fractional coordinates (``space.periodic_general``) so that the box may change
 between minimisations without recompiling; its forces and shifts are in real coordinates (checked
-against ours to 1e-14), so unit masses give the same dynamics. Compilation is timed apart.
+against ours to 1e-14), so unit masses give the same dynamics. Compilation is timed apart. Times
+are CPU times of the process (``time.process_time``), pinned to one core, because the machine is
+shared; XLA's threads all run on that core.
 
 "Whole protocol": ``jammed`` itself with its minimiser swapped for the jax-md one (same
 signature, same return codes), so both runs take the same decisions until their trajectories
@@ -41,7 +43,6 @@ from isostatic.packs import _fire
 jm = importlib.import_module("isostatic.packs.jammed")
 
 SEED = 2012
-CHUNK = 2000  # FIRE steps per jitted while-loop, between neighbour-list overflow checks
 
 
 class _Captured(Exception):
@@ -101,22 +102,31 @@ class JaxFire:
             dr_threshold=skin,
             fractional_coordinates=True,
             format=partition.OrderedSparse,
-            capacity_multiplier=1.5,
+            capacity_multiplier=2.0,
         )
         self.energy_fn = energy_fn
         init_fn, apply_fn = minimize.fire_descent(energy_fn, shift, dt_start=dt0, dt_max=dt_max)
         self.init_fn = init_fn
 
-        def chunk(state, nbrs, box, ftol, budget):
+        def run(state, nbrs, box, ftol, e_stop, budget):
+            # One while-loop for the whole minimisation: jax-md's FIRE state does not survive
+            # being fed back into a second jitted loop (pytree metadata holds arrays).
             def fmax_of(st):
                 f = st.force  # jax-md returns real-space forces in fractional coordinates
                 return jnp.sqrt(jnp.max(jnp.sum(f * f, axis=1)))
 
+            def energy_every_100(st, nb, k):
+                return jax.lax.cond(
+                    k % 100 == 0,
+                    lambda: energy_fn(st.position, neighbor=nb, box=box),
+                    lambda: jnp.inf,
+                )
+
             def cond(carry):
                 st, nb, k = carry
-                return (
-                    (fmax_of(st) >= ftol) & (k < budget) & jnp.logical_not(nb.did_buffer_overflow)
-                )
+                fresh = jnp.logical_not(nb.did_buffer_overflow)
+                going = (fmax_of(st) >= ftol) & (k < budget) & fresh
+                return going & (energy_every_100(st, nb, k) >= e_stop)
 
             def body(carry):
                 st, nb, k = carry
@@ -124,33 +134,45 @@ class JaxFire:
                 nb = nb.update(st.position, box=box)
                 return st, nb, k + 1
 
-            st, nb, k = jax.lax.while_loop(cond, body, (state, nbrs, 0))
-            return st, nb, k, fmax_of(st), energy_fn(st.position, neighbor=nb, box=box)
+            st, nb, k = jax.lax.while_loop(cond, body, (state, nbrs, jnp.int32(0)))
+            en = energy_fn(st.position, neighbor=nb, box=box)
+            return st.position, nb.did_buffer_overflow, k, fmax_of(st), en
 
-        self.chunk = jax.jit(chunk)
-        self.init = jax.jit(lambda r, nb, box: init_fn(r, mass=1.0, neighbor=nb, box=box))
+        self.run = jax.jit(run)
+        self.update = jax.jit(lambda nb, r, box: nb.update(r, box=box))
+        self.nbrs = None
+        self.init = lambda r, nb, box: init_fn(r, mass=1.0, neighbor=nb, box=box)
 
     def __call__(self, x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0):
         jnp = self.jnp
-        frac = jnp.asarray(np.mod(x, box) / box)
+        pos = jnp.asarray(np.mod(x, box) / box)
         box_j = jnp.asarray(float(box))
-        nbrs = self.neighbor_fn.allocate(frac, box=box_j)
-        state = self.init(frac, nbrs, box_j)
-        steps, rebuilds = 0, 1
-        while True:
-            budget = min(CHUNK, max_steps - steps)
-            new_state, new_nbrs, k, fmax, en = self.chunk(state, nbrs, box_j, ftol, budget)
-            if bool(new_nbrs.did_buffer_overflow):
-                nbrs = self.neighbor_fn.allocate(state.position, box=box_j)
-                rebuilds += 1
-                continue
-            state, nbrs = new_state, new_nbrs
-            steps += int(k)
-            fmax, en = float(fmax), float(en)
-            if fmax < ftol or (e_stop > 0 and en < e_stop) or steps >= max_steps:
-                break
-        x[:] = np.asarray(state.position) * box
-        code = _fire.CONVERGED if fmax < ftol else (_fire.UNJAMMED if en < e_stop else 1)
+        # One allocation per minimiser object, updated (not re-allocated) afterwards: every
+        # allocation carries new closures in its pytree metadata, which forces a retrace that
+        # jax-md 0.2.29 cannot survive (an Array among the metadata).
+        if self.nbrs is None:
+            self.nbrs = self.neighbor_fn.allocate(pos, box=float(box))
+        nbrs = self.update(self.nbrs, pos, box_j)
+        if bool(nbrs.did_buffer_overflow):
+            raise RuntimeError(f"jax-md neighbour list overflow at N={self.n}; raise capacity")
+        state = self.init(pos, nbrs, box_j)
+        pos, overflow, steps, fmax, en = self.run(
+            state,
+            nbrs,
+            box_j,
+            jnp.asarray(float(ftol)),
+            jnp.asarray(float(e_stop)),
+            jnp.asarray(max_steps, dtype=jnp.int32),
+        )
+        if bool(overflow):
+            raise RuntimeError(f"jax-md neighbour list overflow at N={self.n}; raise capacity")
+        steps, rebuilds = int(steps), 1
+        fmax, en = float(fmax), float(en)
+        x[:] = np.asarray(pos) * box
+        if fmax < ftol:
+            code = _fire.CONVERGED
+        else:
+            code = _fire.UNJAMMED if en < e_stop else _fire.STEP_BUDGET
         return code, steps, fmax, en, rebuilds
 
 
@@ -163,26 +185,26 @@ def one_minimisation(n: int, repeats: int) -> list[dict]:
         best = np.inf
         for _ in range(repeats):
             x = case["x"].copy()
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             code, steps, fmax, en, _ = _fire.fire_minimise(
                 x, case["radii"], case["box"], ftol, dt0, dt_max, max_steps, skin, e_stop
             )
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, time.process_time() - t0)
         row.update(ours_s=best, ours_steps=int(steps), ours_code=int(code), ours_fmax=fmax)
         row["ours_energy"] = en
         peer = JaxFire(case["radii"], dt0, dt_max, skin)
         x = case["x"].copy()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         peer(x, case["radii"], case["box"], ftol, dt0, dt_max, 200, skin, 0.0)
-        row["jax_compile_s"] = time.perf_counter() - t0
+        row["jax_compile_s"] = time.process_time() - t0
         best = np.inf
         for _ in range(repeats):
             x = case["x"].copy()
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             code, steps, fmax, en, _ = peer(
                 x, case["radii"], case["box"], ftol, dt0, dt_max, max_steps, skin, e_stop
             )
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, time.process_time() - t0)
         row.update(jax_s=best, jax_steps=int(steps), jax_code=int(code), jax_fmax=fmax)
         row["jax_energy"] = en
         row["time_ratio_jax_over_ours"] = row["jax_s"] / row["ours_s"]
@@ -202,18 +224,18 @@ def one_minimisation(n: int, repeats: int) -> list[dict]:
 
 def whole_protocol(n: int) -> dict:
     seed = np.random.SeedSequence([SEED, n, 0])
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     ours = jm.jammed(n, 1.4, seed)
-    t_ours = time.perf_counter() - t0
+    t_ours = time.process_time() - t0
     radii = jm._radii(n, 1.4, "bidisperse", np.random.default_rng(0))
     d_min = 2.0 / 2.4
     peer = JaxFire(radii, 0.2 * 0.35 * d_min, 0.35 * d_min, 0.1)
     original = _fire.fire_minimise
     _fire.fire_minimise = peer
     try:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         theirs = jm.jammed(n, 1.4, seed)
-        t_jax = time.perf_counter() - t0
+        t_jax = time.process_time() - t0
     finally:
         _fire.fire_minimise = original
     row = dict(n_beads=n, ours_s=t_ours, jax_s=t_jax, time_ratio_jax_over_ours=t_jax / t_ours)

@@ -10,8 +10,10 @@ The build has two stages, both quasistatic, each minimisation starting from the 
 
 1. **Jamming onset.** Swell by ``dphi0`` until the relaxed pressure exceeds the pressure window,
    then search the packing fraction for a relaxed pressure inside ``pressure_window`` (default
-   1e-8 .. 1e-6 eps / d**2): bisection while only one side is jammed, then the secant on the
-   two closest jammed states (above jamming the harmonic pressure is linear in phi).
+   1e-8 .. 1e-6 eps / d**2). Above jamming the harmonic pressure is linear in phi,
+   ``P = k (phi - phi_J)``, so phi_J is extrapolated and the phi of the window's centre tried:
+   from one jammed state with the measured ``k ~ 0.8`` (``_BULK_SLOPE``), then by the secant on
+   the two jammed states closest to the target; bisection when a guess leaves the bracket.
 2. **Contact count (the paper's bisection).** With ``n`` contacts among the ``N'``
    non-rattlers, if ``n`` exceeds the isostatic target the pack is shrunk by ``dphi``; if it falls
    short it is swollen; every time the required direction reverses, ``dphi -> -dphi / 2``. The
@@ -21,6 +23,19 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    The step starts at half the estimated distance ``P / (dP/dphi)`` to the jamming point and,
    until the first reversal, doubles at each step in the same direction (the paper keeps it
    fixed, which reaches the same end point in many more minimisations).
+3. **Restarts.** A branch of states can skip the target (the count jumps from +1 to -1 or
+   lower at one phi, or stays above it down to the accept window's floor). Once the bracket
+   spans less than 2 % of the pressure (``_STUCK_FRACTION``), or ``|dphi| < dphi_min``, the
+   pack is decompressed by ``dphi0`` below the extrapolated phi_J, every bead is displaced by a
+   seeded uniform jolt of at most ``_KICK = 0.01`` diameters, and the build resumes at stage 1;
+   at most ``_MAX_RESTARTS = 5`` times (``info["restarts"]``) before giving up. The paper gives
+   up at this point; restarting keeps the protocol quasistatic and the acceptance unchanged.
+   Measured (BENCHMARKS.md): without restarts about half of the N = 4,096 packs gave up.
+
+Unjammed states are not relaxed to the end: FIRE stops once the energy proves that the
+relaxed pressure is below 1 % of the pressure the current stage decides on (``p_lo`` in
+stage 1, the accept window's floor in stage 2; ``P <= sqrt(3 N E) / A``). Such states are
+never counted as jammed.
 
 A bead with fewer than 3 contacts is a rattler (it cannot be in stable force balance in 2-D);
 rattlers are removed iteratively, because removing one can leave a neighbour with fewer than 3.
@@ -248,14 +263,17 @@ def jammed(
         harmonic stability limit of the stiffest contacts) and ``dt0 = dt_max / 5``. FIRE is very
         sensitive to this: dt_max = 0.5 for alpha = 1.4 costs 20-40x more steps.
     skin : float
-        Verlet-list skin (diameters).
+        Verlet-list skin (diameters); the cell list is rebuilt when a bead has moved skin / 2.
+        0.1 costs 13-22 % less per FIRE step than 0.3 (fewer candidate pairs) for ~1 rebuild
+        per 1,000 steps.
     max_steps : int
         FIRE step budget of one minimisation.
     max_minimisations : int
         Budget of minimisations for the whole build.
     trace : bool
-        Record ``info["trace"]``: one ``(phi, pressure, contacts, nonrattlers, excess, steps)``
-        tuple per minimisation.
+        Record ``info["trace"]``: one ``(phi, pressure, contacts, nonrattlers, excess, steps,
+        stage, pair_list_builds, seconds)`` tuple per minimisation; stage 1 (pressure window),
+        2 (contact count) or 0 (relaxation after a restart's jolt).
 
     Returns
     -------
@@ -267,7 +285,8 @@ def jammed(
         (returned beads only), ``pressure`` (eps / d**2 of the returned network, virial
         ``sum f r / (2 L**2)``), ``max_force_residual`` (largest net force on a returned bead
         from the returned contacts, eps / d), ``minimiser_steps``, ``minimisations``,
-        ``contacts``, ``nonrattlers``, ``rattlers``, ``n_beads``, ``alpha``, ``dispersity``,
+        ``restarts``, ``unjammed_stops``, ``pair_list_builds``, ``contacts``, ``nonrattlers``,
+        ``rattlers``, ``n_beads``, ``alpha``, ``dispersity``,
         ``min_contact_overlap``, ``max_gap_overlap``, ``build_time`` (s) and the parameters.
 
     Raises
