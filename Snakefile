@@ -56,6 +56,7 @@ include: "workflow/rules/analyse.smk"
 include: "workflow/rules/spectrum.smk"
 include: "workflow/rules/contact_swaps.smk"
 include: "workflow/rules/null_stress.smk"
+include: "workflow/rules/cluster_pull.smk"
 
 
 onstart:

@@ -338,7 +338,7 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 "packs": {
                     "type": "integer",
                     "minimum": 1,
-                    "default": 6,
+                    "default": 10,
                     "description": "packs scanned for that k (store order), each cut at every "
                     "height_step",
                 },
