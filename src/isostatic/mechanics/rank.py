@@ -327,9 +327,9 @@ def rank_analysis(
             for budget in (5 * max_iterations, 20 * max_iterations):
                 try:
                     return _sparse(matrix, rtol, vectors, budget, seed)
-                except ConvergenceError:
-                    continue
-            raise
+                except ConvergenceError as exc:
+                    last = exc
+            raise last from None
         return dataclasses.replace(_dense(matrix, rtol, vectors), method="dense (sparse fallback)")
 
 
