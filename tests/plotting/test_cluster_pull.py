@@ -143,3 +143,23 @@ def test_projection_histogram_of_one_array_and_bad_values():
     plt.close(ax.figure)
     with pytest.raises(ValueError, match=">= 0"):
         plot_projection_distribution(np.array([-1.0]))
+
+
+def test_optional_arrows_floor_line_and_gap(toy):
+    net, cluster, forces = toy
+    floored = net.replace(info={"floor_height": 0.7})
+    ax = plot_cluster_pull(floored, cluster, forces, show_applied=False, show_net=True)
+    gids = [a.get_gid() for a in ax.collections]
+    assert "applied_forces" not in gids and "net_force" in gids
+    (floor,) = [ln for ln in ax.lines if ln.get_gid() == "floor"]
+    np.testing.assert_allclose(floor.get_ydata(), [0.7, 0.7])
+    plt.close(ax.figure)
+    ax = plot_cluster_pull(net, cluster, forces, show_net=False)
+    gids = [a.get_gid() for a in ax.collections]
+    assert "net_force" not in gids and "applied_forces" in gids
+    assert not [ln for ln in ax.lines if ln.get_gid() == "floor"]  # no floor_height in info
+    plt.close(ax.figure)
+    ax = plot_projection_distribution(np.array([1e-14, 1e-2]), gap=(1e-12, 1e-5))
+    (span,) = [p for p in ax.patches if p.get_gid() == "gap"]
+    np.testing.assert_allclose([span.get_x(), span.get_x() + span.get_width()], [-12.0, -5.0])
+    plt.close(ax.figure)
