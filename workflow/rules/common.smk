@@ -97,3 +97,8 @@ def response_settings(wildcards):
     """The response settings of the job's family (response.*, forcings_per_pack) as a dict."""
     family = getattr(wildcards, "family", "isotropic")
     return dataclasses.asdict(ResponseSettings.from_config(CONFIG, family))
+
+
+def family_response_settings(family):
+    """The response settings of a family (response.*, forcings_per_pack) as a dict."""
+    return dataclasses.asdict(ResponseSettings.from_config(CONFIG, family))

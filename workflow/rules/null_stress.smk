@@ -4,8 +4,6 @@
 # angles 0-60 degrees, w = 1 d for the maps and 4 d for the ratios).
 # Job bodies: isostatic.workflow.jobs.null_stress.
 
-import dataclasses
-
 from isostatic.workflow.jobs.null_stress import (
     NullStressSettings,
     choose_points as null_stress_points,
@@ -18,11 +16,6 @@ NS_PATHS = null_stress_paths()
 NS_SETTINGS = NullStressSettings.from_config(CONFIG).to_dict()
 NS_ON = bool(NULL_STRESS["enabled"]) and NS_SEQ is not None
 NS_ISO_ON = NS_ON and NS_ISO is not None
-
-
-def _ns_response():
-    """The sequential response settings (surface rule, depth, bins) as a dict."""
-    return dataclasses.asdict(ResponseSettings.from_config(CONFIG, "sequential"))
 
 
 if NS_ON:
@@ -67,7 +60,7 @@ if NS_ISO_ON:
             sequential_point=NS_SEQ.to_dict(),
             isotropic_point=NS_ISO.to_dict(),
             settings=NS_SETTINGS,
-            response=_ns_response(),
+            response=family_response_settings("sequential"),
             seed=CONFIG["seed"],
         script:
             "../scripts/null_stress.py"
@@ -96,7 +89,7 @@ if NS_ON:
         params:
             point=NS_SEQ.to_dict(),
             settings=NS_SETTINGS,
-            response=_ns_response(),
+            response=family_response_settings("sequential"),
             seed=CONFIG["seed"],
         script:
             "../scripts/null_stress_pull_at_angle.py"
