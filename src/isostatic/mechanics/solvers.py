@@ -51,6 +51,9 @@ far) raises :class:`~isostatic.errors.SingularMatrixError`, or, under ``auto``, 
 the rank analysis. Factorising such a matrix made SuperLU hand illegal arguments to BLAS, which
 printed "On entry to DGEMV parameter number 2 had an illegal value" to the terminal. A numerically
 singular M that SuperLU refuses raises SingularMatrixError too, never SciPy's ``RuntimeError``.
+
+Why one long module: one small factorisation class per method and the checked solve they share;
+the acceptance rules must stay beside every method.
 """
 
 from __future__ import annotations

@@ -33,6 +33,9 @@ Loads
   -tan theta`` in this sign convention, and ``sigma_xx / sigma_yy`` constant).
 
 Everything here is a pure function of networks and arrays (no files, no logging).
+
+Why one long module: stress maps, uniform and angled loads, side-peak positions and the constancy
+test are the measurement kit of one experiment family (issue 14).
 """
 
 from __future__ import annotations

@@ -73,6 +73,9 @@ is renewed every ``refactor_every`` accepted basis changes, and an undecided tes
 fresh factorisation it made, which also resets the (additive, hence growing) inverse-norm bound.
 Before any linear algebra, a move that would leave a free bead with fewer than two active contact
 ends is rejected: its two rows of M would have rank at most one (exactly singular).
+
+Why one long module: the swap moves, the distance to the target and the updated factorisation that
+tests each move for singularity are one algorithm; the factorisation update is private to it.
 """
 
 from __future__ import annotations

@@ -44,6 +44,9 @@ the largest radius) cover, in x, every vertical path down onto it. Both tests ar
 (arcs and intervals are shrunk by a round-off margin), so pruning never changes a placement
 (the fallback search is, by its definition above, over the pruned set); the tests compare with
 an independent brute-force replay.
+
+Why one long module: the deposition builder and its numba kernels (candidate search, contact
+tests, floor construction) are one algorithm; the kernels are private to it.
 """
 
 from __future__ import annotations

@@ -18,6 +18,10 @@ uses ``max(sqrt(n_beads), minimum_width(alpha))`` mean diameters: a roughly squa
 per unit area is close to 1 at these packing fractions), widened where the builder needs it
 (large alpha, small N). A null width is not part of the id, an explicit one is
 (``..._N512_W30.0``).
+
+Why one long module: :data:`CONFIG_SCHEMA` (about 700 lines) is the single source of truth of
+every config key, its default and its description; the checks and the sweep expansion read it
+directly.
 """
 
 from __future__ import annotations

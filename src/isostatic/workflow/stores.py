@@ -80,6 +80,9 @@ arrays is stored ragged: the concatenation along axis 0 as ``<name>`` and ``<nam
 The full description, with an example reading a store with plain zarr and how to rebuild a
 damaged store, is in ``docs/store_schema.md``. ``python -m isostatic.workflow.stores STORE...``
 verifies stores from the shell.
+
+Why one long module: the writer, the readers and the manifest verification implement one on-disk
+format and must change together (a split would let a writer and its verifier drift apart).
 """
 
 from __future__ import annotations

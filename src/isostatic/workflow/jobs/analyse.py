@@ -5,6 +5,9 @@ AnglesVsPeakPositions), the light-cone figure and fit of each sweep point, the n
 The estimators are the library's (:mod:`isostatic.observables.light_cone`,
 :mod:`isostatic.observables.noise`, :mod:`isostatic.observables.angles`); figures are drawn by
 :mod:`isostatic.plotting` and saved by :func:`isostatic.workflow.figures.save_figure`.
+
+Why one long module: the angle table's columns (cones, tails, force carriers, noise slopes) and
+the figure jobs read the same stores with the same point rules.
 """
 
 from __future__ import annotations

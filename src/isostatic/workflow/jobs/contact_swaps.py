@@ -47,6 +47,9 @@ With ``g`` the mean ``-G_y`` profile (linear interpolation between bin centres),
 is the standard deviation of C over 500 bootstrap resamples of the realisations, and the
 significance is ``C / error``. Fixing x_c from the reference (rather than taking the side maxima
 of each profile) keeps a noisy flat profile from scoring positive.
+
+Why one long module: the four swap experiments share their pack preparation, response measurement
+and summary rows; each job body is short.
 """
 
 from __future__ import annotations

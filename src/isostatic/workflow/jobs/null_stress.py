@@ -62,6 +62,9 @@ array                                   shape             meaning
 
 for systems ``isotropic_ceiling``, ``sequential_ceiling`` and ``elastic_strip`` (count: 1 where
 evaluated, 0 within w of a wall). Attributes: ``nu``, ``w_map``, point ids, realisation counts.
+
+Why one long module: the stress maps, the null-stress scatter, the uniform load and the pull at an
+angle share one job's packs, forcings and elastic-strip reference; each experiment is a section.
 """
 
 from __future__ import annotations
