@@ -46,6 +46,7 @@ from isostatic.workflow.config import SweepPoint
 
 __all__ = [
     "ACCEPTANCE_RULE",
+    "CARRYING",
     "PROJECTION_QUANTILES",
     "choose_cut",
     "cluster_pull_figure",
@@ -58,6 +59,9 @@ __all__ = [
 
 #: Quantiles reported for the projection distributions.
 PROJECTION_QUANTILES = (0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0)
+
+#: A cluster bead "carries" force when its applied force exceeds this fraction of |F_net|.
+CARRYING = 1e-6
 
 #: cluster_force's acceptance rule, in words (stored with the statistics).
 ACCEPTANCE_RULE = (
@@ -448,6 +452,8 @@ def cluster_pull_figure(
     near = np.flatnonzero(np.all(d <= half, axis=1))
     local = np.isin(network.contacts, near).any(axis=1)
     local_scale = float(np.abs(forces[local]).max()) if np.any(local) else scale
+    net_size = float(np.hypot(*cluster.net_force))
+    carrying = int(np.count_nonzero(np.hypot(*cluster.bead_forces.T) > CARRYING * net_size))
     plot_cluster_pull(
         network,
         cluster,
@@ -456,9 +462,10 @@ def cluster_pull_figure(
         force_scale=local_scale or None,
         arrow_length=1.0,
         show_net=False,
-        title=f"the cluster enlarged: applied forces on {cluster.n_beads} beads (min |f|^2, net "
-        f"(0, -1)),\nwidths to max |f| = {local_scale:.2g} here; bare point force's floppy "
-        f"projection {cluster.point_projection:.2g}",
+        title=f"the cluster enlarged: applied forces (min |f|^2, net (0, -1)) on "
+        f"{cluster.n_beads} beads, {carrying} above 1e-6 |F_net|;\nwidths to max |f| = "
+        f"{local_scale:.2g} here; bare point force's floppy projection "
+        f"{cluster.point_projection:.2g}",
     )
     axes[1].set_xlim(centre[0] - half, centre[0] + half)
     axes[1].set_ylim(centre[1] - half, centre[1] + half)
@@ -584,6 +591,13 @@ def cluster_pull_job(
                 "cap": int(cluster.max_beads),
                 "force_components": 2 * int(cluster.n_beads),
                 "k_plus_2": int(k) + 2,
+                # The min |f|^2 load can leave some cluster beads unloaded: the nearest-first
+                # search needs them in the cluster, the energy does not use them.
+                "beads_carrying_force": int(
+                    np.count_nonzero(
+                        np.hypot(*cluster.bead_forces.T) > CARRYING * np.hypot(*cluster.net_force)
+                    )
+                ),
                 "beads": cluster.beads.tolist(),
                 "bead_forces": cluster.bead_forces.tolist(),
                 "net_force": cluster.net_force.tolist(),
