@@ -122,3 +122,43 @@ def test_real_jammed_pack_has_2n_contacts_and_only_translations_floppy(tmp_path)
     # Every non-rattler holds at least 3 contacts (2-D mechanical stability).
     degree = np.bincount(net.contacts.ravel(), minlength=n_prime)
     assert degree.min() >= 3
+
+
+def test_matrix_bookkeeping_on_a_real_pack_with_empty_rows_and_columns():
+    """bead_rows, contact_matrix and applied_vector on the real sequential pack extended by an
+    isolated free bead (two empty rows of M, last) and a contact between two floor beads (an
+    empty column, last): M keeps its full shape (2 N_free, n)."""
+    from isostatic.errors import NetworkValidationError
+    from isostatic.mechanics.matrices import applied_vector, bead_rows
+
+    _, net = _build("sequential")
+    floor = np.flatnonzero(net.fixed)[:2]
+    far = net.positions[:, 1].max() + 10.0
+    extended = ContactNetwork(
+        positions=np.vstack([net.positions, [[0.5 * net.box[0], far]]]),
+        radii=np.append(net.radii, 0.5),
+        contacts=np.vstack([net.contacts, floor[None]]),
+        box=net.box,
+        periodic=net.periodic,
+        fixed=np.append(net.fixed, False),
+    )
+    rows = bead_rows(extended)
+    free = np.flatnonzero(~extended.fixed)
+    assert rows.dtype == np.int64
+    assert np.all(rows[extended.fixed] == -1)  # the documented sentinel, exactly
+    np.testing.assert_array_equal(rows[free], 2 * np.arange(free.size))
+    m = contact_matrix(extended)
+    assert m.shape == (2 * free.size, extended.n_contacts)
+    assert m[-2:].nnz == 0 and m[:, -1].nnz == 0
+    np.testing.assert_array_equal(m[:, :-1].toarray()[:-2], contact_matrix(net).toarray())
+    # Loads: (N, 2) -> (2 N_free,), (k, N, 2) -> (2 N_free, k); forces on fixed beads dropped.
+    load = np.zeros((extended.n_beads, 2))
+    load[free[0]] = (0.25, -1.0)
+    load[floor[0]] = (5.0, 5.0)
+    b = applied_vector(extended, load)
+    assert b.shape == (2 * free.size,) and b[0] == 0.25 and b[1] == -1.0
+    assert np.count_nonzero(b) == 2
+    assert applied_vector(extended, np.stack([load, 2 * load])).shape == (2 * free.size, 2)
+    for bad in (np.zeros((2, extended.n_beads + 1, 2)), np.zeros((extended.n_beads, 3))):
+        with pytest.raises(NetworkValidationError, match="shape"):
+            applied_vector(extended, bad)
