@@ -394,8 +394,10 @@ def check_arrays_against(rows: list[dict[str, str]], path: Path, sizes: dict[str
         dtypes = {d.strip() for d in row["dtype"].split("/")}
         assert dtype in dtypes, (name, dtype, row["dtype"])
         assert shape_matches(row["shape"], shape, sizes), (name, shape, row["shape"])
-    for name in documented:
-        if "<name>" not in name:
+    for name, row in documented.items():
+        # A row documented as "<families> stores only" is absent from the other stores.
+        optional = "stores only" in row.get("meaning", "")
+        if "<name>" not in name and not optional:
             assert name in stored, f"{path.name}: documented array {name!r} is not stored"
 
 
@@ -508,6 +510,7 @@ def test_doc_tables_match_real_response_stores(real_stores, which):
         "R": attrs["n_realisations"],
         "F": attrs["n_failed"],
         "nbins": arrays["bin_centres"].size,
+        "D": arrays["depths"].size if "depths" in arrays else 0,
     }
     check_arrays_against(doc_table("Response stores", "array"), path, sizes)
     check_attrs_against(doc_table("Root attributes of response stores", "attribute"), path)
