@@ -307,3 +307,66 @@ def test_response_tail_on_a_known_pareto_sample():
     assert thin.alpha == pytest.approx(4.0, rel=0.15) and not thin.dominated
     assert thin.n == r and thin.top_fraction == 0.01
     assert "0.5" in thin.criterion and "< 2" in thin.criterion
+
+
+# ------------------------------------------------------------------------------ edge cases
+def test_component_choice_nan_refusal_and_small_positive_profiles():
+    prof = -(parabola(-2.6) + parabola(3.675))
+    expected = deg_atan((2.6 + 3.675) / 2 / 5.0)
+    # (R, nbins, 2): G_y by default, G_x with component=0 (here a different cone).
+    other = -(parabola(-1.3) + parabola(1.3))
+    stacked = np.stack([rows(other), rows(prof)], axis=-1)
+    assert light_cone_angle(stacked, X, 5.0, n_bootstrap=0).phi == pytest.approx(expected)
+    assert light_cone_angle(stacked, X, 5.0, n_bootstrap=0, component=0).phi == pytest.approx(
+        deg_atan(1.3 / 5.0)
+    )
+    # A failed realisation must not reach the estimator as NaN (it is refused, loudly).
+    with_nan = rows(prof, 4)
+    with_nan[1] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        light_cone_angle(with_nan, X, 5.0, n_bootstrap=0)
+    # "auto" orientation follows the sign of the sum, however small the profile.
+    tiny = 1e-3 * (parabola(-2.6) + parabola(3.675))
+    assert light_cone_angle(rows(tiny), X, 5.0, n_bootstrap=0).phi == pytest.approx(expected)
+
+
+def test_bootstrap_draws_every_realisation():
+    # Two realisations with different cones: resamples must mix both (a bootstrap that never
+    # draws row 0 would always return the second one and a zero spread).
+    two = np.stack([-(parabola(-2.6) + parabola(2.6)), -(parabola(-3.6) + parabola(3.6))])
+    cone = light_cone_angle(two, X, 5.0, seed=1, n_bootstrap=40)
+    assert cone.bootstrap_std > 0.5
+    prof = two[:, None, :].repeat(2, axis=1)
+    fit = light_cone_depths(prof, X, [5.0, 6.0], seed=1, n_bootstrap=40)
+    assert fit.slope_bootstrap_std > 0.05 and np.all(fit.x_peak_error > H / math.sqrt(12) + 0.1)
+
+
+def test_depth_fit_continues_after_a_depth_with_too_few_realisations():
+    depths = np.array([3.0, 6.0, 9.0])
+    prof = _depth_profiles(0.5 * depths, r=4)
+    prof[1:, 0] = np.nan  # one realisation at the first depth only
+    fit = light_cone_depths(prof, X, depths, n_bootstrap=0)
+    assert fit.status == ("too_few_realisations", "two_peaks", "two_peaks")
+    assert fit.slope == pytest.approx(0.5, abs=1e-12)
+    # (R, D, nbins, 2): G_y by default.
+    stacked = np.stack([np.zeros_like(prof), prof], axis=-1)
+    assert light_cone_depths(stacked, X, depths, n_bootstrap=0).slope == fit.slope
+
+
+def test_response_tail_options_and_components():
+    rng = np.random.default_rng(2)
+    r = 900
+    c = (1.0 - rng.random(r)) ** (-1.0 / 1.5)
+    prof = c[:, None] * np.ones((r, X.size))
+    m = np.sort(c * X.size * H)[::-1]
+    tail = response_tail(prof, H, k=10, top_fraction=0.05)
+    assert tail.k == 10
+    assert tail.alpha == pytest.approx(1.0 / np.mean(np.log(m[:10] / m[10])), rel=1e-9)
+    assert tail.alpha_error == pytest.approx(tail.alpha / math.sqrt(10), rel=1e-12)
+    assert tail.top_share == pytest.approx(m[:45].sum() / m.sum(), rel=1e-9)
+    assert tail.rule == "k given" and "5%" in tail.criterion
+    # (R, nbins, 2): the G_y component by default, G_x on request.
+    stacked = np.stack([np.ones_like(prof), prof], axis=-1)
+    assert response_tail(stacked, H, k=10).alpha == pytest.approx(tail.alpha)
+    with pytest.raises(ValueError, match="values are all equal"):
+        response_tail(stacked, H, k=10, component=0)
