@@ -370,3 +370,19 @@ def test_response_tail_options_and_components():
     assert response_tail(stacked, H, k=10).alpha == pytest.approx(tail.alpha)
     with pytest.raises(ValueError, match="values are all equal"):
         response_tail(stacked, H, k=10, component=0)
+
+
+def test_mean_and_median_profiles_differ_where_one_realisation_is_off():
+    # Two realisations with cones at +-2.6 and one at +-3.6: the bin-wise median is the first
+    # profile exactly (peaks at 2.6), the mean is not (its peaks move out by ~0.1).
+    prof = np.stack([-(parabola(-2.6) + parabola(2.6))] * 2 + [-(parabola(-3.6) + parabola(3.6))])
+    median = light_cone_angle(prof, X, 5.0, n_bootstrap=0, statistic="median")
+    mean = light_cone_angle(prof, X, 5.0, n_bootstrap=0)
+    assert median.x_right == pytest.approx(2.6, abs=1e-12)
+    assert mean.x_right > 2.65
+    by_depth = prof[:, None, :].repeat(2, axis=1)
+    fit_median = light_cone_depths(by_depth, X, [5.0, 6.0], n_bootstrap=0, statistic="median")
+    fit_mean = light_cone_depths(by_depth, X, [5.0, 6.0], n_bootstrap=0)
+    np.testing.assert_allclose(fit_median.x_peak, 2.6, atol=1e-12)
+    assert np.all(fit_mean.x_peak > 2.65)
+    assert fit_mean.statistic == "mean" and fit_median.statistic == "median"
