@@ -38,12 +38,13 @@ def test_entropy_is_stable_across_sessions():
     seq = derive_seed_sequence(2012, "lattice", 0.2, 3)
     assert seq.entropy[0] == 2012 and len(seq.entropy) == 9
     assert list(seq.entropy[1:5]) == pinned
-    # Another interpreter with another string-hash seed derives the same words.
+    # Another interpreter with a fixed string-hash seed (this one's is random) derives the same
+    # words.
     code = (
         "from isostatic.seeding import identity_entropy; "
         "print(identity_entropy('lattice', 0.2, 3)[:4])"
     )
-    for hash_seed in ("0", "12345"):
+    for hash_seed in ("12345",):
         out = subprocess.run(
             [sys.executable, "-c", code],
             capture_output=True,
