@@ -49,3 +49,5 @@ set-resources:
   angle_figures: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   null_stress: {runtime: 60, mem_mb: 4000, cpus_per_task: 4}
   pull_at_angle: {runtime: 30, mem_mb: 4000, cpus_per_task: 4}
+  cluster_pull: {runtime: 20, mem_mb: 4000, cpus_per_task: 1}
+  response_map: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
