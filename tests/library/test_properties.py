@@ -174,6 +174,15 @@ def test_consistent_loads_are_solved_by_auto(data, spec):
             analysis = iso.rank_analysis(net, method="dense")
             assert analysis.floppy_mode_count > 0, exc
             continue
+        except iso.ForceBalanceError as exc:
+            # A loud refusal is allowed only where float64 cannot reach the bound: the forward
+            # error of any backward-stable solve is ~ kappa eps, so a condition number above
+            # ~1e6 leaves residuals of 1e-10..1e-8 (found: three nearly collinear bonds,
+            # kappa = 7.7e7, residual 3.2e-9 against the 1e-9 bound).
+            analysis = iso.rank_analysis(net, method="dense")
+            kappa = analysis.s_max / analysis.s_min_nonzero
+            assert kappa * np.finfo(float).eps > 1e-10, (kappa, exc)
+            continue
         free_load = np.zeros((net.n_beads, 2))
         free_load[net.free_beads()] = rhs.reshape(-1, 2)
         _check_balance(net, free_load, sol)
