@@ -50,8 +50,18 @@ def one(n: int) -> dict:
     top = free[np.argsort(pack.positions[free, 1])[-20:]]
     loads = np.zeros((20, pack.n_beads, 2))
     loads[np.arange(20), top, 1] = -1.0
+    # Large sequential packs can carry a floppy mode (N = 8,192: one, found by the rank
+    # analysis of ForceSolver auto); point loads with a component along it are refused
+    # (InconsistentLoadError) and counted, not timed.
+    from isostatic.errors import InconsistentLoadError
+
     t0 = time.perf_counter()
-    sol = solver.solve(loads)
+    residuals, refused = [], 0
+    for load in loads:
+        try:
+            residuals.append(solver.solve(load).residual)
+        except InconsistentLoadError:
+            refused += 1
     t_solve = (time.perf_counter() - t0) / 20
     # The default 200 iterations do not converge at N >= 8,192 (ConvergenceError, residual
     # 4e-10 against a tolerance of 2e-10 at N = 8,192): record the first budget that does.
@@ -78,7 +88,8 @@ def one(n: int) -> dict:
         "rank_iteration_budget": budget,
         "null_dim": int(rank.null_space_dimension),
         "floppy": int(rank.floppy_mode_count),
-        "max_residual": float(np.max(sol.residual)),
+        "max_residual": float(np.max(residuals)) if residuals else float("nan"),
+        "refused_loads": refused,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "python_peak_mb": py_peak / 2**20,
     }
