@@ -68,10 +68,9 @@ KNOWN_FAILURES = {
     ),
 }
 
-#: Rules whose log loses logged_job's "started" line because the job body rewrites the rule's
-#: log inside the script's logged_job: isostatic.workflow.jobs.moduli (run_moduli_job and
-#: run_moduli_fit_job open job_logger(log_path, mode="w")) and
-#: isostatic.workflow.jobs.null_space (the summary is written over the log).
+#: Rules whose job body also writes the rule's log inside the script's logged_job
+#: (isostatic.workflow.jobs.moduli, isostatic.workflow.jobs.null_space); they once rewrote it
+#: and lost the "started" line, now they append (checked on their own below).
 KNOWN_LOG_FAILURES = {"moduli", "moduli_fit", "null_space_statistics"}
 #: Rules that measure at response.depth but do not take it as a param: the contact-swap jobs
 #: read the whole config (sm.config) and their rule passes only the contact_swaps section, so
@@ -279,7 +278,6 @@ def _check_log(work: Path, job: dict) -> None:
         assert not re.search(r"ERROR .*: FAILED$", text, re.M), (job["rule"], path)
 
 
-@pytest.mark.xfail(strict=True, reason="moduli and null-space jobs rewrite the rule log")
 def test_rewritten_logs_keep_the_started_line(run):
     work, plan, _, _ = run
     for job in plan:

@@ -44,7 +44,7 @@ def run_moduli_job(
     from isostatic import __version__
     from isostatic.workflow.stores import read_attrs, read_ensemble
 
-    with job_logger(log_path, mode="w") as logger:
+    with job_logger(log_path) as logger:  # appended: the script logged "started" here
         start = time.perf_counter()
         networks = read_ensemble(store_path)
         attrs = read_attrs(store_path)
@@ -138,7 +138,7 @@ def run_moduli_fit_job(
     (:data:`PAPER_EXPONENTS`)
     and the mean Poisson ratio per size.
     """
-    with job_logger(log_path, mode="w") as logger:
+    with job_logger(log_path) as logger:  # appended: the script logged "started" here
         data = _collect(point_files)
         fits: dict[str, dict] = {}
         fits_kept: dict[str, dict] = {}

@@ -68,11 +68,13 @@ def run_nullspace_job(
     save_figures(stats, figure_paths)
     if log_path is not None:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        Path(log_path).write_text(
-            f"null-space statistics: {sum(len(v) for v in packs.values())} packs, "
-            f"sizes {sorted(packs)}, {len(stats.failures)} failed floors, "
-            f"{out['seconds']:.1f} s\n"
-        )
+        # Appended: the script's logged_job already wrote its "started" line to this file.
+        with open(log_path, "a", encoding="utf-8") as fh:
+            fh.write(
+                f"null-space statistics: {sum(len(v) for v in packs.values())} packs, "
+                f"sizes {sorted(packs)}, {len(stats.failures)} failed floors, "
+                f"{out['seconds']:.1f} s\n"
+            )
     return stats
 
 
