@@ -5,49 +5,9 @@ the response magnitudes of an ensemble have a tail ``P(m > t) ~ t^-a`` with ``a 
 diverges and the mean profile is ruled by a few realisations (paper Sec. IV.B; design note "When
 averages do not exist").
 
-The rest of this docstring describes the moduli procedure that :func:`fit_power_law` serves:
-effective bulk and shear moduli of packs with a floor and a ceiling (paper Sec. V.A, Eqn.
-IndividualModuli), and the power-law fit K, G = A N^-B (Fig. ModulusDecay).
-
-Procedure
----------
-A doubly periodic pack is cut along ``y = h`` (:func:`~isostatic.floors.cuts.floor_cut`) and the
-boundary beads are fixed (:func:`~isostatic.floors.cuts.hard_ceiling`): they are the floor and,
-through the periodic y axis, the ceiling, a height ``Ly`` above it. Every bead crossed by the
-horizontal line through the middle, ``y = h + Ly / 2``, gets the same force: in total ``F = 1``
-split equally over the ``n_line`` beads (the moduli are independent of the scale of F), along
-``-y`` (compression load) or ``+x`` (shear load). The min-norm contact forces
-(:class:`~isostatic.mechanics.solvers.ForceSolver`) are those of a network of springs of unit
-stiffness ``k = 1`` (``f = M^T u``, energy ``E = |f|^2 / (2k)``). The stress is averaged over the
-region ``0 <= x < Lx``, ``h + Ly/2 + margin Ly <= y < h + Ly/2 + (margin + region_height) Ly``
-(defaults 0.1 and 0.3: the paper's L x 3L/10 between the line and the ceiling, excluding L/10 at
-each side).
-
-Derivation (2-D linear elasticity, compression-positive stress)
------------------------------------------------------------------
-*Compression load.* Pushing the middle line down by delta strains the lower half by
-``-2 delta / Ly`` and the upper half by ``+2 delta / Ly`` along y, with no lateral strain (the
-periodic width is fixed): uniaxial strain ``eps_yy = e``, ``eps_xx = 0`` in both halves, so that
-``sigma_yy = (K + G) e``, ``sigma_xx = (K - G) e`` and ``sigma_xx / sigma_yy = (K - G)/(K + G)``,
-the 2-D Poisson ratio ``nu``. The elastic energy of the whole pack (area ``A = Lx Ly``, floor to
-ceiling) is ``A sigma_yy^2 / (2 (K + G))``; equating it to ``|f|^2 / (2k)`` gives
-``K + G = k A sigma_yy^2 / |f|^2`` and hence the paper's Eqn. IndividualModuli
-
-    K = (k/2) A sigma_yy^2 / |f|^2 (1 + sigma_xx / sigma_yy),
-    G = (k/2) A sigma_yy^2 / |f|^2 (1 - sigma_xx / sigma_yy),    nu = sigma_xx / sigma_yy,
-
-with the paper's ``L^2`` the area ``A`` of the whole L x L pack.
-
-*Shear load.* A force along x on the middle line shears both halves uniformly in opposite
-senses (simple shear between the fixed floor and ceiling), ``sigma_xy = G gamma``; the energy is
-``A sigma_xy^2 / (2 G)``, so ``G_shear = k A sigma_xy^2 / |f|^2``.
-
-For a perfect triangular spring lattice (bond length 1) both loads give affine strains, every
-horizontal bond stays unstretched, and the procedure returns the closed forms ``K = sqrt(3)/2``,
-``G = G_shear = sqrt(3)/4``, ``nu = 1/3`` (per unit spring constant) up to round-off with the
-default ``"segment"`` stress weighting (tests/test_moduli.py). The ``"point"`` weighting (a
-contact counts when its contact point is in the region) discretises the region by rows of
-contact points and is off by O(row spacing / region height) on lattices.
+The power-law fit serves the moduli (:mod:`isostatic.observables.moduli`, whose docstring has
+the procedure), the exponential and Poisson fits the null-space statistics
+(:mod:`isostatic.observables.null_space`).
 """
 
 from __future__ import annotations
