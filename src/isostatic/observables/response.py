@@ -1,4 +1,6 @@
-"""Response vectors G and their depth profiles (light cones: :mod:`isostatic.observables.light_cone`;
+"""Response vectors G and their depth profiles.
+
+Light cones: :mod:`isostatic.observables.light_cone`;
 the noise function: :mod:`isostatic.observables.noise`).
 
 The response of a pack to an applied force F (paper Sec. II, Eqn. DefineG) is, for each contact,
