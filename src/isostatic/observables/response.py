@@ -1,7 +1,7 @@
 """Response vectors G and their depth profiles.
 
 Light cones: :mod:`isostatic.observables.light_cone`;
-the noise function: :mod:`isostatic.observables.noise`).
+the noise function: :mod:`isostatic.observables.noise`.
 
 The response of a pack to an applied force F (paper Sec. II, Eqn. DefineG) is, for each contact,
 
