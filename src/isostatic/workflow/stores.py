@@ -257,10 +257,10 @@ def _corrupt(path: Path, array: str | None, what: str) -> CorruptStoreError:
 # ---------------------------------------------------------------------------------- utils
 def _package_version() -> str:
     try:
-        from importlib.metadata import version
+        from importlib.metadata import PackageNotFoundError, version
 
         return version("isostatic")
-    except Exception:  # pragma: no cover - only without an installed distribution
+    except PackageNotFoundError:  # pragma: no cover - only without an installed distribution
         return "unknown"
 
 

@@ -22,6 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from isostatic.errors import IsostaticError
 from isostatic.plotting.speed_accuracy import plot_pack_building
 from isostatic.seeding import derive_seed_sequence
 from isostatic.workflow.figures import save_figure
@@ -125,7 +126,7 @@ def _build_one(seed: int, n_beads: int, pack: int, scan: str, force_tol: float,
         net = jammed(int(n_beads), float(alpha), seed=ss, force_tol=force_tol, dphi_min=dphi_min)
     except ValueError:
         raise  # a bad setting is the caller's error, not an outcome
-    except Exception as exc:  # a numerical failure: recorded with its reason, never dropped
+    except (IsostaticError, np.linalg.LinAlgError) as exc:  # recorded with its reason
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         return PackBuildRecord(n_beads, pack, scan, force_tol, dphi_min, "error",
                                f"{type(exc).__name__}: {exc}", wall, cpu, 0, 0, math.nan,

@@ -181,12 +181,12 @@ def pack_spectra(
         start = time.perf_counter()
         try:
             prepared = ISOTROPIC_PREPARE[variant](network)
-        except Exception as exc:
+        except (IsostaticError, ValueError) as exc:  # floor_cut refuses this pack (ValueError)
             out.append(_failed(pack_index, variant, "boundary_failed", exc, start))
             continue
         try:
             dos: DensityOfStates = density_of_states(prepared, bins=1, max_rows=max_rows)
-        except Exception as exc:
+        except (IsostaticError, np.linalg.LinAlgError) as exc:  # a numerical failure
             out.append(_failed(pack_index, variant, "dos_failed", exc, start))
             continue
         n = int(prepared.n_beads)
