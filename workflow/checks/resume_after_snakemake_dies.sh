@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Resume check (issue 13): kill ONLY the Snakemake process of a reduced sweep mid-run (its
 # running jobs become orphans and finish on their own), then follow the README's procedure
-#   snakemake --unlock && snakemake --cores 2
-# (the default profile sets rerun-incomplete) and compare every stored array with an
+#   snakemake --unlock && snakemake --cores 2 --rerun-incomplete
+# and compare every stored array with an
 # uninterrupted run.   bash workflow/checks/resume_after_snakemake_dies.sh [KILL_AFTER=40]
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
@@ -23,12 +23,16 @@ PY
 targets="results/tables/contact_angle_vs_light_cone.csv results/fits/moduli_power_law.json"
 sm() { snakemake -s "$repo/Snakefile" -d "$work/$1" --configfile "$work/$1/config.yaml" "${@:2}"; }
 sm A --cores 2 $targets > "$work/A.log" 2>&1
-sm B --cores 2 $targets > "$work/B1.log" 2>&1 &
+# exec: the background process IS Snakemake, so the kill below hits it and not a wrapper shell.
+(exec snakemake -s "$repo/Snakefile" -d "$work/B" --configfile "$work/B/config.yaml" --cores 2 \
+    $targets > "$work/B1.log" 2>&1) &
 pid=$!
 sleep "$kill_after"
 kill -9 "$pid" 2>/dev/null || true   # the Snakemake process only: its jobs run on as orphans
-while pgrep -f "$work/B" > /dev/null; do sleep 2; done
+echo "killed Snakemake (pid $pid) after $kill_after s; orphaned jobs:" \
+    "$(pgrep -fc "$work/B/.snakemake" || true)"
+while pgrep -f "$work/B/.snakemake" > /dev/null; do sleep 2; done
 sm B --unlock > /dev/null 2>&1
-sm B --cores 2 $targets > "$work/B2.log" 2>&1
+sm B --cores 2 --rerun-incomplete $targets > "$work/B2.log" 2>&1
 python "$repo/workflow/checks/compare_results.py" "$work/A" "$work/B"
 echo "scratch runs in $work"
