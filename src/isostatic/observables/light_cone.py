@@ -14,20 +14,8 @@ Why the median (design note "When averages do not exist"): where realisations ha
 carrying more than half of the total |G|), the mean profile is ruled by a few realisations and does
 not settle as realisations are added; the bin-wise median does.
 
-The response of a pack to an applied force F (paper Sec. II, Eqn. DefineG) is, for each contact,
-
-    G_ij = f_ij / |F| * R_ij * n_ij (n_ij . F_hat),
-
-located at the contact point; R_ij is the centre-to-centre length in mean bead diameters and
-f_ij > 0 is compressive. G is quadratic in n_ij, so it does not depend on the orientation of a
-contact. Summing G with the coarse-graining weights gives ``F_hat . sigma / |F|`` (Eqn.
-ProportionalStress), so with the paper's sign convention (compression positive) a compressive
-downward response has **negative** G_y: for the paper's 3-bead example G_A = (-1/4, -sqrt3/4).
-
-Line-integral identity used throughout (and tested): along a horizontal line between the forcing
-point and the floor, ``integral dx G_y = -F_hat . T / |F|`` where T is the force the material
-above the line exerts on the material below it. For a unit force that is carried entirely to a
-floor, ``T = F`` and the integral is **-1** whatever the direction of F.
+The response G, its sign convention (a compressive downward response has negative G_y) and
+its line-integral identity are defined in :mod:`isostatic.observables.response`.
 """
 
 from __future__ import annotations
