@@ -379,8 +379,7 @@ CONFIG_SCHEMA: dict[str, Any] = {
         },
         "speed_accuracy": {
             "type": "object",
-            "description": "speed against accuracy studies (solvers, ensemble size, pack "
-            "building)",
+            "description": "speed against accuracy studies (solvers, ensemble size, pack building)",
             "additionalProperties": False,
             "default": {},
             "properties": {
@@ -681,8 +680,7 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "type": ["integer", "null"],
                     "minimum": 1,
                     "default": None,
-                    "description": "packs used per point (the first ones of each store); "
-                    "null: all",
+                    "description": "packs used per point (the first ones of each store); null: all",
                 },
                 "forcings_per_pack": {
                     "type": "integer",
@@ -1163,6 +1161,18 @@ def point_by_id(config: Mapping[str, Any], point_id: str) -> SweepPoint:
         if point.id == point_id:
             return point
     raise ConfigError(f"sweep point {point_id!r} is not in the config's sweep")
+
+
+def default_sequential_point(points: list[SweepPoint]) -> SweepPoint | None:
+    """The sequential point an experiment uses by default: bidisperse alpha 1.4 (the paper's
+    packs), else the first sequential point, else None."""
+    seq = [p for p in points if p.family == "sequential"]
+    pick = [
+        p
+        for p in seq
+        if p.parameters["dispersity"] == "bidisperse" and p.parameters["alpha"] == 1.4
+    ]
+    return (pick or seq or [None])[0]
 
 
 def schema_json() -> str:

@@ -68,7 +68,13 @@ from isostatic.network import ContactNetwork
 from isostatic.observables.angles import contact_angles
 from isostatic.observables.realisations import PackResponses, common_x_range, pack_responses
 from isostatic.seeding import derive_rng, derive_seed_sequence
-from isostatic.workflow.config import SweepPoint, point_by_id, sweep_points, validate_config
+from isostatic.workflow.config import (
+    SweepPoint,
+    default_sequential_point,
+    point_by_id,
+    sweep_points,
+    validate_config,
+)
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 
@@ -161,12 +167,7 @@ def choose_points(config: Mapping[str, Any]) -> tuple[SweepPoint | None, SweepPo
     if c["sequential_point"] is not None:
         s = point_by_id(config, c["sequential_point"])
     else:
-        pick = [
-            p
-            for p in seq
-            if p.parameters["dispersity"] == "bidisperse" and p.parameters["alpha"] == 1.4
-        ]
-        s = (pick or seq or [None])[0]
+        s = default_sequential_point(seq)
     if c["isotropic_point"] is not None:
         i = point_by_id(config, c["isotropic_point"])
     else:

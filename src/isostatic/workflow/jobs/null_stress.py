@@ -110,7 +110,13 @@ from isostatic.observables.stress_maps import (
     uniform_top_load,
 )
 from isostatic.seeding import derive_rng
-from isostatic.workflow.config import SweepPoint, point_by_id, sweep_points, validate_config
+from isostatic.workflow.config import (
+    SweepPoint,
+    default_sequential_point,
+    point_by_id,
+    sweep_points,
+    validate_config,
+)
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_ensemble, write_arrays
@@ -191,12 +197,7 @@ def choose_points(config: Mapping[str, Any]) -> tuple[SweepPoint | None, SweepPo
     if c["sequential_point"] is not None:
         s = point_by_id(config, c["sequential_point"])
     else:
-        pick = [
-            p
-            for p in seq
-            if p.parameters["dispersity"] == "bidisperse" and p.parameters["alpha"] == 1.4
-        ]
-        s = (pick or seq or [None])[0]
+        s = default_sequential_point(seq)
     if c["isotropic_point"] is not None:
         i = point_by_id(config, c["isotropic_point"])
     else:
