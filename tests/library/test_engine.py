@@ -300,3 +300,33 @@ def test_condition_estimate_and_ill_conditioning_reported():
     ratio = sol.condition_estimate / exact.condition_number
     assert 1 / np.sqrt(800) < ratio < np.sqrt(800)
     assert sol.max_abs_force == pytest.approx(np.abs(sol.forces).max())
+
+
+def test_structural_rank_is_the_maximum_matching_size_on_any_ordering():
+    """structural_rank permutes before matching (speed); the count must equal a brute-force
+    maximum matching (networkx-free: augmenting paths by hand) and SciPy's unpermuted count."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import structural_rank as scipy_structural_rank
+
+    from isostatic.mechanics.solvers import structural_rank
+
+    rng = np.random.default_rng(5)
+    for trial in range(30):
+        m, n = rng.integers(1, 12, size=2)
+        pattern = rng.random((m, n)) < rng.uniform(0.05, 0.5)
+        a = sp.csr_matrix(pattern.astype(float))
+
+        match_col = [-1] * n
+
+        def augment(i, seen):
+            for j in np.flatnonzero(pattern[i]):
+                if not seen[j]:
+                    seen[j] = True
+                    if match_col[j] < 0 or augment(match_col[j], seen):
+                        match_col[j] = i
+                        return True
+            return False
+
+        size = sum(augment(i, [False] * n) for i in range(m))
+        assert structural_rank(a) == size == scipy_structural_rank(a), trial
+    assert structural_rank(sp.csr_matrix((0, 3))) == 0

@@ -66,7 +66,7 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import structural_rank
+from scipy.sparse.csgraph import structural_rank as _scipy_structural_rank
 
 from isostatic.errors import (
     ConvergenceError,
@@ -219,6 +219,23 @@ class _Factorisation:
 
     def solve(self, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         raise NotImplementedError
+
+
+def structural_rank(matrix: sp.spmatrix) -> int:
+    """Structural rank of a sparse (m, n) matrix: the size of a maximum matching of its pattern.
+
+    SciPy's matching (Hopcroft-Karp) is pathologically slow on the natural bead/contact ordering
+    of a lattice: 16 s for the 4,680-square M of a horizontal-bond kagome lattice (N = 2,340),
+    against < 1 ms after a random row and column permutation. The rank does not depend on the
+    ordering, so the pattern is permuted by a fixed-seed permutation first (deterministic).
+    """
+    csr = sp.csr_matrix(matrix)
+    m, n = csr.shape
+    if m == 0 or n == 0:
+        return 0
+    rng = np.random.Generator(np.random.PCG64(0))
+    permuted = csr[rng.permutation(m)][:, rng.permutation(n)]
+    return int(_scipy_structural_rank(sp.csr_matrix(permuted)))
 
 
 def _require_structural_row_rank(matrix: sp.spmatrix, method: str) -> None:
