@@ -318,7 +318,7 @@ def test_structural_rank_is_the_maximum_matching_size_on_any_ordering():
 
         match_col = [-1] * n
 
-        def augment(i, seen):
+        def augment(i, seen, pattern=pattern, match_col=match_col):
             for j in np.flatnonzero(pattern[i]):
                 if not seen[j]:
                     seen[j] = True

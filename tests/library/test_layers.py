@@ -7,10 +7,7 @@ HEAVY = ("numba", "dask", "distributed", "zarr", "matplotlib", "snakemake")
 
 
 def test_import_isostatic_loads_no_heavy_package():
-    code = (
-        "import sys, isostatic\n"
-        f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
-    )
+    code = f"import sys, isostatic\nprint(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
 

@@ -72,10 +72,9 @@ KNOWN_FAILURES = {
 #: (isostatic.workflow.jobs.moduli, isostatic.workflow.jobs.null_space); they once rewrote it
 #: and lost the "started" line, now they append (checked on their own below).
 KNOWN_LOG_FAILURES = {"moduli", "moduli_fit", "null_space_statistics"}
-#: Rules that measure at response.depth but do not take it as a param: the contact-swap jobs
-#: read the whole config (sm.config) and their rule passes only the contact_swaps section, so
-#: an edited depth leaves their response stores stale (issue 13 item 1).
-KNOWN_STALE_ON_DEPTH = {"contact_swaps_sequential", "contact_swaps_isotropic"}
+#: Rules that measure at response.depth but do not take it as a param: none since the contact-swap
+#: rules pass their response settings, seed and failure rate as params (issue 13 item 1).
+KNOWN_STALE_ON_DEPTH: set[str] = set()
 
 DEPTH = 3.0
 
@@ -495,10 +494,10 @@ def test_editing_depth_replans_exactly_the_responses_and_their_dependants(run):
     assert _known(planned) == _known(expected) - (stale - dependants(plan, roots))
 
 
-@pytest.mark.xfail(strict=True, reason="contact_swaps rules do not pass response.depth as a param")
 def test_editing_depth_replans_the_contact_swap_responses(run):
     _, planned, measuring = _depth_plan(run)
-    swaps = {key(j) for j in measuring if j["rule"] in KNOWN_STALE_ON_DEPTH}
+    rules = {"contact_swaps_sequential", "contact_swaps_isotropic"}
+    swaps = {key(j) for j in measuring if j["rule"] in rules}
     assert swaps and swaps <= planned
 
 

@@ -173,9 +173,7 @@ def test_run_build_job_writes_and_then_skips(tmp_path):
     assert (out / "positions" / "zarr.json").stat().st_mtime_ns == stamp
     assert "skipping" in log.read_text().splitlines()[-1]
     # other settings: rebuilt, not skipped
-    _run_build(
-        "isotropic/alpha1.4_N16", job_config(packs=3), out, 1, log, builder=toy_job_builder
-    )
+    _run_build("isotropic/alpha1.4_N16", job_config(packs=3), out, 1, log, builder=toy_job_builder)
     assert read_attrs(out)["n_requested"] == 3 and len(read_ensemble(out)) == 3
 
 
@@ -195,9 +193,7 @@ def test_run_build_job_over_failure_threshold_writes_nothing(tmp_path):
     out = tmp_path / "p.zarr"
     log = tmp_path / "b.log"
     with pytest.raises(EnsembleFailureError, match=r"max_failure_rate 0\.5"):
-        _run_build(
-            "isotropic/alpha1.4_N16", job_config(), out, 1, log, builder=failing_job_builder
-        )
+        _run_build("isotropic/alpha1.4_N16", job_config(), out, 1, log, builder=failing_job_builder)
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["b.log"]
     assert "ERROR" in log.read_text()
 

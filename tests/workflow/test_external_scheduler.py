@@ -44,18 +44,15 @@ class Cluster:
         self.file = tmp / "scheduler.json"
         env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
         quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
-        self.scheduler = subprocess.Popen(
-            [sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-             "--scheduler-file", str(self.file)], **quiet, start_new_session=True,
-        )  # fmt: skip
+        scheduler = [sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1"]
+        scheduler += ["--port", "0", "--no-dashboard", "--scheduler-file", str(self.file)]
+        self.scheduler = subprocess.Popen(scheduler, **quiet, start_new_session=True)
         _wait_for(self.file)
         self.address = json.loads(self.file.read_text())["address"]
+        worker = [sys.executable, "-m", "dask", "worker", self.address, "--nthreads", "1"]
+        worker += ["--no-nanny", "--no-dashboard", "--host", "127.0.0.1"]
         self.workers = [
-            subprocess.Popen(
-                [sys.executable, "-m", "dask", "worker", self.address, "--nthreads", "1", "--no-nanny",
-                 "--no-dashboard", "--host", "127.0.0.1"], **quiet, start_new_session=True,
-            )  # fmt: skip
-            for _ in range(n_workers)
+            subprocess.Popen(worker, **quiet, start_new_session=True) for _ in range(n_workers)
         ]
         from distributed import Client
 
@@ -112,12 +109,13 @@ def test_external_cluster_gives_the_local_bytes(tmp_path, cluster):
 def test_a_worker_killed_mid_job_loses_nothing(tmp_path, cluster):
     local = _build(tmp_path / "local.zarr", None)
     # The job runs in its own process; one worker is killed while packs are being built.
+    here, remote = str(Path(__file__).parent), str(tmp_path / "remote.zarr")
     code = (
-        "import sys; sys.path.insert(0, %r)\n"
+        f"import sys; sys.path.insert(0, {here!r})\n"
         "from test_external_scheduler import _build\n"
         "from pathlib import Path\n"
-        "_build(Path(%r), %r)\n"
-    ) % (str(Path(__file__).parent), str(tmp_path / "remote.zarr"), cluster.address)
+        f"_build(Path({remote!r}), {cluster.address!r})\n"
+    )
     job = subprocess.Popen([sys.executable, "-c", code])
     time.sleep(4.0)
     os.killpg(cluster.workers[0].pid, signal.SIGKILL)
@@ -131,6 +129,6 @@ def test_a_worker_with_another_version_is_refused(tmp_path, cluster, monkeypatch
     from isostatic.workflow.tasks import WorkerVersionError, dask_client
 
     monkeypatch.setattr(isostatic, "__version__", "0.0.0-not-this")
-    with pytest.raises(WorkerVersionError, match="0.0.0-not-this"):
+    with pytest.raises(WorkerVersionError, match=r"0\.0\.0-not-this"):
         with dask_client(1, cluster.address):
             pass

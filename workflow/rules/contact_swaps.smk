@@ -7,8 +7,10 @@
 from isostatic.workflow.jobs.contact_swaps import (
     ISOTROPIC_EXPERIMENTS,
     SEQUENTIAL_EXPERIMENTS,
+    SwapSettings,
     choose_points,
     store_path as swap_store,
+    swap_response_settings,
 )
 
 SWAPS = CONFIG["contact_swaps"]
@@ -79,8 +81,11 @@ if SWAP_ON:
         conda:
             "../envs/isostatic.yaml"
         params:
-            swaps=SWAPS,
-            point_id=SWAP_SEQ.id,
+            point=SWAP_SEQ.to_dict(),
+            swaps=dataclasses.asdict(SwapSettings.from_config(CONFIG)),
+            settings=dataclasses.asdict(swap_response_settings(CONFIG, "sequential")),
+            seed=CONFIG["seed"],
+            max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
         script:
             "../scripts/contact_swaps_sequential.py"
 
@@ -103,8 +108,12 @@ if SWAP_ISO_ON:
         conda:
             "../envs/isostatic.yaml"
         params:
-            swaps=SWAPS,
-            point_id=SWAP_ISO.id,
+            point=SWAP_ISO.to_dict(),
+            target_point=SWAP_SEQ.to_dict(),
+            swaps=dataclasses.asdict(SwapSettings.from_config(CONFIG)),
+            settings=dataclasses.asdict(swap_response_settings(CONFIG, "isotropic")),
+            seed=CONFIG["seed"],
+            max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
         script:
             "../scripts/contact_swaps_isotropic.py"
 
@@ -143,6 +152,8 @@ if SWAP_ON:
             "../envs/isostatic.yaml"
         params:
             experiments=SWAP_EXPERIMENTS,
+            seed=CONFIG["seed"],
+            n_splits=CONFIG["response"]["isotropic_n_splits"],
         script:
             "../scripts/contact_swaps_summary.py"
 
@@ -176,5 +187,6 @@ if "sequential" in ANGLE_INPUTS:
             "../envs/isostatic.yaml"
         params:
             inputs={**ANGLE_INPUTS, "kagome": [list(k) for k in KAGOME]},
+            seed=CONFIG["seed"],
         script:
             "../scripts/contact_swaps_angle_figures.py"

@@ -16,6 +16,7 @@ import dataclasses
 
 from isostatic.forcing import ResponseSettings
 from isostatic.workflow.jobs.annealing import run_annealing_job
+from isostatic.workflow.logs import logged_job
 
 
 def main(sm) -> None:
@@ -26,6 +27,11 @@ def main(sm) -> None:
         responses = dataclasses.replace(settings, forcings=forcings)
     spacing = sm.params.start_spacing
     max_starts = sm.params.max_starts
+    with logged_job(sm.log[0], "annealed_floors"):
+        _run(sm, responses, spacing, max_starts)
+
+
+def _run(sm, responses, spacing, max_starts) -> None:
     run_annealing_job(
         list(sm.input),
         sm.output.json,

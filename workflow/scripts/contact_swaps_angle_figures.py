@@ -9,7 +9,7 @@ def main(sm) -> None:
     inputs["kagome"] = [tuple(k) for k in inputs.get("kagome", [])]
     outputs = {k: sm.output[k] for k in ("peaked", "bidisperse", "kagome", "json")}
     with logged_job(sm.log[0], "angle_figures"):
-        angle_figures_job(sm.config, inputs, outputs, log_path=sm.log[0])
+        angle_figures_job(inputs, outputs, seed=int(sm.params.seed), log_path=sm.log[0])
 
 
 if __name__ == "__main__":

@@ -8,7 +8,8 @@ def main(sm) -> None:
     stores = dict(zip(sm.params.experiments, sm.input.stores, strict=True))
     figures = {k: sm.output[k] for k in ("light_cones", "noise", "fix_contact_angles", "progress")}
     with logged_job(sm.log[0], "contact_swaps_summary"):
-        summary_job(sm.config, stores, list(sm.input.swaps), sm.output.summary, figures,
+        summary_job(stores, list(sm.input.swaps), sm.output.summary, figures,
+                    seed=int(sm.params.seed), n_splits=int(sm.params.n_splits),
                     log_path=sm.log[0])  # fmt: skip
 
 

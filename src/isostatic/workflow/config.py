@@ -652,8 +652,8 @@ CONFIG_SCHEMA: dict[str, Any] = {
         },
         "null_stress": {
             "type": "object",
-            "description": "the null-stress test (issue 14; paper Sec. III Fig. PullAtAngle, Sec. V "
-            "Figs. HardTopContours and NullStress, the uniform load of Head et al.; rules "
+            "description": "the null-stress test (issue 14; paper Sec. III Fig. PullAtAngle, "
+            "Sec. V Figs. HardTopContours and NullStress, the uniform load of Head et al.; rules "
             "null_stress and pull_at_angle)",
             "additionalProperties": False,
             "default": {},

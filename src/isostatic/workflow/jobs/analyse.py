@@ -485,8 +485,9 @@ def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> N
         "1 % of realisations; 'mean dominated': share > 0.5 or exponent < 2 (the variance "
         "diverges: the mean's error bar is unreliable; the median profile is the estimator where "
         "every realisation spreads, as on lattices, not where single realisations are a few "
-        "force chains, as in sequential packs). Force carriers: free beads with a contact |f| > 1e-9 per unit load, under the "
-        "table's point forces and under a uniform load on the top surface (paper: ~80 % of "
+        "force chains, as in sequential packs). Force carriers: free beads with a contact "
+        "|f| > 1e-9 per unit load, under the table's point forces and under a uniform load on "
+        "the top surface (paper: ~80 % of "
         "large and ~15 % of small beads). Packing fraction standard error over packs "
         "(sequential: bulk packing fraction; lattices: none).\n"
     )

@@ -6,9 +6,9 @@ M of the shortest once-wrapping start path at that height), the best energy, the
 distinct zero-null-space floors, the acceptance rate and the wall time. For every pack with at
 least one zero-null-space floor, :func:`choose_floor` picks among them (distinct floors of all
 the pack's runs) by the lowest eigenvalues of D = M M^T against sequential packs of the same
-size (``sequential(N, sqrt(N), 1.4)``, ``n_reference`` of them), and the chosen floor's null
-space is verified to be 0 by a dense SVD (:func:`isostatic.mechanics.rank.rank_analysis`,
-``method="dense"``).
+size (``sequential(N, max(sqrt(N), minimum_width(1.4)), 1.4)``, ``n_reference`` of them), and
+the chosen floor's null space is verified to be 0 by a dense SVD
+(:func:`isostatic.mechanics.rank.rank_analysis`, ``method="dense"``).
 
 Heights are given as fractions of the box height L_y (size independent); the run at fraction h
 starts at ``y = h L_y``. Each run is seeded with
@@ -50,7 +50,6 @@ import math
 import os
 import time
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 
@@ -66,6 +65,7 @@ from isostatic.observables.noise import noise_function
 from isostatic.observables.realisations import common_x_range, pack_responses
 from isostatic.seeding import derive_rng
 from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.logs import job_logger
 
 # Numerical failures a run, a choice or a response records instead of stopping the study.
 _RECORDED = (IsostaticError, ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError)
@@ -346,13 +346,15 @@ def _median(values) -> float:
 
 
 def _reference_eigenvalues(n_beads: int, n_reference: int, k: int, seed) -> np.ndarray:
-    from isostatic.packs import sequential
+    from isostatic.packs import minimum_width, sequential
 
+    # sqrt(N) as the sweep's width rule, but never below the builder's minimum (N < 49 at 1.4).
+    width = max(math.sqrt(n_beads), minimum_width(1.4))
     rows = []
     for r in range(n_reference):
         pack = sequential(
             n_beads,
-            math.sqrt(n_beads),
+            width,
             1.4,
             seed=derive_rng(seed, "annealing-reference", n_beads, r),
         )
@@ -535,7 +537,7 @@ def annealing_study(
         "start_spacing": start_spacing,
         "max_starts": max_starts,
         "n_reference": int(n_reference),
-        "reference_builder": "sequential(N, sqrt(N), 1.4, bidisperse)",
+        "reference_builder": "sequential(N, max(sqrt(N), minimum_width(1.4)), 1.4, bidisperse)",
         "max_packs": max_packs,
         "n_eigenvalues": int(n_eigenvalues),
         "max_candidates": int(max_candidates),
@@ -711,14 +713,16 @@ def run_annealing_job(
         plot_annealed_profiles(study.responses, ax=pair[0, 0])
         plot_annealed_noise(study.responses, ax=pair[0, 1])
         save_figure(pair[0, 0].figure, response_figure_path)
-    if log_path is not None:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        lines = [f"annealed floors: sizes {study.sizes}, {len(study.runs)} runs, "
-                 f"{out['seconds']:.1f} s"]  # fmt: skip
-        lines += [f"N={n}: {json.dumps(s)}" for n, s in out["summary"].items()]
-        lines += [f"failed run N={r.n_beads} pack={r.pack}: {r.failure}"
-                  for r in study.runs if r.failure]  # fmt: skip
-        lines += [f"failed choice N={c.n_beads} pack={c.pack}: {c.failure}"
-                  for c in study.choices if c.failure]  # fmt: skip
-        Path(log_path).write_text("\n".join(lines) + "\n")
+    # Appended through job_logger: the script's logged_job has written "started" already.
+    with job_logger(log_path) as logger:
+        logger.info("annealed floors: sizes %s, %d runs, %.1f s", study.sizes, len(study.runs),
+                    out["seconds"])  # fmt: skip
+        for n, summary in out["summary"].items():
+            logger.info("N=%s: %s", n, json.dumps(summary))
+        for r in study.runs:
+            if r.failure:
+                logger.info("failed run N=%s pack=%s: %s", r.n_beads, r.pack, r.failure)
+        for c in study.choices:
+            if c.failure:
+                logger.info("failed choice N=%s pack=%s: %s", c.n_beads, c.pack, c.failure)
     return study

@@ -358,6 +358,7 @@ def build_ensemble(
     with job_logger(log) as logger:
         where = scheduler or ("serial" if threads == 1 else f"LocalCluster({threads} processes)")
         logger.info("building %s: %d packs, seed %d, on %s", point.id, n_packs, seed, where)
+
         def report(k: int, o: PackOutcome, done: int) -> None:
             if progress or not o.ok:
                 _log_outcome(logger, o, done, n_packs)

@@ -89,6 +89,7 @@ __all__ = [
     "run_sequential_swaps",
     "store_path",
     "summary_job",
+    "swap_response_settings",
 ]
 
 SEQUENTIAL_EXPERIMENTS = (
@@ -120,8 +121,14 @@ class SwapSettings:
     target: tuple[float, ...] | None
 
     @classmethod
+    def from_dict(cls, record: Mapping[str, Any]) -> SwapSettings:
+        """Inverse of ``dataclasses.asdict`` (a rule's ``params.swaps``)."""
+        target = record["target"]
+        return cls(**{**record, "target": None if target is None else tuple(target)})
+
+    @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> SwapSettings:
-        c = config["contact_swaps"]
+        c = validate_config(config)["contact_swaps"]
         target = c["target"]
         return cls(
             packs=int(c["packs"]),
@@ -349,10 +356,8 @@ def _isotropic_task(
 
 # ------------------------------------------------------------------------------ jobs
 def _map(func, arguments, threads, scheduler, logger, label):
-    try:
-        from isostatic.workflow.tasks import map_tasks
-    except ImportError:  # before workflow.tasks has map_tasks: the respond jobs' equivalent
-        from isostatic.workflow.jobs.respond import map_packs as map_tasks
+    from isostatic.workflow.tasks import map_tasks
+
     return map_tasks(
         func, arguments, threads=threads, scheduler=scheduler, logger=logger, label=label
     )
@@ -372,13 +377,14 @@ def _write(
     experiments: Sequence[str],
     out_paths,
     point,
-    config,
+    seed: int,
+    max_failure_rate: float,
     settings: ResponseSettings,
     logger,
 ) -> None:
     from isostatic.workflow.jobs.respond import ResponseFailureError, write_responses
 
-    max_rate = float(config["ensemble"]["max_failure_rate"])
+    max_rate = float(max_failure_rate)
     for name in experiments:
         per_pack = [r["responses"][name] for r in results]
         n_att = sum(len(p.status) for p in per_pack)
@@ -400,7 +406,7 @@ def _write(
             "point_id": f"contact_swaps/{name}",
             "source_point": point.id,
             "parameters": dict(point.parameters),
-            "config_seed": int(config["seed"]),
+            "config_seed": int(seed),
             "depth": settings.depth,
             "requested_bin_width": settings.bin_width,
             "strip_height": settings.strip_height,
@@ -433,44 +439,54 @@ def _angles_json(results, experiments) -> dict[str, Any]:
     return out
 
 
+def swap_response_settings(config: Mapping[str, Any], family: str) -> ResponseSettings:
+    """The response settings of a swap experiment: the family's, with ``forcings_per_pack`` from
+    ``contact_swaps`` (what the rules pass as ``params.settings``)."""
+    config = validate_config(config)
+    return dataclasses.replace(
+        ResponseSettings.from_config(config, family),
+        forcings=int(config["contact_swaps"]["forcings_per_pack"]),
+    )
+
+
 def run_sequential_swaps(
-    config: Mapping[str, Any],
+    point: SweepPoint,
+    swap: SwapSettings,
+    settings: ResponseSettings,
     ensemble_path,
     out_paths: Mapping[str, Any],
     json_path,
+    *,
+    seed: int,
+    max_failure_rate: float,
     threads: int = 1,
     log_path=None,
+    scheduler: str | None = None,
 ) -> Path:
     """Body of the rule ``contact_swaps_sequential``: experiments 1, 3 and 4 (module docstring).
 
+    Every value that shapes the result arrives as an argument (the rule's ``params``: the sweep
+    point, :class:`SwapSettings`, the response settings of :func:`swap_response_settings`, the
+    config seed and ``ensemble.max_failure_rate``), so an edit of any of them re-runs the job.
     ``out_paths`` maps each name of :data:`SEQUENTIAL_EXPERIMENTS` to its response store path.
     """
-    config = validate_config(config)
-    point, _ = choose_points(config)
-    if point is None:
-        raise ValueError("contact_swaps: the sweep has no sequential point")
-    swap = SwapSettings.from_config(config)
-    settings = dataclasses.replace(
-        ResponseSettings.from_config(config, "sequential"), forcings=swap.forcings_per_pack
-    )
-    seed = int(config["seed"])
+    if point.family != "sequential":
+        raise ValueError(f"contact_swaps_sequential: {point.id!r} is not a sequential point")
     with job_logger(log_path) as logger:
         networks, idx = _load(ensemble_path, swap.packs)
         x_range = common_x_range(networks, settings.bin_width)
         logger.info("contact swaps on %d packs of %s; %s", len(networks), point.id, swap)
         args = [
-            (net, int(p), settings, x_range, seed, point.id, swap)
+            (net, int(p), settings, x_range, int(seed), point.id, swap)
             for net, p in zip(networks, idx, strict=True)
         ]
         results = _map(
-            _sequential_task,
-            args,
-            threads,
-            config["dask"]["scheduler"],
-            logger,
-            "contact_swaps sequential pack",
+            _sequential_task, args, threads, scheduler, logger, "contact_swaps sequential pack"
         )
-        _write(results, SEQUENTIAL_EXPERIMENTS, out_paths, point, config, settings, logger)
+        _write(
+            results, SEQUENTIAL_EXPERIMENTS, out_paths, point, seed, max_failure_rate, settings,
+            logger,
+        )  # fmt: skip
         payload = {
             "point": point.id,
             "settings": dataclasses.asdict(swap),
@@ -481,53 +497,56 @@ def run_sequential_swaps(
 
 
 def run_isotropic_swaps(
-    config: Mapping[str, Any],
+    point: SweepPoint,
+    target_point: SweepPoint,
+    swap: SwapSettings,
+    settings: ResponseSettings,
     ensemble_path,
     sequential_ensemble_path,
     out_paths: Mapping[str, Any],
     json_path,
+    *,
+    seed: int,
+    max_failure_rate: float,
     threads: int = 1,
     log_path=None,
+    scheduler: str | None = None,
 ) -> Path:
     """Body of the rule ``contact_swaps_isotropic``: experiment 2 (module docstring).
 
-    The target is the folded P(theta) pooled over every pack of the sequential ensemble.
+    The target is the folded P(theta) pooled over every pack of the sequential ensemble at
+    ``sequential_ensemble_path`` (the point ``target_point``). Arguments as
+    :func:`run_sequential_swaps`.
     """
     from isostatic.packs.contact_swaps import folded_density
     from isostatic.workflow.stores import read_ensemble
 
-    config = validate_config(config)
-    seq_point, point = choose_points(config)
-    if point is None or seq_point is None:
-        raise ValueError("contact_swaps: the sweep needs a sequential and an isotropic point")
-    swap = SwapSettings.from_config(config)
-    settings = dataclasses.replace(
-        ResponseSettings.from_config(config, "isotropic"), forcings=swap.forcings_per_pack
-    )
-    seed = int(config["seed"])
+    if point.family != "isotropic" or target_point.family != "sequential":
+        raise ValueError(
+            f"contact_swaps_isotropic needs an isotropic and a sequential point; got {point.id!r} "
+            f"and {target_point.id!r}"
+        )
     with job_logger(log_path) as logger:
         target = folded_density(read_ensemble(sequential_ensemble_path), swap.bins).density
         networks, idx = _load(ensemble_path, swap.packs)
         x_range = common_x_range(networks, settings.bin_width)
         logger.info(
-            "contact swaps on %d packs of %s toward %s", len(networks), point.id, seq_point.id
+            "contact swaps on %d packs of %s toward %s", len(networks), point.id, target_point.id
         )
         args = [
-            (net, int(p), settings, x_range, seed, point.id, swap, target)
+            (net, int(p), settings, x_range, int(seed), point.id, swap, target)
             for net, p in zip(networks, idx, strict=True)
         ]
         results = _map(
-            _isotropic_task,
-            args,
-            threads,
-            config["dask"]["scheduler"],
-            logger,
-            "contact_swaps isotropic pack",
+            _isotropic_task, args, threads, scheduler, logger, "contact_swaps isotropic pack"
         )
-        _write(results, ISOTROPIC_EXPERIMENTS, out_paths, point, config, settings, logger)
+        _write(
+            results, ISOTROPIC_EXPERIMENTS, out_paths, point, seed, max_failure_rate, settings,
+            logger,
+        )  # fmt: skip
         payload = {
             "point": point.id,
-            "target_point": seq_point.id,
+            "target_point": target_point.id,
             "target": target.tolist(),
             "settings": dataclasses.asdict(swap),
             "experiments": _angles_json(results, ISOTROPIC_EXPERIMENTS),
@@ -648,16 +667,20 @@ def experiment_summary(
 
 
 def summary_job(
-    config: Mapping[str, Any],
     response_paths: Mapping[str, Any],
     swap_json_paths: Sequence[Any],
     summary_path,
     figure_paths: Mapping[str, Any],
+    *,
+    seed: int,
+    n_splits: int,
     log_path=None,
 ) -> list[dict[str, Any]]:
     """Body of ``contact_swaps_summary``: summary.json and the swap figures.
 
     ``figure_paths`` keys: ``light_cones``, ``noise``, ``fix_contact_angles``, ``progress``.
+    ``seed`` (the config seed: bootstrap and noise-function splits) and ``n_splits``
+    (``response.isotropic_n_splits``) are the rule's params.
     """
     import json
 
@@ -666,9 +689,8 @@ def summary_job(
     from isostatic.workflow.figures import save_figure
     from isostatic.workflow.jobs.respond import read_responses
 
-    config = validate_config(config)
-    seed = int(config["seed"])
-    n_splits = int(config["response"]["isotropic_n_splits"])
+    seed = int(seed)
+    n_splits = int(n_splits)
     swaps: dict[str, Any] = {}
     for path in swap_json_paths:
         with open(path) as fh:
@@ -900,13 +922,14 @@ def _kagome_mean_angle(networks: Sequence[ContactNetwork]) -> tuple[float, float
 
 
 def angle_figures_job(
-    config: Mapping[str, Any], inputs: Mapping[str, Any], outputs: Mapping[str, Any], log_path=None
+    inputs: Mapping[str, Any], outputs: Mapping[str, Any], *, seed: int, log_path=None
 ) -> dict[str, Any]:
     """Body of ``angle_figures``: Figs. PeakedPofTheta, VeryBidisperseAngles, KagomeAngles.
 
     ``inputs`` keys (each optional except ``sequential``): ``sequential``, ``isotropic``,
     ``bidisperse_large`` (ensemble stores), ``kagome`` (list of (label, kind, ensemble, response
     store)). ``outputs``: ``peaked``, ``bidisperse``, ``kagome`` (PNG paths), ``json``.
+    ``seed``: the config seed (the rule's param; bootstrap of the kagome light cones).
     """
     from isostatic.observables.angles import (
         angle_distribution,
@@ -919,8 +942,7 @@ def angle_figures_job(
     from isostatic.workflow.jobs.respond import read_responses
     from isostatic.workflow.stores import read_ensemble
 
-    config = validate_config(config)
-    seed = int(config["seed"])
+    seed = int(seed)
     record: dict[str, Any] = {}
     with job_logger(log_path) as logger:
         curves = []
