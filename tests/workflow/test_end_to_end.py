@@ -57,16 +57,9 @@ SERIAL_RULES = (
 )
 #: Jobs known to fail on this config, with the reason (see the xfail tests below). A job listed
 #: here that succeeds makes the strict xfail tests fail, so the entry is then removed.
-KNOWN_FAILURES = {
-    "annealed_floors": (
-        "annealed_floors fails on the tiny config in its figure: run_annealing_job -> "
-        "save_figure raises matplotlib's ValueError 'Data cannot be log-scaled because all "
-        "values are <= 0' (isostatic.workflow.jobs.annealing); its script does not use "
-        "logged_job either (no started/finished lines); and its sequential reference packs "
-        "have width sqrt(N) (_reference_eigenvalues), below the sequential builder's minimum 7 "
-        "at alpha 1.4 for N < 49"
-    ),
-}
+#: Rules known to fail on the tiny config (none: annealed_floors failed in its figure on an
+#: all-failed study and used a reference width below the builder's minimum until fixed).
+KNOWN_FAILURES: dict[str, str] = {}
 
 #: Rules whose job body also writes the rule's log inside the script's logged_job
 #: (isostatic.workflow.jobs.moduli, isostatic.workflow.jobs.null_space); they once rewrote it
@@ -137,6 +130,8 @@ def tiny_config() -> dict:
             "max_starts": 1,
             "n_reference": 1,
             "forcings_per_floor": 2,
+            # The tiny packs are 5.6-6.7 d high: the default band of +-2.5 d would not fit.
+            "band_half_width": 1.0,
         },
     }
     for name, values in small.items():
@@ -292,7 +287,6 @@ def test_every_log_has_started_and_finished_lines(run):
         _check_log(work, job)
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES["annealed_floors"])
 def test_annealed_floors_runs_and_logs(run):
     work, plan, out, _ = run
     (job,) = [j for j in plan if j["rule"] == "annealed_floors"]
@@ -300,6 +294,13 @@ def test_annealed_floors_runs_and_logs(run):
         assert (work / path).exists(), out[-3000:]
     text = (work / job["log"][0]).read_text()
     assert "started" in text and "finished" in text
+    study = json.loads((work / "results" / "annealing" / "annealed_floors.json").read_text())
+    runs = study["runs"]
+    assert runs and any(not r["failure"] for r in runs), [r["failure"] for r in runs][:3]
+    for r in runs:
+        if not r["failure"]:
+            # The energy is a null-space dimension: never negative, best <= start.
+            assert 0 <= r["best_energy"] <= r["start_energy"]
 
 
 def _table(work: Path) -> list[dict]:

@@ -52,10 +52,17 @@ def plot_energy_history(study: Any, *, ax: Axes | None = None) -> Axes:
         q25, med, q75 = np.nanpercentile(e, [25, 50, 75], axis=0)
         (line,) = ax.plot(steps, med, label=f"N = {n} ({len(hist)} runs)")
         ax.fill_between(steps, q25, q75, color=line.get_color(), alpha=0.15)
+    failed = [r for r in study.runs if r.failure]
+    if failed and len(failed) == len(study.runs):
+        # Say why the panels are empty instead of drawing nothing.
+        reasons = sorted({str(r.failure)[:90] for r in failed})
+        ax.text(0.02, 0.98, f"every run failed ({len(failed)}):\n" + "\n".join(reasons[:3]),
+                transform=ax.transAxes, ha="left", va="top", fontsize=7, wrap=True)  # fmt: skip
     ax.set_xlabel("annealing step")
     ax.set_ylabel("dim null M of the current floor\n(median; band: quartiles)")
     ax.set_title("energy history", fontsize=10)
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
     return ax
 
 
@@ -94,7 +101,13 @@ def plot_search_success(
     _log2_axis(ax, sizes)
     ax.set_ylim(-0.05, 1.05)
     ax.set_ylabel("fraction of starts reaching dim null M = 0\n(circles; bars: binomial s.e.)")
-    right.set_yscale("log")
+    rates = [float(r["per_core_minute"]) for r in rows]
+    if any(math.isfinite(v) and v > 0 for v in rates):
+        right.set_yscale("log")
+    else:  # no start succeeded: a log axis would have no positive data to scale
+        right.set_ylim(0.0, 1.0)
+        right.text(0.98, 0.95, "no successful start", transform=ax.transAxes, ha="right",
+                   va="top", fontsize=7)  # fmt: skip
     right.set_ylabel("successful starts per core-minute (squares)")
     handles = ax.get_legend_handles_labels()[0] + right.get_legend_handles_labels()[0]
     ax.legend(handles=handles, fontsize=7, loc="lower left")
