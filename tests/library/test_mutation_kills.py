@@ -1,0 +1,290 @@
+"""Tests written to kill surviving mutants of the estimator and engine modules (issue 17).
+
+Each test states, in its own arithmetic, the number the code must produce: bins, weights and
+strip membership of hand-placed contacts, closed-form stresses and moduli, dense
+recomputations. docs/mutation_testing.md lists the mutants each one kills.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from isostatic import ContactNetwork
+from isostatic.observables.response import average_profiles, depth_profile, response_vectors
+
+
+# ---------------------------------------------------------------------------- response.py
+def _network(
+    positions, contacts, *, box=None, periodic=(False, False), radii=None, fixed=None
+) -> ContactNetwork:
+    positions = np.asarray(positions, dtype=np.float64)
+    radii = np.full(len(positions), 0.5) if radii is None else np.asarray(radii, dtype=np.float64)
+    return ContactNetwork(
+        positions, radii, np.asarray(contacts), box=box, periodic=periodic, fixed=fixed
+    )
+
+
+def _chain_network(n_contacts: int, **kwargs) -> ContactNetwork:
+    """n_contacts disjoint two-bead contacts; only the contact count matters to point weighting."""
+    pos = [(3.0 * k, 0.0) for k in range(n_contacts)] + [(3.0 * k, 1.0) for k in range(n_contacts)]
+    if kwargs.get("box") is not None:
+        lx, ly = kwargs["box"]
+        pos = [(x % lx, y % ly) for x, y in pos]
+    return _network(pos, [(k, k + n_contacts) for k in range(n_contacts)], **kwargs)
+
+
+# Contact points relative to the forcing point (0, 2), line 2.5 below it at y = -0.5, strip
+# [-1, 0) in y (height 1, half-open), box 8 x 10 periodic in x and y, 8 bins of width 1 on
+# [-4, 4): bin k holds x in [-4 + k, -3 + k).
+_POINTS = np.array(
+    [
+        [1.2, 9.8],  # dy = 10.3 -> wrapped 0.3: in the strip, bin 5
+        [-2.3, -0.9],  # dy = -0.4: in, bin 1
+        [0.1, -1.0],  # dy = -0.5: on the closed lower edge, in, bin 4
+        [0.4, 0.0],  # dy = +0.5: on the open upper edge, out
+        [3.0, 4.5],  # far from the line, out
+        [4.4, -0.2],  # x wraps to -3.6: in, bin 0 (the first bin)
+    ]
+)
+_IN_BIN = {0: 5, 1: 1, 2: 4, 5: 0}  # contact -> bin, for the contacts in the strip
+
+
+def test_point_strip_wraps_in_y_is_half_open_and_keeps_the_first_and_last_bins():
+    net = _chain_network(6, box=(8.0, 10.0), periodic=(True, True))
+    G = np.arange(12, dtype=np.float64).reshape(6, 2) * 0.1 + 0.05
+    prof = depth_profile(net, G, _POINTS, (0.0, 2.0), 2.5, bin_width=1.0, strip_height=1.0)
+    expected = np.zeros((8, 2))
+    counts = np.zeros(8, dtype=int)
+    for c, k in _IN_BIN.items():
+        expected[k] += G[c]
+        counts[k] += 1
+    np.testing.assert_allclose(prof.profile, expected, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(prof.counts, counts)  # length 8: the last three bins are empty
+    np.testing.assert_allclose(prof.bin_edges, np.arange(-4.0, 4.5, 1.0), atol=1e-15)
+    # The bookkeeping the downstream light-cone code reads.
+    assert prof.origin == (0.0, 2.0) and prof.depth == 2.5
+    assert prof.strip_height == 1.0 and prof.weighting == "point"
+    assert prof.bin_width == 1.0 and prof.requested_bin_width == 1.0
+    # A taller strip divides by its height: h = 2 takes dy in [-1, 1), i.e. contact 3 as well.
+    tall = depth_profile(net, G, _POINTS, (0.0, 2.0), 2.5, strip_height=2.0)
+    expected_tall = expected.copy()
+    expected_tall[4] += G[3]  # x = 0.4 -> bin 4
+    np.testing.assert_allclose(tall.profile, expected_tall / 2.0, rtol=0, atol=1e-15)
+    # Defaults: bin width 1 and strip height 1 (the paper's).
+    default = depth_profile(net, G, _POINTS, (0.0, 2.0), 2.5)
+    assert default.requested_bin_width == 1.0 and default.strip_height == 1.0
+    np.testing.assert_allclose(default.profile, expected, rtol=0, atol=1e-15)
+
+
+def test_stacked_loads_give_one_profile_per_load():
+    net = _chain_network(6, box=(8.0, 10.0), periodic=(True, True))
+    G = np.arange(12, dtype=np.float64).reshape(6, 2) * 0.1 + 0.05
+    stacked = np.stack([G, -2.0 * G, G[:, ::-1]])  # k = 3 < n = 6
+    prof = depth_profile(net, stacked, _POINTS, (0.0, 2.0), 2.5)
+    assert prof.profile.shape == (3, 8, 2)
+    for k in range(3):
+        single = depth_profile(net, stacked[k], _POINTS, (0.0, 2.0), 2.5)
+        np.testing.assert_allclose(prof.profile[k], single.profile, rtol=0, atol=1e-15)
+    expected = np.zeros((8, 2))
+    for c, k in _IN_BIN.items():
+        expected[k] += G[c]
+    np.testing.assert_allclose(prof.profile[1], -2.0 * expected, rtol=0, atol=1e-15)
+
+
+def test_default_span_without_periodic_x_holds_every_strip_contact_symmetrically():
+    # Strip contacts at x = -2.2, 0.4, 3.1 (origin x = 0); one far away outside the strip.
+    pts = np.array([[-2.2, 0.1], [0.4, -0.3], [3.1, 0.2], [10.0, 5.0]])
+    net = _chain_network(4)
+    G = np.array([[1.0, -1.0], [2.0, -2.0], [3.0, -3.0], [7.0, -7.0]])
+    prof = depth_profile(net, G, pts, (0.0, 1.0), 1.0, bin_width=0.5)
+    # half = 3.1, m = floor(3.1 / 0.5 + 1/2) = 6: 13 bins of 0.5 on [-3.25, 3.25), one centred on 0.
+    np.testing.assert_allclose(prof.bin_edges, -3.25 + 0.5 * np.arange(14), atol=1e-14)
+    assert prof.bin_centres[6] == pytest.approx(0.0, abs=1e-14)
+    expected = np.zeros((13, 2))
+    expected[2] = G[0] / 0.5  # (-2.2 + 3.25) / 0.5 = 2.1
+    expected[7] = G[1] / 0.5  # 7.3
+    expected[12] = G[2] / 0.5  # 12.7
+    np.testing.assert_allclose(prof.profile, expected, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(prof.integral, G[:3].sum(axis=0), rtol=1e-14)
+    # An empty strip: one bin centred on the forcing point, nothing in it.
+    empty = depth_profile(net, G, pts, (0.0, 1.0), 20.0, bin_width=0.5)
+    np.testing.assert_allclose(empty.bin_edges, [-0.25, 0.25], atol=1e-15)
+    np.testing.assert_array_equal(empty.counts, [0])
+    np.testing.assert_array_equal(empty.profile, np.zeros((1, 2)))
+
+
+def test_segment_weights_across_the_periodic_y_seam_by_hand():
+    # Box 6 x 3, periodic in x and y; line at y = 0 (origin (0, 1.5), depth 1.5), strip height
+    # 0.8: relative y in [-0.4, 0.4). Each weight is the fraction of the centre-to-centre
+    # segment (minimum image) inside the strip, counting every periodic image of the strip.
+    pos = [
+        (0.5, 1.3), (1.0, 2.7),  # up 1.4 from rel. y 1.3: image at -1.7..-0.3, 0.1 / 1.4 inside
+        (2.0, 1.7), (2.5, 0.3),  # down 1.4 from rel. y -1.3: image 1.7..0.3, 0.1 / 1.4 inside
+        (3.0, 0.2), (3.8, 0.2),  # horizontal at 0.2: inside, weight 1
+        (4.0, 1.0), (4.8, 1.0),  # horizontal at 1.0: outside, weight 0
+        (5.0, 2.8), (5.3, 0.5),  # up 0.7 across the seam: -0.2..0.5, 0.6 / 0.7 inside
+    ]  # fmt: skip
+    net = _network(pos, [(0, 1), (2, 3), (4, 5), (6, 7), (8, 9)], box=(6.0, 3.0),
+                   periodic=(True, True))  # fmt: skip
+    weights = np.array([1 / 14, 1 / 14, 1.0, 0.0, 6 / 7])
+    G = np.column_stack([np.ones(5), np.arange(1.0, 6.0)])
+    prof = depth_profile(
+        net, G, net.contact_points(), (0.0, 1.5), 1.5, strip_height=0.8, weighting="segment"
+    )
+    # Contact points x = 0.75, 2.25, 3.4 -> -2.6, 4.4 -> -1.6, 5.15 -> -0.85; bins of 1 on [-3, 3).
+    bins = [3, 5, 0, 1, 2]
+    expected = np.zeros((6, 2))
+    for c, k in enumerate(bins):
+        expected[k] += weights[c] * G[c] / 0.8
+    np.testing.assert_allclose(prof.profile, expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(prof.counts, [1, 0, 1, 1, 0, 1])
+    assert prof.weighting == "segment" and prof.strip_height == 0.8
+
+
+def test_average_profiles_of_plain_lists_and_of_two_realisations():
+    a = [[1.0, 2.0, 4.0], [0.0, -1.0, 1.0]]
+    mean, sem = average_profiles([a[0], a[1]])  # a list of lists, not DepthProfiles
+    np.testing.assert_allclose(mean, [0.5, 0.5, 2.5], rtol=1e-15)
+    # Two values: std(ddof=1) / sqrt(2) = |a - b| / 2.
+    np.testing.assert_allclose(sem, [0.5, 1.5, 1.5], rtol=1e-15)
+
+
+def test_response_vectors_refuse_a_non_finite_net_force():
+    net = _chain_network(2)
+    with pytest.raises(ValueError, match="finite"):
+        response_vectors(net, np.ones(2), np.array([np.nan, -1.0]))
+    with pytest.raises(ValueError, match="finite"):
+        response_vectors(net, np.array([1.0, np.inf]), np.array([0.0, -1.0]))
+
+
+# ---------------------------------------------------------------------------- angles.py
+_S3 = np.sqrt(3.0)
+
+
+def _tri(extra: bool = False) -> ContactNetwork:
+    """A fixed big bead F0 under bead A; A, B, C a unit triangle; D up to the right of C.
+
+    Radii: F0 2.0 (fixed), A 0.35, B 0.5, C 0.7, D 0.35, so the default size split is the
+    midpoint of the *free* radii, (0.35 + 0.7) / 2 = 0.525: C is the only large free bead.
+    Contacts: AB (horizontal), AC and BC (30 degrees from the vertical), F0-A (vertical,
+    touches a fixed bead), CD (atan2(2.5, 0.634) = 75.8 degrees). ``extra`` adds a horizontal
+    pair E-G far above and a pair H-I at 87.5 degrees from the vertical.
+    """
+    pos = [(0.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 1 + _S3 / 2), (3.0, 2.5)]
+    radii = [2.0, 0.35, 0.5, 0.7, 0.35]
+    contacts = [(1, 2), (1, 3), (2, 3), (0, 1), (3, 4)]
+    if extra:
+        pos += [(10.0, 9.0), (11.0, 9.0), (20.0, 2.0), (21.0, 2.0 + np.tan(np.radians(2.5)))]
+        radii += [0.5] * 4
+        contacts += [(5, 6), (7, 8)]
+    fixed = np.zeros(len(pos), bool)
+    fixed[0] = True
+    return _network(pos, contacts, radii=radii, fixed=fixed)
+
+
+_CD = float(np.degrees(np.arctan2(2.5, 2.5 - (1 + _S3 / 2))))  # 75.8 degrees
+
+
+def test_default_size_split_is_the_midpoint_of_the_free_radii():
+    from isostatic.observables.angles import large_beads
+
+    net = _tri()
+    np.testing.assert_array_equal(large_beads(net), [True, False, False, True, False])
+    # "Strictly above": B's radius 0.5 is not above a threshold of 0.5.
+    np.testing.assert_array_equal(large_beads(net, 0.5), [True, False, False, True, False])
+    np.testing.assert_array_equal(large_beads(net, 0.4), [True, False, True, True, False])
+
+
+def test_mean_angles_by_hand_on_a_bidisperse_triangle():
+    from isostatic.observables.angles import mean_contact_angle, mean_downward_angle
+
+    net = _tri()
+    by_hand = (90.0 + 30.0 + 30.0 + _CD) / 4  # AB, AC, BC, CD; F0-A touches a fixed bead
+    assert mean_contact_angle(net).mean == pytest.approx(by_hand, abs=1e-12)
+    assert mean_downward_angle(net, beads="all").mean == pytest.approx(by_hand, abs=1e-12)
+    # Down from the large beads: C (default split) goes down to A and B at 30 degrees.
+    assert mean_downward_angle(net).mean == pytest.approx(30.0, abs=1e-12)
+    # threshold 0.4 makes B large too: half of the horizontal AB (90) at B, AC and BC at C.
+    got = mean_downward_angle(net, threshold=0.4).mean
+    assert got == pytest.approx((0.5 * 90.0 + 30.0 + 30.0) / 2.5, abs=1e-12)
+    # Small beads: A has AB (half, 90); D has CD going down at 75.8 degrees; B has AB (half).
+    small = mean_downward_angle(net, beads="small").mean
+    assert small == pytest.approx((0.5 * 90 + 0.5 * 90 + _CD) / 2.0, abs=1e-12)
+    # Two packs: the mean of the pack means and |m1 - m2| / 2 as the standard error.
+    vertical = _network([(0.0, 0.0), (0.0, 1.0)], [(0, 1)])
+    two = mean_contact_angle([net, vertical])
+    assert two.mean == pytest.approx(by_hand / 2, abs=1e-12)
+    assert two.sem == pytest.approx(by_hand / 2, abs=1e-12)
+
+
+def test_angle_distributions_count_fixed_contacts_on_request():
+    from isostatic.observables.angles import angle_distribution, size_resolved_angle_distribution
+
+    net = _tri()
+    # Two bins [0, pi/2), [pi/2, pi]. End angles: AB pi/2 twice; AC, BC 30 and 150 degrees;
+    # CD 75.8 and 104.2; F0-A 0 (at F0) and 180 (at A).
+    half = np.pi / 2
+    got = angle_distribution(net, bins=2)
+    np.testing.assert_allclose(got.density, np.array([3, 5]) / (8 * half), rtol=1e-14)
+    every = angle_distribution(net, bins=2, include_fixed=True)
+    np.testing.assert_allclose(every.density, np.array([4, 6]) / (10 * half), rtol=1e-14)
+    sized = size_resolved_angle_distribution(net, bins=2, include_fixed=True)
+    np.testing.assert_allclose(sized.total, every.density, rtol=1e-14)
+    # Large ends (default split): F0's end of F0-A (0), C's ends of AC, BC (150) and CD (75.8).
+    np.testing.assert_allclose(sized.large, np.array([2, 2]) / (10 * half), rtol=1e-14)
+    assert sized.fraction_large == pytest.approx(0.4, abs=1e-15)
+    assert angle_distribution(net).density.shape == (90,)  # 2-degree bins by default
+    assert size_resolved_angle_distribution(net).total.shape == (90,)
+    only_fixed = _network([(0.0, 0.0), (0.0, 1.0)], [(0, 1)], fixed=[True, False])
+    with pytest.raises(ValueError, match="no contact"):
+        size_resolved_angle_distribution(only_fixed)
+
+
+def test_force_carrying_fractions_by_hand():
+    from isostatic.observables.angles import force_carrying_fractions
+
+    net = _tri()
+    f = np.array([0.0, 0.7, 0.0, 0.0, 0.0])  # only AC (A is its first end, C its second)
+    large, small = force_carrying_fractions(net, f)
+    assert np.ndim(large) == 0 and np.ndim(small) == 0
+    assert large == 1.0 and small == pytest.approx(1 / 3, abs=1e-15)  # C; A of A, B, D
+    # Size threshold 0.4: large free beads B, C; small A, D.
+    large, small = force_carrying_fractions(net, f, size_threshold=0.4)
+    assert (large, small) == (0.5, 0.5)
+    # A zero force carries nothing even with threshold 0.
+    large, small = force_carrying_fractions(net, f, threshold=0.0)
+    assert small == pytest.approx(1 / 3, abs=1e-15)
+    # Stacked loads on a monodisperse pack: no large bead, NaN per load.
+    mono = _network([(0.0, 0.0), (1.0, 0.0), (0.5, 0.8)], [(0, 1), (0, 2), (1, 2)])
+    large, small = force_carrying_fractions(mono, np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    assert large.shape == (2,) and np.all(np.isnan(large))
+    np.testing.assert_allclose(small, [2 / 3, 0.0], rtol=1e-15)
+
+
+def test_bond_order_profile_by_hand():
+    from isostatic.observables.angles import bond_order_profile
+
+    net = _tri(extra=True)
+    edges = np.array([0.0, 0.25, 1.0, 2.0, 3.0])
+    got = bond_order_profile(net, edges, window=3.0)
+    # Contact midpoints above the lowest free bead (y = 1): AB 0; AC, BC sqrt3/4; CD
+    # 0.866 + 0.317 = 1.18; H-I 1.02; E-G 8 (above the last edge). F0-A is left out.
+    np.testing.assert_array_equal(got.contacts, [1, 2, 2, 0])
+    # Near 30 or within 3 of 90: AB (90), AC, BC (30), H-I (87.5); not CD (75.8).
+    np.testing.assert_allclose(got.near_fraction[:3], [1.0, 1.0, 0.5], rtol=0)
+    assert np.isnan(got.near_fraction[3])
+    # psi_6 per bead: bond directions 0, 60, 120 degrees give exp(6 i a) = 1; C also has CD.
+    z = np.exp(6j * np.arctan2(2.5 - (1 + _S3 / 2), 2.5))
+    np.testing.assert_array_equal(got.beads, [2, 1, 3, 0])  # A, B | C | D, H, I
+    np.testing.assert_allclose(got.psi6[:3], [1.0, abs(2 + z) / 3, 1.0], rtol=1e-12)
+    assert np.isnan(got.psi6[3])
+    np.testing.assert_array_equal(got.height_edges, edges)
+    assert got.near_uniform == pytest.approx(0.1, abs=1e-15) and got.window == 3.0
+    # A number of bins spans [0, tallest height]: D at 1.5 is the tallest of _tri().
+    auto = bond_order_profile(_tri(), 2)
+    np.testing.assert_allclose(auto.height_edges, [0.0, 0.75, 1.5], atol=1e-8)
+    np.testing.assert_array_equal(auto.beads, [2, 2])  # A, B | C, D
+    np.testing.assert_array_equal(auto.contacts, [3, 1])  # AB, AC, BC | CD
+    default = bond_order_profile(_tri())
+    assert default.window == 3.0 and default.height_edges.size == 11
