@@ -181,3 +181,23 @@ def test_responses_on_annealed_and_straight_floors(packs):
             assert prof.shape == (e["realisations"], len(e["bin_centres"]))
             np.testing.assert_allclose(prof.mean(axis=0), e["mean_Gy"], rtol=1e-12)
     json.loads(json.dumps(st.to_dict()))
+
+
+def test_repeats_run_every_height_again_with_their_own_seeds(packs):
+    nets = {64: packs[64][:1]}
+    options = {"energy": "structural", "band_half_width": 2.0}
+    one = annealing_study(nets, seed=7, steps=30, heights=(0.0, 0.5), n_reference=1,
+                          anneal_options=options)  # fmt: skip
+    two = annealing_study(nets, seed=7, steps=30, heights=(0.0, 0.5), n_reference=1,
+                          anneal_options=options, repeats=2)  # fmt: skip
+    assert len(two.runs) == 2 * len(one.runs) == 4
+    assert [r.repeat for r in two.runs] == [0, 1, 0, 1]
+    # repeat 0 is the single run (same seed identity); repeat 1 is another draw
+    first = [r for r in two.runs if r.repeat == 0]
+    assert [list(r.energies) for r in first] == [list(r.energies) for r in one.runs]
+    # the straight floor of a height is counted once (Appendix B statistics)
+    assert [r.straight_null >= 0 for r in two.runs] == [True, False, True, False]
+    assert two.appendix_b(64)["straight_floors"] == 2
+    assert two.parameters["repeats"] == 2
+    with pytest.raises(ValueError, match="repeats"):
+        annealing_study(nets, seed=7, steps=3, heights=(0.0,), repeats=0)

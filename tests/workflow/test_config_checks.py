@@ -32,6 +32,9 @@ def _sweep(family, **entry):
         (_sweep("isotropic", n_beads=[8]), "sweep.isotropic.n_beads[0]"),
         (_sweep("lattice", beta=[0.2, 3.0]), "sweep.lattice.beta[1]"),
         (_sweep("sequential", bidisperse_alpha=[1.4], width=2.0), "sweep.sequential.width"),
+        # the structural annealing energy has no null vectors to aim at, no bands to search
+        (_with("annealing", "aim", 0.5), "annealing.aim"),
+        (_with("annealing", "local_detours", True), "annealing.local_detours"),
     ],
 )
 def test_bad_values_are_refused_before_any_job(config, key):

@@ -47,12 +47,13 @@ rule annealed_floors:
         heights=_ANNEALING["height_fractions"],
         start_spacing=_ANNEALING["start_spacing"],
         max_starts=_ANNEALING["max_starts"],
+        repeats=_ANNEALING["repeats"],
         n_reference=_ANNEALING["n_reference"],
         anneal_options={
             key: _ANNEALING[key]
             for key in (
                 "band_half_width", "max_span", "jitter", "temperature", "schedule",
-                "restart_after", "local_detours", "aim", "stop_after_zero",
+                "restart_after", "local_detours", "aim", "stop_after_zero", "energy",
             )
         },
         forcings_per_floor=_ANNEALING["forcings_per_floor"],

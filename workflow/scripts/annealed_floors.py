@@ -44,6 +44,7 @@ def _run(sm, responses, spacing, max_starts) -> None:
         log_path=sm.log[0],
         start_spacing=None if spacing is None else float(spacing),
         max_starts=None if max_starts is None else int(max_starts),
+        repeats=int(sm.params.repeats),
         anneal_options=dict(sm.params.anneal_options),
         responses=responses,
         response_splits=int(sm.params.n_splits),

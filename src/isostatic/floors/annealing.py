@@ -30,7 +30,9 @@ starting points").
 
 
 Floor paths are :mod:`isostatic.floors.paths`; the exact count used as the energy is
-:mod:`isostatic.floors.null_count`.
+:mod:`isostatic.floors.null_count`, the structural count (``energy="structural"``: a maximum
+matching of the pattern of M, equal to the exact count on every floor measured, 10-20x cheaper;
+the zero floors at N = 1,024 were found with it) is :mod:`isostatic.floors.structural_count`.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ from isostatic.floors.paths import (
     path_band,
     path_winding,
 )
+from isostatic.floors.structural_count import StructuralFloorCounter
 from isostatic.mechanics.matrices import dynamical_matrix
 from isostatic.network import ContactNetwork
 from isostatic.seeding import as_generator
@@ -217,7 +220,8 @@ class AnnealResult:
     ----------
     zero_null_floors : tuple of ndarray (p_k,), int64
         A path of every distinct floor (:func:`floor_key`: distinct cut ends, hence distinct
-        M) met with dim null M = 0, in the order found.
+        M) met with energy 0 (dim null M = 0; with ``energy="structural"`` structural
+        deficiency 0), in the order found.
     energies : ndarray, shape (steps + 1,), int64
         dim null M of the current floor before the first and after every step (fewer when
         ``stop_after_zero`` ended the run early).
@@ -246,6 +250,8 @@ class AnnealResult:
         (``restart_after``).
     first_zero_step : int
         Step at which the first zero-null-space floor was met (0: the start; -1: never).
+    energy : str
+        ``"exact"`` or ``"structural"`` (the count used, :func:`anneal_floor`).
     counters_built : int
         :class:`FloorNullCounter` objects built (one per band; ``confine=False`` builds a
         new one when a floor leaves every cached band).
@@ -271,6 +277,7 @@ class AnnealResult:
     n_ambiguous: int = 0
     restarts: int = 0
     first_zero_step: int = -1
+    energy: str = "exact"
 
     @property
     def acceptance_rate(self) -> float:
@@ -361,6 +368,7 @@ def anneal_floor(
     aim: float = 0.0,
     detour_half_width: float | None = None,
     stop_after_zero: int | None = None,
+    energy: str = "exact",
 ) -> AnnealResult:
     """Simulated annealing of a floor path minimising dim null M (module docstring).
 
@@ -434,6 +442,17 @@ def anneal_floor(
         End the run this many steps after the first zero-null-space floor (its neighbours
         are often zero floors too); ``energies`` then has fewer than ``steps + 1`` entries.
         None (default): run all ``steps`` (the paper).
+    energy : {"exact", "structural"}
+        ``"exact"`` (default): dim null M by the package's rank rule
+        (:class:`~isostatic.floors.null_count.FloorNullCounter`). ``"structural"``: the
+        structural deficiency n - structural rank of M
+        (:class:`~isostatic.floors.structural_count.StructuralFloorCounter`), equal to dim null M
+        on every floor measured and 10-20x cheaper, with no tolerance: a floor whose only small
+        singular value lies in the rule's ambiguity band (the zero floors at N = 1,024) counts
+        as 0, not at its upper value. Check such floors with
+        :func:`~isostatic.floors.structural_count.verify_zero_floor`. Not with ``confine``,
+        ``local_detours``, ``aim`` or ``detour_half_width`` (they need the bands of the exact
+        count).
 
     Returns
     -------
@@ -472,6 +491,17 @@ def anneal_floor(
         raise ValueError(f"aim must lie in [0, 1]; got aim={aim!r}")
     if schedule not in ("log", "constant"):
         raise ValueError(f"schedule must be 'log' or 'constant'; got schedule={schedule!r}")
+    if energy not in ("exact", "structural"):
+        raise ValueError(f"energy must be 'exact' or 'structural'; got energy={energy!r}")
+    count_kind = energy  # ``energy`` is the current floor's count below
+    if energy == "structural":
+        banded = {"confine": confine, "local_detours": local_detours, "aim": aim > 0,
+                  "detour_half_width": detour_half_width is not None}  # fmt: skip
+        clash = [name for name, on in banded.items() if on]
+        if clash:
+            raise ValueError(
+                f"energy='structural' counts without bands; it cannot be combined with {clash}"
+            )
     rng = as_generator(seed)
     if start is not None:
         start_p = _validated_path(network, start)
@@ -489,7 +519,10 @@ def anneal_floor(
         band = band_beads(network, height, band_half_width)
         path = _start_path(network, band, height)
     band_size = int(band.sum())
-    if confine:
+    if count_kind == "structural":
+        graph = _BandGraph(network, np.ones(network.n_beads, dtype=bool))
+        counter = StructuralFloorCounter(network)
+    elif confine:
         graph = _BandGraph(network, band)
         counter = _CounterCache(network, band_half_width, 1, fixed_band=band)
     else:
@@ -584,6 +617,7 @@ def anneal_floor(
         n_ambiguous=counter.n_ambiguous,
         restarts=restarts,
         first_zero_step=first_zero,
+        energy=count_kind,
     )
 
 

@@ -555,8 +555,23 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 "steps": {
                     "type": "integer",
                     "minimum": 1,
-                    "default": 1000,
-                    "description": "annealing steps per start (paper: of order 10^3)",
+                    "default": 400,
+                    "description": "annealing steps per start (paper: of order 10^3; with the "
+                    "structural energy most zero floors come within 400, issue 12)",
+                },
+                "energy": {
+                    "enum": ["structural", "exact"],
+                    "default": "structural",
+                    "description": "annealing energy: structural = n - structural rank of M (a "
+                    "matching; equal to dim null M on every floor measured, 10-20x cheaper, no "
+                    "tolerance); exact = dim null M by the rank rule (ambiguous floors counted "
+                    "high)",
+                },
+                "repeats": {
+                    "type": "integer",
+                    "minimum": 1,
+                    "default": 2,
+                    "description": "independent runs (own seeds) from every start height",
                 },
                 "start_spacing": {
                     "type": ["number", "null"],
@@ -568,7 +583,7 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 "max_starts": {
                     "type": ["integer", "null"],
                     "minimum": 1,
-                    "default": 4,
+                    "default": None,
                     "description": "at most this many starts per pack, evenly spread (null: all)",
                 },
                 "height_fractions": _list(
@@ -617,7 +632,7 @@ CONFIG_SCHEMA: dict[str, Any] = {
                 "restart_after": {
                     "type": ["integer", "null"],
                     "minimum": 1,
-                    "default": 300,
+                    "default": 150,
                     "description": "return to the best floor and restart the schedule after "
                     "this many steps without improvement (null: never)",
                 },
@@ -923,6 +938,7 @@ def _semantic_checks(config: dict[str, Any]) -> None:
                     )
     _builder_checks(sweep)
     _response_checks(config["response"])
+    _annealing_checks(config["annealing"])
     if not any(_family_points(f, e) for f, e in sweep.items()):
         raise ConfigError(f"sweep = {sweep!r}: no sweep point (every parameter list is empty)")
     for key in ("packs", "forcings_per_pack"):
@@ -1011,6 +1027,17 @@ def _response_checks(response: Mapping[str, Any]) -> None:
             raise ConfigError(
                 f"response.depths[{i}] = {d!r}: must be at least strip_height / 2 = {strip / 2!r}"
             )
+
+
+def _annealing_checks(annealing: Mapping[str, Any]) -> None:
+    if annealing["energy"] == "structural":
+        # The structural count has no bands and no null vectors to aim at.
+        for key, off in (("local_detours", False), ("aim", 0.0)):
+            if annealing[key] != off:
+                raise ConfigError(
+                    f"annealing.{key} = {annealing[key]!r}: needs annealing.energy = 'exact' "
+                    "(the structural count has no bands or null vectors)"
+                )
 
 
 def load_config(path: str | Path) -> dict[str, Any]:
@@ -1178,3 +1205,9 @@ def default_sequential_point(points: list[SweepPoint]) -> SweepPoint | None:
 def schema_json() -> str:
     """:data:`CONFIG_SCHEMA` as the text of ``workflow/schemas/config.schema.json``."""
     return json.dumps(CONFIG_SCHEMA, indent=2) + "\n"
+
+
+if __name__ == "__main__":  # python -m isostatic.workflow.config: rewrite the JSON copy
+    _target = Path(__file__).resolve().parents[3] / "workflow" / "schemas" / "config.schema.json"
+    _target.write_text(schema_json())
+    print(f"wrote {_target}")

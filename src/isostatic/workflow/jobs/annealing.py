@@ -123,6 +123,9 @@ class AnnealRun:
         counted); ``straight_ambiguous``: that count was ambiguous and is the upper value.
     straight_length : float
         Its length L_x (mean diameters).
+    repeat : int
+        Which of the ``repeats`` runs from this start height (the straight floor is counted
+        on repeat 0 only: ``straight_null`` is -1 on the others).
     """
 
     n_beads: int
@@ -148,6 +151,7 @@ class AnnealRun:
     straight_null: int = -1
     straight_ambiguous: bool = False
     straight_length: float = float("nan")
+    repeat: int = 0
 
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
@@ -174,10 +178,18 @@ class PackChoice:
         dim null M of the chosen floor by dense SVD (must be 0; -1 on failure).
     verified_method : str
     failure : str
+        Empty, or why no floor was chosen (a candidate with null vectors by the dense SVD
+        fails the choice; one whose smallest singular value lies in the package rule's
+        ambiguity band does not, see ``verified_verdict``).
     candidate_distances : tuple of float
         The distance of every candidate compared (the chosen one is the smallest).
     floor_height : float
         Mean height of the chosen floor's beads (mean diameters, pack frame).
+    verified_s_min_relative : float
+        Smallest singular value of the chosen floor's M over s_max (dense SVD).
+    verified_verdict : str
+        ``"zero"``, or ``"ambiguous"``: invertible, but its smallest singular value lies within
+        ``GAP_FACTOR`` above the rank tolerance (the zero floors at N = 1,024, ~2e-10 s_max).
     """
 
     n_beads: int
@@ -191,6 +203,8 @@ class PackChoice:
     failure: str = ""
     candidate_distances: tuple = ()
     floor_height: float = float("nan")
+    verified_s_min_relative: float = float("nan")
+    verified_verdict: str = ""
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -320,6 +334,14 @@ class AnnealingStudy:
                 "chosen_floors_verified_zero": sum(
                     c.n_beads == n and c.verified_null_dimension == 0 for c in self.choices
                 ),
+                "chosen_floors_ambiguous": sum(
+                    c.n_beads == n and c.verified_verdict == "ambiguous" for c in self.choices
+                ),
+                "chosen_s_min_relative": [
+                    c.verified_s_min_relative
+                    for c in self.choices
+                    if c.n_beads == n and not c.failure
+                ],
                 "fraction_packs_zero": len(packs_zero) / len(packs) if packs else float("nan"),
                 "distinct_zero_floors_per_pack": self.zero_floors_per_pack(n),
                 "appendix_b": self.appendix_b(n),
@@ -405,6 +427,7 @@ def annealing_study(
     count_straight: bool = True,
     responses: ResponseSettings | None = None,
     response_splits: int = 25,
+    repeats: int = 1,
 ) -> AnnealingStudy:
     """Anneal floors of isotropic packs and choose among the zero-null-space floors.
 
@@ -438,6 +461,10 @@ def annealing_study(
         When given, responses on the chosen floors and on straight floors (module docstring).
     response_splits : int
         Random splits of the noise function.
+    repeats : int
+        Independent runs (own seeds) from every start height; repeat 0 keeps the seed of a
+        single run, ``derive_rng(seed, "annealing", N, pack, height_index)``, repeat r > 0 adds
+        r to the identity.
 
     Returns
     -------
@@ -456,6 +483,8 @@ def annealing_study(
         raise ValueError(f"max_candidates must be a positive integer; got {max_candidates!r}")
     if max_starts is not None and (int(max_starts) != max_starts or max_starts < 1):
         raise ValueError(f"max_starts must be a positive integer or None; got {max_starts!r}")
+    if isinstance(repeats, bool) or int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be a positive integer; got repeats={repeats!r}")
     options = dict(anneal_options or {})
     runs: list[AnnealRun] = []
     choices: list[PackChoice] = []
@@ -476,49 +505,52 @@ def annealing_study(
                         straight, straight_amb = _straight_count(net, height)
                     except _RECORDED:
                         straight = -1
-                rng = derive_rng(seed, "annealing", int(n_nominal), p_idx, h_idx)
-                t0, c0 = time.perf_counter(), time.process_time()
-                try:
-                    res = anneal_floor(net, steps=steps, seed=rng, height=height, **options)
-                except _RECORDED as exc:  # recorded, never stored as a result
+                for rep in range(int(repeats)):
+                    identity = (int(n_nominal), p_idx, h_idx) + ((rep,) if rep else ())
+                    rng = derive_rng(seed, "annealing", *identity)
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    try:
+                        res = anneal_floor(net, steps=steps, seed=rng, height=height, **options)
+                    except _RECORDED as exc:  # recorded, never stored as a result
+                        runs.append(
+                            AnnealRun(
+                                int(n_nominal), p_idx, height, frac, -1, -1, 0, int(steps),
+                                float("nan"), 0, 0, 0, time.perf_counter() - t0,
+                                np.zeros(0, np.int64), f"{type(exc).__name__}: {exc}",
+                                cpu_seconds=time.process_time() - c0,
+                            )
+                        )  # fmt: skip
+                        continue
+                    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+                    for path in res.zero_null_floors:
+                        floors.setdefault(floor_key(net, path), path)
                     runs.append(
                         AnnealRun(
-                            int(n_nominal), p_idx, height, frac, -1, -1, 0, int(steps),
-                            float("nan"), 0, 0, 0, time.perf_counter() - t0,
-                            np.zeros(0, np.int64), f"{type(exc).__name__}: {exc}",
-                            cpu_seconds=time.process_time() - c0,
+                            n_beads=int(n_nominal),
+                            pack=p_idx,
+                            height=height,
+                            height_fraction=frac,
+                            start_energy=int(res.energies[0]),
+                            best_energy=int(res.best_energy),
+                            n_zero_floors=len(res.zero_null_floors),
+                            steps=int(res.energies.size - 1),  # fewer with stop_after_zero
+                            acceptance_rate=res.acceptance_rate,
+                            n_reduced=res.n_reduced,
+                            n_full=res.n_full,
+                            band_size=res.band_size,
+                            seconds=seconds,
+                            energies=res.energies,
+                            counters_built=res.counters_built,
+                            cpu_seconds=cpu,
+                            first_zero_step=int(res.first_zero_step),
+                            n_ambiguous=int(res.n_ambiguous),
+                            restarts=int(res.restarts),
+                            straight_null=int(straight) if rep == 0 else -1,
+                            straight_ambiguous=bool(straight_amb),
+                            straight_length=float(net.box[0]),
+                            repeat=rep,
                         )
-                    )  # fmt: skip
-                    continue
-                seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-                for path in res.zero_null_floors:
-                    floors.setdefault(floor_key(net, path), path)
-                runs.append(
-                    AnnealRun(
-                        n_beads=int(n_nominal),
-                        pack=p_idx,
-                        height=height,
-                        height_fraction=frac,
-                        start_energy=int(res.energies[0]),
-                        best_energy=int(res.best_energy),
-                        n_zero_floors=len(res.zero_null_floors),
-                        steps=int(res.energies.size - 1),  # fewer with stop_after_zero
-                        acceptance_rate=res.acceptance_rate,
-                        n_reduced=res.n_reduced,
-                        n_full=res.n_full,
-                        band_size=res.band_size,
-                        seconds=seconds,
-                        energies=res.energies,
-                        counters_built=res.counters_built,
-                        cpu_seconds=cpu,
-                        first_zero_step=int(res.first_zero_step),
-                        n_ambiguous=int(res.n_ambiguous),
-                        restarts=int(res.restarts),
-                        straight_null=int(straight),
-                        straight_ambiguous=bool(straight_amb),
-                        straight_length=float(net.box[0]),
                     )
-                )
             if floors:
                 if n_nominal not in references:
                     references[n_nominal] = _reference_eigenvalues(
@@ -541,6 +573,7 @@ def annealing_study(
         "max_packs": max_packs,
         "n_eigenvalues": int(n_eigenvalues),
         "max_candidates": int(max_candidates),
+        "repeats": int(repeats),
         "anneal_options": options,
         "responses": None if responses is None else dataclasses.asdict(responses),
     }
@@ -567,6 +600,7 @@ def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackCho
             f"{type(exc).__name__}: {exc}",
         )  # fmt: skip
     dim = int(check.null_space_dimension)
+    s_rel = float(check.s_min_nonzero / check.s_max) if check.s_max > 0 else float("nan")
     return PackChoice(
         n_beads=n_nominal,
         pack=p_idx,
@@ -576,11 +610,11 @@ def _choose(n_nominal, p_idx, net, paths, references, max_candidates) -> PackCho
         distance=float(choice.distances[choice.index]),
         verified_null_dimension=dim,
         verified_method=str(check.method),
-        failure=""
-        if dim == 0 and not check.ambiguous
-        else f"dense SVD: dim null M = {dim}" + (" (ambiguous)" if check.ambiguous else ""),
+        failure="" if dim == 0 else f"dense SVD: dim null M = {dim}",
         candidate_distances=tuple(float(d) for d in choice.distances),
         floor_height=float(choice.network.info["floor_height"]),
+        verified_s_min_relative=s_rel,
+        verified_verdict=("ambiguous" if check.ambiguous else "zero") if dim == 0 else "null",
     )
 
 
