@@ -288,3 +288,61 @@ def test_bond_order_profile_by_hand():
     np.testing.assert_array_equal(auto.contacts, [3, 1])  # AB, AC, BC | CD
     default = bond_order_profile(_tri())
     assert default.window == 3.0 and default.height_edges.size == 11
+
+
+# ---------------------------------------------------------------------------- light_cone.py
+def test_depth_fit_bootstrap_slopes_use_the_fit_weights_and_the_fitted_depths():
+    """The bootstrap slope spread recomputed inline from the same resamples.
+
+    ``light_cone_depths`` resamples realisations (``integers(0, R, size=R)`` per resample,
+    from ``default_rng(seed)``), finds the peaks at every depth of each resample, and fits
+    each resample with the weights of the full fit, ``1 / x_err^2`` with
+    ``x_err = hypot(std of the resampled peaks, h / sqrt12)``, over the depths the full
+    sample fitted. Here the peaks are found per resample and depth with
+    :func:`light_cone_angle` (checked against exact parabolas in test_estimators_independent)
+    and the rest is written out. Depths 4 and 16 have noise 0.01 and 0.05, so their weights
+    differ by ~8x and any other weighting (``1/x_err^3``, ``x_err^2``, ``1/x_err``) changes
+    the spread; depth 19.2 sits on the near-edge limit: the full sample leaves it out, some
+    resamples would not.
+    """
+    from isostatic.observables.light_cone import light_cone_angle, light_cone_depths
+
+    h = 0.05
+    x = np.arange(-240, 241) * h  # -12 .. 12; near-edge limit 0.8 * 12 = 9.6
+    depths = np.array([4.0, 16.0, 19.2])
+    x0 = np.array([2.0, 8.0, 9.605])
+    noise = np.array([0.01, 0.05, 0.01])
+    r, n_boot, seed = 60, 30, 7
+
+    def cones(c):
+        return -(np.exp(-0.5 * ((x - c) / 0.9) ** 2) + np.exp(-0.5 * ((x + c) / 0.9) ** 2))
+
+    rng = np.random.default_rng(3)
+    clean = np.stack([cones(c) for c in x0])
+    prof = clean[None] + noise[None, :, None] * rng.standard_normal((r, 3, x.size))
+    fit = light_cone_depths(prof, x, depths, seed=seed, n_bootstrap=n_boot)
+    assert fit.status == ("two_peaks", "two_peaks", "near_edge")
+    used = np.array([True, True, False])
+    # The resamples, peak by peak.
+    draws = np.random.default_rng(seed)
+    boot = np.full((n_boot, 3), np.nan)
+    for b in range(n_boot):
+        rows = draws.integers(0, r, size=r)
+        for j in range(3):
+            cone = light_cone_angle(prof[rows, j], x, depths[j], n_bootstrap=0,
+                                    orientation="negative")  # fmt: skip
+            xp = 0.5 * (abs(cone.x_left) + cone.x_right)
+            if cone.status == "two_peaks" and xp <= 0.8 * 12.0:
+                boot[b, j] = xp
+    assert np.isfinite(boot[:, 2]).any()  # some resamples would fit the near-edge depth
+    assert np.isfinite(boot[:, :2]).all()
+    x_err = np.hypot(np.nanstd(boot, axis=0, ddof=1), h / np.sqrt(12.0))
+    np.testing.assert_allclose(fit.x_peak_error[:2], x_err[:2], rtol=1e-10)
+    w = 1.0 / x_err[:2] ** 2
+    assert w[0] / w[1] > 4.0  # the weights differ enough to tell weightings apart
+    slopes = [np.sum(w * depths[:2] * bb[:2]) / np.sum(w * depths[:2] ** 2) for bb in boot]
+    assert fit.slope_bootstrap_std == pytest.approx(float(np.std(slopes, ddof=1)), rel=1e-9)
+    # The full fit with the same weights.
+    s = np.sum(w * depths[:2] * fit.x_peak[:2]) / np.sum(w * depths[:2] ** 2)
+    assert fit.slope == pytest.approx(float(s), rel=1e-12)
+    np.testing.assert_array_equal(fit.used, used)
