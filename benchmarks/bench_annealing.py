@@ -16,6 +16,12 @@ under 10 ms (a dense SVD takes ~20 s), one full annealing run (1000 steps) at N 
 minute. BLAS is limited to one thread (the reduced SVDs are small; threads only contend). Wall
 and process CPU times are both reported, with the load average, because the machine is shared.
 Every timed count is also checked against the full sparse rank (and one against a dense SVD).
+
+``--structural [SIZES]`` (issue 12, second round) runs the search with the structural energy
+(:mod:`isostatic.floors.structural_count`) and the plan :data:`STRUCTURAL_PLAN` (every start
+height 2 d apart, 3 runs per height, 400 steps), first comparing structural and exact counts on
+the floors an exact-energy run visits (N <= 1,024); writes
+``benchmarks/results/bench_annealing_structural.json`` and ``annealing_search_structural.png``.
 """
 
 from __future__ import annotations
@@ -264,6 +270,79 @@ def search_benchmark(sizes, cache: Path) -> dict:
     return out
 
 
+#: N -> (pack seeds, repeats per start height, steps per start) of ``--structural``.
+STRUCTURAL_PLAN = {
+    64: ((1, 2, 3), 3, 400),
+    128: ((1, 2, 3), 3, 400),
+    256: ((1, 2, 3), 3, 400),
+    512: ((1, 2, 3, 4), 3, 400),
+    1024: ((1, 2, 3, 4, 5, 6), 3, 400),
+    2048: ((1, 2), 3, 400),
+}
+#: The search options of ``--structural``: the config defaults of issue 12's second round.
+STRUCTURAL_OPTIONS = {
+    "energy": "structural",
+    "band_half_width": 2.5,
+    "restart_after": 150,
+    "jitter": 0.2,
+    "max_span": 8,
+    "stop_after_zero": 50,
+}
+
+
+def structural_agreement(net, steps: int = 300, every: int = 5) -> dict:
+    """Structural against exact counts on the floors one exact-energy run visits."""
+    from isostatic.floors.null_count import _CounterCache
+    from isostatic.floors.structural_count import StructuralFloorCounter
+
+    run = anneal_floor(net, steps=steps, seed=1, band_half_width=2.5, max_span=8, jitter=0.2,
+                       restart_after=150, record_paths=True)  # fmt: skip
+    paths = run.visited[::every]
+    structural = StructuralFloorCounter(net)
+    exact = _CounterCache(net, 2.5, 16)
+    c0 = time.process_time()
+    s_counts = [structural.count(p) for p in paths]
+    s_cpu = (time.process_time() - c0) / len(paths)
+    c0 = time.process_time()
+    e_counts = [exact.count(p) for p in paths]
+    e_cpu = (time.process_time() - c0) / len(paths)
+    return {
+        "floors": len(paths),
+        "mismatches": int(sum(a != b for a, b in zip(s_counts, e_counts, strict=True))),
+        "structural_ms_per_count": 1e3 * s_cpu,
+        "exact_ms_per_count_with_band_builds": 1e3 * e_cpu,
+        "energies": sorted(set(e_counts)),
+    }
+
+
+def structural_benchmark(sizes, cache: Path) -> dict:
+    from isostatic.workflow.jobs.annealing import annealing_study
+
+    out = {"options": STRUCTURAL_OPTIONS, "plan": {}, "summary": {}, "cpu_seconds": {},
+           "agreement": {}, "choices": {}}  # fmt: skip
+    for n in sizes:
+        seeds, repeats, steps = STRUCTURAL_PLAN[n]
+        packs = [cached_pack(n, s, cache) for s in seeds]
+        packs = [p for p in packs if p.info.get("status") == "isostatic"]
+        if n <= 1024:
+            out["agreement"][str(n)] = structural_agreement(packs[0])
+        c0 = time.process_time()
+        study = annealing_study({n: packs}, seed=2012, steps=steps, start_spacing=2.0,
+                                n_reference=3, repeats=repeats,
+                                anneal_options=STRUCTURAL_OPTIONS)  # fmt: skip
+        out["plan"][str(n)] = {"seeds": list(seeds), "repeats": repeats, "steps": steps,
+                               "isostatic_packs": len(packs)}  # fmt: skip
+        out["summary"][str(n)] = study.summary()[str(n)]
+        out["choices"][str(n)] = [c.to_dict() for c in study.choices]
+        out["cpu_seconds"][str(n)] = time.process_time() - c0
+        s = out["summary"][str(n)]
+        print(f"N={n}: {s['fraction_starts_zero']:.3f} of {s['starts']} starts, "
+              f"{s['packs_with_zero_floor']}/{s['packs']} packs, "
+              f"{s['success_per_core_minute']:.2f} per core-minute, "
+              f"chosen s_min/s_max {s['chosen_s_min_relative']}", flush=True)  # fmt: skip
+    return out
+
+
 def search_chart(out: dict, path: Path) -> None:
     from isostatic.plotting.annealing import plot_search_success
     from isostatic.workflow.figures import save_figure
@@ -278,8 +357,20 @@ def main() -> None:
     ap.add_argument("--skip-dense", action="store_true", help="skip the dense-SVD reference")
     ap.add_argument("--search", nargs="?", const="64,128,256,512,1024,2048", default=None,
                     help="measure the search against N (comma-separated sizes)")  # fmt: skip
+    ap.add_argument("--structural", nargs="?", const="64,128,256,512,1024,2048", default=None,
+                    help="the search with the structural energy against N")  # fmt: skip
     ap.add_argument("--cache", default="/tmp/isostatic_packs", help="npz pack cache (--search)")
     args = ap.parse_args()
+    if args.structural is not None:
+        sizes = [int(v) for v in args.structural.split(",")]
+        out = structural_benchmark(sizes, Path(args.cache))
+        out.update(machine=platform.platform(), load_average_end=os.getloadavg())
+        res = Path(__file__).parent / "results"
+        res.mkdir(exist_ok=True)
+        name = "bench_annealing_structural"
+        (res / f"{name}.json").write_text(json.dumps(out, indent=1, default=float))
+        search_chart(out, res / "annealing_search_structural.png")
+        return
     if args.search is not None:
         sizes = [int(v) for v in args.search.split(",")]
         out = search_benchmark(sizes, Path(args.cache))
