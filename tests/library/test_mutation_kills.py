@@ -124,21 +124,23 @@ def test_segment_weights_across_the_periodic_y_seam_by_hand():
         (3.0, 0.2), (3.8, 0.2),  # horizontal at 0.2: inside, weight 1
         (4.0, 1.0), (4.8, 1.0),  # horizontal at 1.0: outside, weight 0
         (5.0, 2.8), (5.3, 0.5),  # up 0.7 across the seam: -0.2..0.5, 0.6 / 0.7 inside
+        (1.5, 2.75), (1.5, 0.75),  # up exactly 1.0 across the seam: -0.25..0.75, 0.65 inside
     ]  # fmt: skip
-    net = _network(pos, [(0, 1), (2, 3), (4, 5), (6, 7), (8, 9)], box=(6.0, 3.0),
+    net = _network(pos, [(0, 1), (2, 3), (4, 5), (6, 7), (8, 9), (10, 11)], box=(6.0, 3.0),
                    periodic=(True, True))  # fmt: skip
-    weights = np.array([1 / 14, 1 / 14, 1.0, 0.0, 6 / 7])
-    G = np.column_stack([np.ones(5), np.arange(1.0, 6.0)])
+    weights = np.array([1 / 14, 1 / 14, 1.0, 0.0, 6 / 7, 0.65])
+    G = np.column_stack([np.ones(6), np.arange(1.0, 7.0)])
     prof = depth_profile(
         net, G, net.contact_points(), (0.0, 1.5), 1.5, strip_height=0.8, weighting="segment"
     )
-    # Contact points x = 0.75, 2.25, 3.4 -> -2.6, 4.4 -> -1.6, 5.15 -> -0.85; bins of 1 on [-3, 3).
-    bins = [3, 5, 0, 1, 2]
+    # Contact points x = 0.75, 2.25, 3.4 -> -2.6, 4.4 -> -1.6, 5.15 -> -0.85, 1.5; bins of 1
+    # on [-3, 3).
+    bins = [3, 5, 0, 1, 2, 4]
     expected = np.zeros((6, 2))
     for c, k in enumerate(bins):
         expected[k] += weights[c] * G[c] / 0.8
     np.testing.assert_allclose(prof.profile, expected, rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(prof.counts, [1, 0, 1, 1, 0, 1])
+    np.testing.assert_array_equal(prof.counts, [1, 0, 1, 1, 1, 1])
     assert prof.weighting == "segment" and prof.strip_height == 0.8
 
 
@@ -346,3 +348,65 @@ def test_depth_fit_bootstrap_slopes_use_the_fit_weights_and_the_fitted_depths():
     s = np.sum(w * depths[:2] * fit.x_peak[:2]) / np.sum(w * depths[:2] ** 2)
     assert fit.slope == pytest.approx(float(s), rel=1e-12)
     np.testing.assert_array_equal(fit.used, used)
+
+
+# ---------------------------------------------------------------------------- rank.py
+def _low_rank(m: int, n: int, s: np.ndarray, seed: int) -> np.ndarray:
+    """U diag(s) V^T with random orthonormal U (m, r), V (n, r): rank r = len(s) by construction."""
+    rng = np.random.default_rng(seed)
+    u = np.linalg.qr(rng.standard_normal((m, s.size)))[0]
+    v = np.linalg.qr(rng.standard_normal((n, s.size)))[0]
+    return (u * s) @ v.T
+
+
+def test_sparse_rank_grows_its_block_to_a_large_null_space():
+    import scipy.sparse as sp
+
+    from isostatic.mechanics.rank import RANK_RTOL, rank_analysis
+
+    # 100 x 110 of rank 70: 30 floppy modes + 40 self-stresses = 70 zero eigenvalues of the
+    # Jordan-Wielandt matrix, far more than the first block (max(16, |m - n| + 8) = 18).
+    a = _low_rank(100, 110, np.linspace(1.0, 2.0, 70), seed=4)
+    got = rank_analysis(sp.csc_matrix(a), method="sparse", vectors=True)
+    assert (got.n_rows, got.n_columns, got.rank) == (100, 110, 70)
+    assert (got.null_space_dimension, got.floppy_mode_count) == (40, 30)
+    assert got.method == "sparse" and got.ambiguous is False
+    assert got.s_max == pytest.approx(2.0, rel=1e-6)
+    assert got.tolerance == pytest.approx(RANK_RTOL * 2.0, rel=1e-6)
+    # s_min_nonzero is the smallest non-zero Ritz value of the last block: above the
+    # tolerance and not above the true smallest singular value 1 (see docs: a lower estimate).
+    assert 100 * got.tolerance < got.s_min_nonzero <= 1.0 + 1e-9
+    null, left = got.null_space, got.left_null_space
+    assert null.shape == (110, 40) and left.shape == (100, 30)
+    np.testing.assert_allclose(null.T @ null, np.eye(40), atol=1e-10)
+    np.testing.assert_allclose(left.T @ left, np.eye(30), atol=1e-10)
+    assert np.abs(a @ null).max() < 1e-10 and np.abs(a.T @ left).max() < 1e-10
+
+
+def test_sparse_rank_flags_a_singular_value_just_above_the_tolerance():
+    import scipy.sparse as sp
+
+    from isostatic.mechanics.rank import RANK_RTOL, rank_analysis
+
+    tiny = 3.0 * RANK_RTOL * 2.0  # in (tol, GAP_FACTOR tol] with s_max = 2
+    a = _low_rank(30, 34, np.r_[np.linspace(0.5, 2.0, 27), tiny], seed=5)
+    for method in ("dense", "sparse"):
+        got = rank_analysis(sp.csc_matrix(a), method=method, vectors=True)
+        assert got.rank == 28 and got.ambiguous is True, method
+        assert got.s_min_nonzero == pytest.approx(tiny, rel=1e-3), method
+    # Full row rank: the floppy basis has 20 rows and no column.
+    b = _low_rank(20, 24, np.linspace(1.0, 2.0, 20), seed=6)
+    got = rank_analysis(sp.csc_matrix(b), method="sparse", vectors=True)
+    assert got.rank == 20 and got.ambiguous is False
+    assert got.left_null_space.shape == (20, 0) and got.null_space.shape == (24, 4)
+
+
+def test_rank_summary_keeps_the_scalars_and_drops_the_bases():
+    from isostatic.mechanics.rank import rank_analysis
+
+    got = rank_analysis(_low_rank(6, 8, np.ones(5), seed=1), method="dense", vectors=True)
+    s = got.summary()
+    assert "null_space" not in s and "left_null_space" not in s
+    assert s["rank"] == 5 and s["n_rows"] == 6 and s["n_columns"] == 8
+    assert s["null_space_dimension"] == 3 and s["floppy_mode_count"] == 1
+    assert s["method"] == "dense" and s["ambiguous"] is False
