@@ -410,3 +410,40 @@ def test_rank_summary_keeps_the_scalars_and_drops_the_bases():
     assert s["rank"] == 5 and s["n_rows"] == 6 and s["n_columns"] == 8
     assert s["null_space_dimension"] == 3 and s["floppy_mode_count"] == 1
     assert s["method"] == "dense" and s["ambiguous"] is False
+
+
+# ---------------------------------------------------------------------------- stress.py
+def test_coarse_grained_stress_reaches_the_far_end_of_a_long_contact():
+    from isostatic.observables.stress import coarse_grained_stress
+
+    # One horizontal contact of length 3 from (0, 0) to (3, 0) carrying f = 2 (k = 2 loads:
+    # 2 and -1). The disk of radius 0.2 about (2.9, 0.05) holds the chord from
+    # 2.9 - sqrt(0.2^2 - 0.05^2) to the bead centre at x = 3, 1.4 away from the midpoint.
+    net = _network([(0.0, 0.0), (3.0, 0.0)], [(0, 1)])
+    w = 0.2
+    chord = 3.0 - (2.9 - np.sqrt(w**2 - 0.05**2))
+    expected_xx = 2.0 * chord / (np.pi * w**2)  # f n_x n_x chord / (pi w^2), n = (1, 0)
+    one = coarse_grained_stress(net, np.array([2.0]), np.array([[2.9, 0.05]]), w)
+    assert one.shape == (1, 2, 2)
+    np.testing.assert_allclose(one[0], [[expected_xx, 0.0], [0.0, 0.0]], rtol=1e-12, atol=0)
+    two = coarse_grained_stress(net, np.array([[2.0], [-1.0]]), np.array([[2.9, 0.05]]), w)
+    np.testing.assert_allclose(two[1, 0, 0, 0], -expected_xx / 2, rtol=1e-12)
+    # No evaluation point: empty results of the right shapes.
+    assert coarse_grained_stress(net, np.array([2.0]), np.zeros((0, 2)), w).shape == (0, 2, 2)
+    empty = coarse_grained_stress(net, np.array([[2.0], [1.0]]), np.zeros((0, 2)), w)
+    assert empty.shape == (2, 0, 2, 2)
+
+
+# ---------------------------------------------------------------------------- moduli.py
+def test_effective_moduli_uses_the_requested_solver_method():
+    from isostatic.observables.moduli import effective_moduli
+    from isostatic.packs.jammed import jammed
+
+    pack = jammed(32, 1.4, seed=3)
+    auto = effective_moduli(pack)
+    dense = effective_moduli(pack, method="dense")
+    assert auto.status == dense.status == "ok" and auto.reason == dense.reason == ""
+    assert dense.method == "dense" and auto.method != "dense"
+    # The same min-norm forces by two different factorisations.
+    for a, b in ((auto.K, dense.K), (auto.G, dense.G), (auto.G_shear, dense.G_shear)):
+        assert a == pytest.approx(b, rel=1e-8)
