@@ -198,6 +198,13 @@ def test_repeats_run_every_height_again_with_their_own_seeds(packs):
     # the straight floor of a height is counted once (Appendix B statistics)
     assert [r.straight_null >= 0 for r in two.runs] == [True, False, True, False]
     assert two.appendix_b(64)["straight_floors"] == 2
+    # the straight floors were counted structurally (energy "structural"): same as dense SVD
+    from isostatic.floors.cuts import floor_cut
+
+    for r in two.runs:
+        if r.straight_null >= 0:
+            cut = floor_cut(nets[64][0], r.height)
+            assert r.straight_null == rank_analysis(cut, method="dense").null_space_dimension
     assert two.parameters["repeats"] == 2
     with pytest.raises(ValueError, match="repeats"):
         annealing_study(nets, seed=7, steps=3, heights=(0.0,), repeats=0)

@@ -59,7 +59,9 @@ from isostatic.floors.cuts import floor_cut
 from isostatic.floors.null_count import upper_null_dimension
 from isostatic.floors.paths import floor_frame, floor_from_path, floor_key
 from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
+from isostatic.mechanics.matrices import contact_matrix
 from isostatic.mechanics.rank import rank_analysis
+from isostatic.mechanics.solvers import structural_rank
 from isostatic.network import ContactNetwork
 from isostatic.observables.noise import noise_function
 from isostatic.observables.realisations import common_x_range, pack_responses
@@ -402,9 +404,18 @@ def start_heights(box_height: float, *, fractions=None, spacing=None, max_starts
     return heights
 
 
-def _straight_count(net: ContactNetwork, height: float) -> tuple[int, bool]:
-    """dim null M of the straight floor cut at ``height`` (upper value when ambiguous)."""
+def _straight_count(
+    net: ContactNetwork, height: float, energy: str = "exact"
+) -> tuple[int, bool]:
+    """dim null M of the straight floor cut at ``height`` (upper value when ambiguous).
+
+    With ``energy="structural"`` the structural deficiency, as the annealing counts (an SVD of a
+    straight floor with ~15 null vectors fell back to a dense 3,900-square SVD at N = 2,048).
+    """
     cut = floor_cut(net, height)
+    if energy == "structural":
+        matrix = contact_matrix(cut)
+        return int(matrix.shape[1] - structural_rank(matrix)), False
     ra = rank_analysis(cut)
     if ra.ambiguous:
         return upper_null_dimension(cut), True
@@ -502,7 +513,9 @@ def annealing_study(
                 straight, straight_amb = -1, False
                 if count_straight:
                     try:
-                        straight, straight_amb = _straight_count(net, height)
+                        straight, straight_amb = _straight_count(
+                            net, height, options.get("energy", "exact")
+                        )
                     except _RECORDED:
                         straight = -1
                 for rep in range(int(repeats)):
