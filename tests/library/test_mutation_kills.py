@@ -447,3 +447,110 @@ def test_effective_moduli_uses_the_requested_solver_method():
     # The same min-norm forces by two different factorisations.
     for a, b in ((auto.K, dense.K), (auto.G, dense.G), (auto.G_shear, dense.G_shear)):
         assert a == pytest.approx(b, rel=1e-8)
+
+
+# ---------------------------------------------------------------------------- solvers.py
+def _tall() -> ContactNetwork:
+    """Free bead P at (0.6, 0.8) touching a fixed bead F at the origin: M is 2 x 1.
+
+    The only load it can carry pushes P towards F, along (-0.6, -0.8), with f = |load|
+    (compressive); the perpendicular direction (0.8, -0.6) is its floppy mode.
+    """
+    return _network([(0.0, 0.0), (0.6, 0.8)], [(1, 0)], fixed=[True, False])
+
+
+def _load(direction, scale: float = 1.0) -> np.ndarray:
+    out = np.zeros((2, 2))
+    out[1] = scale * np.asarray(direction, dtype=np.float64)
+    return out
+
+
+_ALONG, _PERP = np.array([-0.6, -0.8]), np.array([0.8, -0.6])
+
+
+@pytest.mark.parametrize("method", ["auto", "dense", "deflated"])
+def test_more_equations_than_contacts_solved_or_refused_by_hand(method):
+    from isostatic.errors import InconsistentLoadError
+    from isostatic.mechanics.rank import RankAnalysis
+    from isostatic.mechanics.solvers import ForceSolver
+
+    solver = ForceSolver(_tall(), method=method)
+    sol = solver.solve(_load(_ALONG, 2.5))
+    np.testing.assert_allclose(sol.forces, [2.5], rtol=1e-14)
+    assert np.ndim(sol.residual) == 0 and np.ndim(sol.backward_error) == 0
+    assert sol.max_abs_force == pytest.approx(2.5, rel=1e-14) and sol.iterations is None
+    assert (sol.n_equations, sol.n_contacts) == (2, 1)
+    assert (sol.matrix_rank, sol.self_stress_count, sol.floppy_mode_count) == (1, 0, 1)
+    assert isinstance(sol.rank, RankAnalysis) and sol.rank.rank == 1
+    assert sol.solve_seconds >= 0.0 and sol.factor_seconds >= 0.0
+    assert solver.floppy_basis().shape == (2, 1)
+    stacked = solver.solve(np.stack([_load(_ALONG), _load(_ALONG, 2.0)]))
+    np.testing.assert_allclose(stacked.forces, [[1.0], [2.0]], rtol=1e-14)
+    assert stacked.residual.shape == (2,) and stacked.max_abs_force.shape == (2,)
+    # Consistency is judged load by load (bound 1e-8 of each load's norm): a load with a
+    # floppy component of 1.2e-8 is refused even beside a clean one.
+    with pytest.raises(InconsistentLoadError):
+        solver.solve(np.stack([_load(_ALONG + 1.2e-8 * _PERP), _load(_ALONG)]))
+    # The reported projection is that of the worst load: 0.5 / sqrt(1.25).
+    with pytest.raises(InconsistentLoadError) as err:
+        solver.solve(np.stack([_load(_ALONG + 0.1 * _PERP), _load(_ALONG + 0.5 * _PERP)]))
+    assert err.value.projection == pytest.approx(0.5 / np.sqrt(1.25), rel=1e-12)
+
+
+def test_a_network_without_free_beads_has_no_equations():
+    from isostatic.mechanics.solvers import ForceSolver
+
+    net = _network([(0.0, 0.0), (1.0, 0.0)], [(0, 1)], fixed=[True, True])
+    sol = ForceSolver(net).solve(np.zeros((2, 2)))
+    assert sol.method == "dense" and sol.n_equations == 0
+    np.testing.assert_array_equal(sol.forces, [0.0])
+
+
+def test_auto_follows_the_rank_rule_on_a_nearly_collinear_bead():
+    from isostatic.errors import InconsistentLoadError
+    from isostatic.mechanics.matrices import contact_matrix
+    from isostatic.mechanics.rank import RANK_RTOL
+    from isostatic.mechanics.solvers import ForceSolver
+
+    # A free bead between three fixed ones, all its contacts within 4e-12 rad of horizontal:
+    # M (2 x 3) has full structural rank, but s_min / s_max ~ 1e-12 < RANK_RTOL, so by the
+    # package's rule it has a floppy (vertical) mode: a vertical load is refused, a horizontal
+    # one gets the truncated min-norm forces.
+    pos = [(0.0, 0.0), (-1.0, 0.0), (1.0, 1e-12), (-0.5, -2e-12)]
+    net = _network(pos, [(0, 1), (0, 2), (0, 3)], fixed=[False, True, True, True])
+    dense_m = contact_matrix(net).toarray()
+    s = np.linalg.svd(dense_m, compute_uv=False)
+    assert s[-1] / s[0] < RANK_RTOL
+    solver = ForceSolver(net)
+    load = np.zeros((4, 2))
+    load[0] = (0.0, -1.0)
+    with pytest.raises(InconsistentLoadError):
+        solver.solve(load)
+    load[0] = (-1.0, 0.0)
+    sol = solver.solve(load)
+    rhs = dense_m @ sol.forces  # = the applied vector in row layout
+    expected = np.linalg.pinv(dense_m, rcond=RANK_RTOL) @ rhs
+    np.testing.assert_allclose(sol.forces, expected, rtol=1e-9, atol=1e-12)
+    assert sol.floppy_mode_count == 1
+
+
+@pytest.mark.parametrize("method", ["normal", "deflated"])
+def test_corrected_semi_normal_equations_reach_the_min_norm_solution(method):
+    import scipy.sparse as sp
+
+    from isostatic.mechanics import solvers
+    from isostatic.mechanics.rank import rank_analysis
+
+    # A wide 20 x 30 M of condition number 1e5: one solve of M M^T has a relative error
+    # ~1e-7; the correction step brings it to ~1e-12. Reference: the pseudo-inverse.
+    rng = np.random.default_rng(8)
+    a = _low_rank(20, 30, np.logspace(0, -5, 20), seed=8)
+    b = rng.standard_normal((20, 1))
+    csr = sp.csr_matrix(a)
+    if method == "normal":
+        fact = solvers._Normal(csr)
+    else:
+        fact = solvers._Deflated(csr, rank_analysis(csr, vectors=True))
+    f, _ = fact.solve(b)
+    ref = np.linalg.pinv(a) @ b
+    assert np.linalg.norm(f - ref) / np.linalg.norm(ref) < 1e-9
