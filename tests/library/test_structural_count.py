@@ -99,3 +99,27 @@ def test_verify_zero_floor_reports_null_vectors_of_a_floor_that_has_them(packs):
 def test_structural_energy_refuses_options_that_need_bands(packs, kwargs):
     with pytest.raises(ValueError, match="energy"):
         anneal_floor(packs[0], steps=2, seed=0, band_half_width=2.0, **kwargs)
+
+
+def test_choose_floor_passes_over_singular_candidates(packs, monkeypatch):
+    """A candidate whose lowest eigenvalue of D comes out <= 0 (singular to working precision,
+    as eigsh returns for some structurally zero floors at N >= 512) is passed over, not fatal."""
+    import isostatic.floors.annealing as annealing
+
+    net = packs[0]
+    a = floor_from_path(net, anneal_floor(net, steps=0, seed=0, band_half_width=2.0).final_path)
+    b, c = a.replace(info={**a.info, "tag": "b"}), a.replace(info={**a.info, "tag": "c"})
+    spectra = {"a": [-1e-21, 1e-3], "b": [2e-3, 4e-3], "c": [1e-4, 1e-3]}
+
+    def fake(network, k):
+        return np.array(spectra[network.info.get("tag", "a")][:k])
+
+    monkeypatch.setattr(annealing, "lowest_eigenvalues", fake)
+    ref = np.array([1e-3, 2e-3])
+    choice = annealing.choose_floor([a, b, c], ref)
+    assert np.isinf(choice.distances[0])
+    expected = [np.sqrt(np.mean(np.log(np.array(spectra[t]) / ref) ** 2)) for t in "bc"]
+    assert np.allclose(choice.distances[1:], expected)
+    assert choice.index == 1 + int(np.argmin(expected))
+    with pytest.raises(ValueError, match="every candidate"):
+        annealing.choose_floor([a], ref)

@@ -687,7 +687,13 @@ def choose_floor(
     Returns
     -------
     FloorChoice
-        Distance = RMS over the k eigenvalues of ``ln(lambda_candidate / lambda_reference)``.
+        Distance = RMS over the k eigenvalues of ``ln(lambda_candidate / lambda_reference)``;
+        inf for a candidate with an eigenvalue <= 0 (singular to working precision).
+
+    Raises
+    ------
+    ValueError
+        No candidates, a bad reference, or every candidate singular to working precision.
     """
     ref = np.asarray(reference_eigenvalues, dtype=np.float64)
     if ref.ndim == 2:
@@ -700,8 +706,13 @@ def choose_floor(
         raise ValueError("candidates is empty: annealing found no zero-null-space floor")
     k = ref.size
     eig = np.array([lowest_eigenvalues(c, k) for c in candidates])
-    if np.any(eig <= 0):
-        raise ValueError("a candidate floor has a zero eigenvalue of D (a floppy mode)")
-    dist = np.sqrt(np.mean(np.log(eig / ref) ** 2, axis=1))
+    # A candidate whose lowest eigenvalue comes out <= 0 is singular to working precision
+    # (structurally zero floors at N >= 512 reach s_min ~ 1e-10 s_max, lambda ~ 1e-20): it
+    # cannot be compared on a log scale and is passed over (distance inf), not fatal.
+    usable = np.all(eig > 0, axis=1)
+    if not usable.any():
+        raise ValueError("every candidate floor has a zero eigenvalue of D (a floppy mode)")
+    dist = np.full(len(candidates), np.inf)
+    dist[usable] = np.sqrt(np.mean(np.log(eig[usable] / ref) ** 2, axis=1))
     best = int(np.argmin(dist))
     return FloorChoice(best, candidates[best], eig, dist)
