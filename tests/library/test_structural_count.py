@@ -35,7 +35,7 @@ def test_structural_deficiency_equals_the_dense_null_dimension_on_floors(packs):
     for net in packs:
         counter = StructuralFloorCounter(net)
         run = anneal_floor(net, steps=40, seed=1, band_half_width=2.0, record_paths=True)
-        for path in run.visited[::4] + (run.best_path,):
+        for path in (*run.visited[::4], run.best_path):
             assert counter.count(path) == _dense(floor_from_path(net, path))
             compared += 1
         for height in np.linspace(0.0, net.box[1], 4, endpoint=False):

@@ -404,9 +404,7 @@ def start_heights(box_height: float, *, fractions=None, spacing=None, max_starts
     return heights
 
 
-def _straight_count(
-    net: ContactNetwork, height: float, energy: str = "exact"
-) -> tuple[int, bool]:
+def _straight_count(net: ContactNetwork, height: float, energy: str = "exact") -> tuple[int, bool]:
     """dim null M of the straight floor cut at ``height`` (upper value when ambiguous).
 
     With ``energy="structural"`` the structural deficiency, as the annealing counts (an SVD of a
