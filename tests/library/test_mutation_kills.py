@@ -364,12 +364,12 @@ def test_sparse_rank_grows_its_block_to_a_large_null_space():
 
     from isostatic.mechanics.rank import RANK_RTOL, rank_analysis
 
-    # 100 x 110 of rank 70: 30 floppy modes + 40 self-stresses = 70 zero eigenvalues of the
-    # Jordan-Wielandt matrix, far more than the first block (max(16, |m - n| + 8) = 18).
-    a = _low_rank(100, 110, np.linspace(1.0, 2.0, 70), seed=4)
+    # 60 x 66 of rank 30: 30 floppy modes + 36 self-stresses = 66 zero eigenvalues of the
+    # Jordan-Wielandt matrix, far more than the first block (max(16, |m - n| + 8) = 16).
+    a = _low_rank(60, 66, np.linspace(1.0, 2.0, 30), seed=4)
     got = rank_analysis(sp.csc_matrix(a), method="sparse", vectors=True)
-    assert (got.n_rows, got.n_columns, got.rank) == (100, 110, 70)
-    assert (got.null_space_dimension, got.floppy_mode_count) == (40, 30)
+    assert (got.n_rows, got.n_columns, got.rank) == (60, 66, 30)
+    assert (got.null_space_dimension, got.floppy_mode_count) == (36, 30)
     assert got.method == "sparse" and got.ambiguous is False
     assert got.s_max == pytest.approx(2.0, rel=1e-6)
     assert got.tolerance == pytest.approx(RANK_RTOL * 2.0, rel=1e-6)
@@ -377,8 +377,8 @@ def test_sparse_rank_grows_its_block_to_a_large_null_space():
     # tolerance and not above the true smallest singular value 1 (see docs: a lower estimate).
     assert 100 * got.tolerance < got.s_min_nonzero <= 1.0 + 1e-9
     null, left = got.null_space, got.left_null_space
-    assert null.shape == (110, 40) and left.shape == (100, 30)
-    np.testing.assert_allclose(null.T @ null, np.eye(40), atol=1e-10)
+    assert null.shape == (66, 36) and left.shape == (60, 30)
+    np.testing.assert_allclose(null.T @ null, np.eye(36), atol=1e-10)
     np.testing.assert_allclose(left.T @ left, np.eye(30), atol=1e-10)
     assert np.abs(a @ null).max() < 1e-10 and np.abs(a.T @ left).max() < 1e-10
 
@@ -554,3 +554,41 @@ def test_corrected_semi_normal_equations_reach_the_min_norm_solution(method):
     f, _ = fact.solve(b)
     ref = np.linalg.pinv(a) @ b
     assert np.linalg.norm(f - ref) / np.linalg.norm(ref) < 1e-9
+
+
+def test_ensemble_moduli_records_by_closed_form_and_by_direct_calls():
+    from isostatic.observables.moduli import effective_moduli, ensemble_moduli
+    from isostatic.packs.jammed import jammed
+    from isostatic.packs.triangular import periodic_triangular_lattice
+
+    # Triangular spring lattice 8 x 10 (box 8 x 5 sqrt3): affine response, so in the region
+    # sigma_yy = -1/2 / Lx (half the unit load goes up), sigma_xx = nu sigma_yy with nu = 1/3,
+    # |sigma_xy| = 1/2 / Lx under the shear load; K + G = A sigma_yy^2 / |f|^2.
+    lat = periodic_triangular_lattice(8, 10).with_info(pack_index=7)
+    (rec,) = ensemble_moduli([lat])  # default margin 0.1
+    lx, ly = 8.0, 10 * np.sqrt(3.0) / 2
+    assert rec["status"] == "ok" and rec["reason"] == "" and rec["pack"] == 0
+    assert rec["pack_index"] == 7 and rec["n_beads"] == 80 and rec["n_contacts"] == 240
+    np.testing.assert_allclose(rec["L"], [lx, ly], rtol=1e-15)
+    np.testing.assert_allclose(
+        rec["sigma_compression"], [[-0.5 / lx / 3, 0.0], [0.0, -0.5 / lx]], rtol=1e-9, atol=1e-15
+    )
+    assert abs(rec["sigma_shear"][0][1]) == pytest.approx(0.5 / lx, rel=1e-9)
+    assert rec["nu"] == pytest.approx(1 / 3, rel=1e-9)
+    assert rec["K"] + rec["G"] == pytest.approx(lx * ly * (0.5 / lx) ** 2 / rec["f2"][0], rel=1e-9)
+    assert rec["G_shear"] == pytest.approx(lx * ly * (0.5 / lx) ** 2 / rec["f2"][1], rel=1e-9)
+    assert max(rec["residual"]) < 1e-12 and rec["seconds"] >= 0.0
+    assert rec["n_line_beads"] == effective_moduli(lat).n_line_beads
+    # A margin other than the default sets the region height to 1/2 - 2 margin, and the method
+    # is passed on.
+    pack = jammed(32, 1.4, seed=3)
+    (rec,) = ensemble_moduli([pack], margin=0.05, method="dense")
+    direct = effective_moduli(pack, margin=0.05, region_height=0.4, method="dense")
+    assert rec["method"] == "dense"
+    for key in ("K", "G", "nu", "G_shear"):
+        assert rec[key] == pytest.approx(getattr(direct, key), rel=1e-12)
+    # A pack that cannot be cut is kept, failed, with its reason.
+    flat = _network([(0.0, 0.0), (1.0, 0.0)], [(0, 1)])
+    (rec,) = ensemble_moduli([flat])
+    assert rec["status"] == "failed" and rec["reason"].startswith("ValueError: ")
+    assert all(rec[k] is None for k in ("K", "G", "nu", "G_shear"))
