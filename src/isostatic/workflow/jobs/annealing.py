@@ -707,12 +707,14 @@ def run_annealing_job(
     responses: ResponseSettings | None = None,
     response_splits: int = 25,
     response_figure_path: str | os.PathLike | None = None,
+    repeats: int = 1,
 ) -> AnnealingStudy:
     """Read isotropic stores, run :func:`annealing_study`, write JSON (atomically) and figures.
 
     Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted. The response
     figure (mean profiles of the largest size and c(N_R), annealed vs straight floors) is
     written to ``response_figure_path`` when given (empty panels without responses).
+    ``repeats``: runs per start height (:func:`annealing_study`).
     """
     from isostatic.plotting._figure import panels
     from isostatic.plotting.annealing import (
@@ -745,6 +747,7 @@ def run_annealing_job(
         anneal_options=anneal_options,
         responses=responses,
         response_splits=response_splits,
+        repeats=repeats,
     )
     out = study.to_dict()
     out["inputs"] = [str(p) for p in ensemble_paths]
