@@ -61,7 +61,8 @@ def test_structural_annealing_finds_verified_zero_floors(packs):
     )
     assert run.energy == "structural"
     assert run.first_zero_step >= 0 and run.zero_null_floors
-    assert run.n_reduced == run.n_full == run.counters_built == 0
+    assert run.n_reduced == run.counters_built == 0
+    assert run.n_full >= len(run.zero_null_floors)  # every zero verified by the rank rule
     # energies are non-negative integers ending no higher than they started
     assert run.energies.min() >= 0 and run.best_energy <= run.energies[0]
     for path in run.zero_null_floors[:3]:
@@ -123,3 +124,28 @@ def test_choose_floor_passes_over_singular_candidates(packs, monkeypatch):
     assert choice.index == 1 + int(np.argmin(expected))
     with pytest.raises(ValueError, match="every candidate"):
         annealing.choose_floor([a], ref)
+
+
+def test_a_structural_zero_is_verified_and_a_missed_null_vector_counts(packs, monkeypatch):
+    """The matching cannot see a Laman self-stress (b beads clear of the floor with more than
+    2b - 3 contacts): a structural zero is re-counted by the rank rule, once per floor."""
+    import isostatic.floors.structural_count as sc
+
+    net = packs[2]
+    run = anneal_floor(
+        net, steps=300, seed=3, band_half_width=2.0, energy="structural", stop_after_zero=0
+    )
+    path = run.zero_null_floors[0]
+    calls = []
+
+    def fake(network, p):
+        calls.append(1)
+        return sc.ZeroFloorCheck(1, 1e-3, "null", "dense")
+
+    monkeypatch.setattr(sc, "verify_zero_floor", fake)
+    counter = StructuralFloorCounter(net)
+    assert counter.structural_deficiency(path) == 0
+    assert counter.count(path) == 1 and counter.count(path) == 1
+    assert len(calls) == 1  # cached per floor
+    assert counter.n_full == 1 and counter.n_nongeneric == 1
+    assert StructuralFloorCounter(net, verify_zeros=False).count(path) == 0

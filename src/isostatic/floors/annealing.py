@@ -31,8 +31,9 @@ starting points").
 
 Floor paths are :mod:`isostatic.floors.paths`; the exact count used as the energy is
 :mod:`isostatic.floors.null_count`, the structural count (``energy="structural"``: a maximum
-matching of the pattern of M, equal to the exact count on every floor measured, 10-20x cheaper;
-the zero floors at N = 1,024 were found with it) is :mod:`isostatic.floors.structural_count`.
+matching of the pattern of M, a lower bound equal to the exact count on typical floors, 10x
+cheaper, with structural zeros verified by the rank rule; the zero floors at N = 1,024 were
+found with it) is :mod:`isostatic.floors.structural_count`.
 """
 
 from __future__ import annotations
@@ -252,6 +253,9 @@ class AnnealResult:
         Step at which the first zero-null-space floor was met (0: the start; -1: never).
     energy : str
         ``"exact"`` or ``"structural"`` (the count used, :func:`anneal_floor`).
+    n_nongeneric : int
+        With ``energy="structural"``: structural zeros that the rank rule found null vectors in
+        (self-stresses a matching cannot see); 0 otherwise.
     counters_built : int
         :class:`FloorNullCounter` objects built (one per band; ``confine=False`` builds a
         new one when a floor leaves every cached band).
@@ -278,6 +282,7 @@ class AnnealResult:
     restarts: int = 0
     first_zero_step: int = -1
     energy: str = "exact"
+    n_nongeneric: int = 0
 
     @property
     def acceptance_rate(self) -> float:
@@ -446,11 +451,12 @@ def anneal_floor(
         ``"exact"`` (default): dim null M by the package's rank rule
         (:class:`~isostatic.floors.null_count.FloorNullCounter`). ``"structural"``: the
         structural deficiency n - structural rank of M
-        (:class:`~isostatic.floors.structural_count.StructuralFloorCounter`), equal to dim null M
-        on every floor measured and 10-20x cheaper, with no tolerance: a floor whose only small
-        singular value lies in the rule's ambiguity band (the zero floors at N = 1,024) counts
-        as 0, not at its upper value. Check such floors with
-        :func:`~isostatic.floors.structural_count.verify_zero_floor`. Not with ``confine``,
+        (:class:`~isostatic.floors.structural_count.StructuralFloorCounter`; a lower bound on
+        dim null M, equal on typical floors and 10x cheaper), with every structural zero counted
+        again by the rank rule, so that a zero is a verified zero; a floor whose only small
+        singular value lies in the rule's ambiguity band (zero floors at N = 1,024) counts as 0
+        there, not at its upper value. ``n_full`` and ``n_ambiguous`` of the result then count
+        the verified zeros and the ambiguous ones among them. Not with ``confine``,
         ``local_detours``, ``aim`` or ``detour_half_width`` (they need the bands of the exact
         count).
 
@@ -618,6 +624,7 @@ def anneal_floor(
         restarts=restarts,
         first_zero_step=first_zero,
         energy=count_kind,
+        n_nongeneric=int(getattr(counter, "n_nongeneric", 0)),
     )
 
 

@@ -7,15 +7,22 @@ rows and columns of its sparsity pattern (König), so
 
     dim null M  >=  n - structural_rank(M)  =: structural deficiency,
 
-with equality for generic entries. The floors of isotropic packs are generic in this sense:
-on 176 floors of jammed packs (N = 64-256: straight cuts at 8 heights and floors visited by
-annealing) and on 100 annealed floors at N = 256-1,024 the dense SVD's dim null M equalled
-the structural deficiency every time; the null vectors it counts have singular values at
-round-off (<= 1e-16 s_max), the next ones lie at >= 1e-6 s_max on floors that have null
-vectors (``benchmarks/bench_annealing.py --structural``, README). So the null space of a floor
-is combinatorial: a set of contacts near the floor with more members than the force-balance
-equations they enter (Hall's condition fails), with the matching floppy modes just below the
-path (the free top seen through the periodic y axis).
+with equality when the entries are independent. The entries of M are not (a contact's column
+holds +n and -n), so a matching misses self-stresses that need the rigid-body count: a group
+of b beads clear of the floor with more than 2b - 3 contacts among them (Laman) stresses
+itself while the matching still saturates it. On typical floors the two counts agree: on 176
+floors of jammed packs (N = 64-256: straight cuts at 8 heights and floors visited by annealing)
+and on 300 floors visited by exact-energy runs at N = 64-1,024 the dense SVD's dim null M
+equalled the structural deficiency every time (``benchmarks/bench_annealing.py --structural``).
+The null vectors counted have singular values at round-off (<= 1e-16 s_max), the next ones
+lie at >= 1e-6 s_max: the null space of a floor is combinatorial, mostly a set of contacts near
+the floor with more members than the force-balance equations they enter (Hall's condition
+fails), with the matching floppy modes just below the path (the free top seen through the
+periodic y axis). But a search for structural zeros finds the exceptions: 2 of the 11 floors
+chosen among structural zeros at N = 64-512 had one null vector by SVD. So by default
+(``verify_zeros=True``) every floor with structural deficiency 0 is counted again by
+:func:`verify_zero_floor` and its exact dimension is returned (cached per floor): a zero from
+this counter is a zero by the package's rank rule.
 
 The count needs no tolerance, and it is cheap: the pattern of M is that of the uncut network
 minus the entries of the cut ends (:func:`isostatic.floors.paths.floor_cut_ends`), built with
@@ -25,12 +32,11 @@ column permutation (on the natural bead order it is pathologically slow,
 against 15-25 ms for the exact reduced count of :mod:`isostatic.floors.null_count` (plus
 ~100 counts per band it builds).
 
-What it does not decide: a structurally full-rank floor can still be numerically singular or
-ill-conditioned. The zero floors found at N = 1,024 are invertible but close to it (smallest
-singular value ~2e-10 s_max, inside the package rule's ambiguity band, see
-:mod:`isostatic.mechanics.rank`), so every zero floor is re-examined by
-:func:`isostatic.mechanics.rank.rank_analysis` before it is reported
-(:func:`verify_zero_floor`).
+A verified zero floor can still be close to singular: the zero floors found at N = 1,024 have
+smallest singular values from 4e-5 down to 2e-10 s_max, the last inside the rank rule's
+ambiguity band (:mod:`isostatic.mechanics.rank`); such a floor counts as 0 here (the rule
+finds no null vector) and as ambiguous in the verdict (``n_ambiguous``), where the exact
+count of :mod:`isostatic.floors.null_count` counts it at its upper value 1.
 """
 
 from __future__ import annotations
@@ -42,7 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
-from isostatic.floors.paths import _check_base, floor_cut_ends, floor_from_path
+from isostatic.floors.paths import _check_base, floor_cut_ends, floor_from_path, floor_key
 from isostatic.mechanics.rank import GAP_FACTOR, RANK_RTOL, rank_analysis
 from isostatic.network import ContactNetwork
 
@@ -58,25 +64,35 @@ class StructuralFloorCounter:
         Periodic in x and y, no cut ends, no fixed beads (as :func:`floor_from_path` needs).
     seed : int
         Seed of the fixed row and column permutation (the count does not depend on it).
+    verify_zeros : bool
+        Count a floor of structural deficiency 0 again by :func:`verify_zero_floor` and return
+        its exact dim null M (default; module docstring). False: return the structural
+        deficiency alone (a lower bound).
 
     Attributes
     ----------
     n_counts : int
         Floors counted so far.
+    n_full : int
+        Structural zeros verified by a full rank analysis (distinct floors).
+    n_nongeneric : int
+        Of those, floors with null vectors by the rank rule (the matching missed them).
+    n_ambiguous : int
+        Verified zeros whose smallest singular value lies in the rule's ambiguity band.
 
     Notes
     -----
     Offers the counting interface :func:`isostatic.floors.annealing.anneal_floor` uses
-    (``count``, ``n_reduced``, ``n_full``, ``n_ambiguous``, ``n_built``); the last four are 0:
-    no SVD, no band, nothing ambiguous.
+    (``count``, ``n_reduced``, ``n_full``, ``n_ambiguous``, ``n_built``); ``n_reduced`` and
+    ``n_built`` are 0 (no reduced SVD, no band).
     """
 
     n_reduced = 0
-    n_full = 0
-    n_ambiguous = 0
     n_built = 0
 
-    def __init__(self, network: ContactNetwork, *, seed: int = 0) -> None:
+    def __init__(
+        self, network: ContactNetwork, *, seed: int = 0, verify_zeros: bool = True
+    ) -> None:
         _check_base(network)
         self.network = network
         n, n_beads = network.n_contacts, network.n_beads
@@ -93,8 +109,33 @@ class StructuralFloorCounter:
         self._end_key = 2 * contact + end
         self._shape = (2 * n_beads, n)
         self.n_counts = 0
+        self.verify_zeros = bool(verify_zeros)
+        self._verified: dict[tuple, ZeroFloorCheck] = {}
+        self.n_nongeneric = 0
+
+    @property
+    def n_full(self) -> int:
+        return len(self._verified)
+
+    @property
+    def n_ambiguous(self) -> int:
+        return sum(c.verdict == "ambiguous" for c in self._verified.values())
 
     def count(self, path: Sequence[int]) -> int:
+        """dim null M of the floor of ``path``: the structural deficiency (a lower bound), and
+        for a structural zero with ``verify_zeros`` the rank rule's exact count."""
+        deficiency = self.structural_deficiency(path)
+        if deficiency > 0 or not self.verify_zeros:
+            return deficiency
+        key = floor_key(self.network, path)
+        check = self._verified.get(key)
+        if check is None:
+            check = verify_zero_floor(self.network, path)
+            self._verified[key] = check
+            self.n_nongeneric += check.null_space_dimension > 0
+        return int(check.null_space_dimension)
+
+    def structural_deficiency(self, path: Sequence[int]) -> int:
         """n - structural rank of M of the floor of ``path`` (a lower bound on dim null M)."""
         cut_c, cut_e = floor_cut_ends(self.network, path)
         cut = np.zeros(2 * self.network.n_contacts, dtype=bool)

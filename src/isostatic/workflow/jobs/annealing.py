@@ -125,6 +125,8 @@ class AnnealRun:
         counted); ``straight_ambiguous``: that count was ambiguous and is the upper value.
     straight_length : float
         Its length L_x (mean diameters).
+    n_nongeneric : int
+        Structural zeros the rank rule found null vectors in (``energy="structural"``).
     repeat : int
         Which of the ``repeats`` runs from this start height (the straight floor is counted
         on repeat 0 only: ``straight_null`` is -1 on the others).
@@ -154,6 +156,7 @@ class AnnealRun:
     straight_ambiguous: bool = False
     straight_length: float = float("nan")
     repeat: int = 0
+    n_nongeneric: int = 0
 
     def to_dict(self) -> dict:
         out = dataclasses.asdict(self)
@@ -333,6 +336,10 @@ class AnnealingStudy:
                 "success_per_core_minute": self.success_per_core_minute(n),
                 "median_first_zero_step": _median(firsts),
                 "ambiguous_counts": int(sum(r.n_ambiguous for r in ok)),
+                "verified_structural_zeros": int(sum(r.n_full for r in ok))
+                if self.parameters.get("anneal_options", {}).get("energy") == "structural"
+                else 0,
+                "nongeneric_structural_zeros": int(sum(r.n_nongeneric for r in ok)),
                 "chosen_floors_verified_zero": sum(
                     c.n_beads == n and c.verified_null_dimension == 0 for c in self.choices
                 ),
@@ -560,6 +567,7 @@ def annealing_study(
                             straight_ambiguous=bool(straight_amb),
                             straight_length=float(net.box[0]),
                             repeat=rep,
+                            n_nongeneric=int(res.n_nongeneric),
                         )
                     )
             if floors:
