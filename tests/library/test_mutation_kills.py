@@ -592,3 +592,61 @@ def test_ensemble_moduli_records_by_closed_form_and_by_direct_calls():
     (rec,) = ensemble_moduli([flat])
     assert rec["status"] == "failed" and rec["reason"].startswith("ValueError: ")
     assert all(rec[k] is None for k in ("K", "G", "nu", "G_shear"))
+
+
+def test_rank_of_empty_and_zero_matrices_by_hand():
+    import scipy.sparse as sp
+
+    from isostatic.mechanics.rank import rank_analysis
+
+    got = rank_analysis(sp.csc_matrix((0, 3)), vectors=True)  # no equation, three contacts
+    assert (got.n_rows, got.n_columns, got.rank) == (0, 3, 0)
+    assert (got.null_space_dimension, got.floppy_mode_count) == (3, 0)
+    assert got.s_max == 0.0 and np.isnan(got.s_min_nonzero) and got.tolerance == 0.0
+    assert got.ambiguous is False and got.method == "dense"
+    np.testing.assert_array_equal(got.null_space, np.eye(3))
+    assert got.left_null_space.shape == (0, 0)
+    got = rank_analysis(sp.csc_matrix((4, 0)), vectors=True)  # two free beads, no contact
+    assert (got.rank, got.null_space_dimension, got.floppy_mode_count) == (0, 0, 4)
+    np.testing.assert_array_equal(got.left_null_space, np.eye(4))
+    assert rank_analysis(sp.csc_matrix((4, 0))).left_null_space is None  # vectors off by default
+    got = rank_analysis(sp.csc_matrix((3, 4)))  # all zero
+    assert (got.rank, got.null_space_dimension, got.floppy_mode_count) == (0, 4, 3)
+    assert got.s_max == 0.0 and np.isnan(got.s_min_nonzero) and got.null_space is None
+
+
+def test_largest_singular_value_by_hand():
+    import scipy.sparse as sp
+
+    from isostatic.mechanics.rank import largest_singular_value
+
+    assert largest_singular_value(sp.csc_matrix([[3.0, 4.0]])) == pytest.approx(5.0, rel=1e-12)
+    assert largest_singular_value(sp.csc_matrix([[0.0, 2.0]])) == pytest.approx(2.0, rel=1e-12)
+    assert largest_singular_value(sp.csc_matrix([[0.3], [0.4]])) == pytest.approx(0.5, rel=1e-12)
+    assert largest_singular_value(sp.csc_matrix((3, 4))) == 0.0
+    # Above 64 rows of the Gram matrix ARPACK is used: to ~1e-6 of the dense value.
+    a = 0.01 * np.random.default_rng(2).standard_normal((70, 80))
+    expected = np.linalg.svd(a, compute_uv=False)[0]
+    assert largest_singular_value(sp.csc_matrix(a)) == pytest.approx(expected, rel=1e-6)
+
+
+def test_auto_rank_method_reproducibility_and_dense_fallback():
+    import scipy.sparse as sp
+
+    from isostatic.mechanics.rank import RANK_RTOL, rank_analysis
+
+    assert rank_analysis(_low_rank(20, 24, np.ones(20), seed=1)).method == "dense"
+    # m + n = 406 > 400: the sparse method, from the same start block every time.
+    a = sp.csc_matrix(_low_rank(200, 206, np.linspace(1.0, 2.0, 200), seed=9))
+    one, two = rank_analysis(a, vectors=True), rank_analysis(a, vectors=True)
+    assert one.method == "sparse" and one.rank == 200
+    assert one.s_min_nonzero == two.s_min_nonzero
+    np.testing.assert_array_equal(one.null_space, two.null_space)
+    # 69 + 79 zero eigenvalues and a singular value 3x the tolerance: the subspace iteration
+    # does not converge (test_sparse_rank_flags_... shows it does with a small null space), so
+    # auto falls back to the dense SVD, with the bases that were asked for.
+    tiny = 3.0 * RANK_RTOL * 2.0
+    b = sp.csc_matrix(_low_rank(210, 220, np.r_[np.linspace(1.0, 2.0, 140), tiny], seed=10))
+    got = rank_analysis(b, vectors=True)
+    assert got.method == "dense (sparse fallback)" and got.rank == 141 and got.ambiguous
+    assert got.null_space.shape == (220, 79) and got.left_null_space.shape == (210, 69)
