@@ -650,3 +650,47 @@ def test_auto_rank_method_reproducibility_and_dense_fallback():
     got = rank_analysis(b, vectors=True)
     assert got.method == "dense (sparse fallback)" and got.rank == 141 and got.ambiguous
     assert got.null_space.shape == (220, 79) and got.left_null_space.shape == (210, 69)
+
+
+def test_force_solution_reporting_by_hand():
+    from isostatic.errors import ForceBalanceError
+    from isostatic.mechanics.solvers import ForceSolver
+
+    solver = ForceSolver(_tall())
+    # A zero load: zero forces, zero residual and backward error (not 0/0).
+    zero = solver.solve(np.zeros((2, 2)))
+    np.testing.assert_array_equal(zero.forces, [0.0])
+    assert zero.residual == 0.0 and zero.backward_error == 0.0 and zero.max_abs_force == 0.0
+    sol = solver.solve(_load(_ALONG, 2.5))
+    assert np.ndim(sol.max_abs_force) == 0 and 0.0 <= sol.solve_seconds < 60.0
+    stacked = solver.solve(np.stack([_load(_ALONG), np.zeros((2, 2))]))
+    assert stacked.backward_error.shape == (2,) and stacked.residual[1] == 0.0
+    # A floppy component of 0.6e-8 passes the consistency bound (1e-8) but its force-balance
+    # residual, 0.6e-8 of the load, fails the residual bound 1e-9: refused with that residual,
+    # alone or beside 50 clean loads (the residual is relative to each load's own norm).
+    bad = _load(_ALONG + 0.6e-8 * _PERP)
+    with pytest.raises(ForceBalanceError) as err:
+        solver.solve(bad)
+    assert err.value.residual == pytest.approx(0.6e-8, rel=1e-3)
+    with pytest.raises(ForceBalanceError):
+        solver.solve(np.stack([bad] + [_load(_ALONG)] * 50))
+    # An iterative method does not know the rank: -1 for the counts, iteration counts given.
+    it = ForceSolver(_tall(), method="lsqr")
+    one = it.solve(_load(_ALONG, 2.5))
+    np.testing.assert_allclose(one.forces, [2.5], rtol=1e-9)
+    assert (one.matrix_rank, one.self_stress_count, one.floppy_mode_count) == (-1, -1, -1)
+    assert isinstance(one.iterations, int) and one.iterations >= 1
+    two = it.solve(np.stack([_load(_ALONG), _load(_ALONG, 3.0)]))
+    assert np.shape(two.iterations) == (2,)
+
+
+def test_floppy_basis_of_an_accepted_wide_factorisation_has_one_row_per_equation():
+    from isostatic.mechanics.solvers import ForceSolver
+    from networks import three_bead_network
+
+    net = three_bead_network()  # M 6 x 6; one more floor contact under bead 3 makes it 6 x 7
+    pos = np.vstack([net.positions, net.positions[2] + (0.0, -1.0)])
+    wide = _network(pos, np.vstack([net.contacts, [2, 6]]), fixed=np.r_[net.fixed, True])
+    solver = ForceSolver(wide)
+    assert solver.method == "normal"
+    assert solver.floppy_basis().shape == (6, 0)
