@@ -503,6 +503,8 @@ def test_a_network_without_free_beads_has_no_equations():
     net = _network([(0.0, 0.0), (1.0, 0.0)], [(0, 1)], fixed=[True, True])
     sol = ForceSolver(net).solve(np.zeros((2, 2)))
     assert sol.method == "dense" and sol.n_equations == 0
+    # Rank 0 is a known rank: one self-stress (the contact), no floppy mode.
+    assert (sol.matrix_rank, sol.self_stress_count, sol.floppy_mode_count) == (0, 1, 0)
     np.testing.assert_array_equal(sol.forces, [0.0])
 
 
