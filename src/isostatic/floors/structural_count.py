@@ -20,10 +20,10 @@ the floor with more members than the force-balance equations they enter (Hall's 
 fails), with the matching floppy modes just below the path (the free top seen through the
 periodic y axis). But a search for structural zeros finds the exceptions: in the default
 sweep's annealing 34 of 46 structural zeros met at N = 512 had a null vector by the rank rule
-(none of 747 at N = 64-256), and 16 of 40 at N = 1,024 in ``bench_annealing.py --structural``. So by default
-(``verify_zeros=True``) every floor with structural deficiency 0 is counted again by
-:func:`verify_zero_floor` and its exact dimension is returned (cached per floor): a zero from
-this counter is a zero by the package's rank rule.
+(none of 747 at N = 64-256), and 16 of 40 at N = 1,024 in ``bench_annealing.py
+--structural``. So by default (``verify_zeros=True``) every floor with structural deficiency 0
+is counted again by :func:`verify_zero_floor` and its exact dimension is returned (cached per
+floor): a zero from this counter is a zero by the package's rank rule.
 
 The count needs no tolerance, and it is cheap: the pattern of M is that of the uncut network
 minus the entries of the cut ends (:func:`isostatic.floors.paths.floor_cut_ends`), built with
