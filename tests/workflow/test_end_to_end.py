@@ -55,20 +55,10 @@ SERIAL_RULES = (
     "contact_swaps_isotropic",
     "density_of_states",
 )
-#: Jobs known to fail on this config, with the reason (see the xfail tests below). A job listed
-#: here that succeeds makes the strict xfail tests fail, so the entry is then removed.
-#: Rules known to fail on the tiny config (none: annealed_floors failed in its figure on an
-#: all-failed study and used a reference width below the builder's minimum until fixed).
-KNOWN_FAILURES: dict[str, str] = {}
-
 #: Rules whose job body also writes the rule's log inside the script's logged_job
 #: (isostatic.workflow.jobs.moduli, isostatic.workflow.jobs.null_space); they once rewrote it
 #: and lost the "started" line, now they append (checked on their own below).
 KNOWN_LOG_FAILURES = {"moduli", "moduli_fit", "null_space_statistics"}
-#: Rules that measure at response.depth but do not take it as a param: none since the contact-swap
-#: rules pass their response settings, seed and failure rate as params (issue 13 item 1).
-KNOWN_STALE_ON_DEPTH: set[str] = set()
-
 DEPTH = 3.0
 
 
@@ -235,16 +225,10 @@ def run(tmp_path_factory):
     return work, plan, proc.stdout + proc.stderr, seconds
 
 
-def _ok_jobs(plan):
-    return [j for j in plan if j["rule"] not in KNOWN_FAILURES]
-
-
 def test_every_job_wrote_its_outputs(run):
     work, plan, out, seconds = run
     print(f"workflow wall time {seconds:.0f} s")
-    missing = [
-        (j["rule"], p) for j in _ok_jobs(plan) for p in j["output"] if not (work / p).exists()
-    ]
+    missing = [(j["rule"], p) for j in plan for p in j["output"] if not (work / p).exists()]
     assert not missing, out[-5000:]
     rules = {j["rule"] for j in plan}
     for rule in ("angle_table", "moduli_fit", "light_cone_figure", "noise_function_figure",
@@ -255,7 +239,7 @@ def test_every_job_wrote_its_outputs(run):
 
 def test_every_figure_is_a_png(run):
     work, plan, _, _ = run
-    figures = [p for j in _ok_jobs(plan) for p in j["output"] if p.endswith(".png")]
+    figures = [p for j in plan for p in j["output"] if p.endswith(".png")]
     assert len(figures) >= 15
     for path in figures:
         data = (work / path).read_bytes()
@@ -281,7 +265,7 @@ def test_rewritten_logs_keep_the_started_line(run):
 
 def test_every_log_has_started_and_finished_lines(run):
     work, plan, _, _ = run
-    for job in _ok_jobs(plan):
+    for job in plan:
         if job["rule"] in KNOWN_LOG_FAILURES:
             continue
         _check_log(work, job)
@@ -440,10 +424,6 @@ def _replan(work: Path, edit) -> set:
     return {key(j) for j in planned_jobs(proc.stdout + proc.stderr)}
 
 
-def _known(keys: set) -> set:
-    return {k for k in keys if k[0] not in KNOWN_FAILURES}
-
-
 def _records_depth(path: Path) -> bool:
     """Whether an output records the response depth: a store's root attribute ``depth``, or a
     ``depth`` key anywhere in a JSON file, equal to the config's."""
@@ -481,18 +461,16 @@ def _depth_plan(run):
 def test_editing_depth_replans_exactly_the_responses_and_their_dependants(run):
     work, plan, _, _ = run
     untouched = _replan(work, lambda c: None)
-    assert _known(untouched) == set(), "the finished run should leave nothing to do"
+    assert untouched == set(), "the finished run should leave nothing to do"
     plan, planned, measuring = _depth_plan(run)
     roots = [j for j in plan if j["rule"] in ("respond", "respond_isotropic")]
     assert len(roots) == 5
     assert {key(j) for j in roots} <= {key(j) for j in measuring}
     # The respond jobs and all their dependants are re-planned ...
-    assert _known(dependants(plan, roots)) <= planned
+    assert dependants(plan, roots) <= planned
     # ... and nothing that does not depend on the depth.
     expected = dependants(plan, measuring)
-    assert _known(planned) <= _known(expected)
-    stale = dependants(plan, [j for j in measuring if j["rule"] in KNOWN_STALE_ON_DEPTH])
-    assert _known(planned) == _known(expected) - (stale - dependants(plan, roots))
+    assert planned == expected
 
 
 def test_editing_depth_replans_the_contact_swap_responses(run):
@@ -512,7 +490,7 @@ def test_editing_isotropic_packs_replans_only_the_isotropic_chain(run):
     roots = [j for j in plan if j["rule"] == "build_ensemble" and "/isotropic/" in j["output"][0]]
     assert len(roots) == 2
     expected = dependants(plan, roots)
-    assert _known(planned) == _known(expected)
+    assert planned == expected
     # ... and no sequential or lattice build or response.
     assert not any(r == "respond" or (r == "build_ensemble" and "isotropic" not in o[0])
                    for r, o in planned)  # fmt: skip
