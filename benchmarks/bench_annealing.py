@@ -232,6 +232,12 @@ def cached_pack(n_beads: int, seed: int, cache: Path, alpha: float = 1.4):
     return net
 
 
+def isostatic_packs(n_beads: int, seeds, cache: Path) -> list:
+    """The cached packs ``jammed(n_beads, 1.4, seed)`` of ``seeds`` that reached isostaticity."""
+    packs = [cached_pack(n_beads, s, cache) for s in seeds]
+    return [p for p in packs if p.info.get("status") == "isostatic"]
+
+
 def search_rows(summaries: dict, label: str = "") -> list[dict]:
     """Per-N rows for :func:`isostatic.plotting.annealing.plot_search_success`."""
     return [
@@ -255,8 +261,7 @@ def search_benchmark(sizes, cache: Path) -> dict:
     out = {"options": SEARCH_OPTIONS, "plan": {}, "summary": {}, "cpu_seconds": {}}
     for n in sizes:
         seeds, max_starts, steps = SEARCH_PLAN[n]
-        packs = [cached_pack(n, s, cache) for s in seeds]
-        packs = [p for p in packs if p.info.get("status") == "isostatic"]
+        packs = isostatic_packs(n, seeds, cache)
         c0 = time.process_time()
         study = annealing_study({n: packs}, seed=2012, steps=steps, start_spacing=2.0,
                                 max_starts=max_starts, n_reference=3,
@@ -322,8 +327,7 @@ def structural_benchmark(sizes, cache: Path) -> dict:
            "agreement": {}, "choices": {}}  # fmt: skip
     for n in sizes:
         seeds, repeats, steps = STRUCTURAL_PLAN[n]
-        packs = [cached_pack(n, s, cache) for s in seeds]
-        packs = [p for p in packs if p.info.get("status") == "isostatic"]
+        packs = isostatic_packs(n, seeds, cache)
         if n <= 1024:
             out["agreement"][str(n)] = structural_agreement(packs[0])
         c0 = time.process_time()
