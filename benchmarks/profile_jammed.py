@@ -52,15 +52,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048, 4096])
     parser.add_argument("--packs", type=int, default=2)
+    parser.add_argument(
+        "--first", type=int, default=0, help="first pack index (continue a stopped run)"
+    )
     parser.add_argument("--seed", type=int, default=2012)
     parser.add_argument("--out", default="profile_jammed.json")
     args = parser.parse_args()
     jammed(32, 1.4, 0)  # compile the kernels outside the timings
     results = []
     for n in args.sizes:
-        for k in range(args.packs):
+        for k in range(args.first, args.first + args.packs):
             r = profile_pack(n, np.random.SeedSequence([args.seed, n, k]))
+            r["pack"] = k
             results.append(r)
+            _write(args.out, results)  # after every pack: a stopped run keeps what it did
             s1, s2 = r["stage1"], r["stage2"]
             print(
                 f"N={n} pack {k}: {r['wall_s']:.1f} s (cpu {r['cpu_s']:.1f} s) {r['status']} "
@@ -78,26 +83,30 @@ def main() -> None:
         "| stage 2 min / steps / rebuilds / s | restarts (steps) | us per bead-step | status |"
     )
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for i, r in enumerate(results):
+    for r in results:
         s1, s2 = r["stage1"], r["stage2"]
         steps = r["steps"]
         us = 1e6 * r["cpu_s"] / max(steps, 1) / r["n_beads"]
         print(
-            f"| {r['n_beads']} | {i % args.packs} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} "
+            f"| {r['n_beads']} | {r['pack']} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} "
             f"| {s1['minimisations']} / {s1['steps']} / {s1['rebuilds']} / {s1['fire_s']:.1f} "
             f"| {s2['minimisations']} / {s2['steps']} / {s2['rebuilds']} / {s2['fire_s']:.1f} "
             f"| {r['restarts']} ({r['stage0']['steps']}) | {us:.3f} "
             f"| {r['status']} {r['excess']:+d} |"
         )
-    out = Path(__file__).parent / "results" / args.out
+    print(f"wrote {_write(args.out, results)}")
+
+
+def _write(name: str, results: list[dict]) -> Path:
+    out = Path(__file__).parent / "results" / name
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(
-        json.dumps(
-            dict(benchmark="profile_jammed", machine=platform.platform(), results=results),
-            indent=1,
-        )
+    text = json.dumps(
+        dict(benchmark="profile_jammed", machine=platform.platform(), results=results), indent=1
     )
-    print(f"wrote {out}")
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(out)
+    return out
 
 
 if __name__ == "__main__":

@@ -19,7 +19,8 @@ def test_auto_retries_with_a_longer_budget(monkeypatch):
         return real(matrix, rtol, vectors, max_iterations, seed)
 
     monkeypatch.setattr(rank_module, "_sparse", slow_to_converge)
-    big = sp.identity(4100, format="csc")  # m + n = 8,200 > the dense fallback limit
+    # m + n = 8,201 > the dense fallback limit; not square (a square M would take the lu method)
+    big = sp.eye(4100, 4101, format="csc")
     analysis = rank_module.rank_analysis(big)
     assert calls == [200, 1000] and analysis.rank == 4100
 
@@ -30,4 +31,4 @@ def test_auto_still_raises_when_no_budget_converges(monkeypatch):
 
     monkeypatch.setattr(rank_module, "_sparse", never)
     with pytest.raises(ConvergenceError, match="4000"):
-        rank_module.rank_analysis(sp.identity(4100, format="csc"))
+        rank_module.rank_analysis(sp.eye(4100, 4101, format="csc"))

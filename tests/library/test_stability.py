@@ -107,8 +107,10 @@ def test_sparse_rank_non_convergence_falls_back_to_dense_or_raises(monkeypatch):
         raise iso.ConvergenceError("sparse rank: subspace iteration did not converge")
 
     monkeypatch.setattr(rank_module, "_sparse", stalled)
+    # The Henneberg M is square: auto tries the LU method first; stall it too.
+    monkeypatch.setattr(rank_module, "lu_rank_analysis", stalled)
     net = henneberg(300, seed=5)
-    analysis = rank_analysis(net)  # auto: 1,200 > 400 rows + columns, so sparse first
+    analysis = rank_analysis(net)  # auto: 1,200 > 400 rows + columns, so lu, sparse first
     assert analysis.method == "dense (sparse fallback)" and analysis.rank == 600
     with pytest.raises(iso.ConvergenceError, match="did not converge"):
         rank_analysis(net, method="sparse")

@@ -24,6 +24,23 @@ Methods
     one Ritz value clearly outside the zero cluster, so that the whole cluster is captured. Working
     on A rather than on ``M^T M`` keeps the accuracy at ``eps * s_max`` instead of
     ``sqrt(eps) * s_max``, so the same tolerance rule applies.
+``lu``
+    Square M of full structural rank only: block inverse iteration with the sparse LU of M
+    itself (no shift), ``X <- (M^T M)^-1 X = M^-1 M^-T X``, with Rayleigh-Ritz by the SVD of the
+    small ``M X`` (so singular values carry ``eps * s_max`` errors, as above) and the residual
+    ``|M^T u - s v|`` of every Ritz triplet near zero checked. The block grows until it holds a
+    converged Ritz value clearly above the zero cluster. Why: the singular values of a tall
+    sequential pack spread over many decades (forces grow multiplicatively with depth, paper
+    Sec. IV.A), so the fixed shift of ``sparse`` sits inside a dense cluster and the iteration
+    crawls (N = 8,192: 4,000 iterations, 261 s; N = 16,384: unfinished after 16 min), while
+    without a shift each iteration divides the unwanted components by ``(s_i / s_{p+1})^2``.
+    Inverse iteration is insensitive to the conditioning of the LU (its errors lie along the
+    wanted vectors). A zero or non-finite pivot raises ConvergenceError (``auto`` then uses
+    ``sparse``).
+
+``auto`` uses ``dense`` for ``m + n <= 400``, ``lu`` for larger square M of full structural rank
+whose LU has finite pivots, and ``sparse`` otherwise (with the fallbacks of
+:func:`rank_analysis`).
 """
 
 from __future__ import annotations
@@ -35,6 +52,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import structural_rank as _scipy_structural_rank
 
 from isostatic.errors import ConvergenceError, InvalidArgumentError, RankDeterminationError
 from isostatic.mechanics.matrices import contact_matrix
@@ -46,8 +64,11 @@ __all__ = [
     "RankAnalysis",
     "floppy_mode_count",
     "largest_singular_value",
+    "lu_rank_analysis",
     "null_space_dimension",
     "rank_analysis",
+    "square_lu",
+    "structural_rank",
 ]
 
 
@@ -134,6 +155,24 @@ def largest_singular_value(matrix: sp.spmatrix) -> float:
     except spla.ArpackNoConvergence as exc:
         raise ConvergenceError(f"largest singular value: ARPACK did not converge ({exc})") from exc
     return float(np.sqrt(max(val[0], 0.0)))
+
+
+def structural_rank(matrix: sp.spmatrix) -> int:
+    """Structural rank of a sparse (m, n) matrix: the size of a maximum matching of its pattern.
+
+    An upper bound on the numerical rank. SciPy's matching (Hopcroft-Karp) is pathologically
+    slow on the natural bead/contact ordering of a lattice: 16 s for the 4,680-square M of a
+    horizontal-bond kagome lattice (N = 2,340), against < 1 ms after a random row and column
+    permutation. The rank does not depend on the ordering, so the pattern is permuted by a
+    fixed-seed permutation first (deterministic).
+    """
+    csr = sp.csr_matrix(matrix)
+    m, n = csr.shape
+    if m == 0 or n == 0:
+        return 0
+    rng = np.random.Generator(np.random.PCG64(0))
+    permuted = csr[rng.permutation(m)][:, rng.permutation(n)]
+    return int(_scipy_structural_rank(sp.csr_matrix(permuted)))
 
 
 def _as_matrix(network_or_matrix) -> sp.csc_matrix:
@@ -248,6 +287,123 @@ def _sparse(
     )
 
 
+def square_lu(matrix: sp.spmatrix) -> spla.SuperLU:
+    """Sparse LU of a square M of full structural rank with finite, non-zero pivots.
+
+    Raises
+    ------
+    ConvergenceError
+        SuperLU refuses the matrix or a pivot is zero or non-finite (numerically singular to
+        working precision): the ``lu`` method cannot be used.
+    """
+    m, n = matrix.shape
+    if m != n or structural_rank(matrix) < m:
+        raise InvalidArgumentError(
+            f"method 'lu' needs a square M of full structural rank; this M is {m}x{n} with "
+            f"structural rank {structural_rank(matrix)}"
+        )
+    try:
+        lu = spla.splu(sp.csc_matrix(matrix))
+    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+        raise ConvergenceError(f"rank by LU: the sparse LU failed ({exc})") from exc
+    pivots = np.abs(lu.U.diagonal())
+    if pivots.size and (not np.all(np.isfinite(pivots)) or pivots.min() == 0.0):
+        raise ConvergenceError("rank by LU: a pivot of the sparse LU is zero or non-finite")
+    return lu
+
+
+def lu_rank_analysis(
+    matrix: sp.spmatrix,
+    lu: spla.SuperLU,
+    *,
+    rtol: float = RANK_RTOL,
+    vectors: bool = False,
+    max_iterations: int = 200,
+    seed: int = 0,
+) -> RankAnalysis:
+    """The ``lu`` method of :func:`rank_analysis` with a given LU of the square M.
+
+    See the module docstring for the method.
+
+    Parameters
+    ----------
+    matrix : sparse (n, n)
+        M, square.
+    lu : scipy.sparse.linalg.SuperLU
+        Its sparse LU (:func:`square_lu`, or a solver's own factorisation).
+    rtol, vectors, max_iterations, seed
+        As for :func:`rank_analysis`.
+
+    Raises
+    ------
+    ConvergenceError
+        The block iteration did not converge in ``max_iterations``, or the LU solves produced
+        non-finite values.
+    """
+    matrix = sp.csr_matrix(matrix, dtype=np.float64)
+    n = matrix.shape[0]
+    s_max = largest_singular_value(matrix)
+    tol = rtol * s_max
+    if n <= 2 * 16 or s_max == 0.0:
+        return dataclasses.replace(_dense(matrix.tocsc(), rtol, vectors), method="lu (dense)")
+    matrix_t = matrix.T.tocsr()
+    rng = np.random.Generator(np.random.PCG64(seed))
+    near_limit = GAP_FACTOR * 10 * tol
+    block = 16
+    while True:
+        block = min(block, n)
+        q = np.linalg.qr(rng.standard_normal((n, block)))[0]
+        s = resid = None
+        for _ in range(max_iterations):
+            # Two blocks: P <- M^-T Q amplifies the left singular vectors of the small singular
+            # values, Q <- M^-1 P the right ones. (Left vectors from the SVD of M Q alone are
+            # rounding noise for s ~ eps s_max: M q is then a vector of round-off.)
+            with np.errstate(over="ignore", invalid="ignore"):
+                p = np.linalg.qr(lu.solve(q, trans="T"))[0]
+                y = lu.solve(p)
+            if not (np.all(np.isfinite(p)) and np.all(np.isfinite(y))):
+                raise ConvergenceError(
+                    "rank by LU: the inverse iteration overflowed (M is singular to working "
+                    "precision)"
+                )
+            q = np.linalg.qr(y)[0]
+            mq = matrix @ q
+            ub, s, wbt = np.linalg.svd(p.T @ mq)  # s descending
+            left, right = p @ ub, q @ wbt.T
+            resid = np.maximum(
+                np.linalg.norm(mq @ wbt.T - left * s, axis=0),
+                np.linalg.norm(matrix_t @ left - right * s, axis=0),
+            )
+            near = s <= near_limit
+            # The smallest Ritz value above the tolerance is s_min_nonzero: converge it to 1 %.
+            above = np.flatnonzero(s > tol)
+            first = above[-1] if above.size else None
+            if np.all(resid[near] <= 0.1 * tol) and (
+                first is None or resid[first] <= 0.01 * s[first]
+            ):
+                break
+        else:
+            raise ConvergenceError(
+                f"rank by LU: block inverse iteration did not converge in {max_iterations} "
+                f"iterations (block {block}, max residual {resid.max():.3g}, tolerance {tol:.3g})"
+            )
+        # Complete only when the block reaches clearly past the zero cluster.
+        if s[0] > near_limit or block == n:
+            break
+        block *= 2
+    zero = s <= tol
+    z = int(np.count_nonzero(zero))
+    rank = n - z
+    nonzero = s[~zero]
+    s_min = float(nonzero.min()) if nonzero.size else np.nan
+    ambiguous = bool(np.any((s > tol) & (s <= GAP_FACTOR * tol)))
+    null = left_null = None
+    if vectors:
+        null = np.ascontiguousarray(right[:, zero])
+        left_null = np.ascontiguousarray(left[:, zero])
+    return RankAnalysis(n, n, rank, z, z, s_max, s_min, tol, ambiguous, "lu", null, left_null)
+
+
 def rank_analysis(
     network_or_matrix,
     *,
@@ -262,19 +418,21 @@ def rank_analysis(
     Parameters
     ----------
     network_or_matrix : ContactNetwork or sparse/dense matrix (m, n)
-    method : {"auto", "dense", "sparse"}
-        ``auto`` uses dense SVD when ``m + n <= 400`` and the sparse method otherwise, falling
-        back to the dense SVD (``method="dense (sparse fallback)"``) when the sparse iteration
-        does not converge and ``m + n <= 8000``.
+    method : {"auto", "dense", "sparse", "lu"}
+        ``auto`` uses dense SVD when ``m + n <= 400``; above, the ``lu`` method for a square M
+        of full structural rank whose LU has finite non-zero pivots, and otherwise the sparse
+        method, falling back to the dense SVD (``method="dense (sparse fallback)"``) when the
+        sparse iteration does not converge and ``m + n <= 8000``. ``lu`` refuses other
+        matrices (InvalidArgumentError) and numerically singular LUs (ConvergenceError).
     rtol : float
         Relative tolerance (default :data:`RANK_RTOL`).
     vectors : bool
         Also return orthonormal bases of null M and null M^T.
     max_iterations : int
-        Subspace-iteration budget (>= 1) of the sparse method (it typically needs 3-8; floors with
-        many tiny singular values can need far more).
+        Subspace-iteration budget (>= 1) of the sparse and lu methods (sparse typically needs
+        3-8; floors with many tiny singular values can need far more).
     seed : int
-        Seed of the start block of the sparse method (results do not depend on it beyond
+        Seed of the start block of the sparse and lu methods (results do not depend on it beyond
         round-off; fixed for reproducibility).
 
     Returns
@@ -282,8 +440,10 @@ def rank_analysis(
     RankAnalysis
     """
     matrix = _as_matrix(network_or_matrix)
-    if not isinstance(method, str) or method not in ("auto", "dense", "sparse"):
-        raise InvalidArgumentError(f"method must be 'auto', 'dense' or 'sparse'; got {method!r}")
+    if not isinstance(method, str) or method not in ("auto", "dense", "sparse", "lu"):
+        raise InvalidArgumentError(
+            f"method must be 'auto', 'dense', 'sparse' or 'lu'; got {method!r}"
+        )
     try:
         rtol_ok = 0 < float(rtol) < 1
     except (TypeError, ValueError):
@@ -314,8 +474,29 @@ def rank_analysis(
         )
     if method == "dense":
         return _dense(matrix, rtol, vectors)
+    if method == "lu":
+        return lu_rank_analysis(
+            matrix,
+            square_lu(matrix),
+            rtol=rtol,
+            vectors=vectors,
+            max_iterations=max_iterations,
+            seed=seed,
+        )
     if not auto:
         return _sparse(matrix, rtol, vectors, max_iterations, seed)
+    if m == n and structural_rank(matrix) == m:
+        try:
+            return lu_rank_analysis(
+                matrix,
+                square_lu(matrix),
+                rtol=rtol,
+                vectors=vectors,
+                max_iterations=max_iterations,
+                seed=seed,
+            )
+        except ConvergenceError:
+            pass  # a singular LU or a slow iteration: the shifted method below
     try:
         return _sparse(matrix, rtol, vectors, max_iterations, seed)
     except ConvergenceError:

@@ -66,7 +66,6 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import structural_rank as _scipy_structural_rank
 
 from isostatic.errors import (
     ConvergenceError,
@@ -76,7 +75,14 @@ from isostatic.errors import (
     SingularMatrixError,
 )
 from isostatic.mechanics.matrices import applied_vector, contact_matrix
-from isostatic.mechanics.rank import RANK_RTOL, RankAnalysis, largest_singular_value, rank_analysis
+from isostatic.mechanics.rank import (
+    RANK_RTOL,
+    RankAnalysis,
+    largest_singular_value,
+    lu_rank_analysis,
+    rank_analysis,
+    structural_rank,
+)
 from isostatic.network import ContactNetwork
 
 __all__ = [
@@ -153,6 +159,20 @@ class ForceSolution:
     self_stress_count: int = -1
     floppy_mode_count: int = -1
 
+    @property
+    def forward_error_bound(self) -> float | np.ndarray:
+        """First-order bound on the relative error of the forces, ``kappa * backward_error``.
+
+        ``|f - f_exact| / |f| <~ condition_estimate * backward_error`` (standard perturbation
+        bound of a linear solve). It matters for ``lu`` on a very ill-conditioned but invertible
+        M (tall sequential packs, whose point-load forces grow multiplicatively with depth):
+        such a solve is accepted on its backward error, and this says how many digits the
+        forces keep. NaN when the condition estimate is unknown (iterative methods).
+        """
+        if np.ndim(self.backward_error):
+            return self.condition_estimate * np.asarray(self.backward_error)
+        return float(self.condition_estimate * self.backward_error)
+
 
 def _onenorm_condition(matrix: sp.spmatrix, solve) -> float:
     """1-norm condition estimate ``||A||_1 ||A^-1||_1`` with Higham's estimator."""
@@ -219,23 +239,6 @@ class _Factorisation:
 
     def solve(self, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         raise NotImplementedError
-
-
-def structural_rank(matrix: sp.spmatrix) -> int:
-    """Structural rank of a sparse (m, n) matrix: the size of a maximum matching of its pattern.
-
-    SciPy's matching (Hopcroft-Karp) is pathologically slow on the natural bead/contact ordering
-    of a lattice: 16 s for the 4,680-square M of a horizontal-bond kagome lattice (N = 2,340),
-    against < 1 ms after a random row and column permutation. The rank does not depend on the
-    ordering, so the pattern is permuted by a fixed-seed permutation first (deterministic).
-    """
-    csr = sp.csr_matrix(matrix)
-    m, n = csr.shape
-    if m == 0 or n == 0:
-        return 0
-    rng = np.random.Generator(np.random.PCG64(0))
-    permuted = csr[rng.permutation(m)][:, rng.permutation(n)]
-    return int(_scipy_structural_rank(sp.csr_matrix(permuted)))
 
 
 def _require_structural_row_rank(matrix: sp.spmatrix, method: str) -> None:
@@ -558,6 +561,14 @@ class ForceSolver:
                 direct = None
             if direct is not None and direct.raw_condition < direct.accept_limit:
                 return direct
+        if isinstance(direct, _LU) and np.isfinite(direct.raw_condition) and self.rank is None:
+            # The LU exists: inverse iteration with it finds the near-null directions in
+            # seconds, where the shifted sparse method crawls through the many tiny singular
+            # values of a tall sequential pack (rank module docstring, method ``lu``).
+            try:
+                self.rank = lu_rank_analysis(self.matrix, direct.lu, vectors=True)
+            except ConvergenceError:
+                pass  # the general rank analysis below decides
         analysis = self._ensure_rank()
         if analysis.floppy_mode_count == 0 and direct is not None:
             if np.isfinite(direct.raw_condition):
