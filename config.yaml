@@ -36,6 +36,7 @@ response:
   isotropic_floor_margin: 2.0   # isotropic forcing beads: at least depth + 2 above the floor
   cluster_max_beads: null       # null: ceil((k + 2) / 2) beads for k floppy modes (the paper's k + 2 forces)
   isotropic_n_splits: 25        # random splits per N_R of the noise function
+  solver: auto                  # sequential/lattice responses: auto, or lu for tall packs (N > ~6,000; BENCHMARKS.md)
 
 moduli:
   bootstrap: 1000      # bootstrap resamples over packs for the power-law fits

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from isostatic.mechanics.solvers import METHODS
 from isostatic.network import ContactNetwork
 
 __all__ = ["DOWN", "ResponseSettings", "choose_forcings", "forcing_candidates"]
@@ -68,6 +69,9 @@ class ResponseSettings:
     depths : tuple of float
         Extra depths (mean diameters) at which each realisation is also binned, for the
         multi-depth light-cone fit (``response.depths``; empty: none).
+    solver : str
+        :class:`~isostatic.mechanics.solvers.ForceSolver` method of the responses (``"auto"``;
+        ``"lu"`` for the exact forces of tall, ill-conditioned sequential packs).
     """
 
     depth: float = 5.0
@@ -80,8 +84,11 @@ class ResponseSettings:
     cluster: bool | str = "auto"
     cluster_max_beads: int | None = None
     depths: tuple[float, ...] = ()
+    solver: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.solver not in METHODS:
+            raise ValueError(f"solver must be one of {METHODS}; got {self.solver!r}")
         object.__setattr__(self, "depths", tuple(float(d) for d in self.depths))
         if not all(math.isfinite(d) and d > 0 for d in self.depths):
             raise ValueError(f"depths must be finite positive numbers; got {self.depths!r}")
@@ -149,6 +156,7 @@ class ResponseSettings:
             floor_margin=float(r["floor_margin"]),
             # Profiles at several depths for the multi-depth light-cone fit (issue 11).
             depths=tuple(float(d) for d in r.get("depths") or ()),
+            solver=str(r.get("solver", "auto")),
         )
 
 

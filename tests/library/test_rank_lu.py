@@ -161,3 +161,49 @@ def test_forward_error_bound_bounds_the_difference_to_an_independent_dense_solve
         assert sol.forward_error_bound[k] == bound
         # Both solves carry ~kappa eps; the first-order bound holds up to a small factor.
         assert error <= 10 * bound + 1e-15
+
+
+def test_lu_solves_what_the_rank_rule_refuses_and_says_how_many_digits_are_left():
+    """One free bead on two fixed ones whose contacts are 2e-11 rad from collinear: M (2 x 2) is
+    invertible, s_min / s_max ~ 1e-11 < RANK_RTOL. auto refuses the vertical load (the rule);
+    lu returns the exact forces of the statics by hand, f = (F_x - F_y / t, F_y / t) with
+    t = 2e-11 the vertical component of the second contact normal."""
+    from isostatic.errors import InconsistentLoadError
+    from isostatic.network import ContactNetwork
+
+    t = 2e-11
+    pos = np.array([(0.0, 0.0), (-1.0, 0.0), (1.0, t)])
+    net = ContactNetwork(
+        pos, np.full(3, 0.5), np.array([(0, 1), (0, 2)]), fixed=[False, True, True]
+    )
+    load = np.zeros((3, 2))
+    load[0] = (0.0, -1.0)
+    with pytest.raises(InconsistentLoadError):
+        ForceSolver(net).solve(load)
+    sol = ForceSolver(net, method="lu").solve(load)
+    # Balance of bead 0: f_1 n_01 + f_2 n_02 = -F with n the unit vectors from 0 to its
+    # neighbours (compression positive pushes bead 0 away from them).
+    n02 = np.array([1.0, t]) / np.hypot(1.0, t)
+    f2 = 1.0 / n02[1]  # vertical balance: f_2 n_02,y = -F_y = 1
+    f1 = f2 * n02[0]  # horizontal balance: -f_1 + f_2 n_02,x = 0
+    np.testing.assert_allclose(np.abs(sol.forces), [f1, f2], rtol=1e-12)
+    assert sol.max_abs_force == pytest.approx(5e10, rel=1e-12)
+    # kappa ~ 1e11, but this 2 x 2 solve is exact to rounding (backward error ~1e-27).
+    assert sol.forward_error_bound < 1e-6
+
+
+def test_pack_responses_use_the_settings_solver():
+    import isostatic.observables.realisations as realisations
+    from isostatic.forcing import ResponseSettings
+
+    net = henneberg(120, seed=17)
+    beads = [int(net.n_beads - 1), int(net.n_beads - 2)]
+    x_range = realisations.common_x_range([net], 0.5)
+    auto = realisations.pack_responses(net, beads, ResponseSettings(depth=2.0, forcings=2), x_range)
+    lu = realisations.pack_responses(
+        net, beads, ResponseSettings(depth=2.0, forcings=2, solver="lu"), x_range
+    )
+    assert lu.method == ("lu", "lu") and auto.method == ("lu", "lu")
+    np.testing.assert_allclose(lu.profiles, auto.profiles, rtol=0, atol=0)
+    with pytest.raises(ValueError, match="solver must be one of"):
+        ResponseSettings(solver="fast")

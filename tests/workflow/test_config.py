@@ -90,6 +90,7 @@ def test_defaults_filled():
         "isotropic_floor_margin": 2.0,
         "cluster_max_beads": None,
         "isotropic_n_splits": 25,
+        "solver": "auto",
     }
     assert config["moduli"] == {"bootstrap": 1000, "margin": 0.1}
     assert config["dask"] == {"scheduler": None}
@@ -142,6 +143,7 @@ def test_validation_does_not_mutate_its_input():
         ({"response": {"cluster_max_beads": 0}}, "response.cluster_max_beads = 0: must be >= 1"),
         ({"response": {"cluster_max_beads": 2.5}}, "response.cluster_max_beads = 2.5"),
         ({"response": {"isotropic_n_splits": 1}}, "response.isotropic_n_splits = 1"),
+        ({"response": {"solver": "lsqr"}}, "response.solver = 'lsqr'"),
         ({"response": {"surface_band": -1}}, "response.surface_band = -1: must be >= 0"),
         ({"moduli": {"bootstrap": 0}}, "moduli.bootstrap = 0: must be >= 1"),
         ({"moduli": {"margin": 0.5}}, "moduli.margin = 0.5: must be < 0.5"),

@@ -31,7 +31,7 @@ Methods
     ``|M^T u - s v|`` of every Ritz triplet near zero checked. The block grows until it holds a
     converged Ritz value clearly above the zero cluster. Why: the singular values of a tall
     sequential pack spread over many decades (forces grow multiplicatively with depth, paper
-    Sec. IV.A), so the fixed shift of ``sparse`` sits inside a dense cluster and the iteration
+    Sec. IV.B), so the fixed shift of ``sparse`` sits inside a dense cluster and the iteration
     crawls (N = 8,192: 4,000 iterations, 261 s; N = 16,384: unfinished after 16 min), while
     without a shift each iteration divides the unwanted components by ``(s_i / s_{p+1})^2``.
     Inverse iteration is insensitive to the conditioning of the LU (its errors lie along the

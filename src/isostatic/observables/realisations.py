@@ -206,7 +206,7 @@ def pack_responses(
     # Only the package's errors are failures of a realisation: the solver turns every known
     # numerical failure (SuperLU, LAPACK, ARPACK) into one; anything else is a bug and propagates.
     try:
-        solver = ForceSolver(network)
+        solver = ForceSolver(network, method=settings.solver)
     except IsostaticError as exc:  # a factorisation failure loses this pack's realisations
         return fail_all("factorisation_failed", _reason(exc))
 

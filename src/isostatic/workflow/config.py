@@ -264,6 +264,15 @@ CONFIG_SCHEMA: dict[str, Any] = {
                     "over (cluster_force); null: the paper's ceil((k + 2) / 2) beads (k + 2 force "
                     "components, k = dim null M^T)",
                 },
+                "solver": {
+                    "enum": ["auto", "lu"],
+                    "default": "auto",
+                    "description": "force solver of the sequential and lattice response jobs: "
+                    "auto (the package's rank rule: loads along singular values below 1e-10 "
+                    "s_max are refused) or lu (the unique forces of the square, invertible M, "
+                    "accepted on their backward error; tall sequential packs beyond N ~ 6,000, "
+                    "BENCHMARKS.md). Isotropic packs always use auto (their M is not square)",
+                },
                 "isotropic_n_splits": {
                     "type": "integer",
                     "minimum": 2,
