@@ -696,3 +696,274 @@ def test_floppy_basis_of_an_accepted_wide_factorisation_has_one_row_per_equation
     solver = ForceSolver(wide)
     assert solver.method == "normal"
     assert solver.floppy_basis().shape == (6, 0)
+
+
+# ---------------------------------------------------------------------------- third round
+# solvers.py outside the core functions, the stacked backward error, the moduli zero-stress
+# label and the rank retry above the dense-fallback size (docs/mutation_testing.md).
+def _cross() -> ContactNetwork:
+    """Free bead at the origin touching fixed beads at (+-1, 0) and (0, +-1): M is 2 x 4.
+
+    Every entry of M is 0 or +-1, ``M M^T = 2 I`` (``|M|_2 = sqrt(2)``), and each opposite
+    pair of contacts is a state of self-stress (``M s = 0`` exactly in floating point).
+    """
+    pos = [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)]
+    return _network(pos, [(0, 1), (0, 2), (0, 3), (0, 4)], fixed=[False, True, True, True, True])
+
+
+def _bead_load(n_beads: int, force) -> np.ndarray:
+    out = np.zeros((n_beads, 2))
+    out[0] = force
+    return out
+
+
+def test_stacked_backward_error_uses_each_loads_own_forces(monkeypatch):
+    from isostatic.errors import ForceBalanceError
+    from isostatic.mechanics.matrices import contact_matrix
+    from isostatic.mechanics.solvers import ForceSolver
+
+    # The acceptance rule judges the solution it is handed, so the factorisation's output is
+    # replaced by a known one: load 0 (along x) gets the exact forces plus eps |F_0| on
+    # contact 0, a residual of exactly eps |F_0|; load 1 (along y) gets the exact forces plus
+    # c |F_1| (c = 2^40) times the y self-stress (0, 0, 1, 1), which balances it exactly but
+    # makes |f_1| ~ 1.6e12 (both proportional to the load, so the solver's exact rescaling of
+    # the loads commutes with them). Load 0's backward error is eps / (|M|_2 |f_0| + |F_0|) ~
+    # eps / 2; computed with |f| over both loads it would be ~1e12 times smaller and let load
+    # 0 through.
+    net = _cross()
+    dense = contact_matrix(net).toarray()
+    loads = np.stack([_bead_load(5, (1.0, 0.0)), _bead_load(5, (0.0, 1.0))])
+    c = 2.0**40
+    for eps, backward_tol, accepted in ((1e-6, 1e-13, False), (1e-6, 1e-6, True)):
+        solver = ForceSolver(net, backward_tol=backward_tol)
+        exact = solver.factorisation.solve
+
+        def perturbed(rhs, exact=exact, eps=eps):
+            f, its = exact(rhs)
+            size = np.linalg.norm(rhs, axis=0)
+            f = f.copy()
+            f[0, 0] += eps * size[0]
+            f[2:, 1] += c * size[1]
+            return f, its
+
+        monkeypatch.setattr(solver.factorisation, "solve", perturbed)
+        f0 = np.array([0.5 + eps, -0.5, 0.0, 0.0])  # the exact forces are +-1/2 on a pair
+        f1 = np.array([0.0, 0.0, 0.5 + c, -0.5 + c])
+        np.testing.assert_array_equal(dense @ f1, [0.0, 1.0])  # balances load 1 exactly
+        expected_backward = eps / (np.sqrt(2.0) * np.linalg.norm(f0) + 1.0)  # ~ 5e-7
+        if not accepted:
+            # Residual eps = 1e-6 > 1e-9 and backward error 5e-7 > 1e-13: refused, although the
+            # other load of the stack has forces 1e12 times larger.
+            with pytest.raises(ForceBalanceError) as err:
+                solver.solve(loads)
+            assert err.value.residual == pytest.approx(eps, rel=1e-9)
+            continue
+        # backward_tol = 1e-6 > 5e-7: load 0 passes on its backward error; the reported
+        # errors are each load's own.
+        sol = solver.solve(loads)
+        np.testing.assert_allclose(sol.residual, [eps, 0.0], rtol=1e-9, atol=0.0)
+        np.testing.assert_allclose(sol.backward_error, [expected_backward, 0.0], rtol=1e-9)
+        np.testing.assert_allclose(sol.forces, [f0, f1], rtol=1e-15)
+        np.testing.assert_allclose(sol.max_abs_force, [0.5 + eps, 0.5 + c], rtol=1e-15)
+
+
+def test_onenorm_condition_estimates_by_hand_and_against_the_dense_inverse():
+    from isostatic.mechanics.matrices import contact_matrix
+    from isostatic.mechanics.solvers import ForceSolver
+    from networks import henneberg
+
+    # Two contacts on one free bead, along (1, 0) and (0.6, 0.8): M = [[1, 0.6], [0, 0.8]] up
+    # to column signs, M^-1 = [[1, -0.75], [0, 1.25]]; ||M||_1 = 1.4, ||M^-1||_1 = 2, so
+    # kappa_1 = 2.8 (the inf-norms, 1.6 and 1.75, or the entry sum 3 of M^-1 give 3.2, 2.45
+    # or 4.2). A 2 x 2 M is inverted column by column, exactly.
+    net = _network(
+        [(0.0, 0.0), (-1.0, 0.0), (-0.6, -0.8)], [(0, 1), (0, 2)], fixed=[False, True, True]
+    )
+    solver = ForceSolver(net, method="lu")
+    assert solver.condition_estimate == pytest.approx(2.8, rel=1e-12)
+    # A 20 x 20 M goes through Higham's estimator, which needs solves with M^T as well as M: a
+    # lower bound of kappa_1 that here is exact to round-off (with solves by M only it
+    # reaches 0.31 of it).
+    big = henneberg(10, seed=1)
+    a = contact_matrix(big).toarray()
+    kappa_1 = np.abs(a).sum(axis=0).max() * np.abs(np.linalg.inv(a)).sum(axis=0).max()
+    est = ForceSolver(big, method="lu").condition_estimate
+    assert 0.5 * kappa_1 <= est <= kappa_1 * (1.0 + 1e-9)
+
+
+def test_dense_method_truncates_by_the_rank_rule():
+    from isostatic.mechanics.matrices import contact_matrix
+    from isostatic.mechanics.rank import RANK_RTOL
+    from isostatic.mechanics.solvers import ForceSolver
+
+    # The nearly collinear bead of test_auto_follows_the_rank_rule_on_a_nearly_collinear_bead:
+    # s_min / s_max ~ 1e-12 is zero by the rule, so 'dense' must give the truncated
+    # pseudo-inverse (its 1/s_min term would turn a 1e-12 component of the load into O(1)
+    # forces) and know the floppy mode.
+    pos = [(0.0, 0.0), (-1.0, 0.0), (1.0, 1e-12), (-0.5, -2e-12)]
+    net = _network(pos, [(0, 1), (0, 2), (0, 3)], fixed=[False, True, True, True])
+    a = contact_matrix(net).toarray()
+    solver = ForceSolver(net, method="dense")
+    sol = solver.solve(_bead_load(4, (-1.0, 0.0)))
+    expected = np.linalg.pinv(a, rcond=RANK_RTOL) @ (a @ sol.forces)
+    np.testing.assert_allclose(sol.forces, expected, rtol=1e-9, atol=1e-12)
+    rhs = np.array([-1.0, 0.0])  # the row-layout load
+    u, s, vt = np.linalg.svd(a, full_matrices=False)
+    truncated = vt[:1].T @ (u[:, :1].T @ rhs / s[:1])
+    np.testing.assert_allclose(sol.forces, truncated, rtol=1e-9, atol=1e-12)
+    assert sol.matrix_rank == 1 and sol.floppy_mode_count == 1
+    assert solver.floppy_basis().shape == (2, 1)
+
+
+@pytest.mark.parametrize("method", ["lsqr", "lsmr"])
+def test_iterative_methods_reach_the_pseudo_inverse_forces(method):
+    from isostatic.mechanics.matrices import applied_vector
+    from isostatic.mechanics.solvers import ForceSolver
+    from networks import dense_min_norm, henneberg, hyperstatic
+
+    # A hyperstatic 60 x 70 M: with atol = btol = 1e-12 both solvers stop within ~1e-11 of
+    # the min-norm forces; either tolerance left at SciPy's default 1e-6 stops them 1e-7 to
+    # 1e-5 away (residual above the 1e-9 bound).
+    net = hyperstatic(henneberg(30, seed=2), 10, seed=1)
+    load = np.zeros((2, net.n_beads, 2))
+    load[1, -1] = (0.0, -1.0)  # load 0 is zero: skipped, the next one still solved
+    solver = ForceSolver(net, method=method)
+    assert solver.iterative_maxiter == 10 * 70  # the default cap max(10 n, 100)
+    sol = solver.solve(load)
+    ref = dense_min_norm(net, applied_vector(net, load[1]))
+    np.testing.assert_allclose(sol.forces[1], ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+    np.testing.assert_array_equal(sol.forces[0], np.zeros(70))
+    assert sol.iterations.dtype.kind == "i" and sol.iterations[0] == 0
+    assert sol.iterations[1] > 0
+
+
+def test_solver_options_defaults_and_a_given_rank():
+    from isostatic.mechanics.rank import rank_analysis
+    from isostatic.mechanics.solvers import ForceSolver, factorize
+
+    net = _tall()
+    # The iteration cap: max(10 n, 100) by default, any integer >= 1 accepted.
+    assert ForceSolver(net, method="lsqr").iterative_maxiter == 100
+    assert ForceSolver(net, method="lsqr", iterative_maxiter=1).iterative_maxiter == 1
+    # factorize is ForceSolver: the default method is auto, options are passed on.
+    auto = factorize(net)
+    assert auto.method == "deflated" and auto.network is net  # M 2 x 1 has a floppy mode
+    dense = factorize(net, "dense", residual_tol=1e-7, backward_tol=1e-12)
+    assert dense.method == "dense" and dense.network is net
+    assert (dense.residual_tol, dense.backward_tol) == (1e-7, 1e-12)
+    assert 0.0 <= dense.factor_seconds < 60.0
+    np.testing.assert_allclose(dense.solve(_load(_ALONG, 2.5)).forces, [2.5], rtol=1e-14)
+    # A given rank analysis with vectors is used as it is, not recomputed ...
+    given = rank_analysis(net, method="dense", vectors=True)
+    for method in ("dense", "deflated", "auto"):
+        assert ForceSolver(net, method=method, rank=given).rank is given
+    # ... and one without vectors is completed (deflated needs the floppy basis).
+    bare = rank_analysis(net)
+    solver = ForceSolver(net, method="deflated", rank=bare)
+    assert solver.rank is not bare and solver.rank.left_null_space.shape == (2, 1)
+    np.testing.assert_allclose(solver.solve(_load(_ALONG, 2.5)).forces, [2.5], rtol=1e-14)
+
+
+def test_moduli_of_a_pack_whose_averaging_region_carries_no_stress():
+    from isostatic.observables.moduli import effective_moduli
+
+    # Box 4 x 4 with the floor at 0 and the loaded line at y = 2 (floor + Ly/2): one free bead
+    # on the line, resting on two fixed beads at +-30 degrees from the vertical, and nothing
+    # above it. Both loads are balanced (vertical: f = 1/sqrt(3) per contact, |f|^2 = 2/3;
+    # horizontal: f = +-1, |f|^2 = 2), but no contact reaches the averaging region
+    # y in [2.4, 3.6): zero stress there, so the moduli are undefined and the pack is failed.
+    h = np.sqrt(0.75)
+    pos = np.array([(2.0, 2.0), (1.5, 2.0 - h), (2.5, 2.0 - h)])
+    net = ContactNetwork(
+        pos,
+        np.full(3, 0.5),
+        np.array([(0, 1), (0, 2)]),
+        box=(4.0, 4.0),
+        periodic=(True, True),
+        fixed=[False, True, True],
+        info={"boundary": "floor+ceiling", "floor_height": 0.0},
+    )
+    for weighting in ("segment", "point"):
+        m = effective_moduli(net, weighting=weighting)
+        assert m.status == "failed"
+        assert m.reason == "zero stress or zero forces in the averaging region"
+        assert all(np.isnan(v) for v in (m.K, m.G, m.nu, m.G_shear))
+        np.testing.assert_allclose(m.f2, [2.0 / 3.0, 2.0], rtol=1e-12)
+        np.testing.assert_array_equal(m.sigma, np.zeros((2, 2, 2)))
+        assert m.region == pytest.approx((0.0, 4.0, 2.4, 3.6), abs=1e-12)
+        assert m.n_line_beads == 1 and np.all(m.residual < 1e-12)
+        assert m.scalars()["status"] == "failed" and m.scalars()["G_shear"] is None
+    # With one of the two contacts only, neither load is balanced (a floppy mode): the solve
+    # fails, and the record keeps the shapes of a successful one and the requested method.
+    one = net.replace(contacts=net.contacts[:1], end_active=net.end_active[:1])
+    m = effective_moduli(one, method="dense")
+    assert m.status == "failed" and m.reason.startswith("InconsistentLoadError: ")
+    assert m.method == "dense" and m.sigma.shape == (2, 2, 2)
+    assert m.f2.shape == (2,) and m.residual.shape == (2,)
+    assert np.all(np.isnan(m.sigma)) and np.all(np.isnan(m.f2)) and np.all(np.isnan(m.residual))
+
+
+def _block_matrix():
+    """A 40 x 60 block-diagonal matrix (10 random 4 x 6 blocks, 2 of them of rank 2).
+
+    Rank 36: 24 states of self-stress, 4 floppy modes; smallest non-zero singular value 0.3,
+    the zero ones below 1e-15 (dense SVD).
+    """
+    import scipy.sparse as sp
+
+    rng = np.random.default_rng(5)
+    blocks = [
+        rng.standard_normal((4, 2)) @ rng.standard_normal((2, 6))
+        if k in (3, 7)
+        else rng.standard_normal((4, 6))
+        for k in range(10)
+    ]
+    return sp.block_diag(blocks, format="csc")
+
+
+def test_sparse_rank_retry_above_the_dense_fallback_size(monkeypatch):
+    import isostatic.mechanics.rank as rank_module
+
+    # The retry of rank_analysis(auto) for matrices too large for the dense fallback, forced
+    # cheaply on a small matrix (m + n = 100): auto's dense limit (400) is lowered below it
+    # and the fallback limit (8,000) to just below it, and one iteration (max_iterations=1)
+    # is too few for this matrix, so the first attempt fails for real and the retry with 5
+    # iterations converges.
+    a = _block_matrix()
+    m, n = a.shape
+    calls = []
+    real = rank_module._sparse
+
+    def spy(matrix, rtol, vectors, max_iterations, seed):
+        calls.append((max_iterations, vectors, seed))
+        return real(matrix, rtol, vectors, max_iterations, seed)
+
+    monkeypatch.setattr(rank_module, "_sparse", spy)
+    monkeypatch.setattr(rank_module, "_DENSE_AUTO_LIMIT", 50)
+    monkeypatch.setattr(rank_module, "_DENSE_FALLBACK_LIMIT", m + n - 1)
+    got = rank_module.rank_analysis(a, vectors=True, max_iterations=1, seed=7)
+    assert calls == [(1, True, 7), (5, True, 7)]
+    assert got.method == "sparse" and got.rank == 36
+    # The bases are orthonormal and span the null spaces of the dense SVD.
+    u, s, vt = np.linalg.svd(a.toarray())
+    assert s[35] > 0.1 and s[36] < 1e-14
+    for basis, exact in ((got.null_space, vt[36:].T), (got.left_null_space, u[:, 36:])):
+        assert basis.shape == exact.shape
+        np.testing.assert_allclose(basis.T @ basis, np.eye(basis.shape[1]), atol=1e-12)
+        np.testing.assert_allclose(exact @ (exact.T @ basis), basis, atol=1e-10)
+    # Reproducible with the seed: the same bases to the bit; another seed gives other bases
+    # (the null spaces have dimension > 1) of the same spaces.
+    again = rank_module.rank_analysis(a, vectors=True, max_iterations=1, seed=7)
+    np.testing.assert_array_equal(again.null_space, got.null_space)
+    np.testing.assert_array_equal(again.left_null_space, got.left_null_space)
+    other = rank_module.rank_analysis(a, vectors=True, max_iterations=1, seed=8)
+    assert np.abs(other.null_space - got.null_space).max() > 1e-3
+    np.testing.assert_allclose(
+        got.null_space @ (got.null_space.T @ other.null_space), other.null_space, atol=1e-10
+    )
+    # At exactly the limit the dense fallback is taken instead, with the same rank.
+    monkeypatch.setattr(rank_module, "_DENSE_FALLBACK_LIMIT", m + n)
+    calls.clear()
+    dense = rank_module.rank_analysis(a, vectors=True, max_iterations=1, seed=7)
+    assert calls == [(1, True, 7)] and dense.method == "dense (sparse fallback)"
+    assert dense.rank == 36 and dense.null_space.shape == (60, 24)
