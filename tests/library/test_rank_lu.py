@@ -9,7 +9,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 import isostatic.mechanics.solvers as solvers_module
-from isostatic.errors import InvalidArgumentError
+from isostatic.errors import InvalidArgumentError, SingularMatrixError
 from isostatic.mechanics.matrices import applied_vector, contact_matrix
 from isostatic.mechanics.rank import RANK_RTOL, rank_analysis
 from isostatic.mechanics.solvers import ForceSolver
@@ -78,12 +78,14 @@ def test_auto_uses_lu_for_large_square_matrices_and_falls_back_on_a_singular_lu(
     assert a.s_min_nonzero <= dense[-2] * (1 + 1e-9)
 
 
-def test_lu_rank_refuses_wide_and_structurally_singular_matrices():
-    with pytest.raises(InvalidArgumentError, match="square M of full structural rank"):
+def test_lu_rank_refuses_wide_and_singular_matrices():
+    with pytest.raises(InvalidArgumentError, match="square M"):
         rank_analysis(sp.csc_matrix(np.ones((3, 5))), method="lu")
     pattern = sp.csc_matrix(np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 1.0]]))
-    with pytest.raises(InvalidArgumentError, match="structural rank 2"):
+    with pytest.raises(SingularMatrixError, match="structural rank 2"):
         rank_analysis(pattern, method="lu")
+    with pytest.raises(SingularMatrixError, match="sparse LU"):
+        rank_analysis(sp.csc_matrix(np.ones((40, 40))), method="lu")
 
 
 def test_lu_rank_of_a_sequential_pack_matches_the_dense_svd():

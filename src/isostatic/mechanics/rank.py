@@ -35,8 +35,8 @@ Methods
     crawls (N = 8,192: 4,000 iterations, 261 s; N = 16,384: unfinished after 16 min), while
     without a shift each iteration divides the unwanted components by ``(s_i / s_{p+1})^2``.
     Inverse iteration is insensitive to the conditioning of the LU (its errors lie along the
-    wanted vectors). A zero or non-finite pivot raises ConvergenceError (``auto`` then uses
-    ``sparse``).
+    wanted vectors). A structurally deficient M or a zero or non-finite pivot raises
+    SingularMatrixError (``auto`` then uses ``sparse``).
 
 ``auto`` uses ``dense`` for ``m + n <= 400``, ``lu`` for larger square M of full structural rank
 whose LU has finite pivots, and ``sparse`` otherwise (with the fallbacks of
@@ -54,7 +54,12 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import structural_rank as _scipy_structural_rank
 
-from isostatic.errors import ConvergenceError, InvalidArgumentError, RankDeterminationError
+from isostatic.errors import (
+    ConvergenceError,
+    InvalidArgumentError,
+    RankDeterminationError,
+    SingularMatrixError,
+)
 from isostatic.mechanics.matrices import contact_matrix
 from isostatic.network import ContactNetwork
 
@@ -292,23 +297,29 @@ def square_lu(matrix: sp.spmatrix) -> spla.SuperLU:
 
     Raises
     ------
-    ConvergenceError
-        SuperLU refuses the matrix or a pivot is zero or non-finite (numerically singular to
-        working precision): the ``lu`` method cannot be used.
+    InvalidArgumentError
+        M is not square.
+    SingularMatrixError
+        M is structurally rank deficient (checked first: SuperLU must not see such a matrix,
+        see :mod:`isostatic.mechanics.solvers`), SuperLU refuses it, or a pivot is zero or
+        non-finite (numerically singular to working precision).
     """
     m, n = matrix.shape
-    if m != n or structural_rank(matrix) < m:
-        raise InvalidArgumentError(
-            f"method 'lu' needs a square M of full structural rank; this M is {m}x{n} with "
-            f"structural rank {structural_rank(matrix)}"
+    if m != n:
+        raise InvalidArgumentError(f"method 'lu' needs a square M; this M is {m}x{n}")
+    srank = structural_rank(matrix)
+    if srank < m:
+        raise SingularMatrixError(
+            f"method 'lu': this {m}x{n} M is structurally rank deficient (structural rank "
+            f"{srank}); use 'sparse' or 'dense'"
         )
     try:
         lu = spla.splu(sp.csc_matrix(matrix))
     except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
-        raise ConvergenceError(f"rank by LU: the sparse LU failed ({exc})") from exc
+        raise SingularMatrixError(f"method 'lu': the sparse LU failed ({exc})") from exc
     pivots = np.abs(lu.U.diagonal())
     if pivots.size and (not np.all(np.isfinite(pivots)) or pivots.min() == 0.0):
-        raise ConvergenceError("rank by LU: a pivot of the sparse LU is zero or non-finite")
+        raise SingularMatrixError("method 'lu': a pivot of the sparse LU is zero or non-finite")
     return lu
 
 
@@ -422,8 +433,9 @@ def rank_analysis(
         ``auto`` uses dense SVD when ``m + n <= 400``; above, the ``lu`` method for a square M
         of full structural rank whose LU has finite non-zero pivots, and otherwise the sparse
         method, falling back to the dense SVD (``method="dense (sparse fallback)"``) when the
-        sparse iteration does not converge and ``m + n <= 8000``. ``lu`` refuses other
-        matrices (InvalidArgumentError) and numerically singular LUs (ConvergenceError).
+        sparse iteration does not converge and ``m + n <= 8000``. ``lu`` refuses a non-square M
+        (InvalidArgumentError) and a structurally or numerically singular LU
+        (SingularMatrixError).
     rtol : float
         Relative tolerance (default :data:`RANK_RTOL`).
     vectors : bool
@@ -474,18 +486,7 @@ def rank_analysis(
         )
     if method == "dense":
         return _dense(matrix, rtol, vectors)
-    if method == "lu":
-        return lu_rank_analysis(
-            matrix,
-            square_lu(matrix),
-            rtol=rtol,
-            vectors=vectors,
-            max_iterations=max_iterations,
-            seed=seed,
-        )
-    if not auto:
-        return _sparse(matrix, rtol, vectors, max_iterations, seed)
-    if m == n and structural_rank(matrix) == m:
+    if method == "lu" or (auto and m == n):
         try:
             return lu_rank_analysis(
                 matrix,
@@ -495,8 +496,13 @@ def rank_analysis(
                 max_iterations=max_iterations,
                 seed=seed,
             )
-        except ConvergenceError:
-            pass  # a singular LU or a slow iteration: the shifted method below
+        except (SingularMatrixError, ConvergenceError):
+            if not auto:
+                raise
+            # auto: a structurally or numerically singular LU, or a slow iteration: the
+            # shifted method below.
+    if not auto:
+        return _sparse(matrix, rtol, vectors, max_iterations, seed)
     try:
         return _sparse(matrix, rtol, vectors, max_iterations, seed)
     except ConvergenceError:
