@@ -106,8 +106,15 @@ def test_auto_keeps_an_ill_conditioned_full_rank_lu_and_reports_the_exact_condit
     # solver's copy of the constant: the rank rule keeps 1e-10) so that a Henneberg network
     # (kappa ~ 1e2-1e4) lands there.
     monkeypatch.setattr(solvers_module, "RANK_RTOL", 1e-1)
+
+    def not_again(*args, **kwargs):
+        raise AssertionError("auto must analyse the rank with its own LU, not factorise again")
+
+    # The rank analysis runs on the solver's own LU (with vectors, for the floppy basis).
+    monkeypatch.setattr(solvers_module, "rank_analysis", not_again)
     net = henneberg(150, seed=11)
     solver = ForceSolver(net)
+    assert solver.rank.left_null_space.shape == (contact_matrix(net).shape[0], 0)
     dense = sla.svdvals(contact_matrix(net).toarray())
     assert dense[0] / dense[-1] > 10.0  # the precondition: the LU was not accepted directly
     assert solver.method == "lu"
@@ -209,3 +216,47 @@ def test_pack_responses_use_the_settings_solver():
     np.testing.assert_allclose(lu.profiles, auto.profiles, rtol=0, atol=0)
     with pytest.raises(ValueError, match="solver must be one of"):
         ResponseSettings(solver="fast")
+
+
+def test_lu_rank_tolerance_is_relative_to_s_max_and_follows_rtol():
+    # s_max = 1000: the tolerance is 1e-10 * 1000 = 1e-7 (not 1e-10 / 1000), so 1e-8 is a zero;
+    # with rtol = 1e-6 (tolerance 1e-3) the value 1e-4 is a zero too.
+    s = np.concatenate([np.geomspace(1000.0, 1.0, 97), [1e-4, 1e-8, 0.0]])
+    matrix, _, _ = _known(s, seed=4)
+    a = rank_analysis(matrix, method="lu")
+    assert (a.n_rows, a.n_columns, a.rank, a.null_space_dimension) == (100, 100, 98, 2)
+    assert a.tolerance == pytest.approx(1e-7, rel=1e-6)
+    assert a.s_min_nonzero == pytest.approx(1e-4, rel=1e-2)
+    assert a.null_space is None and a.left_null_space is None  # vectors not requested
+    loose = rank_analysis(matrix, method="lu", rtol=1e-6)
+    assert loose.rank == 97 and loose.tolerance == pytest.approx(1e-3, rel=1e-6)
+    assert loose.s_min_nonzero == pytest.approx(1.0, rel=1e-2)
+    # auto takes the same branch and the same tolerance rule
+    assert rank_analysis(matrix, rtol=1e-6).rank == 97
+
+
+def test_lu_rank_grows_its_block_past_a_zero_cluster_larger_than_the_start_block():
+    n, z = 150, 40  # 40 zero singular values: the start block of 16 lies inside the cluster
+    s = np.concatenate([np.geomspace(2.0, 1e-3, n - z), np.zeros(z)])
+    matrix, u, v = _known(s, seed=5)
+    a = rank_analysis(matrix, method="lu", vectors=True)
+    assert a.rank == n - z and a.floppy_mode_count == z and not a.ambiguous
+    assert a.s_min_nonzero == pytest.approx(1e-3, rel=1e-2)
+    assert np.abs(_projector(a.null_space) - _projector(v[:, -z:])).max() < 1e-8
+    assert np.abs(_projector(a.left_null_space) - _projector(u[:, -z:])).max() < 1e-8
+
+
+def test_lu_rank_of_a_small_matrix_is_the_dense_svd_and_results_are_reproducible():
+    s = np.array([3.0, 2.0, 1.0, 0.5, 1e-13] + [0.25] * 20)
+    matrix, _, v = _known(s, seed=6)  # n = 25 <= 32: the dense SVD, labelled as such
+    small = rank_analysis(matrix, method="lu", vectors=True)
+    assert small.method == "lu (dense)" and small.rank == 24
+    assert small.null_space.shape == (25, 1) and small.left_null_space.shape == (25, 1)
+    assert abs(abs(small.null_space[:, 0] @ v[:, 4]) - 1.0) < 1e-10
+    big, _, _ = _known(np.concatenate([np.geomspace(1.0, 1e-6, 78), [1e-12, 0.0]]), seed=7)
+    one = rank_analysis(big, method="lu", vectors=True)
+    two = rank_analysis(big, method="lu", vectors=True)
+    np.testing.assert_array_equal(one.null_space, two.null_space)  # seeded start block
+    other = rank_analysis(big, method="lu", vectors=True, seed=1)
+    assert not np.array_equal(one.null_space, other.null_space)  # the seed is used ...
+    assert np.abs(_projector(one.null_space) - _projector(other.null_space)).max() < 1e-8
