@@ -26,9 +26,9 @@ the solver is built; solving is that object's ``solve``.
     Square M of full rank: sparse LU (SuperLU) of M; the unique solution.
 ``normal``
     Full row rank (isostatic or hyperstatic): the min-norm solution ``f = M^T u`` with
-    ``D u = F``, ``D = M M^T`` factorised once by sparse LU, with one step of correction
-    (corrected semi-normal equations), which recovers the accuracy lost to ``kappa(D) =
-    kappa(M)^2`` as long as ``kappa(M) < ~1e7``.
+    ``D u = F``, ``D = M M^T`` factorised once by sparse LU, with correction steps
+    (corrected semi-normal equations; ``CORRECTION_STEPS = 2`` steps), which recovers the
+    accuracy lost to ``kappa(D) = kappa(M)^2`` as long as ``kappa(M) < ~1e7``.
 ``deflated``
     M with floppy modes (rank-deficient rows): a basis V of null M^T from
     :func:`~isostatic.mechanics.rank.rank_analysis` checks consistency (``|V^T F| / |F|``) and the
@@ -107,6 +107,14 @@ DEFAULT_CONSISTENCY_TOL = 1e-8
 
 
 DEFAULT_BACKWARD_TOL = 1e-13
+
+
+# Correction steps of the corrected semi-normal equations (``normal``, ``deflated``). One step
+# leaves backward errors of 2-6e-14 at kappa(M) ~ 5e6 (closed-line kagome lattices of the
+# default sweep, floppy mode deflated), within a factor 2-5 of DEFAULT_BACKWARD_TOL, so that
+# rounding alone (a different but equally exact floppy basis) decided whether 20 cluster
+# loads of one pack were accepted; a second step brings them to 6e-17 for two more solves.
+CORRECTION_STEPS = 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -303,7 +311,8 @@ class _Normal(_Factorisation):
     def solve(self, rhs):
         mat, mat_t = self.mat, self.mat_t
         f = mat_t @ self.lu.solve(rhs)
-        f = f + mat_t @ self.lu.solve(rhs - mat @ f)
+        for _ in range(CORRECTION_STEPS):
+            f = f + mat_t @ self.lu.solve(rhs - mat @ f)
         return f, None
 
 
@@ -341,7 +350,8 @@ class _Deflated(_Factorisation):
             return self.lu.solve(np.vstack([b, pad]))[:m]
 
         f = mat_t @ solve(rhs)
-        f = f + mat_t @ solve(rhs - mat @ f)
+        for _ in range(CORRECTION_STEPS):
+            f = f + mat_t @ solve(rhs - mat @ f)
         return f, None
 
 
