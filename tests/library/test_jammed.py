@@ -317,3 +317,78 @@ def test_stuck_branches_restart_and_are_reported(monkeypatch):
     assert "restarts" in info["reason"] and "jumps over the target" in info["reason"]
     again = jammed(64, 1.4, 3)
     np.testing.assert_array_equal(again.positions, net.positions)
+
+
+# Small packs whose contact-count search runs long enough to bracket the target: 64 beads,
+# seeds 4 and 9, and 128 beads, seed 8, step twice in one direction inside a bracket (where the
+# paper's reverse-and-halve rule relaxes again at a phi it has already evaluated).
+SEARCH_CASES = [(64, s) for s in range(12)] + [(128, s) for s in range(10)]
+
+
+@pytest.fixture(scope="module")
+def traced_packs() -> dict[tuple[int, int], ContactNetwork]:
+    return {(n, s): jammed(n, 1.4, s, trace=True) for n, s in SEARCH_CASES}
+
+
+def _count_searches(trace: list[tuple]) -> list[list[tuple]]:
+    """One list per contact-count search: its starting state (the last minimisation of stage 1,
+    trace stage 1) followed by its stage-2 minimisations."""
+    searches, current = [], []
+    for row in trace:
+        if row[6] == 2:
+            current.append(row)
+        else:
+            if len(current) > 1:
+                searches.append(current)
+            current = [row]
+    if len(current) > 1:
+        searches.append(current)
+    return searches
+
+
+def _wants_swelling(pressure: float, excess: int, accept_window) -> bool:
+    """The search's direction rule, from a trace row: shrink a jammed state (P above the accept
+    window's floor) that is hyperstatic or above its top; swell everything else. (An unjammed
+    stop has P < 1e-2 of the floor, so P alone tells it apart.)"""
+    lo, hi = accept_window
+    return not (pressure > lo and (excess > 0 or pressure > hi))
+
+
+def test_count_search_bisects_its_bracket_and_never_relaxes_twice_at_one_phi(traced_packs):
+    same_direction_steps = 0  # bracketed steps where the paper's rule would revisit a phi
+    bracketed_steps = 0
+    for case, net in traced_packs.items():
+        window = net.info["accept_window"]
+        for search in _count_searches(net.info["trace"]):
+            swell = shrink = None  # largest phi that wants swelling, smallest that wants shrinking
+            seen: set[float] = set()
+            previous = None
+            for row in search:
+                phi = row[0]
+                assert phi not in seen, (case, phi)
+                seen.add(phi)
+                if swell is not None and shrink is not None:
+                    # Strictly inside the bracket, at its midpoint (bit for bit: the trace
+                    # records the phi the search asked for).
+                    assert swell < phi < shrink, (case, swell, phi, shrink)
+                    assert phi == swell + 0.5 * (shrink - swell), case
+                    bracketed_steps += 1
+                    if _wants_swelling(*previous) == _wants_swelling(row[1], row[4], window):
+                        same_direction_steps += 1
+                if _wants_swelling(row[1], row[4], window):
+                    swell = phi if swell is None else max(swell, phi)
+                else:
+                    shrink = phi if shrink is None else min(shrink, phi)
+                previous = (row[1], row[4], window)
+    # The ensemble exercises the case the bracket exists for (measured: 10 bracketed steps, 3 of
+    # them in the direction of the step before, at (64, 4), (64, 9) and (128, 8)).
+    assert bracketed_steps >= 4 and same_direction_steps >= 2
+
+
+@pytest.mark.parametrize("case", SEARCH_CASES)
+def test_bracketed_search_packs_are_isostatic(traced_packs, case):
+    # The same physical checks as for FAST_CASES, on packs whose search bracketed the target.
+    one = {case: traced_packs[case]}
+    test_isostatic_and_force_balanced(one, case)
+    test_contacts_are_exactly_the_overlapping_pairs(one, case)
+    test_no_rattlers_and_geometry(one, case)

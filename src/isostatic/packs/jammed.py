@@ -432,11 +432,11 @@ def jammed(
         return ev, jammed_states, lo
 
     def count_search(ev: _Eval, slope: float, lo: _Eval | None) -> _Eval:
-        """Stage 2: the paper's bisection on the contact count; returns the accepted state."""
-        dphi = 0.5 * ev.pressure / slope
-        dphi = min(dphi, dphi0)
+        """Stage 2: bracketed search on the contact count; returns the accepted state."""
+        dphi = min(0.5 * ev.pressure / slope, dphi0)
         direction = 0
-        bracketed = False
+        swell: _Eval | None = None  # largest phi whose relaxed state wants swelling
+        shrink: _Eval | None = None  # smallest phi whose relaxed state wants shrinking
         p_ref = ev.pressure  # pressure of the latest jammed state
         while True:
             jammed_ = ev.jammed and ev.pressure > a_lo
@@ -447,29 +447,42 @@ def jammed(
             # Hyperstatic or over-compressed: shrink. Hypostatic, unjammed, or a contact too
             # weak to count unambiguously: swell.
             want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1
-            if direction != 0 and want != direction:
-                # The paper's rule: reverse and halve.
-                bracketed = True
-                dphi *= 0.5
-            elif direction != 0 and not bracketed:
-                # Not yet bracketed: double the step (the paper keeps it fixed, which costs
-                # O(range / dphi) minimisations for the same end point).
-                dphi *= 2.0
-            direction = want
-            if dphi < dphi_min:
-                raise _Stuck(
-                    f"packing-fraction step fell below dphi_min={dphi_min:g} with "
-                    f"{ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e}"
-                )
-            if bracketed and dphi * slope < _STUCK_FRACTION * p_ref:
-                # The bracket spans less than a few per cent of the pressure: the count jumps
-                # over the target there (or the target lies below the accept window), and
-                # halving on to dphi_min would only locate the jump.
-                raise _Stuck(
-                    f"the contact count jumps over the target near P={p_ref:.3e} "
-                    f"({ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e})"
-                )
-            ev = relax(ev.phi + direction * dphi, 2)
+            if want > 0:
+                swell = ev if swell is None or ev.phi > swell.phi else swell
+            else:
+                shrink = ev if shrink is None or ev.phi < shrink.phi else shrink
+            if swell is not None and shrink is not None:
+                # Bracketed: bisect. Stepping on by the halved dphi (the paper's rule) lands
+                # again and again on phi values already bracketed out (module docstring).
+                half = 0.5 * (shrink.phi - swell.phi)
+                if half < dphi_min:
+                    raise _Stuck(
+                        f"the bracket's half-width {half:.3e} fell below dphi_min={dphi_min:g} "
+                        f"with {ev.excess:+d} contacts relative to the target at "
+                        f"P={ev.pressure:.3e}"
+                    )
+                if half * slope < _STUCK_FRACTION * p_ref:
+                    # The bracket spans less than a few per cent of the pressure: the count
+                    # jumps over the target there (or the target lies below the accept window),
+                    # and bisecting on to dphi_min would only locate the jump.
+                    raise _Stuck(
+                        f"the contact count jumps over the target near P={p_ref:.3e} "
+                        f"({ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e})"
+                    )
+                phi = swell.phi + half
+            else:
+                # Not yet bracketed: double the step in the same direction (the paper keeps it
+                # fixed, which costs O(range / dphi) minimisations for the same end point).
+                if direction == want:
+                    dphi *= 2.0
+                direction = want
+                if dphi < dphi_min:
+                    raise _Stuck(
+                        f"packing-fraction step fell below dphi_min={dphi_min:g} with "
+                        f"{ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e}"
+                    )
+                phi = ev.phi + direction * dphi
+            ev = relax(phi, 2)
 
     phi = phi_init
     status, reason = "gave_up", ""
