@@ -14,15 +14,24 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    ``P = k (phi - phi_J)``, so phi_J is extrapolated and the phi of the window's centre tried:
    from one jammed state with the measured ``k ~ 0.8`` (``_BULK_SLOPE``), then by the secant on
    the two jammed states closest to the target; bisection when a guess leaves the bracket.
-2. **Contact count (the paper's bisection).** With ``n`` contacts among the ``N'``
-   non-rattlers, if ``n`` exceeds the isostatic target the pack is shrunk by ``dphi``; if it falls
-   short it is swollen; every time the required direction reverses, ``dphi -> -dphi / 2``. The
-   build stops when ``n`` equals the target at a pressure inside ``accept_window`` (default
-   1e-9 .. 1e-3) with no ambiguous pair (below), or gives up when ``|dphi| < dphi_min`` or the
-   minimisation budget is spent.
-   The step starts at half the estimated distance ``P / (dP/dphi)`` to the jamming point and,
-   until the first reversal, doubles at each step in the same direction (the paper keeps it
-   fixed, which reaches the same end point in many more minimisations).
+2. **Contact count (the paper's bisection, on a kept bracket).** With ``n`` contacts among the
+   ``N'`` non-rattlers, a jammed state with ``n`` above the isostatic target (or a pressure above
+   ``accept_window``) wants shrinking; one with ``n`` short of it, an unjammed one, or one with
+   an ambiguous pair (below) wants swelling. The step starts at half the estimated distance
+   ``P / (dP/dphi)`` to the jamming point and doubles at each step in the same direction (the
+   paper keeps it fixed, which reaches the same end point in many more minimisations) until the
+   wanted direction first reverses. From then on the search keeps the bracket, the largest phi
+   whose state wants swelling and the smallest whose state wants shrinking, and relaxes at its
+   midpoint: no phi is relaxed twice. The paper's rule (reverse and halve,
+   ``dphi -> -dphi / 2``) bisects only at a reversal; two steps in one direction bring it back
+   to a phi already bracketed out. Measured (BENCHMARKS.md, "Bracketed contact-count search"):
+   in the N = 2,048 pack ``SeedSequence([2012, 2048, 0])`` four relaxations at one phi cost 363k
+   of the pack's 1.94 M FIRE steps; over six packs at N = 2,048 the bracket cut stage 2 from
+   72 minimisations and 1.46 M steps to 50 and 0.98 M (all packs' steps -9 %; N <= 1,024 packs
+   rarely step twice in one direction and are unchanged). The build stops when ``n`` equals the
+   target at a pressure inside ``accept_window`` (default 1e-9 .. 1e-3) with no ambiguous pair,
+   or leaves the branch (point 3) when half the bracket is narrower than ``dphi_min`` or than
+   ``_STUCK_FRACTION`` of the pressure, or gives up when the minimisation budget is spent.
 3. **Restarts.** A branch of states can skip the target (the count jumps from +1 to -1 or
    lower at one phi, or stays above it down to the accept window's floor). Once the bracket
    spans less than 2 % of the pressure (``_STUCK_FRACTION``), or ``|dphi| < dphi_min``, the
