@@ -321,8 +321,9 @@ def test_stuck_branches_restart_and_are_reported(monkeypatch):
 
 # Small packs whose contact-count search runs long enough to bracket the target: 64 beads,
 # seeds 4 and 9, and 128 beads, seed 8, step twice in one direction inside a bracket (where the
-# paper's reverse-and-halve rule relaxes again at a phi it has already evaluated).
-SEARCH_CASES = [(64, s) for s in range(12)] + [(128, s) for s in range(10)]
+# paper's reverse-and-halve rule relaxes again at a phi it has already evaluated); 64 beads,
+# seed 38, brackets with an unjammed swell end (the half-pressure guess).
+SEARCH_CASES = [(64, s) for s in range(12)] + [(128, s) for s in range(10)] + [(64, 38)]
 
 
 @pytest.fixture(scope="module")
@@ -357,32 +358,48 @@ def _wants_swelling(pressure: float, excess: int, accept_window) -> bool:
 def test_count_search_bisects_its_bracket_and_never_relaxes_twice_at_one_phi(traced_packs):
     same_direction_steps = 0  # bracketed steps where the paper's rule would revisit a phi
     bracketed_steps = 0
+    guesses = 0
     for case, net in traced_packs.items():
         window = net.info["accept_window"]
         for search in _count_searches(net.info["trace"]):
-            swell = shrink = None  # largest phi that wants swelling, smallest that wants shrinking
+            # Trace rows (phi, P, ...) of the largest phi that wants swelling and the smallest
+            # that wants shrinking.
+            swell = shrink = None
             seen: set[float] = set()
             previous = None
+            slopes = []
             for row in search:
                 phi = row[0]
                 assert phi not in seen, (case, phi)
                 seen.add(phi)
                 if swell is not None and shrink is not None:
-                    # Strictly inside the bracket, at its midpoint (bit for bit: the trace
-                    # records the phi the search asked for).
-                    assert swell < phi < shrink, (case, swell, phi, shrink)
-                    assert phi == swell + 0.5 * (shrink - swell), case
+                    # Strictly inside the bracket (bit for bit: the trace records the phi the
+                    # search asked for) ...
+                    assert swell[0] < phi < shrink[0], (case, swell[0], phi, shrink[0])
                     bracketed_steps += 1
                     if _wants_swelling(*previous) == _wants_swelling(row[1], row[4], window):
                         same_direction_steps += 1
+                    if phi != swell[0] + 0.5 * (shrink[0] - swell[0]):
+                        # ... at its midpoint, or, when the swell end is unjammed or below
+                        # the accept floor, at half the shrink end's pressure on a linear
+                        # P(phi) whose slope is one per search and near the measured bulk
+                        # slope of harmonic bidisperse packs (0.77-0.92).
+                        assert swell[1] <= window[0], case
+                        slopes.append(0.5 * shrink[1] / (shrink[0] - phi))
+                        guesses += 1
                 if _wants_swelling(row[1], row[4], window):
-                    swell = phi if swell is None else max(swell, phi)
+                    swell = row if swell is None or phi > swell[0] else swell
                 else:
-                    shrink = phi if shrink is None else min(shrink, phi)
+                    shrink = row if shrink is None or phi < shrink[0] else shrink
                 previous = (row[1], row[4], window)
-    # The ensemble exercises the case the bracket exists for (measured: 10 bracketed steps, 3 of
-    # them in the direction of the step before, at (64, 4), (64, 9) and (128, 8)).
-    assert bracketed_steps >= 4 and same_direction_steps >= 2
+            if slopes:
+                assert 0.5 < min(slopes) and max(slopes) < 1.5, (case, slopes)
+                # The implied slopes agree to the rounding of phi (~1e-16) over the step.
+                np.testing.assert_allclose(slopes, slopes[0], rtol=1e-4)
+    # The ensemble exercises the cases the bracket exists for (measured: 19 bracketed steps, 10
+    # in the direction of the step before, at (64, 4), (64, 9), (128, 8) and (64, 38), and 2
+    # half-pressure guesses at (64, 38)).
+    assert bracketed_steps >= 4 and same_direction_steps >= 2 and guesses >= 1
 
 
 @pytest.mark.parametrize("case", SEARCH_CASES)

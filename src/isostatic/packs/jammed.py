@@ -479,6 +479,16 @@ def jammed(
                         f"({ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e})"
                     )
                 phi = swell.phi + half
+                if not (swell.jammed and swell.pressure > a_lo):
+                    # Swell end unjammed (or below the accept floor): the midpoint can land on
+                    # phi_J itself, where a relaxation costs 6e4-1.6e5 FIRE steps (measured,
+                    # N = 2,048) against ~1e4 for halving the pressure. Aim at half the shrink
+                    # end's pressure on P = slope (phi - phi_J); bisect if that guess lies
+                    # within 5 % of the bracket of either end.
+                    guess = shrink.phi - 0.5 * shrink.pressure / slope
+                    margin = 0.05 * (shrink.phi - swell.phi)
+                    if swell.phi + margin < guess < shrink.phi - margin:
+                        phi = guess
             else:
                 # Not yet bracketed: double the step in the same direction (the paper keeps it
                 # fixed, which costs O(range / dphi) minimisations for the same end point).
