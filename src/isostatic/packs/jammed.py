@@ -24,14 +24,21 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    whose state wants swelling and the smallest whose state wants shrinking, and relaxes at its
    midpoint: no phi is relaxed twice. The paper's rule (reverse and halve,
    ``dphi -> -dphi / 2``) bisects only at a reversal; two steps in one direction bring it back
-   to a phi already bracketed out. Measured (BENCHMARKS.md, "Bracketed contact-count search"):
-   in the N = 2,048 pack ``SeedSequence([2012, 2048, 0])`` four relaxations at one phi cost 363k
-   of the pack's 1.94 M FIRE steps; over six packs at N = 2,048 the bracket cut stage 2 from
-   72 minimisations and 1.46 M steps to 50 and 0.98 M (all packs' steps -9 %; N <= 1,024 packs
-   rarely step twice in one direction and are unchanged). The build stops when ``n`` equals the
-   target at a pressure inside ``accept_window`` (default 1e-9 .. 1e-3) with no ambiguous pair,
-   or leaves the branch (point 3) when half the bracket is narrower than ``dphi_min`` or than
-   ``_STUCK_FRACTION`` of the pressure, or gives up when the minimisation budget is spent.
+   to a phi already bracketed out. When the swell end is unjammed (or jammed below the accept
+   window's floor) the midpoint can land on phi_J itself, the costliest relaxation of all
+   (critical slowing down), so the search aims instead at half the shrink end's pressure on the
+   linear ``P = slope (phi - phi_J)`` (a regula falsi with the swell end at P = 0), bisecting
+   when that guess lies within 5 % of the bracket of either end. Measured (BENCHMARKS.md,
+   "Bracketed contact-count search"): in the N = 2,048 pack ``SeedSequence([2012, 2048, 0])``
+   four relaxations at one phi cost 363k of the pack's 1.94 M FIRE steps; over six packs at
+   N = 2,048, stage 2 took 72 minimisations and 1.46 M steps with the paper's rule, 50 and
+   0.98 M with the bracket's midpoint alone, 37 and 0.48 M with the half-pressure guess (the
+   six packs' FIRE steps -21 %); packs at N <= 1,024 rarely step twice in one direction inside
+   a bracket and were unchanged but for one. The build stops when ``n`` equals the target at a
+   pressure inside ``accept_window`` (default 1e-9 .. 1e-3) with no ambiguous pair, leaves the
+   branch (point 3) when half the bracket is narrower than ``dphi_min`` or spans less than
+   ``_STUCK_FRACTION`` of the pressure (``slope * half < 0.02 P``), or gives up when the
+   minimisation budget is spent.
 3. **Restarts.** A branch of states can skip the target (the count jumps from +1 to -1 or
    lower at one phi, or stays above it down to the accept window's floor). Once the bracket
    spans less than 2 % of the pressure (``_STUCK_FRACTION``), or ``|dphi| < dphi_min``, the
