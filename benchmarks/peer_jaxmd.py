@@ -149,7 +149,8 @@ class JaxFire:
         self.retraces = 0  # allocations after the first (overflow or cells too small)
         self.calls = 0
         self.last_compile_s = 0.0
-        self.retrace_s = 0.0  # CPU s of the runs after a reallocation (compile + run)
+        # CPU s of the calls that had to reallocate: failed run, eager allocation, compile, rerun.
+        self.retrace_s = 0.0
         self.dt = (dt0, dt_max)
         self.last_force = None  # real-space forces at exit, shape (N, 2)
 
@@ -224,6 +225,7 @@ class JaxFire:
             jnp.asarray(float(e_stop)),
             jnp.asarray(max_steps, dtype=jnp.int32),
         )
+        t_call = time.process_time()
         for attempt in range(4):
             # A reference half a box away makes the first update rebuild the list, as our
             # minimiser does on entry: after a box change the old list's skin no longer holds.
@@ -237,8 +239,6 @@ class JaxFire:
             code = int(code) & _PARTITION_FAULTS
             if first:
                 self.last_compile_s = time.process_time() - t0  # includes the run itself
-            if attempt > 0:
-                self.retrace_s += time.process_time() - t0
             if code == 0:
                 break
             # Overflow or cells too small for this box: reallocate at the start positions and
@@ -252,6 +252,8 @@ class JaxFire:
             self._allocate(pos0, box, extra_capacity=grow)
         else:
             raise RuntimeError(f"jax-md neighbour list still failing (code {code}) at N={self.n}")
+        if attempt > 0:
+            self.retrace_s += time.process_time() - t_call
         self.calls += 1
         steps, rebuilds = int(steps), 1
         fmax, en = float(fmax), float(en)
