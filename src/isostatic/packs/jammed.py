@@ -32,13 +32,14 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    "Bracketed contact-count search"): in the N = 2,048 pack ``SeedSequence([2012, 2048, 0])``
    four relaxations at one phi cost 363k of the pack's 1.94 M FIRE steps; over six packs at
    N = 2,048, stage 2 took 72 minimisations and 1.46 M steps with the paper's rule, 50 and
-   0.98 M with the bracket's midpoint alone, 37 and 0.48 M with the half-pressure guess; a
-   pack's first search (same start under every rule) cost 38 % less over the three 2,048 packs
-   that needed one. Whole-pack costs stay set by restarts, whose branches depend chaotically on
-   where the stuck one ended: over ten packs at 2,048 the median is unchanged and one pack
-   restarted three times instead of once. Most packs never step twice in one direction inside a
-   bracket and are unchanged (7 of 10 at 2,048). The build stops when ``n`` equals the target at a
-   pressure inside ``accept_window`` (default 1e-9 .. 1e-3) with no ambiguous pair, leaves the
+   0.98 M with the bracket's midpoint alone, 37 and 0.48 M with the half-pressure guess; the
+   first search of a pack (same start under every rule) cost 38 % less over the three packs at
+   2,048 whose search had to bisect. Whole-pack costs stay set by restarts, whose branches
+   depend chaotically on where the stuck one ended: over ten packs at 2,048 the median is
+   unchanged and one pack restarted three times instead of once. Most packs never step twice
+   in one direction inside a bracket and are unchanged (7 of 10 at 2,048). The build stops
+   when ``n`` equals the target at a pressure inside ``accept_window`` (default
+   1e-9 .. 1e-3) with no ambiguous pair, leaves the
    branch (point 3) when half the bracket is narrower than ``dphi_min`` or spans less than
    ``_STUCK_FRACTION`` of the pressure (``slope * half < 0.02 P``), or gives up when the
    minimisation budget is spent.
