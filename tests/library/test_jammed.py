@@ -7,6 +7,7 @@ of the numba kernels that built the pack.
 from __future__ import annotations
 
 import importlib
+import itertools
 
 import numpy as np
 import pytest
@@ -409,3 +410,43 @@ def test_bracketed_search_packs_are_isostatic(traced_packs, case):
     test_isostatic_and_force_balanced(one, case)
     test_contacts_are_exactly_the_overlapping_pairs(one, case)
     test_no_rattlers_and_geometry(one, case)
+
+
+def test_descent_step_bounds_the_pressure_drop():
+    # Synthetic harmonic branch P = k (phi - phi_J) with k = 0.9, off the 0.8 used before a
+    # secant exists: every step must land jammed (P > 0), a factor <= 3 (bulk slope) or
+    # <= _DESCENT (secant) below, and never below p_star.
+    k, phi_j, p_star = 0.9, 0.8412, 1e-7
+    top = _state(phi_j + 5e-4 / k, 5e-4)
+    lo = _state(0.840, 0.0)
+    first = jammed_module._descent_phi(top, [top], p_star, lo)
+    p_first = k * (first - phi_j)
+    # Slope 0.8 < k overestimates the step: drop 2/3 of P predicted, 3/4 realised.
+    assert p_first == pytest.approx(5e-4 - 0.9 / 0.8 * (5e-4 - 5e-4 / 3))
+    assert 0 < p_first < 5e-4
+    second_state = _state(first, p_first)
+    second = jammed_module._descent_phi(second_state, [top, second_state], p_star, lo)
+    # With the secant the step is exact: a factor _DESCENT.
+    assert k * (second - phi_j) == pytest.approx(p_first / jammed_module._DESCENT, rel=1e-9)
+    near = _state(phi_j + 3e-7 / k, 3e-7)
+    last = jammed_module._descent_phi(near, [second_state, near], p_star, lo)
+    assert k * (last - phi_j) == pytest.approx(p_star, rel=1e-6)
+    # A step that would cross the last unjammed state bisects instead.
+    close_lo = _state(second + 1e-9, 0.0)
+    guard = jammed_module._descent_phi(second_state, [top, second_state], p_star, close_lo)
+    assert guard == pytest.approx(0.5 * (close_lo.phi + second_state.phi))
+
+
+def test_stage_one_reaches_the_window_from_above():
+    # Once jammed above the pressure window, stage 1 only decompresses, through jammed states,
+    # each a bounded factor below the last (no relaxation in between lands unjammed).
+    net = jammed(256, 1.4, np.random.SeedSequence([2012, 256, 0]), trace=True)
+    assert net.info["status"] == "isostatic"
+    stage1 = [t for t in net.info["trace"] if t[6] == 1]
+    first_jam = next(i for i, t in enumerate(stage1) if t[1] > 1e-6)
+    descent = stage1[first_jam:]
+    pressures = [t[1] for t in descent]
+    assert all(p > 1e-8 for p in pressures)
+    steps = list(itertools.pairwise(pressures))
+    assert all(b < a for a, b in steps)
+    assert all(a / b < 3 * jammed_module._DESCENT for a, b in steps)

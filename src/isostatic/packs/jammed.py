@@ -9,11 +9,18 @@ shrink of the box, which keeps lengths in mean diameters) and minimised again.
 The build has two stages, both quasistatic, each minimisation starting from the last state:
 
 1. **Jamming onset.** Swell by ``dphi0`` until the relaxed pressure exceeds the pressure window,
-   then search the packing fraction for a relaxed pressure inside ``pressure_window`` (default
-   1e-8 .. 1e-6 eps / d**2). Above jamming the harmonic pressure is linear in phi,
-   ``P = k (phi - phi_J)``, so phi_J is extrapolated and the phi of the window's centre tried:
-   from one jammed state with the measured ``k ~ 0.8`` (``_BULK_SLOPE``), then by the secant on
-   the two jammed states closest to the target; bisection when a guess leaves the bracket.
+   then reach a relaxed pressure inside ``pressure_window`` (default 1e-8 .. 1e-6 eps / d**2)
+   *from above*: above jamming the harmonic pressure is linear in phi, ``P = k (phi - phi_J)``,
+   and each decompression aims at ``max(P_window_centre, P / 10)`` (``_DESCENT``) with ``k`` the
+   secant of the last two jammed states (``P / 3`` with the measured ``k ~ 0.8``,
+   ``_BULK_SLOPE``, while there is only one), so that a slope error of tens of per cent still
+   leaves the pack jammed. Why: a relaxation that ends below or just at phi_J re-forms the
+   contact network from an unjammed state and costs ~1e5 FIRE steps at N = 2,048, one from a
+   jammed state by a factor <= 10 in pressure 3e3-5e4 (measured; aiming straight at the window
+   from P ~ 5e-4 with the bulk slope landed below phi_J in 2 of 3 packs). Once a jammed state
+   below the window or an unjammed state above the last jammed one is known, the secant or
+   bisection on the bracket takes over. After a restart's decompression the first swelling step
+   is ``2 dphi0``, so that the pack does not land next to the old jamming point.
 2. **Contact count (the paper's bisection, on a kept bracket).** With ``n`` contacts among the
    ``N'`` non-rattlers, a jammed state with ``n`` above the isostatic target (or a pressure above
    ``accept_window``) wants shrinking; one with ``n`` short of it, an unjammed one, or one with
@@ -117,6 +124,8 @@ _STUCK_FRACTION = 0.02
 _MAX_RESTARTS = 5
 _KICK = 1e-2
 _TARGETED = True  # single-state pressure-targeted step in stage 1 (measured, see BENCHMARKS)
+# Stage 1 reaches the pressure window from above, by decompressions of at most this factor.
+_DESCENT: float | None = 10.0
 
 
 def isostatic_target(n_nonrattlers: int, target: str = "paper") -> int:
@@ -421,8 +430,12 @@ def jammed(
         jam = not unjammed and pressure > p_floor
         return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam)
 
-    def reach_window(ev: _Eval) -> tuple[_Eval, list[_Eval], _Eval | None]:
-        """Stage 1: from ``ev``, a relaxed state with its pressure inside pressure_window."""
+    def reach_window(ev: _Eval, first_step: float) -> tuple[_Eval, list[_Eval], _Eval | None]:
+        """Stage 1: from ``ev``, a relaxed state with its pressure inside pressure_window.
+
+        ``first_step`` is the first swelling step (``dphi0``, twice that after a restart's
+        decompression, so that the pack does not land next to the old jamming point).
+        """
         lo: _Eval | None = None  # largest phi with P < p_lo
         hi: _Eval | None = None  # smallest phi with P > p_hi
         jammed_states: list[_Eval] = []
@@ -441,12 +454,22 @@ def jammed(
                 softenings += 1
                 hi = None
                 jammed_states = [s for s in jammed_states if s.phi <= lo.phi]
+            p_star = math.sqrt(p_lo * p_hi)
+            descend = (
+                _DESCENT is not None
+                and ev.jammed
+                and ev.pressure > p_hi
+                and not any(s.phi < ev.phi for s in jammed_states)
+            )
             if hi is None:
-                phi = ev.phi + dphi0 * 0.5**softenings
+                phi = ev.phi + first_step * 0.5**softenings
+                first_step = dphi0
+            elif descend:
+                phi = _descent_phi(ev, jammed_states, p_star, lo)
             elif lo is None:
                 phi = ev.phi - dphi0
             else:
-                phi = _next_phi(lo, hi, jammed_states, math.sqrt(p_lo * p_hi))
+                phi = _next_phi(lo, hi, jammed_states, p_star)
             ev = relax(phi, 1)
         jammed_states.append(ev)
         return ev, jammed_states, lo
@@ -518,8 +541,9 @@ def jammed(
     status, reason = "gave_up", ""
     try:
         ev = relax(phi, 1)
+        first_step = dphi0
         while True:
-            ev, jammed_states, lo = reach_window(ev)
+            ev, jammed_states, lo = reach_window(ev, first_step)
             slope = _slope(ev, jammed_states)
             if not slope > 0:
                 slope = _BULK_SLOPE
@@ -543,6 +567,7 @@ def jammed(
                 box = new_box
                 x += rng.uniform(-_KICK, _KICK, size=x.shape)
                 ev = relax(phi_j - dphi0, 0)
+                first_step = (2.0 if _DESCENT is not None else 1.0) * dphi0
     except _Fail as fail:
         status, reason = "gave_up", str(fail)
 
@@ -590,6 +615,29 @@ def _slope(ev: _Eval, states: list[_Eval]) -> float:
         return 0.0
     s = min(others, key=lambda s: abs(s.phi - ev.phi))
     return (s.pressure - ev.pressure) / (s.phi - ev.phi)
+
+
+def _descent_phi(ev: _Eval, jammed_states: list[_Eval], p_star: float, lo) -> float:
+    """Decompression step from the jammed state ``ev`` (above the window) towards ``p_star``.
+
+    The target pressure is at most a factor ``_DESCENT`` below ``ev``'s (a factor 3 while the
+    slope dP/dphi is only the measured ``_BULK_SLOPE``), so that a slope error of tens of per
+    cent still leaves the pack jammed: a relaxation that ends below phi_J costs 1e5 FIRE steps,
+    one from a jammed state by a factor <= 10 in pressure 3e3-1e4 (measured, BENCHMARKS.md).
+    """
+    above = [s for s in jammed_states if s.phi > ev.phi]
+    neighbour = min(above, key=lambda s: s.phi) if above else None
+    slope = 0.0
+    if neighbour is not None and neighbour.pressure != ev.pressure:
+        slope = (ev.pressure - neighbour.pressure) / (ev.phi - neighbour.phi)
+    factor = _DESCENT
+    if not slope > 0:
+        slope, factor = _BULK_SLOPE, min(3.0, _DESCENT)
+    target = max(p_star, ev.pressure / factor)
+    phi = ev.phi - (ev.pressure - target) / slope
+    if lo is not None and phi <= lo.phi:
+        phi = 0.5 * (lo.phi + ev.phi)
+    return phi
 
 
 def _next_phi(lo: _Eval, hi: _Eval, jammed_states: list[_Eval], p_star: float) -> float:
