@@ -309,14 +309,15 @@ def test_energy_bound_on_the_pressure_behind_the_early_stop():
 def test_stuck_branches_restart_and_are_reported(monkeypatch):
     # Declare every bracket stuck: the build restarts _MAX_RESTARTS times from jolted packs,
     # then gives up and says why.
+    # Seed 10 brackets on every branch (seeds 10, 14 and 15 of 0-39 do with the stage-1 descent;
+    # most small packs are accepted before any bracket).
     monkeypatch.setattr(jammed_module, "_STUCK_FRACTION", 1e12)
-    net = jammed(64, 1.4, 3)
+    net = jammed(64, 1.4, 10)
     info = net.info
-    if info["status"] == "isostatic":  # found without ever bracketing: nothing to test here
-        pytest.skip("pack accepted before any bracket")
+    assert info["status"] == "gave_up"
     assert info["restarts"] == jammed_module._MAX_RESTARTS
     assert "restarts" in info["reason"] and "jumps over the target" in info["reason"]
-    again = jammed(64, 1.4, 3)
+    again = jammed(64, 1.4, 10)
     np.testing.assert_array_equal(again.positions, net.positions)
 
 
