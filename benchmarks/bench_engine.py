@@ -23,8 +23,8 @@ import numpy as np  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
 
 import isostatic as iso  # noqa: E402
-from isostatic.mechanics.rank import rank_analysis
-from isostatic.mechanics.solvers import ForceSolver
+from isostatic.mechanics.rank import rank_analysis  # noqa: E402
+from isostatic.mechanics.solvers import ForceSolver  # noqa: E402
 from isostatic.packs.sequential import sequential  # noqa: E402
 
 
