@@ -125,7 +125,7 @@ _MAX_RESTARTS = 5
 _KICK = 1e-2
 _TARGETED = True  # single-state pressure-targeted step in stage 1 (measured, see BENCHMARKS)
 # Stage 1 reaches the pressure window from above, by decompressions of at most this factor.
-_DESCENT: float | None = 10.0
+_DESCENT = 10.0
 
 
 def isostatic_target(n_nonrattlers: int, target: str = "paper") -> int:
@@ -440,6 +440,7 @@ def jammed(
         hi: _Eval | None = None  # smallest phi with P > p_hi
         jammed_states: list[_Eval] = []
         softenings = 0
+        p_star = math.sqrt(p_lo * p_hi)
         while not (ev.jammed and p_lo <= ev.pressure <= p_hi):
             if ev.jammed:
                 jammed_states.append(ev)
@@ -454,12 +455,9 @@ def jammed(
                 softenings += 1
                 hi = None
                 jammed_states = [s for s in jammed_states if s.phi <= lo.phi]
-            p_star = math.sqrt(p_lo * p_hi)
+            # From above: jammed above the window with no jammed state below it yet.
             descend = (
-                _DESCENT is not None
-                and ev.jammed
-                and ev.pressure > p_hi
-                and not any(s.phi < ev.phi for s in jammed_states)
+                ev.jammed and ev.pressure > p_hi and not any(s.phi < ev.phi for s in jammed_states)
             )
             if hi is None:
                 phi = ev.phi + first_step * 0.5**softenings
@@ -567,7 +565,7 @@ def jammed(
                 box = new_box
                 x += rng.uniform(-_KICK, _KICK, size=x.shape)
                 ev = relax(phi_j - dphi0, 0)
-                first_step = (2.0 if _DESCENT is not None else 1.0) * dphi0
+                first_step = 2.0 * dphi0
     except _Fail as fail:
         status, reason = "gave_up", str(fail)
 
@@ -625,11 +623,9 @@ def _descent_phi(ev: _Eval, jammed_states: list[_Eval], p_star: float, lo) -> fl
     cent still leaves the pack jammed: a relaxation that ends below phi_J costs 1e5 FIRE steps,
     one from a jammed state by a factor <= 10 in pressure 3e3-1e4 (measured, BENCHMARKS.md).
     """
-    above = [s for s in jammed_states if s.phi > ev.phi]
-    neighbour = min(above, key=lambda s: s.phi) if above else None
-    slope = 0.0
-    if neighbour is not None and neighbour.pressure != ev.pressure:
-        slope = (ev.pressure - neighbour.pressure) / (ev.phi - neighbour.phi)
+    # The caller descends only while no jammed state lies below ``ev``: the nearest one is the
+    # previous step above it.
+    slope = _slope(ev, jammed_states)
     factor = _DESCENT
     if not slope > 0:
         slope, factor = _BULK_SLOPE, min(3.0, _DESCENT)
