@@ -386,21 +386,27 @@ def _timed(minimiser, tally: dict):
     return wrapped
 
 
+def _jammed_with(minimiser, tally: dict, n: int, k: int):
+    """``jammed(n, 1.4, SeedSequence([SEED, n, k]))`` with ``minimiser`` swapped in (timed into
+    ``tally``); returns the network and the CPU seconds of the whole call."""
+    original = _fire.fire_minimise
+    _fire.fire_minimise = _timed(minimiser, tally)
+    try:
+        t0 = time.process_time()
+        net = jm.jammed(n, 1.4, np.random.SeedSequence([SEED, n, k]))
+        return net, time.process_time() - t0
+    finally:
+        _fire.fire_minimise = original
+
+
 def whole_protocol(n: int, k: int = 0) -> dict:
     """``jammed(n, 1.4, SeedSequence([2012, n, k]))`` with our FIRE, then with jax-md's.
 
     jax-md's function is compiled on a throw-away minimisation first (timed apart); the protocol
     run then reuses it, retracing only after a neighbour-list overflow (counted).
     """
-    original = _fire.fire_minimise
     tallies = {name: dict(minimiser_s=0.0, calls=0, steps=0) for name in ("ours", "jax")}
-    _fire.fire_minimise = _timed(original, tallies["ours"])
-    try:
-        t0 = time.process_time()
-        ours = jm.jammed(n, 1.4, np.random.SeedSequence([SEED, n, k]))
-        t_ours = time.process_time() - t0
-    finally:
-        _fire.fire_minimise = original
+    ours, t_ours = _jammed_with(_fire.fire_minimise, tallies["ours"], n, k)
     radii = jm._radii(n, 1.4, "bidisperse", np.random.default_rng(0))
     d_min = 2.0 / 2.4
     dt_max, skin = 0.35 * d_min, 0.1
@@ -411,13 +417,7 @@ def whole_protocol(n: int, k: int = 0) -> dict:
     t0 = time.process_time()
     peer(x, radii, box0, ftol, dt0, dt_max, 200, skin, 0.0)
     compile_s = time.process_time() - t0
-    _fire.fire_minimise = _timed(peer, tallies["jax"])
-    try:
-        t0 = time.process_time()
-        theirs = jm.jammed(n, 1.4, np.random.SeedSequence([SEED, n, k]))
-        t_jax = time.process_time() - t0
-    finally:
-        _fire.fire_minimise = original
+    theirs, t_jax = _jammed_with(peer, tallies["jax"], n, k)
     row = dict(
         n_beads=n,
         seed=[SEED, n, k],
