@@ -408,9 +408,9 @@ def whole_protocol(n: int, k: int = 0) -> dict:
     tallies = {name: dict(minimiser_s=0.0, calls=0, steps=0) for name in ("ours", "jax")}
     ours, t_ours = _jammed_with(_fire.fire_minimise, tallies["ours"], n, k)
     radii = jm._radii(n, 1.4, "bidisperse", np.random.default_rng(0))
-    d_min = 2.0 / 2.4
-    dt_max, skin = 0.35 * d_min, 0.1
-    dt0, ftol = 0.2 * dt_max, 1e-13 * max(1.0, np.sqrt(n / 1024))
+    # jammed's own defaults: JaxFire bakes the time steps in and refuses others.
+    default = jm._defaults(n, 1.4)
+    dt0, dt_max, ftol, skin = default["dt0"], default["dt_max"], default["force_tol"], 0.1
     peer = JaxFire(radii, dt0, dt_max, skin)
     box0 = np.sqrt(np.pi * np.sum(radii**2) / 0.80)
     x = np.random.default_rng(1).uniform(0.0, box0, size=(n, 2))

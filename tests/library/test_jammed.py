@@ -201,6 +201,38 @@ def test_fire_reaches_force_tolerance_from_random_overlaps():
     assert np.all((x >= 0) & (x < box))
 
 
+def test_fire_converges_below_the_round_off_of_absolute_positions():
+    # A compressed bidisperse pack (phi = 0.86, N = 512, box ~ 22 d, ulp(L) = 3.6e-15): forces
+    # from absolute positions have round-off ~1e-14, but FIRE works on displacements from the
+    # pair-list build and reaches 1e-15; the returned absolute positions then carry only their
+    # own rounding (residual ~ eps * L per contact).
+    rng = np.random.default_rng(1)
+    n = 512
+    radii = np.where(np.arange(n) < n // 2, 0.5 / 1.2, 0.7 / 1.2)
+    box = float(np.sqrt(np.pi * np.sum(radii**2) / 0.86))
+    x = rng.uniform(0, box, size=(n, 2))
+    status, _, fmax, energy, _ = _fire.fire_minimise(x, radii, box, 1e-15, 0.05, 0.29, 10**5, 0.1)
+    assert status == _fire.CONVERGED and fmax < 1e-15
+    pairs, overlap = _fire.overlapping_pairs(x, radii, box)
+    residual = np.max(np.hypot(*_fire.pair_forces(x, radii, box, pairs).T))
+    assert residual < 100 * np.finfo(float).eps * box
+    assert energy == pytest.approx(np.sum(overlap**2), rel=1e-9)
+    # Restarting from the rounded positions finds the same minimum at once.
+    status, steps, fmax, _, _ = _fire.fire_minimise(x, radii, box, 1e-15, 0.05, 0.29, 10**5, 0.1)
+    assert status == _fire.CONVERGED and steps < 2000
+
+
+def test_default_tolerances_tighten_above_1024_beads():
+    # Module docstring, "Larger packs": force_tol 1e-13 * 1024 / N, contact_overlap at least ten
+    # times the round-off of absolute positions. The defaults are recorded in info.
+    small = jammed(64, 1.4, 0).info
+    assert small["force_tol"] == 1e-13 and small["contact_overlap"] == 1e-12
+    kw = jammed_module._defaults(8192, 1.4)
+    assert kw["force_tol"] == pytest.approx(1.25e-14)
+    assert kw["contact_overlap"] == pytest.approx(2.5e-15 * np.sqrt(8192))
+    assert kw["contact_overlap"] > 10 * kw["force_tol"]
+
+
 @pytest.mark.parametrize(
     ("kwargs", "name"),
     [

@@ -143,6 +143,47 @@ def _forces(x, radii, box, pairs, f):
 
 
 @nb.njit(cache=True)
+def _pair_vectors(x, box, pairs):
+    """Minimum-image vectors ``x_j - x_i`` of the listed pairs, shape (m, 2)."""
+    d = np.empty((pairs.shape[0], 2))
+    for k in range(pairs.shape[0]):
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        d[k, 0] = _wrap(x[j, 0] - x[i, 0], box)
+        d[k, 1] = _wrap(x[j, 1] - x[i, 1], box)
+    return d
+
+
+@nb.njit(cache=True)
+def _forces_relative(u, radii, pairs, d_ref, f):
+    """Harmonic forces into f (N, 2) from displacements ``u`` since the pair list was built.
+
+    The pair vector is ``d_ref + (u_j - u_i)``: the displacements are small, so their difference
+    keeps the round-off of a unit length (~1e-16) instead of that of the box (L ~ sqrt(N)).
+    Returns the energy.
+    """
+    f[:] = 0.0
+    energy = 0.0
+    for k in range(pairs.shape[0]):
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        dx = d_ref[k, 0] + (u[j, 0] - u[i, 0])
+        dy = d_ref[k, 1] + (u[j, 1] - u[i, 1])
+        rij = radii[i] + radii[j]
+        r2 = dx * dx + dy * dy
+        if r2 < rij * rij:
+            r = np.sqrt(r2)
+            delta = 1.0 - r / rij
+            energy += delta * delta
+            fr = 2.0 * delta / (rij * r)
+            f[i, 0] -= fr * dx
+            f[i, 1] -= fr * dy
+            f[j, 0] += fr * dx
+            f[j, 1] += fr * dy
+    return energy
+
+
+@nb.njit(cache=True)
 def _max_norm(f):
     m = 0.0
     for i in range(f.shape[0]):
@@ -191,13 +232,18 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0)
     for i in range(n):
         for a in range(2):
             x[i, a] -= box * np.floor(x[i, a] / box)
+    # Beads move by u from x_ref, where the pair list and its minimum-image vectors d_ref were
+    # taken: forces from d_ref + (u_j - u_i) resolve displacements far below the round-off of
+    # absolute positions (ulp(L) ~ 1e-14 at N = 8,192), so ftol can go to ~1e-15.
     pairs = _candidate_pairs(x, radii, box, skin)
+    d_ref = _pair_vectors(x, box, pairs)
     rebuilds = 1
     x_ref = x.copy()
+    u = np.zeros_like(x)
     half2 = (0.5 * skin) ** 2
     f = np.zeros_like(x)
     v = np.zeros_like(x)
-    energy = _forces(x, radii, box, pairs, f)
+    energy = _forces_relative(u, radii, pairs, d_ref, f)
     fmax = _max_norm(f)
     if fmax < ftol:
         return CONVERGED, 0, fmax, energy, rebuilds
@@ -220,14 +266,15 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0)
             n_pos = 0
             n_neg += 1
             if n_neg > _N_NEG_MAX:
+                _absolute(x, x_ref, u, box)
                 return STALLED, step, fmax, energy, rebuilds
             if step > _N_DELAY:
                 dt = max(dt * _F_DEC, dt_min)
                 alpha = _ALPHA0
             # Step back half a step (FIRE 2.0) and stop.
             for i in range(n):
-                x[i, 0] -= 0.5 * dt * v[i, 0]
-                x[i, 1] -= 0.5 * dt * v[i, 1]
+                u[i, 0] -= 0.5 * dt * v[i, 0]
+                u[i, 1] -= 0.5 * dt * v[i, 1]
                 v[i, 0] = 0.0
                 v[i, 1] = 0.0
         # Semi-implicit Euler with FIRE velocity mixing.
@@ -245,29 +292,35 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0)
                 v[i, 1] = (1.0 - alpha) * v[i, 1] + scale * f[i, 1]
         moved2 = 0.0
         for i in range(n):
-            x[i, 0] += dt * v[i, 0]
-            x[i, 1] += dt * v[i, 1]
-            dx = x[i, 0] - x_ref[i, 0]
-            dy = x[i, 1] - x_ref[i, 1]
-            d2 = dx * dx + dy * dy
+            u[i, 0] += dt * v[i, 0]
+            u[i, 1] += dt * v[i, 1]
+            d2 = u[i, 0] * u[i, 0] + u[i, 1] * u[i, 1]
             if d2 > moved2:
                 moved2 = d2
         if moved2 > half2:
-            for i in range(n):
-                for a in range(2):
-                    x[i, a] -= box * np.floor(x[i, a] / box)
+            _absolute(x, x_ref, u, box)
             pairs = _candidate_pairs(x, radii, box, skin)
+            d_ref = _pair_vectors(x, box, pairs)
             rebuilds += 1
             x_ref[:, :] = x
-        energy = _forces(x, radii, box, pairs, f)
+            u[:, :] = 0.0
+        energy = _forces_relative(u, radii, pairs, d_ref, f)
         fmax = _max_norm(f)
         if fmax < ftol or energy < e_stop:
-            for i in range(n):
-                for a in range(2):
-                    x[i, a] -= box * np.floor(x[i, a] / box)
+            _absolute(x, x_ref, u, box)
             code = CONVERGED if fmax < ftol else UNJAMMED
             return code, step, fmax, energy, rebuilds
+    _absolute(x, x_ref, u, box)
     return STEP_BUDGET, max_steps, fmax, energy, rebuilds
+
+
+@nb.njit(cache=True)
+def _absolute(x, x_ref, u, box):
+    """x = x_ref + u, wrapped into [0, box)."""
+    for i in range(x.shape[0]):
+        for a in range(2):
+            x[i, a] = x_ref[i, a] + u[i, a]
+            x[i, a] -= box * np.floor(x[i, a] / box)
 
 
 @nb.njit(cache=True)

@@ -79,8 +79,7 @@ which is why the accepted pressure falls with N (measured: P ~ 1e-4..8e-4 at N =
 
 Contacts and the pressure window. A contact is a pair with relative overlap
 ``1 - r_ij / R_ij > contact_overlap`` (default 1e-12) at the final relaxed state. With
-``force_tol = 1e-13`` (defaults for N <= 1,024; above, both grow as sqrt(N / 1024) with the
-round-off of positions in a larger box) a pair that carries no force (a rattler's touch)
+``force_tol = 1e-13`` (defaults for N <= 1,024) a pair that carries no force (a rattler's touch)
 overlaps by at most about ``force_tol * R_ij / 2 ~ 6e-14``, while the backbone's contacts
 overlap by ~P/2 on average and its weakest ones by 1e-3..1e-4 of that. A state is accepted
 only if no pair at all overlaps by between 0.1 and 10 times ``contact_overlap``
@@ -90,6 +89,18 @@ accept window starts at P = 1e-9; the design notes found "overlap > 0" meaningle
 P ~ 1e-12. Its top, 1e-3, is needed by small packs only (above) and keeps them within ~1e-3 in
 phi of jamming. Stage 1 aims at P ~ 1e-7 (1e-8 .. 1e-6), where the design notes' prototype
 found n - 2 N' between -2 and +2.
+
+Larger packs. The pressure of an exactly isostatic state falls like N^-1.44 and the number of
+contacts grows like N, so at a fixed ``contact_overlap`` the chance that some weak contact falls
+in the ambiguity band grows steeply with N: with the earlier defaults (both tolerances growing
+as sqrt(N / 1024) with the round-off of absolute positions) most N = 8,192 searches ended on
+branches whose only 2 N' states had ambiguous pairs. FIRE therefore works on displacements from
+the last pair-list build (``_fire``; forces resolved to ~1e-15 at any N), ``force_tol`` is
+``1e-13 * 1024 / N`` above N = 1,024, and ``contact_overlap`` is ``10 * force_tol`` but at least
+``2.5e-15 sqrt(N)``, ten times the round-off of an overlap computed from absolute positions in
+a box of side ~sqrt(N) (N = 8,192: force_tol 1.25e-14, contact_overlap 2.3e-13, against
+2.8e-13 and 2.8e-12 before). The returned network's own ``max_force_residual`` is then set by
+that round-off (~1e-13 at N = 8,192), not by ``force_tol``.
 ``info["min_contact_overlap"]`` and ``info["max_gap_overlap"]`` (the largest overlap of a pair of
 returned beads that is not a contact, 0 when none; both 0 for a pack without contacts) record
 how clean the separation is.
@@ -126,6 +137,10 @@ _KICK = 1e-2
 _TARGETED = True  # single-state pressure-targeted step in stage 1 (measured, see BENCHMARKS)
 # Stage 1 reaches the pressure window from above, by decompressions of at most this factor.
 _DESCENT = 10.0
+# Round-off of an overlap computed from absolute positions, per sqrt(N): ~10 ulp of the box side
+# (L ~ sqrt(N) mean diameters, ulp(L) ~ 2.2e-16 L), so that the ambiguity band's lower edge,
+# contact_overlap / 10, stays above it.
+_ROUND_OFF = 2.5e-15
 
 
 def isostatic_target(n_nonrattlers: int, target: str = "paper") -> int:
@@ -282,10 +297,10 @@ def jammed(
         Pressures at which the target contact count is accepted.
     force_tol : float, optional
         Convergence threshold of every minimisation on max_i |F_i| (eps / d). Default
-        ``1e-13 * max(1, sqrt(N / 1024))`` (the round-off floor grows with the box).
+        ``1e-13 * min(1, 1024 / N)`` (module docstring, "Larger packs").
     contact_overlap : float, optional
         Relative overlap ``1 - r / R_ij`` above which a pair is a contact. Default
-        ``max(1e-12, 10 * force_tol)``.
+        ``max(10 * force_tol, 1e-12 * min(1, 1024 / N), 2.5e-15 * sqrt(N))``.
     dt0, dt_max : float, optional
         FIRE initial and largest time step (mass 1, eps 1, d 1). Default
         ``dt_max = 0.35 * d_min`` (d_min the smallest bead diameter, about a third of the
@@ -323,14 +338,14 @@ def jammed(
     ValueError
         For bad parameters (named in the message), before any work.
     """
-    if isinstance(n_beads, (int, np.integer)) and not isinstance(n_beads, bool) and n_beads > 0:
-        # Round-off in positions grows with the box (L ~ sqrt(N)): at N = 2,048 FIRE stalled at
-        # max |F| = 1.4e-13 with a fixed 1e-13.
-        force_tol = 1e-13 * max(1.0, math.sqrt(n_beads / 1024)) if force_tol is None else force_tol
-        contact_overlap = max(1e-12, 10 * force_tol) if contact_overlap is None else contact_overlap
-    if isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha) and alpha >= 1:
-        d_min = 2.0 / (1.0 + float(alpha))  # smallest diameter when the mean diameter is 1
-        dt_max = 0.35 * d_min if dt_max is None else dt_max
+    good_n = isinstance(n_beads, (int, np.integer)) and not isinstance(n_beads, bool)
+    good_alpha = isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha)
+    if good_n and n_beads > 0 and good_alpha and alpha >= 1:  # else _validate names the error
+        default = _defaults(int(n_beads), float(alpha))
+        force_tol = default["force_tol"] if force_tol is None else force_tol
+        if contact_overlap is None:
+            contact_overlap = max(10 * force_tol, default["contact_overlap"])
+        dt_max = default["dt_max"] if dt_max is None else dt_max
         dt0 = 0.2 * dt_max if dt0 is None else dt0
     kw = dict(
         phi_init=phi_init,
@@ -592,6 +607,24 @@ def jammed(
             **{k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items()},
         ),
     )
+
+
+def _defaults(n_beads: int, alpha: float) -> dict[str, float]:
+    """Default ``force_tol``, ``contact_overlap``, ``dt0`` and ``dt_max`` of ``jammed``.
+
+    ``contact_overlap`` is for the default ``force_tol``; ``jammed`` takes
+    ``max(10 * force_tol, this)`` for a given one.
+    """
+    # The weakest contacts of an exactly isostatic pack get weaker with N (the pressure at which
+    # it has 2 N' contacts falls like N^-1.44), so the count must be resolved more finely: FIRE
+    # works on displacements (round-off ~1e-16, _fire) and converges to 1e-15 at any N.
+    force_tol = 1e-13 * min(1.0, 1024 / n_beads)
+    # Overlaps are classified from the absolute positions, whose round-off grows with the box
+    # (side ~ sqrt(N) diameters): keep the ambiguity band's lower edge above it.
+    contact_overlap = max(10 * force_tol, _ROUND_OFF * math.sqrt(n_beads))
+    d_min = 2.0 / (1.0 + alpha)  # smallest diameter when the mean diameter is 1
+    dt_max = 0.35 * d_min
+    return dict(force_tol=force_tol, contact_overlap=contact_overlap, dt0=0.2 * dt_max, dt_max=dt_max)
 
 
 def _virial_pressure(x, radii, box, pairs) -> float:
