@@ -119,6 +119,22 @@ def _candidate_pairs(x, radii, box, skin):
 
 
 @nb.njit(cache=True)
+def _add_pair_force(f, i, j, dx, dy, rij):
+    """Add the harmonic force of pair (i, j) with vector (dx, dy) = x_j - x_i; its energy."""
+    r2 = dx * dx + dy * dy
+    if r2 >= rij * rij:
+        return 0.0
+    r = np.sqrt(r2)
+    delta = 1.0 - r / rij
+    fr = 2.0 * delta / (rij * r)
+    f[i, 0] -= fr * dx
+    f[i, 1] -= fr * dy
+    f[j, 0] += fr * dx
+    f[j, 1] += fr * dy
+    return delta * delta
+
+
+@nb.njit(cache=True)
 def _forces(x, radii, box, pairs, f):
     """Harmonic forces into f (N, 2); returns the energy."""
     f[:] = 0.0
@@ -128,17 +144,7 @@ def _forces(x, radii, box, pairs, f):
         j = pairs[k, 1]
         dx = _wrap(x[j, 0] - x[i, 0], box)
         dy = _wrap(x[j, 1] - x[i, 1], box)
-        rij = radii[i] + radii[j]
-        r2 = dx * dx + dy * dy
-        if r2 < rij * rij:
-            r = np.sqrt(r2)
-            delta = 1.0 - r / rij
-            energy += delta * delta
-            fr = 2.0 * delta / (rij * r)
-            f[i, 0] -= fr * dx
-            f[i, 1] -= fr * dy
-            f[j, 0] += fr * dx
-            f[j, 1] += fr * dy
+        energy += _add_pair_force(f, i, j, dx, dy, radii[i] + radii[j])
     return energy
 
 
@@ -169,17 +175,7 @@ def _forces_relative(u, radii, pairs, d_ref, f):
         j = pairs[k, 1]
         dx = d_ref[k, 0] + (u[j, 0] - u[i, 0])
         dy = d_ref[k, 1] + (u[j, 1] - u[i, 1])
-        rij = radii[i] + radii[j]
-        r2 = dx * dx + dy * dy
-        if r2 < rij * rij:
-            r = np.sqrt(r2)
-            delta = 1.0 - r / rij
-            energy += delta * delta
-            fr = 2.0 * delta / (rij * r)
-            f[i, 0] -= fr * dx
-            f[i, 1] -= fr * dy
-            f[j, 0] += fr * dx
-            f[j, 1] += fr * dy
+        energy += _add_pair_force(f, i, j, dx, dy, radii[i] + radii[j])
     return energy
 
 
