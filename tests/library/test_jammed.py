@@ -452,21 +452,24 @@ def test_descent_step_bounds_the_pressure_drop():
     k, phi_j, p_star = 0.9, 0.8412, 1e-7
     top = _state(phi_j + 5e-4 / k, 5e-4)
     lo = _state(0.840, 0.0)
-    first = jammed_module._descent_phi(top, [top], p_star, lo)
+    first, aim = jammed_module._descent_phi(top, [top], p_star, lo)
+    assert aim == pytest.approx(5e-4 / 3)
     p_first = k * (first - phi_j)
     # Slope 0.8 < k overestimates the step: drop 2/3 of P predicted, 3/4 realised.
     assert p_first == pytest.approx(5e-4 - 0.9 / 0.8 * (5e-4 - 5e-4 / 3))
     assert 0 < p_first < 5e-4
     second_state = _state(first, p_first)
-    second = jammed_module._descent_phi(second_state, [top, second_state], p_star, lo)
+    second, aim = jammed_module._descent_phi(second_state, [top, second_state], p_star, lo)
+    assert aim == pytest.approx(p_first / jammed_module._DESCENT)
     # With the secant the step is exact: a factor _DESCENT.
     assert k * (second - phi_j) == pytest.approx(p_first / jammed_module._DESCENT, rel=1e-9)
     near = _state(phi_j + 3e-7 / k, 3e-7)
-    last = jammed_module._descent_phi(near, [second_state, near], p_star, lo)
+    last, aim = jammed_module._descent_phi(near, [second_state, near], p_star, lo)
+    assert aim == p_star
     assert k * (last - phi_j) == pytest.approx(p_star, rel=1e-6)
     # A step that would cross the last unjammed state bisects instead.
     close_lo = _state(second + 1e-9, 0.0)
-    guard = jammed_module._descent_phi(second_state, [top, second_state], p_star, close_lo)
+    guard, _ = jammed_module._descent_phi(second_state, [top, second_state], p_star, close_lo)
     assert guard == pytest.approx(0.5 * (close_lo.phi + second_state.phi))
 
 

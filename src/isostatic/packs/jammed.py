@@ -137,6 +137,9 @@ _KICK = 1e-2
 _TARGETED = True  # single-state pressure-targeted step in stage 1 (measured, see BENCHMARKS)
 # Stage 1 reaches the pressure window from above, by decompressions of at most this factor.
 _DESCENT = 10.0
+# Times per stage 1 that a pack which came unjammed below a jammed state swells again (then the
+# bracket between them is bisected).
+_MAX_LOST = 3
 # Round-off of an overlap computed from absolute positions, per sqrt(N): ~10 ulp of the box side
 # (L ~ sqrt(N) mean diameters, ulp(L) ~ 2.2e-16 L), so that the ambiguity band's lower edge,
 # contact_overlap / 10, stays above it.
@@ -385,7 +388,7 @@ def jammed(
     class _Stuck(Exception):
         """This branch of states has no target count inside the accept window."""
 
-    def relax(phi: float, stage: int) -> _Eval:
+    def relax(phi: float, stage: int, p_decision: float | None = None) -> _Eval:
         nonlocal x, box
         if counters["minimisations"] >= max_minimisations:
             raise _Fail(f"minimisation budget max_minimisations={max_minimisations} spent")
@@ -396,8 +399,10 @@ def jammed(
         # this stage makes (P below p_lo in stage 1, below a_lo in stage 2): the virial pressure
         # is at most sum(overlap) / A <= sqrt(3 N E) / A (Cauchy-Schwarz over at most 3 N
         # overlapping pairs), and FIRE only lowers E further. Near jamming an unjammed state
-        # otherwise takes 1e5 steps to shed its last 1e-13 of overlap.
-        p_decision = a_lo if stage == 2 else p_lo
+        # otherwise takes 1e5 steps to shed its last 1e-13 of overlap. A stage-1 descent decides
+        # only whether the pack stayed jammed near its target pressure (reach_window).
+        if p_decision is None:
+            p_decision = a_lo if stage == 2 else p_lo
         e_stop = (0.01 * p_decision * box * box) ** 2 / (3.0 * n_beads)
         t0 = time.perf_counter()
         status, steps, fmax, _, rebuilds = _fire.fire_minimise(
@@ -455,8 +460,18 @@ def jammed(
         hi: _Eval | None = None  # smallest phi with P > p_hi
         jammed_states: list[_Eval] = []
         softenings = 0
+        lost = 0
         p_star = math.sqrt(p_lo * p_hi)
         while not (ev.jammed and p_lo <= ev.pressure <= p_hi):
+            if not ev.jammed and hi is not None and lost < _MAX_LOST:
+                # A relaxation below a jammed state ended unjammed: the pack has rearranged and
+                # its jamming point moved (by up to 5e-4 in phi, measured at N = 8,192). Between
+                # here and hi every relaxation would re-form the network (2e5-1e6 FIRE steps
+                # each, against 2e4-1e5 for a decompression from above), so swell again and
+                # come down from above on the new branch.
+                lost += 1
+                hi = None
+                jammed_states = []
             if ev.jammed:
                 jammed_states.append(ev)
             if not ev.jammed or ev.pressure < p_lo:
@@ -478,7 +493,10 @@ def jammed(
                 phi = ev.phi + first_step * 0.5**softenings
                 first_step = dphi0
             elif descend:
-                phi = _descent_phi(ev, jammed_states, p_star, lo)
+                phi, p_target = _descent_phi(ev, jammed_states, p_star, lo)
+                # Stop early once the energy proves P < 1e-3 p_target: the pack came unjammed.
+                ev = relax(phi, 1, p_decision=max(p_lo, 0.1 * p_target))
+                continue
             elif lo is None:
                 phi = ev.phi - dphi0
             else:
@@ -648,8 +666,10 @@ def _slope(ev: _Eval, states: list[_Eval]) -> float:
     return (s.pressure - ev.pressure) / (s.phi - ev.phi)
 
 
-def _descent_phi(ev: _Eval, jammed_states: list[_Eval], p_star: float, lo) -> float:
+def _descent_phi(ev: _Eval, jammed_states: list[_Eval], p_star: float, lo) -> tuple[float, float]:
     """Decompression step from the jammed state ``ev`` (above the window) towards ``p_star``.
+
+    Returns the packing fraction and the pressure it aims at.
 
     The target pressure is at most a factor ``_DESCENT`` below ``ev``'s (a factor 3 while the
     slope dP/dphi is only the measured ``_BULK_SLOPE``), so that a slope error of tens of per
@@ -666,7 +686,7 @@ def _descent_phi(ev: _Eval, jammed_states: list[_Eval], p_star: float, lo) -> fl
     phi = ev.phi - (ev.pressure - target) / slope
     if lo is not None and phi <= lo.phi:
         phi = 0.5 * (lo.phi + ev.phi)
-    return phi
+    return phi, target
 
 
 def _next_phi(lo: _Eval, hi: _Eval, jammed_states: list[_Eval], p_star: float) -> float:
