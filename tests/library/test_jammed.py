@@ -486,3 +486,18 @@ def test_stage_one_reaches_the_window_from_above():
     steps = list(itertools.pairwise(pressures))
     assert all(b < a for a, b in steps)
     assert all(a / b < 3 * jammed_module._DESCENT for a, b in steps)
+
+
+def test_a_pack_that_comes_unjammed_below_a_jammed_state_swells_again():
+    # SeedSequence([7, 128, 11]): jammed at phi = 0.832 (P = 5.7e-4), the first decompression
+    # lands unjammed (the pack rearranged: its jamming point moved up by ~7e-3). Stage 1 must
+    # then swell from there by dphi0 and never relax inside the old bracket again, where every
+    # relaxation would re-form the network.
+    net = jammed(128, 1.4, np.random.SeedSequence([7, 128, 11]), trace=True)
+    assert net.info["status"] == "isostatic"
+    stage1 = [t for t in net.info["trace"] if t[6] == 1]
+    i = next(i for i in range(1, len(stage1)) if stage1[i][0] < stage1[i - 1][0])
+    top, landing = stage1[i - 1], stage1[i]
+    assert top[1] > 1e-6 and landing[2] == 0  # jammed above the window, then no contacts
+    assert stage1[i + 1][0] == pytest.approx(landing[0] + 2e-3, abs=1e-15)
+    assert all(t[0] > top[0] for t in stage1[i + 1 :])
