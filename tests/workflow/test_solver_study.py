@@ -40,3 +40,31 @@ def test_extended_precision_reference_matches_dense():
     refined, name_refined = reference_forces(net, rhs, dense_limit=0)
     assert name_dense == "dense SVD" and "extended-precision" in name_refined
     np.testing.assert_allclose(refined, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+
+
+def test_rank_comparison_records_a_sparse_count_that_did_not_converge(monkeypatch, tmp_path):
+    # The default sweep of 2026-12-15 (f860c7d) stopped here: one pack's subspace iteration
+    # ended at residual 2.99e-10 > tolerance 2.35e-10. The study must record it, not crash.
+    import isostatic.mechanics.rank as rank
+    from isostatic.errors import ConvergenceError
+    from isostatic.plotting.speed_accuracy import plot_rank_comparison
+    from isostatic.workflow.jobs.solver_study import compare_rank_methods
+
+    real = rank.rank_analysis
+    nets = {"good": henneberg(60, seed=5), "bad": hyperstatic(henneberg(80, seed=6), 5, seed=7)}
+    bad_rows = 2 * nets["bad"].free_beads().size
+
+    def flaky(matrix, method="auto", **kw):
+        if method == "sparse" and matrix.shape[0] == bad_rows:
+            raise ConvergenceError("sparse rank: subspace iteration did not converge (test)")
+        return real(matrix, method=method, **kw)
+
+    monkeypatch.setattr(rank, "rank_analysis", flaky)
+    by = {r.label: r for r in compare_rank_methods(nets)}
+    assert by["good"].sparse_status == "ok" and by["good"].agree
+    assert by["good"].sparse_null_space_dimension == by["good"].dense_null_space_dimension
+    bad = by["bad"]
+    assert bad.sparse_status.startswith("ConvergenceError") and not bad.agree
+    assert bad.sparse_null_space_dimension == -1 and bad.dense_null_space_dimension >= 0
+    ax = plot_rank_comparison(list(by.values()))
+    assert [t.get_text() for t in ax.texts] == ["sparse did not converge"]

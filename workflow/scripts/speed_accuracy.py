@@ -28,9 +28,10 @@ def _run(sm, log) -> None:
     ranks = compare_rank_methods(nets)
     for r in ranks:
         log.info(
-            "rank %s: sparse %.3fs dense %.3fs agree=%s",
+            "rank %s: sparse %.3fs (%s) dense %.3fs agree=%s",
             r.label,
             r.sparse_seconds,
+            r.sparse_status,
             r.dense_seconds,
             r.agree,
         )

@@ -132,7 +132,8 @@ def plot_rank_comparison(records: Sequence[Any], *, ax: Axes | None = None) -> A
     ----------
     records : sequence of RankRecord
         Read: ``n_equations``, ``sparse_seconds``, ``dense_seconds`` (NaN: not run) and
-        ``agree`` (sparse and dense counts equal; a disagreement is annotated in red). Drawn as
+        ``agree`` (sparse and dense counts equal; a disagreement is annotated in red, as
+        "sparse did not converge" when ``sparse_status``, if present, is not "ok"). Drawn as
         the lines ``(n_equations, sparse_seconds)`` and ``(n_equations, dense_seconds)``.
     ax : Axes, optional
         A new figure when None.
@@ -149,7 +150,9 @@ def plot_rank_comparison(records: Sequence[Any], *, ax: Axes | None = None) -> A
         ax.loglog(*zip(*dense, strict=True), "s", label="dense SVD (LAPACK)")
     for r in records:
         if not r.agree:
-            ax.annotate("disagree", (r.n_equations, r.sparse_seconds), color="red")
+            failed = getattr(r, "sparse_status", "ok") != "ok"
+            text = "sparse did not converge" if failed else "disagree"
+            ax.annotate(text, (r.n_equations, r.sparse_seconds), color="red")
     ax.set_xlabel("rows of M (2 N free beads)")
     ax.set_ylabel("wall time (s)")
     ax.set_title("null-space dimension of M: sparse vs dense")

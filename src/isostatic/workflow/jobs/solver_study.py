@@ -206,19 +206,28 @@ class RankRecord:
     sparse_null_space_dimension: int
     dense_null_space_dimension: int
     agree: bool
+    sparse_status: str = "ok"  # or the ConvergenceError's message (dimension then -1)
 
 
 def compare_rank_methods(
     networks: dict[str, ContactNetwork], *, dense_limit: int = 8000
 ) -> list[RankRecord]:
-    """Time ``rank_analysis`` sparse vs dense on each network (dense skipped above the limit)."""
+    """Time ``rank_analysis`` sparse vs dense on each network (dense skipped above the limit).
+
+    A sparse count whose subspace iteration does not converge is recorded (``sparse_status``,
+    dimension -1, ``agree`` False) and the dense count still made.
+    """
+    from isostatic.errors import ConvergenceError
     from isostatic.mechanics.rank import rank_analysis
 
     out = []
     for label, net in networks.items():
         m = contact_matrix(net)
         t0 = time.perf_counter()
-        sparse = rank_analysis(m, method="sparse")
+        try:
+            s_dim, s_status = rank_analysis(m, method="sparse").null_space_dimension, "ok"
+        except ConvergenceError as err:
+            s_dim, s_status = -1, f"ConvergenceError: {err}"
         t1 = time.perf_counter()
         if m.shape[0] + m.shape[1] <= dense_limit:
             dense = rank_analysis(m, method="dense")
@@ -234,9 +243,10 @@ def compare_rank_methods(
                 m.shape[1],
                 t1 - t0,
                 d_time,
-                sparse.null_space_dimension,
+                s_dim,
                 d_dim,
-                d_dim in (-1, sparse.null_space_dimension),
+                s_status == "ok" and d_dim in (-1, s_dim),
+                s_status,
             )
         )
     return out
