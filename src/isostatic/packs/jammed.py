@@ -18,9 +18,15 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    contact network from an unjammed state and costs ~1e5 FIRE steps at N = 2,048, one from a
    jammed state by a factor <= 10 in pressure 3e3-5e4 (measured; aiming straight at the window
    from P ~ 5e-4 with the bulk slope landed below phi_J in 2 of 3 packs). Once a jammed state
-   below the window or an unjammed state above the last jammed one is known, the secant or
-   bisection on the bracket takes over. After a restart's decompression the first swelling step
-   is ``2 dphi0``, so that the pack does not land next to the old jamming point.
+   below the window is known, the secant or bisection on the bracket takes over. A pack that
+   comes unjammed below a jammed state has rearranged and moved its jamming point (by 1e-3 at
+   N = 1,024 and 5e-4 at N = 8,192 in traced packs, up past the jammed state itself): between
+   the two every relaxation would re-form the network (2e5-1e6 FIRE steps each; 57 % of one
+   N = 8,192 pack's steps), so stage 1 forgets the jammed states, swells by ``dphi0`` and comes
+   down from above on the new branch (up to ``_MAX_LOST = 3`` times, then bisection). A
+   decompression's FIRE run stops as unjammed once ``P < 1e-3`` of its target pressure is
+   proven. After a restart's decompression the first swelling step is ``2 dphi0``, so that the
+   pack does not land next to the old jamming point.
 2. **Contact count (the paper's bisection, on a kept bracket).** With ``n`` contacts among the
    ``N'`` non-rattlers, a jammed state with ``n`` above the isostatic target (or a pressure above
    ``accept_window``) wants shrinking; one with ``n`` short of it, an unjammed one, or one with
@@ -61,8 +67,8 @@ The build has two stages, both quasistatic, each minimisation starting from the 
 
 Unjammed states are not relaxed to the end: FIRE stops once the energy proves that the
 relaxed pressure is below 1 % of the pressure the current stage decides on (``p_lo`` in
-stage 1, the accept window's floor in stage 2; ``P <= sqrt(3 N E) / A``). Such states are
-never counted as jammed.
+stage 1, a tenth of the target of a stage-1 decompression, the accept window's floor in
+stage 2; ``P <= sqrt(3 N E) / A``). Such states are never counted as jammed.
 
 A bead with fewer than 3 contacts is a rattler (it cannot be in stable force balance in 2-D);
 rattlers are removed iteratively, because removing one can leave a neighbour with fewer than 3.
