@@ -99,8 +99,9 @@ found n - 2 N' between -2 and +2.
 Larger packs. The pressure of an exactly isostatic state falls like N^-1.44 and the number of
 contacts grows like N, so at a fixed ``contact_overlap`` the chance that some weak contact falls
 in the ambiguity band grows steeply with N: with the earlier defaults (both tolerances growing
-as sqrt(N / 1024) with the round-off of absolute positions) most N = 8,192 searches ended on
-branches whose only 2 N' states had ambiguous pairs. FIRE therefore works on displacements from
+as sqrt(N / 1024) with the round-off of absolute positions) the traced N = 8,192 searches found
+2 N' states only at P = 9.5e-9..3.6e-8 and rejected every one for ambiguous pairs (three states
+in two packs), and 4 of 5 packs gave up. FIRE therefore works on displacements from
 the last pair-list build (``_fire``; forces resolved to ~1e-15 at any N), ``force_tol`` is
 ``1e-13 * 1024 / N`` above N = 1,024, and ``contact_overlap`` is ``10 * force_tol`` but at least
 ``2.5e-15 sqrt(N)``, ten times the round-off of an overlap computed from absolute positions in
@@ -648,7 +649,9 @@ def _defaults(n_beads: int, alpha: float) -> dict[str, float]:
     contact_overlap = max(10 * force_tol, _ROUND_OFF * math.sqrt(n_beads))
     d_min = 2.0 / (1.0 + alpha)  # smallest diameter when the mean diameter is 1
     dt_max = 0.35 * d_min
-    return dict(force_tol=force_tol, contact_overlap=contact_overlap, dt0=0.2 * dt_max, dt_max=dt_max)
+    return dict(
+        force_tol=force_tol, contact_overlap=contact_overlap, dt0=0.2 * dt_max, dt_max=dt_max
+    )
 
 
 def _virial_pressure(x, radii, box, pairs) -> float:
