@@ -498,6 +498,6 @@ def test_a_pack_that_comes_unjammed_below_a_jammed_state_swells_again():
     stage1 = [t for t in net.info["trace"] if t[6] == 1]
     i = next(i for i in range(1, len(stage1)) if stage1[i][0] < stage1[i - 1][0])
     top, landing = stage1[i - 1], stage1[i]
-    assert top[1] > 1e-6 and landing[2] == 0  # jammed above the window, then no contacts
+    assert top[1] > 1e-6 and top[10] and not landing[10]  # jammed above the window, then not
     assert stage1[i + 1][0] == pytest.approx(landing[0] + 2e-3, abs=1e-15)
     assert all(t[0] > top[0] for t in stage1[i + 1 :])

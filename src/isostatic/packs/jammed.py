@@ -326,8 +326,9 @@ def jammed(
         Budget of minimisations for the whole build.
     trace : bool
         Record ``info["trace"]``: one ``(phi, pressure, contacts, nonrattlers, excess, steps,
-        stage, pair_list_builds, seconds)`` tuple per minimisation; stage 1 (pressure window),
-        2 (contact count) or 0 (relaxation after a restart's jolt).
+        stage, pair_list_builds, seconds, ambiguous_pairs, jammed)`` tuple per minimisation;
+        stage 1 (pressure window), 2 (contact count) or 0 (relaxation after a restart's jolt);
+        ``jammed`` is False for a state FIRE stopped as unjammed or with P below 100 force_tol.
 
     Returns
     -------
@@ -441,6 +442,8 @@ def jammed(
                     stage,
                     int(rebuilds),
                     seconds,
+                    ev.ambiguous,
+                    ev.jammed,
                 )
             )
         return ev
