@@ -225,9 +225,7 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0)
         Number of pair-list builds.
     """
     n = x.shape[0]
-    for i in range(n):
-        for a in range(2):
-            x[i, a] -= box * np.floor(x[i, a] / box)
+    _wrap_into_box(x, box)
     # Beads move by u from x_ref, where the pair list and its minimum-image vectors d_ref were
     # taken: forces from d_ref + (u_j - u_i) resolve displacements far below the round-off of
     # absolute positions (ulp(L) ~ 1e-14 at N = 8,192), so ftol can go to ~1e-15.
@@ -313,9 +311,14 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0)
 @nb.njit(cache=True)
 def _absolute(x, x_ref, u, box):
     """x = x_ref + u, wrapped into [0, box)."""
+    x[:, :] = x_ref + u
+    _wrap_into_box(x, box)
+
+
+@nb.njit(cache=True)
+def _wrap_into_box(x, box):
     for i in range(x.shape[0]):
         for a in range(2):
-            x[i, a] = x_ref[i, a] + u[i, a]
             x[i, a] -= box * np.floor(x[i, a] / box)
 
 
