@@ -499,19 +499,19 @@ def jammed(
             descend = (
                 ev.jammed and ev.pressure > p_hi and not any(s.phi < ev.phi for s in jammed_states)
             )
+            p_decision = None  # relax's default for stage 1 (p_lo)
             if hi is None:
                 phi = ev.phi + first_step * 0.5**softenings
                 first_step = dphi0
             elif descend:
                 phi, p_target = _descent_phi(ev, jammed_states, p_star, lo)
                 # Stop early once the energy proves P < 1e-3 p_target: the pack came unjammed.
-                ev = relax(phi, 1, p_decision=max(p_lo, 0.1 * p_target))
-                continue
+                p_decision = max(p_lo, 0.1 * p_target)
             elif lo is None:
                 phi = ev.phi - dphi0
             else:
                 phi = _next_phi(lo, hi, jammed_states, p_star)
-            ev = relax(phi, 1)
+            ev = relax(phi, 1, p_decision)
         jammed_states.append(ev)
         return ev, jammed_states, lo
 

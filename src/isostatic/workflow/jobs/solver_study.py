@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from isostatic.errors import IsostaticError
+from isostatic.errors import ConvergenceError, IsostaticError
 from isostatic.mechanics.cluster_forces import cluster_force
 from isostatic.mechanics.matrices import applied_vector, contact_matrix
 from isostatic.mechanics.solvers import ForceSolver
@@ -217,7 +217,6 @@ def compare_rank_methods(
     A sparse count whose subspace iteration does not converge is recorded (``sparse_status``,
     dimension -1, ``agree`` False) and the dense count still made.
     """
-    from isostatic.errors import ConvergenceError
     from isostatic.mechanics.rank import rank_analysis
 
     out = []
