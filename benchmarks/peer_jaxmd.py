@@ -409,7 +409,7 @@ def whole_protocol(n: int, k: int = 0) -> dict:
     ours, t_ours = _jammed_with(_fire.fire_minimise, tallies["ours"], n, k)
     radii = jm._radii(n, 1.4, "bidisperse", np.random.default_rng(0))
     # jammed's own defaults: JaxFire bakes the time steps in and refuses others.
-    default = jm._defaults(n, 1.4)
+    default = jm.default_tolerances(n, 1.4)
     dt0, dt_max, ftol, skin = default["dt0"], default["dt_max"], default["force_tol"], 0.1
     peer = JaxFire(radii, dt0, dt_max, skin)
     box0 = np.sqrt(np.pi * np.sum(radii**2) / 0.80)

@@ -227,7 +227,7 @@ def test_default_tolerances_tighten_above_1024_beads():
     # times the round-off of absolute positions. The defaults are recorded in info.
     small = jammed(64, 1.4, 0).info
     assert small["force_tol"] == 1e-13 and small["contact_overlap"] == 1e-12
-    kw = jammed_module._defaults(8192, 1.4)
+    kw = jammed_module.default_tolerances(8192, 1.4)
     assert kw["force_tol"] == pytest.approx(1.25e-14)
     assert kw["contact_overlap"] == pytest.approx(2.5e-15 * np.sqrt(8192))
     assert kw["contact_overlap"] > 10 * kw["force_tol"]

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from isostatic.packs.jammed import default_tolerances as jammed_default_tolerances
 from isostatic.packs.sequential import sequential
 from isostatic.workflow.jobs.ensemble_size import (
     ensemble_size_job,
@@ -19,6 +20,7 @@ from isostatic.workflow.jobs.ensemble_size import (
 )
 from isostatic.workflow.jobs.pack_building import (
     build_settings,
+    settings_for_size,
     pack_building_job,
     pack_building_study,
     summarise_pack_building,
@@ -203,6 +205,20 @@ def test_pack_building_records_outcomes_of_each_setting(tmp_path):
         pack_building_study(5, sizes=(32,), n_packs=0)
     with pytest.raises(ValueError, match="force_tol"):
         build_settings(force_tols=(-1.0,))
+
+
+def test_pack_building_reference_is_jammeds_default_at_every_size():
+    # jammed's force_tol is 1e-13 up to N = 1,024 and 1e-13 * 1024 / N above: the reference row
+    # (and the dphi_min scan) must use the builder's own default at each size, and a force_tol
+    # scan value equal to it is the reference, not a second row.
+    settings = build_settings(force_tols=(1e-10, 1e-13), dphi_mins=(1e-6,))
+    small = settings_for_size(settings, 64, 1.4)
+    assert small == [("reference", 1e-13, 1e-12), ("force_tol", 1e-10, 1e-12),
+                     ("dphi_min", 1e-13, 1e-6)]  # fmt: skip
+    large = settings_for_size(settings, 4096, 1.4)
+    assert large == [("reference", 2.5e-14, 1e-12), ("force_tol", 1e-10, 1e-12),
+                     ("force_tol", 1e-13, 1e-12), ("dphi_min", 2.5e-14, 1e-6)]  # fmt: skip
+    assert large[0][1] == jammed_default_tolerances(4096, 1.4)["force_tol"]
 
 
 def test_pack_building_job_writes_chart_and_json(tmp_path):

@@ -128,7 +128,7 @@ from isostatic.network import ContactNetwork
 from isostatic.packs import _fire
 from isostatic.seeding import as_generator
 
-__all__ = ["isostatic_target", "jammed", "remove_rattlers"]
+__all__ = ["default_tolerances", "isostatic_target", "jammed", "remove_rattlers"]
 
 _TARGETS = ("paper", "goodrich")
 _DISPERSITIES = ("bidisperse", "polydisperse")
@@ -352,7 +352,7 @@ def jammed(
     good_n = isinstance(n_beads, (int, np.integer)) and not isinstance(n_beads, bool)
     good_alpha = isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha)
     if good_n and n_beads > 0 and good_alpha and alpha >= 1:  # else _validate names the error
-        default = _defaults(int(n_beads), float(alpha))
+        default = default_tolerances(int(n_beads), float(alpha))
         force_tol = default["force_tol"] if force_tol is None else force_tol
         if contact_overlap is None:
             contact_overlap = max(10 * force_tol, default["contact_overlap"])
@@ -637,11 +637,22 @@ def jammed(
     )
 
 
-def _defaults(n_beads: int, alpha: float) -> dict[str, float]:
-    """Default ``force_tol``, ``contact_overlap``, ``dt0`` and ``dt_max`` of ``jammed``.
+def default_tolerances(n_beads: int, alpha: float) -> dict[str, float]:
+    """Default ``force_tol``, ``contact_overlap``, ``dt0`` and ``dt_max`` of :func:`jammed`.
 
-    ``contact_overlap`` is for the default ``force_tol``; ``jammed`` takes
-    ``max(10 * force_tol, this)`` for a given one.
+    Parameters
+    ----------
+    n_beads : int
+        Number of beads N.
+    alpha : float
+        Size ratio (sets the smallest diameter, hence the time steps).
+
+    Returns
+    -------
+    dict
+        ``force_tol`` (eps / d, ``1e-13 min(1, 1024 / N)``), ``contact_overlap`` (d; for the
+        default ``force_tol``: ``jammed`` takes ``max(10 * force_tol, this)`` for a given one),
+        ``dt0`` and ``dt_max`` (FIRE time steps, units of sqrt(m d^2 / eps)).
     """
     # The weakest contacts of an exactly isostatic pack get weaker with N (the pressure at which
     # it has 2 N' contacts falls like N^-1.44), so the count must be resolved more finely: FIRE

@@ -52,7 +52,6 @@ from isostatic.workflow.jsonfile import write_json_atomic
 
 __all__ = [
     "DEFAULT_DPHI_MIN",
-    "DEFAULT_FORCE_TOL",
     "EnsembleSizeStudy",
     "SubsetRecord",
     "ensemble_size_inputs",
@@ -65,10 +64,8 @@ __all__ = [
 ]
 
 
-#: Defaults of :func:`isostatic.packs.jammed.jammed` for N <= 1024.
-DEFAULT_FORCE_TOL = 1e-13
-
-
+#: Default ``dphi_min`` of :func:`isostatic.packs.jammed.jammed` (its ``force_tol`` depends on
+#: N: :func:`isostatic.packs.jammed.default_tolerances`).
 DEFAULT_DPHI_MIN = 1e-12
 
 

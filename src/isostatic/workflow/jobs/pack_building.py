@@ -26,7 +26,7 @@ from isostatic.errors import IsostaticError
 from isostatic.plotting.speed_accuracy import plot_pack_building
 from isostatic.seeding import derive_seed_sequence
 from isostatic.workflow.figures import save_figure
-from isostatic.workflow.jobs.ensemble_size import DEFAULT_DPHI_MIN, DEFAULT_FORCE_TOL
+from isostatic.workflow.jobs.ensemble_size import DEFAULT_DPHI_MIN
 from isostatic.workflow.jsonfile import write_json_atomic
 
 __all__ = [
@@ -35,6 +35,7 @@ __all__ = [
     "build_settings",
     "pack_building_job",
     "pack_building_study",
+    "settings_for_size",
     "summarise_pack_building",
 ]
 
@@ -98,21 +99,37 @@ class SettingSummary:
 def build_settings(
     force_tols: Sequence[float] = (1e-8, 1e-10, 1e-12, 1e-13, 1e-14),
     dphi_mins: Sequence[float] = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12),
-    default_force_tol: float = DEFAULT_FORCE_TOL,
     default_dphi_min: float = DEFAULT_DPHI_MIN,
-) -> list[tuple[str, float, float]]:
+) -> list[tuple[str, float | None, float]]:
     """``(scan, force_tol, dphi_min)`` settings: one parameter varied at a time, the other at
-    its default; the reference (both defaults) is listed once, as scan ``"reference"``."""
-    out = [("reference", float(default_force_tol), float(default_dphi_min))]
-    for ft in force_tols:
-        if float(ft) != default_force_tol:
-            out.append(("force_tol", float(ft), float(default_dphi_min)))
-    for dm in dphi_mins:
-        if float(dm) != default_dphi_min:
-            out.append(("dphi_min", float(default_force_tol), float(dm)))
+    its default; the reference (both defaults) is listed once, as scan ``"reference"``.
+
+    A ``force_tol`` of ``None`` stands for :func:`~isostatic.packs.jammed.jammed`'s default,
+    which depends on N (:func:`~isostatic.packs.jammed.default_tolerances`); the study resolves
+    it per size (:func:`settings_for_size`).
+    """
+    out: list[tuple[str, float | None, float]] = [("reference", None, float(default_dphi_min))]
+    out += [("force_tol", float(ft), float(default_dphi_min)) for ft in force_tols]
+    out += [("dphi_min", None, float(dm)) for dm in dphi_mins if float(dm) != default_dphi_min]
     for _, ft, dm in out:
-        if not (math.isfinite(ft) and ft > 0 and math.isfinite(dm) and dm > 0):
+        if not ((ft is None or (math.isfinite(ft) and ft > 0)) and math.isfinite(dm) and dm > 0):
             raise ValueError(f"force_tol and dphi_min must be positive; got {ft!r}, {dm!r}")
+    return out
+
+
+def settings_for_size(
+    settings: Sequence[tuple[str, float | None, float]], n_beads: int, alpha: float
+) -> list[tuple[str, float, float]]:
+    """``settings`` at N = ``n_beads``: ``None`` replaced by ``jammed``'s default ``force_tol``
+    there, and a ``force_tol`` scan row equal to that default dropped (it is the reference)."""
+    from isostatic.packs.jammed import default_tolerances
+
+    default = default_tolerances(int(n_beads), float(alpha))["force_tol"]
+    out = []
+    for scan, ft, dm in settings:
+        if scan == "force_tol" and ft == default:
+            continue
+        out.append((scan, default if ft is None else float(ft), float(dm)))
     return out
 
 
@@ -152,6 +169,9 @@ def pack_building_study(
 ) -> list[PackBuildRecord]:
     """Build ``n_packs`` jammed packs of each size with every setting (module docstring).
 
+    ``settings`` as from :func:`build_settings` (default: its defaults); a ``force_tol`` of
+    ``None`` is ``jammed``'s default at each size.
+
     ``threads == 1`` runs serially (cleanest timings); otherwise one Dask task per pack on
     :func:`~isostatic.workflow.tasks.dask_client`.
     """
@@ -163,7 +183,8 @@ def pack_building_study(
 
     jammed(32, float(alpha), seed=derive_seed_sequence(int(seed), "pack_building", "warm-up"))
     args = [(int(seed), int(n), p, scan, ft, dm, float(alpha))
-            for n in sizes for (scan, ft, dm) in settings for p in range(n_packs)]  # fmt: skip
+            for n in sizes for (scan, ft, dm) in settings_for_size(settings, n, alpha)
+            for p in range(n_packs)]  # fmt: skip
     if threads <= 1:
         out = []
         for a in args:
@@ -237,6 +258,8 @@ def pack_building_job(
     logger=None,
 ) -> list[SettingSummary]:
     """Chart 3: build, summarise, plot and write the JSON (records and summaries)."""
+    from isostatic.packs.jammed import default_tolerances
+
     t0 = time.perf_counter()
     settings = build_settings(force_tols, dphi_mins)
     records = pack_building_study(seed, sizes=sizes, n_packs=n_packs, alpha=alpha,
@@ -257,7 +280,12 @@ def pack_building_job(
             "alpha": alpha,
             "sizes": list(sizes),
             "n_packs": n_packs,
-            "defaults": {"force_tol": DEFAULT_FORCE_TOL, "dphi_min": DEFAULT_DPHI_MIN},
+            "defaults": {
+                "force_tol_by_size": {
+                    str(n): default_tolerances(int(n), float(alpha))["force_tol"] for n in sizes
+                },
+                "dphi_min": DEFAULT_DPHI_MIN,
+            },
             "total_seconds": time.perf_counter() - t0,
             "summaries": [dataclasses.asdict(s) for s in summaries],
             "records": [dataclasses.asdict(r) for r in records],
