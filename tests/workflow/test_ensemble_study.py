@@ -20,9 +20,9 @@ from isostatic.workflow.jobs.ensemble_size import (
 )
 from isostatic.workflow.jobs.pack_building import (
     build_settings,
-    settings_for_size,
     pack_building_job,
     pack_building_study,
+    settings_for_size,
     summarise_pack_building,
 )
 from isostatic.workflow.jobs.respond import RESPONSE_SCHEMA
