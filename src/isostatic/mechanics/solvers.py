@@ -563,8 +563,9 @@ class ForceSolver:
         if m == 0:
             return self._build("dense")
         direct = None
-        if m <= n and int(structural_rank(self.matrix_csr)) == m:
-            # Only a structurally full-row-rank M is handed to SuperLU (module docstring).
+        if m <= n:
+            # Only a structurally full-row-rank M is handed to SuperLU (module docstring): the
+            # constructors check it once and raise SingularMatrixError otherwise.
             try:
                 direct = _LU(self.matrix) if m == n else _Normal(self.matrix_csr)
             except SingularMatrixError:
