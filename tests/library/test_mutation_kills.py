@@ -373,9 +373,8 @@ def test_sparse_rank_grows_its_block_to_a_large_null_space():
     assert got.method == "sparse" and got.ambiguous is False
     assert got.s_max == pytest.approx(2.0, rel=1e-6)
     assert got.tolerance == pytest.approx(RANK_RTOL * 2.0, rel=1e-6)
-    # s_min_nonzero is the smallest non-zero Ritz value of the last block: above the
-    # tolerance and not above the true smallest singular value 1 (see docs: a lower estimate).
-    assert 100 * got.tolerance < got.s_min_nonzero <= 1.0 + 1e-9
+    # s_min_nonzero is the true smallest singular value 1, to the method's 1 %.
+    assert got.s_min_nonzero == pytest.approx(1.0, rel=1e-2)
     null, left = got.null_space, got.left_null_space
     assert null.shape == (66, 36) and left.shape == (60, 30)
     np.testing.assert_allclose(null.T @ null, np.eye(36), atol=1e-10)

@@ -75,7 +75,7 @@ def test_auto_uses_lu_for_large_square_matrices_and_falls_back_on_a_singular_lu(
     a = rank_analysis(singular, vectors=True)
     assert a.method == "sparse" and a.rank == 221
     dense = np.linalg.svd(singular.toarray(), compute_uv=False)
-    assert a.s_min_nonzero <= dense[-2] * (1 + 1e-9)
+    assert a.s_min_nonzero == pytest.approx(dense[-2], rel=1e-2)
 
 
 def test_lu_rank_refuses_wide_and_singular_matrices():

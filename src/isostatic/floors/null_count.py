@@ -128,7 +128,10 @@ class FloorNullCounter:
         # Null basis of K restricted to the contacts that have rows outside S.
         k_out = m_ref[o_rows][:, out_cols].tocsc()
         ra = rank_analysis(k_out, vectors=True)
-        self._sigma_k = ra.s_min_nonzero if np.isfinite(ra.s_min_nonzero) else np.inf
+        if np.isfinite(ra.s_min_nonzero):
+            self._sigma_k = ra.s_min_nonzero
+        else:  # K = 0 (nothing to resolve), or its s_min not resolved (never assume it large)
+            self._sigma_k = np.inf if ra.rank == 0 else 0.0
         self._reliable = not ra.ambiguous
         null_out = ra.null_space  # (len(out_cols), k')
         pos_out = np.full(network.n_contacts, -1, dtype=np.int64)

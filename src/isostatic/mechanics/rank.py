@@ -23,7 +23,11 @@ Methods
     zero cluster have residuals below a tenth of the tolerance, and grown until it holds at least
     one Ritz value clearly outside the zero cluster, so that the whole cluster is captured. Working
     on A rather than on ``M^T M`` keeps the accuracy at ``eps * s_max`` instead of
-    ``sqrt(eps) * s_max``, so the same tolerance rule applies.
+    ``sqrt(eps) * s_max``, so the same tolerance rule applies. ``s_min_nonzero`` is the
+    smallest Ritz value of ``A^2`` above the cluster (an upper bound by interlacing), iterated
+    until a converged Ritz pair of A certifies it to 1 %; it is NaN (not resolved) when it lies
+    between ``100 * tolerance`` and twice the shift, where the values nearest the shift need not
+    be the smallest (use ``lu`` or ``dense`` there).
 ``lu``
     Square M of full structural rank only: block inverse iteration with the sparse LU of M
     itself (no shift), ``X <- (M^T M)^-1 X = M^-1 M^-T X``, with Rayleigh-Ritz by the SVD of the
@@ -105,8 +109,9 @@ class RankAnalysis:
     s_max : float
         Largest singular value of M.
     s_min_nonzero : float
-        Smallest singular value above the tolerance (NaN when every singular value is zero or
-        the method did not resolve it).
+        Smallest singular value above the tolerance, to 1 % for ``sparse`` and ``lu`` (NaN when
+        every singular value is zero or the method did not resolve it; ``condition_number`` is
+        then inf).
     tolerance : float
         Absolute tolerance ``RANK_RTOL * s_max``.
     ambiguous : bool
@@ -247,19 +252,24 @@ def _sparse(
         raise ConvergenceError(f"sparse rank: shift-invert factorisation failed ({exc})") from exc
     rng = np.random.Generator(np.random.PCG64(seed))
     block = max(16, abs(m - n) + 8)
+    near_limit = GAP_FACTOR * 10 * tol
+
+    def iterate(x):
+        """One shift-invert step and Rayleigh-Ritz: (x, theta, residuals)."""
+        x = np.linalg.qr(lu.solve(x))[0]
+        ax = jw @ x
+        h = x.T @ ax
+        theta, y = np.linalg.eigh(0.5 * (h + h.T))
+        x, ax = x @ y, ax @ y
+        return x, theta, np.linalg.norm(ax - x * theta, axis=0)
+
     while True:
         block = min(block, size)
         x = np.linalg.qr(rng.standard_normal((size, block)))[0]
         theta = resid = None
         for _ in range(max_iterations):
-            x = np.linalg.qr(lu.solve(x))[0]
-            ax = jw @ x
-            h = x.T @ ax
-            theta, y = np.linalg.eigh(0.5 * (h + h.T))
-            x = x @ y
-            ax = ax @ y
-            resid = np.linalg.norm(ax - x * theta, axis=0)
-            near = np.abs(theta) <= GAP_FACTOR * 10 * tol
+            x, theta, resid = iterate(x)
+            near = np.abs(theta) <= near_limit
             if np.all(resid[near] <= 0.1 * tol):
                 break
         else:
@@ -272,6 +282,42 @@ def _sparse(
         if np.any(outside & ~zero) or block == size:
             break
         block *= 2
+    # s_min_nonzero. The smallest |Ritz value| of A above the tolerance is not it: unconverged
+    # block vectors mix +s and -s of larger singular values into Rayleigh quotients near zero
+    # (0.13-0.55 of the dense s_min on jammed packs of 64-256 beads), and the first converged
+    # one can be a larger s while a smaller one still converges. The Ritz values of A^2 (the
+    # singular values of A X) are free of that: by interlacing the smallest one above the zero
+    # cluster, c, is >= s_min, and it falls onto s_min as the iteration (which amplifies the
+    # eigenvalues nearest the shift delta most) goes on. c is reported once a converged Ritz
+    # pair of A (residual <= 1 %, computed to eps s_max, unlike A^2 ones) certifies a singular
+    # value within 1 % of it. Values in the zero cluster's region (<= near_limit) converged with
+    # the cluster above. Between near_limit and 2 delta the values nearest the shift need not be
+    # the smallest, so a smaller one may be missing from the block: NaN ("not resolved", use
+    # ``lu`` or ``dense``), as after max_iterations without a certificate.
+    s_min = np.nan
+    spare = x.shape[1] - int(np.count_nonzero(np.abs(theta) <= near_limit))
+    if spare < 16 and x.shape[1] < size:
+        # A block that only just holds the zero cluster leaves too few vectors to separate the
+        # next singular values (60 x 66 of rank 30: 2 spare vectors for 60 values in [1, 2]).
+        extra = rng.standard_normal((size, min(16 - spare, size - x.shape[1])))
+        x, theta, resid = iterate(np.linalg.qr(np.hstack([x, extra]))[0])
+    for _ in range(max_iterations):
+        mag = np.abs(theta)
+        in_cluster = (mag > tol) & (mag <= near_limit)
+        if np.any(in_cluster):
+            s_min = float(mag[in_cluster].min())
+            break
+        sig = np.linalg.svd(jw @ x, compute_uv=False)
+        c = sig[sig > tol].min() if np.any(sig > tol) else None
+        if c is None:
+            break
+        certified = (mag > tol) & (resid <= 0.01 * mag) & (np.abs(mag - c) <= 0.01 * c)
+        if np.any(certified):
+            if c > 2 * delta:
+                s_min = float(c)
+            break
+        x, theta, resid = iterate(x)
+    zero = np.abs(theta) <= tol
     z = int(np.count_nonzero(zero))
     if (m + n - z) % 2:
         raise RankDeterminationError(
@@ -279,8 +325,6 @@ def _sparse(
             "matrix is not consistent with any rank; use method='dense'"
         )
     rank = (m + n - z) // 2
-    others = np.abs(theta[~zero])
-    s_min = float(others.min()) if others.size else np.nan
     ambiguous = bool(np.any((np.abs(theta) > tol) & (np.abs(theta) <= GAP_FACTOR * tol)))
     null = left = None
     if vectors:
