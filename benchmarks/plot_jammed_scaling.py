@@ -30,12 +30,19 @@ import numpy as np
 RESULTS = Path(__file__).resolve().parent / "results"
 RUNS = RESULTS / "jammed_displacement_fire"
 FILES = ("lost_branch_512_2048.json", "lost_branch_4096.json", "lost_branch_8192.json")
+# Optional: more N = 8,192 seeds with the same builder (2026-12-24, k = 5-9), and the softest
+# mode of accepted packs (bench_jammed_softest_mode.py).
+MORE = ("current_8192_k5to9.json",)
+SOFTEST = RUNS / "softest_mode.json"
 
 
 def load_rows() -> list[dict]:
     rows = []
     for name in FILES:
         rows += json.loads((RUNS / name).read_text())
+    for name in MORE:
+        if (RUNS / name).exists():
+            rows += json.loads((RUNS / name).read_text())
     return rows
 
 
@@ -108,6 +115,15 @@ def main() -> None:
     c.loglog(sizes, per_pack, "s--", color="C1", label="median relaxations per pack")
     c.loglog(sizes, q[0, 1] * (sizes / sizes[0]) ** 0.5, ":", color="r", lw=1,
              label="N^0.5 (what N^1.5 per pack would need)")  # fmt: skip
+    e_soft = None
+    if SOFTEST.exists():
+        soft = [r for r in json.loads(SOFTEST.read_text()) if r["status"] == "isostatic"]
+        n_s = np.array(sorted({r["n"] for r in soft}))
+        inv = np.array([np.median([1 / r["s_min"] for r in soft if r["n"] == n]) for n in n_s])
+        e_soft = fit(n_s, inv)
+        ref = q[0, 1] / np.interp(sizes[0], n_s, inv)
+        c.loglog(n_s, inv * ref, "^-", color="C2",
+                 label=f"1 / omega_min of D = M M^T (scaled): N^{e_soft:.2f}")  # fmt: skip
     c.set(
         xlabel="N (beads)", ylabel="count", title="(c) steps per relaxation, relaxations per pack"
     )
@@ -124,13 +140,15 @@ def main() -> None:
     d.set(xlabel="pressure of the relaxed state (eps / d^2)", ylabel="FIRE steps of the relaxation",
           title="(d) one point per relaxation of a jammed state")  # fmt: skip
     d.legend(fontsize=7, loc="upper right")
-    fig.suptitle("jammed packs, bidisperse 1.4, seeds SeedSequence([2012, N, k]), code of "
-                 "2026-12-15 (displacement FIRE, lost-branch rule)", fontsize=9)  # fmt: skip
+    fig.suptitle("jammed packs, bidisperse 1.4, seeds SeedSequence([2012, N, k]); builder of "
+                 "2026-12-15 (displacement FIRE, lost-branch rule); runs of 2026-12-15, N = 8,192 "
+                 "k = 5-9 and the softest modes of 2026-12-24", fontsize=9)  # fmt: skip
     fig.tight_layout()
     out = RESULTS / "jammed_scaling.png"
     fig.savefig(out, dpi=110)
     print(json.dumps({"bead_steps_512_4096": e4096, "bead_steps_512_8192": e8192,
                       "pressure_at_target": e_p, "steps_per_relaxation": e_relax,
+                      "inverse_omega_min": e_soft,
                       "relaxations_per_pack": per_pack.tolist(),
                       "steps_vs_pressure": slopes}))  # fmt: skip
     print(out)
