@@ -654,7 +654,7 @@ def test_auto_rank_method_reproducibility_and_dense_fallback():
 
 
 def test_force_solution_reporting_by_hand():
-    from isostatic.errors import ForceBalanceError
+    from isostatic.errors import InconsistentLoadError
     from isostatic.mechanics.solvers import ForceSolver
 
     solver = ForceSolver(_tall())
@@ -667,14 +667,18 @@ def test_force_solution_reporting_by_hand():
     stacked = solver.solve(np.stack([_load(_ALONG), np.zeros((2, 2))]))
     assert stacked.backward_error.shape == (2,) and stacked.residual[1] == 0.0
     # A floppy component of 0.6e-8 passes the consistency bound (1e-8) but its force-balance
-    # residual, 0.6e-8 of the load, fails the residual bound 1e-9: refused with that residual,
-    # alone or beside 50 clean loads (the residual is relative to each load's own norm).
+    # residual, 0.6e-8 of the load, fails the residual bound 1e-9: refused as an inconsistent
+    # load with that projection (before 2026-12-24: ForceBalanceError), alone or beside 50
+    # clean loads (the residual is relative to each load's own norm).
     bad = _load(_ALONG + 0.6e-8 * _PERP)
-    with pytest.raises(ForceBalanceError) as err:
+    with pytest.raises(InconsistentLoadError, match="floppy mode") as err:
         solver.solve(bad)
-    assert err.value.residual == pytest.approx(0.6e-8, rel=1e-3)
-    with pytest.raises(ForceBalanceError):
+    assert err.value.projection == pytest.approx(0.6e-8, rel=1e-3)
+    with pytest.raises(InconsistentLoadError):
         solver.solve(np.stack([bad] + [_load(_ALONG)] * 50))
+    # Below the residual bound it is accepted, with its residual reported.
+    ok = solver.solve(_load(_ALONG + 0.6e-9 * _PERP))
+    assert ok.residual == pytest.approx(0.6e-9, rel=1e-3)
     # An iterative method does not know the rank: -1 for the counts, iteration counts given.
     it = ForceSolver(_tall(), method="lsqr")
     one = it.solve(_load(_ALONG, 2.5))

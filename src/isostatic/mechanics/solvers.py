@@ -682,6 +682,21 @@ class ForceSolver:
         rejected = ~(rel <= self.residual_tol) & ~(backward <= self.backward_tol)
         if np.any(rejected):
             worst = int(np.flatnonzero(rejected)[np.argmax(rel[rejected])])
+            v = self.floppy_modes
+            if v is not None and v.shape[1] and norms[worst] > 0:
+                # A floppy component below consistency_tol but above residual_tol is what the
+                # least-squares residual then is: name the cause, not the symptom.
+                proj = float(np.linalg.norm(v.T @ b[:, worst]) / norms[worst])
+                if proj > self.residual_tol:
+                    raise InconsistentLoadError(
+                        f"the load is not in the image of M to within the residual bound "
+                        f"{self.residual_tol:g}: load {worst} has a relative component "
+                        f"{proj:.3g} along the network's {v.shape[1]} floppy mode(s) (below the "
+                        f"consistency bound {self.consistency_tol:g}, but no contact forces "
+                        f"balance it: residual {rel[worst]:.3g}). Remove that component, spread "
+                        "the force over a cluster (isostatic.cluster_force) or add a boundary.",
+                        projection=proj,
+                    )
             raise ForceBalanceError(
                 f"method {self.method!r}: relative force-balance residual {rel[worst]:.3g} of "
                 f"load {worst} exceeds the bound {self.residual_tol:g} and its backward error "
