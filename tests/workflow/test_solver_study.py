@@ -68,3 +68,28 @@ def test_rank_comparison_records_a_sparse_count_that_did_not_converge(monkeypatc
     assert bad.sparse_null_space_dimension == -1 and bad.dense_null_space_dimension >= 0
     ax = plot_rank_comparison(list(by.values()))
     assert [t.get_text() for t in ax.texts] == ["sparse did not converge"]
+
+
+def test_a_floppy_network_with_no_balanceable_cluster_is_recorded_not_a_crash(monkeypatch):
+    # The slow end-to-end run of 2026-12-24 (an AMD EPYC guest; the Intel one before passed)
+    # stopped here with ZeroDivisionError: on the N = 512 floor-only network (9 floppy modes,
+    # s_min 1.1e-9 s_max) no cluster force met the solver's bounds, so no load was left. The
+    # network is now listed without a reference and the others are still timed.
+    import isostatic.workflow.jobs.solver_study as study
+    from isostatic.errors import InconsistentLoadError
+    from networks import remove_contacts
+
+    def refuse(*args, **kwargs):
+        raise InconsistentLoadError("no cluster (test)")
+
+    monkeypatch.setattr(study, "cluster_force", refuse)
+    nets = {
+        "floppy": remove_contacts(henneberg(60, seed=8), 3, seed=9),
+        "iso": henneberg(60, seed=1),
+    }
+    records, refs = compare_solvers(nets, n_loads=2, repeats=1, iterative_tolerances=(1e-8,))
+    assert (
+        refs["floppy"].startswith("no reference: no cluster force") and "(test)" in refs["floppy"]
+    )
+    assert refs["iso"] == "dense SVD"
+    assert {r.label for r in records} == {"iso"}

@@ -108,15 +108,25 @@ def compare_solvers(
         if auto_solver.floppy_modes is not None and auto_solver.floppy_modes.shape[1]:
             # Floppy network (e.g. a floor cut with a free top): point forces are not
             # balanceable, so each load is spread over a cluster (paper Sec. IV.B).
+            why = ""
             for k, bead in enumerate(beads):
                 loads[k] = 0.0
                 try:
                     loads[k] = cluster_force(
                         net, int(bead), (0.0, -1.0), solver=auto_solver
                     ).applied
-                except IsostaticError:
+                except IsostaticError as exc:
+                    why = str(exc)
                     continue
             loads = loads[np.any(loads != 0.0, axis=(1, 2))]
+            if loads.shape[0] == 0:
+                # Recorded, not a crash: e.g. the N = 512 floor-only network (9 floppy modes,
+                # s_min 1.1e-9 s_max) on one CPU type had no cluster within the solver's bounds.
+                references[label] = (
+                    f"no reference: no cluster force at any of the {beads.size} chosen beads "
+                    f"could be balanced ({why})"
+                )
+                continue
         rhs = applied_vector(net, loads)
         try:
             ref, references[label] = reference_forces(net, rhs, dense_limit=dense_limit)
