@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
@@ -33,21 +34,38 @@ def _worker_version() -> str:
     return isostatic.__version__
 
 
-def check_worker_versions(client) -> None:
+def check_worker_versions(client, attempts: int = 3, pause: float = 1.0) -> None:
     """Raise :class:`WorkerVersionError` unless every worker runs this process's isostatic.
 
     Workers of an external cluster need the package importable (``pip install`` of the same
     checkout on every worker, or a shared environment); a worker without it, or with another
-    version, would compute with other code.
+    version, would compute with other code. A worker that is lost while it is asked (killed or
+    pre-empted: the broadcast then fails for it) is asked again, up to ``attempts`` times,
+    ``pause`` seconds apart, by which time the scheduler has dropped it; one that never answers
+    is refused with the reason.
     """
     import isostatic
 
-    try:
-        versions = client.run(_worker_version)
-    except ModuleNotFoundError as exc:  # raised on the client when a worker cannot import it
+    for _ in range(int(attempts)):
+        # on_error="return": a failure on one worker (its import, or its connection) comes back
+        # as that worker's value instead of aborting the whole check.
+        versions = client.run(_worker_version, on_error="return")
+        missing = {w: v for w, v in versions.items() if isinstance(v, ImportError)}
+        if missing:
+            raise WorkerVersionError(
+                f"a Dask worker cannot import isostatic ({next(iter(missing.values()))}; "
+                f"workers: {sorted(missing)}); install the package on every worker"
+            )
+        lost = {w: v for w, v in versions.items() if isinstance(v, BaseException)}
+        if not lost:
+            break
+        time.sleep(float(pause))
+    else:
+        worker, exc = next(iter(lost.items()))
         raise WorkerVersionError(
-            f"a Dask worker cannot import isostatic ({exc}); install the package on every worker"
-        ) from None
+            f"Dask worker(s) {sorted(lost)} did not answer the version check in {attempts} "
+            f"attempts (last error on {worker}: {type(exc).__name__}: {exc})"
+        )
     other = {w: v for w, v in versions.items() if v != isostatic.__version__}
     if other:
         raise WorkerVersionError(
