@@ -1,5 +1,6 @@
 """``rank_analysis(method="sparse")`` reports the true smallest non-zero singular value (or NaN
-when it cannot resolve it), against the dense SVD and matrices of known spectrum.
+when it cannot resolve it) and a certified zero count, against the dense SVD and matrices of
+known spectrum.
 
 Before 2026-12-24 it reported the smallest Ritz value of its last block, which unconverged block
 vectors pull towards zero: 0.13-0.55 of the dense value on the jammed packs below.
@@ -11,9 +12,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from isostatic.errors import ConvergenceError
+from isostatic.floors.cuts import floor_cut
 from isostatic.mechanics.matrices import contact_matrix
 from isostatic.mechanics.rank import rank_analysis
 from isostatic.packs import jammed, lattice
+from isostatic.seeding import derive_seed_sequence
 
 
 def _low_rank(m: int, n: int, s: np.ndarray, seed: int) -> sp.csc_matrix:
@@ -70,3 +74,34 @@ def test_sparse_s_min_below_the_shift_is_nan_not_a_guess():
     s[40:] *= 10.0
     got = rank_analysis(_low_rank(80, 80, s, seed=8), method="sparse")
     assert got.s_min_nonzero == pytest.approx(1e-6, rel=1e-2)
+
+
+def test_sparse_count_of_a_default_sweep_floor_equals_the_dense_one():
+    # Pack 8 of the default sweep's isotropic N = 512 ensemble, cut at y = 0 (984 x 984, free
+    # top): 8 floppy modes by the dense SVD (the next singular values 6.2e-8 and 2.6e-4 of
+    # s_max). Until 2026-12-24 the sparse method counted 7: one zero-cluster vector had not
+    # converged, its Ritz value (1.2e-8 s_max) lay just above the region whose convergence was
+    # checked, and it was taken for a non-zero singular value.
+    ss = derive_seed_sequence(2012, "isotropic", {"alpha": 1.4, "n_beads": 512}, 8)
+    floor = floor_cut(jammed(512, 1.4, ss), 0.0)
+    dense = rank_analysis(floor, method="dense")
+    got = rank_analysis(floor, method="sparse", vectors=True)
+    assert dense.floppy_mode_count == 8
+    assert (got.rank, got.floppy_mode_count) == (dense.rank, dense.floppy_mode_count)
+    # The smallest non-zero value, 6.2e-8 s_max, lies below twice the shift: not resolved.
+    assert np.isnan(got.s_min_nonzero)
+    m = contact_matrix(floor)
+    assert np.abs(m.T @ got.left_null_space).max() < 1e-10 * got.s_max
+
+
+def test_an_uncertified_sparse_count_raises():
+    # Full rank, the smallest singular values crowded in [1e-6, 1.04e-6] s_max: two iterations
+    # do not converge the smallest, so neither it nor the count is certified and ``sparse``
+    # raises (``auto`` then falls back to the dense SVD); with the default budget it resolves.
+    s_max = 2.0
+    s = np.r_[np.linspace(1.0, s_max, 40), np.linspace(1e-6, 1.04e-6, 40) * s_max]
+    a = _low_rank(80, 80, s, seed=8)
+    with pytest.raises(ConvergenceError, match="not certified"):
+        rank_analysis(a, method="sparse", max_iterations=2)
+    got = rank_analysis(a, method="sparse")
+    assert got.rank == 80 and got.s_min_nonzero == pytest.approx(2e-6, rel=1e-2)

@@ -27,7 +27,9 @@ Methods
     smallest Ritz value of ``A^2`` above the cluster (an upper bound by interlacing), iterated
     until a converged Ritz pair of A certifies it to 1 %; it is NaN (not resolved) when it lies
     between ``100 * tolerance`` and twice the shift, where the values nearest the shift need not
-    be the smallest (use ``lu`` or ``dense`` there).
+    be the smallest (use ``lu`` or ``dense`` there). Without that certificate the zero count is
+    not trusted either (an unconverged member of the zero cluster looks like a small non-zero
+    value): ConvergenceError, on which ``auto`` falls back to the dense SVD.
 ``lu``
     Square M of full structural rank only: block inverse iteration with the sparse LU of M
     itself (no shift), ``X <- (M^T M)^-1 X = M^-1 M^-T X``, with Rayleigh-Ritz by the SVD of the
@@ -289,12 +291,13 @@ def _sparse(
     # singular values of A X) are free of that: by interlacing the smallest one above the zero
     # cluster, c, is >= s_min, and it falls onto s_min as the iteration (which amplifies the
     # eigenvalues nearest the shift delta most) goes on. c is reported once a converged Ritz
-    # pair of A (residual <= 1 %, computed to eps s_max, unlike A^2 ones) certifies a singular
-    # value within 1 % of it. Values in the zero cluster's region (<= near_limit) converged with
-    # the cluster above. Between near_limit and 2 delta the values nearest the shift need not be
-    # the smallest, so a smaller one may be missing from the block: NaN ("not resolved", use
-    # ``lu`` or ``dense``), as after max_iterations without a certificate.
+    # pair of A (residual <= 1 %) or the A^2 residual of its own Ritz vector certifies a
+    # singular value within 1 % of it. Values in the zero cluster's region (<= near_limit)
+    # converged with the cluster above. Between near_limit and 2 delta the values nearest the
+    # shift need not be the smallest, so a smaller one may be missing from the block: NaN ("not
+    # resolved", use ``lu`` or ``dense``). No certificate in max_iterations: ConvergenceError.
     s_min = np.nan
+    certified = False
     spare = x.shape[1] - int(np.count_nonzero(np.abs(theta) <= near_limit))
     if spare < 16 and x.shape[1] < size:
         # A block that only just holds the zero cluster leaves too few vectors to separate the
@@ -305,18 +308,35 @@ def _sparse(
         mag = np.abs(theta)
         in_cluster = (mag > tol) & (mag <= near_limit)
         if np.any(in_cluster):
-            s_min = float(mag[in_cluster].min())
+            s_min, certified = float(mag[in_cluster].min()), True
             break
-        sig = np.linalg.svd(jw @ x, compute_uv=False)
-        c = sig[sig > tol].min() if np.any(sig > tol) else None
-        if c is None:
+        _, sig, wt = np.linalg.svd(jw @ x, full_matrices=False)
+        above = np.flatnonzero(sig > tol)
+        if above.size == 0:
+            certified = True  # nothing above the tolerance in the block to resolve
             break
-        certified = (mag > tol) & (resid <= 0.01 * mag) & (np.abs(mag - c) <= 0.01 * c)
-        if np.any(certified):
+        k = above[-1]
+        c = sig[k]
+        pair = (mag > tol) & (resid <= 0.01 * mag) & (np.abs(mag - c) <= 0.01 * c)
+        # Or A^2's own residual (rounding eps s_max^2, small against c^2 above the shift): a
+        # degenerate c (+-c equally amplified, e.g. M = I) never gives a converged pair of A.
+        z = x @ wt[k]
+        az = jw @ z
+        if np.any(pair) or np.linalg.norm(jw @ az - c * c * z) <= 0.02 * c * c:
             if c > 2 * delta:
                 s_min = float(c)
+            certified = True
             break
         x, theta, resid = iterate(x)
+    if not certified:
+        # The smallest value above the tolerance is still a mixture, and an unconverged
+        # member of the zero cluster looks just like that (a 984 x 984 floor of the default
+        # sweep was counted with 7 floppy modes instead of 8 before this check): the count is
+        # not certified.
+        raise ConvergenceError(
+            f"sparse rank: the smallest singular value above the tolerance did not converge in "
+            f"{max_iterations} iterations (block {x.shape[1]}); the zero count is not certified"
+        )
     zero = np.abs(theta) <= tol
     z = int(np.count_nonzero(zero))
     if (m + n - z) % 2:
