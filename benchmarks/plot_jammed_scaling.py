@@ -141,7 +141,7 @@ def main() -> None:
           title="(d) one point per relaxation of a jammed state")  # fmt: skip
     d.legend(fontsize=7, loc="upper right")
     fig.suptitle("jammed packs, bidisperse 1.4, seeds SeedSequence([2012, N, k]); builder of "
-                 "2026-12-15 (displacement FIRE, lost-branch rule); runs of 2026-12-15, N = 8,192 "
+                 "2026-12-15 (displacement FIRE, lost-branch rule)\nruns of 2026-12-15, N = 8,192 "
                  "k = 5-9 and the softest modes of 2026-12-24", fontsize=9)  # fmt: skip
     fig.tight_layout()
     out = RESULTS / "jammed_scaling.png"
