@@ -10,6 +10,7 @@ __all__ = [
     "ConvergenceError",
     "ForceBalanceError",
     "InconsistentLoadError",
+    "InsufficientDataError",
     "InvalidArgumentError",
     "IsostaticError",
     "NetworkValidationError",
@@ -68,3 +69,10 @@ class ConvergenceError(IsostaticError):
 
 class ConfigError(IsostaticError, ValueError):
     """A configuration key or value is invalid; the message names the key."""
+
+
+class InsufficientDataError(IsostaticError, ValueError):
+    """Too few independent units (packs, sizes) for the asked statistic or error bar.
+
+    Raised instead of returning an error bar of zero (one pack has no spread to resample).
+    """
