@@ -1,0 +1,255 @@
+"""Every light-cone estimator on the same realisations, and the rule for the headline phi.
+
+The light-cone angle phi of an ensemble can be read several ways, and on the sequential packs
+they disagree by more than their errors (depth-5 mean-profile peak 41.5 +- 9.1 against the depth
+fit 26.3 +- 2.4 at bidisperse 2.0). :func:`compare_phi_estimators` computes them all on the same
+realisations, each with a bootstrap over packs, together with the tail exponent of the
+realisations' magnitudes (a tail exponent below 2 means an infinite variance: the mean profile is
+ruled by a few realisations):
+
+``mean_profile_peak``
+    Peaks of the bin-wise mean profile at the paper's depth (the paper's estimator).
+``median_profile_peak``
+    Peaks of the bin-wise median profile (robust, but ~0 for sparse force chains).
+``trimmed_mean_profile_peak``
+    Peaks of the bin-wise trimmed mean (``trim`` of the realisations cut at each end).
+``realisation_peak_median``
+    The median over realisations of each realisation's own peak angle (robust to the tail and
+    defined for sparse chains).
+``depth_fit``
+    The fit of the mean profile's peak positions against depth (a straight cone through the
+    forcing point).
+
+:func:`headline_phi` states the rule for the one phi a table headlines.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from isostatic.observables.light_cone import (
+    ResponseTail,
+    angular_resolution,
+    light_cone_angle,
+    light_cone_depths,
+    response_tail,
+)
+from isostatic.resampling import BootstrapEstimate, bootstrap, rows_of_units
+
+__all__ = [
+    "ESTIMATORS",
+    "HEADLINE_RULE",
+    "PhiEstimates",
+    "compare_phi_estimators",
+    "headline_phi",
+]
+
+ESTIMATORS = (
+    "mean_profile_peak",
+    "median_profile_peak",
+    "trimmed_mean_profile_peak",
+    "realisation_peak_median",
+    "depth_fit",
+)
+
+#: Largest chi^2/dof of the peak-vs-depth fit for the cone to count as straight.
+STRAIGHT_CONE_CHI2 = 4.0
+#: A headline error above this (degrees) leaves the row unresolved (issue: phi error <= 3 deg).
+RESOLVED_ERROR_DEG = 3.0
+
+HEADLINE_RULE = (
+    "depth_fit where the realisations' tail exponent is >= 2 and the peak-vs-depth fit is a "
+    f"straight cone (chi2/dof <= {STRAIGHT_CONE_CHI2:g}, >= 3 depths); else, where the tail "
+    "exponent is < 2 (mean ruled by a few realisations), median_profile_peak if the median "
+    "profile has two peaks, otherwise realisation_peak_median; else mean_profile_peak. "
+    f"Resolved when the headline error (bootstrap over packs) is <= {RESOLVED_ERROR_DEG:g} deg."
+)
+
+
+@dataclass(frozen=True)
+class PhiEstimates:
+    """All estimators of one ensemble's light-cone angle.
+
+    Attributes
+    ----------
+    estimates : mapping of str to BootstrapEstimate
+        phi (degrees) of each estimator in :data:`ESTIMATORS`, bootstrapped over packs.
+    resolution : mapping of str to float
+        The bin quantisation ``bin_width / sqrt(12)`` propagated to each estimator's phi
+        (degrees; for the depth fit, through the fit): a bootstrap cannot see it (a peak locked
+        to one bin has a bootstrap error of 0), so :func:`headline_phi` adds it in quadrature.
+    status : mapping of str to str
+        The peak status on the full sample (``"two_peaks"``, ``"single_peak"``,
+        ``"zero_everywhere"``, ``"too_few_depths"``, ...).
+    tail : ResponseTail
+        Tail exponent and dominance of the realisations' magnitudes at ``depth``.
+    depth : float
+    n_packs, n_realisations : int
+    """
+
+    estimates: Mapping[str, BootstrapEstimate]
+    resolution: Mapping[str, float]
+    status: Mapping[str, str]
+    tail: ResponseTail
+    depth: float
+    n_packs: int
+    n_realisations: int
+    extra: Mapping[str, float] = field(default_factory=dict)
+
+
+def _peak_phi(profile: np.ndarray, centres: np.ndarray, depth: float, statistic: str) -> tuple:
+    try:
+        cone = light_cone_angle(profile, centres, depth, n_bootstrap=0, statistic=statistic)
+    except ValueError:  # all-zero profiles: the library's InvalidArgumentError (a ValueError)
+        return "zero_everywhere", float("nan")
+    return cone.status, float(cone.phi)
+
+
+def _trimmed(rows: np.ndarray, trim: float) -> np.ndarray:
+    from scipy.stats import trim_mean
+
+    return trim_mean(rows, trim, axis=0)[None, ...]
+
+
+def _depth_fit(depth_profiles, centres, depths) -> tuple[str, float, float, float]:
+    """Status, phi, chi^2/dof and resolution error (degrees) of the peak-vs-depth fit."""
+    fit = light_cone_depths(depth_profiles, centres, depths, n_bootstrap=0)
+    status = "ok" if np.count_nonzero(fit.used) >= 3 else "too_few_depths"
+    return status, float(fit.phi), float(fit.chi2_dof), float(fit.phi_error)
+
+
+def _realisation_median(phis: np.ndarray) -> tuple[str, float]:
+    if not np.isfinite(phis).any():
+        return "no_realisation_peak", float("nan")
+    return "ok", float(np.nanmedian(phis))
+
+
+def _statistics(profiles, depth_profiles, centres, depth, depths, trim, per_realisation):
+    """The estimators as functions of the chosen rows: rows -> (status, phi in degrees)."""
+    return {
+        "mean_profile_peak": lambda r: _peak_phi(profiles[r], centres, depth, "mean"),
+        "median_profile_peak": lambda r: _peak_phi(profiles[r], centres, depth, "median"),
+        "trimmed_mean_profile_peak": lambda r: _peak_phi(
+            _trimmed(profiles[r], trim), centres, depth, "mean"
+        ),
+        "realisation_peak_median": lambda r: _realisation_median(per_realisation[r]),
+        "depth_fit": lambda r: _depth_fit(depth_profiles[r], centres, depths)[:2],
+    }
+
+
+def compare_phi_estimators(
+    profiles: np.ndarray,
+    depth_profiles: np.ndarray,
+    offsets: np.ndarray,
+    bin_centres: np.ndarray,
+    depth: float,
+    depths: np.ndarray,
+    *,
+    bin_width: float,
+    rng: np.random.Generator,
+    n_resamples: int = 200,
+    trim: float = 0.1,
+) -> PhiEstimates:
+    """Every estimator of phi on the same realisations, bootstrapped over packs.
+
+    Parameters
+    ----------
+    profiles : ndarray, shape (R, nbins, 2)
+        G at ``depth`` of every successful realisation, packs in order.
+    depth_profiles : ndarray, shape (R, D, nbins, 2)
+        G at each of ``depths`` (NaN rows where a line lies below the floor).
+    offsets : ndarray of int, shape (P+1,)
+        Pack p owns realisations ``offsets[p]:offsets[p+1]``.
+    bin_centres : ndarray, shape (nbins,)
+        Relative to the forcing point (mean diameters).
+    depth : float
+        The paper's depth (mean diameters).
+    depths : ndarray, shape (D,)
+    bin_width : float
+        For the tail magnitudes.
+    rng : numpy.random.Generator
+        For the bootstrap.
+    n_resamples : int
+        Bootstrap resamples over packs.
+    trim : float
+        Fraction cut at each end for the trimmed mean.
+
+    Returns
+    -------
+    PhiEstimates
+    """
+    profiles = np.asarray(profiles, dtype=np.float64)
+    centres = np.asarray(bin_centres, dtype=np.float64)
+    per_realisation = np.array(
+        [_peak_phi(profiles[i : i + 1], centres, depth, "mean")[1] for i in range(len(profiles))]
+    )
+    stats = _statistics(
+        profiles, np.asarray(depth_profiles), centres, depth, np.asarray(depths), trim,
+        per_realisation,
+    )  # fmt: skip
+    n_packs = len(offsets) - 1
+    estimates, status, resolution = {}, {}, {}
+    fit = _depth_fit(depth_profiles, centres, depths)
+    for name, stat in stats.items():
+        status[name], phi_all = stat(np.arange(len(profiles)))
+        resolution[name] = (
+            fit[3] if name == "depth_fit" else angular_resolution(phi_all, bin_width, depth)
+        )
+        estimates[name] = bootstrap(
+            lambda units, stat=stat: stat(rows_of_units(offsets, units))[1],
+            n_packs,
+            unit="packs",
+            n_resamples=n_resamples,
+            rng=rng,
+        )
+    return PhiEstimates(
+        estimates=estimates,
+        resolution=resolution,
+        status=status,
+        tail=response_tail(profiles, bin_width),
+        depth=float(depth),
+        n_packs=int(n_packs),
+        n_realisations=len(profiles),
+        extra={"depth_fit_chi2_dof": fit[2]},
+    )
+
+
+def headline_phi(phi: PhiEstimates) -> tuple[str, float, float, bool, str]:
+    """The estimator :data:`HEADLINE_RULE` picks for a table's headline phi.
+
+    Parameters
+    ----------
+    phi : PhiEstimates
+
+    Returns
+    -------
+    (estimator, phi, phi_error, resolved, reason) : tuple
+        The chosen estimator's name, its phi and error (degrees: the bootstrap over packs and
+        the bin resolution in quadrature), whether the error is at most
+        :data:`RESOLVED_ERROR_DEG`, and why it was chosen.
+    """
+    fit = phi.estimates["depth_fit"]
+    chi2 = phi.extra.get("depth_fit_chi2_dof", float("nan"))
+    heavy = not (phi.tail.alpha >= 2.0)
+    if (
+        not heavy
+        and phi.status["depth_fit"] == "ok"
+        and np.isfinite(fit.estimate)
+        and (chi2 <= STRAIGHT_CONE_CHI2)
+    ):
+        name, why = "depth_fit", f"straight cone (chi2/dof {chi2:.2g}), tail {phi.tail.alpha:.2g}"
+    elif heavy and phi.status["median_profile_peak"] == "two_peaks":
+        name, why = "median_profile_peak", f"tail exponent {phi.tail.alpha:.2g} < 2"
+    elif heavy:
+        name = "realisation_peak_median"
+        why = f"tail exponent {phi.tail.alpha:.2g} < 2 and the median profile has no two peaks"
+    else:
+        name = "mean_profile_peak"
+        why = f"no straight cone (depth fit {phi.status['depth_fit']}, chi2/dof {chi2:.2g})"
+    est = phi.estimates[name]
+    error = float(np.hypot(est.error, phi.resolution[name]))
+    resolved = bool(np.isfinite(error) and error <= RESOLVED_ERROR_DEG)
+    return name, float(est.estimate), error, resolved, why

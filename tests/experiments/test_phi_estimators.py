@@ -1,0 +1,55 @@
+"""Every phi estimator on rhombic lattices (phi = bond angle) and the headline rule."""
+
+import numpy as np
+import pytest
+
+from isostatic.experiments.phi_estimators import (
+    ESTIMATORS,
+    compare_phi_estimators,
+    headline_phi,
+)
+from isostatic.forcing import ResponseSettings
+from isostatic.observables.realisations import common_x_range, pack_responses
+from isostatic.packs.rhombic import rhombic_lattice
+
+
+def _ensemble(theta, beta, packs=4, forcings=8):
+    settings = ResponseSettings(forcings=forcings, depths=(3, 4, 5, 6, 7, 8))
+    width = 2.6 * 8 * np.tan(np.radians(theta))
+    nets = [rhombic_lattice(theta, 900, beta, seed=s, width=width) for s in range(packs)]
+    x_range = common_x_range(nets, settings.bin_width)
+    rows, depth_rows, offsets = [], [], [0]
+    for i, net in enumerate(nets):
+        top = np.argsort(net.positions[:, 1])[-net.info["columns"] :][:forcings]
+        r = pack_responses(net, top, settings, x_range, i, depths=settings.depths)
+        rows.append(r.profiles[r.ok])
+        depth_rows.append(r.depth_profiles[r.ok])
+        offsets.append(offsets[-1] + int(r.ok.sum()))
+    centres = 0.5 * (r.bin_edges[1:] + r.bin_edges[:-1])
+    return compare_phi_estimators(
+        np.concatenate(rows), np.concatenate(depth_rows), np.array(offsets), centres, 5.0,
+        np.array(settings.depths), bin_width=settings.bin_width,
+        rng=np.random.default_rng(0), n_resamples=60,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("theta", [30.0, 50.0])
+def test_every_estimator_finds_the_bond_angle_of_a_lattice(theta):
+    est = _ensemble(theta, 0.2)
+    assert set(est.estimates) == set(ESTIMATORS)
+    for name in ESTIMATORS:
+        e = est.estimates[name]
+        assert e.unit == "packs" and e.n_units == 4
+        # Bin quantisation at depth 5 (bins 0.5): a few degrees at most.
+        assert e.estimate == pytest.approx(theta, abs=3.0), name
+    name, phi, error, resolved, why = headline_phi(est)
+    assert name == "depth_fit", why
+    assert phi == pytest.approx(theta, abs=1.0)
+    assert resolved and error > 0
+
+
+def test_heavy_tails_switch_the_headline_to_a_robust_estimator():
+    est = _ensemble(45.0, 0.2)
+    heavy = type(est.tail)(**{**est.tail.__dict__, "alpha": 1.2, "dominated": True})
+    name, *_ = headline_phi(type(est)(**{**est.__dict__, "tail": heavy}))
+    assert name in ("median_profile_peak", "realisation_peak_median")
