@@ -52,4 +52,4 @@ def test_heavy_tails_switch_the_headline_to_a_robust_estimator():
     est = _ensemble(45.0, 0.2)
     heavy = type(est.tail)(**{**est.tail.__dict__, "alpha": 1.2, "dominated": True})
     name, *_ = headline_phi(type(est)(**{**est.__dict__, "tail": heavy}))
-    assert name in ("median_profile_peak", "realisation_peak_median")
+    assert name in ("median_profile_peak", "trimmed_mean_profile_peak")

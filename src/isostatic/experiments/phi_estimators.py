@@ -25,11 +25,14 @@ ruled by a few realisations):
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
+from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
+from isostatic.network import ContactNetwork
 from isostatic.observables.light_cone import (
     ResponseTail,
     angular_resolution,
@@ -37,13 +40,16 @@ from isostatic.observables.light_cone import (
     light_cone_depths,
     response_tail,
 )
+from isostatic.observables.realisations import common_x_range, pack_responses
 from isostatic.resampling import BootstrapEstimate, bootstrap, rows_of_units
+from isostatic.seeding import derive_rng
 
 __all__ = [
     "ESTIMATORS",
     "HEADLINE_RULE",
     "PhiEstimates",
     "compare_phi_estimators",
+    "ensemble_phi_estimates",
     "headline_phi",
 ]
 
@@ -61,11 +67,13 @@ STRAIGHT_CONE_CHI2 = 4.0
 RESOLVED_ERROR_DEG = 3.0
 
 HEADLINE_RULE = (
-    "depth_fit where the realisations' tail exponent is >= 2 and the peak-vs-depth fit is a "
-    f"straight cone (chi2/dof <= {STRAIGHT_CONE_CHI2:g}, >= 3 depths); else, where the tail "
-    "exponent is < 2 (mean ruled by a few realisations), median_profile_peak if the median "
-    "profile has two peaks, otherwise realisation_peak_median; else mean_profile_peak. "
-    f"Resolved when the headline error (bootstrap over packs) is <= {RESOLVED_ERROR_DEG:g} deg."
+    "depth_fit where the realisations' tail exponent is >= 2 and the peaks lie on a straight "
+    f"cone (chi2/dof <= {STRAIGHT_CONE_CHI2:g} against pack-bootstrap errors, >= 3 depths); "
+    "else, where the tail exponent is < 2 (the mean is ruled by a few realisations), "
+    "median_profile_peak if the median profile has two peaks, otherwise "
+    "trimmed_mean_profile_peak; else mean_profile_peak (the paper's estimator). Resolved when "
+    "the headline error (bootstrap over packs, with the bin resolution) is <= "
+    f"{RESOLVED_ERROR_DEG:g} deg."
 )
 
 
@@ -114,11 +122,35 @@ def _trimmed(rows: np.ndarray, trim: float) -> np.ndarray:
     return trim_mean(rows, trim, axis=0)[None, ...]
 
 
-def _depth_fit(depth_profiles, centres, depths) -> tuple[str, float, float, float]:
-    """Status, phi, chi^2/dof and resolution error (degrees) of the peak-vs-depth fit."""
+def _depth_fit(depth_profiles, centres, depths) -> tuple[str, float, float, np.ndarray]:
+    """Status, phi, resolution error (degrees) and peak positions x_peak (D,) of the
+    peak-vs-depth fit of the mean profiles."""
     fit = light_cone_depths(depth_profiles, centres, depths, n_bootstrap=0)
     status = "ok" if np.count_nonzero(fit.used) >= 3 else "too_few_depths"
-    return status, float(fit.phi), float(fit.chi2_dof), float(fit.phi_error)
+    x_peak = np.where(fit.used, fit.x_peak, np.nan)
+    return status, float(fit.phi), float(fit.phi_error), x_peak
+
+
+def _straightness(x_peak: BootstrapEstimate, depths: np.ndarray, bin_width: float) -> float:
+    """chi^2/dof of ``x_peak = s depth`` with the per-depth errors of a bootstrap over packs
+    and the bin resolution ``bin_width / sqrt(12)`` in quadrature.
+
+    The library's depth fit weighs the depths by a bootstrap over realisations (too narrow for
+    correlated realisations) or, without one, by the bin resolution alone; a straight cone is
+    judged here against the scatter between packs. Depths where a resample lost its two peaks
+    are left out.
+    """
+    x = np.asarray(x_peak.estimate, dtype=np.float64)
+    samples = np.asarray(x_peak.samples, dtype=np.float64)
+    columns = [samples[np.isfinite(samples[:, d]), d] for d in range(x.size)]
+    boot = np.array([c.std(ddof=1) if c.size > 1 else np.nan for c in columns])
+    err = np.hypot(boot, bin_width / np.sqrt(12.0))
+    use = np.isfinite(x) & np.isfinite(err) & (err > 0)
+    if np.count_nonzero(use) < 3:
+        return float("nan")
+    d, xv, w = depths[use], x[use], 1.0 / err[use] ** 2
+    slope = np.sum(w * d * xv) / np.sum(w * d * d)
+    return float(np.sum(w * (xv - slope * d) ** 2) / (np.count_nonzero(use) - 1))
 
 
 def _realisation_median(phis: np.ndarray) -> tuple[str, float]:
@@ -137,6 +169,8 @@ def _statistics(profiles, depth_profiles, centres, depth, depths, trim, per_real
         ),
         "realisation_peak_median": lambda r: _realisation_median(per_realisation[r]),
         "depth_fit": lambda r: _depth_fit(depth_profiles[r], centres, depths)[:2],
+        # Not an estimator of phi: the peak positions per depth, for the straightness test.
+        "x_peak": lambda r: ("ok", _depth_fit(depth_profiles[r], centres, depths)[3]),
     }
 
 
@@ -195,9 +229,10 @@ def compare_phi_estimators(
     fit = _depth_fit(depth_profiles, centres, depths)
     for name, stat in stats.items():
         status[name], phi_all = stat(np.arange(len(profiles)))
-        resolution[name] = (
-            fit[3] if name == "depth_fit" else angular_resolution(phi_all, bin_width, depth)
-        )
+        if name != "x_peak":
+            resolution[name] = (
+                fit[2] if name == "depth_fit" else angular_resolution(phi_all, bin_width, depth)
+            )
         estimates[name] = bootstrap(
             lambda units, stat=stat: stat(rows_of_units(offsets, units))[1],
             n_packs,
@@ -208,12 +243,12 @@ def compare_phi_estimators(
     return PhiEstimates(
         estimates=estimates,
         resolution=resolution,
-        status=status,
+        status={k: v for k, v in status.items() if k != "x_peak"},
         tail=response_tail(profiles, bin_width),
         depth=float(depth),
         n_packs=int(n_packs),
         n_realisations=len(profiles),
-        extra={"depth_fit_chi2_dof": fit[2]},
+        extra={"depth_fit_chi2_dof": _straightness(estimates.pop("x_peak"), depths, bin_width)},
     )
 
 
@@ -241,10 +276,10 @@ def headline_phi(phi: PhiEstimates) -> tuple[str, float, float, bool, str]:
         and (chi2 <= STRAIGHT_CONE_CHI2)
     ):
         name, why = "depth_fit", f"straight cone (chi2/dof {chi2:.2g}), tail {phi.tail.alpha:.2g}"
-    elif heavy and phi.status["median_profile_peak"] == "two_peaks":
+    elif heavy and phi.status["median_profile_peak"] == "two_peaks":  # lattices
         name, why = "median_profile_peak", f"tail exponent {phi.tail.alpha:.2g} < 2"
     elif heavy:
-        name = "realisation_peak_median"
+        name = "trimmed_mean_profile_peak"
         why = f"tail exponent {phi.tail.alpha:.2g} < 2 and the median profile has no two peaks"
     else:
         name = "mean_profile_peak"
@@ -253,3 +288,57 @@ def headline_phi(phi: PhiEstimates) -> tuple[str, float, float, bool, str]:
     error = float(np.hypot(est.error, phi.resolution[name]))
     resolved = bool(np.isfinite(error) and error <= RESOLVED_ERROR_DEG)
     return name, float(est.estimate), error, resolved, why
+
+
+def ensemble_phi_estimates(
+    networks: Sequence[ContactNetwork],
+    settings: ResponseSettings,
+    *,
+    seed: int,
+    identity: tuple = (),
+    n_resamples: int = 200,
+) -> PhiEstimates:
+    """Point responses of an ensemble and every phi estimator on them.
+
+    Parameters
+    ----------
+    networks : sequence of ContactNetwork, length P
+    settings : ResponseSettings
+        Forcing rule, number of forcings per pack, depth, depths (at least 3), bins, strip.
+    seed : int
+        Config seed; each pack's forcing beads come from ``derive_rng(seed, *identity, "forcing",
+        p)`` and the bootstrap from ``derive_rng(seed, *identity, "phi_bootstrap")``.
+    identity : tuple
+        The ensemble's identity (e.g. family and parameters) for the generators.
+    n_resamples : int
+        Bootstrap resamples over packs.
+
+    Returns
+    -------
+    PhiEstimates
+    """
+    if len(settings.depths) < 3:
+        raise InvalidArgumentError(
+            f"settings.depths must hold at least 3 depths for the depth fit; got {settings.depths}"
+        )
+    x_range = common_x_range(networks, settings.bin_width)
+    rows, depth_rows, offsets = [], [], [0]
+    for p, net in enumerate(networks):
+        rng = derive_rng(seed, *identity, "forcing", p)
+        beads = choose_forcings(forcing_candidates(net, settings), settings.forcings, rng)
+        r = pack_responses(net, beads, settings, x_range, p, depths=settings.depths)
+        rows.append(r.profiles[r.ok])
+        depth_rows.append(r.depth_profiles[r.ok])
+        offsets.append(offsets[-1] + int(np.count_nonzero(r.ok)))
+    centres = 0.5 * (r.bin_edges[1:] + r.bin_edges[:-1])
+    return compare_phi_estimators(
+        np.concatenate(rows),
+        np.concatenate(depth_rows),
+        np.asarray(offsets),
+        centres,
+        settings.depth,
+        np.asarray(settings.depths, dtype=np.float64),
+        bin_width=settings.bin_width,
+        rng=derive_rng(seed, *identity, "phi_bootstrap"),
+        n_resamples=n_resamples,
+    )
