@@ -154,4 +154,5 @@ def rows_of_units(offsets: np.ndarray, units: np.ndarray) -> np.ndarray:
     if units.size == 0:
         return np.zeros(0, dtype=np.int64)
     starts, stops = offsets[units], offsets[units + 1]
-    return np.concatenate([np.arange(a, b, dtype=np.int64) for a, b in zip(starts, stops)])
+    pieces = [np.arange(a, b, dtype=np.int64) for a, b in zip(starts, stops, strict=True)]
+    return np.concatenate(pieces)
