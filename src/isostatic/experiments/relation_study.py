@@ -14,7 +14,7 @@ not hang on the choice), headlining the estimator that :func:`headline_phi` pick
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +35,17 @@ from isostatic.packs.rhombic import rhombic_lattice
 from isostatic.resampling import BootstrapEstimate, bootstrap
 from isostatic.seeding import derive_rng
 
-__all__ = ["RelationRow", "RelationStudy", "relation_row", "relation_study", "rhombic_ensemble"]
+__all__ = [
+    "RelationRow",
+    "RelationSettings",
+    "RelationStudy",
+    "gaussian_target",
+    "relation_row",
+    "relation_rows",
+    "relation_study",
+    "rhombic_ensemble",
+    "swapped_ensemble",
+]
 
 
 @dataclass(frozen=True)
@@ -178,31 +188,74 @@ def rhombic_ensemble(
     ]  # fmt: skip
 
 
-def relation_study(rows: Sequence[RelationRow]) -> RelationStudy:
+def gaussian_target(centre: float, width: float = 8.0, bins: int = 45) -> np.ndarray:
+    """A folded P(theta) target: a Gaussian of ``width`` degrees centred at ``centre`` degrees,
+    on ``bins`` equal bins of [0, 90] degrees (normalised by the swap code)."""
+    mid = (np.arange(bins) + 0.5) * 90.0 / bins
+    return np.exp(-0.5 * ((mid - float(centre)) / float(width)) ** 2) + 1e-12
+
+
+def swapped_ensemble(
+    networks: Sequence[ContactNetwork],
+    centre: float,
+    *,
+    seed: int,
+    identity: tuple,
+    width: float = 8.0,
+    neighbours: float = 2.0,
+    max_attempts: int = 200_000,
+) -> list[ContactNetwork]:
+    """The packs with their contacts swapped toward a P(theta) centred at ``centre`` degrees.
+
+    Contact swaps (paper Sec. VI, :func:`~isostatic.packs.contact_swaps.swap_contacts`) keep the
+    beads and the isostatic count and move ``<theta>`` on purpose: measured on bidisperse 1.4
+    sequential packs of 512 beads with candidate pairs closer than 2.0 (r_i + r_j), targets at
+    15 / 25 / 65 / 75 degrees give ``<theta>`` 25 / 29 / 59 / 66 (from 44). Like the disordered
+    lattices, the result is a bond network: swapped-in pairs need not touch. Pack p's swaps use
+    ``derive_rng(seed, *identity, "swap", centre, p)``.
+    """
+    from isostatic.packs.contact_swaps import swap_contacts
+
+    target = gaussian_target(centre, width)
+    return [
+        swap_contacts(
+            net, target, neighbours=neighbours, max_attempts=max_attempts,
+            seed=derive_rng(seed, *identity, "swap", float(centre), p),
+        )[0]
+        for p, net in enumerate(networks)
+    ]  # fmt: skip
+
+
+def relation_study(rows: Sequence[RelationRow], *, resolved_only: bool = True) -> RelationStudy:
     """Fit ``phi = a + b <theta>`` across rows, once per phi estimator.
 
     Parameters
     ----------
     rows : sequence of RelationRow
         Bootstrapped with the same number of resamples.
+    resolved_only : bool
+        Fit only the rows whose headline phi is resolved (error <= 3 deg): a row without a
+        measurable cone (swapped packs, heavy tails) has no phi to relate; it stays in
+        ``rows`` with its flag.
 
     Returns
     -------
     RelationStudy
     """
-    labels = [r.label for r in rows]
+    used = [r for r in rows if r.resolved or not resolved_only]
+    labels = [r.label for r in used]
     fits, failures = {}, {}
     for name in ESTIMATORS:
         try:
             fits[name] = fit_relation(
-                [r.theta for r in rows],
-                [r.phi.estimates[name] for r in rows],
+                [r.theta for r in used],
+                [r.phi.estimates[name] for r in used],
                 labels,
                 name=f"phi ({name}) vs <theta>",
             )
         except InsufficientDataError as exc:
             fits[name], failures[name] = None, str(exc)
-    counts = Counter(r.headline for r in rows)
+    counts = Counter(r.headline for r in used)
     headline = counts.most_common(1)[0][0] if counts else ESTIMATORS[0]
     return RelationStudy(tuple(rows), fits, headline, failures)
 
@@ -210,3 +263,119 @@ def relation_study(rows: Sequence[RelationRow]) -> RelationStudy:
 def relation_fit_of(study: RelationStudy) -> RelationFit | None:
     """The headline estimator's fit."""
     return study.fits.get(study.headline_estimator)
+
+
+@dataclass(frozen=True)
+class RelationSettings:
+    """What the relation study builds beside the sweep's own ensembles (config ``relation:``).
+
+    Attributes
+    ----------
+    bond_angles : tuple of float
+        Bond angles of the rhombic-lattice rows (degrees).
+    lattice_beta : float
+        Disorder of the lattices (bead radii).
+    lattice_n_beads, lattice_packs : int
+        Size and packs of each lattice row.
+    swap_targets : tuple of float
+        Centres (degrees) of the P(theta) targets of the swapped rows.
+    swap_base : str
+        Label of the sequential ensemble whose packs are swapped.
+    swap_packs : int
+        Packs of that ensemble swapped per target (the first ones).
+    swap_neighbours : float
+        Candidate pairs for the swaps: centre distance below this times ``r_i + r_j``.
+    theta_reading : str
+        Reading of ``<theta>`` (:func:`relation_row`).
+    n_resamples : int
+        Bootstrap resamples over packs of every row.
+    """
+
+    bond_angles: tuple
+    lattice_beta: float
+    lattice_n_beads: int
+    lattice_packs: int
+    swap_targets: tuple
+    swap_base: str
+    swap_packs: int
+    swap_neighbours: float
+    theta_reading: str
+    n_resamples: int
+
+    @classmethod
+    def from_config(cls, section: Mapping) -> RelationSettings:
+        """From the validated ``relation`` section of the config (defaults from the schema)."""
+        return cls(
+            bond_angles=tuple(float(a) for a in section["bond_angles"]),
+            lattice_beta=float(section["lattice_beta"]),
+            lattice_n_beads=int(section["lattice_n_beads"]),
+            lattice_packs=int(section["lattice_packs"]),
+            swap_targets=tuple(float(a) for a in section["swap_targets"]),
+            swap_base=str(section["swap_base"]),
+            swap_packs=int(section["swap_packs"]),
+            swap_neighbours=float(section["swap_neighbours"]),
+            theta_reading=str(section["theta_reading"]),
+            n_resamples=int(section["n_resamples"]),
+        )
+
+
+def relation_rows(
+    sequential: Mapping[str, Sequence[ContactNetwork]],
+    settings: RelationSettings,
+    response: ResponseSettings,
+    *,
+    seed: int,
+    progress: Callable[[str], None] | None = None,
+) -> list[RelationRow]:
+    """Every row of the relation study: rhombic lattices, swapped packs, the sweep's packs.
+
+    Parameters
+    ----------
+    sequential : mapping of label to sequence of ContactNetwork
+        The sweep's sequential ensembles (label e.g. ``"sequential/bidisperse-1.4-512"``);
+        ``settings.swap_base`` names the one whose packs are swapped.
+    settings : RelationSettings
+    response : ResponseSettings
+        Forcings and depths (>= 3) of every row; the lattices are made wide enough for the
+        deepest line.
+    seed : int
+        Config seed.
+    progress : callable, optional
+        Called with each finished row's label (for the job's log).
+
+    Returns
+    -------
+    list of RelationRow
+    """
+    if settings.swap_targets and settings.swap_base not in sequential:
+        raise InvalidArgumentError(
+            f"relation.swap_base = {settings.swap_base!r} is not one of the sequential "
+            f"ensembles {sorted(sequential)}"
+        )
+    done = progress or (lambda label: None)
+    depth = max(response.depths)
+    common = {"seed": seed, "theta_reading": settings.theta_reading,
+              "n_resamples": settings.n_resamples}  # fmt: skip
+    rows = []
+    for angle in settings.bond_angles:
+        nets = rhombic_ensemble(
+            angle, settings.lattice_beta, settings.lattice_n_beads, settings.lattice_packs,
+            seed=seed, max_depth=depth,
+        )  # fmt: skip
+        label = f"rhombic {angle:g} deg (beta {settings.lattice_beta:g})"
+        rows.append(relation_row(label, "rhombic", nets, response,
+                                 identity=("relation", "rhombic", angle), **common))  # fmt: skip
+        done(label)
+    base = list(sequential.get(settings.swap_base, ()))[: settings.swap_packs]
+    for centre in settings.swap_targets:
+        nets = swapped_ensemble(base, centre, seed=seed, identity=("relation", "swap"),
+                                neighbours=settings.swap_neighbours)  # fmt: skip
+        label = f"{settings.swap_base} swapped to {centre:g} deg"
+        rows.append(relation_row(label, "swapped", nets, response,
+                                 identity=("relation", "swapped", centre), **common))  # fmt: skip
+        done(label)
+    for label, nets in sequential.items():
+        rows.append(relation_row(label, "sequential", list(nets), response,
+                                 identity=("relation", label), **common))  # fmt: skip
+        done(label)
+    return rows

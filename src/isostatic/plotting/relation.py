@@ -1,0 +1,118 @@
+"""Relation figures: phi against <theta> across families, and every phi estimator of each row.
+
+* :func:`plot_relation`: rows with their pack-bootstrap errors, the fitted line ``a + b x`` with
+  its errors, and the identity line for reference;
+* :func:`plot_phi_estimators`: phi of every estimator per row, so that a reader sees how much
+  the answer depends on the estimator.
+
+Angles in degrees; every error bar is a bootstrap over packs (said in the axis labels).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+
+from isostatic.experiments.relation import RelationFit
+from isostatic.experiments.relation_study import RelationRow
+from isostatic.plotting._figure import panels
+
+__all__ = ["plot_phi_estimators", "plot_relation"]
+
+_MARKERS = {"rhombic": "s", "sequential": "o", "swapped": "^", "lattice": "D"}
+
+
+def plot_relation(
+    fit: RelationFit,
+    families: Sequence[str],
+    *,
+    xlabel: str = r"$\langle\theta\rangle$ (deg)",
+    ylabel: str = r"$\varphi$ (deg)",
+    identity: bool = True,
+    ax: Axes | None = None,
+) -> Axes:
+    """Rows of a relation with the fitted line.
+
+    Parameters
+    ----------
+    fit : RelationFit
+        From :func:`isostatic.experiments.relation.fit_relation`.
+    families : sequence of str, length rows
+        Family of each row (marker and legend).
+    xlabel, ylabel : str
+        Axis labels; the resampling unit of the error bars is appended.
+    identity : bool
+        Draw ``y = x`` (the claim "phi is set by <theta>").
+    ax : Axes, optional
+
+    Returns
+    -------
+    Axes
+    """
+    ax = panels(ax, 1, 1, figsize=(5.2, 4.4), name="plot_relation")[0, 0]
+    families = list(families)
+    for fam in dict.fromkeys(families):
+        m = np.array([f == fam for f in families])
+        ax.errorbar(
+            fit.x[m], fit.y[m], xerr=fit.x_error[m], yerr=fit.y_error[m],
+            fmt=_MARKERS.get(fam, "o"), ms=5, capsize=2, label=fam,
+        )  # fmt: skip
+    finite = np.isfinite(fit.x)
+    lo, hi = np.min(fit.x[finite]) - 3.0, np.max(fit.x[finite]) + 3.0
+    xs = np.linspace(lo, hi, 50)
+    ax.plot(
+        xs, fit.a + fit.b * xs, "k-", lw=1,
+        label=(
+            f"fit: {fit.a:.1f} ± {fit.a_error:.1f} + ({fit.b:.2f} ± {fit.b_error:.2f}) x\n"
+            f"chi2/dof {fit.chi2_dof:.2g}, errors x {fit.error_scale:.2g}"
+        ),
+    )  # fmt: skip
+    if identity:
+        ax.plot(xs, xs, ":", color="grey", lw=1, label="y = x")
+    ax.set_xlabel(f"{xlabel} (error: bootstrap over {fit.error_unit})")
+    ax.set_ylabel(f"{ylabel} (error: bootstrap over {fit.error_unit})")
+    ax.set_title(fit.name, fontsize=10)
+    ax.legend(fontsize=7, loc="upper left")
+    return ax
+
+
+def plot_phi_estimators(
+    rows: Sequence[RelationRow],
+    estimators: Sequence[str],
+    *,
+    ax: Axes | None = None,
+) -> Axes:
+    """phi of every estimator for each row (rows along x, one marker per estimator).
+
+    Parameters
+    ----------
+    rows : sequence of RelationRow
+    estimators : sequence of str
+        Estimator names (keys of ``row.phi.estimates``).
+    ax : Axes, optional
+
+    Returns
+    -------
+    Axes
+    """
+    ax = panels(
+        ax, 1, 1, figsize=(max(5.0, 0.7 * len(rows) + 2.0), 4.0), name="plot_phi_estimators"
+    )[0, 0]
+    x = np.arange(len(rows), dtype=float)
+    width = 0.8 / max(1, len(estimators))
+    for k, name in enumerate(estimators):
+        est = [r.phi.estimates[name] for r in rows]
+        err = [np.hypot(e.error, r.phi.resolution[name]) for e, r in zip(est, rows, strict=True)]
+        ax.errorbar(
+            x + (k - 0.5 * (len(estimators) - 1)) * width, [e.estimate for e in est], yerr=err,
+            fmt="o", ms=4, capsize=1.5, label=name,
+        )  # fmt: skip
+    headline = [r.headline for r in rows]
+    ax.set_xticks(x, [f"{r.label}\n[{h}]" for r, h in zip(rows, headline, strict=True)])
+    ax.tick_params(axis="x", labelsize=6, rotation=60)
+    ax.set_ylabel(r"$\varphi$ (deg; error: bootstrap over packs + bin resolution)", fontsize=8)
+    ax.set_title("Light-cone angle by estimator ([headline estimator] under each row)", fontsize=9)
+    ax.legend(fontsize=6, ncol=2)
+    return ax
