@@ -19,7 +19,7 @@ from isostatic.experiments.relation import RelationFit
 from isostatic.experiments.relation_study import RelationRow
 from isostatic.plotting._figure import panels
 
-__all__ = ["plot_phi_estimators", "plot_relation"]
+__all__ = ["plot_no_relation", "plot_phi_estimators", "plot_relation"]
 
 _MARKERS = {"rhombic": "s", "sequential": "o", "swapped": "^", "lattice": "D"}
 
@@ -115,4 +115,13 @@ def plot_phi_estimators(
     ax.set_ylabel(r"$\varphi$ (deg; error: bootstrap over packs + bin resolution)", fontsize=8)
     ax.set_title("Light-cone angle by estimator ([headline estimator] under each row)", fontsize=9)
     ax.legend(fontsize=6, ncol=2)
+    return ax
+
+
+def plot_no_relation(reason: str, *, ax: Axes | None = None) -> Axes:
+    """An empty relation panel that says why there is no fit (never a blank figure)."""
+    ax = panels(ax, 1, 1, figsize=(5.2, 3.0), name="plot_no_relation")[0, 0]
+    ax.text(0.5, 0.5, f"no relation fitted:\n{reason}", ha="center", va="center", wrap=True,
+            fontsize=8, transform=ax.transAxes)  # fmt: skip
+    ax.set_axis_off()
     return ax

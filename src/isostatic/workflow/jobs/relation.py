@@ -1,0 +1,124 @@
+"""The relation job: read the sweep's sequential ensembles, run the phi-vs-<theta> study
+(:func:`isostatic.experiments.relation_study.relation_rows`), write its JSON, table and figures.
+
+Outputs: ``json`` (every row with all estimators, and one fit per estimator: a, b with errors
+from a bootstrap over packs, scaled by sqrt(chi2/dof)), ``table`` (one CSV row per ensemble),
+``figure`` (phi against <theta> with the headline estimator's fit) and ``estimators_figure``
+(phi of every estimator per row).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+from isostatic.experiments.phi_estimators import ESTIMATORS, HEADLINE_RULE, headline_phi
+from isostatic.experiments.relation_study import (
+    RelationSettings,
+    RelationStudy,
+    relation_rows,
+    relation_study,
+)
+from isostatic.forcing import ResponseSettings
+from isostatic.plotting.relation import plot_no_relation, plot_phi_estimators, plot_relation
+from isostatic.workflow.figures import save_figure
+from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.logs import job_logger
+from isostatic.workflow.stores import read_ensemble
+
+__all__ = ["TABLE_COLUMNS", "relation_job"]
+
+#: Columns of the relation table (data dictionary in docs/tables.md).
+TABLE_COLUMNS = (
+    "label", "family", "theta_deg", "theta_error_deg", "theta_reading", "phi_deg",
+    "phi_error_deg", "phi_estimator", "resolved", "tail_exponent", "error_unit",
+    *(f"phi_{name}_deg" for name in ESTIMATORS),
+)  # fmt: skip
+
+
+def _row_record(row) -> dict:
+    name, phi, error, resolved, why = headline_phi(row.phi)
+    return {
+        "label": row.label,
+        "family": row.family,
+        "theta_deg": row.theta.estimate,
+        "theta_error_deg": row.theta.error,
+        "theta_reading": row.theta_reading,
+        "phi_deg": phi,
+        "phi_error_deg": error,
+        "phi_estimator": name,
+        "phi_estimator_reason": why,
+        "resolved": resolved,
+        "tail_exponent": row.phi.tail.alpha,
+        "error_unit": row.theta.unit,
+        "n_packs": row.phi.n_packs,
+        "n_realisations": row.phi.n_realisations,
+        "estimators": {
+            k: {"phi_deg": e.estimate, "bootstrap_error_deg": e.error,
+                "resolution_deg": row.phi.resolution[k], "status": row.phi.status[k]}
+            for k, e in row.phi.estimates.items()
+        },
+    }  # fmt: skip
+
+
+def _write_outputs(study: RelationStudy, outputs: Mapping[str, str], provenance: dict) -> None:
+    records = [_row_record(r) for r in study.rows]
+    fits = {k: (None if f is None else f.to_dict()) for k, f in study.fits.items()}
+    write_json_atomic(outputs["json"], {
+        "headline_rule": HEADLINE_RULE, "headline_estimator": study.headline_estimator,
+        "fits": fits, "fit_failures": study.failures, "rows": records, **provenance,
+    })  # fmt: skip
+    Path(outputs["table"]).parent.mkdir(parents=True, exist_ok=True)
+    tmp = f"{outputs['table']}.partial"
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=TABLE_COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        for rec in records:
+            flat = {f"phi_{k}_deg": v["phi_deg"] for k, v in rec["estimators"].items()}
+            writer.writerow({**rec, **flat})
+    os.replace(tmp, outputs["table"])
+    fit = study.fits.get(study.headline_estimator)
+    used = [r for r in study.rows if r.resolved]
+    if fit is not None:
+        save_figure(plot_relation(fit, [r.family for r in used]).figure, outputs["figure"])
+    else:
+        reason = study.failures.get(study.headline_estimator, "no resolved row")
+        save_figure(plot_no_relation(reason).figure, outputs["figure"])
+    save_figure(plot_phi_estimators(study.rows, ESTIMATORS).figure, outputs["estimators_figure"])
+
+
+def relation_job(
+    sequential_stores: Mapping[str, str],
+    settings: RelationSettings,
+    response: ResponseSettings,
+    outputs: Mapping[str, str],
+    *,
+    seed: int,
+    code: str,
+    log_path: str | os.PathLike | None = None,
+) -> RelationStudy:
+    """Read the ensembles, run the study, write ``outputs`` (json, table, figure,
+    estimators_figure). Returns the study."""
+    with job_logger(log_path) as log:
+        sequential = {label: read_ensemble(path) for label, path in sequential_stores.items()}
+        log.info(
+            "relation: %d sequential ensembles read; %d lattice and %d swapped rows to build",
+            len(sequential),
+            len(settings.bond_angles),
+            len(settings.swap_targets),
+        )
+        rows = relation_rows(
+            sequential,
+            settings,
+            response,
+            seed=seed,
+            progress=lambda label: log.info("relation: row %s done", label),
+        )
+        study = relation_study(rows)
+        provenance = {"seed": seed, "code_version": code,
+                      "inputs": dict(sequential_stores)}  # fmt: skip
+        _write_outputs(study, outputs, provenance)
+        log.info("relation: headline estimator %s", study.headline_estimator)
+    return study

@@ -1,0 +1,55 @@
+# Study relation: does phi follow <theta>? Rhombic lattices whose bond angle sets <theta>, packs
+# of one sequential point swapped toward P(theta) targets at other angles, and the sequential
+# points named in relation.sequential_points; every phi estimator per row and the fits
+# phi = a + b <theta> (isostatic.experiments.relation_study).
+
+RELATION_OUTPUTS = {
+    "json": "results/fits/relation_phi_theta.json",
+    "table": "results/tables/relation_phi_theta.csv",
+    "figure": "results/figures/relation/phi_vs_theta.png",
+    "estimators_figure": "results/figures/relation/phi_estimators.png",
+}
+STUDY_TARGETS["relation"] = lambda: list(RELATION_OUTPUTS.values())
+
+
+def relation_points():
+    return named_points("relation", "sequential_points")
+
+
+rule relation:
+    input:
+        sequential=lambda wildcards: [ensemble_store(p) for p in relation_points()],
+        stamp=GLOBAL_STAMP,
+    output:
+        json=RELATION_OUTPUTS["json"],
+        table=RELATION_OUTPUTS["table"],
+        figure=report(
+            RELATION_OUTPUTS["figure"],
+            caption="../../report/relation.rst",
+            category="Contact angles",
+            labels={"figure": "phi vs <theta>"},
+        ),
+        estimators_figure=report(
+            RELATION_OUTPUTS["estimators_figure"],
+            caption="../../report/phi_estimators.rst",
+            category="Contact angles",
+            labels={"figure": "phi by estimator"},
+        ),
+    log:
+        "results/logs/relation/relation.log",
+    benchmark:
+        "results/benchmarks/relation/relation.tsv"
+    threads: 1
+    conda:
+        "../../envs/isostatic.yaml"
+    params:
+        labels=lambda wildcards: [p.id for p in relation_points()],
+        settings=section("relation", "sequential_points"),
+        response=lambda wildcards: {
+            **family_response_settings("sequential"),
+            "depths": list(CONFIG["relation"]["depths"]),
+        },
+        seed=CONFIG["seed"],
+        code=CODE,
+    script:
+        "../../scripts/relation.py"

@@ -1,0 +1,25 @@
+"""Script of the Snakemake rule relation: a thin call into isostatic.workflow.jobs.relation."""
+
+from isostatic.experiments.relation_study import RelationSettings
+from isostatic.forcing import ResponseSettings
+from isostatic.workflow.jobs.relation import relation_job
+from isostatic.workflow.logs import logged_job
+
+
+def main(sm) -> None:
+    response = dict(sm.params.response)
+    response["depths"] = tuple(response["depths"])
+    with logged_job(sm.log[0], "relation"):
+        relation_job(
+            dict(zip(sm.params.labels, sm.input.sequential, strict=True)),
+            RelationSettings.from_config(sm.params.settings),
+            ResponseSettings(**response),
+            {k: sm.output[k] for k in ("json", "table", "figure", "estimators_figure")},
+            seed=int(sm.params.seed),
+            code=str(sm.params.code),
+            log_path=sm.log[0],
+        )
+
+
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821 - injected by Snakemake's script directive
