@@ -82,7 +82,7 @@ from isostatic.observables.spectrum import DensityOfStates, density_of_states
 from isostatic.observables.stress import coarse_grained_stress, region_average_stress
 from isostatic.statistics import PowerLawFit, fit_power_law
 
-__version__ = "0.2.0"
+__version__ = __import__("importlib.metadata").metadata.version("isostatic")  # pyproject.toml
 
 #: Builders loaded on first use (they compile numba kernels): name -> module.
 _LAZY = ("packs", "sequential", "jammed", "lattice", "nearest_neighbour_contacts")

@@ -221,11 +221,11 @@ def test_failed_write_leaves_nothing(tmp_path, networks, monkeypatch):
     calls = []
     real = store._write_one
 
-    def failing(group, name, data, attrs):
+    def failing(group, name, data, attrs, *dims):
         calls.append(name)
         if len(calls) == 4:
             raise OSError("disk full (simulated)")
-        real(group, name, data, attrs)
+        real(group, name, data, attrs, *dims)
 
     monkeypatch.setattr(store, "_write_one", failing)
     with pytest.raises(OSError, match="simulated"):
@@ -243,11 +243,11 @@ CRASH = textwrap.dedent(
     real = store._write_one
     calls = []
 
-    def crashing(group, name, data, attrs):
+    def crashing(group, name, data, attrs, *dims):
         calls.append(name)
         if len(calls) == 5:
             os._exit(17)  # a hard crash: no cleanup runs
-        real(group, name, data, attrs)
+        real(group, name, data, attrs, *dims)
 
     store._write_one = crashing
     nets = [
@@ -267,7 +267,9 @@ def test_crash_mid_write_leaves_no_complete_store(tmp_path, networks):
     assert proc.returncode == 17
     assert not final.exists()
     assert not is_complete(final)
-    partial = [p.name for p in tmp_path.iterdir()]
+    # The crashed writer's lock file stays (its flock died with it) beside the partial write.
+    partial = sorted(p.name for p in tmp_path.iterdir() if p.name != ".point.zarr.lock")
+    assert (tmp_path / ".point.zarr.lock").is_file()
     assert len(partial) == 1 and re.fullmatch(r"\.point\.zarr\.partial-[0-9a-f]+", partial[0])
     assert not is_complete(tmp_path / partial[0])  # the marker is written last
     with pytest.raises(IncompleteStoreError):

@@ -1,4 +1,8 @@
-"""Result JSON files, written atomically (a killed job never leaves one that looks complete)."""
+"""Result JSON files, written atomically (a killed job never leaves one that looks complete).
+
+A result written with ``identity=`` carries it under the top-level key ``"identity"`` (see
+:mod:`isostatic.workflow.identity`); :func:`read_json` with ``expect=`` checks it.
+"""
 
 from __future__ import annotations
 
@@ -6,12 +10,15 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["json_safe", "write_json_atomic"]
+from isostatic.workflow.identity import check_identity, identity_from_attrs
+
+__all__ = ["json_safe", "read_json", "write_json_atomic"]
 
 
 def json_safe(value: Any) -> Any:
@@ -36,6 +43,7 @@ def write_json_atomic(
     safe: bool = False,
     indent: int = 2,
     allow_nan: bool = True,
+    identity: Mapping[str, Any] | None = None,
 ) -> None:
     """Write ``data`` as JSON to a temporary file beside ``path``, then rename it over ``path``.
 
@@ -49,8 +57,17 @@ def write_json_atomic(
     indent : int
     allow_nan : bool
         False: a NaN or infinity raises ValueError (and nothing is written).
+    identity : mapping, optional
+        Identity record (:func:`isostatic.workflow.identity.identity_record`) stored under the
+        top-level key ``"identity"``; ``data`` must then be a mapping without that key.
     """
     path = Path(path)
+    if identity is not None:
+        if not isinstance(data, Mapping):
+            raise TypeError(f"{str(path)!r}: an identity needs a JSON object, not {type(data)}")
+        if "identity" in data:
+            raise ValueError(f"{str(path)!r}: data already has an 'identity' key")
+        data = {**data, "identity": dict(identity)}
     path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(json_safe(data) if safe else data, indent=indent, allow_nan=allow_nan)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -62,3 +79,31 @@ def write_json_atomic(
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def read_json(path: str | os.PathLike, *, expect: Mapping[str, Any] | None = None) -> Any:
+    """Read a JSON result; with ``expect``, check its identity first.
+
+    Parameters
+    ----------
+    path : path
+    expect : mapping, optional
+        Identity fields the result must have (e.g. ``{"point_id": ..., "config_seed": 2012}``);
+        a result without an ``"identity"`` key is checked against its top-level keys of the same
+        names.
+
+    Returns
+    -------
+    object
+        The parsed JSON (NaN tokens as float NaN).
+
+    Raises
+    ------
+    isostatic.workflow.identity.StoreIdentityError
+        A field differs; the message names the file, the field and both values.
+    """
+    data = json.loads(Path(path).read_text())
+    if expect:
+        stored = identity_from_attrs(data) if isinstance(data, Mapping) else {}
+        check_identity(path, stored, expect)
+    return data

@@ -1,99 +1,42 @@
-"""Ensemble and response stores: one zarr v3 group per sweep point, ragged data in CSR layout.
+"""Zarr v3 stores of the workflow: one group per sweep point, ragged data in CSR layout.
 
-A store is a directory that plain ``zarr`` (>= 3) reads without this package. It is written
-once, by one writer, atomically: everything goes to a hidden temporary sibling
-(``.<name>.partial-<hex>``), the manifest and the completion marker ``complete = true`` are
-written last, and the directory is then renamed to its final name. A store therefore exists
-under its final name only when it is complete; a crash leaves at most a ``.partial`` sibling,
-removed by the next write.
+The layout of every store kind (arrays, dimension names, dtypes, units, root attributes), the
+integrity guarantees and how to open a store with plain zarr or xarray are described once, in
+``docs/store_schema.md`` (checked against real stores by ``tests/workflow``). In short:
 
-Integrity
----------
-A store cannot pass a missing or damaged chunk off as data:
+* a store is written by one writer (a lock file ``.<name>.lock`` beside it; a second writer gets
+  :class:`StoreLockedError` naming the holder's pid and host) into a writer-unique hidden
+  temporary ``.<name>.partial-<hex>``, and renamed to its final name when complete; a store
+  replaced by ``overwrite=True`` is moved aside as ``.<name>.old-<hex>`` for the moment between
+  the two renames, and restored by the next write or :func:`recover_store` after a crash there;
+* every chunk is written and ends in a CRC-32C (zarr's ``crc32c`` codec), fill values are not
+  data (NaN, the extreme integers, :data:`STRING_FILL`), and the root attribute ``manifest``
+  (written last, with ``complete = true``) lists every array's metadata, chunk count, stored
+  bytes and content hash: the readers check the layout and the hashes, so a missing chunk
+  never reads as data (:class:`CorruptStoreError`, :class:`IncompleteStoreError`);
+* every array carries zarr v3 ``dimension_names`` (and ``units`` where it has one), so
+  ``xarray.open_zarr(store)`` (``group="scalars"`` etc. for subgroups) or
+  ``xarray.open_datatree(store, engine="zarr")`` opens it; the names come from :data:`LAYOUTS`;
+* the root attribute ``identity`` records the point id, parameters, config values, seed,
+  package version and code hash (:mod:`isostatic.workflow.identity`); readers given
+  ``expect=`` refuse a store made for something else (:class:`StoreIdentityError`).
 
-* every chunk is written (also chunks equal to the fill value) and ends in a CRC-32C checksum
-  (zarr's ``crc32c`` codec after ``zstd``), which zarr checks before decompressing;
-* fill values are what a missing chunk reads as in plain zarr: NaN for floats,
-  :data:`INT_FILL` (the most negative value) for signed and the largest value for unsigned
-  integers, :data:`STRING_FILL` for strings; the writer refuses integer or string data equal to
-  its fill value. NaN can be data (e.g. ``box`` of a pack without a box) and booleans have no
-  spare value, so for those only the manifest tells;
-* the root attribute ``manifest`` (written last, with ``complete``) lists every array with its
-  shape, data type, chunk shape, chunk count, stored bytes, a SHA-256 of its attributes and a
-  SHA-256 of its decoded contents (:func:`content_hash`), plus a SHA-256 of the other root
-  attributes (except ``created``).
-
-Every reader checks the layout first (manifest present; each array's metadata, chunk files and
-stored bytes as listed: cheap, no data read) and hashes every array it decodes against the
-manifest (about 0.1 s per 60 MB). A damaged store raises :class:`CorruptStoreError`, a missing,
-unfinished or manifest-less one :class:`IncompleteStoreError`, both naming the store and (where
-it applies) the array. :func:`verify_store` checks everything; :func:`is_complete` is False for
-a store that fails it, so a job that resumes by checking its output (the build job) rebuilds it.
-
-The root group carries zarr's consolidated metadata: zarr then never lists the directory, so the
-``.snakemake_timestamp`` file Snakemake leaves in every ``directory()`` output is ignored
-without a warning, by this package and by plain zarr.
-
-Ensemble store schema (``schema = "isostatic.workflow.jobs.build"``, ``schema_version = 1``)
--------------------------------------------------------------------------------
-P packs; pack p owns beads ``bead_offsets[p]:bead_offsets[p+1]`` and contacts
-``contact_offsets[p]:contact_offsets[p+1]`` of the concatenated arrays. Lengths are in mean bead
-diameters.
-
-=====================  ===============  =======  ==============================================
-array                  shape            dtype    meaning
-=====================  ===============  =======  ==============================================
-``bead_offsets``       (P+1,)           int64    CSR offsets into the per-bead arrays
-``contact_offsets``    (P+1,)           int64    CSR offsets into the per-contact arrays
-``positions``          (sum N, 2)       float64  bead centres (x, y), mean diameters
-``radii``              (sum N,)         float64  bead radii, mean diameters
-``fixed``              (sum N,)         bool     bead has no force-balance rows
-``contacts``           (sum n, 2)       int64    bead pairs (i, j), PACK-LOCAL indices
-``end_active``         (sum n, 2)       bool     contact end k enters bead contacts[c, k]'s
-                                                 force balance
-``box``                (P, 2)           float64  box lengths (Lx, Ly); NaN when the pack has no box
-``periodic``           (P, 2)           bool     periodic axes (x, y)
-``scalars/<name>``     (P,) or (P, k)   various  per-pack scalars (see below)
-``timings/<name>``     (P,)             float64  per-pack timings from info (vary between runs)
-=====================  ===============  =======  ==============================================
-
-``scalars/`` holds one array per scalar entry of the packs' ``info`` (numbers as int64 or
-float64, booleans as bool, strings as zarr ``string``; always ``status`` and ``reason``) plus
-arrays passed explicitly (e.g. ``pack_index`` (P,) int64, ``seed_entropy`` (P, 9) uint64: the
-words of each pack's :class:`numpy.random.SeedSequence` entropy). Each scalar array has the
-attributes ``source`` ("info" or "extra") and ``missing_packs`` (packs whose info lacked the
-entry; their value is NaN, False or ""). Non-scalar info entries that fit in JSON go to
-``scalars/info_json`` (one JSON object per pack, source "info_json").
-
-Root attributes: ``schema``, ``schema_version``, ``complete`` (true), ``manifest``, ``created``
-(ISO 8601, UTC), ``package_version``, ``n_packs``, ``units``, ``family``, ``parameters``,
-``config_seed``, plus whatever the writer adds (e.g. ``n_requested``, ``n_failed``,
-``failure_rate``, ``failures``).
-
-Generic array stores (``schema = "isostatic.arrays"`` unless the writer names its own, e.g.
-``"isostatic.responses"``)
-------------------------------------------------------
-:func:`write_arrays` stores named arrays (``"a/b"`` names make subgroups). A list of per-item
-arrays is stored ragged: the concatenation along axis 0 as ``<name>`` and ``<name>_offsets``
-(P+1,) int64; the root attribute ``ragged`` lists such names.
-
-The full description, with an example reading a store with plain zarr and how to rebuild a
-damaged store, is in ``docs/store_schema.md``. ``python -m isostatic.workflow.stores STORE...``
-verifies stores from the shell.
-
-Why one long module: the writer, the readers and the manifest verification implement one on-disk
-format and must change together (a split would let a writer and its verifier drift apart).
+``python -m isostatic.workflow.stores [--config CONFIG] STORE...`` verifies stores from the
+shell. The public, user-facing readers are in :mod:`isostatic.workflow.readers`.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as _dt
+import fcntl
 import hashlib
 import json
 import math
 import os
 import shutil
+import socket
 import sys
 import uuid
 import warnings
@@ -107,28 +50,44 @@ from zarr.codecs import Crc32cCodec, ZstdCodec
 
 from isostatic.errors import IsostaticError
 from isostatic.network import ContactNetwork
+from isostatic.workflow.identity import (
+    StoreIdentityError,
+    check_identity,
+    identity_from_attrs,
+    identity_record,
+    package_version,
+)
 
 __all__ = [
     "ARRAYS_SCHEMA",
     "CHUNK_ROWS",
     "ENSEMBLE_SCHEMA",
     "INT_FILL",
+    "LAYOUTS",
     "MANIFEST_VERSION",
+    "NULL_STRESS_SCHEMA",
+    "RESPONSE_SCHEMA",
     "SCHEMA_VERSION",
     "STRING_FILL",
     "UNITS",
     "CorruptStoreError",
     "IncompleteStoreError",
     "StoreError",
+    "StoreIdentityError",
+    "StoreLockedError",
+    "array_layout",
     "content_hash",
     "csr_concatenate",
     "csr_split",
+    "expected_identity",
     "fill_value_for",
     "is_complete",
     "read_arrays",
     "read_attrs",
     "read_ensemble",
+    "read_identity",
     "read_scalars",
+    "recover_store",
     "verify_store",
     "write_arrays",
     "write_ensemble",
@@ -139,6 +98,14 @@ ENSEMBLE_SCHEMA = "isostatic.workflow.jobs.build"
 
 
 ARRAYS_SCHEMA = "isostatic.arrays"
+
+
+#: Schema of response stores (written by ``jobs/respond.py`` through :func:`write_arrays`).
+RESPONSE_SCHEMA = "isostatic.responses"
+
+
+#: Schema of the null-stress map store (written by ``jobs/null_stress.py``).
+NULL_STRESS_SCHEMA = "isostatic.null_stress_maps"
 
 
 SCHEMA_VERSION = 1
@@ -174,6 +141,99 @@ UNITS = {
 }
 
 
+_LENGTH = {"units": "mean bead diameters"}
+_NONE: dict[str, Any] = {}
+_REALISATION = ("realisation",)
+_BY_REALISATION = {"coordinates": "pack_index"}
+
+#: Dimension names and default attributes (``units``; ``coordinates``: the non-index coordinate
+#: arrays xarray attaches) of the arrays of each schema, by array name. ``"g/*"`` matches every
+#: array of subgroup ``g``, ``"*/leaf"`` an array ``leaf`` in any subgroup. An array with more
+#: axes than listed gets ``<leaf>_dim_<i>`` for the rest; arrays of no entry (generic stores)
+#: get ``<leaf>_dim_<i>`` for every axis. docs/store_schema.md documents the same names.
+LAYOUTS: dict[str, dict[str, tuple[tuple[str, ...], dict[str, Any]]]] = {
+    ENSEMBLE_SCHEMA: {
+        "pack": (("pack",), {"long_name": "index of the pack in the requested ensemble"}),
+        "bead_offsets": (("pack_boundary",), _NONE),
+        "contact_offsets": (("pack_boundary",), _NONE),
+        "positions": (("bead", "xy"), _LENGTH),
+        "radii": (("bead",), _LENGTH),
+        "fixed": (("bead",), _NONE),
+        "contacts": (("contact", "end"), _NONE),
+        "end_active": (("contact", "end"), _NONE),
+        "box": (("pack", "xy"), _LENGTH),
+        "periodic": (("pack", "xy"), _NONE),
+        "scalars/seed_entropy": (("pack", "entropy_word"), _NONE),
+        "scalars/*": (("pack",), _NONE),
+        "timings/*": (("pack",), {"units": "s"}),
+    },
+    RESPONSE_SCHEMA: {
+        "profiles": (
+            ("realisation", "bin_centres", "component"),
+            {"units": "unit applied force per mean bead diameter", **_BY_REALISATION},
+        ),
+        "bin_centres": (("bin_centres",), _LENGTH),
+        "bin_edges": (("bin_edges",), _LENGTH),
+        "forcing_position": (("realisation", "xy"), {**_LENGTH, **_BY_REALISATION}),
+        "max_abs_force": (_REALISATION, {"units": "unit applied force", **_BY_REALISATION}),
+        "integral": (
+            ("realisation", "component"),
+            {"units": "unit applied force", **_BY_REALISATION},
+        ),
+        "depths": (("depths",), _LENGTH),
+        "depth_profiles": (
+            ("realisation", "depths", "bin_centres", "component"),
+            {"units": "unit applied force per mean bead diameter", **_BY_REALISATION},
+        ),
+        "pack_index": (_REALISATION, _NONE),
+        "failures/pack_index": (("failure",), _NONE),
+        "failures/*": (("failure",), {"coordinates": "pack_index"}),
+        "*": (_REALISATION, _BY_REALISATION),
+    },
+    NULL_STRESS_SCHEMA: {
+        "*/x": (("x",), _LENGTH),
+        "*/y": (("y",), _LENGTH),
+        "*/sigma": (
+            ("y", "x", "i", "j"),
+            {"units": "force per length per unit applied force, compression positive"},
+        ),
+        "*/count": (("y", "x"), _NONE),
+    },
+}
+
+
+def array_layout(schema: str, name: str, ndim: int) -> tuple[tuple[str, ...], dict[str, Any]]:
+    """Dimension names and default attributes of array ``name`` of a store of ``schema``.
+
+    Parameters
+    ----------
+    schema : str
+        The store's schema (:data:`LAYOUTS`; other schemas get generic names).
+    name : str
+        Array path in the store (``"scalars/phi"``).
+    ndim : int
+        Number of axes of the stored array.
+
+    Returns
+    -------
+    dims : tuple of str, length ``ndim``
+    attrs : dict
+        Default array attributes (``units``, ``coordinates``, ``long_name``); may be empty.
+    """
+    table = LAYOUTS.get(schema, {})
+    group, _, leaf = name.rpartition("/")
+    keys = [name, f"{group}/*", f"*/{leaf}"] if group else [name, "*"]
+    dims: tuple[str, ...] = ()
+    attrs: dict[str, Any] = {}
+    for key in keys:
+        if key in table:
+            dims, attrs = table[key]
+            break
+    if len(dims) > ndim:
+        raise ValueError(f"array {name!r} of a {schema!r} store must have {len(dims)} axes")
+    return (*dims, *(f"{leaf}_dim_{i}" for i in range(len(dims), ndim))), dict(attrs)
+
+
 _CORE_ARRAYS = (
     "bead_offsets",
     "contact_offsets",
@@ -193,6 +253,10 @@ _REQUIRED_ENSEMBLE_ATTRS = ("family", "parameters", "config_seed")
 _RESERVED_ATTRS = frozenset(
     {"schema", "schema_version", "created", "package_version", "ragged", "complete", "manifest"}
 )
+
+
+#: Root attributes from which a store's identity record is drawn when the writer gives none.
+_IDENTITY_ATTRS = ("point_id", "parameters", "config_seed")
 
 
 #: Root attributes not covered by the manifest's attribute hash: the manifest itself, and the
@@ -241,6 +305,21 @@ class CorruptStoreError(StoreError):
     truncated or altered."""
 
 
+class StoreLockedError(StoreError):
+    """Another writer holds the store's lock. ``holder`` is its record (pid, host, started)."""
+
+    def __init__(self, path: str | os.PathLike, holder: Mapping[str, Any]):
+        who = f"pid {holder.get('pid', '?')} on host {holder.get('host', '?')!r}"
+        super().__init__(
+            f"store {str(path)!r} is being written by another writer ({who}, since "
+            f"{holder.get('started', '?')}); wait for it, or stop that process. Two writers of "
+            "one store mean two jobs make the same output (e.g. an orphaned job of a killed "
+            "run): the lock file is released when the writer exits",
+            path,
+        )
+        self.holder = dict(holder)
+
+
 def _incomplete(path: Path, what: str) -> IncompleteStoreError:
     return IncompleteStoreError(
         f"store {str(path)!r} is not a complete store: {what}; {_REBUILD}", path
@@ -256,12 +335,7 @@ def _corrupt(path: Path, array: str | None, what: str) -> CorruptStoreError:
 
 # ---------------------------------------------------------------------------------- utils
 def _package_version() -> str:
-    try:
-        from importlib.metadata import PackageNotFoundError, version
-
-        return version("isostatic")
-    except PackageNotFoundError:  # pragma: no cover - only without an installed distribution
-        return "unknown"
+    return package_version()
 
 
 def _jsonable(value: Any, where: str) -> Any:
@@ -403,10 +477,6 @@ def csr_split(data: np.ndarray, offsets: np.ndarray) -> list[np.ndarray]:
 
 
 # ------------------------------------------------------------------------------ atomic writing
-def _partial_siblings(path: Path) -> list[Path]:
-    return sorted(path.parent.glob(f".{path.name}.partial-*"))
-
-
 def _prepare(name: str, value: np.ndarray) -> np.ndarray:
     """The array as stored: C-contiguous, at least 1-d, strings as ``str_``; sentinels refused."""
     data = np.ascontiguousarray(value)
@@ -426,8 +496,16 @@ def _prepare(name: str, value: np.ndarray) -> np.ndarray:
     return data
 
 
-def _write_one(group: zarr.Group, name: str, data: np.ndarray, attrs: Mapping[str, Any]) -> None:
+def _write_one(
+    group: zarr.Group,
+    name: str,
+    data: np.ndarray,
+    attrs: Mapping[str, Any],
+    dims: Sequence[str] | None = None,
+) -> None:
     """Write one prepared array (:func:`_prepare`) as a few large chunks, every chunk stored."""
+    if dims is None:
+        dims = array_layout(ARRAYS_SCHEMA, name, data.ndim)[0]
     arr = group.create_array(
         name,
         shape=data.shape,
@@ -435,6 +513,7 @@ def _write_one(group: zarr.Group, name: str, data: np.ndarray, attrs: Mapping[st
         chunks=_chunk_shape(data.shape),
         fill_value=fill_value_for(data.dtype),
         compressors=_COMPRESSORS,
+        dimension_names=tuple(dims),
         # Chunks equal to the fill value are written too, so a missing chunk file is damage.
         config={"write_empty_chunks": True},
     )
@@ -457,6 +536,109 @@ def _manifest_entry(data: np.ndarray, attrs: Mapping[str, Any]) -> dict[str, Any
     }
 
 
+def _siblings(path: Path, kind: str) -> list[Path]:
+    return sorted(path.parent.glob(f".{path.name}.{kind}-*"))
+
+
+def _lock_holder(fd: int) -> dict[str, Any]:
+    try:
+        os.lseek(fd, 0, os.SEEK_SET)
+        holder = json.loads(os.read(fd, 4096).decode("utf-8") or "{}")
+    except (OSError, UnicodeDecodeError, ValueError):
+        holder = {}
+    return holder if isinstance(holder, dict) else {}
+
+
+@contextlib.contextmanager
+def _writer_lock(path: Path):
+    """Hold the store's lock file ``.<name>.lock`` (an exclusive ``flock``) while writing.
+
+    The kernel releases the lock when the writer dies, so a lock file left by a crashed writer
+    is taken over; a live holder gives :class:`StoreLockedError` at once (no waiting: two
+    writers of one store are a workflow error, not contention).
+    """
+    lock = path.with_name(f".{path.name}.lock")
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _lock_holder(fd)
+            os.close(fd)
+            raise StoreLockedError(path, holder) from None
+        try:
+            same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the previous holder removed the file between our open and flock
+    try:
+        record = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        }
+        os.ftruncate(fd, 0)
+        os.write(fd, json.dumps(record).encode("utf-8"))
+        yield
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(lock)
+        os.close(fd)
+
+
+def _recover_locked(path: Path) -> Path | None:
+    """Undo a crash between the two renames of an overwrite (the lock is held).
+
+    Without a store at ``path``, the newest ``.<name>.old-*`` sibling (the previous complete
+    store) is renamed back; with one, ``.old-*`` leftovers are removed. Returns the restored
+    store's former path, or None.
+    """
+    olds = _siblings(path, "old")
+    restored = None
+    if olds and not path.exists():
+        newest = max(olds, key=lambda q: q.stat().st_mtime_ns)
+        os.replace(newest, path)
+        olds.remove(newest)
+        restored = newest
+    for old in olds:
+        shutil.rmtree(old, ignore_errors=True)
+    return restored
+
+
+def recover_store(path: str | os.PathLike) -> Path | None:
+    """Restore a store that a crashed overwrite left only as ``.<name>.old-<hex>``.
+
+    :func:`write_arrays` does the same before every write; call this (or
+    ``python -m isostatic.workflow.stores --recover PATH``) to read the previous store without
+    writing a new one.
+
+    Returns
+    -------
+    Path or None
+        The hidden directory that was renamed back to ``path``; None when there was none.
+
+    Raises
+    ------
+    StoreLockedError
+        A writer is writing the store now.
+    """
+    path = Path(path)
+    with _writer_lock(path):
+        return _recover_locked(path)
+
+
+def _store_identity(
+    root_attrs: Mapping[str, Any], identity: Mapping[str, Any] | None
+) -> dict[str, Any]:
+    """The identity record of a new store: the writer's, completed from the root attributes."""
+    derived = identity_record(**{k: root_attrs[k] for k in _IDENTITY_ATTRS if k in root_attrs})
+    if identity is None:
+        return derived
+    return {**derived, **_jsonable(dict(identity), "identity")}
+
+
 def write_arrays(
     path: str | os.PathLike,
     arrays: Mapping[str, np.ndarray | Sequence[np.ndarray]],
@@ -465,6 +647,8 @@ def write_arrays(
     array_attrs: Mapping[str, Mapping[str, Any]] | None = None,
     overwrite: bool = False,
     schema: str = ARRAYS_SCHEMA,
+    dims: Mapping[str, Sequence[str]] | None = None,
+    identity: Mapping[str, Any] | None = None,
 ) -> Path:
     """Write named arrays to a new zarr v3 store, atomically, with a manifest.
 
@@ -481,28 +665,71 @@ def write_arrays(
     attrs : mapping
         JSON-serialisable root attributes; ``schema``, ``schema_version``, ``created``,
         ``package_version``, ``ragged``, ``manifest`` and ``complete`` are added (and may not
-        be given).
+        be given). ``identity`` may be given here instead of as the keyword.
     array_attrs : mapping name -> mapping, optional
-        Attributes for individual arrays.
+        Attributes for individual arrays (over the defaults of :func:`array_layout`).
     overwrite : bool
         Replace an existing store at ``path`` (swapped in by rename after the new one is
         complete). Otherwise an existing ``path`` raises ``FileExistsError`` before any work.
     schema : str
-        Value of the ``schema`` attribute.
+        Value of the ``schema`` attribute; also selects the default dimension names and units
+        (:data:`LAYOUTS`).
+    dims : mapping name -> sequence of str, optional
+        Dimension names of individual arrays (over :func:`array_layout`); for a ragged entry,
+        those of its concatenation.
+    identity : mapping, optional
+        Identity record (:func:`isostatic.workflow.identity.identity_record`); its missing
+        fields are taken from ``attrs`` (``point_id``, ``parameters``, ``config_seed``) and the
+        running code (package version, code hash). Stored as the root attribute ``identity``.
 
     Returns
     -------
     Path
         The final path.
+
+    Raises
+    ------
+    StoreLockedError
+        Another process is writing the same store.
     """
     path = Path(path)
     clash = _RESERVED_ATTRS & set(attrs)
     if clash:
         raise ValueError(f"attrs may not set reserved keys {sorted(clash)}")
-    root_attrs = _jsonable(dict(attrs), "attrs")
+    attrs = dict(attrs)
+    if identity is None:
+        identity = attrs.pop("identity", None)
+    elif "identity" in attrs:
+        raise ValueError("give identity either in attrs or as the keyword, not both")
+    root_attrs = _jsonable(attrs, "attrs")
+    root_attrs["identity"] = _store_identity(root_attrs, identity)
     array_attrs = {
         k: _jsonable(dict(v), f"array_attrs.{k}") for k, v in (array_attrs or {}).items()
     }
+    prepared, ragged = _prepare_all(arrays)
+    unknown = (set(array_attrs) | set(dims or {})) - set(prepared)
+    if unknown:
+        raise ValueError(f"array_attrs or dims name arrays not written: {sorted(unknown)}")
+    layout = _layouts(schema, prepared, array_attrs, dims or {})
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"store {str(path)!r} exists; pass overwrite=True to replace it")
+    entries = {name: _manifest_entry(data, layout[name][1]) for name, data in prepared.items()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _writer_lock(path):
+        _recover_locked(path)
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"store {str(path)!r} exists; pass overwrite=True to replace it")
+        # The lock is held, so any partial sibling is a crashed earlier write.
+        for stale in _siblings(path, "partial"):
+            shutil.rmtree(stale, ignore_errors=True)
+        _write_locked(path, schema, root_attrs, prepared, ragged, layout, entries)
+    return path
+
+
+def _prepare_all(
+    arrays: Mapping[str, np.ndarray | Sequence[np.ndarray]],
+) -> tuple[dict[str, np.ndarray], list[str]]:
+    """The arrays as stored (ragged entries split into data and offsets) and the ragged names."""
     prepared: dict[str, np.ndarray] = {}
     ragged: list[str] = []
     for name, value in arrays.items():
@@ -515,19 +742,46 @@ def write_arrays(
             ragged.append(name)
         else:
             prepared[name] = _prepare(name, np.asarray(value))
-    unknown = set(array_attrs) - set(prepared)
-    if unknown:
-        raise ValueError(f"array_attrs names arrays that are not written: {sorted(unknown)}")
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"store {str(path)!r} exists; pass overwrite=True to replace it")
-    entries = {
-        name: _manifest_entry(data, array_attrs.get(name, {})) for name, data in prepared.items()
-    }
+    return prepared, ragged
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # One writer per store (design notes), so any partial sibling is a crashed earlier write.
-    for stale in _partial_siblings(path):
-        shutil.rmtree(stale, ignore_errors=True)
+
+def _layouts(
+    schema: str,
+    prepared: Mapping[str, np.ndarray],
+    array_attrs: Mapping[str, Mapping[str, Any]],
+    dims: Mapping[str, Sequence[str]],
+) -> dict[str, tuple[tuple[str, ...], dict[str, Any]]]:
+    """Dimension names and attributes of every array (explicit ones over :data:`LAYOUTS`)."""
+    out = {}
+    for name, data in prepared.items():
+        names, attrs = array_layout(schema, name, data.ndim)
+        if name in dims:
+            names = tuple(dims[name])
+            if len(names) != data.ndim:
+                raise ValueError(f"dims[{name!r}] = {names}: the array has {data.ndim} axes")
+        group = name.rpartition("/")[0]
+        coords = [
+            c
+            for c in str(attrs.get("coordinates", "")).split()
+            if (f"{group}/{c}" if group else c) in prepared and f"{group}/{c}".strip("/") != name
+        ]
+        attrs.pop("coordinates", None)
+        if coords:
+            attrs["coordinates"] = " ".join(coords)
+        out[name] = (names, {**attrs, **dict(array_attrs.get(name, {}))})
+    return out
+
+
+def _write_locked(
+    path: Path,
+    schema: str,
+    root_attrs: Mapping[str, Any],
+    prepared: Mapping[str, np.ndarray],
+    ragged: list[str],
+    layout: Mapping[str, tuple[tuple[str, ...], dict[str, Any]]],
+    entries: dict[str, dict[str, Any]],
+) -> None:
+    """Write to a writer-unique temporary, then rename it to ``path`` (the lock is held)."""
     tmp = path.with_name(f".{path.name}.partial-{uuid.uuid4().hex}")
     try:
         group = zarr.open_group(str(tmp), mode="w-", zarr_format=3)
@@ -542,7 +796,7 @@ def write_arrays(
         }
         group.attrs.update(meta)
         for name, data in prepared.items():
-            _write_one(group, name, data, array_attrs.get(name, {}))
+            _write_one(group, name, data, layout[name][1], layout[name][0])
         for name, entry in entries.items():
             count, size = _chunk_files(tmp / name)
             if count != entry["n_chunks"]:
@@ -575,7 +829,6 @@ def write_arrays(
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return path
 
 
 # -------------------------------------------------------------------------------- ensembles
@@ -653,8 +906,9 @@ def write_ensemble(
     attrs: Mapping[str, Any],
     scalars: Mapping[str, np.ndarray] | None = None,
     overwrite: bool = False,
+    identity: Mapping[str, Any] | None = None,
 ) -> Path:
-    """Write an ensemble of networks to one zarr v3 store (schema in the module docstring).
+    """Write an ensemble of networks to one zarr v3 store (layout: docs/store_schema.md).
 
     Parameters
     ----------
@@ -668,6 +922,8 @@ def write_ensemble(
         Extra per-pack arrays stored under ``scalars/`` (override info columns of the same name).
     overwrite : bool
         See :func:`write_arrays`.
+    identity : mapping, optional
+        See :func:`write_arrays` (default: drawn from ``attrs`` and the running code).
 
     Returns
     -------
@@ -705,7 +961,10 @@ def write_ensemble(
     for i, net in enumerate(networks):
         if net.box is not None:
             box[i] = net.box
+    pack = np.asarray(scalars.get("pack_index", np.arange(p)), dtype=np.int64).reshape(-1)
     arrays: dict[str, np.ndarray] = {
+        # The index coordinate of the ``pack`` dimension (xarray: ``ds.box.sel(pack=3)``).
+        "pack": pack if pack.size == p else np.arange(p, dtype=np.int64),
         "bead_offsets": bead_offsets,
         "contact_offsets": contact_offsets,
         "positions": cat((n.positions for n in networks), (2,), np.float64),
@@ -736,6 +995,7 @@ def write_ensemble(
         array_attrs=array_attrs,
         overwrite=overwrite,
         schema=ENSEMBLE_SCHEMA,
+        identity=identity,
     )
 
 
@@ -743,6 +1003,14 @@ def write_ensemble(
 def _root_metadata(path: Path) -> dict[str, Any]:
     """The parsed root ``zarr.json``; IncompleteStoreError when missing, unreadable or unmarked."""
     meta_path = path / "zarr.json"
+    if not path.exists() and _siblings(path, "old"):
+        raise IncompleteStoreError(
+            f"store {str(path)!r} is missing, but the previous complete store survives as "
+            f"{str(_siblings(path, 'old')[-1])!r} (a writer crashed between its two renames); "
+            "the next write restores it first, or run `python -m isostatic.workflow.stores "
+            f"--recover {path!s}` to restore it now",
+            path,
+        )
     if not meta_path.is_file():
         raise _incomplete(path, "no zarr.json (missing, or written by a crashed job)")
     try:
@@ -823,7 +1091,12 @@ def _check_layout(path: Path, meta: Mapping[str, Any]) -> dict[str, dict[str, An
 class _Store:
     """An opened, layout-checked store: the zarr group, its manifest entries and its path."""
 
-    def __init__(self, path: str | os.PathLike, schema: str | None):
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        schema: str | None,
+        expect: Mapping[str, Any] | None = None,
+    ):
         self.path = Path(path)
         meta = _root_metadata(self.path)
         self.entries = _check_layout(self.path, meta)
@@ -842,6 +1115,8 @@ class _Store:
             raise ValueError(
                 f"{str(path)!r} has schema_version {version!r}; this package reads {SCHEMA_VERSION}"
             )
+        self.identity = identity_from_attrs(self.attrs)
+        check_identity(self.path, self.identity, expect)
 
     def names(self, prefix: str = "") -> list[str]:
         """Manifest array names directly under ``prefix`` (``""``: the root), sorted."""
@@ -874,7 +1149,9 @@ def _decode(data: np.ndarray) -> np.ndarray:
     return np.array(data.tolist(), dtype=str) if data.size else np.zeros(data.shape, "<U1")
 
 
-def verify_store(path: str | os.PathLike, *, data: bool = True) -> dict[str, Any]:
+def verify_store(
+    path: str | os.PathLike, *, data: bool = True, expect: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
     """Check a store against its manifest; raise if it is incomplete or damaged.
 
     Parameters
@@ -885,6 +1162,9 @@ def verify_store(path: str | os.PathLike, *, data: bool = True) -> dict[str, Any
         Also decode every array (checking every chunk's CRC-32C) and compare its content hash
         (about 1 s for 1,000 packs of 1,000 beads). False: the layout only (metadata, chunk
         counts and stored bytes; milliseconds).
+    expect : mapping, optional
+        Identity fields the store must have (:func:`isostatic.workflow.identity.check_identity`),
+        e.g. from :func:`expected_identity`.
 
     Returns
     -------
@@ -897,8 +1177,10 @@ def verify_store(path: str | os.PathLike, *, data: bool = True) -> dict[str, Any
         Missing store, no completion marker, no or unreadable manifest.
     CorruptStoreError
         Anything that differs from the manifest; the message names the store and the array.
+    StoreIdentityError
+        The store's identity differs from ``expect``.
     """
-    store = _Store(path, None)
+    store = _Store(path, None, expect)
     if data:
         for name in store.entries:
             store.read(name)
@@ -918,18 +1200,31 @@ def is_complete(path: str | os.PathLike, *, data: bool = True) -> bool:
     return True
 
 
-def read_attrs(path: str | os.PathLike) -> dict[str, Any]:
-    """Root attributes of a complete store (layout checked; the ``manifest`` left out)."""
-    return dict(_Store(path, None).attrs)
+def read_attrs(
+    path: str | os.PathLike, *, expect: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Root attributes of a complete store (layout checked; the ``manifest`` left out).
+
+    ``expect``: identity fields the store must have (else :class:`StoreIdentityError`).
+    """
+    return dict(_Store(path, None, expect).attrs)
 
 
-def read_scalars(path: str | os.PathLike) -> dict[str, np.ndarray]:
+def read_identity(path: str | os.PathLike) -> dict[str, Any]:
+    """The identity record of a complete store (fields drawn from older stores' attributes)."""
+    return _Store(path, None).identity
+
+
+def read_scalars(
+    path: str | os.PathLike, *, expect: Mapping[str, Any] | None = None
+) -> dict[str, np.ndarray]:
     """Per-pack arrays under ``scalars/`` of a complete ensemble store (hash-checked).
 
     String arrays are returned as numpy ``str_`` arrays; ``info_json`` is left encoded. Timing
-    entries (under ``timings/``) are included under their names.
+    entries (under ``timings/``) are included under their names. ``expect``: as for
+    :func:`read_ensemble`.
     """
-    store = _Store(path, ENSEMBLE_SCHEMA)
+    store = _Store(path, ENSEMBLE_SCHEMA, expect)
     out = {}
     for group_name in ("scalars", "timings"):
         for name in store.names(f"{group_name}/"):
@@ -937,13 +1232,23 @@ def read_scalars(path: str | os.PathLike) -> dict[str, np.ndarray]:
     return out
 
 
-def read_ensemble(path: str | os.PathLike) -> list[ContactNetwork]:
+def read_ensemble(
+    path: str | os.PathLike, *, expect: Mapping[str, Any] | None = None
+) -> list[ContactNetwork]:
     """Rebuild the networks of a complete ensemble store, in pack order (hash-checked).
 
     ``info`` of each network holds its scalar info entries and its ``info_json`` entries (JSON
     types: tuples come back as lists), exactly as written.
+
+    Parameters
+    ----------
+    path : path-like
+    expect : mapping, optional
+        Identity fields the store must have, e.g. ``{"point_id": point.id, "parameters":
+        dict(point.parameters), "config_seed": seed}``; a mismatch raises
+        :class:`StoreIdentityError` naming the store, the field and both values. None: no check.
     """
-    store = _Store(path, ENSEMBLE_SCHEMA)
+    store = _Store(path, ENSEMBLE_SCHEMA, expect)
     missing = [name for name in _CORE_ARRAYS if name not in store.entries]
     if missing:
         raise _corrupt(store.path, missing[0], "a core array of an ensemble store is missing")
@@ -988,13 +1293,15 @@ def read_ensemble(path: str | os.PathLike) -> list[ContactNetwork]:
     return networks
 
 
-def read_arrays(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, Any]]:
+def read_arrays(
+    path: str | os.PathLike, *, expect: Mapping[str, Any] | None = None
+) -> tuple[dict[str, Any], dict[str, Any]]:
     """Read a store written by :func:`write_arrays`: ``(arrays, attrs)`` (hash-checked).
 
     Ragged entries come back as lists of per-item arrays (their ``_offsets`` are consumed). The
-    ``manifest`` is left out of ``attrs``.
+    ``manifest`` is left out of ``attrs``. ``expect``: as for :func:`read_ensemble`.
     """
-    store = _Store(path, None)
+    store = _Store(path, None, expect)
     attrs = dict(store.attrs)
     out: dict[str, Any] = {name: store.read(name) for name in sorted(store.entries)}
     for name in attrs.get("ragged", []):
@@ -1017,11 +1324,54 @@ def _stores_under(paths: Iterable[str]) -> list[Path]:
     return found
 
 
+def expected_identity(path: str | os.PathLike, config: Mapping[str, Any]) -> dict[str, Any]:
+    """What a store at ``path`` must record, by the sweep of a validated ``config``.
+
+    The store's file stem names its sweep point and its folder the family (a folder may carry a
+    suffix, e.g. ``responses/isotropic_floor/<point>.zarr``): such a store must record that
+    point's id and parameters and the config's seed. A store that names no sweep point (e.g. the
+    null-stress maps) must only record the seed.
+
+    Returns
+    -------
+    dict
+        ``expect`` for :func:`verify_store`.
+    """
+    from isostatic.workflow.config import sweep_points
+
+    path = Path(path)
+    stem = path.name.removesuffix(".zarr")
+    folder = path.parent.name
+    points = [p for p in sweep_points(config) if p.name == stem and folder.startswith(p.family)]
+    expect: dict[str, Any] = {"config_seed": int(config["seed"])}
+    if len(points) == 1:
+        expect["point_id"] = points[0].id
+        expect["parameters"] = dict(points[0].parameters)
+    return expect
+
+
+def _check_one(store: Path, args: argparse.Namespace, config: Mapping[str, Any] | None) -> str:
+    """``""`` when the store passes, else the reason."""
+    try:
+        if args.recover and recover_store(store) is not None:
+            print(f"restored {store} from the copy a crashed overwrite left")
+        expect = None
+        if config is not None:
+            expect = expected_identity(store, config)
+            if "config_seed" not in read_identity(store):
+                expect.pop("config_seed")  # a store of no seeded job
+        verify_store(store, data=not args.layout_only, expect=expect)
+    except (StoreError, StoreIdentityError, ValueError) as exc:
+        return str(exc)
+    return ""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m isostatic.workflow.stores [--layout-only] PATH...``: verify stores.
+    """``python -m isostatic.workflow.stores [--layout-only] [--config C] PATH...``: verify stores.
 
     Each PATH is a store or a folder searched for ``*.zarr`` stores. Prints one line per store
-    (``ok`` or the error) and exits with 1 when any store is incomplete or damaged.
+    (``ok`` or the error) and exits with 1 when any store is incomplete, damaged, or (with
+    ``--config``) made for another sweep point or seed than the config gives for its path.
     """
     parser = argparse.ArgumentParser(
         prog="python -m isostatic.workflow.stores",
@@ -1031,14 +1381,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--layout-only", action="store_true", help="check metadata and chunk files, not contents"
     )
+    parser.add_argument(
+        "--config", help="YAML config: check each store's identity against its sweep point"
+    )
+    parser.add_argument(
+        "--recover",
+        action="store_true",
+        help="first restore stores that a crashed overwrite left as hidden .old-* folders",
+    )
     args = parser.parse_args(argv)
+    config = None
+    if args.config:
+        from isostatic.workflow.config import load_config
+
+        config = load_config(args.config)
     bad = 0
     for store in _stores_under(args.paths):
-        try:
-            verify_store(store, data=not args.layout_only)
-        except (StoreError, ValueError) as exc:
+        error = _check_one(store, args, config)
+        if error:
             bad += 1
-            print(f"BAD  {store}: {exc}")
+            print(f"BAD  {store}: {error}")
         else:
             print(f"ok   {store}")
     return 1 if bad else 0

@@ -1,0 +1,219 @@
+"""Identity records: what made a store or a JSON result, and checks of it against expectations.
+
+Every store (root attribute ``identity``) and every JSON result written with an identity
+carries one record::
+
+    {"point_id": "sequential/bidisperse_alpha1.4_N512",   # the sweep point, when there is one
+     "parameters": {...},                                 # the point's builder parameters
+     "config": {...},                                     # the config values that shaped it
+     "config_seed": 2012,                                 # the config's seed
+     "package_version": "0.1.0",                          # importlib.metadata, single-sourced
+     "code_hash": "0123456789abcdef"}                     # hash of the library's source
+
+A reader given ``expect`` (a mapping of some of these fields) compares them with what is stored
+(:func:`identity_mismatches`; mappings are compared key by key, only the keys expected) and
+refuses a mismatch with :class:`StoreIdentityError`, which names the file, the field, the stored
+and the expected value. Stores written before identity records existed are read through
+:func:`identity_from_attrs`, which takes the same fields from their root attributes.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from isostatic.errors import IsostaticError
+
+__all__ = [
+    "IDENTITY_FIELDS",
+    "StoreIdentityError",
+    "check_identity",
+    "identity_from_attrs",
+    "identity_mismatches",
+    "identity_record",
+    "package_version",
+]
+
+#: The fields of an identity record, in the order they are written.
+IDENTITY_FIELDS = (
+    "point_id",
+    "parameters",
+    "config",
+    "config_seed",
+    "package_version",
+    "code_hash",
+)
+
+#: Stands for a field the stored record lacks (in messages and in mismatches).
+ABSENT = "<absent>"
+
+#: Source folders of ``isostatic`` left out of the code hash: I/O and drawing do not change numbers.
+_UNHASHED_PACKAGES = ("workflow", "plotting")
+
+
+class StoreIdentityError(IsostaticError):
+    """A store or JSON result was made for something else than its reader expects.
+
+    Attributes
+    ----------
+    path : str
+        The store or file.
+    field : str
+        The first differing field (dotted for nested entries, e.g. ``"parameters.alpha"``).
+    stored, expected : object
+        The stored value (:data:`ABSENT` when the record lacks it) and the expected one.
+    """
+
+    def __init__(self, path: str | os.PathLike, field: str, stored: Any, expected: Any):
+        super().__init__(
+            f"{str(path)!r} was made for {field} = {stored!r}, but its reader expects "
+            f"{expected!r}: it is the output of another sweep point, config or code version "
+            "(a moved or stale file); re-run the job that writes it"
+        )
+        self.path = str(path)
+        self.field = field
+        self.stored = stored
+        self.expected = expected
+
+
+def package_version() -> str:
+    """The installed ``isostatic`` distribution's version (``"unknown"`` without one)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("isostatic")
+    except PackageNotFoundError:  # pragma: no cover - only without an installed distribution
+        return "unknown"
+
+
+@functools.lru_cache(maxsize=4)
+def _code_hash(root: str | None = None) -> str:
+    """Hash of the library's source: ``src/isostatic/**/*.py`` except ``workflow/``, ``plotting/``.
+
+    SHA-256 over the sorted relative paths and the bytes of each file (path, NUL, contents, NUL),
+    first 16 hex digits. Fallback for ``isostatic.workflow.provenance.code_hash``; cached per
+    process (the source does not change while a job runs).
+
+    Parameters
+    ----------
+    root : str, optional
+        The package folder; default: the imported ``isostatic``'s.
+    """
+    if root is None:
+        import isostatic
+
+        root = str(Path(isostatic.__file__).parent)
+    base = Path(root)
+    files = sorted(
+        p.relative_to(base).as_posix()
+        for p in base.rglob("*.py")
+        if p.relative_to(base).parts[0] not in _UNHASHED_PACKAGES
+    )
+    h = hashlib.sha256()
+    for rel in files:
+        h.update(rel.encode("utf-8") + b"\0")
+        h.update((base / rel).read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def identity_record(
+    *,
+    point_id: str | None = None,
+    parameters: Mapping[str, Any] | None = None,
+    config: Mapping[str, Any] | None = None,
+    config_seed: int | None = None,
+    code_hash: str | None = None,
+) -> dict[str, Any]:
+    """The identity record of an output (fields given as None are left out).
+
+    Parameters
+    ----------
+    point_id : str, optional
+        Sweep point id, ``family/point``.
+    parameters : mapping, optional
+        The point's builder parameters.
+    config : mapping, optional
+        The config values that shaped the output (e.g. ``{"response.depth": 3.0}`` or nested).
+    config_seed : int, optional
+    code_hash : str, optional
+        The code hash (``isostatic.workflow.provenance.code_hash()``); default: :func:`_code_hash`.
+
+    Returns
+    -------
+    dict
+        JSON-serialisable; always holds ``package_version`` and ``code_hash``.
+    """
+    record: dict[str, Any] = {
+        "point_id": point_id,
+        "parameters": None if parameters is None else dict(parameters),
+        "config": None if config is None else dict(config),
+        "config_seed": None if config_seed is None else int(config_seed),
+    }
+    record = {k: v for k, v in record.items() if v is not None}
+    record["package_version"] = package_version()
+    record["code_hash"] = code_hash if code_hash is not None else _code_hash()
+    return record
+
+
+def identity_from_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """The identity of a store from its root attributes.
+
+    The ``identity`` attribute when present; for older stores, the fields found among the root
+    attributes (``point_id``, ``parameters``, ``config_seed``, ``package_version``).
+    """
+    stored = attrs.get("identity")
+    if isinstance(stored, Mapping):
+        return dict(stored)
+    return {k: attrs[k] for k in IDENTITY_FIELDS if k in attrs}
+
+
+def identity_mismatches(
+    stored: Mapping[str, Any], expect: Mapping[str, Any], prefix: str = ""
+) -> list[tuple[str, Any, Any]]:
+    """``(field, stored, expected)`` for every expected field that differs from the stored one.
+
+    A mapping in ``expect`` is compared key by key (only its keys: a config excerpt matches the
+    stored config if every value it names agrees); other values compare with ``==`` (so
+    ``1 == 1.0``; tuples are compared as lists, as JSON stores them).
+    """
+    out: list[tuple[str, Any, Any]] = []
+    for key, want in expect.items():
+        field = f"{prefix}{key}"
+        if key not in stored:
+            out.append((field, ABSENT, want))
+            continue
+        have = stored[key]
+        if isinstance(want, Mapping) and isinstance(have, Mapping):
+            out.extend(identity_mismatches(have, want, f"{field}."))
+        elif _plain(have) != _plain(want):
+            out.append((field, have, want))
+    return out
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def check_identity(
+    path: str | os.PathLike, stored: Mapping[str, Any], expect: Mapping[str, Any] | None
+) -> None:
+    """Raise :class:`StoreIdentityError` for the first field of ``expect`` that ``stored`` fails.
+
+    ``expect=None`` checks nothing.
+    """
+    if not expect:
+        return
+    bad = identity_mismatches(stored, expect)
+    if bad:
+        field, have, want = bad[0]
+        raise StoreIdentityError(path, field, have, want)
