@@ -385,6 +385,20 @@ def store_arrays(path: Path) -> dict[str, tuple[str, tuple[int, ...]]]:
     return {name: (e["dtype"], tuple(e["shape"])) for name, e in entries.items()}
 
 
+def dims_match(pattern: str, name: str, dims: tuple[str, ...]) -> bool:
+    """``"(pack,) or (pack, <name>_dim_1)"`` against an array's stored dimension names."""
+    leaf = name.rsplit("/", 1)[-1]
+    for alternative in pattern.split(" or "):
+        want = [d.strip() for d in alternative.strip().strip("()").split(",") if d.strip()]
+        if tuple(d.replace("<name>", leaf) for d in want) == dims:
+            return True
+    return False
+
+
+def stored_dims(path: Path, name: str) -> tuple[str, ...]:
+    return tuple(json.loads((path / name / "zarr.json").read_text())["dimension_names"])
+
+
 def check_arrays_against(rows: list[dict[str, str]], path: Path, sizes: dict[str, int]) -> None:
     documented = {unquote(r["array"]): r for r in rows}
     stored = store_arrays(path)
@@ -394,6 +408,8 @@ def check_arrays_against(rows: list[dict[str, str]], path: Path, sizes: dict[str
         dtypes = {d.strip() for d in row["dtype"].split("/")}
         assert dtype in dtypes, (name, dtype, row["dtype"])
         assert shape_matches(row["shape"], shape, sizes), (name, shape, row["shape"])
+        dims = stored_dims(path, name)
+        assert dims_match(row["dims"], name, dims), (name, dims, row["dims"])
     for name, row in documented.items():
         # A row documented as "<families> stores only" is absent from the other stores.
         optional = "stores only" in row.get("meaning", "")
@@ -517,3 +533,50 @@ def test_doc_tables_match_real_response_stores(real_stores, which):
     assert attrs["schema"] == "isostatic.responses"
     assert set(arrays["status"].tolist()) <= {"ok"}
     assert attrs["n_attempted"] == attrs["n_realisations"] + attrs["n_failed"]
+
+
+@pytest.mark.parametrize(
+    "which",
+    ["sequential", "lattice", "isotropic", "response_sequential", "response_isotropic_floor"],
+)
+def test_xarray_opens_every_real_store_with_labelled_dims(real_stores, which):
+    """xarray (no isostatic code) opens the real stores: dims, coordinates, units, subgroups."""
+    import xarray as xr
+
+    path = real_stores[which]
+    ds = xr.open_zarr(path)
+    tree = xr.open_datatree(path, engine="zarr")
+    if which.startswith("response"):
+        arrays, attrs = read_arrays(path)
+        r, nbins = attrs["n_realisations"], arrays["bin_centres"].size
+        assert ds.profiles.dims == ("realisation", "bin_centres", "component")
+        assert ds.sizes["realisation"] == r and ds.sizes["bin_centres"] == nbins
+        assert "pack_index" in ds.coords and "bin_centres" in ds.indexes
+        np.testing.assert_array_equal(ds.pack_index.values, arrays["pack_index"])
+        np.testing.assert_array_equal(ds.profiles.values, arrays["profiles"])
+        assert ds.bin_centres.attrs["units"] == "mean bead diameters"
+        assert ds.profiles.attrs["units"] == "unit applied force per mean bead diameter"
+        failures = xr.open_zarr(path, group="failures", consolidated=True)
+        assert set(failures.dims) <= {"failure"} and failures.sizes.get("failure", 0) == (
+            attrs["n_failed"]
+        )
+        assert set(tree.children) == {"failures"}
+    else:
+        attrs = read_attrs(path)
+        networks = read_ensemble(path)
+        assert ds.positions.dims == ("bead", "xy") and ds.box.dims == ("pack", "xy")
+        assert ds.sizes["bead"] == sum(n.n_beads for n in networks)
+        assert ds.sizes["contact"] == sum(n.n_contacts for n in networks)
+        assert ds.sizes["pack"] == attrs["n_packs"] == len(networks)
+        assert ds.positions.attrs["units"] == "mean bead diameters"
+        scalars = xr.open_zarr(path, group="scalars")
+        np.testing.assert_array_equal(ds.pack.values, scalars.pack_index.values)
+        assert scalars.seed_entropy.dims == ("pack", "entropy_word")
+        assert tree["scalars"].ds.sizes["pack"] == len(networks)
+        assert {"scalars"} <= set(tree.children)
+        p = len(networks) - 1
+        bo = ds.bead_offsets.values
+        np.testing.assert_array_equal(
+            ds.positions.values[bo[p] : bo[p + 1]], networks[p].positions
+        )
+    assert ds.attrs["identity"]["point_id"] == attrs["point_id"]

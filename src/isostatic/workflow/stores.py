@@ -81,10 +81,12 @@ __all__ = [
     "csr_split",
     "expected_identity",
     "fill_value_for",
+    "group_names",
     "is_complete",
     "read_arrays",
     "read_attrs",
     "read_ensemble",
+    "read_group",
     "read_identity",
     "read_scalars",
     "recover_store",
@@ -1307,6 +1309,46 @@ def read_arrays(
     for name in attrs.get("ragged", []):
         out[name] = csr_split(out[name], out.pop(f"{name}_offsets"))
     return out, attrs
+
+
+def read_group(
+    path: str | os.PathLike, group: str = "", *, expect: Mapping[str, Any] | None = None
+) -> tuple[dict[str, tuple[tuple[str, ...], np.ndarray, dict[str, Any]]], dict[str, Any]]:
+    """The arrays of one group of a store, with their dimension names (hash-checked).
+
+    Parameters
+    ----------
+    path : path-like
+    group : str
+        ``""`` for the root, else a subgroup (``"scalars"``, ``"failures"``, ...).
+    expect : mapping, optional
+        As for :func:`read_ensemble`.
+
+    Returns
+    -------
+    arrays : dict name -> (dims, data, attrs)
+        The group's arrays by their name within the group; ``dims`` from the stored
+        ``dimension_names`` (stores written before them: :func:`array_layout`).
+    attrs : dict
+        The store's root attributes (``manifest`` left out).
+    """
+    store = _Store(path, None, expect)
+    prefix = f"{group.strip('/')}/" if group.strip("/") else ""
+    schema = str(store.attrs.get("schema", ARRAYS_SCHEMA))
+    out = {}
+    for full in store.names(prefix):
+        data = store.read(full)
+        dims = getattr(store.group[full].metadata, "dimension_names", None)
+        if not dims or None in dims:
+            dims = array_layout(schema, full, data.ndim)[0]
+        out[full[len(prefix) :]] = (tuple(dims), data, store.array_attrs(full))
+    return out, dict(store.attrs)
+
+
+def group_names(path: str | os.PathLike) -> list[str]:
+    """The subgroups of a store that hold arrays (``""``: the root, when it holds any)."""
+    store = _Store(path, None)
+    return sorted({name.rpartition("/")[0] for name in store.entries})
 
 
 # ------------------------------------------------------------------------------------ command
