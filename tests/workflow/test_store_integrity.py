@@ -557,8 +557,9 @@ def test_xarray_opens_every_real_store_with_labelled_dims(real_stores, which):
         assert ds.bin_centres.attrs["units"] == "mean bead diameters"
         assert ds.profiles.attrs["units"] == "unit applied force per mean bead diameter"
         failures = xr.open_zarr(path, group="failures", consolidated=True)
-        assert set(failures.dims) <= {"failure"} and failures.sizes.get("failure", 0) == (
-            attrs["n_failed"]
+        assert (
+            set(failures.dims) <= {"failure"}
+            and failures.sizes.get("failure", 0) == (attrs["n_failed"])
         )
         assert set(tree.children) == {"failures"}
     else:
@@ -576,7 +577,5 @@ def test_xarray_opens_every_real_store_with_labelled_dims(real_stores, which):
         assert {"scalars"} <= set(tree.children)
         p = len(networks) - 1
         bo = ds.bead_offsets.values
-        np.testing.assert_array_equal(
-            ds.positions.values[bo[p] : bo[p + 1]], networks[p].positions
-        )
+        np.testing.assert_array_equal(ds.positions.values[bo[p] : bo[p + 1]], networks[p].positions)
     assert ds.attrs["identity"]["point_id"] == attrs["point_id"]
