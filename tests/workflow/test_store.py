@@ -335,3 +335,115 @@ def test_csr_helpers():
     assert [x.tolist() for x in csr_split(data, offsets)] == [[0, 1, 2], [], [10, 11]]
     with pytest.raises(ValueError, match="trailing shape"):
         csr_concatenate([np.zeros((2, 2)), np.zeros((2, 3))])
+
+
+# ------------------------------------------------------------------------- two writers (28.12)
+HOLD = textwrap.dedent(
+    """
+    import sys, time
+    import isostatic.workflow.stores as store
+
+    real = store._write_one
+    calls = []
+
+    def slow(group, name, data, attrs, *dims):
+        calls.append(name)
+        if len(calls) == 2:
+            print("writing", flush=True)
+            time.sleep(float(sys.argv[2]))
+        real(group, name, data, attrs, *dims)
+
+    store._write_one = slow
+    store.write_arrays(sys.argv[1], {"a": [1.0, 2.0], "b": [3, 4]}, {"who": "first"})
+    """
+)
+
+
+def test_second_writer_fails_naming_the_first_and_the_first_wins(tmp_path):
+    import os
+    import socket
+
+    from isostatic.workflow.stores import StoreLockedError
+
+    final = tmp_path / "s.zarr"
+    first = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(final), "20"], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert first.stdout.readline().strip() == "writing"  # it holds the lock now
+        with pytest.raises(StoreLockedError) as err:
+            write_arrays(final, {"a": np.zeros(3)}, {"who": "second"}, overwrite=True)
+        message = str(err.value)
+        assert str(final) in message and f"pid {first.pid}" in message
+        assert socket.gethostname() in message
+        assert err.value.holder["pid"] == first.pid and err.value.path == str(final)
+        assert not final.exists()  # the second writer wrote nothing
+    finally:
+        first.terminate()
+        first.wait(timeout=60)
+    # The first writer was killed mid-write: its lock died with it, the next writer proceeds.
+    assert (tmp_path / ".s.zarr.lock").exists() and not final.exists()
+    write_arrays(final, {"a": np.arange(3.0)}, {"who": "third"})
+    arrays, attrs = read_arrays(final)
+    assert attrs["who"] == "third" and arrays["a"].tolist() == [0.0, 1.0, 2.0]
+    assert sorted(os.listdir(tmp_path)) == ["s.zarr"]
+
+
+def test_a_finished_writer_releases_the_lock(tmp_path, networks):
+    path = write_ensemble(tmp_path / "e.zarr", networks[:2], attrs=ATTRS)
+    write_ensemble(path, networks, attrs=ATTRS, overwrite=True)  # no stale lock in the way
+    assert len(read_ensemble(path)) == len(networks)
+    assert [p.name for p in tmp_path.iterdir()] == ["e.zarr"]
+
+
+SWAP_CRASH = textwrap.dedent(
+    """
+    import os, sys
+    import isostatic.workflow.stores as store
+
+    real = os.replace
+
+    def crashing(src, dst, **kwargs):
+        real(src, dst, **kwargs)
+        if ".old-" in str(dst):
+            os._exit(23)  # between the two renames: old store moved aside, new not in place
+
+    store.os.replace = crashing
+    store.write_arrays(sys.argv[1], {"a": [9.0, 9.0, 9.0]}, {"who": "new"}, overwrite=True)
+    """
+)
+
+
+def test_crash_between_the_two_renames_is_detected_and_restored(tmp_path):
+    from isostatic.workflow.stores import main, recover_store
+
+    final = tmp_path / "s.zarr"
+    write_arrays(final, {"a": np.array([1.0, 2.0])}, {"who": "old"})
+    proc = subprocess.run([sys.executable, "-c", SWAP_CRASH, str(final)], check=False)
+    assert proc.returncode == 23
+    hidden = [p for p in tmp_path.iterdir() if ".old-" in p.name]
+    assert not final.exists() and len(hidden) == 1
+    # Every reader says where the previous store is, instead of "missing".
+    with pytest.raises(IncompleteStoreError, match=r"previous complete store survives") as err:
+        read_arrays(final)
+    assert str(hidden[0]) in str(err.value) and "--recover" in str(err.value)
+    assert not is_complete(final)
+    # The checker's --recover (like the next write) puts it back, complete and unchanged.
+    assert main(["--recover", str(final)]) == 0
+    arrays, attrs = read_arrays(final)
+    assert attrs["who"] == "old" and arrays["a"].tolist() == [1.0, 2.0]
+    assert recover_store(final) is None  # nothing left to restore
+
+
+def test_next_write_restores_the_previous_store_first(tmp_path):
+    final = tmp_path / "s.zarr"
+    write_arrays(final, {"a": np.array([1.0, 2.0])}, {"who": "old"})
+    proc = subprocess.run([sys.executable, "-c", SWAP_CRASH, str(final)], check=False)
+    assert proc.returncode == 23 and not final.exists()
+    # A write without overwrite finds the restored store: it is refused, not silently replaced.
+    with pytest.raises(FileExistsError):
+        write_arrays(final, {"a": np.zeros(1)}, {"who": "other"})
+    assert read_arrays(final)[1]["who"] == "old"
+    write_arrays(final, {"a": np.zeros(1)}, {"who": "other"}, overwrite=True)
+    assert read_arrays(final)[1]["who"] == "other"
+    assert [p.name for p in tmp_path.iterdir()] == ["s.zarr"]
