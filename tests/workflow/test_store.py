@@ -216,7 +216,7 @@ def test_existing_store_is_not_overwritten_unless_asked(tmp_path, networks):
 
 
 def test_failed_write_leaves_nothing(tmp_path, networks, monkeypatch):
-    import isostatic.workflow.stores as store
+    import isostatic.workflow.stores._write as store
 
     calls = []
     real = store._write_one
@@ -237,7 +237,7 @@ CRASH = textwrap.dedent(
     """
     import os, sys
     import numpy as np
-    import isostatic.workflow.stores as store
+    import isostatic.workflow.stores._write as store
     from isostatic.network import ContactNetwork
 
     real = store._write_one
@@ -255,7 +255,9 @@ CRASH = textwrap.dedent(
                        info={"status": "isostatic"})
         for _ in range(4)
     ]
-    store.write_ensemble(sys.argv[1], nets,
+    from isostatic.workflow.stores import write_ensemble
+
+    write_ensemble(sys.argv[1], nets,
                          attrs={"family": "toy", "parameters": {}, "config_seed": 1})
     """
 )
@@ -341,7 +343,7 @@ def test_csr_helpers():
 HOLD = textwrap.dedent(
     """
     import sys, time
-    import isostatic.workflow.stores as store
+    import isostatic.workflow.stores._write as store
 
     real = store._write_one
     calls = []
@@ -381,6 +383,7 @@ def test_second_writer_fails_naming_the_first_and_the_first_wins(tmp_path):
     finally:
         first.terminate()
         first.wait(timeout=60)
+        first.stdout.close()
     # The first writer was killed mid-write: its lock died with it, the next writer proceeds.
     assert (tmp_path / ".s.zarr.lock").exists() and not final.exists()
     write_arrays(final, {"a": np.arange(3.0)}, {"who": "third"})
@@ -399,7 +402,7 @@ def test_a_finished_writer_releases_the_lock(tmp_path, networks):
 SWAP_CRASH = textwrap.dedent(
     """
     import os, sys
-    import isostatic.workflow.stores as store
+    import isostatic.workflow.stores._write as store
 
     real = os.replace
 

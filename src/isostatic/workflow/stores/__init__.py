@@ -1,0 +1,116 @@
+"""Zarr v3 stores of the workflow: one group per sweep point, ragged data in CSR layout.
+
+The layout of every store kind (arrays, dimension names, dtypes, units, root attributes), the
+integrity guarantees and how to open a store with plain zarr or xarray are described once, in
+``docs/store_schema.md`` (checked against real stores by ``tests/workflow``). In short:
+
+* a store is written by one writer (a lock file ``.<name>.lock`` beside it; a second writer gets
+  :class:`StoreLockedError` naming the holder's pid and host) into a writer-unique hidden
+  temporary ``.<name>.partial-<hex>``, and renamed to its final name when complete; a store
+  replaced by ``overwrite=True`` is moved aside as ``.<name>.old-<hex>`` for the moment between
+  the two renames, and restored by the next write or :func:`recover_store` after a crash there;
+* every chunk is written and ends in a CRC-32C (zarr's ``crc32c`` codec), fill values are not
+  data (NaN, the extreme integers, :data:`STRING_FILL`), and the root attribute ``manifest``
+  (written last, with ``complete = true``) lists every array's metadata, chunk count, stored
+  bytes and content hash: the readers check the layout and the hashes, so a missing chunk
+  never reads as data (:class:`CorruptStoreError`, :class:`IncompleteStoreError`);
+* every array carries zarr v3 ``dimension_names`` (and ``units`` where it has one), so
+  ``xarray.open_zarr(store)`` (``group="scalars"`` etc. for subgroups) or
+  ``xarray.open_datatree(store, engine="zarr")`` opens it; the names come from :data:`LAYOUTS`;
+* the root attribute ``identity`` records the point id, parameters, config values, seed,
+  package version and code hash (:mod:`isostatic.workflow.identity`); readers given
+  ``expect=`` refuse a store made for something else (:class:`StoreIdentityError`).
+
+``python -m isostatic.workflow.stores [--config CONFIG] STORE...`` verifies stores from the
+shell. The public, user-facing readers are in :mod:`isostatic.workflow.readers`.
+"""
+
+from __future__ import annotations
+
+from isostatic.workflow.identity import StoreIdentityError
+from isostatic.workflow.stores._cli import (
+    expected_identity,
+    main,
+)
+from isostatic.workflow.stores._encoding import (
+    content_hash,
+    csr_concatenate,
+    csr_split,
+    fill_value_for,
+)
+from isostatic.workflow.stores._ensemble import (
+    read_ensemble,
+    read_scalars,
+    write_ensemble,
+)
+from isostatic.workflow.stores._errors import (
+    CorruptStoreError,
+    IncompleteStoreError,
+    StoreError,
+    StoreLockedError,
+)
+from isostatic.workflow.stores._layout import (
+    ARRAYS_SCHEMA,
+    CHUNK_ROWS,
+    ENSEMBLE_SCHEMA,
+    INT_FILL,
+    LAYOUTS,
+    MANIFEST_VERSION,
+    NULL_STRESS_SCHEMA,
+    RESPONSE_SCHEMA,
+    SCHEMA_VERSION,
+    STRING_FILL,
+    UNITS,
+    array_layout,
+)
+from isostatic.workflow.stores._read import (
+    group_names,
+    is_complete,
+    read_arrays,
+    read_attrs,
+    read_group,
+    read_identity,
+    verify_store,
+)
+from isostatic.workflow.stores._write import (
+    recover_store,
+    write_arrays,
+)
+
+__all__ = [
+    "ARRAYS_SCHEMA",
+    "CHUNK_ROWS",
+    "ENSEMBLE_SCHEMA",
+    "INT_FILL",
+    "LAYOUTS",
+    "MANIFEST_VERSION",
+    "NULL_STRESS_SCHEMA",
+    "RESPONSE_SCHEMA",
+    "SCHEMA_VERSION",
+    "STRING_FILL",
+    "UNITS",
+    "CorruptStoreError",
+    "IncompleteStoreError",
+    "StoreError",
+    "StoreIdentityError",
+    "StoreLockedError",
+    "array_layout",
+    "content_hash",
+    "csr_concatenate",
+    "csr_split",
+    "expected_identity",
+    "fill_value_for",
+    "group_names",
+    "is_complete",
+    "main",
+    "read_arrays",
+    "read_attrs",
+    "read_ensemble",
+    "read_group",
+    "read_identity",
+    "read_scalars",
+    "recover_store",
+    "verify_store",
+    "write_arrays",
+    "write_ensemble",
+]
