@@ -204,3 +204,15 @@ def test_checker_compares_stores_with_the_config(tmp_path, capsys):
     shutil.move(tmp_path / "x.zarr", b)
     assert main([str(tmp_path / "results"), "--config", str(config_file)]) == 1
     assert "config_seed = 7" in capsys.readouterr().out
+
+
+def test_config_excerpt_names_the_values_an_output_depends_on():
+    excerpt = ident.config_excerpt(CONFIG, ["seed", "sweep.sequential.n_beads"])
+    assert excerpt == {"seed": 7, "sweep.sequential.n_beads": [64]}
+    with pytest.raises(KeyError, match=r"sweep\.sequential\.nope"):
+        ident.config_excerpt(CONFIG, ["sweep.sequential.nope"])
+    record = ident.identity_record(config=excerpt, config_seed=7)
+    assert not ident.identity_mismatches(record, {"config": {"seed": 7}})
+    assert ident.identity_mismatches(record, {"config": {"sweep.sequential.n_beads": [128]}}) == [
+        ("config.sweep.sequential.n_beads", [64], [128])
+    ]

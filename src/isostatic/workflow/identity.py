@@ -22,7 +22,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +32,7 @@ __all__ = [
     "IDENTITY_FIELDS",
     "StoreIdentityError",
     "check_identity",
+    "config_excerpt",
     "identity_from_attrs",
     "identity_mismatches",
     "identity_record",
@@ -118,6 +119,37 @@ def _code_hash(root: str | None = None) -> str:
         h.update(rel.encode("utf-8") + b"\0")
         h.update((base / rel).read_bytes() + b"\0")
     return h.hexdigest()[:16]
+
+
+def config_excerpt(config: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
+    """The config values an output depends on, by dotted key, for an identity's ``config``.
+
+    Parameters
+    ----------
+    config : mapping
+        A validated config.
+    keys : sequence of str
+        Dotted paths, e.g. ``["response.depth", "ensemble.packs.sequential"]``.
+
+    Returns
+    -------
+    dict
+        ``{key: value}``, in the order given.
+
+    Raises
+    ------
+    KeyError
+        A key the config does not have (naming it).
+    """
+    out: dict[str, Any] = {}
+    for key in keys:
+        value: Any = config
+        for part in key.split("."):
+            if not isinstance(value, Mapping) or part not in value:
+                raise KeyError(f"config has no {key!r} (missing {part!r})")
+            value = value[part]
+        out[key] = value
+    return out
 
 
 def identity_record(
