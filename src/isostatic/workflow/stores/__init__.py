@@ -23,6 +23,11 @@ integrity guarantees and how to open a store with plain zarr or xarray are descr
 
 ``python -m isostatic.workflow.stores [--config CONFIG] STORE...`` verifies stores from the
 shell. The public, user-facing readers are in :mod:`isostatic.workflow.readers`.
+
+Modules (import from this package; the ``_`` modules are its implementation): ``_layout``
+(schemas, :data:`LAYOUTS`, chunking, codecs), ``_errors``, ``_encoding`` (attributes, hashes,
+fill values, CSR), ``_write`` (lock, atomic rename, manifest), ``_read`` (manifest checks,
+hash-checked reads), ``_ensemble`` (networks <-> ensemble stores), ``_cli`` (the checker).
 """
 
 from __future__ import annotations
