@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -27,7 +28,12 @@ SEQ = SweepPoint(
     "sequential/bidisperse_alpha1.4_N150",
 )
 ISO = SweepPoint("isotropic", {"alpha": 1.4, "n_beads": 128}, "isotropic/alpha1.4_N128")
-SETTINGS = NullStressSettings(
+#: The schema's defaults (every default exists once, in the config schema), made small.
+SCHEMA_DEFAULTS = NullStressSettings.from_config(
+    validate_config({"seed": 5, "sweep": {"sequential": {"bidisperse_alpha": [1.4], "n_beads": [150]}}})
+)
+SETTINGS = dataclasses.replace(
+    SCHEMA_DEFAULTS,
     forcings_per_pack=3,
     angles=(0.0, 30.0, 60.0),
     w_ratio=1.5,

@@ -16,7 +16,13 @@ from matplotlib.axes import Axes
 
 from isostatic.plotting._figure import panels
 
-__all__ = ["plot_null_stress", "plot_pull_at_angle", "plot_stress_maps", "plot_uniform_load"]
+__all__ = [
+    "figure_stress_maps",
+    "plot_null_stress",
+    "plot_pull_at_angle",
+    "plot_stress_maps",
+    "plot_uniform_load",
+]
 
 #: Marker, colour and legend label per system of the scatter (paper: diamonds, squares, crosses).
 SYSTEM_STYLES = {
@@ -64,6 +70,31 @@ def plot_stress_maps(
     return grid
 
 
+def figure_stress_maps(maps: Mapping[str, Any], record: Mapping[str, Any]):
+    """Fig. HardTopContours: :func:`plot_stress_maps` of the null-stress experiment's maps.
+
+    Parameters
+    ----------
+    maps : mapping name -> StressMap
+        :attr:`isostatic.experiments.null_stress.NullStressResult.maps` (``x``, ``y``, ``sigma``
+        of shape (ny, nx, 2, 2)); sigma_yy is drawn.
+    record : mapping
+        The null-stress record (realisation counts and nu for the titles).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    n = record["realisations"]
+    titles = {
+        "isotropic_ceiling": f"isotropic + ceiling ({n['isotropic_ceiling']} realisations)",
+        "sequential_ceiling": f"sequential + ceiling ({n['sequential_ceiling']} realisations)",
+        "elastic_strip": f"elastic strip, nu = {record['nu']['value']:.2f}",
+    }
+    drawn = {name: (m.x, m.y, m.sigma[..., 1, 1]) for name, m in maps.items()}
+    return plot_stress_maps(drawn, titles=titles).flat[0].figure
+
+
 def plot_uniform_load(record: Mapping[str, Any], ax: Axes | None = None) -> Axes:
     """sigma_xx / sigma_yy against sigma_xy / sigma_yy of the bulk under a uniform top load.
 
@@ -101,7 +132,11 @@ def plot_uniform_load(record: Mapping[str, Any], ax: Axes | None = None) -> Axes
     ax.set_xlabel(r"$\sigma_{xy}/\sigma_{yy}$")
     ax.set_ylabel(r"$\sigma_{xx}/\sigma_{yy}$")
     ax.set_ylim(bottom=0.0, top=max(1.5, 1.2 * float(np.max(xx))))
-    ax.set_title("uniform load (Head et al.): both constant", fontsize=9)
+    unit = u.get("error_unit", "packs")
+    ax.set_title(
+        f"uniform load (Head et al.): both constant; error bars: bootstrap over {unit}",
+        fontsize=9,
+    )
     ax.legend(fontsize=7, loc="lower left")
     return ax
 
@@ -207,7 +242,7 @@ def plot_pull_at_angle(
     ax.set_ylabel(r"$-G_y$ (per unit force)")
     ax.set_title(
         f"pulling at an angle: depth {depth:g} d, {n_realisations} realisations per "
-        "angle; bars: cone positions",
+        "angle; bars: cone positions (errors: bootstrap over packs)",
         fontsize=9,
     )
     ax.set_ylim(top=top * (1.2 + 0.05 * len(angles)))
