@@ -30,7 +30,9 @@ SEQ = SweepPoint(
 ISO = SweepPoint("isotropic", {"alpha": 1.4, "n_beads": 128}, "isotropic/alpha1.4_N128")
 #: The schema's defaults (every default exists once, in the config schema), made small.
 SCHEMA_DEFAULTS = NullStressSettings.from_config(
-    validate_config({"seed": 5, "sweep": {"sequential": {"bidisperse_alpha": [1.4], "n_beads": [150]}}})
+    validate_config(
+        {"seed": 5, "sweep": {"sequential": {"bidisperse_alpha": [1.4], "n_beads": [150]}}}
+    )
 )
 SETTINGS = dataclasses.replace(
     SCHEMA_DEFAULTS,

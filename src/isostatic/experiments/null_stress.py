@@ -322,22 +322,26 @@ def _packs(sequential, isotropic, s, response, seed, seq_id, iso_id) -> _Packs:
             for i, net in enumerate(seq)
         ],
         b_seqc=[
-            choose_beads(mid_height_beads(net, s.forcing_band), n, seed, "sequential_ceiling",
-                         seq_id, i)
+            choose_beads(
+                mid_height_beads(net, s.forcing_band), n, seed, "sequential_ceiling", seq_id, i
+            )
             for i, net in enumerate(seq_ceiling)
-        ],  # fmt: skip
+        ],
         b_iso=[
-            choose_beads(mid_height_beads(net, s.forcing_band), n, seed, "isotropic_ceiling",
-                         iso_id, i)
+            choose_beads(
+                mid_height_beads(net, s.forcing_band), n, seed, "isotropic_ceiling", iso_id, i
+            )
             for i, net in zip(iso_index, iso, strict=True)
-        ],  # fmt: skip
+        ],
         skipped=skipped,
     )
 
 
 def _geometry(p: _Packs, s, seed) -> dict[str, Any]:
     """Widths, heights, grids, sampling locations and symmetry lines relative to the source."""
-    walls = {k: np.array([pack_walls(n) for n in getattr(p, k)]) for k in ("seq", "seq_ceiling", "iso")}
+    walls = {
+        k: np.array([pack_walls(n) for n in getattr(p, k)]) for k in ("seq", "seq_ceiling", "iso")
+    }
     w_seq = float(min(n.box[0] for n in p.seq))
     w_iso = float(min(n.box[0] for n in p.iso))
     pairs = enumerate(zip(p.seq, p.b_free, strict=True))
@@ -345,8 +349,7 @@ def _geometry(p: _Packs, s, seed) -> dict[str, Any]:
     depth_free = float(np.median(src_free))  # source height above the floor line
     h_seqc = float(np.median(walls["seq_ceiling"][:, 1] - walls["seq_ceiling"][:, 0]))
     h_iso = float(np.median(walls["iso"][:, 1] - walls["iso"][:, 0]))
-    g = {"w_seq": w_seq, "w_iso": w_iso, "depth_free": depth_free, "h_seqc": h_seqc,
-         "h_iso": h_iso}  # fmt: skip
+    g = {"w_seq": w_seq, "w_iso": w_iso, "depth_free": depth_free, "h_seqc": h_seqc, "h_iso": h_iso}
     g["xs_s"], g["ys_s"], g["grid_s"] = relative_grid(
         (-w_seq / 2, w_seq / 2), (-h_seqc / 2, h_seqc / 2), s.grid_spacing
     )
@@ -376,13 +379,19 @@ def _run_tasks(p: _Packs, g, s, map_fn) -> tuple[list, list, list]:
     """One stress task per pack of each system: (free top, sequential ceiling, isotropic)."""
     r = s.w_ratio
     args = (
-        [(n, b, [(g["loc_free"], r), (g["lines_free"], r)], s.angles, s.uniform_margin)
-         for n, b in zip(p.seq, p.b_free, strict=True)]
-        + [(n, b, [(g["grid_s"], s.w_map)], (), 0.0)
-           for n, b in zip(p.seq_ceiling, p.b_seqc, strict=True)]
-        + [(n, b, [(g["grid_i"], s.w_map), (g["loc_iso"], r), (g["lines_iso"], r)], (), 0.0)
-           for n, b in zip(p.iso, p.b_iso, strict=True)]
-    )  # fmt: skip
+        [
+            (n, b, [(g["loc_free"], r), (g["lines_free"], r)], s.angles, s.uniform_margin)
+            for n, b in zip(p.seq, p.b_free, strict=True)
+        ]
+        + [
+            (n, b, [(g["grid_s"], s.w_map)], (), 0.0)
+            for n, b in zip(p.seq_ceiling, p.b_seqc, strict=True)
+        ]
+        + [
+            (n, b, [(g["grid_i"], s.w_map), (g["loc_iso"], r), (g["lines_iso"], r)], (), 0.0)
+            for n, b in zip(p.iso, p.b_iso, strict=True)
+        ]
+    )
     results = map_fn(stress_task, args)
     k = len(p.seq)
     return results[:k], results[k : 2 * k], results[2 * k :]
@@ -553,9 +562,12 @@ def null_stress(
     r_free, r_seqc, r_iso = _run_tasks(p, g, s, map_fn)
     failures = {
         name: [f for r in rs for f in r["failures"]]
-        for name, rs in (("sequential", r_free), ("sequential_ceiling", r_seqc),
-                         ("isotropic_ceiling", r_iso))
-    }  # fmt: skip
+        for name, rs in (
+            ("sequential", r_free),
+            ("sequential_ceiling", r_seqc),
+            ("isotropic_ceiling", r_iso),
+        )
+    }
     strip, strip_map, inner, sample = _strip(nu["value"], g, s, seed)
     seq_block, iso_block, strip_block = _ratio_blocks(r_free, r_iso, g, strip, sample, s, seed)
     maps = _maps(r_seqc, r_iso, g, strip_map, inner)

@@ -98,10 +98,11 @@ def _profiles(networks, s, response, seed, point_id, map_fn):
     rule = dataclasses.replace(response, forcings=s.forcings_per_pack, rule="surface")
     x_range = common_x_range(networks, response.bin_width)
     beads = [
-        choose_beads(forcing_candidates(n, rule), s.forcings_per_pack, seed, "pull_at_angle",
-                     point_id, i)
+        choose_beads(
+            forcing_candidates(n, rule), s.forcings_per_pack, seed, "pull_at_angle", point_id, i
+        )
         for i, n in enumerate(networks)
-    ]  # fmt: skip
+    ]
     args = [
         (n, b, s.angles, response, x_range) for n, b in zip(networks, beads, strict=True) if len(b)
     ]
@@ -189,13 +190,14 @@ def pull_at_angle(
     def peaks_of(units: np.ndarray) -> np.ndarray:
         m = sums[units].sum(axis=0) / counts[units].sum()
         return np.array(
-            [side_peaks(m[a], x, s.peak_window, smoothing=s.peak_smoothing)
-             for a in range(n_angles)]
-        )  # fmt: skip
+            [
+                side_peaks(m[a], x, s.peak_window, smoothing=s.peak_smoothing)
+                for a in range(n_angles)
+            ]
+        )
 
     rng = derive_rng(seed, "null_stress", "pull_at_angle_bootstrap", point_id)
-    peak_boot = bootstrap(peaks_of, len(counts), unit=ERROR_UNIT, n_resamples=s.bootstrap,
-                          rng=rng)  # fmt: skip
+    peak_boot = bootstrap(peaks_of, len(counts), unit=ERROR_UNIT, n_resamples=s.bootstrap, rng=rng)
     peaks, err = peak_boot.estimate, peak_boot.error
     # Relative cone heights: the smoothed profiles read at the theta = 0 cone positions,
     # against the null-stress prediction with c from those positions.
@@ -207,8 +209,7 @@ def pull_at_angle(
         sm = [smooth_profile(m[a], x, s.peak_smoothing) for a in range(n_angles)]
         return np.array([np.interp(x0[0], x, p) / np.interp(x0[1], x, p) for p in sm])
 
-    ratio_boot = bootstrap(heights, len(counts), unit=ERROR_UNIT, n_resamples=s.bootstrap,
-                           rng=rng)  # fmt: skip
+    ratio_boot = bootstrap(heights, len(counts), unit=ERROR_UNIT, n_resamples=s.bootstrap, rng=rng)
     tests = _constancy_tests(peak_boot.samples, peaks, response.bin_width)
     record = {
         "point": point_id,

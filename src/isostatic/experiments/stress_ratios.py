@@ -28,8 +28,8 @@ __all__ = [
     "sqrt_eta_vs_tan_phi",
     "strip_uniform_load",
     "sum_stress",
-    "symmetry_lines",
     "symmetry_line_block",
+    "symmetry_lines",
     "uniform_load_rows",
 ]
 
@@ -179,9 +179,7 @@ def symmetry_line_block(
         mean, se = stress(pts), None
     on_axis = np.abs(pts[:, 0]) < 1e-12
     return {
-        name: line_ratios(
-            pts[sel], mean[sel], None if se is None else se[sel], s.min_sigma_yy_z
-        )
+        name: line_ratios(pts[sel], mean[sel], None if se is None else se[sel], s.min_sigma_yy_z)
         for name, sel in (("x = 0", on_axis), ("x = W/2", ~on_axis))
     }
 

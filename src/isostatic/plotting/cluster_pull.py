@@ -23,6 +23,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.patches import Circle
 
+from isostatic.experiments.cluster_pull import CARRYING, PROJECTION_FLOOR
 from isostatic.network import ContactNetwork
 from isostatic.plotting._figure import panels
 
@@ -31,6 +32,7 @@ __all__ = [
     "PROJECTION_FLOOR",
     "TENSION_COLOUR",
     "contact_segments",
+    "figure_cluster_pull",
     "force_widths",
     "plot_cluster_pull",
     "plot_projection_distribution",
@@ -39,8 +41,8 @@ __all__ = [
 #: Line colours of compressive (f > 0) and tensile contact forces.
 COMPRESSION_COLOUR = "#c0392b"
 TENSION_COLOUR = "#2e6fba"
-#: Projections below this (exact zeros included) are drawn in the first bin of the histogram.
-PROJECTION_FLOOR = 1e-17
+# PROJECTION_FLOOR (isostatic.experiments.cluster_pull): projections below it (exact zeros
+# included) are drawn in the first bin of the histogram, as the statistics count them.
 
 
 def contact_segments(network: ContactNetwork) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -309,3 +311,78 @@ def plot_projection_distribution(
     if title is not None:
         ax.set_title(title, fontsize=9)
     return ax
+
+
+def figure_cluster_pull(
+    network: ContactNetwork,
+    cluster: Any,
+    forces: np.ndarray,
+    groups: Mapping[str, np.ndarray],
+    pooled: Mapping[str, Any],
+    *,
+    title: str = "",
+):
+    """Fig. ClusterPull, three panels: the pack with the net force, the cluster enlarged with its
+    individual forces, the point projections by outcome (the widest empty interval shaded).
+
+    Parameters
+    ----------
+    network, cluster, forces
+        As :func:`plot_cluster_pull` (:class:`~isostatic.experiments.cluster_pull.ClusterPullResult`
+        ``cut``, ``cluster``, ``forces``).
+    groups : mapping label -> ndarray
+        Point projections by outcome (``ClusterPullResult.groups``).
+    pooled : mapping
+        The pooled response statistics (``n_alone``, ``n_decided``, ``gap``).
+    title : str
+        Title of the first panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(
+        1, 3, figsize=(18.0, 6.6), layout="constrained", width_ratios=[1.0, 1.0, 1.15]
+    )
+    # The 99th percentile keeps the few largest forces deep in the pack from thinning the rest.
+    scale = float(np.quantile(np.abs(forces), 0.99)) or None
+    plot_cluster_pull(
+        network, cluster, forces, axes[0], force_scale=scale, show_applied=False, title=title
+    )
+    centre = network.positions[int(cluster.beads[0])]
+    half = max(3.0, cluster.radius + 2.5)
+    # Enlarged: widths on the scale of the forces near the cluster.
+    d = np.abs(network.positions - centre)
+    near = np.flatnonzero(np.all(d <= half, axis=1))
+    local = np.isin(network.contacts, near).any(axis=1)
+    local_scale = float(np.abs(forces[local]).max()) if np.any(local) else scale
+    net_size = float(np.hypot(*cluster.net_force))
+    carrying = int(np.count_nonzero(np.hypot(*cluster.bead_forces.T) > CARRYING * net_size))
+    plot_cluster_pull(
+        network,
+        cluster,
+        forces,
+        axes[1],
+        force_scale=local_scale or None,
+        arrow_length=1.0,
+        show_net=False,
+        title=f"the cluster enlarged: applied forces (min |f|^2, net (0, -1)) on "
+        f"{cluster.n_beads} beads, {carrying} above 1e-6 |F_net|;\nwidths to max |f| = "
+        f"{local_scale:.2g} here; bare point force's floppy projection "
+        f"{cluster.point_projection:.2g}",
+    )
+    axes[1].set_xlim(centre[0] - half, centre[0] + half)
+    axes[1].set_ylim(centre[1] - half, centre[1] + half)
+    gap = pooled["gap"]
+    plot_projection_distribution(
+        groups,
+        axes[2],
+        threshold=gap["largest_alone"],
+        gap=(gap["lower"], gap["upper"]) if gap.get("lower") else None,
+        title=f"point projections, all isotropic floor stores: {pooled['n_alone']} of "
+        f"{pooled['n_decided']} loads accepted alone\n(shaded: widest empty interval; dotted: "
+        "largest projection accepted alone)",
+    )
+    return fig

@@ -1,8 +1,9 @@
-"""Job bodies of the rules ``null_stress`` and ``pull_at_angle``: read the stores and JSON, call
-:func:`isostatic.experiments.null_stress.null_stress` or
-:func:`isostatic.experiments.pull_at_angle.pull_at_angle` (the science and its description),
-write the JSON, the stress-map store and the figures. One task per pack
-(:func:`~isostatic.workflow.tasks.map_tasks`).
+"""Job body of the rule ``null_stress``: read the stores and JSON, call
+:func:`isostatic.experiments.null_stress.null_stress` (the science and its description), write
+the JSON, the stress-map store and the figures. One task per pack
+(:func:`~isostatic.workflow.tasks.map_tasks`). The rule ``pull_at_angle`` is
+:mod:`isostatic.workflow.jobs.pull_at_angle` (its entry point is importable from here too), and
+:func:`choose_points` / :func:`output_paths` serve both rules.
 
 Inputs: the moduli JSON of the isotropic point (``results/moduli/isotropic/<point>.json``, its
 ``packs`` rows give nu) and the light-cone fit JSON of the sequential point
@@ -14,18 +15,14 @@ systems of :data:`~isostatic.experiments.null_stress.MAP_SYSTEMS` (layout:
 
 from __future__ import annotations
 
-import functools
 import json
 import os
 import time
-import warnings
 from collections.abc import Mapping
 from typing import Any
 
 from isostatic.experiments.null_stress import PAPER, NullStressSettings, null_stress
-from isostatic.experiments.pull_at_angle import pull_at_angle
 from isostatic.forcing import ResponseSettings
-from isostatic.network import ContactNetwork
 from isostatic.workflow.config import (
     SweepPoint,
     default_sequential_point,
@@ -34,17 +31,25 @@ from isostatic.workflow.config import (
     validate_config,
 )
 from isostatic.workflow.figures import save_figure
+from isostatic.workflow.jobs.pull_at_angle import read_networks, run_pull_at_angle_job, task_mapper
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
-from isostatic.workflow.stores import read_ensemble, write_arrays
-from isostatic.workflow.tasks import map_tasks
+from isostatic.workflow.stores import write_arrays
 
-__all__ = ["PAPER", "NullStressSettings", "choose_points", "output_paths",
-           "run_null_stress_job", "run_pull_at_angle_job"]  # fmt: skip
+__all__ = [
+    "PAPER",
+    "NullStressSettings",
+    "choose_points",
+    "output_paths",
+    "run_null_stress_job",
+    "run_pull_at_angle_job",
+]
 
 STORE_SCHEMA = "isostatic.null_stress_maps"
-UNITS = {"length": "mean bead diameter",
-         "stress": "force per length per unit applied force, compression positive"}  # fmt: skip
+UNITS = {
+    "length": "mean bead diameter",
+    "stress": "force per length per unit applied force, compression positive",
+}
 
 
 def choose_points(config: Mapping[str, Any]) -> tuple[SweepPoint | None, SweepPoint | None]:
@@ -59,8 +64,10 @@ def choose_points(config: Mapping[str, Any]) -> tuple[SweepPoint | None, SweepPo
     points = sweep_points(config)
     seq = [p for p in points if p.family == "sequential"]
     iso = [p for p in points if p.family == "isotropic"]
-    s = point_by_id(config, c["sequential_point"]) if c["sequential_point"] is not None else (
-        default_sequential_point(seq))  # fmt: skip
+    if c["sequential_point"] is not None:
+        s = point_by_id(config, c["sequential_point"])
+    else:
+        s = default_sequential_point(seq)
     if c["isotropic_point"] is not None:
         i = point_by_id(config, c["isotropic_point"])
     else:
@@ -72,30 +79,27 @@ def choose_points(config: Mapping[str, Any]) -> tuple[SweepPoint | None, SweepPo
     return s, i
 
 
-def _networks(path) -> list[ContactNetwork]:
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*snakemake_timestamp.*")
-        return read_ensemble(path)
-
-
 def _json(path) -> dict[str, Any]:
     with open(path) as fh:
         return json.load(fh)
 
 
-def _mapper(threads, scheduler, logger, label):
-    return functools.partial(map_tasks, threads=threads, scheduler=scheduler, logger=logger,
-                             label=label)  # fmt: skip
-
-
 def run_null_stress_job(
-    sequential_point: SweepPoint, isotropic_point: SweepPoint,
-    sequential_store: str | os.PathLike, isotropic_store: str | os.PathLike,
-    moduli_json: str | os.PathLike, light_cone_json: str | os.PathLike,
-    outputs: Mapping[str, str | os.PathLike], *, settings: NullStressSettings,
-    response: ResponseSettings, seed: int, threads: int = 1,
-    log_path: str | os.PathLike | None = None, scheduler: str | None = None,
-) -> dict[str, Any]:  # fmt: skip
+    sequential_point: SweepPoint,
+    isotropic_point: SweepPoint,
+    sequential_store: str | os.PathLike,
+    isotropic_store: str | os.PathLike,
+    moduli_json: str | os.PathLike,
+    light_cone_json: str | os.PathLike,
+    outputs: Mapping[str, str | os.PathLike],
+    *,
+    settings: NullStressSettings,
+    response: ResponseSettings,
+    seed: int,
+    threads: int = 1,
+    log_path: str | os.PathLike | None = None,
+    scheduler: str | None = None,
+) -> dict[str, Any]:
     """Body of the rule ``null_stress``: stress maps, stress ratios, uniform load.
 
     ``outputs`` has keys ``json``, ``store``, ``figure`` (Fig. NullStress with the uniform-load
@@ -108,13 +112,19 @@ def run_null_stress_job(
     with job_logger(log_path) as logger:
         t0 = time.process_time()
         result = null_stress(
-            _networks(sequential_store), _networks(isotropic_store),
-            _json(moduli_json)["packs"], _json(light_cone_json).get("fit"),
-            settings=settings, response=response, seed=seed,
-            sequential_id=sequential_point.id, isotropic_id=isotropic_point.id,
-            moduli_source=str(moduli_json), light_cone_source=str(light_cone_json),
-            map_fn=_mapper(threads, scheduler, logger, "null_stress pack"),
-        )  # fmt: skip
+            read_networks(sequential_store),
+            read_networks(isotropic_store),
+            _json(moduli_json)["packs"],
+            _json(light_cone_json).get("fit"),
+            settings=settings,
+            response=response,
+            seed=seed,
+            sequential_id=sequential_point.id,
+            isotropic_id=isotropic_point.id,
+            moduli_source=str(moduli_json),
+            light_cone_source=str(light_cone_json),
+            map_fn=task_mapper(threads, scheduler, logger, "null_stress pack"),
+        )
         for i, reason in result.skipped_isotropic:
             logger.warning("isotropic pack %d: no floor and ceiling: %s", i, reason)
         for name, fl in result.failures.items():
@@ -123,16 +133,27 @@ def run_null_stress_job(
         record = {**result.record, "package_version": __version__}
         n = record["realisations"]
         logger.info("nu = %.4f; phi = %.2f", record["nu"]["value"], record["light_cone"]["phi"])
-        arrays = {f"{name}/{k}": getattr(m, k) for name, m in result.maps.items()
-                  for k in ("x", "y", "sigma", "count")}  # fmt: skip
-        attrs = {"sequential_point": sequential_point.id, "isotropic_point": isotropic_point.id,
-                 "nu": record["nu"]["value"], "w_map": settings.w_map,
-                 "grid_spacing": settings.grid_spacing, "forcing_band": settings.forcing_band,
-                 "load_width": settings.load_width,
-                 "realisations": {k: n[k] for k in ("sequential_ceiling", "isotropic_ceiling")},
-                 "units": UNITS}  # fmt: skip
+        arrays = {
+            f"{name}/{k}": getattr(m, k)
+            for name, m in result.maps.items()
+            for k in ("x", "y", "sigma", "count")
+        }
+        attrs = {
+            "sequential_point": sequential_point.id,
+            "isotropic_point": isotropic_point.id,
+            "nu": record["nu"]["value"],
+            "w_map": settings.w_map,
+            "grid_spacing": settings.grid_spacing,
+            "forcing_band": settings.forcing_band,
+            "load_width": settings.load_width,
+            "realisations": {k: n[k] for k in ("sequential_ceiling", "isotropic_ceiling")},
+            "units": UNITS,
+        }
         write_arrays(outputs["store"], arrays, attrs, overwrite=True, schema=STORE_SCHEMA)
-        record["stress_maps"] = {"store": str(outputs["store"]), "summary": map_summary(result.maps)}
+        record["stress_maps"] = {
+            "store": str(outputs["store"]),
+            "summary": map_summary(result.maps),
+        }
         record["seconds_cpu_main"] = round(time.process_time() - t0, 3)
         record["seconds_cpu_tasks"] = round(result.seconds_cpu_tasks, 3)
         write_json_atomic(outputs["json"], record, safe=True, indent=1)
@@ -140,34 +161,6 @@ def run_null_stress_job(
         save_figure(figure_stress_maps(result.maps, record), outputs["maps_figure"])
         save_figure(plot_null_stress(record).flat[0].figure, outputs["figure"])
         logger.info("figures %s, %s", outputs["figure"], outputs["maps_figure"])
-        return record
-
-
-def run_pull_at_angle_job(
-    point: SweepPoint, ensemble_store: str | os.PathLike,
-    outputs: Mapping[str, str | os.PathLike], *, settings: NullStressSettings,
-    response: ResponseSettings, seed: int, threads: int = 1,
-    log_path: str | os.PathLike | None = None, scheduler: str | None = None,
-) -> dict[str, Any]:  # fmt: skip
-    """Body of the rule ``pull_at_angle`` (Fig. PullAtAngle; the science:
-    :mod:`isostatic.experiments.pull_at_angle`). ``outputs``: ``json`` and ``figure``."""
-    from isostatic import __version__
-    from isostatic.plotting.null_stress import plot_pull_at_angle
-
-    with job_logger(log_path) as logger:
-        t0 = time.process_time()
-        r = pull_at_angle(
-            _networks(ensemble_store), settings=settings, response=response, seed=seed,
-            point_id=point.id, map_fn=_mapper(threads, scheduler, logger, "pull_at_angle pack"),
-        )  # fmt: skip
-        record = {**r.record, "package_version": __version__,
-                  "seconds_cpu_main": round(time.process_time() - t0, 3)}  # fmt: skip
-        write_json_atomic(outputs["json"], record, safe=True, indent=1)
-        n = record["n_realisations_per_angle"]
-        ax = plot_pull_at_angle(r.x, r.mean, r.sem, settings.angles, r.peaks, r.peak_errors,
-                                depth=response.depth, n_realisations=n)  # fmt: skip
-        save_figure(ax.figure, outputs["figure"])
-        logger.info("wrote %s and %s", outputs["json"], outputs["figure"])
         return record
 
 
