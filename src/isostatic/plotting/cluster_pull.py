@@ -126,10 +126,21 @@ def plot_cluster_pull(
     scale = float(np.abs(forces).max()) if force_scale is None else float(force_scale)
     if not (np.isfinite(scale) and scale > 0):
         scale = 1.0  # all forces zero: nothing to scale, draw zero-width lines
+    cl = np.asarray(cluster.beads, dtype=np.int64)
+    _draw_beads(ax, network, cl)
+    _draw_contacts(ax, network, forces, scale, max_width)
+    _draw_arrows(ax, network, cluster, cl, arrow_length, show_applied, show_net)
+    _frame(ax, network, show_applied, show_net)
+    if title is not None:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def _draw_beads(ax: Axes, network: ContactNetwork, cl: np.ndarray) -> None:
+    """Every bead (fixed ones darker) and the cluster's beads highlighted."""
     pos = network.positions
     diameters = 2.0 * network.radii
-    fixed = network.fixed
-    face = np.where(fixed, "#b0b0b0", "#ececec")
+    face = np.where(network.fixed, "#b0b0b0", "#ececec")
     beads = EllipseCollection(
         diameters,
         diameters,
@@ -144,7 +155,6 @@ def plot_cluster_pull(
         zorder=1,
     )
     ax.add_collection(beads)
-    cl = np.asarray(cluster.beads, dtype=np.int64)
     cd = diameters[cl]
     ax.add_collection(
         EllipseCollection(
@@ -161,6 +171,12 @@ def plot_cluster_pull(
             zorder=2,
         )
     )
+
+
+def _draw_contacts(
+    ax: Axes, network: ContactNetwork, forces: np.ndarray, scale: float, max_width: float
+) -> None:
+    """One line per contact (and again from the other side where it wraps), width ~ |f|."""
     segments, wrapped, wrapped_segments = contact_segments(network)
     colours = np.where(forces > 0, COMPRESSION_COLOUR, TENSION_COLOUR)
     widths = force_widths(forces, scale, max_width)
@@ -184,6 +200,11 @@ def plot_cluster_pull(
             zorder=3,
         )
     )
+
+
+def _draw_arrows(ax, network, cluster, cl, arrow_length, show_applied, show_net) -> None:
+    """The applied forces, the net force from the centre bead, and the cluster's circle."""
+    pos = network.positions
     bead_forces = np.asarray(cluster.bead_forces, dtype=np.float64).reshape(-1, 2)
     net = np.asarray(cluster.net_force, dtype=np.float64)
     centre = pos[cl[0]]
@@ -227,6 +248,11 @@ def plot_cluster_pull(
         zorder=4,
     )
     ax.add_patch(ring)
+
+
+def _frame(ax: Axes, network: ContactNetwork, show_applied: bool, show_net: bool) -> None:
+    """Limits, labels, the floor line and the legend."""
+    pos = network.positions
     lo = pos.min(axis=0) - network.radii.max()
     hi = pos.max(axis=0) + network.radii.max()
     ax.set_xlim(lo[0], hi[0])
@@ -244,9 +270,6 @@ def plot_cluster_pull(
     if floor is not None:
         ax.axhline(float(floor), color="#555555", lw=0.8, ls=":", gid="floor", label="floor cut")
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
-    if title is not None:
-        ax.set_title(title, fontsize=9)
-    return ax
 
 
 def plot_projection_distribution(

@@ -7,10 +7,22 @@ the JSON, the stress-map store and the figures. One task per pack
 
 Inputs: the moduli JSON of the isotropic point (``results/moduli/isotropic/<point>.json``, its
 ``packs`` rows give nu) and the light-cone fit JSON of the sequential point
-(``results/fits/light_cone/sequential/<point>.json``, its ``fit`` gives phi). The stress-map
-store ``results/null_stress/stress_maps.zarr`` holds ``<system>/{x, y, sigma, count}`` for the
-systems of :data:`~isostatic.experiments.null_stress.MAP_SYSTEMS` (layout:
-``docs/store_schema.md``; arrays: :class:`~isostatic.experiments.null_stress.StressMap`).
+(``results/fits/light_cone/sequential/<point>.json``, its ``fit`` gives phi).
+
+Stress-map store ``results/null_stress/stress_maps.zarr`` (:func:`write_arrays`; one
+:class:`~isostatic.experiments.null_stress.StressMap` per system):
+
+======================================  ================  ========================================
+array                                   shape             meaning
+======================================  ================  ========================================
+``<system>/x``, ``<system>/y``          (nx,), (ny,)      grid relative to the forcing point
+``<system>/sigma``                      (ny, nx, 2, 2)    mean coarse-grained stress (w = w_map),
+                                                          compression positive, per unit force
+``<system>/count``                      (ny, nx)          realisations averaged at each point
+======================================  ================  ========================================
+
+for systems ``isotropic_ceiling``, ``sequential_ceiling`` and ``elastic_strip`` (count: 1 where
+evaluated, 0 within w of a wall). Attributes: ``nu``, ``w_map``, point ids, realisation counts.
 """
 
 from __future__ import annotations
