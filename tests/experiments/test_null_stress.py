@@ -268,3 +268,27 @@ def test_null_stress_refuses_missing_systems(packs):
             sequential_id="s",
             isotropic_id="i",
         )
+
+
+def test_one_pack_reports_no_bootstrap_error(packs):
+    """A resample of one pack is that pack: its spread (zero) is no error bar."""
+    seq, iso = packs
+    r = null_stress(
+        seq,
+        iso,
+        MODULI,
+        {"phi": 44.0, "phi_error": 2.0},
+        settings=dataclasses.replace(SETTINGS, packs=1),
+        response=RESPONSE,
+        seed=5,
+        sequential_id="s",
+        isotropic_id="i",
+    )
+    rec = r.record
+    assert rec["realisations"]["sequential_packs"] == rec["realisations"]["isotropic_packs"] == 1
+    assert "eta_bootstrap_stderr" not in rec["sequential"]
+    assert rec["sequential"]["n_dropped_noise"] == 0  # no bootstrap: no noise cut
+    for row in rec["uniform_load"]["sequential"]:
+        assert row["ratio_xx_stderr"] is None and row["error_unit"] is None
+    if rec["sqrt_eta_vs_tan_phi"] is not None:
+        assert rec["sqrt_eta_vs_tan_phi"]["error_unit"] == "fit"

@@ -424,11 +424,13 @@ def _strip(nu: float, g, s, seed) -> tuple[ElasticStrip, np.ndarray, np.ndarray,
 
 def _ratio_blocks(r_free, r_iso, g, strip, sample, s, seed) -> tuple[dict, dict, dict]:
     """The stress-ratio blocks of the three systems, with their symmetry-line ratios; every
-    bootstrap over packs draws from one generator, in a fixed order."""
+    bootstrap over packs draws from one generator, in a fixed order. A system with fewer than
+    2 packs has no bootstrap (no noise cut, no bootstrap error; a resample of one pack would
+    give an error of zero)."""
     rng_b = derive_rng(seed, "null_stress", "bootstrap")
     free_packs, iso_packs = _sums(r_free, 0), _sums(r_iso, 1)
-    boot_free = bootstrap_means(free_packs, s.bootstrap, rng_b)
-    boot_iso = bootstrap_means(iso_packs, s.bootstrap, rng_b)
+    boot_free = bootstrap_means(free_packs, s.bootstrap, rng_b) if len(free_packs) > 1 else None
+    boot_iso = bootstrap_means(iso_packs, s.bootstrap, rng_b) if len(iso_packs) > 1 else None
     seq_block = ratio_block(g["loc_free"], sum_stress(free_packs).mean, s, boot=boot_free)
     iso_block = ratio_block(g["loc_iso"], sum_stress(iso_packs).mean, s, boot=boot_iso)
     strip_block = ratio_block(sample.points, sample.sigma, s)

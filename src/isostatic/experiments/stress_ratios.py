@@ -171,10 +171,14 @@ def symmetry_line_block(
     stress: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> dict[str, Any]:
     """The ratios on x = 0 and x = W/2: from the packs' pooled mean (``per_pack``, |sigma_yy|
-    tested against its bootstrap error over packs) or from a closed form ``stress(points)``."""
+    tested against its bootstrap error over packs, when there are 2 or more) or from a closed
+    form ``stress(points)``."""
     if per_pack is not None:
         mean = sum_stress(per_pack).mean
-        se = np.nanstd(bootstrap_means(per_pack, s.bootstrap, rng)[:, :, 1, 1], axis=0, ddof=1)
+        se = None
+        if len(per_pack) > 1:
+            boot = bootstrap_means(per_pack, s.bootstrap, rng)
+            se = np.nanstd(boot[:, :, 1, 1], axis=0, ddof=1)
     else:
         mean, se = stress(pts), None
     on_axis = np.abs(pts[:, 0]) < 1e-12
@@ -222,7 +226,8 @@ def uniform_load_rows(
         Degrees from -y.
 
     The ratio is that of the pack-mean stresses, its error from resampling packs (a per-pack
-    ratio is ruled by the packs whose bulk sigma_yy happens to be small).
+    ratio is ruled by the packs whose bulk sigma_yy happens to be small). With one pack the
+    errors are None.
     """
     uni_mean = uni.mean(axis=0)
     uni_se = uni.std(axis=0, ddof=1) / math.sqrt(uni.shape[0]) if uni.shape[0] > 1 else None
@@ -231,7 +236,9 @@ def uniform_load_rows(
         m = uni[units].mean(axis=0)
         return m[:, 0, 0] / m[:, 1, 1]
 
-    boot = bootstrap(ratio, uni.shape[0], unit=ERROR_UNIT, n_resamples=n_boot, rng=rng)
+    boot = None
+    if uni.shape[0] > 1:
+        boot = bootstrap(ratio, uni.shape[0], unit=ERROR_UNIT, n_resamples=n_boot, rng=rng)
     pack_ratio = uni[:, :, 0, 0] / uni[:, :, 1, 1]
     rows = []
     for a_i, angle in enumerate(angles):
@@ -240,8 +247,10 @@ def uniform_load_rows(
             {
                 "angle": float(angle),
                 "ratio_xx": float(m[0, 0] / m[1, 1]),
-                "ratio_xx_stderr": float(boot.samples[:, a_i].std(ddof=1)),
-                "error_unit": ERROR_UNIT,
+                "ratio_xx_stderr": None
+                if boot is None
+                else float(boot.samples[:, a_i].std(ddof=1)),
+                "error_unit": None if boot is None else ERROR_UNIT,
                 "pack_ratio_xx_median": float(np.median(pack_ratio[:, a_i])),
                 "ratio_xy": float(m[0, 1] / m[1, 1]),
                 "expected_ratio_xy": -math.tan(math.radians(angle)),
