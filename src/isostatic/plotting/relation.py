@@ -31,6 +31,7 @@ def plot_relation(
     xlabel: str = r"$\langle\theta\rangle$ (deg)",
     ylabel: str = r"$\varphi$ (deg)",
     identity: bool = True,
+    flagged: Sequence[tuple[float, float, float]] = (),
     ax: Axes | None = None,
 ) -> Axes:
     """Rows of a relation with the fitted line.
@@ -45,6 +46,8 @@ def plot_relation(
         Axis labels; the resampling unit of the error bars is appended.
     identity : bool
         Draw ``y = x`` (the claim "phi is set by <theta>").
+    flagged : sequence of (x, y, y_error)
+        Rows left out of the fit (unresolved: no measurable cone), drawn as open grey markers.
     ax : Axes, optional
 
     Returns
@@ -59,6 +62,10 @@ def plot_relation(
             fit.x[m], fit.y[m], xerr=fit.x_error[m], yerr=fit.y_error[m],
             fmt=_MARKERS.get(fam, "o"), ms=5, capsize=2, label=fam,
         )  # fmt: skip
+    if len(flagged):
+        fx, fy, fe = (np.asarray(v, dtype=float) for v in zip(*flagged, strict=True))
+        ax.errorbar(fx, fy, yerr=fe, fmt="o", mfc="none", color="grey", ms=5, capsize=2,
+                    label="unresolved (not fitted)")  # fmt: skip
     finite = np.isfinite(fit.x)
     lo, hi = np.min(fit.x[finite]) - 3.0, np.max(fit.x[finite]) + 3.0
     xs = np.linspace(lo, hi, 50)
@@ -112,7 +119,7 @@ def plot_phi_estimators(
     headline = [r.headline for r in rows]
     ax.set_xticks(x, [f"{r.label}\n[{h}]" for r, h in zip(rows, headline, strict=True)])
     ax.tick_params(axis="x", labelsize=6, rotation=60)
-    ax.set_ylabel(r"$\varphi$ (deg; error: bootstrap over packs + bin resolution)", fontsize=8)
+    ax.set_ylabel(r"$\varphi$ (deg)" "\n(error: bootstrap over packs + bins)", fontsize=8)
     ax.set_title("Light-cone angle by estimator ([headline estimator] under each row)", fontsize=9)
     ax.legend(fontsize=6, ncol=2)
     return ax

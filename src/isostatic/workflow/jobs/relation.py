@@ -81,8 +81,11 @@ def _write_outputs(study: RelationStudy, outputs: Mapping[str, str], provenance:
     os.replace(tmp, outputs["table"])
     fit = study.fits.get(study.headline_estimator)
     used = [r for r in study.rows if r.resolved]
+    flagged = [(r["theta_deg"], r["phi_deg"], r["phi_error_deg"]) for r in records
+               if not r["resolved"] and r["phi_deg"] == r["phi_deg"]]  # fmt: skip
     if fit is not None:
-        save_figure(plot_relation(fit, [r.family for r in used]).figure, outputs["figure"])
+        ax = plot_relation(fit, [r.family for r in used], flagged=flagged)
+        save_figure(ax.figure, outputs["figure"])
     else:
         reason = study.failures.get(study.headline_estimator, "no resolved row")
         save_figure(plot_no_relation(reason).figure, outputs["figure"])
