@@ -1,7 +1,7 @@
 """Densities of states of D = M M^T (paper Figs. HardTopDoS and CompareDensityOfStates).
 
 :func:`plot_density_of_states` draws three panels from the record of
-:func:`isostatic.workflow.jobs.spectrum.spectra_summary`: floor only against floor + hard ceiling
+:func:`isostatic.experiments.density_of_states.spectra_summary`: floor only against floor + hard ceiling
 (Fig. HardTopDoS), isostatic against hyperstatic with a hard ceiling (Fig.
 CompareDensityOfStates), both on linear frequency bins whose first bin holds the zero modes, and
 all three networks on logarithmic bins of the non-zero modes (the low-frequency onset).
@@ -33,7 +33,7 @@ def plot_density_of_states(
     Parameters
     ----------
     summary : mapping
-        The record of :func:`~isostatic.workflow.jobs.spectrum.spectra_summary`:
+        The record of :func:`~isostatic.experiments.density_of_states.spectra_summary`:
         ``bin_edges`` (nbins+1,) and ``log_bin_edges`` (nlog+1,) in sqrt(k/m),
         ``onset_fit_range`` (lo, hi), and ``variants``, a mapping from ``"floor"``,
         ``"ceiling"``, ``"hyperstatic_ceiling"`` to entries with ``density``,

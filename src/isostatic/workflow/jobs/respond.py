@@ -1,46 +1,12 @@
 """Response jobs: every pack of a sweep point forced and solved (one task = one pack), the
 realisations checked against the failure rate and written to a response store.
 
-The per-pack physics is :func:`isostatic.observables.realisations.pack_responses` and the
-forcing rules :mod:`isostatic.forcing`; this module maps it over packs
-(:func:`isostatic.workflow.tasks.map_tasks`) and owns the store layout.
-
----------------------------------------------------------------------------------------------
-R successful realisations, F failed ones, ``nbins`` bins. Lengths in mean bead diameters; G per
-unit applied force (dimensionless line density per unit length along x).
-
-======================  ==============  =======  ===================================================
-array                   shape           dtype    meaning
-======================  ==============  =======  ===================================================
-``profiles``            (R, nbins, 2)   float64  G_x, G_y line density at depth (negative G_y: a
-                                                 compressive response to a downward force)
-``bin_centres``         (nbins,)        float64  x relative to the forcing bead
-``bin_edges``           (nbins+1,)      float64
-``pack_index``          (R,)            int64    builder's pack index (``scalars/pack_index``)
-``forcing_bead``        (R,)            int64    pack-local index of the forced bead
-``forcing_position``    (R, 2)          float64  its centre
-``residual``            (R,)            float64  relative force-balance residual |Mf - F| / |F|
-``max_abs_force``       (R,)            float64  max |f|
-``backward_error``      (R,)            float64  |Mf - F| / (|M|_2 |f| + |F|)
-``condition_estimate``  (R,)            float64  condition estimate of the pack's M (per pack)
-``cluster_beads``       (R,)            int64    beads the load was spread over (1: point force)
-``point_projection``    (R,)            float64  |V^T F| / |F| of the bare point force on the
-                                                 forcing bead (V: floppy modes, null M^T); NaN
-                                                 where no cluster was built (point forces)
-``floppy_modes``        (R,)            int64    k = dim null M^T of the realisation's pack (the
-                                                 cap of ``cluster_beads`` is ceil((k + 2) / 2));
-                                                 -1 when the factorisation failed
-``integral``            (R, 2)          float64  sum of the profile times the bin width
-``depths``              (D,)            float64  extra depths of ``depth_profiles`` (config
-                                                 ``response.depths``; sequential and lattice)
-``depth_profiles``      (R, D, nb, 2)   float64  the profile at each of ``depths`` (nb = nbins);
-                                                 NaN rows below the lowest free bead
-``method``, ``status``  (R,)            str      solver method; "ok"
-``failures/*``          (F,)            various  ``pack_index``, ``forcing_bead``, ``status``,
-                                                 ``reason``, ``point_projection`` (NaN when
-                                                 unknown) and ``floppy_modes`` of the failed
-                                                 realisations
-======================  ==============  =======  ===================================================
+The per-pack task is :func:`isostatic.experiments.responses.pack_experiments` (forcing rules
+:mod:`isostatic.forcing`, physics :func:`isostatic.observables.realisations.pack_responses`); this
+module maps it over packs (:func:`isostatic.workflow.tasks.map_tasks`), checks each experiment's
+:func:`~isostatic.experiments.responses.tally_responses` against the failure rate and writes the
+store. The arrays are :func:`isostatic.experiments.responses.response_arrays` (its module
+docstring has the table).
 
 Root attributes: ``family``, ``experiment``, ``point_id``, ``parameters``, ``config_seed``,
 ``depth``, ``bin_width`` (actual), ``requested_bin_width``, ``strip_height``, ``forcing_rule``,
@@ -59,7 +25,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import math
 import os
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -69,16 +34,16 @@ from typing import Any
 import numpy as np
 
 from isostatic.errors import IsostaticError
-from isostatic.floors.preparations import ISOTROPIC_PREPARE
-from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
-from isostatic.network import ContactNetwork
-from isostatic.observables.realisations import (
-    PackResponses,
-    _reason,
-    common_x_range,
-    pack_responses,
+from isostatic.experiments.responses import (
+    ResponseTally,
+    pack_experiments,
+    response_arrays,
+    tally_responses,
 )
-from isostatic.seeding import derive_rng
+from isostatic.floors.preparations import ISOTROPIC_PREPARE
+from isostatic.forcing import ResponseSettings
+from isostatic.network import ContactNetwork
+from isostatic.observables.realisations import PackResponses, common_x_range
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_arrays, read_ensemble, read_scalars, write_arrays
@@ -104,148 +69,25 @@ class ResponseFailureError(IsostaticError):
     """Too many realisations of a sweep point failed; nothing was written."""
 
 
-def _pack_task(
-    network: ContactNetwork,
-    settings: ResponseSettings,
-    x_range: tuple[float, float],
-    pack_index: int,
-    seed: int,
-    identity: tuple,
-    prepare: Callable[[ContactNetwork], ContactNetwork] | None,
-) -> PackResponses:
-    """One Dask task: optional boundary preparation, forcing choice, all responses of a pack."""
-    if prepare is not None:
-        try:
-            network = prepare(network)
-        except IsostaticError as exc:  # the boundary cannot be built on this pack
-            return pack_responses(
-                network, np.zeros(1, np.int64), settings, x_range, pack_index,
-                pack_status=f"boundary_failed: {_reason(exc)}",
-            )  # fmt: skip
-    rng = derive_rng(seed, "response", *identity, int(pack_index))
-    beads = choose_forcings(forcing_candidates(network, settings), settings.forcings, rng)
-    if beads.size == 0:
-        return pack_responses(
-            network, np.zeros(1, np.int64), settings, x_range, pack_index,
-            pack_status="no_candidate",
-        )  # fmt: skip
-    return pack_responses(
-        network, beads, settings, x_range, pack_index, depths=settings.depths or None
-    )
-
-
-def _network_summary(network: ContactNetwork) -> dict[str, float]:
-    """Size and coordination of a prepared network: N, n, Z = 2 n / N, free beads."""
-    n_beads = int(network.n_beads)
-    n_contacts = int(network.n_contacts)
-    return {
-        "n_beads": n_beads,
-        "n_contacts": n_contacts,
-        "coordination": 2.0 * n_contacts / n_beads if n_beads else math.nan,
-        "n_free": int((~network.fixed).sum()),
-    }
-
-
-def _multi_pack_task(
-    network: ContactNetwork,
-    settings: ResponseSettings,
-    x_range: tuple[float, float],
-    pack_index: int,
-    seed: int,
-    experiments: Sequence[tuple[tuple, Callable[[ContactNetwork], ContactNetwork] | None]],
-) -> list[tuple[PackResponses, dict[str, float] | None]]:
-    """One Dask task: every experiment ``(identity, prepare)`` of one pack, in order.
-
-    Returns one ``(PackResponses, summary)`` per experiment; ``summary`` (size and coordination
-    of the prepared network, :func:`_network_summary`) is None when the preparation failed.
-    """
-    out = []
-    for identity, prepare in experiments:
-        try:
-            prepared = prepare(network) if prepare is not None else network
-        except IsostaticError as exc:  # recorded like _pack_task records it
-            failed = pack_responses(
-                network, np.zeros(1, np.int64), settings, x_range, pack_index,
-                pack_status=f"boundary_failed: {_reason(exc)}",
-            )  # fmt: skip
-            out.append((failed, None))
-            continue
-        result = _pack_task(prepared, settings, x_range, pack_index, seed, identity, None)
-        out.append((result, _network_summary(prepared)))
-    return out
-
-
 # ------------------------------------------------------------------------------ stores
-def _point_projection(result: PackResponses, i: int) -> float:
-    """Floppy projection of realisation ``i``'s bare point force (NaN when not recorded)."""
-    if result.point_projection is None:  # a pack that failed before any load was built
-        return math.nan
-    return float(result.point_projection[i])
-
-
 def write_responses(
     path: str | os.PathLike,
     results: Sequence[PackResponses],
     attrs: Mapping[str, Any],
 ) -> Path:
     """Write the realisations of a sweep point (module docstring schema), atomically."""
-    if not results:
-        raise ValueError("results must hold at least one PackResponses")
-    edges = results[0].bin_edges
-    ok_rows = [(r, i) for r in results for i in range(len(r.status)) if r.status[i] == "ok"]
-    bad_rows = [(r, i) for r in results for i in range(len(r.status)) if r.status[i] != "ok"]
-    nbins = edges.size - 1
-
-    def col(rows, getter, dtype, shape=()):
-        if not rows:
-            return np.zeros((0, *shape), dtype=dtype)
-        return np.array([getter(r, i) for r, i in rows], dtype=dtype)
-
-    arrays = {
-        "profiles": col(ok_rows, lambda r, i: r.profiles[i], np.float64, (nbins, 2)),
-        "bin_centres": 0.5 * (edges[:-1] + edges[1:]),
-        "bin_edges": edges,
-        "pack_index": col(ok_rows, lambda r, i: r.pack_index, np.int64),
-        "forcing_bead": col(ok_rows, lambda r, i: r.forcing_bead[i], np.int64),
-        "forcing_position": col(ok_rows, lambda r, i: r.forcing_position[i], np.float64, (2,)),
-        "residual": col(ok_rows, lambda r, i: r.residual[i], np.float64),
-        "max_abs_force": col(ok_rows, lambda r, i: r.max_abs_force[i], np.float64),
-        "backward_error": col(ok_rows, lambda r, i: r.backward_error[i], np.float64),
-        "condition_estimate": col(ok_rows, lambda r, i: r.condition_estimate[i], np.float64),
-        "cluster_beads": col(ok_rows, lambda r, i: r.cluster_beads[i], np.int64),
-        "point_projection": col(ok_rows, _point_projection, np.float64),
-        "floppy_modes": col(ok_rows, lambda r, i: r.floppy_mode_count, np.int64),
-        "integral": col(ok_rows, lambda r, i: r.integral[i], np.float64, (2,)),
-        "method": np.array([r.method[i] for r, i in ok_rows] or [""], dtype=str)[: len(ok_rows)],
-        "status": np.array(["ok"] * len(ok_rows) or [""], dtype=str)[: len(ok_rows)],
-        "failures/pack_index": col(bad_rows, lambda r, i: r.pack_index, np.int64),
-        "failures/forcing_bead": col(bad_rows, lambda r, i: r.forcing_bead[i], np.int64),
-        "failures/point_projection": col(bad_rows, _point_projection, np.float64),
-        "failures/floppy_modes": col(bad_rows, lambda r, i: r.floppy_mode_count, np.int64),
-        "failures/status": np.array([r.status[i] for r, i in bad_rows] or [""], dtype=str)[
-            : len(bad_rows)
-        ],
-        "failures/reason": np.array([r.reason[i] for r, i in bad_rows] or [""], dtype=str)[
-            : len(bad_rows)
-        ],
-    }
-    depths = results[0].depths
-    if depths is not None and len(depths):
-        # Profiles at several depths (issue 11 multi-depth fit): NaN rows where the line lies
-        # below the lowest free bead.
-        arrays["depths"] = np.asarray(depths, dtype=np.float64)
-        arrays["depth_profiles"] = col(
-            ok_rows, lambda r, i: r.depth_profiles[i], np.float64, (len(depths), nbins, 2)
-        )
-    n_att = len(ok_rows) + len(bad_rows)
+    arrays = response_arrays(results)  # raises ValueError for no results
+    n_ok = int(arrays["profiles"].shape[0])
+    n_bad = int(arrays["failures/status"].shape[0])
+    n_att = n_ok + n_bad
     meta = {
         **dict(attrs),
         "bin_width": float(results[0].bin_width),
         "n_packs": len(results),
         "n_attempted": n_att,
-        "n_realisations": len(ok_rows),
-        "n_failed": len(bad_rows),
-        "failure_rate": len(bad_rows) / n_att if n_att else 0.0,
+        "n_realisations": n_ok,
+        "n_failed": n_bad,
+        "failure_rate": n_bad / n_att if n_att else 0.0,
         "units": {"length": "mean bead diameter", "G": "per unit applied force"},
     }
     return write_arrays(path, arrays, meta, overwrite=True, schema=RESPONSE_SCHEMA)
@@ -305,7 +147,8 @@ def _run_experiments(
 ) -> list[Path]:
     """Several experiments ``(name, identity, prepare, out_path)`` of a sweep point.
 
-    One Dask task per pack runs every experiment of that pack (:func:`_multi_pack_task`); each
+    One Dask task per pack runs every experiment of that pack
+    (:func:`~isostatic.experiments.responses.pack_experiments`); each
     experiment is then checked against ``ensemble.max_failure_rate`` and written to its store.
     No store is written unless every experiment passes the check. ``run`` holds ``seed``,
     ``max_failure_rate`` and ``scheduler`` (None: local workers).
@@ -330,42 +173,15 @@ def _run_experiments(
         for net, p in zip(networks, pack_index, strict=True)
     ]
     per_pack = map_tasks(
-        _multi_pack_task, args, threads=threads, scheduler=scheduler,
+        pack_experiments, args, threads=threads, scheduler=scheduler,
         logger=logger, label=f"{point.id} {names} pack",
     )  # fmt: skip
     pending = []
     for k, (experiment, _, _, out_path) in enumerate(experiments):
         results = [pack[k][0] for pack in per_pack]
         summaries = [pack[k][1] for pack in per_pack if pack[k][1] is not None]
-        n_att = sum(len(r.status) for r in results)
-        n_bad = sum(int((~r.ok).sum()) for r in results)
-        rate = n_bad / n_att if n_att else 0.0
-        kinds = sorted({s for r in results for s in r.status if s != "ok"})
-        logger.info(
-            "%s [%s]: %d realisations ok, %d failed (rate %.3f) %s",
-            point.id, experiment, n_att - n_bad, n_bad, rate, kinds,
-        )  # fmt: skip
-        skipped = ""
-        if (
-            allow_skip
-            and n_bad == n_att
-            and all(s == "no_candidate" for r in results for s in r.status)
-        ):
-            skipped = (
-                f"no bead lies depth + {settings.floor_margin} = "
-                f"{settings.depth + settings.floor_margin} above the floor in any pack (too small)"
-            )
-            logger.warning("%s [%s]: skipped: %s", point.id, experiment, skipped)
-        elif rate > max_rate:
-            reasons = sorted({r.reason[i] for r in results for i in range(len(r.status))
-                              if r.status[i] != "ok"})  # fmt: skip
-            message = (
-                f"{point.id} [{experiment}]: {n_bad} of {n_att} realisations failed (rate "
-                f"{rate:.3f} > ensemble.max_failure_rate {max_rate}); reasons: {reasons[:5]}"
-            )
-            logger.error(message)
-            raise ResponseFailureError(message)
-        z = np.array([m["coordination"] for m in summaries], dtype=np.float64)
+        tally = tally_responses(results, summaries, settings, allow_skip=allow_skip)
+        _check(point, experiment, tally, max_rate, logger)
         attrs = {
             "family": point.family,
             "experiment": experiment,
@@ -378,13 +194,11 @@ def _run_experiments(
             "forcings_per_pack": settings.forcings,
             "forcing_rule": settings.describe(),
             "max_failure_rate": max_rate,
-            "skipped": skipped,
+            "skipped": tally.skipped,
             # Z = 2 n / N of the prepared networks (all beads and contacts), mean over packs.
             # (None when no pack could be prepared).
-            "mean_coordination": float(z.mean()) if z.size else None,
-            "mean_contacts": float(np.mean([m["n_contacts"] for m in summaries]))
-            if summaries
-            else None,
+            "mean_coordination": tally.mean_coordination,
+            "mean_contacts": tally.mean_contacts,
         }
         pending.append((out_path, results, attrs))
     paths = []
@@ -393,6 +207,27 @@ def _run_experiments(
         logger.info("%s [%s]: wrote %s", point.id, attrs["experiment"], path)
         paths.append(path)
     return paths
+
+
+def _check(
+    point: SweepPoint, experiment: str, tally: ResponseTally, max_rate: float, logger
+) -> None:
+    """Log the tally of one experiment; raise ResponseFailureError above ``max_rate``."""
+    logger.info(
+        "%s [%s]: %d realisations ok, %d failed (rate %.3f) %s",
+        point.id, experiment, tally.n_attempted - tally.n_failed, tally.n_failed,
+        tally.failure_rate, list(tally.failure_kinds),
+    )  # fmt: skip
+    if tally.skipped:
+        logger.warning("%s [%s]: skipped: %s", point.id, experiment, tally.skipped)
+    elif tally.exceeds(max_rate):
+        message = (
+            f"{point.id} [{experiment}]: {tally.n_failed} of {tally.n_attempted} realisations "
+            f"failed (rate {tally.failure_rate:.3f} > ensemble.max_failure_rate {max_rate}); "
+            f"reasons: {list(tally.reasons)[:5]}"
+        )
+        logger.error(message)
+        raise ResponseFailureError(message)
 
 
 def _load(ensemble_path) -> tuple[list[ContactNetwork], np.ndarray]:
