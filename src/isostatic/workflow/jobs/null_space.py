@@ -1,6 +1,6 @@
-"""The null-space statistics job: straight floors of the isotropic ensemble stores, their null
-spaces (:mod:`isostatic.observables.null_space`), JSON and figures (paper Figs.
-HyperstaticNullVectors and NumberNullVectors; Appendix B).
+"""The null-space statistics job: read the isotropic ensemble stores, run
+:func:`isostatic.experiments.null_space.null_space_study` (straight floors, their null spaces),
+write the JSON and figures (paper Figs. HyperstaticNullVectors and NumberNullVectors; Appendix B).
 """
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from isostatic.network import ContactNetwork
-from isostatic.observables.null_space import NullSpaceStatistics, null_space_statistics
+from isostatic.experiments.null_space import null_space_study
+from isostatic.observables.null_space import NullSpaceStatistics
 from isostatic.plotting.null_space import (
     plot_null_dimension_histograms,
     plot_null_dimension_scaling,
@@ -47,22 +47,14 @@ def run_nullspace_job(
         # Checked before the statistics, which take minutes at paper sizes.
         raise ValueError(f"figure_paths must hold 3 paths; got {len(figure_paths)}")
     t0 = time.perf_counter()
-    packs: dict[int, list[ContactNetwork]] = {}
-    skipped: dict[str, int] = {}
-    for path in ensemble_paths:
-        for net in read_ensemble(path):
-            status = net.info.get("status", "isostatic")
-            n_nominal = int(net.info.get("n_beads", net.n_beads))
-            if status != "isostatic":
-                skipped[str(n_nominal)] = skipped.get(str(n_nominal), 0) + 1
-                continue
-            group = packs.setdefault(n_nominal, [])
-            if max_packs is None or len(group) < max_packs:
-                group.append(net)
-    stats = null_space_statistics(packs, spacing=spacing, heights_per_pack=heights_per_pack)
+    networks = (net for path in ensemble_paths for net in read_ensemble(path))
+    study = null_space_study(
+        networks, spacing=spacing, heights_per_pack=heights_per_pack, max_packs=max_packs
+    )
+    stats = study.statistics
     out = stats.to_dict()
     out["inputs"] = [str(p) for p in ensemble_paths]
-    out["skipped_packs_not_isostatic"] = skipped
+    out["skipped_packs_not_isostatic"] = study.skipped
     out["seconds"] = time.perf_counter() - t0
     write_json_atomic(json_path, out)
     save_figures(stats, figure_paths)
@@ -71,8 +63,8 @@ def run_nullspace_job(
         # Appended: the script's logged_job already wrote its "started" line to this file.
         with open(log_path, "a", encoding="utf-8") as fh:
             fh.write(
-                f"null-space statistics: {sum(len(v) for v in packs.values())} packs, "
-                f"sizes {sorted(packs)}, {len(stats.failures)} failed floors, "
+                f"null-space statistics: {sum(study.n_packs.values())} packs, "
+                f"sizes {sorted(study.n_packs)}, {len(stats.failures)} failed floors, "
                 f"{out['seconds']:.1f} s\n"
             )
     return stats

@@ -1,12 +1,17 @@
-"""The solver speed/accuracy study records every method honestly, failures included."""
+"""The solver speed/accuracy study (isostatic.experiments.solver_study) records every method
+honestly, failures included; its JSON form (isostatic.workflow.jobs.solver_study) keeps them."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
+
 import numpy as np
 
+from isostatic.experiments.solver_study import compare_solvers, reference_forces
 from isostatic.plotting.speed_accuracy import plot_solver_comparison
 from isostatic.workflow.figures import save_figure
-from isostatic.workflow.jobs.solver_study import compare_solvers, reference_forces
+from isostatic.workflow.jobs.solver_study import records_to_json
 from networks import henneberg, hyperstatic
 
 
@@ -47,8 +52,8 @@ def test_rank_comparison_records_a_sparse_count_that_did_not_converge(monkeypatc
     # ended at residual 2.99e-10 > tolerance 2.35e-10. The study must record it, not crash.
     import isostatic.mechanics.rank as rank
     from isostatic.errors import ConvergenceError
+    from isostatic.experiments.solver_study import compare_rank_methods
     from isostatic.plotting.speed_accuracy import plot_rank_comparison
-    from isostatic.workflow.jobs.solver_study import compare_rank_methods
 
     real = rank.rank_analysis
     nets = {"good": henneberg(60, seed=5), "bad": hyperstatic(henneberg(80, seed=6), 5, seed=7)}
@@ -75,7 +80,7 @@ def test_a_floppy_network_with_no_balanceable_cluster_is_recorded_not_a_crash(mo
     # stopped here with ZeroDivisionError: on the N = 512 floor-only network (9 floppy modes,
     # s_min 1.1e-9 s_max) no cluster force met the solver's bounds, so no load was left. The
     # network is now listed without a reference and the others are still timed.
-    import isostatic.workflow.jobs.solver_study as study
+    import isostatic.experiments.solver_study as study
     from isostatic.errors import InconsistentLoadError
     from networks import remove_contacts
 
@@ -93,3 +98,17 @@ def test_a_floppy_network_with_no_balanceable_cluster_is_recorded_not_a_crash(mo
     )
     assert refs["iso"] == "dense SVD"
     assert {r.label for r in records} == {"iso"}
+
+
+def test_records_to_json_keeps_failures_and_writes_nan_as_null():
+    # A failed method has NaN times and errors; JSON has no NaN, so they become null, and the
+    # record (with its reason) is kept, not dropped.
+    nets = {"iso": henneberg(40, seed=11)}
+    records, refs = compare_solvers(nets, n_loads=2, repeats=1, iterative_tolerances=(1e-8,))
+    failed = dataclasses.replace(records[0], status="ConvergenceError: test", error=np.nan)
+    out = records_to_json([*records, failed], refs)
+    assert out["references"] == {"iso": "dense SVD"}
+    assert len(out["records"]) == len(records) + 1
+    assert out["records"][-1]["error"] is None and out["records"][-1]["status"].startswith("Conv")
+    assert all(r["error"] is not None for r in out["records"][:-1])
+    assert json.loads(json.dumps(out, allow_nan=False)) == out
