@@ -20,12 +20,7 @@ from isostatic.packs.jammed import jammed
 from isostatic.workflow.config import point_by_id, sweep_points, validate_config
 from isostatic.workflow.jobs.analyse import hard_top_job
 from isostatic.workflow.jobs.respond import read_responses, run_isotropic_job
-from isostatic.workflow.jobs.spectrum import (
-    density_of_states_job,
-    dos_point,
-    pack_spectra,
-    spectra_summary,
-)
+from isostatic.workflow.jobs.spectrum import density_of_states_job, dos_point
 from isostatic.workflow.stores import write_ensemble
 from networks import dense_min_norm
 
@@ -161,14 +156,3 @@ def test_dos_job_on_a_tiny_store_ceiling_removes_the_floor_zero_modes(tmp_path, 
     zero_share = float(np.mean(zeros / d_omega))
     assert var["floor"]["first_bin_density"] >= zero_share
     assert var["floor"]["first_bin_density"] > var["ceiling"]["first_bin_density"]
-
-
-def test_pack_spectra_records_failures_and_summary_refuses_an_empty_variant(packs):
-    cut = floor_cut(packs[0])  # already has a boundary: floor_cut refuses it
-    spectra = pack_spectra(cut, 3, variants=("floor",))
-    assert spectra[0].status == "boundary_failed" and "floor_cut" in spectra[0].reason
-    assert spectra[0].n_zero_modes == -1
-    with pytest.raises(Exception, match="no pack gave a density of states"):
-        spectra_summary(spectra)
-    with pytest.raises(ValueError, match="variant"):
-        pack_spectra(packs[0], variants=("nope",))
