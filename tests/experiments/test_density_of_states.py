@@ -35,6 +35,7 @@ def test_the_ceiling_removes_the_floor_zero_modes_and_densities_integrate_to_one
     ]
     var = study.summary["variants"]
     assert study.summary["failures"] == []
+    assert study.summary["error_unit"] == "packs"
     edges = np.asarray(study.summary["bin_edges"])
     d_omega = study.summary["d_omega"]
     assert d_omega == pytest.approx(edges[1] - edges[0], rel=1e-12)

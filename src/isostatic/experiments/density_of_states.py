@@ -229,7 +229,9 @@ def spectra_summary(
     Returns
     -------
     dict
-        ``bin_edges`` (bins + 1,), ``log_bin_edges`` (log_bins + 1,), ``variants``: per variant
+        ``bin_edges`` (bins + 1,), ``log_bin_edges`` (log_bins + 1,), ``error`` and
+        ``error_unit`` (the ``*_sem`` values are standard errors over packs), ``variants``: per
+        variant
         ``density`` and ``density_sem`` (bins,), ``log_density`` and ``log_density_sem``
         (log_bins,), ``first_bin_density``, ``zero_modes`` (per pack), ``n_modes``,
         ``coordination``, ``pack_index``, ``low_frequency_density`` (mean D over the linear
@@ -267,6 +269,9 @@ def spectra_summary(
         "log_bin_edges": log_edges.tolist(),
         "d_omega": d_omega,
         "onset_fit_range": [float(onset_fit_range[0]), float(onset_fit_range[1])],
+        # Every *_sem is the standard error of the per-pack values over packs (equal weights).
+        "error": "standard error of the mean",
+        "error_unit": "packs",
         "variants": {},
         "failures": failures,
     }

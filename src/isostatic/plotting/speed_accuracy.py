@@ -10,9 +10,9 @@
 * :func:`plot_pack_building` (chart 3): build time, success fraction and packing-fraction
   spread of the jammed-pack builder against its minimiser settings.
 
-The inputs are the records of :mod:`isostatic.workflow.jobs.solver_study`,
-:mod:`~isostatic.workflow.jobs.ensemble_size` and :mod:`~isostatic.workflow.jobs.pack_building`
-(duck-typed: only the attributes named in each docstring are read). Times in seconds.
+The inputs are the records of :mod:`isostatic.experiments.solver_study`, the ensemble-size study
+and :mod:`isostatic.experiments.pack_building` (duck-typed: only the attributes named in each
+docstring are read). Times in seconds.
 """
 
 from __future__ import annotations

@@ -111,28 +111,6 @@ def read_responses(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, A
 
 
 # ------------------------------------------------------------------------------ jobs
-def _run_experiment(
-    point: SweepPoint,
-    run: Mapping[str, Any],
-    networks: list[ContactNetwork],
-    pack_index: np.ndarray,
-    settings: ResponseSettings,
-    out_path: str | os.PathLike,
-    experiment: str,
-    identity: tuple,
-    prepare: Callable | None,
-    threads: int,
-    logger: logging.Logger,
-    *,
-    allow_skip: bool = False,
-) -> Path:
-    """One experiment of a sweep point (:func:`_run_experiments` with one entry)."""
-    return _run_experiments(
-        point, run, networks, pack_index, settings,
-        [(experiment, identity, prepare, out_path)], threads, logger, allow_skip=allow_skip,
-    )[0]  # fmt: skip
-
-
 def _run_experiments(
     point: SweepPoint,
     run: Mapping[str, Any],
@@ -182,24 +160,7 @@ def _run_experiments(
         summaries = [pack[k][1] for pack in per_pack if pack[k][1] is not None]
         tally = tally_responses(results, summaries, settings, allow_skip=allow_skip)
         _check(point, experiment, tally, max_rate, logger)
-        attrs = {
-            "family": point.family,
-            "experiment": experiment,
-            "point_id": point.id,
-            "parameters": dict(point.parameters),
-            "config_seed": seed,
-            "depth": settings.depth,
-            "requested_bin_width": settings.bin_width,
-            "strip_height": settings.strip_height,
-            "forcings_per_pack": settings.forcings,
-            "forcing_rule": settings.describe(),
-            "max_failure_rate": max_rate,
-            "skipped": tally.skipped,
-            # Z = 2 n / N of the prepared networks (all beads and contacts), mean over packs.
-            # (None when no pack could be prepared).
-            "mean_coordination": tally.mean_coordination,
-            "mean_contacts": tally.mean_contacts,
-        }
+        attrs = _attrs(point, experiment, settings, seed, max_rate, tally)
         pending.append((out_path, results, attrs))
     paths = []
     for out_path, results, attrs in pending:
@@ -207,6 +168,35 @@ def _run_experiments(
         logger.info("%s [%s]: wrote %s", point.id, attrs["experiment"], path)
         paths.append(path)
     return paths
+
+
+def _attrs(
+    point: SweepPoint,
+    experiment: str,
+    settings: ResponseSettings,
+    seed: int,
+    max_rate: float,
+    tally: ResponseTally,
+) -> dict[str, Any]:
+    """Root attributes of one experiment's store (module docstring), before the counts."""
+    return {
+        "family": point.family,
+        "experiment": experiment,
+        "point_id": point.id,
+        "parameters": dict(point.parameters),
+        "config_seed": seed,
+        "depth": settings.depth,
+        "requested_bin_width": settings.bin_width,
+        "strip_height": settings.strip_height,
+        "forcings_per_pack": settings.forcings,
+        "forcing_rule": settings.describe(),
+        "max_failure_rate": max_rate,
+        "skipped": tally.skipped,
+        # Z = 2 n / N of the prepared networks (all beads and contacts), mean over packs
+        # (None when no pack could be prepared).
+        "mean_coordination": tally.mean_coordination,
+        "mean_contacts": tally.mean_contacts,
+    }
 
 
 def _check(
@@ -262,10 +252,11 @@ def run_response_job(
     run = {"seed": seed, "max_failure_rate": max_failure_rate, "scheduler": scheduler}
     with job_logger(log_path) as logger:
         networks, idx = _load(ensemble_path)
-        return _run_experiment(
-            point, run, networks, idx, settings, out_path, "point", (point.id,), None,
-            threads, logger,
-        )  # fmt: skip
+        experiments = [("point", (point.id,), None, out_path)]
+        (path,) = _run_experiments(
+            point, run, networks, idx, settings, experiments, threads, logger
+        )
+    return path
 
 
 #: Isotropic experiments: name -> (store directory under results/responses, forcing identity).
