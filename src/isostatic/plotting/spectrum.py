@@ -1,8 +1,8 @@
 """Densities of states of D = M M^T (paper Figs. HardTopDoS and CompareDensityOfStates).
 
 :func:`plot_density_of_states` draws three panels from the record of
-:func:`isostatic.experiments.density_of_states.spectra_summary`: floor only against floor + hard ceiling
-(Fig. HardTopDoS), isostatic against hyperstatic with a hard ceiling (Fig.
+:func:`isostatic.experiments.density_of_states.spectra_summary`: floor only against floor + hard
+ceiling (Fig. HardTopDoS), isostatic against hyperstatic with a hard ceiling (Fig.
 CompareDensityOfStates), both on linear frequency bins whose first bin holds the zero modes, and
 all three networks on logarithmic bins of the non-zero modes (the low-frequency onset).
 Frequencies in units of sqrt(k / m) (unit spring constant and bead mass).
