@@ -11,6 +11,7 @@ import pytest
 
 from isostatic.errors import IsostaticError
 from isostatic.experiments.responses import (
+    ensemble_responses,
     network_summary,
     pack_experiments,
     pack_task,
@@ -140,3 +141,21 @@ def test_response_arrays_hold_ok_rows_and_failures_apart():
     assert none_ok["profiles"].shape == (0, nbins, 2) and none_ok["method"].shape == (0,)
     with pytest.raises(ValueError, match="at least one"):
         response_arrays([])
+
+
+def test_ensemble_responses_is_the_per_pack_task_on_every_pack_with_common_bins():
+    nets = [small_pack(seed=s) for s in (1, 2)] + [small_pack(seed=3, n=20)]
+    experiments = [(("seq/p",), None), (("seq/p", "refused"), refuse)]
+    point, refused = ensemble_responses(nets, SETTINGS, 11, experiments, pack_index=[4, 5, 6])
+    x_range = common_x_range(nets, SETTINGS.bin_width)
+    for net, p, got in zip(nets, (4, 5, 6), point.results, strict=True):
+        alone = pack_task(net, SETTINGS, x_range, p, 11, ("seq/p",), None)
+        assert got.pack_index == p and got.status == alone.status
+        np.testing.assert_array_equal(got.profiles, alone.profiles)
+    # Two deep packs with three realisations each, one shallow pack without a candidate.
+    assert (point.tally.n_attempted, point.tally.n_failed) == (7, 1)
+    assert point.tally.failure_kinds == ("no_candidate",)
+    assert refused.tally.failure_rate == 1.0 and refused.tally.mean_coordination is None
+    assert all(r.status[0].startswith("boundary_failed") for r in refused.results)
+    with pytest.raises(ValueError, match="at least one"):
+        ensemble_responses([], SETTINGS, 11, experiments)

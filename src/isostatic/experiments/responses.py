@@ -58,16 +58,25 @@ import numpy as np
 from isostatic.errors import IsostaticError
 from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
 from isostatic.network import ContactNetwork
-from isostatic.observables.realisations import PackResponses, _reason, pack_responses
+from isostatic.observables.realisations import (
+    PackResponses,
+    _reason,
+    common_x_range,
+    pack_responses,
+)
 from isostatic.seeding import derive_rng
 
 __all__ = [
+    "ExperimentResponses",
     "Prepare",
     "ResponseTally",
+    "collect_responses",
+    "ensemble_responses",
     "network_summary",
     "pack_experiments",
     "pack_task",
     "response_arrays",
+    "response_tasks",
     "tally_responses",
 ]
 
@@ -240,6 +249,99 @@ def tally_responses(
         mean_coordination=float(z.mean()) if z.size else None,
         mean_contacts=float(np.mean([m["n_contacts"] for m in summaries])) if summaries else None,
     )
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ExperimentResponses:
+    """One experiment of a sweep point: the responses of every pack and their tally.
+
+    Attributes
+    ----------
+    results : tuple of PackResponses
+        One per pack, in pack order (:func:`response_arrays` makes the store arrays).
+    tally : ResponseTally
+    """
+
+    results: tuple[PackResponses, ...]
+    tally: ResponseTally
+
+
+def response_tasks(
+    networks: Sequence[ContactNetwork],
+    pack_index: Sequence[int],
+    settings: ResponseSettings,
+    seed: int,
+    experiments: Sequence[tuple[tuple, Prepare]],
+) -> list[tuple]:
+    """The arguments of :func:`pack_experiments`, one tuple per pack.
+
+    The bins are common to the point: :func:`~isostatic.observables.realisations.common_x_range`
+    of the packs as built (boundaries cut rows of M, never the box).
+
+    Raises
+    ------
+    ValueError
+        No network.
+    """
+    x_range = common_x_range(networks, settings.bin_width)
+    specs = tuple((identity, prepare) for identity, prepare in experiments)
+    return [
+        (net, settings, x_range, int(p), int(seed), specs)
+        for net, p in zip(networks, pack_index, strict=True)
+    ]
+
+
+def collect_responses(
+    per_pack: Sequence[Sequence[tuple[PackResponses, dict[str, float] | None]]],
+    settings: ResponseSettings,
+    *,
+    allow_skip: bool = False,
+) -> list[ExperimentResponses]:
+    """Regroup the per-pack outputs of :func:`pack_experiments` by experiment and tally each."""
+    n_experiments = len(per_pack[0]) if per_pack else 0
+    out = []
+    for k in range(n_experiments):
+        results = tuple(pack[k][0] for pack in per_pack)
+        summaries = [pack[k][1] for pack in per_pack if pack[k][1] is not None]
+        tally = tally_responses(results, summaries, settings, allow_skip=allow_skip)
+        out.append(ExperimentResponses(results, tally))
+    return out
+
+
+def ensemble_responses(
+    networks: Sequence[ContactNetwork],
+    settings: ResponseSettings,
+    seed: int,
+    experiments: Sequence[tuple[tuple, Prepare]],
+    *,
+    pack_index: Sequence[int] | None = None,
+    allow_skip: bool = False,
+) -> list[ExperimentResponses]:
+    """Every experiment ``(identity, prepare)`` on every pack of a sweep point, serially.
+
+    The in-memory form of the response jobs (which map :func:`pack_experiments` over
+    :func:`response_tasks` on Dask workers and then call :func:`collect_responses`); the results
+    are the same bit for bit.
+
+    Parameters
+    ----------
+    networks : sequence of ContactNetwork
+        The packs as built.
+    settings : ResponseSettings
+    seed : int
+        Config seed.
+    experiments : sequence of (tuple, callable or None)
+        Forcing identity and boundary preparation of each experiment.
+    pack_index : sequence of int, optional
+        The builder's pack indices (default 0, 1, ...).
+    allow_skip : bool
+        See :func:`tally_responses`.
+    """
+    idx = range(len(networks)) if pack_index is None else pack_index
+    per_pack = [
+        pack_experiments(*a) for a in response_tasks(networks, idx, settings, seed, experiments)
+    ]
+    return collect_responses(per_pack, settings, allow_skip=allow_skip)
 
 
 def _point_projection(result: PackResponses, i: int) -> float:

@@ -36,14 +36,15 @@ import numpy as np
 from isostatic.errors import IsostaticError
 from isostatic.experiments.responses import (
     ResponseTally,
+    collect_responses,
     pack_experiments,
     response_arrays,
-    tally_responses,
+    response_tasks,
 )
 from isostatic.floors.preparations import ISOTROPIC_PREPARE
 from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
-from isostatic.observables.realisations import PackResponses, common_x_range
+from isostatic.observables.realisations import PackResponses
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_arrays, read_ensemble, read_scalars, write_arrays
@@ -137,31 +138,24 @@ def _run_experiments(
     if not networks:
         raise ResponseFailureError(f"{point.id}: the ensemble store holds no pack")
     names = [e[0] for e in experiments]
-    # Boundaries cut rows of M, never the box: the bins follow from the packs as built.
-    x_range = common_x_range(networks, settings.bin_width)
+    specs = [(identity, prepare) for _, identity, prepare, _ in experiments]
+    args = response_tasks(networks, pack_index, settings, seed, specs)
     logger.info(
         "%s %s: %d packs x %d forcings, depth %g, bins %g over %s, on %s",
         point.id, names, len(networks), settings.forcings, settings.depth,
-        settings.bin_width, x_range,
+        settings.bin_width, args[0][2],
         scheduler or (f"{threads} worker(s)"),
     )  # fmt: skip
-    specs = tuple((identity, prepare) for _, identity, prepare, _ in experiments)
-    args = [
-        (net, settings, x_range, int(p), seed, specs)
-        for net, p in zip(networks, pack_index, strict=True)
-    ]
     per_pack = map_tasks(
         pack_experiments, args, threads=threads, scheduler=scheduler,
         logger=logger, label=f"{point.id} {names} pack",
     )  # fmt: skip
+    collected = collect_responses(per_pack, settings, allow_skip=allow_skip)
     pending = []
-    for k, (experiment, _, _, out_path) in enumerate(experiments):
-        results = [pack[k][0] for pack in per_pack]
-        summaries = [pack[k][1] for pack in per_pack if pack[k][1] is not None]
-        tally = tally_responses(results, summaries, settings, allow_skip=allow_skip)
-        _check(point, experiment, tally, max_rate, logger)
-        attrs = _attrs(point, experiment, settings, seed, max_rate, tally)
-        pending.append((out_path, results, attrs))
+    for (experiment, _, _, out_path), got in zip(experiments, collected, strict=True):
+        _check(point, experiment, got.tally, max_rate, logger)
+        attrs = _attrs(point, experiment, settings, seed, max_rate, got.tally)
+        pending.append((out_path, got.results, attrs))
     paths = []
     for out_path, results, attrs in pending:
         path = write_responses(out_path, results, attrs)
