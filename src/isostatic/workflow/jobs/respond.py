@@ -54,9 +54,7 @@ __all__ = [
     "ISOTROPIC_EXPERIMENTS",
     "RESPONSE_SCHEMA",
     "ResponseFailureError",
-    "noise_inputs",
     "read_responses",
-    "response_store_path",
     "run_isotropic_job",
     "run_response_job",
     "write_responses",
@@ -314,49 +312,3 @@ def run_isotropic_job(
             allow_skip=True,
         )  # fmt: skip
     return tuple(paths)
-
-
-# ------------------------------------------------------------------------------ workflow paths
-def response_store_path(point: SweepPoint, experiment: str | None = None) -> str:
-    """Workflow path of a sweep point's response store.
-
-    ``results/responses/{family}/{point}.zarr``; for the isotropic experiments
-    (``experiment="isotropic_floor"``, ``"isotropic_ceiling"`` or
-    ``"isotropic_hyperstatic_ceiling"``) ``results/responses/{experiment}/{point}.zarr``.
-    """
-    if experiment is None:
-        return f"results/responses/{point.id}.zarr"
-    return f"results/responses/{experiment}/{point.name}.zarr"
-
-
-def noise_inputs(points: Sequence[SweepPoint]) -> list[tuple[str, str]]:
-    """(label, response store) pairs of Fig. NoiseFunction.
-
-    Every isotropic point's floor store, and the sequential bidisperse points with an isotropic
-    alpha (the paper compares packs of the same radius ratio); without such a point, the first
-    sequential point.
-    """
-    iso = [p for p in points if p.family == "isotropic"]
-    seq = [p for p in points if p.family == "sequential"]
-    pairs = [
-        (
-            f"isotropic N={p.parameters['n_beads']} (floor, free top)",
-            response_store_path(p, "isotropic_floor"),
-        )
-        for p in iso
-    ]
-    alphas = {p.parameters["alpha"] for p in iso}
-    chosen = [
-        p
-        for p in seq
-        if p.parameters["dispersity"] == "bidisperse" and p.parameters["alpha"] in alphas
-    ] or seq[:1]
-    pairs += [
-        (
-            f"sequential {p.parameters['dispersity']} alpha={p.parameters['alpha']:g} "
-            f"N={p.parameters['n_beads']}",
-            response_store_path(p),
-        )
-        for p in chosen
-    ]
-    return pairs
