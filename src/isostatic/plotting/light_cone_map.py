@@ -28,6 +28,8 @@ def plot_response_map(
     statistic: str = "mean",
     phi: float | None = None,
     paper_phi: float | None = None,
+    phi_error: float | None = None,
+    phi_label: str = "fit",
     title: str = "",
     ax: Axes | None = None,
 ) -> Axes:
@@ -47,6 +49,12 @@ def plot_response_map(
     phi, paper_phi : float, optional
         Cone angles (degrees) drawn as lines through the forcing point: fitted (solid) and the
         paper's (dashed).
+    phi_error : float, optional
+        Error of ``phi`` (degrees), printed in the legend.
+    phi_label : str
+        Legend name of ``phi``: the estimator (e.g. "peak-vs-depth fit, mean profile, depths
+        3-12, error over packs"), since two estimators of one ensemble can differ by many
+        degrees.
     title : str
     ax : Axes, optional
         Drawn into; default a new figure.
@@ -89,17 +97,22 @@ def plot_response_map(
     scale = scale if scale > 0 else 1.0
     mesh = ax.pcolormesh(x_edges, d_edges, image, cmap="RdBu_r", vmin=-scale, vmax=scale)
     ax.figure.colorbar(mesh, ax=ax, label=rf"$-G_y$ ({statistic} over realisations)")
-    for angle, style, label in ((phi, "-", "fit"), (paper_phi, "--", "paper")):
+    err = f" +- {phi_error:.1f}" if phi_error is not None and math.isfinite(phi_error) else ""
+    for angle, style, label, e in ((phi, "-", phi_label, err), (paper_phi, "--", "paper", "")):
         if angle is None or not math.isfinite(angle):
             continue
         t = math.tan(math.radians(angle))
         dd = np.array([0.0, d_edges[-1]])
-        ax.plot(t * dd, dd, style, color="k", lw=1.0, label=f"{label}: {angle:.1f} deg")
+        ax.plot(t * dd, dd, style, color="k", lw=1.0, label=f"{label}: {angle:.1f}{e} deg")
         ax.plot(-t * dd, dd, style, color="k", lw=1.0)
     ax.set_xlim(x_edges[0], x_edges[-1])
     ax.set_ylim(d_edges[-1], 0.0)  # depth increases downwards
     ax.set_xlabel("x - x_force (mean diameters)")
     ax.set_ylabel("depth below the forcing point (mean diameters)")
+    if not np.any(finite):
+        # A median of sparse realisations vanishes in every bin: say so instead of a blank map.
+        ax.text(0.5, 0.5, f"the {statistic} over realisations is zero at every depth:\n"
+                "no cone to show", ha="center", va="center", transform=ax.transAxes)  # fmt: skip
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8, loc="lower right")
     if title:

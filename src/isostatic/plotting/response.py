@@ -112,6 +112,8 @@ def plot_light_cone(
     *,
     title: str | None = None,
     paper_phi: float | None = None,
+    estimator: str | None = None,
+    error_unit: str | None = None,
     ax: Axes | None = None,
 ) -> Axes:
     """:func:`plot_profile` with the fitted peaks of a light-cone fit.
@@ -126,16 +128,25 @@ def plot_light_cone(
         or None when no fit was possible (no peak lines, 0 realisations in the legend).
     paper_phi : float, optional
         The paper's light-cone angle (degrees).
+    estimator : str, optional
+        Name of the estimator of ``cone.phi`` (e.g. "depth-5 mean-profile peak"), printed in
+        the legend: two estimators of one ensemble can differ by many degrees.
+    error_unit : str, optional
+        Resampling unit of ``cone.phi_error`` (e.g. "packs"), printed in the legend.
     """
+    name = f" ({estimator})" if estimator else ""
+    unit = f", error over {error_unit}" if error_unit else ""
     if cone is None:
         peaks, label = (), ""
     elif cone.status == "two_peaks":
         peaks = (cone.x_left, cone.x_right)
-        label = f"fitted peaks: $\\phi$ = {cone.phi:.1f} $\\pm$ {cone.phi_error:.1f} deg"
+        label = (f"fitted peaks: $\\phi${name} = {cone.phi:.1f} $\\pm$ {cone.phi_error:.1f} deg"
+                 f"{unit}")  # fmt: skip
     else:
         t = depth * math.tan(math.radians(cone.phi))
         peaks = (t,) if t == 0 else (-t, t)
-        label = f"single peak: $\\phi$ = {cone.phi:.1f} $\\pm$ {cone.phi_error:.1f} deg"
+        label = (f"single peak: $\\phi${name} = {cone.phi:.1f} $\\pm$ {cone.phi_error:.1f} deg"
+                 f"{unit}")  # fmt: skip
     n = cone.n_realisations if cone is not None else 0
     return plot_profile(
         x, mean, sem, depth, n_realisations=n, peaks=peaks, peak_label=label,
