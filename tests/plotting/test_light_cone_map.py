@@ -34,7 +34,27 @@ def test_map_draws_the_combined_profiles_and_cone_lines():
     xs, ds = fit.get_data()
     assert xs[-1] == pytest.approx(ds[-1] * math.tan(math.radians(30.0)))
     assert ax.get_ylim()[0] > ax.get_ylim()[1]  # depth grows downwards
+    assert fit.get_label() == "fit: 30.0 deg" and ax.lines[2].get_label() == "paper: 45.0 deg"
     plt.close(fig)
+
+
+def test_map_names_its_estimator_and_says_why_it_is_empty():
+    x = np.arange(-10, 11) * 0.5
+    depths = np.array([2.0, 4.0])
+    prof = np.zeros((5, depths.size, x.size))
+    prof[0, :, 3] = -1.0  # one realisation carries force: the median is zero everywhere
+    label = "phi (peak-vs-depth fit, median profile, depths 2-4)"
+    ax = plot_response_map(
+        prof, x, depths, statistic="median", phi=25.24, phi_error=2.36, phi_label=label
+    )
+    assert (
+        ax.lines[0].get_label()
+        == "phi (peak-vs-depth fit, median profile, depths 2-4): 25.2 +- 2.4 deg"
+    )
+    assert any("zero at every depth" in t.get_text() for t in ax.texts)
+    ax = plot_response_map(prof, x, depths, statistic="mean")
+    assert not ax.texts  # the mean has something to show
+    plt.close("all")
 
 
 def test_map_refuses_mismatched_shapes():

@@ -108,6 +108,12 @@ def test_plot_light_cone_marks_the_fitted_peaks_and_draws_into_given_axes():
     # No fit: no peak lines, nothing else changes.
     ax = plot_light_cone(x, mean, sem, 5.0, None)
     assert _vlines(ax, "--") == [] and ax is not given
+    # The legend names the estimator and the error's resampling unit when given.
+    ax = plot_light_cone(x, mean, sem, 5.0, cone, estimator="depth-5 mean-profile peak",
+                         error_unit="packs")  # fmt: skip
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    assert any("(depth-5 mean-profile peak) = 45.0 $\\pm$ 1.0 deg, error over packs" in lab
+               for lab in labels), labels  # fmt: skip
 
 
 def test_plot_noise_function_draws_each_curve_and_the_guide():

@@ -264,31 +264,14 @@ def test_angle_table_on_tiny_synthetic_stores(tmp_path):
         got = list(csv.DictReader(fh))
     assert [g["type"] for g in got] == ["bidisperse", "polydisperse"]
     bi, poly = rows
-
-    # <theta> recomputed inline from positions (not with the angles module the job calls):
-    # contacts without a fixed end; polydisperse: the folded angle arccos|n_y| of every
-    # contact; bidisperse: for every contact end at a large bead (radius above the midpoint of
-    # the pack's free radii) whose partner lies below, the angle from the downward vertical.
-    def inline_theta(net, large_only):
-        c = net.contacts[~net.fixed[net.contacts].any(axis=1)]
-        d = minimum_image(net.positions[c[:, 1]] - net.positions[c[:, 0]], net.box, net.periodic)
-        theta = np.degrees(np.arccos(np.abs(d[:, 1]) / np.linalg.norm(d, axis=1)))
-        if not large_only:
-            return theta.mean()
-        r = net.radii[~net.fixed]
-        large = net.radii > 0.5 * (r.min() + r.max())
-        # End 0 goes down to end 1 when d_y < 0, end 1 down to end 0 when d_y > 0.
-        down = np.concatenate([large[c[:, 0]] & (d[:, 1] < 0), large[c[:, 1]] & (d[:, 1] > 0)])
-        return np.concatenate([theta, theta])[down].mean()
-
-    assert bi["theta_mean_deg"] == pytest.approx(
-        np.mean([inline_theta(n, True) for n in nets_bi]), abs=1e-9
-    )
+    # The science of the row (<theta> by the paper's rules recomputed inline, phi by the
+    # named estimators) is tested in memory in tests/experiments/test_angle_table.py; here the
+    # job's reading of the stores and its CSV / Markdown.
     assert bi["theta_rule"] == "large-bead downward contacts"
-    assert poly["theta_mean_deg"] == pytest.approx(
-        np.mean([inline_theta(n, False) for n in nets_poly]), abs=1e-9
-    )
     assert poly["theta_rule"] == "all contacts"
+    assert got[0]["phi_estimator"] == "depth-5 mean-profile peak"
+    assert got[0]["phi_error_unit"] == "packs"  # 6 packs of 10 realisations in the store
+    assert float(got[0]["phi_deg"]) == pytest.approx(bi["phi_deg"], rel=1e-12)
     assert bi["phi_status"] == "two_peaks"
     # Fixed tolerance from the synthetic store: the three-point parabola on these Gaussian
     # peaks (std 0.63, bins 0.5) is biased by at most 0.12 deg (noise-free), and the noise
@@ -314,9 +297,15 @@ def test_light_cone_and_noise_figures_from_synthetic_stores(tmp_path):
     light_cone_job(point, store, tmp_path / "lc.png", tmp_path / "lc.json")
     fit = json.loads((tmp_path / "lc.json").read_text())
     assert fit["fit"]["status"] == "two_peaks" and abs(fit["fit"]["phi"] - 40.0) < 2.0
+    # The figure's angle is the table's headline estimator, its error over packs.
+    assert fit["phi_estimator"] == "depth-5 mean-profile peak" and fit["error_unit"] == "packs"
+    assert fit["fit"]["phi_error"] >= fit["fit"]["resolution"]
     assert (tmp_path / "lc.png").stat().st_size > 10_000
     noise_function_job([("synthetic", store)], 3, 5, tmp_path / "n.png", tmp_path / "n.json")
     curve = json.loads((tmp_path / "n.json").read_text())["curves"][0]
     assert curve["N_R"] == [1, 2, 4, 8, 16]
     # Independent noise: c ~ N_R^-1/2 while the noise dominates the difference.
     assert -0.75 < curve["log_log_slope"] < -0.3
+    # The slope is noise_slope's: weighted, with an error, and the JSON says so.
+    assert 0 < curve["log_log_slope_err"] < 0.2
+    assert "noise_slope" in json.loads((tmp_path / "n.json").read_text())["slope_estimator"]
