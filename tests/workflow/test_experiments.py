@@ -21,6 +21,7 @@ from isostatic.workflow.jobs.analyse import (
     angle_table_job,
     light_cone_job,
     noise_function_job,
+    response_map_job,
 )
 from isostatic.workflow.jobs.respond import (
     ResponseFailureError,
@@ -309,3 +310,32 @@ def test_light_cone_and_noise_figures_from_synthetic_stores(tmp_path):
     # The slope is noise_slope's: weighted, with an error, and the JSON says so.
     assert 0 < curve["log_log_slope_err"] < 0.2
     assert "noise_slope" in json.loads((tmp_path / "n.json").read_text())["slope_estimator"]
+
+
+def test_response_map_job_reads_depth_profiles_and_refuses_a_store_without(tmp_path):
+    config = validate_config(
+        {"seed": 3, "sweep": {"sequential": {"bidisperse_alpha": [1.4], "n_beads": [80]}}}
+    )
+    point = point_by_id(config, "sequential/bidisperse_alpha1.4_N80")
+    ens = ensemble_store(tmp_path, [small_pack(seed=s) for s in (1, 2)])
+    plain = synthetic_response_store(tmp_path / "plain.zarr", 40.0, point_id=point.id)
+    with pytest.raises(ValueError, match="depth_profiles"):
+        response_map_job(point, ens, plain, tmp_path / "none.png")
+    assert not (tmp_path / "none.png").exists()
+    # The same cone at depths 3, 5 and 7 (peaks at +-d tan 40 deg), 2 packs of 30 realisations.
+    arrays, _ = read_arrays(plain)
+    x = np.asarray(arrays["bin_centres"])
+    depths = np.array([3.0, 5.0, 7.0])
+    rng = np.random.default_rng(0)
+    multi = np.zeros((60, depths.size, x.size, 2))
+    for j, d in enumerate(depths):
+        x0 = d * math.tan(math.radians(40.0))
+        base = -(np.exp(-((x - x0) ** 2) / 0.8) + np.exp(-((x + x0) ** 2) / 0.8)) / 2.0
+        multi[:, j, :, 1] = base + 0.05 * rng.standard_normal((60, x.size))
+    arrays = {k: arrays[k] for k in ("profiles", "bin_centres", "bin_edges")}
+    arrays.update(depth_profiles=multi, depths=depths, pack_index=np.repeat([0, 1], 30))
+    attrs = {"depth": 5.0, "bin_width": 0.5, "point_id": point.id, "config_seed": 3,
+             "n_failed": 0, "skipped": ""}  # fmt: skip
+    store = write_arrays(tmp_path / "multi.zarr", arrays, attrs, schema="isostatic.responses")
+    response_map_job(point, ens, store, tmp_path / "map.png")
+    assert (tmp_path / "map.png").stat().st_size > 10_000
