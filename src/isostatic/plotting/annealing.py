@@ -2,8 +2,8 @@
 
 Every function draws into Axes (a new figure when ``ax`` is None) and returns them; the caller
 saves (:func:`isostatic.workflow.figures.save_figure`). The ``study`` arguments are
-:class:`isostatic.workflow.jobs.annealing.AnnealingStudy` objects (read through their attributes
-and methods only, so this module does not import the workflow); ``responses`` is its
+:class:`isostatic.experiments.annealing.AnnealingStudy` objects (read through their attributes
+and methods only, so this module does not import the experiments); ``responses`` is its
 ``responses`` mapping and ``rows`` plain per-N records.
 """
 
@@ -21,6 +21,7 @@ from isostatic.plotting._figure import panels
 __all__ = [
     "plot_annealed_noise",
     "plot_annealed_profiles",
+    "plot_annealed_responses",
     "plot_annealing",
     "plot_energy_history",
     "plot_search_success",
@@ -229,3 +230,18 @@ def plot_annealing(study: Any, *, axes=None) -> np.ndarray:
     plot_zero_floors_per_pack(study, ax=grid[1, 0])
     plot_straight_floor_probability(study, ax=grid[1, 1])
     return grid
+
+
+def plot_annealed_responses(responses: Mapping[str, Mapping], *, axes=None) -> np.ndarray:
+    """The response figure: mean profiles of the largest N and c(N_R), annealed vs straight.
+
+    Empty panels when ``responses`` is empty (no responses asked for, or no floor chosen).
+
+    Returns
+    -------
+    ndarray of Axes, shape (1, 2)
+    """
+    pair = panels(axes, 1, 2, figsize=(11.0, 4.2), name="plot_annealed_responses")
+    plot_annealed_profiles(responses, ax=pair[0, 0])
+    plot_annealed_noise(responses, ax=pair[0, 1])
+    return pair
