@@ -115,3 +115,29 @@ def test_failure_rate_above_the_limit_is_refused(ensembles, tmp_path):
         run_sequential_swaps(SEQ, one, SEQ_SETTINGS, root / "seq.zarr", stores,
                              tmp_path / "s.json", seed=5, max_failure_rate=-0.5)  # fmt: skip
     assert not (tmp_path / "s.json").exists()
+
+
+def test_angle_figures_job_writes_figures_and_record(ensembles, outputs, tmp_path):
+    from isostatic.workflow.jobs.contact_swaps import angle_figures_job
+
+    root, _ = ensembles
+    _, stores, _, _ = outputs
+    # any response store stands in for a lattice's: the job only reads profiles and attrs
+    inputs = {"sequential": root / "seq.zarr", "isotropic": root / "iso.zarr",
+              "kagome": [("kagome (stand-in)", "kagome_vertical", root / "seq.zarr",
+                          stores["sequential_original"])]}  # fmt: skip
+    outs = {k: tmp_path / f"{k}.png" for k in ("peaked", "bidisperse", "kagome")}
+    outs["json"] = tmp_path / "angles.json"
+    record = angle_figures_job(inputs, outs, seed=5, log_path=tmp_path / "a.log")
+    written = json.loads(outs["json"].read_text())
+    assert written["sequential"]["store"] == str(root / "seq.zarr")
+    assert written["sequential"]["n_packs"] == 3 and written["isotropic"]["n_packs"] == 1
+    assert "bidisperse_large" not in written  # no such input: a message panel instead
+    k = written["kagome_vertical"]
+    assert (
+        k["n_realisations"] == read_responses(stores["sequential_original"])[0]["profiles"].shape[0]
+    )
+    assert k["cone_status"] == record["kagome_vertical"]["cone_status"] is not None
+    for key in ("peaked", "bidisperse", "kagome"):
+        assert outs[key].stat().st_size > 5_000
+    assert "kagome_vertical" in (tmp_path / "a.log").read_text()
