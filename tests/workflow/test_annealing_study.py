@@ -1,6 +1,6 @@
 """The annealed_floors job (isostatic.workflow.jobs.annealing) as an I/O adapter: it reads ensemble
 stores, skips packs that are not isostatic, and writes the experiment's record, the figures and the
-log. The science is tested in memory in tests/experiments/test_annealing.py."""
+log. The science is tested in memory in tests/experiments/test_annealing_experiment.py."""
 
 import json
 

@@ -1,6 +1,7 @@
 """The contact-swap jobs (isostatic.workflow.jobs.contact_swaps) as I/O adapters: ensemble stores
 in, one response store per experiment, the swap and summary JSON and the figures out; a failure rate
-above the limit is refused. The science is tested in tests/experiments/test_contact_swaps.py."""
+above the limit is refused. The science is tested in
+tests/experiments/test_contact_swap_experiments.py."""
 
 import json
 import math
