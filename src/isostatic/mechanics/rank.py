@@ -44,9 +44,26 @@ Methods
     wanted vectors). A structurally deficient M or a zero or non-finite pivot raises
     SingularMatrixError (``auto`` then uses ``sparse``).
 
+``gram``
+    Non-square (or square) M whose short side has full structural rank; counts and singular
+    values only (no vectors). With W the wide orientation of M (M or M^T, k = min(m, n) rows),
+    block inverse iteration with the sparse LU of the k x k Gram matrix ``G = W W^T``,
+    ``Q <- orth(G^-1 Q)``, and the singular values from the SVD of ``W^T Q`` (``eps s_max``
+    errors). Ritz values below the tolerance certify themselves (``|W^T U|_2`` is their
+    largest); the smallest one above it must have the residual ``|W v - s u| <= 1 % s`` and lie
+    above ``1e-6 s_max``, which is as far as G's rounding (``eps s_max^2``) lets a residual be
+    certified. Otherwise ConvergenceError; a structurally deficient W or a singular LU of G
+    SingularMatrixError. Why: on a 4,080 x 4,140 perturbed diagonal lattice with 60 extra
+    contacts, ``sparse`` spends 3-4x its zero-cluster time certifying ``s_min_nonzero`` (the
+    shift cannot tell +s from -s, and the block holds the 60 zero vectors besides); ``gram``
+    iterates a 16-vector block on the 4,080 short side only (~8 iterations), 10-15x faster
+    (``benchmarks/bench_null_space.py``).
+
 ``auto`` uses ``dense`` for ``m + n <= 400``, ``lu`` for larger square M of full structural rank
 whose LU has finite pivots, and ``sparse`` otherwise (with the fallbacks of
-:func:`rank_analysis`).
+:func:`rank_analysis`). The counting functions :func:`null_space_dimension` and
+:func:`floppy_mode_count`, which need no vectors, try ``gram`` first on a larger non-square M and
+fall back to that route when it refuses: the same certified counts, faster.
 """
 
 from __future__ import annotations
@@ -119,7 +136,8 @@ class RankAnalysis:
     ambiguous : bool
         A singular value lies in ``(tolerance, GAP_FACTOR * tolerance]``.
     method : str
-        ``"dense"`` or ``"sparse"``.
+        ``"dense"``, ``"sparse"``, ``"lu"``, ``"gram"`` or a fallback label such as
+        ``"dense (sparse fallback)"``.
     null_space : ndarray (n, n - rank) or None
         Orthonormal basis of null M, when vectors were requested.
     left_null_space : ndarray (m, m - rank) or None
@@ -479,6 +497,99 @@ def lu_rank_analysis(
     return RankAnalysis(n, n, rank, z, z, s_max, s_min, tol, ambiguous, "lu", null, left_null)
 
 
+_GRAM_ITERATIONS = 60  # budget of the gram method before the counting functions fall back
+
+
+# Smallest s / s_max that the gram method certifies. G = W W^T carries rounding errors of
+# ~eps s_max^2, so the residual |W v - s u| of a Ritz pair cannot fall below ~eps s_max^2 / s;
+# the 1 % certificate therefore needs s >~ 10 sqrt(eps) s_max = 1.5e-7 s_max. Below this
+# floor the method refuses (ConvergenceError) and the caller uses ``lu`` or ``sparse``.
+_GRAM_FLOOR = 1e-6
+
+
+def _gram(matrix: sp.csc_matrix, rtol: float, max_iterations: int, seed: int) -> RankAnalysis:
+    """The ``gram`` method (module docstring): inverse iteration with the LU of the short Gram.
+
+    M (m, n) is handled as its wide orientation W (k, l), k = min(m, n) (W = M or M^T).
+    ``G = W W^T`` (k, k) is factorised once; the block Q (k, b) is iterated as
+    ``Q <- orth(G^-1 Q)``, which divides the unwanted components by ``(s_i / s_{b+1})^2`` per
+    step, and the singular values come from the SVD of ``W^T Q`` (so they carry ``eps s_max``
+    errors, not the ``eps s_max^2`` of G). A Ritz value ``s_i <= tol`` is a certificate by
+    itself: ``|W^T U_z|_2 = max s_i`` for the orthonormal zero block U_z, so W has at least z
+    singular values below the tolerance (Courant-Fischer). The smallest Ritz value above the
+    tolerance must have its residual ``|W v - s u| <= 1 % s`` and lie above
+    ``_GRAM_FLOOR * s_max``; otherwise ConvergenceError.
+    """
+    m, n = matrix.shape
+    wide = sp.csr_matrix(matrix if m <= n else matrix.T, dtype=np.float64)
+    k = wide.shape[0]
+    srank = structural_rank(wide)
+    if srank < k:
+        raise SingularMatrixError(
+            f"method 'gram': this {m}x{n} M is structurally rank deficient (structural rank "
+            f"{srank} < {k})"
+        )
+    s_max = largest_singular_value(wide)
+    tol = rtol * s_max
+    if k <= 2 * 16 or s_max == 0.0:
+        return dataclasses.replace(_dense(matrix, rtol, False), method="gram (dense)")
+    wide_t = wide.T.tocsr()
+    try:
+        lu = spla.splu((wide @ wide_t).tocsc())
+    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+        raise SingularMatrixError(f"method 'gram': the sparse LU of W W^T failed ({exc})") from exc
+    pivots = np.abs(lu.U.diagonal())
+    if not np.all(np.isfinite(pivots)) or pivots.min() == 0.0:
+        raise SingularMatrixError("method 'gram': a pivot of the LU of W W^T is zero or non-finite")
+    rng = np.random.Generator(np.random.PCG64(seed))
+    floor = _GRAM_FLOOR * s_max
+    block = 16
+    while True:
+        block = min(block, k)
+        q = np.linalg.qr(rng.standard_normal((k, block)))[0]
+        s = None
+        for iteration in range(max_iterations):
+            with np.errstate(over="ignore", invalid="ignore"):
+                y = lu.solve(q)
+            if not np.all(np.isfinite(y)):
+                raise ConvergenceError(
+                    "rank by the Gram LU: the inverse iteration overflowed (W W^T is singular "
+                    "to working precision)"
+                )
+            q = np.linalg.qr(y)[0]
+            right, s, zt = np.linalg.svd(wide_t @ q, full_matrices=False)  # s descending
+            above = np.flatnonzero(s > tol)
+            if above.size == 0:
+                break  # the whole block is certified zero: grow it below
+            first = above[-1]
+            if s[first] < floor and iteration >= 4:
+                raise ConvergenceError(
+                    f"rank by the Gram LU: a singular value ({s[first] / s_max:.2g} s_max) lies "
+                    f"below what the Gram residual certifies ({_GRAM_FLOOR:g} s_max)"
+                )
+            left = q @ zt[first]
+            resid = np.linalg.norm(wide @ right[:, first] - s[first] * left)
+            if resid <= 0.01 * s[first] and s[first] >= floor:
+                break
+        else:
+            raise ConvergenceError(
+                f"rank by the Gram LU: block inverse iteration did not converge in "
+                f"{max_iterations} iterations (block {block}, tolerance {tol:.3g})"
+            )
+        # Complete only when the block reaches past the zero cluster.
+        if s[0] > tol or block == k:
+            break
+        block *= 2
+    z = int(np.count_nonzero(s <= tol))
+    rank = k - z
+    nonzero = s[s > tol]
+    s_min = float(nonzero.min()) if nonzero.size else np.nan
+    ambiguous = bool(np.any((s > tol) & (s <= GAP_FACTOR * tol)))
+    return RankAnalysis(
+        m, n, rank, n - rank, m - rank, s_max, s_min, tol, ambiguous, "gram", None, None
+    )
+
+
 def rank_analysis(
     network_or_matrix,
     *,
@@ -493,8 +604,10 @@ def rank_analysis(
     Parameters
     ----------
     network_or_matrix : ContactNetwork or sparse/dense matrix (m, n)
-    method : {"auto", "dense", "sparse", "lu"}
-        ``auto`` uses dense SVD when ``m + n <= 400``; above, the ``lu`` method for a square M
+    method : {"auto", "dense", "sparse", "lu", "gram"}
+        ``gram`` (explicit only, ``vectors=False``) refuses a structurally deficient M or a
+        singular Gram LU (SingularMatrixError) and a singular value it cannot certify
+        (ConvergenceError). ``auto`` uses dense SVD when ``m + n <= 400``; above, the ``lu`` method for a square M
         of full structural rank whose LU has finite non-zero pivots, and otherwise the sparse
         method, falling back to the dense SVD (``method="dense (sparse fallback)"``) when the
         sparse iteration does not converge and ``m + n <= 8000``. ``lu`` refuses a non-square M
@@ -516,9 +629,14 @@ def rank_analysis(
     RankAnalysis
     """
     matrix = _as_matrix(network_or_matrix)
-    if not isinstance(method, str) or method not in ("auto", "dense", "sparse", "lu"):
+    if not isinstance(method, str) or method not in ("auto", "dense", "sparse", "lu", "gram"):
         raise InvalidArgumentError(
-            f"method must be 'auto', 'dense', 'sparse' or 'lu'; got {method!r}"
+            f"method must be 'auto', 'dense', 'sparse', 'lu' or 'gram'; got {method!r}"
+        )
+    if method == "gram" and vectors:
+        raise InvalidArgumentError(
+            "method 'gram' gives counts and singular values only; use vectors=False or another "
+            "method"
         )
     try:
         rtol_ok = 0 < float(rtol) < 1
@@ -550,6 +668,8 @@ def rank_analysis(
         )
     if method == "dense":
         return _dense(matrix, rtol, vectors)
+    if method == "gram":
+        return _gram(matrix, rtol, max_iterations, seed)
     if method == "lu" or (auto and m == n):
         try:
             return lu_rank_analysis(
@@ -594,20 +714,45 @@ def _checked(analysis: RankAnalysis) -> RankAnalysis:
     return analysis
 
 
+def _counting_analysis(network: ContactNetwork, method: str) -> RankAnalysis:
+    """The rank analysis behind the counting functions (no vectors needed).
+
+    ``auto`` tries the ``gram`` method first on a non-square M above the dense limit (it is
+    3-15x faster than ``sparse`` there and certifies its count, module docstring) and falls back
+    to :func:`rank_analysis` ``auto`` when it refuses (structurally deficient M, a singular or
+    overflowing Gram LU, a singular value it cannot certify, or no convergence in
+    ``_GRAM_ITERATIONS``). The counts are those of ``rank_analysis``: only the time differs.
+    """
+    if method != "auto":
+        return rank_analysis(network, method=method)
+    matrix = _as_matrix(network)
+    m, n = matrix.shape
+    if m != n and m + n > _DENSE_AUTO_LIMIT and min(m, n) > 0:
+        try:
+            return _gram(matrix, RANK_RTOL, _GRAM_ITERATIONS, 0)
+        except (SingularMatrixError, ConvergenceError):
+            pass  # the general route below decides
+    return rank_analysis(matrix, method="auto")
+
+
 def null_space_dimension(network: ContactNetwork, *, method: str = "auto") -> int:
     """dim null M: the number of independent states of self-stress.
+
+    ``method`` as for :func:`rank_analysis`; ``auto`` tries ``gram`` first on a non-square M
+    (see ``_counting_analysis``).
 
     Raises
     ------
     RankDeterminationError
         When a singular value lies too close to the tolerance to decide.
     """
-    return _checked(rank_analysis(network, method=method)).null_space_dimension
+    return _checked(_counting_analysis(network, method)).null_space_dimension
 
 
 def floppy_mode_count(network: ContactNetwork, *, method: str = "auto") -> int:
     """dim null M^T: the number of floppy modes (unbalanceable load directions).
 
-    Periodic packs without fixed beads have at least the two uniform translations.
+    Periodic packs without fixed beads have at least the two uniform translations. ``method``
+    as for :func:`null_space_dimension`.
     """
-    return _checked(rank_analysis(network, method=method)).floppy_mode_count
+    return _checked(_counting_analysis(network, method)).floppy_mode_count
