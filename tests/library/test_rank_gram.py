@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from networks import henneberg, hyperstatic, remove_contacts
 
 import isostatic as iso
 from isostatic.errors import ConvergenceError, InvalidArgumentError, SingularMatrixError
 from isostatic.mechanics import rank as rank_module
 from isostatic.mechanics.rank import rank_analysis
 from isostatic.packs import lattice
+from networks import henneberg, hyperstatic, remove_contacts
 
 
 def _low_rank(m: int, n: int, s: np.ndarray, seed: int) -> sp.csc_matrix:
@@ -31,8 +31,9 @@ def _cases():
     # (crowded low spectrum) with 60 extra contacts.
     diag = lattice("diagonal", rows=20, columns=20, beta=0.1, seed=1)
     yield "diagonal+60", hyperstatic(diag, 60, seed=1)
-    yield "diagonal beta 0.5 +20", hyperstatic(
-        lattice("diagonal", rows=20, columns=20, beta=0.5, seed=2), 20, seed=2
+    yield (
+        "diagonal beta 0.5 +20",
+        hyperstatic(lattice("diagonal", rows=20, columns=20, beta=0.5, seed=2), 20, seed=2),
     )
 
 

@@ -607,12 +607,12 @@ def rank_analysis(
     method : {"auto", "dense", "sparse", "lu", "gram"}
         ``gram`` (explicit only, ``vectors=False``) refuses a structurally deficient M or a
         singular Gram LU (SingularMatrixError) and a singular value it cannot certify
-        (ConvergenceError). ``auto`` uses dense SVD when ``m + n <= 400``; above, the ``lu`` method for a square M
-        of full structural rank whose LU has finite non-zero pivots, and otherwise the sparse
-        method, falling back to the dense SVD (``method="dense (sparse fallback)"``) when the
-        sparse iteration does not converge and ``m + n <= 8000``. ``lu`` refuses a non-square M
-        (InvalidArgumentError) and a structurally or numerically singular LU
-        (SingularMatrixError).
+        (ConvergenceError). ``auto`` uses dense SVD when ``m + n <= 400``; above, the ``lu``
+        method for a square M of full structural rank whose LU has finite non-zero pivots, and
+        otherwise the sparse method, falling back to the dense SVD
+        (``method="dense (sparse fallback)"``) when the sparse iteration does not converge and
+        ``m + n <= 8000``. ``lu`` refuses a non-square M (InvalidArgumentError) and a
+        structurally or numerically singular LU (SingularMatrixError).
     rtol : float
         Relative tolerance (default :data:`RANK_RTOL`).
     vectors : bool
