@@ -343,3 +343,57 @@ def test_pack_responses_records_package_errors_and_propagates_bugs(monkeypatch):
     monkeypatch.setattr(realisations.ForceSolver, "solve", lambda self, loads: [][1])
     with pytest.raises(IndexError):
         realisations.pack_responses(net, beads, ResponseSettings(depth=2.0, forcings=2), x_range)
+
+
+def _top_loads(net, count):
+    """Unit downward loads on the ``count`` highest free beads, shape (count, N, 2)."""
+    free = np.flatnonzero(~net.fixed)
+    top = free[np.argsort(net.positions[free, 1])[::-1][:count]]
+    loads = np.zeros((count, net.n_beads, 2))
+    loads[np.arange(count), top, 1] = -1.0
+    return loads
+
+
+@pytest.mark.parametrize("beta,n_beads,seed", [(0.5, 2340, 1), (1.0, 600, 1)])
+def test_strong_disorder_diagonal_lattice_is_solved_by_auto_lu_with_its_backward_error(
+    beta, n_beads, seed
+):
+    # Issue 27.5: structurally rigid, but forces grow multiplicatively with depth, so M has
+    # singular values below the rank tolerance (1-norm condition 5e13-8e13 here). auto_lu keeps
+    # the LU, says so, and every load balances to a backward error of ~1e-16.
+    from isostatic.mechanics.rank import largest_singular_value
+
+    net = lattice("diagonal", n_beads, beta=beta, seed=seed)
+    loads = _top_loads(net, 40)
+    solver = ForceSolver(net, "auto_lu")
+    assert solver.method == "lu (ill-conditioned)" and solver.rank is None
+    assert solver.condition_estimate > 1 / RANK_RTOL
+    sol = solver.solve(loads)
+    assert sol.method == "lu (ill-conditioned)"
+    # Balanced: the backward error recomputed from M itself, every load.
+    m = iso.contact_matrix(net)
+    rhs = iso.applied_vector(net, loads)
+    res = np.linalg.norm(m @ sol.forces.T - rhs, axis=0)
+    backward = res / (largest_singular_value(m) * np.linalg.norm(sol.forces, axis=1) + 1.0)
+    assert np.all(backward < 1e-15)
+    assert np.all(sol.backward_error < 1e-13)
+    assert sol.max_abs_force.max() > 1e9  # the multiplicative growth that made auto refuse
+    # The same factorisation as explicit lu: identical forces.
+    np.testing.assert_array_equal(ForceSolver(net, "lu").solve(loads).forces, sol.forces)
+    if beta == 0.5:
+        # auto applies the rank rule: those singular values are floppy modes, the loads refused.
+        auto = ForceSolver(net)
+        assert auto.method == "deflated" and auto.rank.floppy_mode_count >= 3
+        with pytest.raises(iso.InconsistentLoadError, match="floppy mode"):
+            auto.solve(loads)
+
+
+def test_auto_lu_is_auto_where_auto_accepts_its_factorisation():
+    net = lattice("diagonal", 600, beta=0.1, seed=4)
+    loads = _top_loads(net, 10)
+    a, b = ForceSolver(net), ForceSolver(net, "auto_lu")
+    assert a.method == b.method == "lu"
+    np.testing.assert_array_equal(a.solve(loads).forces, b.solve(loads).forces)
+    # Non-square and singular M go the auto way: deflated kagome without disorder.
+    kagome = lattice("kagome_horizontal", rows=4, columns=3, beta=0.0)
+    assert ForceSolver(kagome, "auto_lu").method == ForceSolver(kagome).method

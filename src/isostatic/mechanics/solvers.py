@@ -43,6 +43,19 @@ the solver is built; solving is that object's ``solve``.
     ``lu`` for square M and ``normal`` for wide M, each accepted only when a condition estimate
     shows M far from singular (``kappa < 1 / RANK_RTOL``); otherwise the rank is computed and
     ``deflated`` (or the direct method, if M proves to have full row rank) is used.
+``auto_lu``
+    ``auto``, except that a square M whose sparse LU exists with finite, non-zero pivots keeps
+    that LU however ill-conditioned: every solve is then accepted on its residual or backward
+    error, as for ``lu``, and reports ``method = "lu (ill-conditioned)"`` when the condition
+    estimate is at or above ``1 / RANK_RTOL`` (read ``forward_error_bound`` for the digits
+    left). No rank analysis is made on that branch. Why (issue 27.5): diagonal lattices at
+    disorder beta = 0.5-1.0 are structurally rigid, but forces grow multiplicatively with depth,
+    so M has 3-18 singular values below the rank tolerance (condition 1e13-1e35): ``auto``
+    treats them as floppy modes and refuses every point load (and spends up to minutes in the
+    rank analysis at beta = 1), while the LU solves every load with backward errors of
+    1e-17-1e-16. Where ``auto`` accepts its direct factorisation, ``auto_lu`` is the same
+    factorisation (bit-identical forces); a non-square or structurally deficient M, or an LU
+    with a zero pivot, goes the ``auto`` way.
 
 Singular matrices never reach SuperLU through ``lu`` or ``normal``: the structural rank of M (a
 maximum bipartite matching of its sparsity pattern, an upper bound on the numerical rank) is
@@ -97,7 +110,7 @@ __all__ = [
 ]
 
 
-METHODS = ("auto", "lu", "normal", "deflated", "lsqr", "lsmr", "dense")
+METHODS = ("auto", "auto_lu", "lu", "normal", "deflated", "lsqr", "lsmr", "dense")
 
 
 DEFAULT_RESIDUAL_TOL = 1e-9
@@ -523,7 +536,10 @@ class ForceSolver:
         self.rank: RankAnalysis | None = rank
         self._norm: float | None = None
         start = time.perf_counter()
-        self.factorisation = self._choose() if method == "auto" else self._build(method)
+        if method in ("auto", "auto_lu"):
+            self.factorisation = self._choose(keep_square_lu=method == "auto_lu")
+        else:
+            self.factorisation = self._build(method)
         self.method = self.factorisation.name
         self.condition_estimate = self.factorisation.condition_estimate
         self.factor_seconds = time.perf_counter() - start
@@ -557,8 +573,12 @@ class ForceSolver:
             )
         return fact
 
-    def _choose(self) -> _Factorisation:
-        """``auto``: one decision, made here, from the shape, structure and conditioning of M."""
+    def _choose(self, keep_square_lu: bool = False) -> _Factorisation:
+        """``auto``: one decision, made here, from the shape, structure and conditioning of M.
+
+        ``keep_square_lu`` (``auto_lu``) keeps an ill-conditioned square LU with finite
+        pivots instead of analysing the rank (module docstring).
+        """
         m, n = self.matrix.shape
         if m == 0:
             return self._build("dense")
@@ -572,6 +592,9 @@ class ForceSolver:
                 direct = None
             if direct is not None and direct.raw_condition < direct.accept_limit:
                 return direct
+        if keep_square_lu and isinstance(direct, _LU) and np.isfinite(direct.raw_condition):
+            direct.name = "lu (ill-conditioned)"
+            return direct
         if isinstance(direct, _LU) and np.isfinite(direct.raw_condition) and self.rank is None:
             # The LU exists: inverse iteration with it finds the near-null directions in
             # seconds, where the shifted sparse method crawls through the many tiny singular
