@@ -685,10 +685,18 @@ class ForceSolver:
             raise InvalidArgumentError("right-hand side contains non-finite values")
         start = time.perf_counter()
         scales = _load_scales(b)
-        b = b / scales  # exact: powers of two
+        unit = bool(np.all(scales == 1.0))
+        if not unit:  # dividing by 1 is the identity: unit loads skip the copy
+            b = b / scales  # exact: powers of two
         self._check_consistency(b)
         f, its = self.min_norm_unchecked(b)
-        if not np.all(np.isfinite(f)):
+        # max and min propagate NaN and inf, so the largest |f| is also the finiteness check
+        # (one pass and no temporary of the size of f, where abs() and isfinite() made two).
+        if f.size:
+            fmax_scaled = np.maximum(f.max(axis=0), -f.min(axis=0))
+        else:
+            fmax_scaled = np.zeros(f.shape[1])
+        if not np.all(np.isfinite(fmax_scaled)):
             raise ForceBalanceError(
                 f"method {self.method!r} produced non-finite forces (condition estimate "
                 f"{self.condition_estimate:.3g})"
@@ -728,9 +736,9 @@ class ForceSolver:
                 "result is discarded",
                 residual=float(rel[worst]),
             )
-        fmax_scaled = np.abs(f).max(axis=0) if f.shape[0] else np.zeros(f.shape[1])
         with np.errstate(over="ignore", under="ignore"):
-            f = f * scales
+            if not unit:
+                f = f * scales
             fmax = fmax_scaled * scales
         lost = ~np.isfinite(fmax) | ((fmax_scaled > 0) & (fmax < np.finfo(np.float64).tiny))
         if np.any(lost):
