@@ -590,6 +590,28 @@ def _gram(matrix: sp.csc_matrix, rtol: float, max_iterations: int, seed: int) ->
     )
 
 
+def _check_options(method, rtol, vectors, max_iterations, seed) -> None:
+    """The argument checks of :func:`rank_analysis` (InvalidArgumentError)."""
+    if not isinstance(method, str) or method not in ("auto", "dense", "sparse", "lu", "gram"):
+        raise InvalidArgumentError(
+            f"method must be 'auto', 'dense', 'sparse', 'lu' or 'gram'; got {method!r}"
+        )
+    if method == "gram" and vectors:
+        raise InvalidArgumentError(
+            "method 'gram' gives counts and singular values only; use vectors=False or another "
+            "method"
+        )
+    try:
+        rtol_ok = 0 < float(rtol) < 1
+    except (TypeError, ValueError):
+        rtol_ok = False
+    if not rtol_ok:
+        raise InvalidArgumentError(f"rtol must lie in (0, 1); got rtol={rtol!r}")
+    for name, value, low in (("max_iterations", max_iterations, 1), ("seed", seed, 0)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+            raise InvalidArgumentError(f"{name} must be an integer >= {low}; got {name}={value!r}")
+
+
 def rank_analysis(
     network_or_matrix,
     *,
@@ -629,24 +651,7 @@ def rank_analysis(
     RankAnalysis
     """
     matrix = _as_matrix(network_or_matrix)
-    if not isinstance(method, str) or method not in ("auto", "dense", "sparse", "lu", "gram"):
-        raise InvalidArgumentError(
-            f"method must be 'auto', 'dense', 'sparse', 'lu' or 'gram'; got {method!r}"
-        )
-    if method == "gram" and vectors:
-        raise InvalidArgumentError(
-            "method 'gram' gives counts and singular values only; use vectors=False or another "
-            "method"
-        )
-    try:
-        rtol_ok = 0 < float(rtol) < 1
-    except (TypeError, ValueError):
-        rtol_ok = False
-    if not rtol_ok:
-        raise InvalidArgumentError(f"rtol must lie in (0, 1); got rtol={rtol!r}")
-    for name, value, low in (("max_iterations", max_iterations, 1), ("seed", seed, 0)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-            raise InvalidArgumentError(f"{name} must be an integer >= {low}; got {name}={value!r}")
+    _check_options(method, rtol, vectors, max_iterations, seed)
     m, n = matrix.shape
     auto = method == "auto"
     if auto:
