@@ -17,6 +17,8 @@ def main(sm) -> None:
             {k: sm.output[k] for k in ("json", "table", "figure", "estimators_figure")},
             seed=int(sm.params.seed),
             code=str(sm.params.code),
+            threads=sm.threads,
+            scheduler=sm.config["dask"]["scheduler"],
             log_path=sm.log[0],
         )
 

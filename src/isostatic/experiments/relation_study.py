@@ -41,7 +41,9 @@ __all__ = [
     "RelationStudy",
     "gaussian_target",
     "relation_row",
+    "relation_row_task",
     "relation_rows",
+    "relation_specs",
     "relation_study",
     "rhombic_ensemble",
     "swapped_ensemble",
@@ -319,13 +321,68 @@ class RelationSettings:
         )
 
 
+def relation_row_task(
+    spec: Mapping, response: ResponseSettings, seed: int, theta_reading: str, n_resamples: int
+) -> RelationRow:
+    """One row from its spec (a picklable task: the workflow maps rows over workers).
+
+    ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
+    ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
+    swap; ``sequential``: the ``networks``.
+    """
+    family = spec["family"]
+    if family == "rhombic":
+        nets = rhombic_ensemble(
+            spec["bond_angle"], spec["beta"], spec["n_beads"], spec["packs"],
+            seed=seed, max_depth=max(response.depths),
+        )  # fmt: skip
+    elif family == "swapped":
+        nets = swapped_ensemble(spec["networks"], spec["centre"], seed=seed,
+                                identity=("relation", "swap"), neighbours=spec["neighbours"])  # fmt: skip
+    else:
+        nets = list(spec["networks"])
+    return relation_row(
+        spec["label"], family, nets, response, seed=seed,
+        identity=("relation", family, spec["label"]), theta_reading=theta_reading,
+        n_resamples=n_resamples,
+    )  # fmt: skip
+
+
+def relation_specs(
+    sequential: Mapping[str, Sequence[ContactNetwork]], settings: RelationSettings
+) -> list[dict]:
+    """The row specs of the study: rhombic lattices, swapped packs, the sweep's packs."""
+    if settings.swap_targets and settings.swap_base not in sequential:
+        raise InvalidArgumentError(
+            f"relation.swap_base = {settings.swap_base!r} is not one of the sequential "
+            f"ensembles {sorted(sequential)}"
+        )
+    specs = [
+        {"label": f"rhombic {a:g} deg (beta {settings.lattice_beta:g})", "family": "rhombic",
+         "bond_angle": a, "beta": settings.lattice_beta, "n_beads": settings.lattice_n_beads,
+         "packs": settings.lattice_packs}
+        for a in settings.bond_angles
+    ]  # fmt: skip
+    base = list(sequential.get(settings.swap_base, ()))[: settings.swap_packs]
+    specs += [
+        {"label": f"{settings.swap_base} swapped to {c:g} deg", "family": "swapped",
+         "centre": c, "neighbours": settings.swap_neighbours, "networks": base}
+        for c in settings.swap_targets
+    ]  # fmt: skip
+    specs += [
+        {"label": label, "family": "sequential", "networks": list(nets)}
+        for label, nets in sequential.items()
+    ]
+    return specs
+
+
 def relation_rows(
     sequential: Mapping[str, Sequence[ContactNetwork]],
     settings: RelationSettings,
     response: ResponseSettings,
     *,
     seed: int,
-    progress: Callable[[str], None] | None = None,
+    map_fn: Callable[[Callable, Sequence[tuple]], list] | None = None,
 ) -> list[RelationRow]:
     """Every row of the relation study: rhombic lattices, swapped packs, the sweep's packs.
 
@@ -340,42 +397,16 @@ def relation_rows(
         deepest line.
     seed : int
         Config seed.
-    progress : callable, optional
-        Called with each finished row's label (for the job's log).
+    map_fn : callable, optional
+        ``map_fn(func, arguments) -> list``: runs one task per row (default: serially here; the
+        workflow passes :func:`isostatic.workflow.tasks.map_tasks`).
 
     Returns
     -------
-    list of RelationRow
+    list of RelationRow, in the order rhombic, swapped, sequential
     """
-    if settings.swap_targets and settings.swap_base not in sequential:
-        raise InvalidArgumentError(
-            f"relation.swap_base = {settings.swap_base!r} is not one of the sequential "
-            f"ensembles {sorted(sequential)}"
-        )
-    done = progress or (lambda label: None)
-    depth = max(response.depths)
-    common = {"seed": seed, "theta_reading": settings.theta_reading,
-              "n_resamples": settings.n_resamples}  # fmt: skip
-    rows = []
-    for angle in settings.bond_angles:
-        nets = rhombic_ensemble(
-            angle, settings.lattice_beta, settings.lattice_n_beads, settings.lattice_packs,
-            seed=seed, max_depth=depth,
-        )  # fmt: skip
-        label = f"rhombic {angle:g} deg (beta {settings.lattice_beta:g})"
-        rows.append(relation_row(label, "rhombic", nets, response,
-                                 identity=("relation", "rhombic", angle), **common))  # fmt: skip
-        done(label)
-    base = list(sequential.get(settings.swap_base, ()))[: settings.swap_packs]
-    for centre in settings.swap_targets:
-        nets = swapped_ensemble(base, centre, seed=seed, identity=("relation", "swap"),
-                                neighbours=settings.swap_neighbours)  # fmt: skip
-        label = f"{settings.swap_base} swapped to {centre:g} deg"
-        rows.append(relation_row(label, "swapped", nets, response,
-                                 identity=("relation", "swapped", centre), **common))  # fmt: skip
-        done(label)
-    for label, nets in sequential.items():
-        rows.append(relation_row(label, "sequential", list(nets), response,
-                                 identity=("relation", label), **common))  # fmt: skip
-        done(label)
-    return rows
+    specs = relation_specs(sequential, settings)
+    args = [(sp, response, seed, settings.theta_reading, settings.n_resamples) for sp in specs]
+    if map_fn is None:
+        return [relation_row_task(*a) for a in args]
+    return list(map_fn(relation_row_task, args))

@@ -39,7 +39,8 @@ rule relation:
         "results/logs/relation/relation.log",
     benchmark:
         "results/benchmarks/relation/relation.tsv"
-    threads: 1
+    # One Dask task per row (lattice, swapped and sequential rows are independent).
+    threads: 2
     conda:
         "../../envs/isostatic.yaml"
     params:

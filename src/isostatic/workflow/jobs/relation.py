@@ -10,6 +10,7 @@ from a bootstrap over packs, scaled by sqrt(chi2/dof)), ``table`` (one CSV row p
 from __future__ import annotations
 
 import csv
+import functools
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -27,6 +28,7 @@ from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_ensemble
+from isostatic.workflow.tasks import map_tasks
 
 __all__ = ["TABLE_COLUMNS", "relation_job"]
 
@@ -100,10 +102,12 @@ def relation_job(
     *,
     seed: int,
     code: str,
+    threads: int = 1,
+    scheduler: str | None = None,
     log_path: str | os.PathLike | None = None,
 ) -> RelationStudy:
-    """Read the ensembles, run the study, write ``outputs`` (json, table, figure,
-    estimators_figure). Returns the study."""
+    """Read the ensembles, run the study (one task per row, mapped over ``threads`` workers or
+    the ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure)."""
     with job_logger(log_path) as log:
         sequential = {label: read_ensemble(path) for label, path in sequential_stores.items()}
         log.info(
