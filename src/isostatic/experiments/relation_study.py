@@ -337,8 +337,10 @@ def relation_row_task(
             seed=seed, max_depth=max(response.depths),
         )  # fmt: skip
     elif family == "swapped":
-        nets = swapped_ensemble(spec["networks"], spec["centre"], seed=seed,
-                                identity=("relation", "swap"), neighbours=spec["neighbours"])  # fmt: skip
+        nets = swapped_ensemble(
+            spec["networks"], spec["centre"], seed=seed, identity=("relation", "swap"),
+            neighbours=spec["neighbours"],
+        )  # fmt: skip
     else:
         nets = list(spec["networks"])
     return relation_row(

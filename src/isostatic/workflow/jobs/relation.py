@@ -116,13 +116,10 @@ def relation_job(
             len(settings.bond_angles),
             len(settings.swap_targets),
         )
-        rows = relation_rows(
-            sequential,
-            settings,
-            response,
-            seed=seed,
-            progress=lambda label: log.info("relation: row %s done", label),
+        mapper = functools.partial(
+            map_tasks, threads=threads, scheduler=scheduler, logger=log, label="relation row"
         )
+        rows = relation_rows(sequential, settings, response, seed=seed, map_fn=mapper)
         study = relation_study(rows)
         provenance = {"seed": seed, "code_version": code,
                       "inputs": dict(sequential_stores)}  # fmt: skip
