@@ -260,6 +260,315 @@ def _validate(n_beads, alpha, dispersity, target, kw) -> None:
             raise ValueError(f"{name} must be a positive integer; got {value!r}")
 
 
+class _Fail(Exception):
+    """The build gives up (a budget spent, a minimisation that did not converge)."""
+
+
+class _Stuck(Exception):
+    """This branch of states has no target count inside the accept window."""
+
+
+def _settings(n_beads, alpha, *, force_tol, contact_overlap, dt0, dt_max, **given) -> dict:
+    """The keyword settings of :func:`jammed`, with the size-dependent defaults filled in.
+
+    ``given`` holds the other keywords (``phi_init`` ... ``max_minimisations``) in the order of
+    :func:`jammed`'s signature, which is the order they are recorded in ``info``.
+    """
+    good_n = isinstance(n_beads, (int, np.integer)) and not isinstance(n_beads, bool)
+    good_alpha = isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha)
+    if good_n and n_beads > 0 and good_alpha and alpha >= 1:  # else _validate names the error
+        default = default_tolerances(int(n_beads), float(alpha))
+        force_tol = default["force_tol"] if force_tol is None else force_tol
+        if contact_overlap is None:
+            contact_overlap = max(10 * force_tol, default["contact_overlap"])
+        dt_max = default["dt_max"] if dt_max is None else dt_max
+        dt0 = 0.2 * dt_max if dt0 is None else dt0
+    kw = dict(
+        phi_init=given["phi_init"],
+        dphi0=given["dphi0"],
+        dphi_min=given["dphi_min"],
+        pressure_window=tuple(given["pressure_window"]),
+        accept_window=tuple(given["accept_window"]),
+        force_tol=force_tol,
+        contact_overlap=contact_overlap,
+        dt0=dt0,
+        dt_max=dt_max,
+        skin=given["skin"],
+        max_steps=given["max_steps"],
+        max_minimisations=given["max_minimisations"],
+    )
+    return kw
+
+
+class _Protocol:
+    """One build's mutable state (positions, box, counters, trace) and its two stages.
+
+    The steps of :func:`jammed` (module docstring): ``relax`` (one FIRE minimisation at a packing
+    fraction), ``evaluate`` (pressure and contact count of the relaxed state), ``reach_window``
+    (stage 1), ``count_search`` (stage 2) and ``restart`` (leave a branch with no target count).
+    ``x`` is changed in place throughout.
+    """
+
+    def __init__(self, x, radii, box, rng, *, target: str, kw: dict, trace: bool):
+        self.x = x
+        self.radii = radii
+        self.area = float(np.pi * np.sum(radii**2))
+        self.box = box
+        self.rng = rng
+        self.n_beads = x.shape[0]
+        self.target = target
+        self.kw = kw
+        self.trace = trace
+        self.counters = {
+            "steps": 0, "minimisations": 0, "unjammed_stops": 0, "rebuilds": 0, "restarts": 0
+        }  # fmt: skip
+        self.history: list[tuple] = []
+        self.p_lo, self.p_hi = kw["pressure_window"]
+        self.a_lo, self.a_hi = kw["accept_window"]
+        # Below this the relaxed state is unjammed: force_tol bounds its residual overlaps.
+        self.p_floor = 100.0 * kw["force_tol"]
+
+    def relax(self, phi: float, stage: int, p_decision: float | None = None) -> _Eval:
+        kw, counters = self.kw, self.counters
+        force_tol, max_minimisations = kw["force_tol"], kw["max_minimisations"]
+        if counters["minimisations"] >= max_minimisations:
+            raise _Fail(f"minimisation budget max_minimisations={max_minimisations} spent")
+        new_box = math.sqrt(self.area / phi)
+        self.x *= new_box / self.box
+        self.box = box = new_box
+        # FIRE may stop as soon as the energy proves the relaxed state unjammed for the decision
+        # this stage makes (P below p_lo in stage 1, below a_lo in stage 2): the virial pressure
+        # is at most sum(overlap) / A <= sqrt(3 N E) / A (Cauchy-Schwarz over at most 3 N
+        # overlapping pairs), and FIRE only lowers E further. Near jamming an unjammed state
+        # otherwise takes 1e5 steps to shed its last 1e-13 of overlap. A stage-1 descent decides
+        # only whether the pack stayed jammed near its target pressure (reach_window).
+        if p_decision is None:
+            p_decision = self.a_lo if stage == 2 else self.p_lo
+        e_stop = (0.01 * p_decision * box * box) ** 2 / (3.0 * self.n_beads)
+        t0 = time.perf_counter()
+        status, steps, fmax, _, rebuilds = _fire.fire_minimise(
+            self.x, self.radii, box, force_tol, kw["dt0"], kw["dt_max"], kw["max_steps"],
+            kw["skin"], e_stop,
+        )  # fmt: skip
+        seconds = time.perf_counter() - t0
+        counters["steps"] += int(steps)
+        counters["minimisations"] += 1
+        counters["rebuilds"] += int(rebuilds)
+        unjammed = status == _fire.UNJAMMED
+        if unjammed:
+            counters["unjammed_stops"] += 1
+        elif status != _fire.CONVERGED:
+            why = "step budget max_steps" if status == _fire.STEP_BUDGET else "FIRE stalled"
+            raise _Fail(
+                f"minimisation at phi={phi:.10f} did not converge ({why}; "
+                f"max force {fmax:.3e} > force_tol={force_tol:g} after {steps} steps)"
+            )
+        ev = self.evaluate(phi, unjammed)
+        if self.trace:
+            self.history.append(
+                (ev.phi, ev.pressure, ev.contacts, ev.nonrattlers, ev.excess, int(steps), stage,
+                 int(rebuilds), seconds, ev.ambiguous, ev.jammed)
+            )  # fmt: skip
+        return ev
+
+    def evaluate(self, phi: float, unjammed: bool = False) -> _Eval:
+        contact_overlap = self.kw["contact_overlap"]
+        pairs, overlap = _fire.overlapping_pairs(self.x, self.radii, self.box)
+        pressure = _virial_pressure(self.x, self.radii, self.box, pairs)
+        contacts = pairs[overlap > contact_overlap]
+        alive = remove_rattlers(self.n_beads, contacts)
+        n_alive = int(alive.sum())
+        n_c = int(np.count_nonzero(alive[contacts[:, 0]] & alive[contacts[:, 1]]))
+        excess = n_c - isostatic_target(n_alive, self.target)
+        band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
+        jam = not unjammed and pressure > self.p_floor
+        return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam)
+
+    def reach_window(self, ev: _Eval, first_step: float) -> tuple[_Eval, list[_Eval], _Eval | None]:
+        """Stage 1: from ``ev``, a relaxed state with its pressure inside pressure_window.
+
+        ``first_step`` is the first swelling step (``dphi0``, twice that after a restart's
+        decompression, so that the pack does not land next to the old jamming point).
+        """
+        dphi0, dphi_min = self.kw["dphi0"], self.kw["dphi_min"]
+        p_lo, p_hi = self.p_lo, self.p_hi
+        lo: _Eval | None = None  # largest phi with P < p_lo
+        hi: _Eval | None = None  # smallest phi with P > p_hi
+        jammed_states: list[_Eval] = []
+        softenings = 0
+        lost = 0
+        p_star = math.sqrt(p_lo * p_hi)
+        while not (ev.jammed and p_lo <= ev.pressure <= p_hi):
+            if not ev.jammed and hi is not None and lost < _MAX_LOST:
+                # A relaxation below a jammed state ended unjammed: the pack has rearranged and
+                # its jamming point moved (by up to 5e-4 in phi, measured at N = 8,192). Between
+                # here and hi every relaxation would re-form the network (2e5-1e6 FIRE steps
+                # each, against 2e4-1e5 for a decompression from above), so swell again and
+                # come down from above on the new branch.
+                lost += 1
+                hi = None
+                jammed_states = []
+            if ev.jammed:
+                jammed_states.append(ev)
+            if not ev.jammed or ev.pressure < p_lo:
+                lo = ev if lo is None or ev.phi > lo.phi else lo
+            else:
+                hi = ev if hi is None or ev.phi < hi.phi else hi
+            if hi is not None and lo is not None and hi.phi - lo.phi < dphi_min:
+                # Hysteresis: the jammed state above was reached by another path and the pack
+                # approached from below does not jam there. Forget it and swell again from
+                # here, more gently each time (bounded by max_minimisations).
+                softenings += 1
+                hi = None
+                jammed_states = [s for s in jammed_states if s.phi <= lo.phi]
+            # From above: jammed above the window with no jammed state below it yet.
+            descend = (
+                ev.jammed and ev.pressure > p_hi and not any(s.phi < ev.phi for s in jammed_states)
+            )
+            p_decision = None  # relax's default for stage 1 (p_lo)
+            if hi is None:
+                phi = ev.phi + first_step * 0.5**softenings
+                first_step = dphi0
+            elif descend:
+                phi, p_target = _descent_phi(ev, jammed_states, p_star, lo)
+                # Stop early once the energy proves P < 1e-3 p_target: the pack came unjammed.
+                p_decision = max(p_lo, 0.1 * p_target)
+            elif lo is None:
+                phi = ev.phi - dphi0
+            else:
+                phi = _next_phi(lo, hi, jammed_states, p_star)
+            ev = self.relax(phi, 1, p_decision)
+        jammed_states.append(ev)
+        return ev, jammed_states, lo
+
+    def count_search(self, ev: _Eval, slope: float) -> _Eval:
+        """Stage 2: bracketed search on the contact count; returns the accepted state."""
+        dphi0, dphi_min = self.kw["dphi0"], self.kw["dphi_min"]
+        a_lo, a_hi = self.a_lo, self.a_hi
+        dphi = min(0.5 * ev.pressure / slope, dphi0)
+        direction = 0
+        swell: _Eval | None = None  # largest phi whose relaxed state wants swelling
+        shrink: _Eval | None = None  # smallest phi whose relaxed state wants shrinking
+        p_ref = ev.pressure  # pressure of the latest jammed state
+        while True:
+            jammed_ = ev.jammed and ev.pressure > a_lo
+            if jammed_:
+                p_ref = ev.pressure
+            if ev.excess == 0 and jammed_ and ev.pressure <= a_hi and ev.ambiguous == 0:
+                return ev
+            # Hyperstatic or over-compressed: shrink. Hypostatic, unjammed, or a contact too
+            # weak to count unambiguously: swell.
+            want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1
+            if want > 0:
+                swell = ev if swell is None or ev.phi > swell.phi else swell
+            else:
+                shrink = ev if shrink is None or ev.phi < shrink.phi else shrink
+            if swell is not None and shrink is not None:
+                phi = _bracketed_phi(swell, shrink, ev, slope, p_ref, dphi_min, a_lo)
+            else:
+                # Not yet bracketed: double the step in the same direction (the paper keeps it
+                # fixed, which costs O(range / dphi) minimisations for the same end point).
+                if direction == want:
+                    dphi *= 2.0
+                direction = want
+                if dphi < dphi_min:
+                    raise _Stuck(
+                        f"packing-fraction step fell below dphi_min={dphi_min:g} with "
+                        f"{ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e}"
+                    )
+                phi = ev.phi + direction * dphi
+            ev = self.relax(phi, 2)
+
+    def restart(self, ev: _Eval, slope: float) -> _Eval:
+        """Leave the branch of ``ev``: decompress, jolt and relax (returns the relaxed state).
+
+        Decompress by dphi0 below the extrapolated jamming point (the linear
+        P = slope (phi - phi_J) of harmonic disks), jolt every bead by up to _KICK diameters (the
+        gaps there are ~1e-3), relax, and swell again from stage 1. Without the jolt the
+        decompressed pack has no overlaps, re-swells affinely and lands on the same branch; a
+        jolt of 1e-6 at the same phi (a hundred times the overlaps) was tried and did not leave
+        it either.
+        """
+        dphi0 = self.kw["dphi0"]
+        phi_j = ev.phi - max(ev.pressure, 0.0) / slope
+        new_box = math.sqrt(self.area / (phi_j - dphi0))
+        self.x *= new_box / self.box
+        self.box = new_box
+        self.x += self.rng.uniform(-_KICK, _KICK, size=self.x.shape)
+        return self.relax(phi_j - dphi0, 0)
+
+    def run(self, phi: float) -> tuple[str, str]:
+        """Both stages from the initial state at ``phi``, restarts included: (status, reason)."""
+        try:
+            ev = self.relax(phi, 1)
+            first_step = self.kw["dphi0"]
+            while True:
+                ev, jammed_states, _ = self.reach_window(ev, first_step)
+                slope = _slope(ev, jammed_states)
+                if not slope > 0:
+                    slope = _BULK_SLOPE
+                try:
+                    ev = self.count_search(ev, slope)
+                    return "isostatic", ""
+                except _Stuck as stuck:
+                    if self.counters["restarts"] >= _MAX_RESTARTS:
+                        raise _Fail(f"{stuck}; gave up after {_MAX_RESTARTS} restarts") from None
+                    self.counters["restarts"] += 1
+                    ev = self.restart(ev, slope)
+                    first_step = 2.0 * self.kw["dphi0"]
+        except _Fail as fail:
+            return "gave_up", str(fail)
+
+    def info_extra(self, identity: dict, t_start: float) -> dict:
+        """``identity``, then the build's counters, time, trace and settings (for ``info``)."""
+        counters = self.counters
+        return dict(
+            **identity,
+            minimiser_steps=counters["steps"],
+            minimisations=counters["minimisations"],
+            unjammed_stops=counters["unjammed_stops"],
+            pair_list_builds=counters["rebuilds"],
+            restarts=counters["restarts"],
+            build_time=time.perf_counter() - t_start,
+            **({"trace": self.history} if self.trace else {}),
+            **{k: (list(v) if isinstance(v, tuple) else v) for k, v in self.kw.items()},
+        )
+
+
+def _bracketed_phi(swell, shrink, ev, slope, p_ref, dphi_min, a_lo) -> float:
+    """Stage 2's next phi inside the bracket (swell.phi, shrink.phi); raises _Stuck at its end.
+
+    Bisection: stepping on by the halved dphi (the paper's rule) lands again and again on phi
+    values already bracketed out (module docstring).
+    """
+    half = 0.5 * (shrink.phi - swell.phi)
+    if half < dphi_min:
+        raise _Stuck(
+            f"the bracket's half-width {half:.3e} fell below dphi_min={dphi_min:g} "
+            f"with {ev.excess:+d} contacts relative to the target at "
+            f"P={ev.pressure:.3e}"
+        )
+    if half * slope < _STUCK_FRACTION * p_ref:
+        # The bracket spans less than a few per cent of the pressure: the count jumps over the
+        # target there (or the target lies below the accept window), and bisecting on to
+        # dphi_min would only locate the jump.
+        raise _Stuck(
+            f"the contact count jumps over the target near P={p_ref:.3e} "
+            f"({ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e})"
+        )
+    phi = swell.phi + half
+    if not (swell.jammed and swell.pressure > a_lo):
+        # Swell end unjammed (or below the accept floor): the midpoint can land on phi_J itself,
+        # where a relaxation costs 6e4-1.6e5 FIRE steps (measured, N = 2,048) against ~1e4 for
+        # halving the pressure. Aim at half the shrink end's pressure on P = slope (phi - phi_J);
+        # bisect if that guess lies within 5 % of the bracket of either end.
+        guess = shrink.phi - 0.5 * shrink.pressure / slope
+        margin = 0.05 * (shrink.phi - swell.phi)
+        if swell.phi + margin < guess < shrink.phi - margin:
+            phi = guess
+    return phi
+
+
 def jammed(
     n_beads: int,
     alpha: float = 1.4,
@@ -349,29 +658,12 @@ def jammed(
     ValueError
         For bad parameters (named in the message), before any work.
     """
-    good_n = isinstance(n_beads, (int, np.integer)) and not isinstance(n_beads, bool)
-    good_alpha = isinstance(alpha, (int, float, np.floating)) and np.isfinite(alpha)
-    if good_n and n_beads > 0 and good_alpha and alpha >= 1:  # else _validate names the error
-        default = default_tolerances(int(n_beads), float(alpha))
-        force_tol = default["force_tol"] if force_tol is None else force_tol
-        if contact_overlap is None:
-            contact_overlap = max(10 * force_tol, default["contact_overlap"])
-        dt_max = default["dt_max"] if dt_max is None else dt_max
-        dt0 = 0.2 * dt_max if dt0 is None else dt0
-    kw = dict(
-        phi_init=phi_init,
-        dphi0=dphi0,
-        dphi_min=dphi_min,
-        pressure_window=tuple(pressure_window),
-        accept_window=tuple(accept_window),
-        force_tol=force_tol,
-        contact_overlap=contact_overlap,
-        dt0=dt0,
-        dt_max=dt_max,
-        skin=skin,
-        max_steps=max_steps,
+    kw = _settings(
+        n_beads, alpha, phi_init=phi_init, dphi0=dphi0, dphi_min=dphi_min,
+        pressure_window=pressure_window, accept_window=accept_window, force_tol=force_tol,
+        contact_overlap=contact_overlap, dt0=dt0, dt_max=dt_max, skin=skin, max_steps=max_steps,
         max_minimisations=max_minimisations,
-    )
+    )  # fmt: skip
     _validate(n_beads, alpha, dispersity, target, kw)
     rng = as_generator(seed)
     t_start = time.perf_counter()
@@ -379,262 +671,15 @@ def jammed(
     alpha = float(alpha)
 
     radii = _radii(n_beads, alpha, dispersity, rng)
-    area = float(np.pi * np.sum(radii**2))
-    box = math.sqrt(area / phi_init)
+    box = math.sqrt(float(np.pi * np.sum(radii**2)) / phi_init)
     x = rng.uniform(0.0, box, size=(n_beads, 2))
-
-    counters = {"steps": 0, "minimisations": 0, "unjammed_stops": 0, "rebuilds": 0, "restarts": 0}
-    history: list[tuple] = []
-    p_lo, p_hi = kw["pressure_window"]
-    a_lo, a_hi = kw["accept_window"]
-    # Below this the relaxed state is unjammed: force_tol bounds its residual overlaps.
-    p_floor = 100.0 * force_tol
-
-    class _Fail(Exception):
-        pass
-
-    class _Stuck(Exception):
-        """This branch of states has no target count inside the accept window."""
-
-    def relax(phi: float, stage: int, p_decision: float | None = None) -> _Eval:
-        nonlocal x, box
-        if counters["minimisations"] >= max_minimisations:
-            raise _Fail(f"minimisation budget max_minimisations={max_minimisations} spent")
-        new_box = math.sqrt(area / phi)
-        x *= new_box / box
-        box = new_box
-        # FIRE may stop as soon as the energy proves the relaxed state unjammed for the decision
-        # this stage makes (P below p_lo in stage 1, below a_lo in stage 2): the virial pressure
-        # is at most sum(overlap) / A <= sqrt(3 N E) / A (Cauchy-Schwarz over at most 3 N
-        # overlapping pairs), and FIRE only lowers E further. Near jamming an unjammed state
-        # otherwise takes 1e5 steps to shed its last 1e-13 of overlap. A stage-1 descent decides
-        # only whether the pack stayed jammed near its target pressure (reach_window).
-        if p_decision is None:
-            p_decision = a_lo if stage == 2 else p_lo
-        e_stop = (0.01 * p_decision * box * box) ** 2 / (3.0 * n_beads)
-        t0 = time.perf_counter()
-        status, steps, fmax, _, rebuilds = _fire.fire_minimise(
-            x, radii, box, force_tol, dt0, dt_max, max_steps, skin, e_stop
-        )
-        seconds = time.perf_counter() - t0
-        counters["steps"] += int(steps)
-        counters["minimisations"] += 1
-        counters["rebuilds"] += int(rebuilds)
-        unjammed = status == _fire.UNJAMMED
-        if unjammed:
-            counters["unjammed_stops"] += 1
-        elif status != _fire.CONVERGED:
-            why = "step budget max_steps" if status == _fire.STEP_BUDGET else "FIRE stalled"
-            raise _Fail(
-                f"minimisation at phi={phi:.10f} did not converge ({why}; "
-                f"max force {fmax:.3e} > force_tol={force_tol:g} after {steps} steps)"
-            )
-        ev = evaluate(phi, unjammed)
-        if trace:
-            history.append(
-                (
-                    ev.phi,
-                    ev.pressure,
-                    ev.contacts,
-                    ev.nonrattlers,
-                    ev.excess,
-                    int(steps),
-                    stage,
-                    int(rebuilds),
-                    seconds,
-                    ev.ambiguous,
-                    ev.jammed,
-                )
-            )
-        return ev
-
-    def evaluate(phi: float, unjammed: bool = False) -> _Eval:
-        pairs, overlap = _fire.overlapping_pairs(x, radii, box)
-        pressure = _virial_pressure(x, radii, box, pairs)
-        contacts = pairs[overlap > contact_overlap]
-        alive = remove_rattlers(n_beads, contacts)
-        n_alive = int(alive.sum())
-        n_c = int(np.count_nonzero(alive[contacts[:, 0]] & alive[contacts[:, 1]]))
-        excess = n_c - isostatic_target(n_alive, target)
-        band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
-        jam = not unjammed and pressure > p_floor
-        return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam)
-
-    def reach_window(ev: _Eval, first_step: float) -> tuple[_Eval, list[_Eval], _Eval | None]:
-        """Stage 1: from ``ev``, a relaxed state with its pressure inside pressure_window.
-
-        ``first_step`` is the first swelling step (``dphi0``, twice that after a restart's
-        decompression, so that the pack does not land next to the old jamming point).
-        """
-        lo: _Eval | None = None  # largest phi with P < p_lo
-        hi: _Eval | None = None  # smallest phi with P > p_hi
-        jammed_states: list[_Eval] = []
-        softenings = 0
-        lost = 0
-        p_star = math.sqrt(p_lo * p_hi)
-        while not (ev.jammed and p_lo <= ev.pressure <= p_hi):
-            if not ev.jammed and hi is not None and lost < _MAX_LOST:
-                # A relaxation below a jammed state ended unjammed: the pack has rearranged and
-                # its jamming point moved (by up to 5e-4 in phi, measured at N = 8,192). Between
-                # here and hi every relaxation would re-form the network (2e5-1e6 FIRE steps
-                # each, against 2e4-1e5 for a decompression from above), so swell again and
-                # come down from above on the new branch.
-                lost += 1
-                hi = None
-                jammed_states = []
-            if ev.jammed:
-                jammed_states.append(ev)
-            if not ev.jammed or ev.pressure < p_lo:
-                lo = ev if lo is None or ev.phi > lo.phi else lo
-            else:
-                hi = ev if hi is None or ev.phi < hi.phi else hi
-            if hi is not None and lo is not None and hi.phi - lo.phi < dphi_min:
-                # Hysteresis: the jammed state above was reached by another path and the pack
-                # approached from below does not jam there. Forget it and swell again from
-                # here, more gently each time (bounded by max_minimisations).
-                softenings += 1
-                hi = None
-                jammed_states = [s for s in jammed_states if s.phi <= lo.phi]
-            # From above: jammed above the window with no jammed state below it yet.
-            descend = (
-                ev.jammed and ev.pressure > p_hi and not any(s.phi < ev.phi for s in jammed_states)
-            )
-            p_decision = None  # relax's default for stage 1 (p_lo)
-            if hi is None:
-                phi = ev.phi + first_step * 0.5**softenings
-                first_step = dphi0
-            elif descend:
-                phi, p_target = _descent_phi(ev, jammed_states, p_star, lo)
-                # Stop early once the energy proves P < 1e-3 p_target: the pack came unjammed.
-                p_decision = max(p_lo, 0.1 * p_target)
-            elif lo is None:
-                phi = ev.phi - dphi0
-            else:
-                phi = _next_phi(lo, hi, jammed_states, p_star)
-            ev = relax(phi, 1, p_decision)
-        jammed_states.append(ev)
-        return ev, jammed_states, lo
-
-    def count_search(ev: _Eval, slope: float, lo: _Eval | None) -> _Eval:
-        """Stage 2: bracketed search on the contact count; returns the accepted state."""
-        dphi = min(0.5 * ev.pressure / slope, dphi0)
-        direction = 0
-        swell: _Eval | None = None  # largest phi whose relaxed state wants swelling
-        shrink: _Eval | None = None  # smallest phi whose relaxed state wants shrinking
-        p_ref = ev.pressure  # pressure of the latest jammed state
-        while True:
-            jammed_ = ev.jammed and ev.pressure > a_lo
-            if jammed_:
-                p_ref = ev.pressure
-            if ev.excess == 0 and jammed_ and ev.pressure <= a_hi and ev.ambiguous == 0:
-                return ev
-            # Hyperstatic or over-compressed: shrink. Hypostatic, unjammed, or a contact too
-            # weak to count unambiguously: swell.
-            want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1
-            if want > 0:
-                swell = ev if swell is None or ev.phi > swell.phi else swell
-            else:
-                shrink = ev if shrink is None or ev.phi < shrink.phi else shrink
-            if swell is not None and shrink is not None:
-                # Bracketed: bisect. Stepping on by the halved dphi (the paper's rule) lands
-                # again and again on phi values already bracketed out (module docstring).
-                half = 0.5 * (shrink.phi - swell.phi)
-                if half < dphi_min:
-                    raise _Stuck(
-                        f"the bracket's half-width {half:.3e} fell below dphi_min={dphi_min:g} "
-                        f"with {ev.excess:+d} contacts relative to the target at "
-                        f"P={ev.pressure:.3e}"
-                    )
-                if half * slope < _STUCK_FRACTION * p_ref:
-                    # The bracket spans less than a few per cent of the pressure: the count
-                    # jumps over the target there (or the target lies below the accept window),
-                    # and bisecting on to dphi_min would only locate the jump.
-                    raise _Stuck(
-                        f"the contact count jumps over the target near P={p_ref:.3e} "
-                        f"({ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e})"
-                    )
-                phi = swell.phi + half
-                if not (swell.jammed and swell.pressure > a_lo):
-                    # Swell end unjammed (or below the accept floor): the midpoint can land on
-                    # phi_J itself, where a relaxation costs 6e4-1.6e5 FIRE steps (measured,
-                    # N = 2,048) against ~1e4 for halving the pressure. Aim at half the shrink
-                    # end's pressure on P = slope (phi - phi_J); bisect if that guess lies
-                    # within 5 % of the bracket of either end.
-                    guess = shrink.phi - 0.5 * shrink.pressure / slope
-                    margin = 0.05 * (shrink.phi - swell.phi)
-                    if swell.phi + margin < guess < shrink.phi - margin:
-                        phi = guess
-            else:
-                # Not yet bracketed: double the step in the same direction (the paper keeps it
-                # fixed, which costs O(range / dphi) minimisations for the same end point).
-                if direction == want:
-                    dphi *= 2.0
-                direction = want
-                if dphi < dphi_min:
-                    raise _Stuck(
-                        f"packing-fraction step fell below dphi_min={dphi_min:g} with "
-                        f"{ev.excess:+d} contacts relative to the target at P={ev.pressure:.3e}"
-                    )
-                phi = ev.phi + direction * dphi
-            ev = relax(phi, 2)
-
-    phi = phi_init
-    status, reason = "gave_up", ""
-    try:
-        ev = relax(phi, 1)
-        first_step = dphi0
-        while True:
-            ev, jammed_states, lo = reach_window(ev, first_step)
-            slope = _slope(ev, jammed_states)
-            if not slope > 0:
-                slope = _BULK_SLOPE
-            try:
-                ev = count_search(ev, slope, lo)
-                status, reason = "isostatic", ""
-                break
-            except _Stuck as stuck:
-                if counters["restarts"] >= _MAX_RESTARTS:
-                    raise _Fail(f"{stuck}; gave up after {_MAX_RESTARTS} restarts") from None
-                counters["restarts"] += 1
-                # Leave this branch: decompress by dphi0 below the extrapolated jamming point
-                # (the linear P = slope (phi - phi_J) of harmonic disks), jolt every bead by up
-                # to _KICK diameters (the gaps there are ~1e-3), relax, and swell again from
-                # stage 1. Without the jolt the decompressed pack has no overlaps, re-swells
-                # affinely and lands on the same branch; a jolt of 1e-6 at the same phi (a
-                # hundred times the overlaps) was tried and did not leave it either.
-                phi_j = ev.phi - max(ev.pressure, 0.0) / slope
-                new_box = math.sqrt(area / (phi_j - dphi0))
-                x *= new_box / box
-                box = new_box
-                x += rng.uniform(-_KICK, _KICK, size=x.shape)
-                ev = relax(phi_j - dphi0, 0)
-                first_step = 2.0 * dphi0
-    except _Fail as fail:
-        status, reason = "gave_up", str(fail)
-
+    build = _Protocol(x, radii, box, rng, target=target, kw=kw, trace=trace)
+    status, reason = build.run(phi_init)
+    identity = dict(builder="jammed", n_beads=n_beads, alpha=alpha, dispersity=dispersity)
     return _finish(
-        x,
-        radii,
-        box,
-        status=status,
-        reason=reason,
-        target=target,
-        contact_overlap=contact_overlap,
-        info_extra=dict(
-            builder="jammed",
-            n_beads=n_beads,
-            alpha=alpha,
-            dispersity=dispersity,
-            minimiser_steps=counters["steps"],
-            minimisations=counters["minimisations"],
-            unjammed_stops=counters["unjammed_stops"],
-            pair_list_builds=counters["rebuilds"],
-            restarts=counters["restarts"],
-            build_time=time.perf_counter() - t_start,
-            **({"trace": history} if trace else {}),
-            **{k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items()},
-        ),
-    )
+        build.x, radii, build.box, status=status, reason=reason, target=target,
+        contact_overlap=kw["contact_overlap"], info_extra=build.info_extra(identity, t_start),
+    )  # fmt: skip
 
 
 def default_tolerances(n_beads: int, alpha: float) -> dict[str, float]:
