@@ -42,12 +42,14 @@ import dataclasses
 import heapq
 import itertools
 import math
+import types
 from collections.abc import Sequence
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.floors.cuts import offset_from_line
 from isostatic.floors.null_count import _CounterCache
 from isostatic.floors.paths import (
@@ -351,6 +353,231 @@ def _null_profile(network, cache, path, energy) -> np.ndarray:
     return prob / prob.sum()
 
 
+def _check_anneal_arguments(
+    steps, max_span, max_stretch, jitter, temperature, max_counters, restart_after,
+    detour_half_width, stop_after_zero, aim, schedule, energy, confine, local_detours,
+) -> None:  # fmt: skip
+    """Refuse bad :func:`anneal_floor` arguments before any work (the message names each)."""
+    if int(steps) != steps or steps < 0:
+        raise InvalidArgumentError(f"steps must be a non-negative integer; got steps={steps!r}")
+    if int(max_span) != max_span or max_span < 2:
+        raise InvalidArgumentError(f"max_span must be an integer >= 2; got max_span={max_span!r}")
+    if not (max_stretch >= 1.0 and math.isfinite(max_stretch)):
+        raise InvalidArgumentError(
+            f"max_stretch must be finite and >= 1; got max_stretch={max_stretch!r}"
+        )
+    if not (jitter >= 0 and math.isfinite(jitter)):
+        raise InvalidArgumentError(f"jitter must be finite and >= 0; got jitter={jitter!r}")
+    if not (temperature > 0 and math.isfinite(temperature)):
+        raise InvalidArgumentError(f"temperature must be finite and positive; got {temperature!r}")
+    if int(max_counters) != max_counters or max_counters < 1:
+        raise InvalidArgumentError(f"max_counters must be an integer >= 1; got {max_counters!r}")
+    if restart_after is not None and (int(restart_after) != restart_after or restart_after < 1):
+        raise InvalidArgumentError(
+            f"restart_after must be a positive integer or None; got restart_after={restart_after!r}"
+        )
+    if detour_half_width is not None and not (
+        math.isfinite(detour_half_width) and 0 < detour_half_width
+    ):
+        raise InvalidArgumentError(
+            f"detour_half_width must be finite and positive or None; got {detour_half_width!r}"
+        )
+    if stop_after_zero is not None and (
+        int(stop_after_zero) != stop_after_zero or stop_after_zero < 0
+    ):
+        raise InvalidArgumentError(
+            f"stop_after_zero must be an integer >= 0 or None; got {stop_after_zero!r}"
+        )
+    if not (0.0 <= aim <= 1.0):
+        raise InvalidArgumentError(f"aim must lie in [0, 1]; got aim={aim!r}")
+    if schedule not in ("log", "constant"):
+        raise InvalidArgumentError(
+            f"schedule must be 'log' or 'constant'; got schedule={schedule!r}"
+        )
+    if energy not in ("exact", "structural"):
+        raise InvalidArgumentError(f"energy must be 'exact' or 'structural'; got energy={energy!r}")
+    if energy == "structural":
+        banded = {"confine": confine, "local_detours": local_detours, "aim": aim > 0,
+                  "detour_half_width": detour_half_width is not None}  # fmt: skip
+        clash = [name for name, on in banded.items() if on]
+        if clash:
+            raise InvalidArgumentError(
+                f"energy='structural' counts without bands; it cannot be combined with {clash}"
+            )
+
+
+def _starting_floor(network, start, *, confine, height, band_half_width):
+    """The first floor path and its band: ``start`` (validated) or the shortest band path.
+
+    Returns
+    -------
+    band : ndarray (N,), bool
+    path : list of int
+    """
+    if start is not None:
+        start_p = _validated_path(network, start)
+        if confine:
+            floor_h = floor_from_path(network, start_p).info["floor_height"]
+            band = band_beads(network, floor_h, band_half_width)
+            if not band[start_p].all():
+                raise InvalidArgumentError("start path leaves the band; widen band_half_width")
+        else:
+            # Unconfined runs count through bands that follow a floor: so does the start's
+            # (a restart from a wiggly best floor need not fit a horizontal band).
+            band = path_band(network, start_p, band_half_width)
+        path = [int(i) for i in start_p]
+    else:
+        band = band_beads(network, height, band_half_width)
+        path = _start_path(network, band, height)
+    return band, path
+
+
+def _graph_and_counter(network, band, *, energy, confine, band_half_width, max_counters):
+    """The detour graph and the null-space counter of one annealing run."""
+    everywhere = np.ones(network.n_beads, dtype=bool)
+    if energy == "structural":
+        return _BandGraph(network, everywhere), StructuralFloorCounter(network)
+    if confine:
+        return _BandGraph(network, band), _CounterCache(
+            network, band_half_width, 1, fixed_band=band
+        )
+    return _BandGraph(network, everywhere), _CounterCache(network, band_half_width, max_counters)
+
+
+class _Walk:
+    """The Metropolis walk of :func:`anneal_floor`: its state, one step, and its result.
+
+    ``options`` are :func:`anneal_floor`'s keywords of the same names (``max_span``,
+    ``max_stretch``, ``temperature``, ``max_floors``, ``record_paths``, ``jitter``, ``confine``,
+    ``restart_after``, ``schedule``, ``local_detours``, ``aim``, ``detour_half_width``,
+    ``stop_after_zero``).
+    """
+
+    def __init__(self, network, graph, counter, rng, path, steps: int, **options):
+        self.network, self.graph, self.counter, self.rng = network, graph, counter, rng
+        self.o = types.SimpleNamespace(**options)
+        self.path = path
+        self.energy = energy = counter.count(path)
+        self.energies = [energy]
+        self.accepted = np.zeros(steps, dtype=bool)
+        self.proposed = np.full(steps, -1, dtype=np.int64)
+        self.rejections = {"no_path": 0, "wraps": 0, "repeats": 0}
+        self.floors: dict[tuple[int, ...], np.ndarray] = {}
+        self.best_path, self.best_energy = list(path), energy
+        if energy == 0:
+            self.floors[floor_key(network, path)] = np.array(path, dtype=np.int64)
+        self.visited: list[np.ndarray] = []
+        self.first_zero = 0 if energy == 0 else -1
+        self.t_schedule, self.since_best, self.restarts = 0, 0, 0
+        self.aimed = None  # (path object, probabilities over its beads) of the current floor
+        self.near = None  # (path object, its detour band) with detour_half_width
+
+    def run(self, steps: int) -> None:
+        o = self.o
+        for t in range(1, steps + 1):
+            if (
+                o.stop_after_zero is not None
+                and self.first_zero >= 0
+                and t > self.first_zero + o.stop_after_zero
+            ):
+                break
+            self.step(t)
+
+    def _move(self) -> tuple[int, int, np.ndarray | None, bool]:
+        """Draw a move: start bead ``a``, span ``k``, the beads a detour may use, fallback."""
+        o, rng, path, network = self.o, self.rng, self.path, self.network
+        p = len(path)
+        aiming = o.aim > 0 and self.energy > 0 and rng.random() < o.aim
+        if aiming:
+            if self.aimed is None or self.aimed[0] is not path:
+                self.aimed = (path, _null_profile(network, self.counter, path, self.energy))
+            a = int(rng.choice(p, p=self.aimed[1]))
+        else:
+            a = int(rng.integers(p))
+        k = int(rng.integers(2, min(o.max_span, p - 1) + 1)) if p > 3 else 2
+        if aiming:  # centre the rewired stretch on the drawn bead
+            a = (a - k // 2) % p
+        fallback = True
+        if o.detour_half_width is not None and not o.confine:
+            if self.near is None or self.near[0] is not path:
+                self.near = (path, path_band(network, path, o.detour_half_width))
+            allowed, fallback = self.near[1], False
+        else:
+            allowed = self.counter.band_of(path) if (o.local_detours and not o.confine) else None
+        return a, k, allowed, fallback
+
+    def step(self, t: int) -> None:
+        o, rng = self.o, self.rng
+        self.t_schedule += 1
+        self.since_best += 1
+        if (
+            o.restart_after is not None
+            and self.since_best > o.restart_after
+            and self.best_energy > 0
+        ):
+            # Reheat from the best floor: the log schedule has frozen the walk in a basin.
+            self.path, self.energy = list(self.best_path), self.best_energy
+            self.t_schedule, self.since_best, self.restarts = 1, 1, self.restarts + 1
+        a, k, allowed, fallback = self._move()
+        if o.schedule == "log":
+            temp = o.temperature / math.log(self.t_schedule + 1)
+        else:
+            temp = o.temperature
+        candidate, reason = _propose(
+            self.graph, self.path, a, k, o.max_stretch, (rng, o.jitter) if o.jitter > 0 else None,
+            allowed, fallback,
+        )  # fmt: skip
+        if candidate is None:
+            self.rejections[reason] += 1
+        else:
+            e_new = self.counter.count(candidate)
+            self.proposed[t - 1] = e_new
+            energy = self.energy
+            if e_new <= energy or rng.random() < math.exp(-(e_new - energy) / temp):
+                self._accept(t, candidate, e_new)
+        self.energies.append(self.energy)
+        if o.record_paths:
+            self.visited.append(np.array(self.path, dtype=np.int64))
+
+    def _accept(self, t: int, candidate: list[int], e_new: int) -> None:
+        self.path, self.energy = candidate, e_new
+        self.accepted[t - 1] = True
+        if e_new < self.best_energy:
+            self.best_path, self.best_energy = list(candidate), e_new
+            self.since_best = 0
+        if e_new == 0 and self.first_zero < 0:
+            self.first_zero = t
+        if e_new == 0 and len(self.floors) < self.o.max_floors:
+            key = floor_key(self.network, candidate)
+            if key not in self.floors:
+                self.floors[key] = np.array(candidate, dtype=np.int64)
+
+    def result(self, band_size: int, count_kind: str) -> AnnealResult:
+        counter = self.counter
+        done = len(self.energies) - 1  # steps taken (fewer than ``steps`` after stop_after_zero)
+        return AnnealResult(
+            zero_null_floors=tuple(self.floors.values()),
+            energies=np.array(self.energies, dtype=np.int64),
+            accepted=self.accepted[:done],
+            proposed_energy=self.proposed[:done],
+            rejections=self.rejections,
+            final_path=np.array(self.path, dtype=np.int64),
+            best_path=np.array(self.best_path, dtype=np.int64),
+            best_energy=int(self.best_energy),
+            temperature=float(self.o.temperature),
+            n_reduced=counter.n_reduced,
+            n_full=counter.n_full,
+            band_size=band_size,
+            counters_built=counter.n_built,
+            visited=tuple(self.visited),
+            n_ambiguous=counter.n_ambiguous,
+            restarts=self.restarts,
+            first_zero_step=self.first_zero,
+            energy=count_kind,
+            n_nongeneric=int(getattr(counter, "n_nongeneric", 0)),
+        )
+
+
 def anneal_floor(
     network: ContactNetwork,
     *,
@@ -465,167 +692,27 @@ def anneal_floor(
     AnnealResult
     """
     _check_base(network)
-    if int(steps) != steps or steps < 0:
-        raise ValueError(f"steps must be a non-negative integer; got steps={steps!r}")
-    if int(max_span) != max_span or max_span < 2:
-        raise ValueError(f"max_span must be an integer >= 2; got max_span={max_span!r}")
-    if not (max_stretch >= 1.0 and math.isfinite(max_stretch)):
-        raise ValueError(f"max_stretch must be finite and >= 1; got max_stretch={max_stretch!r}")
-    if not (jitter >= 0 and math.isfinite(jitter)):
-        raise ValueError(f"jitter must be finite and >= 0; got jitter={jitter!r}")
-    if not (temperature > 0 and math.isfinite(temperature)):
-        raise ValueError(f"temperature must be finite and positive; got {temperature!r}")
-    if int(max_counters) != max_counters or max_counters < 1:
-        raise ValueError(f"max_counters must be an integer >= 1; got {max_counters!r}")
-    if restart_after is not None and (int(restart_after) != restart_after or restart_after < 1):
-        raise ValueError(
-            f"restart_after must be a positive integer or None; got restart_after={restart_after!r}"
-        )
-    if detour_half_width is not None and not (
-        math.isfinite(detour_half_width) and 0 < detour_half_width
-    ):
-        raise ValueError(
-            f"detour_half_width must be finite and positive or None; got {detour_half_width!r}"
-        )
-    if stop_after_zero is not None and (
-        int(stop_after_zero) != stop_after_zero or stop_after_zero < 0
-    ):
-        raise ValueError(
-            f"stop_after_zero must be an integer >= 0 or None; got {stop_after_zero!r}"
-        )
-    if not (0.0 <= aim <= 1.0):
-        raise ValueError(f"aim must lie in [0, 1]; got aim={aim!r}")
-    if schedule not in ("log", "constant"):
-        raise ValueError(f"schedule must be 'log' or 'constant'; got schedule={schedule!r}")
-    if energy not in ("exact", "structural"):
-        raise ValueError(f"energy must be 'exact' or 'structural'; got energy={energy!r}")
-    count_kind = energy  # ``energy`` is the current floor's count below
-    if energy == "structural":
-        banded = {"confine": confine, "local_detours": local_detours, "aim": aim > 0,
-                  "detour_half_width": detour_half_width is not None}  # fmt: skip
-        clash = [name for name, on in banded.items() if on]
-        if clash:
-            raise ValueError(
-                f"energy='structural' counts without bands; it cannot be combined with {clash}"
-            )
+    _check_anneal_arguments(
+        steps, max_span, max_stretch, jitter, temperature, max_counters, restart_after,
+        detour_half_width, stop_after_zero, aim, schedule, energy, confine, local_detours,
+    )  # fmt: skip
     rng = as_generator(seed)
-    if start is not None:
-        start_p = _validated_path(network, start)
-        if confine:
-            floor_h = floor_from_path(network, start_p).info["floor_height"]
-            band = band_beads(network, floor_h, band_half_width)
-            if not band[start_p].all():
-                raise ValueError("start path leaves the band; widen band_half_width")
-        else:
-            # Unconfined runs count through bands that follow a floor: so does the start's
-            # (a restart from a wiggly best floor need not fit a horizontal band).
-            band = path_band(network, start_p, band_half_width)
-        path = [int(i) for i in start_p]
-    else:
-        band = band_beads(network, height, band_half_width)
-        path = _start_path(network, band, height)
-    band_size = int(band.sum())
-    if count_kind == "structural":
-        graph = _BandGraph(network, np.ones(network.n_beads, dtype=bool))
-        counter = StructuralFloorCounter(network)
-    elif confine:
-        graph = _BandGraph(network, band)
-        counter = _CounterCache(network, band_half_width, 1, fixed_band=band)
-    else:
-        graph = _BandGraph(network, np.ones(network.n_beads, dtype=bool))
-        counter = _CounterCache(network, band_half_width, max_counters)
-
-    energy = counter.count(path)
-    energies = [energy]
-    accepted = np.zeros(steps, dtype=bool)
-    proposed = np.full(steps, -1, dtype=np.int64)
-    rejections = {"no_path": 0, "wraps": 0, "repeats": 0}
-    floors: dict[tuple[int, ...], np.ndarray] = {}
-    best_path, best_energy = list(path), energy
-    if energy == 0:
-        floors[floor_key(network, path)] = np.array(path, dtype=np.int64)
-    visited: list[np.ndarray] = []
-    first_zero = 0 if energy == 0 else -1
-    t_schedule, since_best, restarts = 0, 0, 0
-    aimed = None  # (path object, probabilities over its beads) of the current floor
-    near = None  # (path object, its detour band) with detour_half_width
-    for t in range(1, steps + 1):
-        if stop_after_zero is not None and first_zero >= 0 and t > first_zero + stop_after_zero:
-            break
-        t_schedule += 1
-        since_best += 1
-        if restart_after is not None and since_best > restart_after and best_energy > 0:
-            # Reheat from the best floor: the log schedule has frozen the walk in a basin.
-            path, energy = list(best_path), best_energy
-            t_schedule, since_best, restarts = 1, 1, restarts + 1
-        p = len(path)
-        aiming = aim > 0 and energy > 0 and rng.random() < aim
-        if aiming:
-            if aimed is None or aimed[0] is not path:
-                aimed = (path, _null_profile(network, counter, path, energy))
-            a = int(rng.choice(p, p=aimed[1]))
-        else:
-            a = int(rng.integers(p))
-        k = int(rng.integers(2, min(max_span, p - 1) + 1)) if p > 3 else 2
-        if aiming:  # centre the rewired stretch on the drawn bead
-            a = (a - k // 2) % p
-        temp = temperature / math.log(t_schedule + 1) if schedule == "log" else temperature
-        fallback = True
-        if detour_half_width is not None and not confine:
-            if near is None or near[0] is not path:
-                near = (path, path_band(network, path, detour_half_width))
-            allowed, fallback = near[1], False
-        else:
-            allowed = counter.band_of(path) if (local_detours and not confine) else None
-        candidate, reason = _propose(
-            graph, path, a, k, max_stretch, (rng, jitter) if jitter > 0 else None, allowed,
-            fallback,
-        )  # fmt: skip
-        if candidate is None:
-            rejections[reason] += 1
-            energies.append(energy)
-            if record_paths:
-                visited.append(np.array(path, dtype=np.int64))
-            continue
-        e_new = counter.count(candidate)
-        proposed[t - 1] = e_new
-        if e_new <= energy or rng.random() < math.exp(-(e_new - energy) / temp):
-            path, energy = candidate, e_new
-            accepted[t - 1] = True
-            if energy < best_energy:
-                best_path, best_energy = list(path), energy
-                since_best = 0
-            if energy == 0 and first_zero < 0:
-                first_zero = t
-            if energy == 0 and len(floors) < max_floors:
-                key = floor_key(network, path)
-                if key not in floors:
-                    floors[key] = np.array(path, dtype=np.int64)
-        energies.append(energy)
-        if record_paths:
-            visited.append(np.array(path, dtype=np.int64))
-    done = len(energies) - 1  # steps taken (fewer than ``steps`` after stop_after_zero)
-    return AnnealResult(
-        zero_null_floors=tuple(floors.values()),
-        energies=np.array(energies, dtype=np.int64),
-        accepted=accepted[:done],
-        proposed_energy=proposed[:done],
-        rejections=rejections,
-        final_path=np.array(path, dtype=np.int64),
-        best_path=np.array(best_path, dtype=np.int64),
-        best_energy=int(best_energy),
-        temperature=float(temperature),
-        n_reduced=counter.n_reduced,
-        n_full=counter.n_full,
-        band_size=band_size,
-        counters_built=counter.n_built,
-        visited=tuple(visited),
-        n_ambiguous=counter.n_ambiguous,
-        restarts=restarts,
-        first_zero_step=first_zero,
-        energy=count_kind,
-        n_nongeneric=int(getattr(counter, "n_nongeneric", 0)),
+    band, path = _starting_floor(
+        network, start, confine=confine, height=height, band_half_width=band_half_width
     )
+    graph, counter = _graph_and_counter(
+        network, band, energy=energy, confine=confine, band_half_width=band_half_width,
+        max_counters=max_counters,
+    )  # fmt: skip
+    walk = _Walk(
+        network, graph, counter, rng, path, steps, max_span=max_span, max_stretch=max_stretch,
+        temperature=temperature, max_floors=max_floors, record_paths=record_paths, jitter=jitter,
+        confine=confine, restart_after=restart_after, schedule=schedule,
+        local_detours=local_detours, aim=aim, detour_half_width=detour_half_width,
+        stop_after_zero=stop_after_zero,
+    )  # fmt: skip
+    walk.run(steps)
+    return walk.result(int(band.sum()), energy)
 
 
 # --------------------------------------------------------------------------- choosing a floor
