@@ -94,6 +94,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.mechanics.matrices import bead_rows
 from isostatic.mechanics.rank import RANK_RTOL
 from isostatic.mechanics.solvers import _onenorm_condition
@@ -591,6 +592,202 @@ def _check_positive_int(name: str, value: Any, minimum: int = 1) -> int:
     return int(value)
 
 
+def _candidate_pool(network: ContactNetwork, neighbours, interior, contacts, swappable):
+    """Candidate pairs: neighbour pairs of interior beads plus the swappable contacts.
+
+    Returns
+    -------
+    pool : ndarray (Q, 2) int64
+        Sorted pairs (i < j), unique, ordered by ``i * N + j``.
+    rule : str
+        The candidate rule, in words.
+    cand_of_contact : ndarray (n,) int64
+        Pool row of each swappable contact, -1 for the others.
+    in_contact : ndarray (Q,) bool
+    """
+    n_beads = network.n_beads
+    if isinstance(neighbours, numbers.Real) and not isinstance(neighbours, bool):
+        pairs = neighbour_pairs(network, float(neighbours))
+        rule = f"centre distance < {float(neighbours):g} (r_i + r_j), minimum image"
+    else:
+        pairs = np.asarray(neighbours)
+        if pairs.ndim != 2 or pairs.shape[1] != 2 or not np.issubdtype(pairs.dtype, np.integer):
+            raise InvalidArgumentError(
+                f"neighbours must be a factor or an int array (K, 2); got {pairs.shape}"
+            )
+        if pairs.size and (pairs.min() < 0 or pairs.max() >= n_beads):
+            raise InvalidArgumentError(f"neighbours holds bead indices outside 0..{n_beads - 1}")
+        if np.any(pairs[:, 0] == pairs[:, 1]):
+            raise InvalidArgumentError("neighbours holds a self-pair (i, i)")
+        pairs = np.sort(pairs.astype(np.int64), axis=1)
+        rule = f"{pairs.shape[0]} explicit pairs"
+    pairs = pairs[interior[pairs].all(axis=1)] if pairs.size else pairs.reshape(0, 2)
+    own = np.sort(contacts[swappable], axis=1)
+    pool = np.unique(np.vstack([own, pairs]), axis=0) if (own.size or pairs.size) else own
+    key_pool = pool[:, 0] * n_beads + pool[:, 1]
+    cand_of_contact = np.full(contacts.shape[0], -1, dtype=np.int64)
+    cand_of_contact[swappable] = np.searchsorted(key_pool, own[:, 0] * n_beads + own[:, 1])
+    in_contact = np.zeros(pool.shape[0], dtype=bool)
+    in_contact[cand_of_contact[swappable]] = True
+    return pool, rule, cand_of_contact, in_contact
+
+
+def _candidate_columns(network: ContactNetwork, pool: np.ndarray, n_bins: int):
+    """Geometry of every candidate: its angle bin and M column pattern (normal i -> j).
+
+    Returns ``(cand_bin (Q,), cand_rows (Q, 4), cand_vals (Q, 4))``.
+    """
+    d = minimum_image(network.positions[pool[:, 1]] - network.positions[pool[:, 0]],
+                      network.box, network.periodic)  # fmt: skip
+    length = np.hypot(d[:, 0], d[:, 1])
+    if np.any(length <= 1e-12):
+        bad = pool[int(np.argmin(length))].tolist()
+        raise InvalidArgumentError(f"neighbours: pair {bad} has coincident bead centres")
+    normal = d / length[:, None]
+    cand_bin = _bin_of(np.arctan2(np.abs(normal[:, 0]), np.abs(normal[:, 1])), n_bins)
+    rows_of = bead_rows(network)
+    cand_rows = np.column_stack([rows_of[pool[:, 0]], rows_of[pool[:, 0]] + 1,
+                                 rows_of[pool[:, 1]], rows_of[pool[:, 1]] + 1])  # fmt: skip
+    cand_vals = np.column_stack([normal, -normal])
+    return cand_bin, cand_rows, cand_vals
+
+
+def _contact_columns(network: ContactNetwork, contacts: np.ndarray):
+    """Columns of M as (rows, values), four entries per contact (-1 / 0 where an end is absent).
+
+    Returns ``(rows4 (n, 4), vals4 (n, 4), m, deg (N,))``: ``m`` the row count of M, ``deg`` the
+    active contact ends per bead (rows of M that a column touches).
+    """
+    rows_of = bead_rows(network)
+    normals = network.contact_normals()
+    rows4 = np.full((contacts.shape[0], 4), -1, dtype=np.int64)
+    vals4 = np.zeros((contacts.shape[0], 4))
+    for end, sign in ((0, 1.0), (1, -1.0)):
+        r = rows_of[contacts[:, end]]
+        act = (r >= 0) & network.end_active[:, end]
+        for axis in (0, 1):
+            rows4[act, 2 * end + axis] = r[act] + axis
+            vals4[act, 2 * end + axis] = sign * normals[act, axis]
+    m = 2 * int(np.count_nonzero(rows_of >= 0))
+    deg = np.zeros(network.n_beads, dtype=np.int64)
+    for end in (0, 1):
+        act = network.end_active[:, end] & (rows_of[contacts[:, end]] >= 0)
+        np.add.at(deg, contacts[act, end], 1)
+    return rows4, vals4, m, deg
+
+
+class _Swaps:
+    """The mutable state of one :func:`swap_contacts` run and its move loop.
+
+    Built from the pack's contacts (``contacts``, ``rows4``, ``vals4``, ``deg``: changed in
+    place), the candidate pool and its columns, the current bin of every contact and the
+    normalised ``target``; ``u`` is the density of one counted contact (per radian).
+    """
+
+    def __init__(self, contacts, swappable, pool, cand_of_contact, in_contact, columns,
+                 candidates, bins_now, counts, target, u, h):  # fmt: skip
+        self.contacts, self.swappable, self.pool = contacts, swappable, pool
+        self.cand_of_contact = cand_of_contact
+        self.rows4, self.vals4, self.m, self.deg = columns
+        self.cand_bin, self.cand_rows, self.cand_vals = candidates
+        self.bins_now, self.t, self.u, self.h = bins_now, target, u, h
+        self.idle = np.flatnonzero(~in_contact)
+        self.idle_pos = np.full(pool.shape[0], -1, dtype=np.int64)
+        self.idle_pos[self.idle] = np.arange(self.idle.size)
+        self.distances = [self.distance_of(counts)]
+        self.accepted_at: list[int] = []
+        self.moves: list[tuple[int, int, int, int, int]] = []
+        self.rejected_distance = self.rejected_singular = self.fallbacks = self.exchanges = 0
+        self.attempts = 0
+        self.recent: collections.deque[int] = collections.deque()
+        self.cl = counts.tolist()
+
+    def distance_of(self, c: np.ndarray) -> float:
+        return float(math.sqrt(self.h * np.sum((c * self.u - self.t) ** 2)))
+
+    def run(self, basis, rng, *, max_attempts, stop_rate, window, reached) -> str:
+        """Attempt moves until a stop rule holds; returns the stop reason."""
+        contacts, pool, deg, swappable, idle = (
+            self.contacts,
+            self.pool,
+            self.deg,
+            self.swappable,
+            self.idle,
+        )
+        n_swap, n_idle, u = int(swappable.size), int(idle.size), self.u
+        tl = self.t.tolist()
+        cl = self.cl  # Python lists: the O(1) distance test is the hot loop
+        bin_c = self.bins_now.tolist()
+        cbin = self.cand_bin.tolist()
+        block = 4096
+        draws = rng.random((block, 2))
+        k_draw = 0
+        threshold = stop_rate * window
+        recent = self.recent
+        while self.attempts < max_attempts:
+            if k_draw == block:
+                draws = rng.random((block, 2))
+                k_draw = 0
+            ra, rb = draws[k_draw]
+            k_draw += 1
+            self.attempts += 1
+            attempts = self.attempts
+            k = int(swappable[int(ra * n_swap)])
+            q = int(idle[int(rb * n_idle)])
+            ba, bb = bin_c[k], cbin[q]
+            if ba == bb or u * (cl[bb] - cl[ba] + 1) >= tl[bb] - tl[ba]:
+                self.rejected_distance += 1
+                continue_rank = False
+            else:
+                continue_rank = True
+                a0, a1 = contacts[k]
+                p0, p1 = pool[q]
+                for bead in (a0, a1):
+                    if deg[bead] - 1 + (bead == p0) + (bead == p1) < 2:
+                        continue_rank = False
+                if not continue_rank:
+                    self.rejected_singular += 1
+            if continue_rank:
+                ok, how = basis.try_replace(k, self.cand_rows[q], self.cand_vals[q])
+                if not ok:
+                    self.rejected_singular += 1
+                else:
+                    self._accept(basis, k, q, how, ba, bb, bin_c)
+                    if self.distances[-1] <= reached:
+                        return "target_reached"
+            while recent and recent[0] <= attempts - window:
+                recent.popleft()
+            if attempts >= window and len(recent) < threshold:
+                return "rate"
+        return "max_attempts"
+
+    def _accept(self, basis, k: int, q: int, how: str, ba: int, bb: int, bin_c: list) -> None:
+        """Swap contact ``k`` for candidate ``q`` (the basis has already been updated)."""
+        contacts, pool, deg, cl = self.contacts, self.pool, self.deg, self.cl
+        self.fallbacks += how == "fallback"
+        self.exchanges += how == "exchange"
+        old = self.cand_of_contact[k]
+        self.moves.append((k, int(contacts[k, 0]), int(contacts[k, 1]),
+                           int(pool[q, 0]), int(pool[q, 1])))  # fmt: skip
+        deg[contacts[k]] -= 1
+        contacts[k] = pool[q]
+        deg[contacts[k]] += 1
+        self.rows4[k], self.vals4[k] = self.cand_rows[q], self.cand_vals[q]
+        cl[ba] -= 1
+        cl[bb] += 1
+        bin_c[k] = bb
+        # The removed pair becomes idle in q's place.
+        pos = int(self.idle_pos[q])
+        self.idle[pos] = old
+        self.idle_pos[old], self.idle_pos[q] = pos, -1
+        self.cand_of_contact[k] = q
+        if how != "nonbasic":
+            basis.after_accept()
+        self.accepted_at.append(self.attempts)
+        self.recent.append(self.attempts)
+        self.distances.append(self.distance_of(np.asarray(cl, dtype=np.float64)))
+
+
 def swap_contacts(
     network: ContactNetwork,
     target: np.ndarray | AngleDistribution,
@@ -650,193 +847,71 @@ def swap_contacts(
         raise ValueError(f"stop_rate must be in (0, 1]; got stop_rate={stop_rate!r}")
     rng = as_generator(seed)
 
-    n_beads = network.n_beads
     contacts = np.array(network.contacts, dtype=np.int64)
     interior = _interior_beads(network)
     swappable = np.flatnonzero(interior[contacts].all(axis=1))
     counted = _counted(network)
-
-    # Candidate pool: neighbour pairs of interior beads plus the swappable contacts.
-    if isinstance(neighbours, numbers.Real) and not isinstance(neighbours, bool):
-        pairs = neighbour_pairs(network, float(neighbours))
-        rule = f"centre distance < {float(neighbours):g} (r_i + r_j), minimum image"
-    else:
-        pairs = np.asarray(neighbours)
-        if pairs.ndim != 2 or pairs.shape[1] != 2 or not np.issubdtype(pairs.dtype, np.integer):
-            raise ValueError(
-                f"neighbours must be a factor or an int array (K, 2); got {pairs.shape}"
-            )
-        if pairs.size and (pairs.min() < 0 or pairs.max() >= n_beads):
-            raise ValueError(f"neighbours holds bead indices outside 0..{n_beads - 1}")
-        if np.any(pairs[:, 0] == pairs[:, 1]):
-            raise ValueError("neighbours holds a self-pair (i, i)")
-        pairs = np.sort(pairs.astype(np.int64), axis=1)
-        rule = f"{pairs.shape[0]} explicit pairs"
-    pairs = pairs[interior[pairs].all(axis=1)] if pairs.size else pairs.reshape(0, 2)
-    own = np.sort(contacts[swappable], axis=1)
-    pool = np.unique(np.vstack([own, pairs]), axis=0) if (own.size or pairs.size) else own
-    key_pool = pool[:, 0] * n_beads + pool[:, 1]
-    cand_of_contact = np.full(contacts.shape[0], -1, dtype=np.int64)
-    cand_of_contact[swappable] = np.searchsorted(key_pool, own[:, 0] * n_beads + own[:, 1])
-    in_contact = np.zeros(pool.shape[0], dtype=bool)
-    in_contact[cand_of_contact[swappable]] = True
-
-    # Geometry of every candidate: normal i -> j, its M column pattern and its angle bin.
-    d = minimum_image(network.positions[pool[:, 1]] - network.positions[pool[:, 0]],
-                      network.box, network.periodic)  # fmt: skip
-    length = np.hypot(d[:, 0], d[:, 1])
-    if np.any(length <= 1e-12):
-        bad = pool[int(np.argmin(length))].tolist()
-        raise ValueError(f"neighbours: pair {bad} has coincident bead centres")
-    normal = d / length[:, None]
-    cand_bin = _bin_of(np.arctan2(np.abs(normal[:, 0]), np.abs(normal[:, 1])), n_bins)
-    rows_of = bead_rows(network)
-    cand_rows = np.column_stack([rows_of[pool[:, 0]], rows_of[pool[:, 0]] + 1,
-                                 rows_of[pool[:, 1]], rows_of[pool[:, 1]] + 1])  # fmt: skip
-    cand_vals = np.column_stack([normal, -normal])
-
-    # Columns of M as (rows, values), four entries per contact (-1 / 0 where an end is absent).
-    normals = network.contact_normals()
-    rows4 = np.full((contacts.shape[0], 4), -1, dtype=np.int64)
-    vals4 = np.zeros((contacts.shape[0], 4))
-    for end, sign in ((0, 1.0), (1, -1.0)):
-        r = rows_of[contacts[:, end]]
-        act = (r >= 0) & network.end_active[:, end]
-        for axis in (0, 1):
-            rows4[act, 2 * end + axis] = r[act] + axis
-            vals4[act, 2 * end + axis] = sign * normals[act, axis]
-    m = 2 * int(np.count_nonzero(rows_of >= 0))
-
-    # Active contact ends per bead (rows of M that a column touches).
-    deg = np.zeros(n_beads, dtype=np.int64)
-    for end in (0, 1):
-        act = network.end_active[:, end] & (rows_of[contacts[:, end]] >= 0)
-        np.add.at(deg, contacts[act, end], 1)
-
+    pool, rule, cand_of_contact, in_contact = _candidate_pool(
+        network, neighbours, interior, contacts, swappable
+    )
+    candidates = _candidate_columns(network, pool, n_bins)
+    columns = _contact_columns(network, contacts)
     bins_now = _bin_of(_folded(network), n_bins)
     n_counted = int(np.count_nonzero(counted))
     counts = np.bincount(bins_now[counted], minlength=n_bins).astype(np.int64)
     initial_counts = counts.copy()
     u = 1.0 / (n_counted * h) if n_counted else math.inf
-
-    def distance_of(c: np.ndarray) -> float:
-        return float(math.sqrt(h * np.sum((c * u - t) ** 2)))
-
     # Below this the histogram equals the target up to round-off of the normalisation.
     reached = 1e-12 * float(math.sqrt(h * np.sum(t**2)))
-
-    idle = np.flatnonzero(~in_contact)
-    idle_pos = np.full(pool.shape[0], -1, dtype=np.int64)
-    idle_pos[idle] = np.arange(idle.size)
-    n_swap, n_idle = int(swappable.size), int(idle.size)
-
-    distances = [distance_of(counts)]
-    accepted_at: list[int] = []
-    moves: list[tuple[int, int, int, int, int]] = []
-    rejected_distance = rejected_singular = fallbacks = exchanges = 0
-    attempts = 0
-    recent: collections.deque[int] = collections.deque()
-    stop_reason = "max_attempts"
+    run = _Swaps(contacts, swappable, pool, cand_of_contact, in_contact, columns, candidates,
+                 bins_now, counts, t, u, h)  # fmt: skip
     basis = None
-    if n_swap == 0 or n_idle == 0 or n_counted == 0:
+    if swappable.size == 0 or run.idle.size == 0 or n_counted == 0:
         stop_reason = "no_moves"
-    elif distances[0] <= reached:
+    elif run.distances[0] <= reached:
         stop_reason = "target_reached"
     else:
+        rows4, vals4, m, _ = columns
         basis = _Basis(rows4, vals4, m, _initial_basis(network, rows4, vals4, m), refactor_every)
-        tl = t.tolist()
-        cl = counts.tolist()  # Python lists: the O(1) distance test is the hot loop
-        bin_c = bins_now.tolist()
-        cbin = cand_bin.tolist()
-        block = 4096
-        draws = rng.random((block, 2))
-        k_draw = 0
-        threshold = stop_rate * window
-        while attempts < max_attempts:
-            if k_draw == block:
-                draws = rng.random((block, 2))
-                k_draw = 0
-            ra, rb = draws[k_draw]
-            k_draw += 1
-            attempts += 1
-            k = int(swappable[int(ra * n_swap)])
-            q = int(idle[int(rb * n_idle)])
-            ba, bb = bin_c[k], cbin[q]
-            if ba == bb or u * (cl[bb] - cl[ba] + 1) >= tl[bb] - tl[ba]:
-                rejected_distance += 1
-                continue_rank = False
-            else:
-                continue_rank = True
-                a0, a1 = contacts[k]
-                p0, p1 = pool[q]
-                for bead in (a0, a1):
-                    if deg[bead] - 1 + (bead == p0) + (bead == p1) < 2:
-                        continue_rank = False
-                if not continue_rank:
-                    rejected_singular += 1
-            if continue_rank:
-                ok, how = basis.try_replace(k, cand_rows[q], cand_vals[q])
-                if not ok:
-                    rejected_singular += 1
-                else:
-                    fallbacks += how == "fallback"
-                    exchanges += how == "exchange"
-                    old = cand_of_contact[k]
-                    moves.append((k, int(contacts[k, 0]), int(contacts[k, 1]),
-                                  int(pool[q, 0]), int(pool[q, 1])))  # fmt: skip
-                    deg[contacts[k]] -= 1
-                    contacts[k] = pool[q]
-                    deg[contacts[k]] += 1
-                    rows4[k], vals4[k] = cand_rows[q], cand_vals[q]
-                    cl[ba] -= 1
-                    cl[bb] += 1
-                    bin_c[k] = bb
-                    # The removed pair becomes idle in q's place.
-                    pos = int(idle_pos[q])
-                    idle[pos] = old
-                    idle_pos[old], idle_pos[q] = pos, -1
-                    cand_of_contact[k] = q
-                    if how != "nonbasic":
-                        basis.after_accept()
-                    accepted_at.append(attempts)
-                    recent.append(attempts)
-                    distances.append(distance_of(np.asarray(cl, dtype=np.float64)))
-                    if distances[-1] <= reached:
-                        stop_reason = "target_reached"
-                        break
-            while recent and recent[0] <= attempts - window:
-                recent.popleft()
-            if attempts >= window and len(recent) < threshold:
-                stop_reason = "rate"
-                break
-        counts = np.asarray(cl, dtype=np.int64)
+        stop_reason = run.run(basis, rng, max_attempts=max_attempts, stop_rate=stop_rate,
+                              window=window, reached=reached)  # fmt: skip
+        counts = np.asarray(run.cl, dtype=np.int64)
+    record = _swap_record(run, basis, stop_reason, window=window, stop_rate=stop_rate,
+                          initial_counts=initial_counts, counts=counts, n_counted=n_counted,
+                          rule=rule, start=start)  # fmt: skip
+    info = dict(network.info)
+    info["contact_swaps"] = {k: v for k, v in record.summary().items() if k != "seconds"}
+    return network.replace(contacts=contacts, info=info), record
 
+
+def _swap_record(run, basis, stop_reason, *, window, stop_rate, initial_counts, counts,
+                 n_counted, rule, start) -> SwapRecord:  # fmt: skip
+    """The :class:`SwapRecord` of a finished run."""
+    attempts, recent, t, u = run.attempts, run.recent, run.t, run.u
+    n_bins = t.size
     final_rate = len(recent) / min(window, attempts) if attempts else 0.0
     edges = np.linspace(0.0, 0.5 * np.pi, n_bins + 1)
-    record = SwapRecord(
+    return SwapRecord(
         attempts=attempts,
-        acceptances=len(accepted_at),
-        distance=np.asarray(distances),
-        accepted_at=np.asarray(accepted_at, dtype=np.int64),
-        moves=np.asarray(moves, dtype=np.int64).reshape(-1, 5),
+        acceptances=len(run.accepted_at),
+        distance=np.asarray(run.distances),
+        accepted_at=np.asarray(run.accepted_at, dtype=np.int64),
+        moves=np.asarray(run.moves, dtype=np.int64).reshape(-1, 5),
         final_acceptance_rate=float(final_rate),
         stop_reason=stop_reason,
-        rejected_distance=rejected_distance,
-        rejected_singular=rejected_singular,
-        fallback_checks=fallbacks,
+        rejected_distance=run.rejected_distance,
+        rejected_singular=run.rejected_singular,
+        fallback_checks=run.fallbacks,
         refactorisations=basis.refactorisations if basis is not None else 0,
-        exchanges=exchanges,
+        exchanges=run.exchanges,
         window=window,
         stop_rate=float(stop_rate),
         edges=edges,
         target=t,
         initial_density=initial_counts * u if n_counted else np.zeros(n_bins),
         final_density=counts * u if n_counted else np.zeros(n_bins),
-        n_swappable=n_swap,
-        n_candidates=int(pool.shape[0]),
+        n_swappable=int(run.swappable.size),
+        n_candidates=int(run.pool.shape[0]),
         neighbour_rule=rule,
         seconds=time.perf_counter() - start,
     )
-    info = dict(network.info)
-    info["contact_swaps"] = {k: v for k, v in record.summary().items() if k != "seconds"}
-    return network.replace(contacts=contacts, info=info), record
