@@ -58,6 +58,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 from isostatic.seeding import as_generator
 
@@ -176,6 +177,112 @@ def _is_buried(i, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe, y_
 
 
 @numba.njit(cache=True)
+def _lowest_support(rr, act_list, n_act, active, x, y, r, head, nxt, nx, ny, cell_w, cell_h,
+                    width, overlap_tol, drop, top_row):  # fmt: skip
+    """Lowest stable position of a bead of radius ``rr`` on two exposed beads (i < j).
+
+    With ``drop``, only positions reachable by a vertical drop (:func:`_clear_above`) count.
+    Returns ``(best_y, best_x, best_i, best_j, n_tested)``; ``best_i = -1`` when there is none.
+    """
+    best_y = np.inf
+    best_x = 0.0
+    best_i = -1
+    best_j = -1
+    n_tested = 0
+    for ai in range(n_act):
+        i = act_list[ai]
+        cix = int(x[i] / cell_w) % nx
+        ciy = int(y[i] / cell_h)
+        a = r[i] + rr
+        for dcx in range(-2, 3):
+            cx = (cix + dcx) % nx
+            for dcy in range(-2, 3):
+                cy = ciy + dcy
+                if cy < 0 or cy >= ny:
+                    continue
+                j = head[cy * nx + cx]
+                while j != -1:
+                    if j > i and active[j]:
+                        dx = _wrap(x[j] - x[i], width)
+                        dy = y[j] - y[i]
+                        b = r[j] + rr
+                        d2 = dx * dx + dy * dy
+                        if dx != 0.0 and d2 < (a + b) * (a + b):
+                            d = math.sqrt(d2)
+                            if d > abs(a - b):
+                                ex = dx / d
+                                ey = dy / d
+                                ell = (a * a - b * b + d2) / (2.0 * d)
+                                h2 = a * a - ell * ell
+                                if h2 > 0.0:
+                                    h = math.sqrt(h2)
+                                    # Normal on the upper side of the left-to-right line.
+                                    if ex > 0.0:
+                                        qx, qy = -ey, ex
+                                    else:
+                                        qx, qy = ey, -ex
+                                    px = ell * ex + h * qx  # relative to bead i
+                                    py = y[i] + ell * ey + h * qy
+                                    if px * (px - dx) < 0.0 and py < best_y:
+                                        pxw = (x[i] + px) % width
+                                        n_tested += 1
+                                        if not _overlaps(
+                                            pxw, py, rr, i, j, x, y, r, head, nxt, nx, ny,
+                                            cell_w, cell_h, width, overlap_tol,
+                                        ) and (
+                                            not drop
+                                            or _clear_above(
+                                                pxw, py, rr, x, y, r, head, nxt, nx, top_row,
+                                                cell_w, cell_h, width,
+                                            )
+                                        ):  # fmt: skip
+                                            best_y = py
+                                            best_x = pxw
+                                            best_i = i
+                                            best_j = j
+                    j = nxt[j]
+    return best_y, best_x, best_i, best_j, n_tested
+
+
+@numba.njit(cache=True)
+def _bury_near(row, cix, active, act_list, act_pos, n_act, x, y, r, head, nxt, nx, ny,
+               cell_w, cell_h, width, r_probe, y_base, r_max, from_above, buf):  # fmt: skip
+    """Drop from the exposed set the beads that the new bead (cell ``row``, ``cix``) buried.
+
+    Only beads near the new one can have become buried (within two cells) or shadowed (up to
+    three rows below it). Returns the new size of the exposed set.
+    """
+    for dcx in range(-2, 3):
+        cx = (cix + dcx) % nx
+        for dcy in range(-3, 3):
+            cy = row + dcy
+            if cy < 0 or cy >= ny:
+                continue
+            k = head[cy * nx + cx]
+            while k != -1:
+                if active[k]:
+                    buried = dcy >= -2 and _is_buried(
+                        k, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe,
+                        y_base, buf,
+                    )  # fmt: skip
+                    if not buried and from_above:
+                        buried = _is_shadowed(
+                            k, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe,
+                            r_max, buf,
+                        )  # fmt: skip
+                    if buried:
+                        active[k] = False
+                        p = act_pos[k]
+                        last = act_list[n_act - 1]
+                        act_list[p] = last
+                        act_pos[last] = p
+                        act_pos[k] = -1
+                        n_act -= 1
+                k = nxt[k]
+    return n_act
+
+
+@numba.njit(cache=True)
 def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above):
     """Deposit beads of radii ``r_new`` in order onto the floor ``(fx, fy, fr)``.
 
@@ -236,89 +343,13 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
         # still exposed and unshadowed (counted as a fallback).
         for attempt in range(2):
             drop = from_above and attempt == 0
-            best_y = np.inf
-            best_x = 0.0
-            best_i = -1
-            best_j = -1
             if n_act > max_active:
                 max_active = n_act
-            for ai in range(n_act):
-                i = act_list[ai]
-                cix = int(x[i] / cell_w) % nx
-                ciy = int(y[i] / cell_h)
-                a = r[i] + rr
-                for dcx in range(-2, 3):
-                    cx = (cix + dcx) % nx
-                    for dcy in range(-2, 3):
-                        cy = ciy + dcy
-                        if cy < 0 or cy >= ny:
-                            continue
-                        j = head[cy * nx + cx]
-                        while j != -1:
-                            if j > i and active[j]:
-                                dx = _wrap(x[j] - x[i], width)
-                                dy = y[j] - y[i]
-                                b = r[j] + rr
-                                d2 = dx * dx + dy * dy
-                                if dx != 0.0 and d2 < (a + b) * (a + b):
-                                    d = math.sqrt(d2)
-                                    if d > abs(a - b):
-                                        ex = dx / d
-                                        ey = dy / d
-                                        ell = (a * a - b * b + d2) / (2.0 * d)
-                                        h2 = a * a - ell * ell
-                                        if h2 > 0.0:
-                                            h = math.sqrt(h2)
-                                            # Normal on the upper side of the left-to-right line.
-                                            if ex > 0.0:
-                                                qx, qy = -ey, ex
-                                            else:
-                                                qx, qy = ey, -ex
-                                            px = ell * ex + h * qx  # relative to bead i
-                                            py = y[i] + ell * ey + h * qy
-                                            if px * (px - dx) < 0.0 and py < best_y:
-                                                pxw = (x[i] + px) % width
-                                                n_tested += 1
-                                                if not _overlaps(
-                                                    pxw,
-                                                    py,
-                                                    rr,
-                                                    i,
-                                                    j,
-                                                    x,
-                                                    y,
-                                                    r,
-                                                    head,
-                                                    nxt,
-                                                    nx,
-                                                    ny,
-                                                    cell_w,
-                                                    cell_h,
-                                                    width,
-                                                    overlap_tol,
-                                                ) and (
-                                                    not drop
-                                                    or _clear_above(
-                                                        pxw,
-                                                        py,
-                                                        rr,
-                                                        x,
-                                                        y,
-                                                        r,
-                                                        head,
-                                                        nxt,
-                                                        nx,
-                                                        top_row,
-                                                        cell_w,
-                                                        cell_h,
-                                                        width,
-                                                    )
-                                                ):
-                                                    best_y = py
-                                                    best_x = pxw
-                                                    best_i = i
-                                                    best_j = j
-                            j = nxt[j]
+            best_y, best_x, best_i, best_j, tested = _lowest_support(
+                rr, act_list, n_act, active, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width,
+                overlap_tol, drop, top_row,
+            )  # fmt: skip
+            n_tested += tested
             if best_i >= 0 or not from_above:
                 break
             fell_back[t] = True
@@ -345,36 +376,10 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
         act_pos[m] = n_act
         act_list[n_act] = m
         n_act += 1
-        # Only beads near the new one can have become buried (within two cells) or
-        # shadowed (up to three rows below it).
-        cix = int(best_x / cell_w) % nx
-        for dcx in range(-2, 3):
-            cx = (cix + dcx) % nx
-            for dcy in range(-3, 3):
-                cy = row + dcy
-                if cy < 0 or cy >= ny:
-                    continue
-                k = head[cy * nx + cx]
-                while k != -1:
-                    if active[k]:
-                        buried = dcy >= -2 and _is_buried(
-                            k, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe,
-                            y_base, buf,
-                        )  # fmt: skip
-                        if not buried and from_above:
-                            buried = _is_shadowed(
-                                k, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe,
-                                r_max, buf,
-                            )  # fmt: skip
-                        if buried:
-                            active[k] = False
-                            p = act_pos[k]
-                            last = act_list[n_act - 1]
-                            act_list[p] = last
-                            act_pos[last] = p
-                            act_pos[k] = -1
-                            n_act -= 1
-                    k = nxt[k]
+        n_act = _bury_near(
+            row, int(best_x / cell_w) % nx, active, act_list, act_pos, n_act, x, y, r, head,
+            nxt, nx, ny, cell_w, cell_h, width, r_probe, y_base, r_max, from_above, buf,
+        )  # fmt: skip
     return x, y, supports, n_tested, max_active, fell_back, n
 
 
@@ -726,20 +731,7 @@ def sequential(
     radii, rescale = _draw_radii(rng, n_beads, alpha, dispersity)
     d_min = 2.0 * float(radii.min())
     d_max = 2.0 * float(radii.max())
-    if width < 5.0 * max(d_max, 1.0):
-        raise ValueError(
-            f"width={width!r} is below 5 largest diameters ({5.0 * d_max:.4g}) after rescaling "
-            "the radii to mean diameter 1; use a larger width"
-        )
-    # Floor gaps must be narrower than the smallest bead present; using the nominal diameter
-    # when it is smaller keeps the floor independent of the sample's rescaling.
-    d_floor = min(d_min, _nominal_diameters(alpha)[0])
-    if floor == "drawn":
-        fx, fy, fr, spacing, jitter = _make_drawn_floor(
-            rng, width, d_floor, alpha, dispersity, rescale
-        )
-    else:
-        fx, fy, fr, spacing, jitter = _make_floor(rng, width, d_floor, floor)
+    fx, fy, fr, spacing, jitter = _floor_for(rng, width, radii, alpha, dispersity, floor, rescale)
     n_floor = fx.size
     # No centre can lie below the lowest floor centre (see `floor` above).
     y_base = float(fy.min())
@@ -755,30 +747,69 @@ def sequential(
 
     r_all = np.concatenate([fr, radii])
     positions = np.column_stack([x, y])
-    dep_idx = n_floor + np.arange(n_beads, dtype=np.int64)
-    contacts = np.empty((2 * n_beads, 2), dtype=np.int64)
-    contacts[0::2, 0] = supports[:, 0]
-    contacts[1::2, 0] = supports[:, 1]
-    contacts[0::2, 1] = dep_idx
-    contacts[1::2, 1] = dep_idx
+    contacts = _support_contacts(supports, n_floor)
     fixed = np.zeros(n_floor + n_beads, dtype=bool)
     fixed[:n_floor] = True
 
     top = float(np.max(y + r_all))
     phi, y_lo, y_hi = _bulk_packing_fraction(x, y, r_all, n_floor, width, max(d_max, 1.0))
     n_near = _count_near_contacts(positions, r_all, contacts, width, 1e-9)
-    info = {
+    info = _info(
+        dict(n_beads=n_beads, width=width, alpha=alpha, dispersity=dispersity, floor=floor,
+             placement=placement, overlap_tol=float(overlap_tol)),
+        seed=seed_text, n_floor=n_floor, spacing=spacing, jitter=jitter, rescale=rescale,
+        top=top, packing=(phi, y_lo, y_hi), n_near=n_near, n_tested=n_tested,
+        fell_back=fell_back, max_active=max_active, t0=t0,
+    )  # fmt: skip
+    return ContactNetwork(
+        positions=positions,
+        radii=r_all,
+        contacts=contacts,
+        box=(width, top),
+        periodic=(True, False),
+        fixed=fixed,
+        info=info,
+    )
+
+
+def _floor_for(rng, width, radii, alpha, dispersity, floor, rescale):
+    """The fixed floor beads under a pack of ``radii``: ``(fx, fy, fr, spacing, jitter)``."""
+    d_min = 2.0 * float(radii.min())
+    d_max = 2.0 * float(radii.max())
+    if width < 5.0 * max(d_max, 1.0):
+        raise InvalidArgumentError(
+            f"width={width!r} is below 5 largest diameters ({5.0 * d_max:.4g}) after rescaling "
+            "the radii to mean diameter 1; use a larger width"
+        )
+    # Floor gaps must be narrower than the smallest bead present; using the nominal diameter
+    # when it is smaller keeps the floor independent of the sample's rescaling.
+    d_floor = min(d_min, _nominal_diameters(alpha)[0])
+    if floor == "drawn":
+        return _make_drawn_floor(rng, width, d_floor, alpha, dispersity, rescale)
+    return _make_floor(rng, width, d_floor, floor)
+
+
+def _support_contacts(supports: np.ndarray, n_floor: int) -> np.ndarray:
+    """Contacts ``2t`` and ``2t + 1``: ``(support, bead)`` of the t-th deposited bead, (2 n, 2)."""
+    n_beads = supports.shape[0]
+    dep_idx = n_floor + np.arange(n_beads, dtype=np.int64)
+    contacts = np.empty((2 * n_beads, 2), dtype=np.int64)
+    contacts[0::2, 0] = supports[:, 0]
+    contacts[1::2, 0] = supports[:, 1]
+    contacts[0::2, 1] = dep_idx
+    contacts[1::2, 1] = dep_idx
+    return contacts
+
+
+def _info(parameters, *, seed, n_floor, spacing, jitter, rescale, top, packing, n_near, n_tested,
+          fell_back, max_active, t0) -> dict:  # fmt: skip
+    """``info`` of a sequential pack (see :func:`sequential`)."""
+    phi, y_lo, y_hi = packing
+    n_beads, alpha, floor = parameters["n_beads"], parameters["alpha"], parameters["floor"]
+    return {
         "builder": "sequential",
-        "parameters": {
-            "n_beads": n_beads,
-            "width": width,
-            "alpha": alpha,
-            "dispersity": dispersity,
-            "floor": floor,
-            "placement": placement,
-            "overlap_tol": float(overlap_tol),
-        },
-        "seed": seed_text,
+        "parameters": parameters,
+        "seed": seed,
         "status": "ok",
         "n_floor": int(n_floor),
         "n_deposited": n_beads,
@@ -799,15 +830,6 @@ def sequential(
         "max_exposed_beads": int(max_active),
         "build_time_s": time.perf_counter() - t0,
     }
-    return ContactNetwork(
-        positions=positions,
-        radii=r_all,
-        contacts=contacts,
-        box=(width, top),
-        periodic=(True, False),
-        fixed=fixed,
-        info=info,
-    )
 
 
 def _count_near_contacts(positions, radii, contacts, width, tol) -> int:
