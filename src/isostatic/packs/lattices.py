@@ -296,6 +296,102 @@ def _bonds(points: np.ndarray, width: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- builder
+def _lattice_size(kind, geom, n_beads, rows, columns) -> tuple[int, int, str]:
+    """Rows, columns and the sizing rule (``"n_beads"`` or ``"rows/columns"``) of a lattice."""
+    if n_beads is not None:
+        if rows is not None or columns is not None:
+            raise ValueError(
+                "give either n_beads or both rows and columns, not both; got "
+                f"n_beads={n_beads!r}, rows={rows!r}, columns={columns!r}"
+            )
+        rows, columns = lattice_shape(kind, n_beads)
+        sizing = "n_beads"
+    else:
+        if rows is None or columns is None:
+            raise ValueError(
+                "give either n_beads or both rows and columns; got "
+                f"n_beads=None, rows={rows!r}, columns={columns!r}"
+            )
+        rows = _check_count("rows", rows, 1)
+        columns = _check_count(f"columns (for kind={kind!r})", columns, geom.min_columns)
+        sizing = "rows/columns"
+    return rows, columns, sizing
+
+
+def _bonded_sites(kind: str, rows: int, columns: int):
+    """Sites and bonds of a perfect lattice: free beads first, then the floor sites in use.
+
+    Returns ``(points (N, 2), pairs (2 n_free, 2), fixed (N,), n_free, pinned, width)``; for
+    ``kagome_horizontal_open`` the pinned first bead of every horizontal line is fixed too.
+    """
+    free, floor, width = _sites(kind, rows, columns)
+    n_free = free.shape[0]
+    points = np.vstack([free, floor])
+    pairs = _bonds(points, width)
+    is_free = np.arange(points.shape[0]) < n_free
+    pairs = pairs[is_free[pairs[:, 0]] | is_free[pairs[:, 1]]]
+    # Keep only the floor sites that hold up a free bead.
+    used_floor = np.unique(pairs[pairs >= n_free])
+    keep = np.concatenate([np.arange(n_free), used_floor])
+    new_index = np.full(points.shape[0], -1, dtype=np.int64)
+    new_index[keep] = np.arange(keep.size)
+    pairs = new_index[pairs]
+    points = points[keep]
+    n_total = points.shape[0]
+    fixed = np.arange(n_total) >= n_free
+    if pairs.shape[0] != 2 * n_free:  # pragma: no cover - guaranteed by the lattice geometry
+        raise AssertionError(f"{pairs.shape[0]} bonds for {n_free} free beads")
+    pinned = np.zeros(0, dtype=np.int64)
+    if kind == "kagome_horizontal_open":
+        # Open every periodic horizontal line: its first bead (x = 0 at beta = 0) becomes a
+        # fixed bead, anchored to the floor like a wall post. A bond between two fixed beads
+        # carries nothing and is dropped (the bottom line's pinned bead on its floor bead).
+        pinned = np.arange(rows, dtype=np.int64) * (3 * columns)
+        fixed[pinned] = True
+        pairs = pairs[~fixed[pairs].all(axis=1)]
+        n_free -= rows
+
+    return points, pairs, fixed, n_free, pinned, width
+
+
+def _lattice_info(kind, geom, *, rows, columns, sizing, n_beads, n_free, n_total, beta, seed,
+                  perturb_fixed, pinned, width) -> dict:  # fmt: skip
+    """``info`` of a lattice (see :func:`lattice`)."""
+    return {
+        "builder": "lattice",
+        "kind": kind,
+        "rows": rows,
+        "columns": columns,
+        "sizing": sizing,
+        "n_beads_requested": n_beads,
+        "n_free": int(n_free),
+        "n_fixed": int(n_total - n_free),
+        "beta": beta,
+        "seed": None if seed is None else repr(seed),
+        "perturb_fixed": bool(perturb_fixed),
+        "bond_length": 1.0,
+        "null_modes_beta0": geom.null_modes_beta0,
+        "conditioning": geom.conditioning,
+        "pinned_beads": pinned.tolist(),
+        # Forcings far from the pinned column keep the cones off it to ~depth 20 at 30 deg.
+        "forcing_x_range": (0.25 * width, 0.75 * width) if pinned.size else None,
+    }
+
+
+def _check_images(network: ContactNetwork, ideal, noise, beta, columns) -> None:
+    """Refuse a disorder that moves a bond onto another periodic image (``ideal``: bonds at 0)."""
+    pairs, width = network.contacts, network.box[0]
+    # The network reads bonds by minimum image; a displacement comparable to half the box
+    # would silently turn a bond into its periodic neighbour.
+    got = network.contact_vectors()
+    expected = ideal + (noise[pairs[:, 1]] - noise[pairs[:, 0]])
+    if not np.allclose(got, expected, rtol=0.0, atol=1e-9):
+        raise ValueError(
+            f"beta={beta!r} is too large for a box {width:.4g} wide (columns={columns}): "
+            "a perturbed bond would be read across the wrong periodic image"
+        )
+
+
 def lattice(
     kind: str,
     n_beads: int | None = None,
@@ -358,23 +454,7 @@ def lattice(
     beta = float(beta)
     if not isinstance(perturb_fixed, (bool, np.bool_)):
         raise ValueError(f"perturb_fixed must be True or False; got {perturb_fixed!r}")
-    if n_beads is not None:
-        if rows is not None or columns is not None:
-            raise ValueError(
-                "give either n_beads or both rows and columns, not both; got "
-                f"n_beads={n_beads!r}, rows={rows!r}, columns={columns!r}"
-            )
-        rows, columns = lattice_shape(kind, n_beads)
-        sizing = "n_beads"
-    else:
-        if rows is None or columns is None:
-            raise ValueError(
-                "give either n_beads or both rows and columns; got "
-                f"n_beads=None, rows={rows!r}, columns={columns!r}"
-            )
-        rows = _check_count("rows", rows, 1)
-        columns = _check_count(f"columns (for kind={kind!r})", columns, geom.min_columns)
-        sizing = "rows/columns"
+    rows, columns, sizing = _lattice_size(kind, geom, n_beads, rows, columns)
     if beta > 0:
         if seed is None:
             raise ValueError(f"seed is required when beta > 0 (beta={beta!r}); got seed=None")
@@ -382,33 +462,8 @@ def lattice(
     elif seed is not None:
         as_generator(seed)  # validate it even though no draw is made
 
-    free, floor, width = _sites(kind, rows, columns)
-    n_free = free.shape[0]
-    points = np.vstack([free, floor])
-    pairs = _bonds(points, width)
-    is_free = np.arange(points.shape[0]) < n_free
-    pairs = pairs[is_free[pairs[:, 0]] | is_free[pairs[:, 1]]]
-    # Keep only the floor sites that hold up a free bead.
-    used_floor = np.unique(pairs[pairs >= n_free])
-    keep = np.concatenate([np.arange(n_free), used_floor])
-    new_index = np.full(points.shape[0], -1, dtype=np.int64)
-    new_index[keep] = np.arange(keep.size)
-    pairs = new_index[pairs]
-    points = points[keep]
+    points, pairs, fixed, n_free, pinned, width = _bonded_sites(kind, rows, columns)
     n_total = points.shape[0]
-    fixed = np.arange(n_total) >= n_free
-    if pairs.shape[0] != 2 * n_free:  # pragma: no cover - guaranteed by the lattice geometry
-        raise AssertionError(f"{pairs.shape[0]} bonds for {n_free} free beads")
-    pinned = np.zeros(0, dtype=np.int64)
-    if kind == "kagome_horizontal_open":
-        # Open every periodic horizontal line: its first bead (x = 0 at beta = 0) becomes a
-        # fixed bead, anchored to the floor like a wall post. A bond between two fixed beads
-        # carries nothing and is dropped (the bottom line's pinned bead on its floor bead).
-        pinned = np.arange(rows, dtype=np.int64) * (3 * columns)
-        fixed[pinned] = True
-        pairs = pairs[~fixed[pairs].all(axis=1)]
-        n_free -= rows
-
     y_floor = points[fixed, 1].min()
     points[:, 1] -= y_floor
     height = float(points[:, 1].max()) + RADIUS
@@ -428,34 +483,22 @@ def lattice(
         box=(width, height),
         periodic=(True, False),
         fixed=fixed,
-        info={
-            "builder": "lattice",
-            "kind": kind,
-            "rows": rows,
-            "columns": columns,
-            "sizing": sizing,
-            "n_beads_requested": n_beads,
-            "n_free": int(n_free),
-            "n_fixed": int(n_total - n_free),
-            "beta": beta,
-            "seed": None if seed is None else repr(seed),
-            "perturb_fixed": bool(perturb_fixed),
-            "bond_length": 1.0,
-            "null_modes_beta0": geom.null_modes_beta0,
-            "conditioning": geom.conditioning,
-            "pinned_beads": pinned.tolist(),
-            # Forcings far from the pinned column keep the cones off it to ~depth 20 at 30 deg.
-            "forcing_x_range": (0.25 * width, 0.75 * width) if pinned.size else None,
-        },
+        info=_lattice_info(
+            kind,
+            geom,
+            rows=rows,
+            columns=columns,
+            sizing=sizing,
+            n_beads=n_beads,
+            n_free=n_free,
+            n_total=n_total,
+            beta=beta,
+            seed=seed,
+            perturb_fixed=perturb_fixed,
+            pinned=pinned,
+            width=width,
+        ),
     )
     if beta > 0:
-        # The network reads bonds by minimum image; a displacement comparable to half the box
-        # would silently turn a bond into its periodic neighbour.
-        got = network.contact_vectors()
-        expected = ideal + (noise[pairs[:, 1]] - noise[pairs[:, 0]])
-        if not np.allclose(got, expected, rtol=0.0, atol=1e-9):
-            raise ValueError(
-                f"beta={beta!r} is too large for a box {width:.4g} wide (columns={columns}): "
-                "a perturbed bond would be read across the wrong periodic image"
-            )
+        _check_images(network, ideal, noise, beta, columns)
     return network
