@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from isostatic.errors import IsostaticError
+from isostatic.errors import InvalidArgumentError, IsostaticError
 from isostatic.forcing import DOWN, ResponseSettings
 from isostatic.mechanics.cluster_forces import cluster_force
 from isostatic.mechanics.solvers import ForceSolver
@@ -120,6 +120,166 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
+class _Outcomes:
+    """Per-realisation results of :func:`pack_responses`, filled in step by step.
+
+    One slot per forced bead (``k`` of them); ``status`` stays ``"ok"`` until a step fails.
+    """
+
+    def __init__(self, network, beads, settings, x_range, extra_depths, pack_index, start):
+        k = beads.size
+        self.network, self.beads, self.settings, self.k = network, beads, settings, k
+        self.pack_index, self.start = int(pack_index), start
+        self.lo, self.hi = float(x_range[0]), float(x_range[1])
+        self.nbins = nbins = max(1, round((self.hi - self.lo) / settings.bin_width))
+        self.edges = np.linspace(self.lo, self.hi, nbins + 1)
+        self.status = ["ok"] * k
+        self.reason = [""] * k
+        self.method = [""] * k
+        self.profiles = np.full((k, nbins, 2), np.nan)
+        self.residual = np.full(k, np.nan)
+        self.fmax = np.full(k, np.nan)
+        self.backward = np.full(k, np.nan)
+        self.condition = np.full(k, np.nan)
+        self.n_cluster = np.zeros(k, dtype=np.int64)
+        self.integral = np.full((k, 2), np.nan)
+        self.point_projection = np.full(k, np.nan)
+        self.floppy_count = -1
+        self.positions = network.positions[beads] if k else np.zeros((0, 2))
+        self.extra_depths = extra_depths
+        self.multi = (
+            None if extra_depths is None else np.full((k, extra_depths.size, nbins, 2), np.nan)
+        )
+
+    def fail(self, i: int, kind: str, why: str) -> None:
+        self.status[i], self.reason[i] = kind, why
+
+    def fail_all(self, kind: str, why: str) -> PackResponses:
+        for i in range(self.k):
+            self.fail(i, kind, why)
+        return self.result()
+
+    def result(self) -> PackResponses:
+        lo, hi, nbins = self.lo, self.hi, self.nbins
+        done = PackResponses(
+            self.pack_index, self.beads, np.array(self.positions, dtype=np.float64),
+            tuple(self.status), tuple(self.reason), tuple(self.method), self.profiles, self.edges,
+            self.residual, self.fmax, self.backward, self.condition, self.n_cluster,
+            self.integral, float((hi - lo) / nbins), time.perf_counter() - self.start,
+        )  # fmt: skip
+        done = dataclasses.replace(
+            done, point_projection=self.point_projection, floppy_mode_count=self.floppy_count
+        )
+        if self.multi is not None:
+            return dataclasses.replace(done, depth_profiles=self.multi, depths=self.extra_depths)
+        return done
+
+    def loads(self, solver: ForceSolver) -> np.ndarray:
+        """The applied load of every realisation, (k, N, 2): a point force or its cluster."""
+        network, settings = self.network, self.settings
+        loads = np.zeros((self.k, network.n_beads, 2))
+        floppy = solver.floppy_modes
+        has_floppy = floppy is not None and floppy.shape[1] > 0
+        self.floppy_count = int(floppy.shape[1]) if floppy is not None else 0
+        use_cluster = settings.cluster is True or (settings.cluster == "auto" and has_floppy)
+        for i, b in enumerate(self.beads):
+            if network.fixed[b]:
+                self.fail(i, "fixed_bead", f"bead {int(b)} is fixed")
+                continue
+            if use_cluster:
+                try:
+                    cf = cluster_force(
+                        network, int(b), DOWN, solver=solver, max_beads=settings.cluster_max_beads
+                    )
+                except IsostaticError as exc:
+                    self.fail(i, "unreachable", _reason(exc))
+                    projection = getattr(exc, "projection", None)
+                    self.point_projection[i] = np.nan if projection is None else projection
+                    continue
+                loads[i] = cf.applied
+                self.n_cluster[i] = cf.n_beads
+                self.point_projection[i] = cf.point_projection
+            else:
+                loads[i, b] = DOWN
+                self.n_cluster[i] = 1
+        return loads
+
+    def solve(self, solver: ForceSolver, loads: np.ndarray) -> dict[int, np.ndarray]:
+        """Contact forces of every realisation still ``"ok"``: realisation -> (n,)."""
+        todo = [i for i in range(self.k) if self.status[i] == "ok"]
+        forces: dict[int, np.ndarray] = {}
+        try:
+            if todo:
+                sol = solver.solve(loads[todo])
+                for j, i in enumerate(todo):
+                    forces[i] = sol.forces[j]
+                    self.residual[i], self.fmax[i] = sol.residual[j], sol.max_abs_force[j]
+                    self.method[i] = sol.method
+                    self.backward[i] = sol.backward_error[j]
+                    self.condition[i] = sol.condition_estimate
+        except IsostaticError:  # isolate the failing loads
+            for i in todo:
+                try:
+                    sol = solver.solve(loads[i])
+                except IsostaticError as exc:
+                    self.fail(i, "solve_failed", _reason(exc))
+                    continue
+                forces[i] = sol.forces
+                self.residual[i], self.fmax[i], self.method[i] = (
+                    sol.residual,
+                    sol.max_abs_force,
+                    sol.method,
+                )
+                self.backward[i], self.condition[i] = sol.backward_error, sol.condition_estimate
+        return forces
+
+    def measure(self, forces: dict[int, np.ndarray]) -> None:
+        """Response vectors and depth profiles of every solved realisation."""
+        network, settings, beads = self.network, self.settings, self.beads
+        done = sorted(forces)
+        if not done:
+            return
+        f = np.stack([forces[i] for i in done])
+        net = np.tile(np.asarray(DOWN), (len(done), 1))
+        G, loc = response_vectors(network, f, net)
+        for j, i in enumerate(done):
+            try:
+                prof = depth_profile(
+                    network, G[j], loc, network.positions[beads[i]], settings.depth,
+                    bin_width=settings.bin_width, strip_height=settings.strip_height,
+                    x_range=(self.lo, self.hi),
+                )  # fmt: skip
+            except IsostaticError as exc:
+                self.fail(i, "profile_failed", _reason(exc))
+                continue
+            if not np.any(prof.counts):
+                # No contact point in the strip: an all-zero profile is not a measurement.
+                self.fail(
+                    i, "empty_strip",
+                    f"no contact in the strip of height {settings.strip_height} at depth "
+                    f"{settings.depth} below bead {int(beads[i])}",
+                )  # fmt: skip
+                continue
+            self.profiles[i] = prof.profile
+            self.integral[i] = prof.integral
+            if self.multi is not None:
+                self._other_depths(i, G[j], loc)
+
+    def _other_depths(self, i: int, g: np.ndarray, loc: np.ndarray) -> None:
+        network, settings, bead = self.network, self.settings, self.beads[i]
+        free_y = network.positions[~network.fixed, 1]
+        lowest = float(free_y.min()) if free_y.size else -np.inf
+        for jd, dj in enumerate(self.extra_depths):
+            if network.positions[bead, 1] - dj < lowest:
+                continue
+            self.multi[i, jd] = depth_profile(
+                network, g, loc,
+                network.positions[bead], float(dj),
+                bin_width=settings.bin_width, strip_height=settings.strip_height,
+                x_range=(self.lo, self.hi),
+            ).profile  # fmt: skip
+
+
 def pack_responses(
     network: ContactNetwork,
     beads: Sequence[int],
@@ -155,140 +315,20 @@ def pack_responses(
     """
     start = time.perf_counter()
     beads = np.asarray(beads, dtype=np.int64).reshape(-1)
-    k = beads.size
-    lo, hi = float(x_range[0]), float(x_range[1])
-    nbins = max(1, round((hi - lo) / settings.bin_width))
-    edges = np.linspace(lo, hi, nbins + 1)
-    status = ["ok"] * k
-    reason = [""] * k
-    method = [""] * k
-    profiles = np.full((k, nbins, 2), np.nan)
-    residual = np.full(k, np.nan)
-    fmax = np.full(k, np.nan)
-    backward = np.full(k, np.nan)
-    condition = np.full(k, np.nan)
-    n_cluster = np.zeros(k, dtype=np.int64)
-    integral = np.full((k, 2), np.nan)
-    point_projection = np.full(k, np.nan)
-    floppy_count = [-1]
-    positions = network.positions[beads] if k else np.zeros((0, 2))
-
     extra_depths = None if depths is None else np.asarray(depths, dtype=np.float64).reshape(-1)
     if extra_depths is not None and not np.all(np.isfinite(extra_depths) & (extra_depths > 0)):
-        raise ValueError(f"depths must be finite positive numbers; got {depths!r}")
-    multi = None if extra_depths is None else np.full((k, extra_depths.size, nbins, 2), np.nan)
-
-    def finish() -> PackResponses:
-        done = dataclasses.replace(
-            _finish(), point_projection=point_projection, floppy_mode_count=floppy_count[0]
-        )
-        if multi is not None:
-            return dataclasses.replace(done, depth_profiles=multi, depths=extra_depths)
-        return done
-
-    def _finish() -> PackResponses:
-        return PackResponses(
-            int(pack_index), beads, np.array(positions, dtype=np.float64), tuple(status),
-            tuple(reason), tuple(method), profiles, edges, residual, fmax, backward, condition,
-            n_cluster, integral,
-            float((hi - lo) / nbins), time.perf_counter() - start,
-        )  # fmt: skip
-
-    def fail_all(kind: str, why: str) -> PackResponses:
-        for i in range(k):
-            status[i], reason[i] = kind, why
-        return finish()
-
+        raise InvalidArgumentError(f"depths must be finite positive numbers; got {depths!r}")
+    out = _Outcomes(network, beads, settings, x_range, extra_depths, pack_index, start)
     if pack_status is not None:
-        return fail_all(pack_status, pack_status)
-    if k == 0:
-        return finish()
+        return out.fail_all(pack_status, pack_status)
+    if beads.size == 0:
+        return out.result()
     # Only the package's errors are failures of a realisation: the solver turns every known
     # numerical failure (SuperLU, LAPACK, ARPACK) into one; anything else is a bug and propagates.
     try:
         solver = ForceSolver(network, method=settings.solver)
     except IsostaticError as exc:  # a factorisation failure loses this pack's realisations
-        return fail_all("factorisation_failed", _reason(exc))
-
-    loads = np.zeros((k, network.n_beads, 2))
-    floppy = solver.floppy_modes
-    has_floppy = floppy is not None and floppy.shape[1] > 0
-    floppy_count[0] = int(floppy.shape[1]) if floppy is not None else 0
-    use_cluster = settings.cluster is True or (settings.cluster == "auto" and has_floppy)
-    for i, b in enumerate(beads):
-        if network.fixed[b]:
-            status[i], reason[i] = "fixed_bead", f"bead {int(b)} is fixed"
-            continue
-        if use_cluster:
-            try:
-                cf = cluster_force(
-                    network, int(b), DOWN, solver=solver, max_beads=settings.cluster_max_beads
-                )
-            except IsostaticError as exc:
-                status[i], reason[i] = "unreachable", _reason(exc)
-                projection = getattr(exc, "projection", None)
-                point_projection[i] = np.nan if projection is None else projection
-                continue
-            loads[i] = cf.applied
-            n_cluster[i] = cf.n_beads
-            point_projection[i] = cf.point_projection
-        else:
-            loads[i, b] = DOWN
-            n_cluster[i] = 1
-    todo = [i for i in range(k) if status[i] == "ok"]
-    forces: dict[int, np.ndarray] = {}
-    try:
-        if todo:
-            sol = solver.solve(loads[todo])
-            for j, i in enumerate(todo):
-                forces[i] = sol.forces[j]
-                residual[i], fmax[i], method[i] = sol.residual[j], sol.max_abs_force[j], sol.method
-                backward[i], condition[i] = sol.backward_error[j], sol.condition_estimate
-    except IsostaticError:  # isolate the failing loads
-        for i in todo:
-            try:
-                sol = solver.solve(loads[i])
-            except IsostaticError as exc:
-                status[i], reason[i] = "solve_failed", _reason(exc)
-                continue
-            forces[i] = sol.forces
-            residual[i], fmax[i], method[i] = sol.residual, sol.max_abs_force, sol.method
-            backward[i], condition[i] = sol.backward_error, sol.condition_estimate
-    done = sorted(forces)
-    if done:
-        f = np.stack([forces[i] for i in done])
-        net = np.tile(np.asarray(DOWN), (len(done), 1))
-        G, loc = response_vectors(network, f, net)
-        for j, i in enumerate(done):
-            try:
-                prof = depth_profile(
-                    network, G[j], loc, network.positions[beads[i]], settings.depth,
-                    bin_width=settings.bin_width, strip_height=settings.strip_height,
-                    x_range=(lo, hi),
-                )  # fmt: skip
-            except IsostaticError as exc:
-                status[i], reason[i] = "profile_failed", _reason(exc)
-                continue
-            if not np.any(prof.counts):
-                # No contact point in the strip: an all-zero profile is not a measurement.
-                status[i], reason[i] = (
-                    "empty_strip",
-                    f"no contact in the strip of height {settings.strip_height} at depth "
-                    f"{settings.depth} below bead {int(beads[i])}",
-                )
-                continue
-            profiles[i] = prof.profile
-            integral[i] = prof.integral
-            if multi is not None:
-                free_y = network.positions[~network.fixed, 1]
-                lowest = float(free_y.min()) if free_y.size else -np.inf
-                for jd, dj in enumerate(extra_depths):
-                    if network.positions[beads[i], 1] - dj < lowest:
-                        continue
-                    multi[i, jd] = depth_profile(
-                        network, G[j], loc,
-                        network.positions[beads[i]], float(dj),
-                        bin_width=settings.bin_width, strip_height=settings.strip_height,
-                        x_range=(lo, hi),
-                    ).profile  # fmt: skip
-    return finish()
+        return out.fail_all("factorisation_failed", _reason(exc))
+    loads = out.loads(solver)
+    out.measure(out.solve(solver, loads))
+    return out.result()
