@@ -139,6 +139,60 @@ def _peaks(mean: np.ndarray, x: np.ndarray, window: float) -> tuple[str, float, 
     return "two_peaks", x_l, x_r, x_single
 
 
+def _checked_cone_inputs(profiles, bin_centres, depth, component, central_window, n_bootstrap,
+                         orientation, statistic):  # fmt: skip
+    """Validated inputs of :func:`light_cone_angle`: ``(arr (R, nbins), x (nbins,), depth)``."""
+    arr = _stack_profiles(profiles)
+    if arr.ndim == 3:
+        if component not in (0, 1):
+            raise ValueError(f"component must be 0 or 1; got {component!r}")
+        arr = arr[:, :, component]
+    r, nbins = arr.shape
+    x = np.asarray(bin_centres, dtype=np.float64)
+    if x.shape != (nbins,):
+        raise ValueError(f"bin_centres must have shape ({nbins},); got {x.shape}")
+    if nbins < 3:
+        raise ValueError(f"profiles need at least 3 bins; got nbins = {nbins}")
+    steps = np.diff(x)
+    if not np.allclose(steps, steps[0], rtol=1e-9, atol=0.0) or steps[0] <= 0:
+        raise ValueError("bin_centres must be increasing and equally spaced")
+    depth = _check_positive("depth", depth)
+    if not (np.isfinite(central_window) and central_window >= 0):
+        raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
+    if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
+        raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
+    if orientation not in ("auto", "positive", "negative"):
+        raise ValueError(
+            f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
+        )
+    if statistic not in STATISTICS:
+        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("profiles must be finite")
+    if not np.any(arr):
+        # Issue 13: an all-zero average has its "peaks" at the first bins and would give a
+        # believable angle (atan(first bin centre / depth)); there is nothing to measure.
+        raise ValueError(
+            f"every profile is zero in all {nbins} bins (no contact in the strip of any of the "
+            f"{r} realisations): no light cone can be measured; check strip_height and depth"
+        )
+    return arr, x, depth
+
+
+def _cone_angle(m: np.ndarray, x: np.ndarray, window: float, depth: float):
+    """``(status, phi, x_left, x_right, x_single)`` of one oriented combined profile ``m``."""
+    if not np.any(m):
+        # A median of sparse realisations (a few force chains each) can vanish in every
+        # bin; its argmax would be the first bin, a believable but meaningless angle.
+        nan = float("nan")
+        return "zero_everywhere", nan, nan, nan, nan
+    status, x_l, x_r, x_s = _peaks(m, x, window)
+    if status == "two_peaks":
+        phi = np.degrees(np.arctan(0.5 * (abs(x_l) + x_r) / depth))
+        return status, float(phi), x_l, x_r, x_s
+    return status, float(np.degrees(np.arctan(abs(x_s) / depth))), x_l, x_r, x_s
+
+
 def light_cone_angle(
     profiles: np.ndarray | Sequence[DepthProfile],
     bin_centres: np.ndarray,
@@ -188,40 +242,11 @@ def light_cone_angle(
     -------
     LightCone
     """
-    arr = _stack_profiles(profiles)
-    if arr.ndim == 3:
-        if component not in (0, 1):
-            raise ValueError(f"component must be 0 or 1; got {component!r}")
-        arr = arr[:, :, component]
-    r, nbins = arr.shape
-    x = np.asarray(bin_centres, dtype=np.float64)
-    if x.shape != (nbins,):
-        raise ValueError(f"bin_centres must have shape ({nbins},); got {x.shape}")
-    if nbins < 3:
-        raise ValueError(f"profiles need at least 3 bins; got nbins = {nbins}")
-    steps = np.diff(x)
-    if not np.allclose(steps, steps[0], rtol=1e-9, atol=0.0) or steps[0] <= 0:
-        raise ValueError("bin_centres must be increasing and equally spaced")
-    depth = _check_positive("depth", depth)
-    if not (np.isfinite(central_window) and central_window >= 0):
-        raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
-    if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
-        raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
-    if orientation not in ("auto", "positive", "negative"):
-        raise ValueError(
-            f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
-        )
-    if statistic not in STATISTICS:
-        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("profiles must be finite")
-    if not np.any(arr):
-        # Issue 13: an all-zero average has its "peaks" at the first bins and would give a
-        # believable angle (atan(first bin centre / depth)); there is nothing to measure.
-        raise ValueError(
-            f"every profile is zero in all {nbins} bins (no contact in the strip of any of the "
-            f"{r} realisations): no light cone can be measured; check strip_height and depth"
-        )
+    arr, x, depth = _checked_cone_inputs(
+        profiles, bin_centres, depth, component, central_window, n_bootstrap, orientation,
+        statistic,
+    )  # fmt: skip
+    r = arr.shape[0]
     rng = as_generator(seed)
     mean = _centre(arr, statistic)
     if orientation == "auto":
@@ -230,29 +255,17 @@ def light_cone_angle(
         sign = 1.0 if orientation == "positive" else -1.0
     window = central_window * depth
 
-    def angle(m: np.ndarray) -> tuple[str, float, float, float, float]:
-        if not np.any(m):
-            # A median of sparse realisations (a few force chains each) can vanish in every
-            # bin; its argmax would be the first bin, a believable but meaningless angle.
-            nan = float("nan")
-            return "zero_everywhere", nan, nan, nan, nan
-        status, x_l, x_r, x_s = _peaks(sign * m, x, window)
-        if status == "two_peaks":
-            phi = np.degrees(np.arctan(0.5 * (abs(x_l) + x_r) / depth))
-            return status, float(phi), x_l, x_r, x_s
-        return status, float(np.degrees(np.arctan(abs(x_s) / depth))), x_l, x_r, x_s
-
-    status, phi, x_l, x_r, _ = angle(mean)
+    status, phi, x_l, x_r, _ = _cone_angle(sign * mean, x, window, depth)
     boot = np.empty(n_bootstrap)
     singles = 0
     for b in range(n_bootstrap):
         rows = rng.integers(0, r, size=r)
-        s_b, phi_b, *_ = angle(_centre(arr[rows], statistic))
+        s_b, phi_b, *_ = _cone_angle(sign * _centre(arr[rows], statistic), x, window, depth)
         boot[b] = phi_b
         singles += s_b != "two_peaks"
     finite = boot[np.isfinite(boot)]
     boot_std = float(np.std(finite, ddof=1)) if finite.size > 1 else 0.0
-    h = float(steps[0])
+    h = float(x[1] - x[0])
     resolution = angular_resolution(phi, h, depth)
     if status == "two_peaks":
         phi_l = float(np.degrees(np.arctan(abs(x_l) / depth)))
@@ -335,6 +348,94 @@ def _slope(d: np.ndarray, x: np.ndarray, w: np.ndarray) -> float:
     return float(np.sum(w * d * x) / np.sum(w * d * d))
 
 
+def _checked_depth_inputs(profiles, bin_centres, depths, component, statistic, orientation,
+                          central_window, n_bootstrap, edge_fraction):  # fmt: skip
+    """Validated inputs of :func:`light_cone_depths`: ``(arr (R, D, nbins), x, depths (D,))``."""
+    arr = np.asarray(profiles, dtype=np.float64)
+    if arr.ndim == 4:
+        if component not in (0, 1):
+            raise ValueError(f"component must be 0 or 1; got {component!r}")
+        arr = arr[..., component]
+    if arr.ndim != 3:
+        raise ValueError(
+            f"profiles must have shape (R, D, nbins) or (R, D, nbins, 2); got {arr.shape}"
+        )
+    _, n_d, nbins = arr.shape
+    d = np.asarray(depths, dtype=np.float64).reshape(-1)
+    if d.shape != (n_d,) or not np.all(np.isfinite(d) & (d > 0)):
+        raise ValueError(f"depths must be {n_d} finite positive numbers; got {depths!r}")
+    x = np.asarray(bin_centres, dtype=np.float64)
+    if x.shape != (nbins,) or nbins < 3:
+        raise ValueError(f"bin_centres must have shape ({nbins},) with nbins >= 3; got {x.shape}")
+    steps = np.diff(x)
+    if not np.allclose(steps, steps[0], rtol=1e-9, atol=0.0) or steps[0] <= 0:
+        raise ValueError("bin_centres must be increasing and equally spaced")
+    if statistic not in STATISTICS:
+        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
+    if orientation not in ("auto", "positive", "negative"):
+        raise ValueError(
+            f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
+        )
+    if not (np.isfinite(central_window) and central_window >= 0):
+        raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
+    if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
+        raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
+    if not (np.isfinite(edge_fraction) and 0 < edge_fraction <= 1):
+        raise ValueError(f"edge_fraction must lie in (0, 1]; got {edge_fraction!r}")
+    return arr, x, d
+
+
+def _depth_peaks(rows, arr, ok, signs, x, d, statistic, central_window, x_edge):
+    """Peak position ``x_peak`` (D,) and status of every depth, from realisations ``rows``."""
+    n_d = arr.shape[1]
+    xp = np.full(n_d, np.nan)
+    status = []
+    for j in range(n_d):
+        sel = rows[ok[rows, j]]
+        if sel.size < 2:
+            status.append("too_few_realisations")
+            continue
+        c = signs[j] * _centre(arr[sel, j], statistic)
+        if not np.any(c):
+            status.append("zero_everywhere")
+            continue
+        st, x_l, x_r, _ = _peaks(c, x, central_window * d[j])
+        if st == "two_peaks" and 0.5 * (abs(x_l) + x_r) > x_edge:
+            st = "near_edge"
+        status.append(st)
+        if st == "two_peaks":
+            xp[j] = 0.5 * (abs(x_l) + x_r)
+    return xp, status
+
+
+def _depth_fit(xp, boot, x_err, d, quant):
+    """Weighted fit ``x_peak = s * depth`` and its errors (see :class:`ConeDepthFit`).
+
+    Returns ``(s, s_err, s_boot, s_res, chi2_dof, phi, phi_err)``; all NaN below 2 depths used.
+    """
+    used = np.isfinite(xp)
+    n_bootstrap = boot.shape[0]
+    nan = float("nan")
+    if used.sum() < 2:
+        s = s_err = s_boot = s_res = chi2 = phi = phi_err = nan
+    else:
+        w = 1.0 / x_err[used] ** 2
+        du = d[used]
+        s = _slope(du, xp[used], w)
+        s_res = float(quant * np.sqrt(np.sum(w * w * du * du)) / np.sum(w * du * du))
+        slopes = []
+        for b in range(n_bootstrap):
+            keep = used & np.isfinite(boot[b])
+            if keep.sum() >= 2:
+                slopes.append(_slope(d[keep], boot[b, keep], 1.0 / x_err[keep] ** 2))
+        s_boot = float(np.std(slopes, ddof=1)) if len(slopes) > 1 else 0.0
+        s_err = float(np.hypot(s_boot, s_res))
+        chi2 = float(np.sum(w * (xp[used] - s * du) ** 2) / (used.sum() - 1))
+        phi = float(np.degrees(np.arctan(s)))
+        phi_err = float(np.degrees(s_err / (1.0 + s * s)))
+    return s, s_err, s_boot, s_res, chi2, phi, phi_err
+
+
 def light_cone_depths(
     profiles: np.ndarray,
     bin_centres: np.ndarray,
@@ -376,40 +477,14 @@ def light_cone_depths(
     -------
     ConeDepthFit
     """
-    arr = np.asarray(profiles, dtype=np.float64)
-    if arr.ndim == 4:
-        if component not in (0, 1):
-            raise ValueError(f"component must be 0 or 1; got {component!r}")
-        arr = arr[..., component]
-    if arr.ndim != 3:
-        raise ValueError(
-            f"profiles must have shape (R, D, nbins) or (R, D, nbins, 2); got {arr.shape}"
-        )
-    r, n_d, nbins = arr.shape
-    d = np.asarray(depths, dtype=np.float64).reshape(-1)
-    if d.shape != (n_d,) or not np.all(np.isfinite(d) & (d > 0)):
-        raise ValueError(f"depths must be {n_d} finite positive numbers; got {depths!r}")
-    x = np.asarray(bin_centres, dtype=np.float64)
-    if x.shape != (nbins,) or nbins < 3:
-        raise ValueError(f"bin_centres must have shape ({nbins},) with nbins >= 3; got {x.shape}")
-    steps = np.diff(x)
-    if not np.allclose(steps, steps[0], rtol=1e-9, atol=0.0) or steps[0] <= 0:
-        raise ValueError("bin_centres must be increasing and equally spaced")
-    if statistic not in STATISTICS:
-        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
-    if orientation not in ("auto", "positive", "negative"):
-        raise ValueError(
-            f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
-        )
-    if not (np.isfinite(central_window) and central_window >= 0):
-        raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
-    if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
-        raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
-    if not (np.isfinite(edge_fraction) and 0 < edge_fraction <= 1):
-        raise ValueError(f"edge_fraction must lie in (0, 1]; got {edge_fraction!r}")
+    arr, x, d = _checked_depth_inputs(
+        profiles, bin_centres, depths, component, statistic, orientation, central_window,
+        n_bootstrap, edge_fraction,
+    )  # fmt: skip
+    r, n_d, _ = arr.shape
     x_edge = edge_fraction * float(np.max(np.abs(x)))
     ok = np.all(np.isfinite(arr), axis=2)  # (R, D)
-    h = float(steps[0])
+    h = float(x[1] - x[0])
     quant = h / math.sqrt(12.0)
     signs = np.ones(n_d)
     for j in range(n_d):
@@ -419,24 +494,7 @@ def light_cone_depths(
             signs[j] = -1.0
 
     def peaks(rows: np.ndarray) -> tuple[np.ndarray, list[str]]:
-        xp = np.full(n_d, np.nan)
-        status = []
-        for j in range(n_d):
-            sel = rows[ok[rows, j]]
-            if sel.size < 2:
-                status.append("too_few_realisations")
-                continue
-            c = signs[j] * _centre(arr[sel, j], statistic)
-            if not np.any(c):
-                status.append("zero_everywhere")
-                continue
-            st, x_l, x_r, _ = _peaks(c, x, central_window * d[j])
-            if st == "two_peaks" and 0.5 * (abs(x_l) + x_r) > x_edge:
-                st = "near_edge"
-            status.append(st)
-            if st == "two_peaks":
-                xp[j] = 0.5 * (abs(x_l) + x_r)
-        return xp, status
+        return _depth_peaks(rows, arr, ok, signs, x, d, statistic, central_window, x_edge)
 
     rng = as_generator(seed)
     all_rows = np.arange(r)
@@ -452,24 +510,7 @@ def light_cone_depths(
     x_err = np.hypot(spread, quant)
     used = np.isfinite(xp)
     phi_by_depth = np.degrees(np.arctan(xp / d))
-    nan = float("nan")
-    if used.sum() < 2:
-        s = s_err = s_boot = s_res = chi2 = phi = phi_err = nan
-    else:
-        w = 1.0 / x_err[used] ** 2
-        du = d[used]
-        s = _slope(du, xp[used], w)
-        s_res = float(quant * np.sqrt(np.sum(w * w * du * du)) / np.sum(w * du * du))
-        slopes = []
-        for b in range(n_bootstrap):
-            keep = used & np.isfinite(boot[b])
-            if keep.sum() >= 2:
-                slopes.append(_slope(d[keep], boot[b, keep], 1.0 / x_err[keep] ** 2))
-        s_boot = float(np.std(slopes, ddof=1)) if len(slopes) > 1 else 0.0
-        s_err = float(np.hypot(s_boot, s_res))
-        chi2 = float(np.sum(w * (xp[used] - s * du) ** 2) / (used.sum() - 1))
-        phi = float(np.degrees(np.arctan(s)))
-        phi_err = float(np.degrees(s_err / (1.0 + s * s)))
+    s, s_err, s_boot, s_res, chi2, phi, phi_err = _depth_fit(xp, boot, x_err, d, quant)
     return ConeDepthFit(
         phi=phi,
         phi_error=phi_err,
