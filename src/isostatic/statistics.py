@@ -20,6 +20,8 @@ import numpy as np
 import scipy.optimize as sopt
 import scipy.stats as sst
 
+from isostatic.errors import InsufficientDataError, InvalidArgumentError
+
 __all__ = [
     "ExponentialFit",
     "PoissonFit",
@@ -44,7 +46,10 @@ class PowerLawFit:
         Least-squares fit of ``log mean(value)`` against ``log N`` (weighted by the standard
         error of the log mean when every size has >= 2 packs, else unweighted).
     A_err, B_err : float
-        Standard deviations of A and B over bootstrap resamples of the packs within each size.
+        Errors of A and B: the standard deviations over bootstrap resamples of the packs within
+        each size (``A_err_bootstrap``, ``B_err_bootstrap``) times ``error_scale``. NaN, with
+        ``error_reason``, when a size has fewer than two packs: one pack has no spread to
+        resample, and the bootstrap would report 0 (issue 28).
     chi2_dof : float
         Chi-square per degree of freedom of the weighted fit (NaN when unweighted or with fewer
         than 3 sizes).
@@ -63,6 +68,16 @@ class PowerLawFit:
     n_bootstrap_rejected : int
         Resamples left out because a per-size mean was not positive (no logarithm).
     weighted : bool
+    A_err_bootstrap, B_err_bootstrap : float
+        The bootstrap standard deviations before scaling (NaN as ``A_err``, ``B_err``).
+    error_scale : float
+        ``max(1, sqrt(chi2_dof))`` (1 when ``chi2_dof`` is NaN): when the per-size means scatter
+        about the line more than their errors allow, the errors are widened by this factor (the
+        Birge ratio), so that a misfit is not reported as a precise exponent.
+    error_unit : str
+        The bootstrap's resampling unit: ``"packs"``, drawn with replacement within each size.
+    error_reason : str
+        Why the errors are NaN (empty when they are not).
     """
 
     A: float
@@ -79,6 +94,11 @@ class PowerLawFit:
     n_bootstrap: int
     n_bootstrap_rejected: int
     weighted: bool
+    A_err_bootstrap: float = float("nan")
+    B_err_bootstrap: float = float("nan")
+    error_scale: float = 1.0
+    error_unit: str = "packs"
+    error_reason: str = ""
 
     def as_dict(self) -> dict:
         def clean(v):
@@ -100,6 +120,11 @@ class PowerLawFit:
             "n_bootstrap": int(self.n_bootstrap),
             "n_bootstrap_rejected": int(self.n_bootstrap_rejected),
             "weighted": bool(self.weighted),
+            "A_err_bootstrap": clean(self.A_err_bootstrap),
+            "B_err_bootstrap": clean(self.B_err_bootstrap),
+            "error_scale": clean(self.error_scale),
+            "error_unit": self.error_unit,
+            "error_reason": self.error_reason,
         }
 
 
@@ -119,6 +144,7 @@ def fit_power_law(
     *,
     n_bootstrap: int = 1000,
     seed: int = 0,
+    min_packs: int = 1,
 ) -> PowerLawFit:
     """Fit ``value = A N^-B`` with bootstrap uncertainties over packs within each size.
 
@@ -131,24 +157,35 @@ def fit_power_law(
         counted.
     n_bootstrap : int
         Resamples (>= 10): packs are drawn with replacement within each size, the per-size means
-        recomputed and the fit repeated.
+        recomputed and the fit repeated. The resampling is stratified by size (every resample
+        keeps each size's pack count), which :func:`isostatic.resampling.bootstrap`, drawing
+        from all units at once, does not do; the unit is the same (packs).
     seed : int
         Seed of the bootstrap generator.
+    min_packs : int
+        Refuse (:class:`~isostatic.errors.InsufficientDataError`) when a size has fewer packs with
+        a finite value; 2 for a fit whose errors must exist (the moduli fits). The default 1 fits
+        and reports NaN errors instead.
 
     Returns
     -------
     PowerLawFit
+        With the errors scaled by ``max(1, sqrt(chi2_dof))`` (``error_scale``) and NaN errors
+        when a size has fewer than two packs (``error_reason`` says which).
 
     Raises
     ------
-    ValueError
-        Fewer than two sizes, a non-positive per-size mean (no power law on log axes), or bad
-        parameters.
+    InsufficientDataError
+        Fewer than two sizes, or a size with fewer than ``min_packs`` packs.
+    InvalidArgumentError
+        A non-positive per-size mean (no power law on log axes), or bad parameters.
     """
     n = np.asarray(n_beads, dtype=np.float64).ravel()
     v = np.asarray(values, dtype=np.float64).ravel()
     if n.shape != v.shape:
         raise ValueError(f"n_beads and values must have the same length; got {n.size}, {v.size}")
+    if isinstance(min_packs, bool) or not isinstance(min_packs, (int, np.integer)) or min_packs < 1:
+        raise InvalidArgumentError(f"min_packs must be an integer >= 1; got {min_packs!r}")
     if int(n_bootstrap) != n_bootstrap or n_bootstrap < 10:
         raise ValueError(f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}")
     if not np.all(np.isfinite(n) & (n > 0)):
@@ -158,9 +195,16 @@ def fit_power_law(
     n, v = n[good], v[good]
     sizes = np.unique(n)
     if sizes.size < 2:
-        raise ValueError(f"need at least two sizes with finite values; got sizes {sizes.tolist()}")
+        raise InsufficientDataError(
+            f"need at least two sizes with finite values; got sizes {sizes.tolist()}"
+        )
     groups = [v[n == s] for s in sizes]
     counts = np.array([g.size for g in groups])
+    if np.any(counts < min_packs):
+        raise InsufficientDataError(
+            f"every size needs at least min_packs={min_packs} packs with a finite value; got "
+            f"counts {counts.tolist()} at sizes {sizes.tolist()}"
+        )
     means = np.array([g.mean() for g in groups])
     sems = np.array([g.std(ddof=1) / math.sqrt(g.size) if g.size > 1 else np.nan for g in groups])
     if np.any(means <= 0):
@@ -179,21 +223,21 @@ def fit_power_law(
     r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else np.nan
     dof = sizes.size - 2
     chi2_dof = float((w * (y - pred) ** 2).sum() / dof) if weighted and dof > 0 else np.nan
-    rng = np.random.Generator(np.random.PCG64(seed))
-    boot = []
-    for _ in range(int(n_bootstrap)):
-        bm = np.array([rng.choice(g, size=g.size, replace=True).mean() for g in groups])
-        if np.any(bm <= 0):
-            continue
-        bi, bs = _line_fit(x, np.log(bm), w)
-        boot.append((math.exp(bi), -bs))
-    boot = np.array(boot).reshape(-1, 2)
-    a_err, b_err = boot.std(axis=0, ddof=1) if boot.shape[0] > 1 else (np.nan, np.nan)
+    a_boot, b_boot, n_boot = _stratified_bootstrap(groups, x, w, int(n_bootstrap), seed)
+    scale = max(1.0, math.sqrt(chi2_dof)) if math.isfinite(chi2_dof) else 1.0
+    thin = [int(sz) for sz in sizes[counts < 2]]
+    reason = ""
+    if thin:
+        reason = (
+            f"sizes {thin} have fewer than 2 packs: one pack has no spread to resample, so the "
+            "errors are undefined (the bootstrap would report 0)"
+        )
+        a_boot = b_boot = float("nan")
     return PowerLawFit(
         A=math.exp(intercept),
         B=-slope,
-        A_err=float(a_err),
-        B_err=float(b_err),
+        A_err=a_boot * scale,
+        B_err=b_boot * scale,
         chi2_dof=chi2_dof,
         r2=float(r2),
         sizes=sizes,
@@ -202,9 +246,33 @@ def fit_power_law(
         sems=sems,
         n_excluded=n_excluded,
         n_bootstrap=int(n_bootstrap),
-        n_bootstrap_rejected=int(n_bootstrap) - int(boot.shape[0]),
+        n_bootstrap_rejected=int(n_bootstrap) - n_boot,
         weighted=weighted,
+        A_err_bootstrap=a_boot,
+        B_err_bootstrap=b_boot,
+        error_scale=float(scale),
+        error_unit="packs",
+        error_reason=reason,
     )
+
+
+def _stratified_bootstrap(groups, x, w, n_bootstrap: int, seed: int) -> tuple[float, float, int]:
+    """Bootstrap standard deviations of A and B, packs drawn with replacement within each size.
+
+    Returns ``(A_err, B_err, accepted resamples)``; a resample with a non-positive per-size mean
+    (no logarithm) is left out; NaN errors below two accepted resamples.
+    """
+    rng = np.random.Generator(np.random.PCG64(seed))
+    boot = []
+    for _ in range(n_bootstrap):
+        bm = np.array([rng.choice(g, size=g.size, replace=True).mean() for g in groups])
+        if np.any(bm <= 0):
+            continue
+        bi, bs = _line_fit(x, np.log(bm), w)
+        boot.append((math.exp(bi), -bs))
+    boot = np.array(boot).reshape(-1, 2)
+    a_err, b_err = boot.std(axis=0, ddof=1) if boot.shape[0] > 1 else (np.nan, np.nan)
+    return float(a_err), float(b_err), int(boot.shape[0])
 
 
 # --------------------------------------------------------------------------- fits

@@ -45,3 +45,67 @@ def test_top_share():
     # At least one value is in the top set.
     assert top_share([1.0, 3.0], 0.01) == pytest.approx(0.75)
     assert math.isnan(top_share(np.zeros(5)))
+
+
+# ------------------------------------------------------------------ power-law fit errors
+def test_one_pack_per_size_gives_no_error_bar_not_zero():
+    # Issue 28.6: before, B_err = 0.0 (every resample of one pack is that pack).
+    from isostatic.errors import InsufficientDataError
+    from isostatic.statistics import fit_power_law
+
+    fit = fit_power_law([64, 128, 256], [1, 0.7, 0.5])
+    assert fit.B == pytest.approx(math.log(2.0) / math.log(4.0), rel=1e-12)  # 1 -> 0.5 over 4x
+    assert math.isnan(fit.B_err) and math.isnan(fit.A_err)
+    assert "[64, 128, 256]" in fit.error_reason and "fewer than 2 packs" in fit.error_reason
+    d = fit.as_dict()
+    assert d["B_err"] is None and d["error_unit"] == "packs"
+    # One thin size is enough to make the error undefined (its spread would count as zero).
+    mixed = fit_power_law([64, 64, 128, 128, 256], [1.0, 1.1, 0.7, 0.75, 0.5], n_bootstrap=50)
+    assert math.isnan(mixed.B_err) and "[256]" in mixed.error_reason
+    # The moduli fits ask for two packs per size: refused, naming the counts.
+    with pytest.raises(InsufficientDataError, match=r"counts \[2, 2, 1\]"):
+        fit_power_law([64, 64, 128, 128, 256], [1.0, 1.1, 0.7, 0.75, 0.5], min_packs=2)
+    with pytest.raises(InsufficientDataError, match="two sizes"):
+        fit_power_law([64, 64], [1.0, 1.1])
+    ok = fit_power_law([64, 64, 128, 128], [1.0, 1.1, 0.7, 0.75], n_bootstrap=50, min_packs=2)
+    assert ok.B_err > 0 and ok.error_reason == ""
+
+
+def _ensemble(rng, sizes, per, offset):
+    """Packs of ``2 N^-0.3`` with 5 % pack scatter and a per-size relative offset."""
+    n = np.repeat(sizes, per)
+    shift = np.repeat(1.0 + offset * rng.standard_normal(sizes.size), per)
+    return n, 2.0 * n**-0.3 * shift * (1.0 + 0.05 * rng.standard_normal(n.size))
+
+
+def test_errors_are_scaled_by_the_birge_ratio_and_then_cover_the_truth():
+    # Issue 27.4: the per-size means scatter 5 % about the law (a size-level effect the pack
+    # bootstrap cannot see) against a 1.1 % standard error: chi2/dof ~ 20. The bootstrap error
+    # alone covers the true exponent ~10 % of the time; scaled by sqrt(chi2/dof) it covers it at
+    # about the one-sigma rate (t distribution with 10 dof: 66 %; 150 ensembles: +-4 %).
+    from isostatic.statistics import fit_power_law
+
+    rng = np.random.default_rng(12)
+    sizes = np.round(64 * 2.0 ** np.arange(0, 6, 0.5))
+    covered = covered_raw = 0
+    for e in range(150):
+        fit = fit_power_law(*_ensemble(rng, sizes, 20, 0.05), n_bootstrap=40, seed=e)
+        assert fit.error_scale == pytest.approx(max(1.0, math.sqrt(fit.chi2_dof)), rel=1e-12)
+        assert fit.B_err == pytest.approx(fit.B_err_bootstrap * fit.error_scale, rel=1e-12)
+        covered += abs(fit.B - 0.3) <= fit.B_err
+        covered_raw += abs(fit.B - 0.3) <= fit.B_err_bootstrap
+    assert 0.5 <= covered / 150 <= 0.8
+    assert covered_raw / 150 < 0.3
+
+
+def test_no_excess_scatter_leaves_the_errors_alone():
+    from isostatic.statistics import fit_power_law
+
+    rng = np.random.default_rng(5)
+    sizes = np.array([64.0, 128.0, 256.0, 512.0])
+    scales = [
+        fit_power_law(*_ensemble(rng, sizes, 20, 0.0), n_bootstrap=20, seed=s).error_scale
+        for s in range(30)
+    ]
+    # chi2/dof ~ chi2(2) / 2: below 1 in about 63 % of ensembles, and then the scale is exactly 1.
+    assert min(scales) == 1.0 and 0.4 < np.mean(np.array(scales) == 1.0) < 0.85
