@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.mechanics.solvers import METHODS
 from isostatic.network import ContactNetwork
 
@@ -88,31 +89,37 @@ class ResponseSettings:
 
     def __post_init__(self) -> None:
         if self.solver not in METHODS:
-            raise ValueError(f"solver must be one of {METHODS}; got {self.solver!r}")
+            raise InvalidArgumentError(f"solver must be one of {METHODS}; got {self.solver!r}")
         object.__setattr__(self, "depths", tuple(float(d) for d in self.depths))
         if not all(math.isfinite(d) and d > 0 for d in self.depths):
-            raise ValueError(f"depths must be finite positive numbers; got {self.depths!r}")
+            raise InvalidArgumentError(
+                f"depths must be finite positive numbers; got {self.depths!r}"
+            )
         for name in ("depth", "bin_width", "strip_height"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite positive number; got {v!r}")
+                raise InvalidArgumentError(f"{name} must be a finite positive number; got {v!r}")
         for name in ("surface_band", "floor_margin"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0; got {v!r}")
+                raise InvalidArgumentError(f"{name} must be a finite number >= 0; got {v!r}")
         if (
             isinstance(self.forcings, bool)
             or not isinstance(self.forcings, int)
             or self.forcings < 1
         ):
-            raise ValueError(f"forcings must be an integer >= 1; got {self.forcings!r}")
+            raise InvalidArgumentError(f"forcings must be an integer >= 1; got {self.forcings!r}")
         if self.cluster not in (True, False, "auto"):
-            raise ValueError(f"cluster must be True, False or 'auto'; got {self.cluster!r}")
+            raise InvalidArgumentError(
+                f"cluster must be True, False or 'auto'; got {self.cluster!r}"
+            )
         if self.rule not in ("surface", "interior"):
-            raise ValueError(f"rule must be 'surface' or 'interior'; got {self.rule!r}")
+            raise InvalidArgumentError(f"rule must be 'surface' or 'interior'; got {self.rule!r}")
         m = self.cluster_max_beads
         if m is not None and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
-            raise ValueError(f"cluster_max_beads must be None or an integer >= 1; got {m!r}")
+            raise InvalidArgumentError(
+                f"cluster_max_beads must be None or an integer >= 1; got {m!r}"
+            )
 
     def describe(self) -> str:
         """One line stating the forcing rule (stored in the attributes)."""

@@ -271,7 +271,19 @@ class ContactNetwork:
                 f"contacts contain a duplicate pair: contacts {a} and {b} both join beads "
                 f"{sorted(c[a].tolist())}"
             )
-        lengths = np.linalg.norm(self.contact_vectors(), axis=1)
+        self._check_periodic_box()
+        with np.errstate(over="ignore", invalid="ignore"):  # refused below, with a reason
+            vectors = self.contact_vectors()
+            lengths = np.linalg.norm(vectors, axis=1)
+        if not (np.all(np.isfinite(vectors)) and np.all(np.isfinite(lengths))):
+            # Positions near 1e154 and beyond overflow |R|^2: the normals become 0 and M loses
+            # its columns, which would be reported as floppy modes (issue 28).
+            k = int(np.flatnonzero(~(np.isfinite(lengths) & np.isfinite(vectors).all(axis=1)))[0])
+            raise NetworkValidationError(
+                f"contact {k} between beads {c[k].tolist()} has a non-finite length or vector "
+                f"(positions up to {float(np.max(np.abs(self.positions))):.3g} overflow float64 "
+                "in |R|^2): rescale the positions"
+            )
         scale = 1e-12 * max(1.0, float(np.max(self.radii)))
         short = np.flatnonzero(lengths <= scale)
         if short.size:
@@ -280,6 +292,26 @@ class ContactNetwork:
                 f"contact {k} between beads {c[k].tolist()} has zero length "
                 "(coincident bead centres): its direction is undefined"
             )
+
+    def _check_periodic_box(self) -> None:
+        """Refuse a periodic length shorter than twice the largest contact's touching distance.
+
+        A contact's vector is its minimum image; when a box length is below ``2 (r_i + r_j)``
+        the true vector of a touching pair can be longer than half the box and another image is
+        taken instead (a 3-bead arch in a 0.6 x 0.6 box gave forces 0.534 instead of 0.577).
+        """
+        if self.box is None or not any(self.periodic):
+            return
+        reach = self.radii[self.contacts[:, 0]] + self.radii[self.contacts[:, 1]]
+        k = int(np.argmax(reach))
+        for axis, name in ((0, "x"), (1, "y")):
+            if self.periodic[axis] and self.box[axis] < 2.0 * reach[k]:
+                raise NetworkValidationError(
+                    f"the periodic box length L{name} = {self.box[axis]:.6g} is shorter than "
+                    f"twice the largest contact length r_i + r_j = {reach[k]:.6g} (contact {k}, "
+                    f"beads {self.contacts[k].tolist()}): contacts would wrap to other periodic "
+                    "images"
+                )
 
     # ------------------------------------------------------------------ geometry
     @property

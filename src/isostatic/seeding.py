@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
+
 __all__ = ["as_generator", "derive_rng", "derive_seed_sequence", "identity_entropy"]
 
 
@@ -29,7 +31,7 @@ def identity_entropy(*identity: Any) -> list[int]:
 def derive_seed_sequence(seed: int, *identity: Any) -> np.random.SeedSequence:
     """A SeedSequence from the config seed and an identity tuple."""
     if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer; got {seed!r}")
+        raise InvalidArgumentError(f"seed must be a non-negative integer; got {seed!r}")
     return np.random.SeedSequence([int(seed), *identity_entropy(*identity)])
 
 
@@ -49,6 +51,6 @@ def as_generator(seed: int | np.random.SeedSequence | np.random.Generator) -> np
         return np.random.Generator(np.random.PCG64(seed))
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
         return np.random.Generator(np.random.PCG64(int(seed)))
-    raise ValueError(
+    raise InvalidArgumentError(
         f"seed must be a non-negative int, a numpy SeedSequence or a Generator; got {seed!r}"
     )

@@ -183,13 +183,17 @@ def fit_power_law(
     n = np.asarray(n_beads, dtype=np.float64).ravel()
     v = np.asarray(values, dtype=np.float64).ravel()
     if n.shape != v.shape:
-        raise ValueError(f"n_beads and values must have the same length; got {n.size}, {v.size}")
+        raise InvalidArgumentError(
+            f"n_beads and values must have the same length; got {n.size}, {v.size}"
+        )
     if isinstance(min_packs, bool) or not isinstance(min_packs, (int, np.integer)) or min_packs < 1:
         raise InvalidArgumentError(f"min_packs must be an integer >= 1; got {min_packs!r}")
     if int(n_bootstrap) != n_bootstrap or n_bootstrap < 10:
-        raise ValueError(f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}")
+        raise InvalidArgumentError(
+            f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}"
+        )
     if not np.all(np.isfinite(n) & (n > 0)):
-        raise ValueError("n_beads must be finite and positive")
+        raise InvalidArgumentError("n_beads must be finite and positive")
     good = np.isfinite(v)
     n_excluded = int(np.count_nonzero(~good))
     n, v = n[good], v[good]
@@ -208,7 +212,7 @@ def fit_power_law(
     means = np.array([g.mean() for g in groups])
     sems = np.array([g.std(ddof=1) / math.sqrt(g.size) if g.size > 1 else np.nan for g in groups])
     if np.any(means <= 0):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"per-size means must be positive for a power-law fit; got {means.tolist()} at "
             f"sizes {sizes.tolist()}"
         )
@@ -317,7 +321,9 @@ def fit_exponential(z, y, sigma=None) -> ExponentialFit:
     if s is not None:
         ok &= np.isfinite(s) & (s > 0)
     if ok.sum() < 3:
-        raise ValueError(f"fit_exponential needs at least 3 positive points; got {int(ok.sum())}")
+        raise InvalidArgumentError(
+            f"fit_exponential needs at least 3 positive points; got {int(ok.sum())}"
+        )
     z, y = z[ok], y[ok]
     s = None if s is None else s[ok]
     slope, intercept = np.polyfit(z, np.log(y), 1)
@@ -384,9 +390,9 @@ def poisson_fit(counts) -> PoissonFit:
     """Fit a Poisson law to non-negative integer counts (see :class:`PoissonFit`)."""
     c = np.asarray(counts)
     if c.ndim != 1 or c.size == 0:
-        raise ValueError("counts must be a non-empty 1-d array")
+        raise InvalidArgumentError("counts must be a non-empty 1-d array")
     if np.any(c < 0) or not np.all(np.equal(np.mod(c, 1), 0)):
-        raise ValueError("counts must be non-negative integers")
+        raise InvalidArgumentError("counts must be non-negative integers")
     c = c.astype(np.int64)
     n = c.size
     lam = float(c.mean())
@@ -489,12 +495,14 @@ def hill_tail_exponent(values, k: int | None = None, *, fraction: float | None =
     x = x[np.isfinite(x) & (x > 0)]
     n = x.size
     if n < 3:
-        raise ValueError(f"values must hold at least 3 positive finite numbers; got {n}")
+        raise InvalidArgumentError(f"values must hold at least 3 positive finite numbers; got {n}")
     if k is not None and fraction is not None:
-        raise ValueError(f"give k or fraction, not both; got k={k!r}, fraction={fraction!r}")
+        raise InvalidArgumentError(
+            f"give k or fraction, not both; got k={k!r}, fraction={fraction!r}"
+        )
     if fraction is not None:
         if not (isinstance(fraction, (int, float)) and 0 < fraction < 1):
-            raise ValueError(f"fraction must lie in (0, 1); got {fraction!r}")
+            raise InvalidArgumentError(f"fraction must lie in (0, 1); got {fraction!r}")
         k = max(2, round(fraction * n))
         rule = f"k = round({fraction:g} n)"
     elif k is None:
@@ -503,13 +511,13 @@ def hill_tail_exponent(values, k: int | None = None, *, fraction: float | None =
     else:
         rule = "k given"
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k < n:
-        raise ValueError(f"k must be an integer with 1 <= k < n = {n}; got {k!r}")
+        raise InvalidArgumentError(f"k must be an integer with 1 <= k < n = {n}; got {k!r}")
     k = int(k)
     top = np.sort(x)[::-1][: k + 1]
     logs = np.log(top[:k] / top[k])
     mean_log = float(logs.mean())
     if mean_log <= 0.0:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"the {k + 1} largest values are all equal ({top[k]!r}): no tail to measure"
         )
     alpha = 1.0 / mean_log
@@ -523,7 +531,7 @@ def top_share(values, fraction: float = 0.01) -> float:
     small ensemble. Returns NaN for an empty input or a zero sum.
     """
     if not (isinstance(fraction, (int, float)) and 0 < fraction <= 1):
-        raise ValueError(f"fraction must lie in (0, 1]; got {fraction!r}")
+        raise InvalidArgumentError(f"fraction must lie in (0, 1]; got {fraction!r}")
     x = np.abs(np.asarray(values, dtype=np.float64).ravel())
     x = x[np.isfinite(x)]
     total = float(x.sum())

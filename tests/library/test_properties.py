@@ -87,9 +87,12 @@ def loads(draw, net):
     if kind == "random":
         base = np.array(draw(st.lists(values, min_size=2 * n_beads, max_size=2 * n_beads)))
         base = base.reshape(n_beads, 2)
+        base[net.fixed] = 0.0  # a load on a fixed bead is refused (test_refusals.py)
     elif kind == "point":
         base = np.zeros((n_beads, 2))
-        base[draw(st.integers(0, n_beads - 1))] = (draw(values), draw(values))
+        free = net.free_beads()
+        if free.size:
+            base[free[draw(st.integers(0, free.size - 1))]] = (draw(values), draw(values))
     else:
         m = iso.contact_matrix(net)
         f0 = np.array(draw(st.lists(values, min_size=m.shape[1], max_size=m.shape[1])))

@@ -208,7 +208,7 @@ def _start_path(network, band, height):
         path = graph.shortest_cycle(int(s))
         if path is not None:
             return path
-    raise ValueError(
+    raise InvalidArgumentError(
         f"no once-wrapping contact path in the band |y - {height:g}| <= half width; "
         "widen band_half_width"
     )
@@ -727,7 +727,7 @@ def lowest_eigenvalues(network: ContactNetwork, k: int = 6) -> np.ndarray:
     ndarray, shape (k,), float64
     """
     if int(k) != k or k < 1:
-        raise ValueError(f"k must be a positive integer; got k={k!r}")
+        raise InvalidArgumentError(f"k must be a positive integer; got k={k!r}")
     d = dynamical_matrix(network).tocsc()
     size = d.shape[0]
     if k >= size - 1:
@@ -792,12 +792,14 @@ def choose_floor(
     ref = np.asarray(reference_eigenvalues, dtype=np.float64)
     if ref.ndim == 2:
         if np.any(ref <= 0):
-            raise ValueError("reference_eigenvalues must be positive")
+            raise InvalidArgumentError("reference_eigenvalues must be positive")
         ref = np.exp(np.log(ref).mean(axis=0))
     if ref.ndim != 1 or ref.size == 0 or np.any(ref <= 0) or not np.all(np.isfinite(ref)):
-        raise ValueError("reference_eigenvalues must be a positive array of shape (k,) or (P, k)")
+        raise InvalidArgumentError(
+            "reference_eigenvalues must be a positive array of shape (k,) or (P, k)"
+        )
     if len(candidates) == 0:
-        raise ValueError("candidates is empty: annealing found no zero-null-space floor")
+        raise InvalidArgumentError("candidates is empty: annealing found no zero-null-space floor")
     k = ref.size
     eig = np.array([lowest_eigenvalues(c, k) for c in candidates])
     # A candidate whose lowest eigenvalue comes out <= 0 is singular to working precision
@@ -805,7 +807,9 @@ def choose_floor(
     # cannot be compared on a log scale and is passed over (distance inf), not fatal.
     usable = np.all(eig > 0, axis=1)
     if not usable.any():
-        raise ValueError("every candidate floor has a zero eigenvalue of D (a floppy mode)")
+        raise InvalidArgumentError(
+            "every candidate floor has a zero eigenvalue of D (a floppy mode)"
+        )
     dist = np.full(len(candidates), np.inf)
     dist[usable] = np.sqrt(np.mean(np.log(eig[usable] / ref) ** 2, axis=1))
     best = int(np.argmin(dist))

@@ -94,9 +94,11 @@ def check_periodic_without_boundary(network: ContactNetwork, who: str) -> None:
     ``who`` starts the message, e.g. ``"floor_cut needs"``.
     """
     if network.periodic != (True, True):
-        raise ValueError(f"{who} a network periodic in x and y; got periodic={network.periodic}")
+        raise InvalidArgumentError(
+            f"{who} a network periodic in x and y; got periodic={network.periodic}"
+        )
     if not np.all(network.end_active) or np.any(network.fixed):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"{who} a network without cut ends or fixed beads (it already has a "
             f"boundary: info['boundary']={network.info.get('boundary')!r})"
         )
@@ -179,7 +181,7 @@ def floor_cut(network: ContactNetwork, height: float = 0.0) -> ContactNetwork:
     dy = offset_from_line(network, h)
     boundary = np.abs(dy) < network.radii
     if not np.any(boundary):
-        raise ValueError(f"the line y = height = {h!r} crosses no bead")
+        raise InvalidArgumentError(f"the line y = height = {h!r} crosses no bead")
     ly = network.box[1]
     y_new = np.where(boundary, h + dy, h + np.mod(network.positions[:, 1] - h, ly))
     positions = np.column_stack([network.positions[:, 0], y_new])
@@ -215,7 +217,7 @@ def top_surface_beads(network: ContactNetwork, *, depth: float = 1.0) -> np.ndar
     """
     depth = float(depth)
     if not (math.isfinite(depth) and depth > 0):
-        raise ValueError(f"depth must be finite and positive; got depth={depth!r}")
+        raise InvalidArgumentError(f"depth must be finite and positive; got depth={depth!r}")
     x = network.positions[:, 0]
     top = network.positions[:, 1] + network.radii
     r = network.radii
@@ -260,14 +262,16 @@ def hard_ceiling(
         Contacts among fixed beads are kept (their columns are zero; they carry no force).
     """
     if kind not in ("auto", "floor_cut", "sequential"):
-        raise ValueError(f"kind must be 'auto', 'floor_cut' or 'sequential'; got kind={kind!r}")
+        raise InvalidArgumentError(
+            f"kind must be 'auto', 'floor_cut' or 'sequential'; got kind={kind!r}"
+        )
     if kind == "auto":
         if network.info.get("boundary") == "floor":
             kind = "floor_cut"
         elif network.info.get("builder") == "sequential" and "boundary" not in network.info:
             kind = "sequential"
         else:
-            raise ValueError(
+            raise InvalidArgumentError(
                 "hard_ceiling needs a floor-cut network (info['boundary']='floor') or a "
                 f"sequential pack; got builder={network.info.get('builder')!r}, "
                 f"boundary={network.info.get('boundary')!r}"
@@ -276,7 +280,7 @@ def hard_ceiling(
     info = dict(network.info)
     if kind == "floor_cut":
         if network.info.get("boundary") != "floor":
-            raise ValueError(
+            raise InvalidArgumentError(
                 "kind='floor_cut' needs info['boundary']='floor'; got "
                 f"{network.info.get('boundary')!r}"
             )
@@ -298,7 +302,7 @@ def with_floor_and_ceiling(network: ContactNetwork, *, floor_height: float = 0.0
     boundary = network.info.get("boundary")
     if boundary == "floor+ceiling":
         if "floor_height" not in network.info:
-            raise ValueError(
+            raise InvalidArgumentError(
                 "the moduli procedure needs a floor-cut network (info['floor_height'] missing); "
                 "sequential packs with a ceiling are not supported"
             )
@@ -307,4 +311,4 @@ def with_floor_and_ceiling(network: ContactNetwork, *, floor_height: float = 0.0
         return hard_ceiling(network)
     if boundary is None:
         return hard_ceiling(floor_cut(network, floor_height))
-    raise ValueError(f"unsupported boundary info['boundary']={boundary!r}")
+    raise InvalidArgumentError(f"unsupported boundary info['boundary']={boundary!r}")

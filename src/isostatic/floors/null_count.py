@@ -61,7 +61,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from isostatic.errors import ConvergenceError, RankDeterminationError
+from isostatic.errors import ConvergenceError, InvalidArgumentError, RankDeterminationError
 from isostatic.floors.paths import _check_base, floor_from_path, path_band
 from isostatic.mechanics.matrices import contact_matrix
 from isostatic.mechanics.rank import GAP_FACTOR, RANK_RTOL, largest_singular_value, rank_analysis
@@ -105,7 +105,7 @@ class FloorNullCounter:
         _check_base(network)
         band = np.asarray(band, dtype=bool)
         if band.shape != (network.n_beads,) or not band.any():
-            raise ValueError("band must be a non-empty boolean mask of shape (N,)")
+            raise InvalidArgumentError("band must be a non-empty boolean mask of shape (N,)")
         self.network = network
         self.band = band
         self.n_reduced = 0
@@ -265,7 +265,7 @@ class FloorNullCounter:
         """
         p = np.asarray(path, dtype=np.int64)
         if not self.band[p].all():
-            raise ValueError("path leaves the band of the counter")
+            raise InvalidArgumentError("path leaves the band of the counter")
         if not self._reliable:
             return self._full(p)
         h, zero_lo, nonzero_hi = self._reduced(p)
@@ -296,7 +296,7 @@ class FloorNullCounter:
         """
         p = np.asarray(path, dtype=np.int64)
         if not self.band[p].all():
-            raise ValueError("path leaves the band of the counter")
+            raise InvalidArgumentError("path leaves the band of the counter")
         empty = (np.zeros(0, np.int64), np.zeros(0))
         if dimension <= 0 or not self._reliable:
             return empty
@@ -434,7 +434,7 @@ class _CounterCache:
                     self._counters.insert(0, self._counters.pop(q))
                 return counter.count(p)
         if self._fixed:
-            raise ValueError("path leaves the band of the counter")
+            raise InvalidArgumentError("path leaves the band of the counter")
         self._add(FloorNullCounter(self.network, path_band(self.network, p, self.half_width)))
         return self._counters[0].count(p)
 

@@ -25,6 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.floors.cuts import check_periodic_without_boundary, offset_from_line
 from isostatic.network import ContactNetwork, minimum_image
 
@@ -82,19 +83,23 @@ def path_winding(network: ContactNetwork, path: Sequence[int]) -> tuple[int, int
 def _validated_path(network: ContactNetwork, path: Sequence[int]) -> np.ndarray:
     p = np.asarray(path)
     if p.ndim != 1 or p.size < 2 or not np.issubdtype(p.dtype, np.integer):
-        raise ValueError(f"path must be a 1-d sequence of at least 2 bead indices; got {path!r}")
+        raise InvalidArgumentError(
+            f"path must be a 1-d sequence of at least 2 bead indices; got {path!r}"
+        )
     p = p.astype(np.int64)
     if p.min() < 0 or p.max() >= network.n_beads:
-        raise ValueError(f"path refers to beads outside 0..{network.n_beads - 1}")
+        raise InvalidArgumentError(f"path refers to beads outside 0..{network.n_beads - 1}")
     if np.unique(p).size != p.size:
-        raise ValueError("path repeats a bead: a floor path must be a simple cycle")
+        raise InvalidArgumentError("path repeats a bead: a floor path must be a simple cycle")
     lookup = _contact_lookup(network)
     for a, b in zip(p, np.roll(p, -1), strict=True):
         if (int(a), int(b)) not in lookup:
-            raise ValueError(f"path beads {int(a)} and {int(b)} are consecutive but not in contact")
+            raise InvalidArgumentError(
+                f"path beads {int(a)} and {int(b)} are consecutive but not in contact"
+            )
     winding = path_winding(network, p)
     if winding != (1, 0):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"path must wrap x exactly once left to right and not wrap y; winding={winding}"
         )
     return p
@@ -214,7 +219,9 @@ def floor_frame(floor: ContactNetwork) -> ContactNetwork:
         diameters); ``info["frame"] = "floor"``.
     """
     if "floor_path" not in floor.info:
-        raise ValueError("floor_frame needs a network from floor_from_path (info['floor_path'])")
+        raise InvalidArgumentError(
+            "floor_frame needs a network from floor_from_path (info['floor_path'])"
+        )
     p = np.asarray(floor.info["floor_path"], dtype=np.int64)
     xs, ys, xy = _path_profile(floor, p)
     lx, ly = floor.box
@@ -279,12 +286,14 @@ def path_band(network: ContactNetwork, path: Sequence[int], half_width: float) -
 
 def _check_band_fits(network: ContactNetwork, half_width: float) -> None:
     if not (math.isfinite(half_width) and half_width > 0):
-        raise ValueError(f"half_width must be finite and positive; got half_width={half_width!r}")
+        raise InvalidArgumentError(
+            f"half_width must be finite and positive; got half_width={half_width!r}"
+        )
     # Paths inside the band cannot wrap y as long as no contact bridges the gap the band
     # leaves in the periodic y direction.
     longest = float(np.linalg.norm(network.contact_vectors(), axis=1).max(initial=0.0))
     if 2 * half_width + 2 * longest >= network.box[1]:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"half_width={half_width!r} is too large for the box height {network.box[1]:.3g}: "
             f"the band must leave a gap of more than two contact lengths ({2 * longest:.3g}) "
             "so that paths cannot wrap y"

@@ -75,14 +75,23 @@ def applied_vector(network: ContactNetwork, applied: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     applied : ndarray, shape (N, 2) or (k, N, 2)
-        External force on every bead (units of the applied force). Forces on fixed beads are
-        absorbed by the boundary and dropped.
+        External force on every bead (units of the applied force); zero on every fixed bead.
 
     Returns
     -------
     ndarray, shape (2 N_free,) or (2 N_free, k)
+
+    Raises
+    ------
+    NetworkValidationError
+        A load of the wrong shape or with non-finite values.
+    InvalidArgumentError
+        A non-zero force on a fixed bead (the message names the beads): a fixed bead has no
+        force-balance rows, so its load would be silently dropped and a load on it alone would
+        give zero contact forces (issue 28). Move the load to a free bead (or use
+        :func:`~isostatic.mechanics.cluster_forces.cluster_force`).
     """
-    from isostatic.errors import NetworkValidationError
+    from isostatic.errors import InvalidArgumentError, NetworkValidationError
 
     try:
         a = np.asarray(applied, dtype=np.float64)
@@ -103,6 +112,17 @@ def applied_vector(network: ContactNetwork, applied: np.ndarray) -> np.ndarray:
         )
     if not np.all(np.isfinite(a)):
         raise NetworkValidationError("applied force contains non-finite values")
+    on_fixed = np.any(a[:, network.fixed, :] != 0.0, axis=2)  # (k, N_fixed)
+    if np.any(on_fixed):
+        fixed_ids = np.flatnonzero(network.fixed)
+        load, which = np.nonzero(on_fixed)
+        beads = sorted({int(b) for b in fixed_ids[which]})
+        shown = ", ".join(map(str, beads[:10])) + (", ..." if len(beads) > 10 else "")
+        where = f" (load {int(load[0])})" if stacked else ""
+        raise InvalidArgumentError(
+            f"applied force on fixed bead(s) {shown}{where}: a fixed bead has no force-balance "
+            "rows, so this load would be dropped; apply it to free beads"
+        )
     free = network.free_beads()
     rhs = a[:, free, :].reshape(a.shape[0], 2 * free.size).T
     return np.ascontiguousarray(rhs) if stacked else np.ascontiguousarray(rhs[:, 0])

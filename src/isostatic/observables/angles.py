@@ -38,6 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 
 __all__ = [
@@ -187,7 +188,7 @@ def angle_distribution(
         [contact_angles_from_beads(net)[_counted(net, include_fixed)].ravel() for net in packs]
     )
     if angles.size == 0:
-        raise ValueError(_no_contacts_message(include_fixed))
+        raise InvalidArgumentError(_no_contacts_message(include_fixed))
     counts, _ = np.histogram(angles, bins=edges)
     return AngleDistribution(counts / (angles.size * np.diff(edges)), edges)
 
@@ -233,7 +234,7 @@ def size_resolved_angle_distribution(
     angles = np.concatenate(angles)
     is_large = np.concatenate(is_large)
     if angles.size == 0:
-        raise ValueError(_no_contacts_message(include_fixed))
+        raise InvalidArgumentError(_no_contacts_message(include_fixed))
     norm = angles.size * np.diff(edges)
     large, _ = np.histogram(angles[is_large], bins=edges)
     small, _ = np.histogram(angles[~is_large], bins=edges)
@@ -272,7 +273,7 @@ def mean_contact_angle(
     for p, net in enumerate(_as_networks(networks)):
         theta = contact_angles(net)[_counted(net, include_fixed)]
         if theta.size == 0:
-            raise ValueError(f"networks[{p}]: {_no_contacts_message(include_fixed)}")
+            raise InvalidArgumentError(f"networks[{p}]: {_no_contacts_message(include_fixed)}")
         means.append(float(np.mean(theta)))
     return _over_packs(means)
 
@@ -316,7 +317,7 @@ def mean_downward_angle(
         (e.g. ``beads="large"`` on a monodisperse pack with the default threshold).
     """
     if beads not in ("large", "small", "all"):
-        raise ValueError(f"beads must be 'large', 'small' or 'all'; got {beads!r}")
+        raise InvalidArgumentError(f"beads must be 'large', 'small' or 'all'; got {beads!r}")
     if threshold is not None:
         threshold = _check_threshold(threshold)
     means = []
@@ -332,7 +333,7 @@ def mean_downward_angle(
         theta = np.arctan2(np.abs(n[:, 0]), np.abs(n[:, 1]))[:, None]
         total = float(weight.sum())
         if total == 0.0:
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"networks[{p}]: no counted contact goes down from a {beads!r} bead "
                 f"(threshold={threshold!r}, include_fixed={include_fixed!r})"
             )
@@ -386,7 +387,7 @@ def bond_order_profile(
     """
     packs = _as_networks(networks)
     if not (isinstance(window, numbers.Real) and 0 < window < 30):
-        raise ValueError(f"window must be in (0, 30) degrees; got {window!r}")
+        raise InvalidArgumentError(f"window must be in (0, 30) degrees; got {window!r}")
     heights, near, b_heights, b_psi = [], [], [], []
     for net in packs:
         free = ~net.fixed
@@ -464,11 +465,11 @@ def force_carrying_fractions(
     single = f.ndim == 1
     f = np.atleast_2d(f)
     if f.shape[1] != network.n_contacts:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"forces must have {network.n_contacts} contacts per load; got shape {f.shape}"
         )
     if not (isinstance(threshold, numbers.Real) and threshold >= 0):
-        raise ValueError(f"threshold must be a number >= 0; got {threshold!r}")
+        raise InvalidArgumentError(f"threshold must be a number >= 0; got {threshold!r}")
     big = large_beads(network, size_threshold)
     free = ~network.fixed
     loaded = np.zeros((f.shape[0], network.n_beads), dtype=bool)
@@ -489,10 +490,14 @@ def force_carrying_fractions(
 def _as_networks(networks: ContactNetwork | Iterable[ContactNetwork]) -> list[ContactNetwork]:
     packs = [networks] if isinstance(networks, ContactNetwork) else list(networks)
     if not packs:
-        raise ValueError("networks must hold at least one ContactNetwork; got an empty sequence")
+        raise InvalidArgumentError(
+            "networks must hold at least one ContactNetwork; got an empty sequence"
+        )
     for p, net in enumerate(packs):
         if not isinstance(net, ContactNetwork):
-            raise ValueError(f"networks[{p}] must be a ContactNetwork; got {type(net).__name__}")
+            raise InvalidArgumentError(
+                f"networks[{p}] must be a ContactNetwork; got {type(net).__name__}"
+            )
     return packs
 
 
@@ -506,13 +511,17 @@ def _counted(network: ContactNetwork, include_fixed: bool) -> np.ndarray:
 def _edges(bins: int | np.ndarray) -> np.ndarray:
     if isinstance(bins, numbers.Integral) and not isinstance(bins, bool):
         if bins < 1:
-            raise ValueError(f"bins must be >= 1 or an array of edges; got {bins!r}")
+            raise InvalidArgumentError(f"bins must be >= 1 or an array of edges; got {bins!r}")
         return np.linspace(0.0, np.pi, int(bins) + 1)
     edges = np.asarray(bins, dtype=np.float64)
     if edges.ndim != 1 or edges.size < 2 or not np.all(np.diff(edges) > 0):
-        raise ValueError(f"bins must be an int or >= 2 strictly increasing edges; got {bins!r}")
+        raise InvalidArgumentError(
+            f"bins must be an int or >= 2 strictly increasing edges; got {bins!r}"
+        )
     if edges[0] < 0.0 or edges[-1] > np.pi * (1 + 1e-12):
-        raise ValueError(f"bin edges must lie in [0, pi] radians; got {edges[0]}..{edges[-1]}")
+        raise InvalidArgumentError(
+            f"bin edges must lie in [0, pi] radians; got {edges[0]}..{edges[-1]}"
+        )
     return edges
 
 
@@ -523,7 +532,7 @@ def _check_threshold(threshold: float) -> float:
         or not math.isfinite(threshold)
         or threshold <= 0
     ):
-        raise ValueError(f"threshold must be a positive radius; got {threshold!r}")
+        raise InvalidArgumentError(f"threshold must be a positive radius; got {threshold!r}")
     return float(threshold)
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isostatic.errors import IsostaticError
+from isostatic.errors import InvalidArgumentError, IsostaticError
 
 __all__ = ["ElasticStrip", "default_modes", "disk_average", "elastic_strip"]
 
@@ -67,18 +67,20 @@ def _positive(value: float, name: str) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be a positive finite number; got {value!r}") from err
+        raise InvalidArgumentError(
+            f"{name} must be a positive finite number; got {value!r}"
+        ) from err
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a positive finite number; got {value!r}")
+        raise InvalidArgumentError(f"{name} must be a positive finite number; got {value!r}")
     return v
 
 
 def _points(points: np.ndarray, name: str = "points") -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (k, 2); got shape {pts.shape}")
+        raise InvalidArgumentError(f"{name} must have shape (k, 2); got shape {pts.shape}")
     if not np.all(np.isfinite(pts)):
-        raise ValueError(f"{name} must be finite")
+        raise InvalidArgumentError(f"{name} must be finite")
     return pts
 
 
@@ -217,7 +219,7 @@ class ElasticStrip:
         bad = np.abs(pts[:, 1]) > half + slack
         if np.any(bad):
             y = pts[np.argmax(bad), 1]
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"points must lie in the strip |y| <= height/2 = {half}; got y = {y!r}"
             )
 
@@ -346,12 +348,12 @@ class ElasticStrip:
         pts = _points(points)
         r = _positive(radius, "radius")
         if not isinstance(nodes, (int, np.integer)) or isinstance(nodes, bool) or nodes < 1:
-            raise ValueError(f"nodes must be a positive integer; got {nodes!r}")
+            raise InvalidArgumentError(f"nodes must be a positive integer; got {nodes!r}")
         half = 0.5 * self.height
         bad = np.abs(pts[:, 1]) > half - r
         if np.any(bad):
             y = pts[np.argmax(bad), 1]
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"points must be at least radius = {r} from the walls (|y| <= {half - r}); "
                 f"got y = {y!r}"
             )
@@ -437,7 +439,7 @@ def disk_average(
     r = _positive(radius, "radius")
     for name, value in (("radial_nodes", radial_nodes), ("angular_nodes", angular_nodes)):
         if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-            raise ValueError(f"{name} must be a positive integer; got {value!r}")
+            raise InvalidArgumentError(f"{name} must be a positive integer; got {value!r}")
     t, wt = np.polynomial.legendre.leggauss(int(radial_nodes))
     rad = 0.5 * r * (1.0 + t)
     # Normalised weights: sum_i (r/2) w_i rad_i * (2 pi / N) / (pi r^2) = w_i rad_i / (r N).
@@ -490,22 +492,24 @@ def elastic_strip(
     try:
         nu_f = float(nu)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"nu must be a number in (-1, 1); got {nu!r}") from err
+        raise InvalidArgumentError(f"nu must be a number in (-1, 1); got {nu!r}") from err
     if not (math.isfinite(nu_f) and -1.0 < nu_f < 1.0):
-        raise ValueError(f"nu must be a number in (-1, 1); got {nu!r}")
+        raise InvalidArgumentError(f"nu must be a number in (-1, 1); got {nu!r}")
     width = _positive(width, "width")
     height = _positive(height, "height")
     load_width = _positive(load_width, "load_width")
     if modes is None:
         n_modes = default_modes(width, load_width)
         if n_modes > _MAX_AUTO_MODES:
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"load_width = {load_width} in width = {width} needs {n_modes} modes; "
                 "pass modes explicitly"
             )
     else:
         if not isinstance(modes, (int, np.integer)) or isinstance(modes, bool) or modes < 0:
-            raise ValueError(f"modes must be a non-negative integer or None; got {modes!r}")
+            raise InvalidArgumentError(
+                f"modes must be a non-negative integer or None; got {modes!r}"
+            )
         n_modes = int(modes)
 
     n = np.arange(n_modes + 1)

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.observables.response import DepthProfile, _check_positive, _stack_profiles
 from isostatic.seeding import as_generator
 
@@ -145,34 +146,36 @@ def _checked_cone_inputs(profiles, bin_centres, depth, component, central_window
     arr = _stack_profiles(profiles)
     if arr.ndim == 3:
         if component not in (0, 1):
-            raise ValueError(f"component must be 0 or 1; got {component!r}")
+            raise InvalidArgumentError(f"component must be 0 or 1; got {component!r}")
         arr = arr[:, :, component]
     r, nbins = arr.shape
     x = np.asarray(bin_centres, dtype=np.float64)
     if x.shape != (nbins,):
-        raise ValueError(f"bin_centres must have shape ({nbins},); got {x.shape}")
+        raise InvalidArgumentError(f"bin_centres must have shape ({nbins},); got {x.shape}")
     if nbins < 3:
-        raise ValueError(f"profiles need at least 3 bins; got nbins = {nbins}")
+        raise InvalidArgumentError(f"profiles need at least 3 bins; got nbins = {nbins}")
     steps = np.diff(x)
     if not np.allclose(steps, steps[0], rtol=1e-9, atol=0.0) or steps[0] <= 0:
-        raise ValueError("bin_centres must be increasing and equally spaced")
+        raise InvalidArgumentError("bin_centres must be increasing and equally spaced")
     depth = _check_positive("depth", depth)
     if not (np.isfinite(central_window) and central_window >= 0):
-        raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
+        raise InvalidArgumentError(
+            f"central_window must be finite and >= 0; got {central_window!r}"
+        )
     if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
-        raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
+        raise InvalidArgumentError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
     if orientation not in ("auto", "positive", "negative"):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
         )
     if statistic not in STATISTICS:
-        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
+        raise InvalidArgumentError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError("profiles must be finite")
+        raise InvalidArgumentError("profiles must be finite")
     if not np.any(arr):
         # Issue 13: an all-zero average has its "peaks" at the first bins and would give a
         # believable angle (atan(first bin centre / depth)); there is nothing to measure.
-        raise ValueError(
+        raise InvalidArgumentError(
             f"every profile is zero in all {nbins} bins (no contact in the strip of any of the "
             f"{r} realisations): no light cone can be measured; check strip_height and depth"
         )
@@ -354,34 +357,38 @@ def _checked_depth_inputs(profiles, bin_centres, depths, component, statistic, o
     arr = np.asarray(profiles, dtype=np.float64)
     if arr.ndim == 4:
         if component not in (0, 1):
-            raise ValueError(f"component must be 0 or 1; got {component!r}")
+            raise InvalidArgumentError(f"component must be 0 or 1; got {component!r}")
         arr = arr[..., component]
     if arr.ndim != 3:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"profiles must have shape (R, D, nbins) or (R, D, nbins, 2); got {arr.shape}"
         )
     _, n_d, nbins = arr.shape
     d = np.asarray(depths, dtype=np.float64).reshape(-1)
     if d.shape != (n_d,) or not np.all(np.isfinite(d) & (d > 0)):
-        raise ValueError(f"depths must be {n_d} finite positive numbers; got {depths!r}")
+        raise InvalidArgumentError(f"depths must be {n_d} finite positive numbers; got {depths!r}")
     x = np.asarray(bin_centres, dtype=np.float64)
     if x.shape != (nbins,) or nbins < 3:
-        raise ValueError(f"bin_centres must have shape ({nbins},) with nbins >= 3; got {x.shape}")
+        raise InvalidArgumentError(
+            f"bin_centres must have shape ({nbins},) with nbins >= 3; got {x.shape}"
+        )
     steps = np.diff(x)
     if not np.allclose(steps, steps[0], rtol=1e-9, atol=0.0) or steps[0] <= 0:
-        raise ValueError("bin_centres must be increasing and equally spaced")
+        raise InvalidArgumentError("bin_centres must be increasing and equally spaced")
     if statistic not in STATISTICS:
-        raise ValueError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
+        raise InvalidArgumentError(f"statistic must be one of {STATISTICS}; got {statistic!r}")
     if orientation not in ("auto", "positive", "negative"):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"orientation must be 'auto', 'positive' or 'negative'; got {orientation!r}"
         )
     if not (np.isfinite(central_window) and central_window >= 0):
-        raise ValueError(f"central_window must be finite and >= 0; got {central_window!r}")
+        raise InvalidArgumentError(
+            f"central_window must be finite and >= 0; got {central_window!r}"
+        )
     if not (isinstance(n_bootstrap, (int, np.integer)) and n_bootstrap >= 0):
-        raise ValueError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
+        raise InvalidArgumentError(f"n_bootstrap must be a non-negative int; got {n_bootstrap!r}")
     if not (np.isfinite(edge_fraction) and 0 < edge_fraction <= 1):
-        raise ValueError(f"edge_fraction must lie in (0, 1]; got {edge_fraction!r}")
+        raise InvalidArgumentError(f"edge_fraction must lie in (0, 1]; got {edge_fraction!r}")
     return arr, x, d
 
 
@@ -605,7 +612,7 @@ def response_tail(
     arr = _stack_profiles(profiles)
     if arr.ndim == 3:
         if component not in (0, 1):
-            raise ValueError(f"component must be 0 or 1; got {component!r}")
+            raise InvalidArgumentError(f"component must be 0 or 1; got {component!r}")
         arr = arr[:, :, component]
     bw = _check_positive("bin_width", bin_width)
     m = np.abs(arr).sum(axis=1) * bw

@@ -51,7 +51,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from isostatic.errors import IsostaticError
+from isostatic.errors import InvalidArgumentError, IsostaticError
 from isostatic.floors.cuts import straight_floor_beads, with_floor_and_ceiling
 from isostatic.mechanics.solvers import ForceSolver
 from isostatic.network import ContactNetwork
@@ -96,15 +96,15 @@ def moduli_loads(
     """
     if line_height is None:
         if "floor_height" not in network.info or network.box is None:
-            raise ValueError(
+            raise InvalidArgumentError(
                 "line_height is required for a network without info['floor_height'] and a box"
             )
         line_height = float(network.info["floor_height"]) + 0.5 * network.box[1]
     beads = straight_floor_beads(network, line_height)
     if beads.size == 0:
-        raise ValueError(f"the line y = line_height = {line_height!r} crosses no bead")
+        raise InvalidArgumentError(f"the line y = line_height = {line_height!r} crosses no bead")
     if np.any(network.fixed[beads]):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"the line y = line_height = {line_height!r} crosses fixed beads "
             f"{np.flatnonzero(network.fixed[beads]).tolist()[:10]}; its force would be absorbed"
         )
@@ -193,9 +193,11 @@ def _check_fraction(name: str, value: float) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number in (0, 1); got {name}={value!r}") from exc
+        raise InvalidArgumentError(
+            f"{name} must be a number in (0, 1); got {name}={value!r}"
+        ) from exc
     if not (math.isfinite(v) and 0 <= v < 1):
-        raise ValueError(f"{name} must be a number in [0, 1); got {name}={value!r}")
+        raise InvalidArgumentError(f"{name} must be a number in [0, 1); got {name}={value!r}")
     return v
 
 
@@ -239,9 +241,11 @@ def effective_moduli(
     margin = _check_fraction("margin", margin)
     region_height = _check_fraction("region_height", region_height)
     if region_height <= 0:
-        raise ValueError(f"region_height must be positive; got region_height={region_height!r}")
+        raise InvalidArgumentError(
+            f"region_height must be positive; got region_height={region_height!r}"
+        )
     if 0.5 + margin + region_height > 1.0 + 1e-12:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"the averaging region (margin={margin!r}, region_height={region_height!r}) reaches "
             "beyond the ceiling: need 0.5 + margin + region_height <= 1"
         )
@@ -319,7 +323,7 @@ def ensemble_moduli(
     """
     region_height = 0.5 - 2.0 * _check_fraction("margin", margin)
     if region_height <= 0:
-        raise ValueError(f"margin must be below 0.25; got margin={margin!r}")
+        raise InvalidArgumentError(f"margin must be below 0.25; got margin={margin!r}")
     records = []
     for p, net in enumerate(networks):
         start = time.perf_counter()

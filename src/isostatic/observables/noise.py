@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.observables.response import DepthProfile, _stack_profiles
 from isostatic.seeding import as_generator
 
@@ -81,31 +82,33 @@ def noise_function(
     arr = _stack_profiles(profiles)
     if arr.ndim == 3:
         if component not in (0, 1):
-            raise ValueError(f"component must be 0 or 1; got {component!r}")
+            raise InvalidArgumentError(f"component must be 0 or 1; got {component!r}")
         arr = arr[:, :, component]
     r = arr.shape[0]
     sizes = np.atleast_1d(np.asarray(n_realisations))
     if sizes.ndim != 1 or sizes.size == 0 or not np.issubdtype(sizes.dtype, np.integer):
-        raise ValueError(f"n_realisations must be integers; got {n_realisations!r}")
+        raise InvalidArgumentError(f"n_realisations must be integers; got {n_realisations!r}")
     members = None
     units = r
     if one_per_group:
         if groups is None:
-            raise ValueError("one_per_group=True needs groups (the pack of each realisation)")
+            raise InvalidArgumentError(
+                "one_per_group=True needs groups (the pack of each realisation)"
+            )
         g = np.asarray(groups).reshape(-1)
         if g.shape != (r,):
-            raise ValueError(f"groups must have shape ({r},); got {g.shape}")
+            raise InvalidArgumentError(f"groups must have shape ({r},); got {g.shape}")
         _, inverse = np.unique(g, return_inverse=True)
         members = [np.flatnonzero(inverse == u) for u in range(int(inverse.max()) + 1)]
         units = len(members)
     if np.any(sizes < 1) or np.any(2 * sizes > units):
         what = "n_groups" if one_per_group else "R"
-        raise ValueError(
+        raise InvalidArgumentError(
             f"n_realisations must lie in 1..{what}//2 = 1..{units // 2} ({what} = {units}); "
             f"got {sizes.tolist()}"
         )
     if not (isinstance(n_splits, (int, np.integer)) and n_splits >= 1):
-        raise ValueError(f"n_splits must be a positive int; got {n_splits!r}")
+        raise InvalidArgumentError(f"n_splits must be a positive int; got {n_splits!r}")
     rng = as_generator(seed)
     values = np.empty((sizes.size, n_splits))
     for a, size in enumerate(sizes.tolist()):

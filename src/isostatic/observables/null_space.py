@@ -29,6 +29,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.floors.cuts import floor_cut
 from isostatic.mechanics.rank import rank_analysis
 from isostatic.network import ContactNetwork
@@ -85,11 +86,11 @@ class FloorNullSpace:
 def floor_heights(network: ContactNetwork, spacing: float = 2.0, count: int | None = None):
     """Floor heights ``0, spacing, 2 spacing, ...`` below L_y (at most ``count`` of them)."""
     if not (math.isfinite(spacing) and spacing > 0):
-        raise ValueError(f"spacing must be finite and positive; got spacing={spacing!r}")
+        raise InvalidArgumentError(f"spacing must be finite and positive; got spacing={spacing!r}")
     heights = np.arange(0.0, network.box[1] - 1e-9, spacing)
     if count is not None:
         if int(count) != count or count < 1:
-            raise ValueError(f"count must be a positive integer; got count={count!r}")
+            raise InvalidArgumentError(f"count must be a positive integer; got count={count!r}")
         heights = heights[: int(count)]
     return heights
 
@@ -197,10 +198,12 @@ def decay_profile(
     floor), so a bin far from the floor averages over the packs tall enough to reach it.
     """
     if not (math.isfinite(bin_width) and bin_width > 0):
-        raise ValueError(f"bin_width must be finite and positive; got bin_width={bin_width!r}")
+        raise InvalidArgumentError(
+            f"bin_width must be finite and positive; got bin_width={bin_width!r}"
+        )
     floors = list(floors)
     if not floors:
-        raise ValueError("decay_profile needs at least one floor")
+        raise InvalidArgumentError("decay_profile needs at least one floor")
     z_top = max(0.5 * f.box_height for f in floors)
     n_bins = max(1, math.ceil(z_top / bin_width))
     s1 = np.zeros(n_bins)
@@ -287,7 +290,7 @@ def dimension_statistics(groups: Mapping[int, Sequence[FloorNullSpace]]) -> Dime
     """
     keys = sorted(groups)
     if not keys or any(len(groups[k]) == 0 for k in keys):
-        raise ValueError("dimension_statistics needs at least one floor in every group")
+        raise InvalidArgumentError("dimension_statistics needs at least one floor in every group")
     mean, sem, length, alpha, sem_a, fits, nf = [], [], [], [], [], [], []
     all_alpha = []
     for k in keys:
@@ -463,7 +466,7 @@ def null_space_statistics(
                     failures.append(f"N={n_beads} pack {p} height {h:g}: {exc}")
     groups = {k: v for k, v in groups.items() if v}
     if not groups:
-        raise ValueError("no floor could be analysed: " + "; ".join(failures[:5]))
+        raise InvalidArgumentError("no floor could be analysed: " + "; ".join(failures[:5]))
     every = [f for v in groups.values() for f in v]
     profiles = {k: decay_profile(v, bin_width=bin_width) for k, v in groups.items()}
     methods: dict[str, int] = {}

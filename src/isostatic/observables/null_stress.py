@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.seeding import as_generator
 
 __all__ = [
@@ -53,10 +54,10 @@ def _finite_float(value: float, name: str, *, positive: bool = False) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be a finite number; got {value!r}") from err
+        raise InvalidArgumentError(f"{name} must be a finite number; got {value!r}") from err
     if not math.isfinite(v) or (positive and v <= 0):
         kind = "a positive finite number" if positive else "a finite number"
-        raise ValueError(f"{name} must be {kind}; got {value!r}")
+        raise InvalidArgumentError(f"{name} must be {kind}; got {value!r}")
     return v
 
 
@@ -64,9 +65,9 @@ def _range(value: tuple[float, float], name: str) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be a pair (low, high); got {value!r}") from err
+        raise InvalidArgumentError(f"{name} must be a pair (low, high); got {value!r}") from err
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"{name} must be finite with low < high; got {value!r}")
+        raise InvalidArgumentError(f"{name} must be finite with low < high; got {value!r}")
     return lo, hi
 
 
@@ -117,7 +118,7 @@ def sample_locations(
     """
     rng = as_generator(seed)
     if not isinstance(n_points, (int, np.integer)) or isinstance(n_points, bool) or n_points < 1:
-        raise ValueError(f"n_points must be a positive integer; got {n_points!r}")
+        raise InvalidArgumentError(f"n_points must be a positive integer; got {n_points!r}")
     x_lo, x_hi = _range(x_range, "x_range")
     y_lo, y_hi = _range(y_range, "y_range")
     sx, sy = (_finite_float(v, "source") for v in source)
@@ -127,14 +128,16 @@ def sample_locations(
     margin = w if wall_margin is None else wall_margin
     margin = _finite_float(margin, "wall_margin")
     if d_min < 0:
-        raise ValueError(f"min_source_distance must be >= 0; got {min_source_distance!r}")
+        raise InvalidArgumentError(f"min_source_distance must be >= 0; got {min_source_distance!r}")
     if margin < 0:
-        raise ValueError(f"wall_margin must be >= 0; got {wall_margin!r}")
+        raise InvalidArgumentError(f"wall_margin must be >= 0; got {wall_margin!r}")
     if period is not None:
         period = _finite_float(period, "period", positive=True)
     lo, hi = y_lo + margin, y_hi - margin
     if not lo < hi:
-        raise ValueError(f"wall_margin = {margin} leaves no room between y_range = {(y_lo, y_hi)}")
+        raise InvalidArgumentError(
+            f"wall_margin = {margin} leaves no room between y_range = {(y_lo, y_hi)}"
+        )
 
     out = np.empty((0, 2))
     batch = max(2 * int(n_points), 1024)
@@ -149,7 +152,7 @@ def sample_locations(
         out = np.concatenate([out, pts[ok]])
         drawn += batch
         if drawn >= 1_000_000 and out.shape[0] < 1e-4 * drawn:
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"min_source_distance = {d_min} excludes (almost) all of the window "
                 f"x_range = {(x_lo, x_hi)}, y in [{lo}, {hi}]"
             )
@@ -178,12 +181,14 @@ def stress_ratios(
     """
     s = np.asarray(sigma, dtype=np.float64)
     if s.ndim != 3 or s.shape[1:] != (2, 2):
-        raise ValueError(f"sigma must have shape (k, 2, 2); got shape {s.shape}")
+        raise InvalidArgumentError(f"sigma must have shape (k, 2, 2); got shape {s.shape}")
     if not np.all(np.isfinite(s)):
-        raise ValueError("sigma must be finite")
+        raise InvalidArgumentError("sigma must be finite")
     frac = _finite_float(min_sigma_yy_fraction, "min_sigma_yy_fraction")
     if not 0.0 <= frac < 1.0:
-        raise ValueError(f"min_sigma_yy_fraction must be in [0, 1); got {min_sigma_yy_fraction!r}")
+        raise InvalidArgumentError(
+            f"min_sigma_yy_fraction must be in [0, 1); got {min_sigma_yy_fraction!r}"
+        )
     syy = s[:, 1, 1]
     scale = np.abs(syy).max() if syy.size else 0.0
     keep = (np.abs(syy) >= frac * scale) & (syy != 0.0)
@@ -272,7 +277,7 @@ def stress_ratio_sample(
     )
     sigma = np.asarray(stress(pts), dtype=np.float64)
     if sigma.shape != (pts.shape[0], 2, 2):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"stress(points) must return shape ({pts.shape[0]}, 2, 2); got {sigma.shape}"
         )
     rxx, rxy, keep = stress_ratios(sigma, min_sigma_yy_fraction)
@@ -295,11 +300,11 @@ def _ratio_arrays(ratio_xx: np.ndarray, ratio_xy: np.ndarray) -> tuple[np.ndarra
     rxx = np.asarray(ratio_xx, dtype=np.float64)
     rxy = np.asarray(ratio_xy, dtype=np.float64)
     if rxx.ndim != 1 or rxy.shape != rxx.shape:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"ratio_xx and ratio_xy must be 1-D of equal length; got {rxx.shape}, {rxy.shape}"
         )
     if not (np.all(np.isfinite(rxx)) and np.all(np.isfinite(rxy))):
-        raise ValueError("ratio_xx and ratio_xy must be finite")
+        raise InvalidArgumentError("ratio_xx and ratio_xy must be finite")
     return rxx, rxy
 
 
@@ -370,7 +375,7 @@ def fit_null_stress(ratio_xx: np.ndarray, ratio_xy: np.ndarray) -> NullStressFit
     rxx, rxy = _ratio_arrays(ratio_xx, ratio_xy)
     n = rxx.size
     if n < 3:
-        raise ValueError(f"ratio_xx needs at least 3 points for the fits; got {n}")
+        raise InvalidArgumentError(f"ratio_xx needs at least 3 points for the fits; got {n}")
     eta = float(rxx.mean())
     std = float(rxx.std(ddof=1))
     eta_se = std / math.sqrt(n)
@@ -378,7 +383,7 @@ def fit_null_stress(ratio_xx: np.ndarray, ratio_xy: np.ndarray) -> NullStressFit
     xc = rxy - rxy.mean()
     sxx = float(xc @ xc)
     if not sxx > 0:
-        raise ValueError("ratio_xy is constant: mu of the mu-free fit is undetermined")
+        raise InvalidArgumentError("ratio_xy is constant: mu of the mu-free fit is undetermined")
     mu = float(xc @ (rxx - eta)) / sxx
     eta_free = eta - mu * float(rxy.mean())
     resid = rxx - (mu * rxy + eta_free)
@@ -464,7 +469,7 @@ def zero_shear_branches(
     tol = _finite_float(tol, "tol", positive=True)
     gap = _finite_float(gap_factor, "gap_factor")
     if not gap > 1.0:
-        raise ValueError(f"gap_factor must be > 1; got {gap_factor!r}")
+        raise InvalidArgumentError(f"gap_factor must be > 1; got {gap_factor!r}")
     sel = rxx[np.abs(rxy) <= tol]
     branches: list[ZeroShearBranch] = []
     zeros = sel[sel == 0.0]

@@ -54,7 +54,7 @@ def common_x_range(networks: Sequence[ContactNetwork], bin_width: float) -> tupl
         else:
             halves.append(0.5 * float(np.ptp(net.positions[:, 0])) + 1.0)
     if not halves:
-        raise ValueError("networks must hold at least one network")
+        raise InvalidArgumentError("networks must hold at least one network")
     m = max(0, math.floor(min(halves) / bin_width - 0.5))
     return (-(m + 0.5) * bin_width, (m + 0.5) * bin_width)
 

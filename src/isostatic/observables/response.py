@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 
 __all__ = ["DepthProfile", "average_profiles", "depth_profile", "response_vectors"]
@@ -39,7 +40,9 @@ def _as_stacked_forces(network: ContactNetwork, forces: np.ndarray) -> tuple[np.
         return f[None], False
     if f.ndim == 2 and f.shape[1] == n:
         return f, True
-    raise ValueError(f"forces must have shape (n,) = ({n},) or (k, {n}); got shape {f.shape}")
+    raise InvalidArgumentError(
+        f"forces must have shape (n,) = ({n},) or (k, {n}); got shape {f.shape}"
+    )
 
 
 def response_vectors(
@@ -72,19 +75,19 @@ def response_vectors(
     F = np.asarray(net_force, dtype=np.float64)
     if stacked:
         if F.shape != (f.shape[0], 2):
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"net_force must have shape (k, 2) = ({f.shape[0]}, 2) for stacked forces; "
                 f"got shape {F.shape}"
             )
     else:
         if F.shape != (2,):
-            raise ValueError(f"net_force must have shape (2,); got shape {F.shape}")
+            raise InvalidArgumentError(f"net_force must have shape (2,); got shape {F.shape}")
         F = F[None]
     if not (np.all(np.isfinite(f)) and np.all(np.isfinite(F))):
-        raise ValueError("forces and net_force must be finite")
+        raise InvalidArgumentError("forces and net_force must be finite")
     magnitude = np.linalg.norm(F, axis=1)
     if np.any(magnitude == 0.0):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"net_force must be non-zero (|F| = 0 for load {int(np.argmin(magnitude))}): "
             "G is defined per unit applied force"
         )
@@ -165,7 +168,7 @@ def _interval_fraction(start: np.ndarray, step: np.ndarray, lo: float, hi: float
 def _check_positive(name: str, value: float) -> float:
     v = float(value)
     if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be finite and positive; got {value!r}")
+        raise InvalidArgumentError(f"{name} must be finite and positive; got {value!r}")
     return v
 
 
@@ -224,26 +227,30 @@ def depth_profile(
     G = np.asarray(G, dtype=np.float64)
     n = network.n_contacts
     if G.shape[-2:] != (n, 2) or G.ndim not in (2, 3):
-        raise ValueError(f"G must have shape (n, 2) = ({n}, 2) or (k, {n}, 2); got {G.shape}")
+        raise InvalidArgumentError(
+            f"G must have shape (n, 2) = ({n}, 2) or (k, {n}, 2); got {G.shape}"
+        )
     locations = np.asarray(locations, dtype=np.float64)
     if locations.shape != (n, 2):
-        raise ValueError(f"locations must have shape ({n}, 2); got {locations.shape}")
+        raise InvalidArgumentError(f"locations must have shape ({n}, 2); got {locations.shape}")
     origin_arr = np.asarray(origin, dtype=np.float64)
     if origin_arr.shape != (2,) or not np.all(np.isfinite(origin_arr)):
-        raise ValueError(f"origin must be a finite (x, y) pair; got {origin!r}")
+        raise InvalidArgumentError(f"origin must be a finite (x, y) pair; got {origin!r}")
     depth = float(depth)
     if not (np.isfinite(depth) and depth >= 0):
-        raise ValueError(f"depth must be finite and non-negative; got {depth!r}")
+        raise InvalidArgumentError(f"depth must be finite and non-negative; got {depth!r}")
     bw_requested = _check_positive("bin_width", bin_width)
     height = _check_positive("strip_height", strip_height)
     if weighting not in ("point", "segment"):
-        raise ValueError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
+        raise InvalidArgumentError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
     periodic_x = network.periodic[0]
     periodic_y = network.periodic[1]
     if x_range is not None:
         lo_x, hi_x = (float(x_range[0]), float(x_range[1]))
         if not (np.isfinite(lo_x) and np.isfinite(hi_x) and hi_x > lo_x):
-            raise ValueError(f"x_range must be (xmin, xmax) with xmin < xmax; got {x_range!r}")
+            raise InvalidArgumentError(
+                f"x_range must be (xmin, xmax) with xmin < xmax; got {x_range!r}"
+            )
 
     y_line = origin_arr[1] - depth
     rel = locations - origin_arr
@@ -320,11 +327,11 @@ def _stack_profiles(profiles: np.ndarray | Sequence[DepthProfile]) -> np.ndarray
         else:
             arr = np.asarray(items, dtype=np.float64)
     if arr.ndim not in (2, 3):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"profiles must have shape (R, nbins) or (R, nbins, 2); got shape {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
-        raise ValueError("profiles must be finite")
+        raise InvalidArgumentError("profiles must be finite")
     return arr
 
 
@@ -346,5 +353,7 @@ def average_profiles(
     arr = _stack_profiles(profiles)
     r = arr.shape[0]
     if r < 2:
-        raise ValueError(f"profiles must hold at least 2 realisations for an error; got R = {r}")
+        raise InvalidArgumentError(
+            f"profiles must hold at least 2 realisations for an error; got R = {r}"
+        )
     return arr.mean(axis=0), arr.std(axis=0, ddof=1) / np.sqrt(r)

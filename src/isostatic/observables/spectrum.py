@@ -23,7 +23,7 @@ import dataclasses
 import numpy as np
 import scipy.linalg
 
-from isostatic.errors import RankDeterminationError
+from isostatic.errors import InvalidArgumentError, RankDeterminationError
 from isostatic.mechanics.matrices import contact_matrix
 from isostatic.mechanics.rank import RANK_RTOL
 from isostatic.network import ContactNetwork
@@ -117,20 +117,20 @@ def density_of_states(
         A singular value lies too close to the rank tolerance.
     """
     if not (isinstance(bins, (int, np.integer)) and not isinstance(bins, bool) and bins >= 1):
-        raise ValueError(f"bins must be a positive int; got {bins!r}")
+        raise InvalidArgumentError(f"bins must be a positive int; got {bins!r}")
     if omega_max is not None and not (np.isfinite(omega_max) and omega_max > 0):
-        raise ValueError(f"omega_max must be finite and positive; got {omega_max!r}")
+        raise InvalidArgumentError(f"omega_max must be finite and positive; got {omega_max!r}")
     if not (np.isfinite(gap_factor) and gap_factor >= 1):
-        raise ValueError(f"gap_factor must be >= 1; got {gap_factor!r}")
+        raise InvalidArgumentError(f"gap_factor must be >= 1; got {gap_factor!r}")
     m_sparse = contact_matrix(network)
     n_rows, n_cols = m_sparse.shape
     if n_rows > max_rows and not force:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"D has 2N = {n_rows} rows, above max_rows = {max_rows} for the dense computation; "
             "pass force=True (time grows as (2N)^3) or raise max_rows"
         )
     if n_rows == 0:
-        raise ValueError("the network has no free beads: D is empty")
+        raise InvalidArgumentError("the network has no free beads: D is empty")
     if n_cols:
         s = scipy.linalg.svdvals(m_sparse.toarray(), check_finite=False)
     else:

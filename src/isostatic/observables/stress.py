@@ -19,6 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 
 __all__ = ["chord_length", "coarse_grained_stress", "region_average_stress"]
@@ -68,9 +69,11 @@ def _stacked(network: ContactNetwork, forces: np.ndarray) -> tuple[np.ndarray, b
     elif f.ndim == 2 and f.shape[1] == n:
         stacked = True
     else:
-        raise ValueError(f"forces must have shape (n,) = ({n},) or (k, {n}); got shape {f.shape}")
+        raise InvalidArgumentError(
+            f"forces must have shape (n,) = ({n},) or (k, {n}); got shape {f.shape}"
+        )
     if not np.all(np.isfinite(f)):
-        raise ValueError("forces must be finite")
+        raise InvalidArgumentError("forces must be finite")
     return f, stacked
 
 
@@ -129,10 +132,12 @@ def coarse_grained_stress(
     f, stacked = _stacked(network, forces)
     w = float(width)
     if not (np.isfinite(w) and w > 0):
-        raise ValueError(f"width must be finite and positive; got {width!r}")
+        raise InvalidArgumentError(f"width must be finite and positive; got {width!r}")
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
-        raise ValueError(f"points must be a finite array of shape (P, 2); got shape {pts.shape}")
+        raise InvalidArgumentError(
+            f"points must be a finite array of shape (P, 2); got shape {pts.shape}"
+        )
     n = network.n_contacts
     n_pts = pts.shape[0]
     if n == 0 or n_pts == 0:
@@ -236,16 +241,18 @@ def region_average_stress(
     try:
         x0, x1, y0, y1 = (float(v) for v in region)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"region must be (x0, x1, y0, y1); got {region!r}") from exc
+        raise InvalidArgumentError(f"region must be (x0, x1, y0, y1); got {region!r}") from exc
     if not all(np.isfinite(v) for v in (x0, x1, y0, y1)) or x1 <= x0 or y1 <= y0:
-        raise ValueError(f"region must be finite with x0 < x1 and y0 < y1; got {region!r}")
+        raise InvalidArgumentError(
+            f"region must be finite with x0 < x1 and y0 < y1; got {region!r}"
+        )
     if weighting not in ("point", "segment"):
-        raise ValueError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
+        raise InvalidArgumentError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
     lo = np.array([x0, y0])
     hi = np.array([x1, y1])
     for axis in (0, 1):
         if network.periodic[axis] and hi[axis] - lo[axis] > network.box[axis] * (1 + 1e-12):
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"region extent along {'xy'[axis]} ({hi[axis] - lo[axis]}) exceeds the periodic "
                 f"box length {network.box[axis]}"
             )

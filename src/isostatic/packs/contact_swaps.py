@@ -128,7 +128,7 @@ DEFAULT_NEIGHBOUR_FACTOR = 1.4
 # ---------------------------------------------------------------------------- targets
 def _check_bins(bins: Any) -> int:
     if isinstance(bins, bool) or not isinstance(bins, numbers.Integral) or bins < 1:
-        raise ValueError(f"bins must be an integer >= 1; got bins={bins!r}")
+        raise InvalidArgumentError(f"bins must be an integer >= 1; got bins={bins!r}")
     return int(bins)
 
 
@@ -174,13 +174,13 @@ def folded_density(
     bins = _check_bins(bins)
     packs = [networks] if isinstance(networks, ContactNetwork) else list(networks)
     if not packs:
-        raise ValueError("networks must hold at least one ContactNetwork; got none")
+        raise InvalidArgumentError("networks must hold at least one ContactNetwork; got none")
     counts = np.zeros(bins)
     for net in packs:
         theta = _folded(net)[_counted(net)]
         counts += np.bincount(_bin_of(theta, bins), minlength=bins)
     if counts.sum() == 0:
-        raise ValueError("networks have no contact between free beads to count")
+        raise InvalidArgumentError("networks have no contact between free beads to count")
     h = 0.5 * np.pi / bins
     return AngleDistribution(counts / (counts.sum() * h), np.linspace(0.0, 0.5 * np.pi, bins + 1))
 
@@ -190,9 +190,11 @@ def _normalised_target(target: Any) -> np.ndarray:
         target = target.density
     t = np.asarray(target, dtype=np.float64)
     if t.ndim != 1 or t.size < 1:
-        raise ValueError(f"target must be a 1-d density on equal bins of [0, pi/2]; got {t.shape}")
+        raise InvalidArgumentError(
+            f"target must be a 1-d density on equal bins of [0, pi/2]; got {t.shape}"
+        )
     if not np.all(np.isfinite(t)) or np.any(t < 0) or t.sum() <= 0:
-        raise ValueError("target must be finite, non-negative and not all zero")
+        raise InvalidArgumentError("target must be finite, non-negative and not all zero")
     h = 0.5 * np.pi / t.size
     return t / (t.sum() * h)
 
@@ -226,7 +228,7 @@ def neighbour_pairs(
     """
     factor = float(factor)
     if not (math.isfinite(factor) and factor >= 1.0):
-        raise ValueError(f"neighbours factor must be finite and >= 1; got {factor!r}")
+        raise InvalidArgumentError(f"neighbours factor must be finite and >= 1; got {factor!r}")
     pos = np.array(network.positions, copy=True)
     r = network.radii
     reach = factor * 2.0 * float(r.max())
@@ -331,7 +333,7 @@ class SwapRecord:
         """
         w = int(window or self.window)
         if w < 1:
-            raise ValueError(f"window must be >= 1; got {window!r}")
+            raise InvalidArgumentError(f"window must be >= 1; got {window!r}")
         if self.attempts == 0:
             return np.zeros(0, np.int64), np.zeros(0)
         ends = np.arange(w, self.attempts + w, w)
@@ -381,7 +383,7 @@ class _Basis:
             self._matrix(self.rows4[self.cols], self.vals4[self.cols])
         )
         if lu is None or kappa >= KAPPA_LIMIT:
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"network: the contact matrix ({m} x {rows4.shape[0]}) is singular or too "
                 f"ill-conditioned (1-norm condition estimate {kappa:.3g} >= {KAPPA_LIMIT:.0e}); "
                 "swap_contacts needs M of full row rank (e.g. a floor cut needs a hard ceiling)"
@@ -421,7 +423,9 @@ class _Basis:
             self._matrix(self.rows4[self.cols], self.vals4[self.cols])
         )
         if lu is None or kappa >= KAPPA_LIMIT:  # accepted moves never get here; a safeguard
-            raise ValueError(f"basis lost full rank on refactorisation (condition {kappa:.3g})")
+            raise InvalidArgumentError(
+                f"basis lost full rank on refactorisation (condition {kappa:.3g})"
+            )
         self._install(lu, inv)
 
     # -- solves with the product form
@@ -551,7 +555,7 @@ def _initial_basis(
 ) -> np.ndarray:
     n = rows4.shape[0]
     if m > n:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"network: M is {m} x {n} (more force-balance equations than contacts), so it cannot "
             "have full row rank; swap_contacts needs an isostatic or hyperstatic network"
         )
@@ -588,7 +592,7 @@ def _initial_basis(
 
 def _check_positive_int(name: str, value: Any, minimum: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {name}={value!r}")
+        raise InvalidArgumentError(f"{name} must be an integer >= {minimum}; got {name}={value!r}")
     return int(value)
 
 
@@ -836,7 +840,9 @@ def swap_contacts(
     """
     start = time.perf_counter()
     if not isinstance(network, ContactNetwork):
-        raise ValueError(f"network must be a ContactNetwork; got {type(network).__name__}")
+        raise InvalidArgumentError(
+            f"network must be a ContactNetwork; got {type(network).__name__}"
+        )
     t = _normalised_target(target)
     n_bins = t.size
     h = 0.5 * np.pi / n_bins
@@ -844,7 +850,7 @@ def swap_contacts(
     window = _check_positive_int("window", window)
     refactor_every = _check_positive_int("refactor_every", refactor_every)
     if not (isinstance(stop_rate, numbers.Real) and 0.0 < stop_rate <= 1.0):
-        raise ValueError(f"stop_rate must be in (0, 1]; got stop_rate={stop_rate!r}")
+        raise InvalidArgumentError(f"stop_rate must be in (0, 1]; got stop_rate={stop_rate!r}")
     rng = as_generator(seed)
 
     contacts = np.array(network.contacts, dtype=np.int64)

@@ -9,6 +9,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.floors.cuts import _cut_ends, offset_from_line
 from isostatic.network import ContactNetwork, minimum_image
 
@@ -41,7 +42,7 @@ def nearest_neighbour_contacts(network: ContactNetwork, *, factor: float = 1.2) 
     """
     factor = float(factor)
     if not (math.isfinite(factor) and factor >= 1.0):
-        raise ValueError(f"factor must be finite and >= 1; got factor={factor!r}")
+        raise InvalidArgumentError(f"factor must be finite and >= 1; got factor={factor!r}")
     pos = np.array(network.positions, copy=True)
     n_beads = network.n_beads
     r = network.radii

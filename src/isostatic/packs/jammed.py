@@ -124,6 +124,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 from isostatic.packs import _fire
 from isostatic.seeding import as_generator
@@ -159,7 +160,7 @@ def isostatic_target(n_nonrattlers: int, target: str = "paper") -> int:
     ``"paper"``: ``2 N'``; ``"goodrich"``: ``2 N' - 1``. See the module docstring.
     """
     if target not in _TARGETS:
-        raise ValueError(f"target must be one of {_TARGETS}; got {target!r}")
+        raise InvalidArgumentError(f"target must be one of {_TARGETS}; got {target!r}")
     return 2 * int(n_nonrattlers) - (1 if target == "goodrich" else 0)
 
 
@@ -214,50 +215,56 @@ def _radii(n_beads: int, alpha: float, dispersity: str, rng: np.random.Generator
 
 def _validate(n_beads, alpha, dispersity, target, kw) -> None:
     if isinstance(n_beads, bool) or not isinstance(n_beads, (int, np.integer)):
-        raise ValueError(f"n_beads must be an integer; got {n_beads!r}")
+        raise InvalidArgumentError(f"n_beads must be an integer; got {n_beads!r}")
     if n_beads < _MIN_BEADS:
-        raise ValueError(f"n_beads must be >= {_MIN_BEADS}; got {n_beads}")
+        raise InvalidArgumentError(f"n_beads must be >= {_MIN_BEADS}; got {n_beads}")
     if (
         isinstance(alpha, bool)
         or not isinstance(alpha, (int, float, np.integer, np.floating))
         or not (np.isfinite(alpha) and alpha >= 1.0)
     ):
-        raise ValueError(f"alpha must be finite and >= 1; got {alpha!r}")
+        raise InvalidArgumentError(f"alpha must be finite and >= 1; got {alpha!r}")
     if dispersity not in _DISPERSITIES:
-        raise ValueError(f"dispersity must be one of {_DISPERSITIES}; got {dispersity!r}")
+        raise InvalidArgumentError(f"dispersity must be one of {_DISPERSITIES}; got {dispersity!r}")
     if target not in _TARGETS:
-        raise ValueError(f"target must be one of {_TARGETS}; got {target!r}")
+        raise InvalidArgumentError(f"target must be one of {_TARGETS}; got {target!r}")
     phi_init = kw["phi_init"]
     if not (0.05 <= phi_init <= 0.82):
-        raise ValueError(f"phi_init must lie in [0.05, 0.82] (below jamming); got {phi_init!r}")
+        raise InvalidArgumentError(
+            f"phi_init must lie in [0.05, 0.82] (below jamming); got {phi_init!r}"
+        )
     for name in ("dphi0", "dphi_min", "force_tol", "contact_overlap", "dt0", "dt_max", "skin"):
         value = kw[name]
         if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be finite and positive; got {value!r}")
+            raise InvalidArgumentError(f"{name} must be finite and positive; got {value!r}")
     if kw["dphi_min"] >= kw["dphi0"]:
-        raise ValueError(f"dphi_min must be < dphi0 = {kw['dphi0']}; got {kw['dphi_min']!r}")
+        raise InvalidArgumentError(
+            f"dphi_min must be < dphi0 = {kw['dphi0']}; got {kw['dphi_min']!r}"
+        )
     if kw["dt_max"] < kw["dt0"]:
-        raise ValueError(f"dt_max must be >= dt0 = {kw['dt0']}; got {kw['dt_max']!r}")
+        raise InvalidArgumentError(f"dt_max must be >= dt0 = {kw['dt0']}; got {kw['dt_max']!r}")
     for name in ("pressure_window", "accept_window"):
         lo, hi = kw[name]
         if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-            raise ValueError(f"{name} must be (lo, hi) with 0 < lo < hi; got {kw[name]!r}")
+            raise InvalidArgumentError(
+                f"{name} must be (lo, hi) with 0 < lo < hi; got {kw[name]!r}"
+            )
     plo, phi_ = kw["pressure_window"]
     alo, ahi = kw["accept_window"]
     if not (alo <= plo and phi_ <= ahi):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"pressure_window {kw['pressure_window']!r} must lie inside "
             f"accept_window {kw['accept_window']!r}"
         )
     if kw["contact_overlap"] <= kw["force_tol"]:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"contact_overlap must exceed force_tol = {kw['force_tol']} so that force-free "
             f"touches are not counted; got {kw['contact_overlap']!r}"
         )
     for name in ("max_steps", "max_minimisations"):
         value = kw[name]
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{name} must be a positive integer; got {value!r}")
+            raise InvalidArgumentError(f"{name} must be a positive integer; got {value!r}")
 
 
 class _Fail(Exception):

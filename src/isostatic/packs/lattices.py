@@ -111,6 +111,7 @@ import numbers
 import numpy as np
 from scipy.spatial import cKDTree
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork, minimum_image
 from isostatic.seeding import as_generator
 
@@ -191,15 +192,15 @@ LATTICE_KINDS = tuple(_GEOMETRY)
 # ---------------------------------------------------------------------------- sizing
 def _check_count(name: str, value: object, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
+        raise InvalidArgumentError(f"{name} must be an integer >= {minimum}; got {value!r}")
     if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
+        raise InvalidArgumentError(f"{name} must be an integer >= {minimum}; got {value!r}")
     return int(value)
 
 
 def _check_kind(kind: object) -> _Geometry:
     if not isinstance(kind, str) or kind not in _GEOMETRY:
-        raise ValueError(f"kind must be one of {list(LATTICE_KINDS)}; got {kind!r}")
+        raise InvalidArgumentError(f"kind must be one of {list(LATTICE_KINDS)}; got {kind!r}")
     return _GEOMETRY[kind]
 
 
@@ -300,7 +301,7 @@ def _lattice_size(kind, geom, n_beads, rows, columns) -> tuple[int, int, str]:
     """Rows, columns and the sizing rule (``"n_beads"`` or ``"rows/columns"``) of a lattice."""
     if n_beads is not None:
         if rows is not None or columns is not None:
-            raise ValueError(
+            raise InvalidArgumentError(
                 "give either n_beads or both rows and columns, not both; got "
                 f"n_beads={n_beads!r}, rows={rows!r}, columns={columns!r}"
             )
@@ -308,7 +309,7 @@ def _lattice_size(kind, geom, n_beads, rows, columns) -> tuple[int, int, str]:
         sizing = "n_beads"
     else:
         if rows is None or columns is None:
-            raise ValueError(
+            raise InvalidArgumentError(
                 "give either n_beads or both rows and columns; got "
                 f"n_beads=None, rows={rows!r}, columns={columns!r}"
             )
@@ -386,7 +387,7 @@ def _check_images(network: ContactNetwork, ideal, noise, beta, columns) -> None:
     got = network.contact_vectors()
     expected = ideal + (noise[pairs[:, 1]] - noise[pairs[:, 0]])
     if not np.allclose(got, expected, rtol=0.0, atol=1e-9):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"beta={beta!r} is too large for a box {width:.4g} wide (columns={columns}): "
             "a perturbed bond would be read across the wrong periodic image"
         )
@@ -448,16 +449,18 @@ def lattice(
     """
     geom = _check_kind(kind)
     if isinstance(beta, bool) or not isinstance(beta, numbers.Real) or not math.isfinite(beta):
-        raise ValueError(f"beta must be a finite real number >= 0; got {beta!r}")
+        raise InvalidArgumentError(f"beta must be a finite real number >= 0; got {beta!r}")
     if beta < 0:
-        raise ValueError(f"beta must be >= 0; got {beta!r}")
+        raise InvalidArgumentError(f"beta must be >= 0; got {beta!r}")
     beta = float(beta)
     if not isinstance(perturb_fixed, (bool, np.bool_)):
-        raise ValueError(f"perturb_fixed must be True or False; got {perturb_fixed!r}")
+        raise InvalidArgumentError(f"perturb_fixed must be True or False; got {perturb_fixed!r}")
     rows, columns, sizing = _lattice_size(kind, geom, n_beads, rows, columns)
     if beta > 0:
         if seed is None:
-            raise ValueError(f"seed is required when beta > 0 (beta={beta!r}); got seed=None")
+            raise InvalidArgumentError(
+                f"seed is required when beta > 0 (beta={beta!r}); got seed=None"
+            )
         rng = as_generator(seed)
     elif seed is not None:
         as_generator(seed)  # validate it even though no draw is made

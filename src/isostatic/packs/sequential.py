@@ -501,26 +501,28 @@ def minimum_width(alpha: float) -> float:
 
 def _validate(n_beads, width, alpha, dispersity, floor, overlap_tol) -> None:
     if isinstance(n_beads, bool) or not isinstance(n_beads, (int, np.integer)) or n_beads < 1:
-        raise ValueError(f"n_beads must be an integer >= 1; got n_beads={n_beads!r}")
+        raise InvalidArgumentError(f"n_beads must be an integer >= 1; got n_beads={n_beads!r}")
     if isinstance(alpha, bool) or not isinstance(alpha, (int, float, np.integer, np.floating)):
-        raise ValueError(f"alpha must be a finite real number >= 1; got alpha={alpha!r}")
+        raise InvalidArgumentError(f"alpha must be a finite real number >= 1; got alpha={alpha!r}")
     if not math.isfinite(float(alpha)) or float(alpha) < 1.0:
-        raise ValueError(f"alpha must be a finite real number >= 1; got alpha={alpha!r}")
+        raise InvalidArgumentError(f"alpha must be a finite real number >= 1; got alpha={alpha!r}")
     if dispersity not in DISPERSITIES:
-        raise ValueError(f"dispersity must be one of {DISPERSITIES}; got dispersity={dispersity!r}")
+        raise InvalidArgumentError(
+            f"dispersity must be one of {DISPERSITIES}; got dispersity={dispersity!r}"
+        )
     if floor not in FLOORS:
-        raise ValueError(f"floor must be one of {FLOORS}; got floor={floor!r}")
+        raise InvalidArgumentError(f"floor must be one of {FLOORS}; got floor={floor!r}")
     if isinstance(width, bool) or not isinstance(width, (int, float, np.integer, np.floating)):
-        raise ValueError(f"width must be a finite real number; got width={width!r}")
+        raise InvalidArgumentError(f"width must be a finite real number; got width={width!r}")
     w_min = minimum_width(float(alpha))
     if not math.isfinite(float(width)) or float(width) < w_min:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"width must be finite and at least {w_min:.4g} mean diameters for alpha={alpha!r} "
             f"(6 largest diameters, or what a floor narrower than the smallest bead needs); "
             f"got width={width!r}"
         )
     if not (isinstance(overlap_tol, (int, float)) and 0.0 <= overlap_tol <= 1e-6):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"overlap_tol must be a number in [0, 1e-6]; got overlap_tol={overlap_tol!r}"
         )
 
@@ -547,7 +549,7 @@ def _make_floor(rng: np.random.Generator, width: float, d_min: float, floor: str
     n_floor = math.ceil(width / (1.0 + hi * d_min))
     spacing = width / n_floor
     if not (1.0 + lo * d_min <= spacing <= 1.0 + hi * d_min):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"width={width!r} is too small for a floor whose gaps are narrower than the smallest "
             f"bead (diameter {d_min:.4g}); use a larger width"
         )
@@ -598,7 +600,7 @@ def _make_drawn_floor(
     n = fr.size
     slack = width - 2.0 * fr.sum() - n * g_lo
     if slack < 0 or slack > n * (g_hi - g_lo):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"width={width!r} is too small for a floor drawn from the size distribution "
             f"(alpha={alpha!r}): {n} floor beads leave a slack of {slack:.3g}; use a larger width"
         )
@@ -719,9 +721,13 @@ def sequential(
     t0 = time.perf_counter()
     _validate(n_beads, width, alpha, dispersity, floor, overlap_tol)
     if placement not in PLACEMENTS:
-        raise ValueError(f"placement must be one of {PLACEMENTS}; got placement={placement!r}")
+        raise InvalidArgumentError(
+            f"placement must be one of {PLACEMENTS}; got placement={placement!r}"
+        )
     if seed is None:
-        raise ValueError("seed is required (int, SeedSequence or Generator); got seed=None")
+        raise InvalidArgumentError(
+            "seed is required (int, SeedSequence or Generator); got seed=None"
+        )
     rng = as_generator(seed)
     seed_text = _describe_seed(seed)
     n_beads = int(n_beads)

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 
 __all__ = ["periodic_triangular_lattice"]
@@ -34,9 +35,9 @@ def periodic_triangular_lattice(columns: int, rows: int) -> ContactNetwork:
     """
     columns, rows = int(columns), int(rows)
     if columns < 3:
-        raise ValueError(f"columns must be >= 3; got columns={columns}")
+        raise InvalidArgumentError(f"columns must be >= 3; got columns={columns}")
     if rows < 4 or rows % 2:
-        raise ValueError(f"rows must be even and >= 4; got rows={rows}")
+        raise InvalidArgumentError(f"rows must be even and >= 4; got rows={rows}")
     h = math.sqrt(3.0) / 2.0
     r_idx, c_idx = np.divmod(np.arange(rows * columns), columns)
     x = c_idx + 0.5 * (r_idx % 2) + 0.25
