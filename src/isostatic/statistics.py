@@ -17,8 +17,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.optimize as sopt
-import scipy.stats as sst
 
 from isostatic.errors import InsufficientDataError, InvalidArgumentError
 
@@ -333,6 +331,8 @@ def fit_exponential(z, y, sigma=None) -> ExponentialFit:
     def model(zz, a, xi):
         return a * np.exp(-zz / xi)
 
+    import scipy.optimize as sopt  # lazy: keeps `import isostatic` light (issue 26)
+
     popt, pcov = sopt.curve_fit(
         model, z, y, p0=p0, sigma=s, absolute_sigma=s is not None, maxfev=10000
     )
@@ -388,6 +388,8 @@ class PoissonFit:
 
 def poisson_fit(counts) -> PoissonFit:
     """Fit a Poisson law to non-negative integer counts (see :class:`PoissonFit`)."""
+    import scipy.stats as sst  # lazy: scipy.stats alone is half of `import isostatic` (issue 26)
+
     c = np.asarray(counts)
     if c.ndim != 1 or c.size == 0:
         raise InvalidArgumentError("counts must be a non-empty 1-d array")

@@ -4,10 +4,15 @@ import subprocess
 import sys
 
 HEAVY = ("numba", "dask", "distributed", "zarr", "matplotlib", "snakemake")
+# scipy.stats alone took half of `import isostatic` (~1 s of 2 s); these load on first use.
+LAZY_SCIPY = ("scipy.stats", "scipy.optimize", "scipy.spatial")
 
 
 def test_import_isostatic_loads_no_heavy_package():
-    code = f"import sys, isostatic\nprint(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
+    code = (
+        "import sys, isostatic\n"
+        f"print(','.join(m for m in {HEAVY + LAZY_SCIPY!r} if m in sys.modules))\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.spatial import cKDTree
 
 from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
@@ -170,6 +169,8 @@ def coarse_grained_stress(
     img_mids = (mids[None, :, :] + shifts[:, None, :]).reshape(-1, 2)
     img_starts = (starts[None, :, :] + shifts[:, None, :]).reshape(-1, 2)
     img_contact = np.tile(np.arange(n), shifts.shape[0])
+
+    from scipy.spatial import cKDTree  # lazy: keeps `import isostatic` light
 
     seg_tree = cKDTree(img_mids)
     pt_tree = cKDTree(pts_w)
