@@ -172,6 +172,82 @@ def _check_positive(name: str, value: float) -> float:
     return v
 
 
+def _checked_profile_inputs(network, G, locations, origin, depth, bin_width, strip_height,
+                            weighting, x_range):  # fmt: skip
+    """Validated inputs of :func:`depth_profile`.
+
+    Returns ``(G, locations, origin (2,), depth, bin_width, strip_height)`` as float64.
+    """
+    G = np.asarray(G, dtype=np.float64)
+    n = network.n_contacts
+    if G.shape[-2:] != (n, 2) or G.ndim not in (2, 3):
+        raise InvalidArgumentError(
+            f"G must have shape (n, 2) = ({n}, 2) or (k, {n}, 2); got {G.shape}"
+        )
+    locations = np.asarray(locations, dtype=np.float64)
+    if locations.shape != (n, 2):
+        raise InvalidArgumentError(f"locations must have shape ({n}, 2); got {locations.shape}")
+    origin_arr = np.asarray(origin, dtype=np.float64)
+    if origin_arr.shape != (2,) or not np.all(np.isfinite(origin_arr)):
+        raise InvalidArgumentError(f"origin must be a finite (x, y) pair; got {origin!r}")
+    depth = float(depth)
+    if not (np.isfinite(depth) and depth >= 0):
+        raise InvalidArgumentError(f"depth must be finite and non-negative; got {depth!r}")
+    bw_requested = _check_positive("bin_width", bin_width)
+    height = _check_positive("strip_height", strip_height)
+    if weighting not in ("point", "segment"):
+        raise InvalidArgumentError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
+    if x_range is not None:
+        lo_x, hi_x = (float(x_range[0]), float(x_range[1]))
+        if not (np.isfinite(lo_x) and np.isfinite(hi_x) and hi_x > lo_x):
+            raise InvalidArgumentError(
+                f"x_range must be (xmin, xmax) with xmin < xmax; got {x_range!r}"
+            )
+
+    return G, locations, origin_arr, depth, bw_requested, height
+
+
+def _strip_weights(network, locations, y_line, height, weighting) -> np.ndarray:
+    """Weight (n,) of each contact in the strip ``[-h/2, h/2)`` about the line ``y = y_line``."""
+    periodic_y = network.periodic[1]
+    if weighting == "point":
+        dy = locations[:, 1] - y_line
+        if periodic_y:
+            dy = _wrap(dy, network.box[1])
+        weight = ((dy >= -0.5 * height) & (dy < 0.5 * height)).astype(np.float64)
+    else:
+        start = network.positions[network.contacts[:, 0], 1] - y_line
+        step = network.contact_vectors()[:, 1]
+        if periodic_y:
+            ly = network.box[1]
+            start = _wrap(start, ly)
+            weight = sum(
+                _interval_fraction(start + shift * ly, step, -0.5 * height, 0.5 * height)
+                for shift in (-1.0, 0.0, 1.0)
+            )
+        else:
+            weight = _interval_fraction(start, step, -0.5 * height, 0.5 * height)
+    return weight
+
+
+def _bin_span(network, rel, in_strip, bw_requested, x_range) -> tuple[float, float, int]:
+    """``(lo_x, hi_x, nbins)`` of the profile bins (relative to the origin)."""
+    periodic_x = network.periodic[0]
+    if x_range is None:
+        if periodic_x:
+            lo_x, hi_x = -0.5 * network.box[0], 0.5 * network.box[0]
+            nbins = max(1, round((hi_x - lo_x) / bw_requested))
+        else:
+            half = float(np.max(np.abs(rel[in_strip, 0]))) if np.any(in_strip) else 0.0
+            m = int(np.floor(half / bw_requested + 0.5))
+            nbins = 2 * m + 1
+            lo_x, hi_x = -(m + 0.5) * bw_requested, (m + 0.5) * bw_requested
+    else:
+        lo_x, hi_x = (float(x_range[0]), float(x_range[1]))
+        nbins = max(1, round((hi_x - lo_x) / bw_requested))
+    return lo_x, hi_x, nbins
+
+
 def depth_profile(
     network: ContactNetwork,
     G: np.ndarray,
@@ -224,69 +300,17 @@ def depth_profile(
     DepthProfile
         ``profile = (sum of weight * G in a bin) / (bin_width * strip_height)``.
     """
-    G = np.asarray(G, dtype=np.float64)
-    n = network.n_contacts
-    if G.shape[-2:] != (n, 2) or G.ndim not in (2, 3):
-        raise InvalidArgumentError(
-            f"G must have shape (n, 2) = ({n}, 2) or (k, {n}, 2); got {G.shape}"
-        )
-    locations = np.asarray(locations, dtype=np.float64)
-    if locations.shape != (n, 2):
-        raise InvalidArgumentError(f"locations must have shape ({n}, 2); got {locations.shape}")
-    origin_arr = np.asarray(origin, dtype=np.float64)
-    if origin_arr.shape != (2,) or not np.all(np.isfinite(origin_arr)):
-        raise InvalidArgumentError(f"origin must be a finite (x, y) pair; got {origin!r}")
-    depth = float(depth)
-    if not (np.isfinite(depth) and depth >= 0):
-        raise InvalidArgumentError(f"depth must be finite and non-negative; got {depth!r}")
-    bw_requested = _check_positive("bin_width", bin_width)
-    height = _check_positive("strip_height", strip_height)
-    if weighting not in ("point", "segment"):
-        raise InvalidArgumentError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
+    G, locations, origin_arr, depth, bw_requested, height = _checked_profile_inputs(
+        network, G, locations, origin, depth, bin_width, strip_height, weighting, x_range
+    )
     periodic_x = network.periodic[0]
-    periodic_y = network.periodic[1]
-    if x_range is not None:
-        lo_x, hi_x = (float(x_range[0]), float(x_range[1]))
-        if not (np.isfinite(lo_x) and np.isfinite(hi_x) and hi_x > lo_x):
-            raise InvalidArgumentError(
-                f"x_range must be (xmin, xmax) with xmin < xmax; got {x_range!r}"
-            )
-
     y_line = origin_arr[1] - depth
     rel = locations - origin_arr
     if periodic_x:
         rel[:, 0] = _wrap(rel[:, 0], network.box[0])
-    # Strip selection relative to the line, in [-h/2, h/2).
-    if weighting == "point":
-        dy = locations[:, 1] - y_line
-        if periodic_y:
-            dy = _wrap(dy, network.box[1])
-        weight = ((dy >= -0.5 * height) & (dy < 0.5 * height)).astype(np.float64)
-    else:
-        start = network.positions[network.contacts[:, 0], 1] - y_line
-        step = network.contact_vectors()[:, 1]
-        if periodic_y:
-            ly = network.box[1]
-            start = _wrap(start, ly)
-            weight = sum(
-                _interval_fraction(start + shift * ly, step, -0.5 * height, 0.5 * height)
-                for shift in (-1.0, 0.0, 1.0)
-            )
-        else:
-            weight = _interval_fraction(start, step, -0.5 * height, 0.5 * height)
-
+    weight = _strip_weights(network, locations, y_line, height, weighting)
     in_strip = weight > 0
-    if x_range is None:
-        if periodic_x:
-            lo_x, hi_x = -0.5 * network.box[0], 0.5 * network.box[0]
-            nbins = max(1, round((hi_x - lo_x) / bw_requested))
-        else:
-            half = float(np.max(np.abs(rel[in_strip, 0]))) if np.any(in_strip) else 0.0
-            m = int(np.floor(half / bw_requested + 0.5))
-            nbins = 2 * m + 1
-            lo_x, hi_x = -(m + 0.5) * bw_requested, (m + 0.5) * bw_requested
-    else:
-        nbins = max(1, round((hi_x - lo_x) / bw_requested))
+    lo_x, hi_x, nbins = _bin_span(network, rel, in_strip, bw_requested, x_range)
     edges = np.linspace(lo_x, hi_x, nbins + 1)
     bw = (hi_x - lo_x) / nbins
     idx = np.floor((rel[:, 0] - lo_x) / bw).astype(np.int64)
