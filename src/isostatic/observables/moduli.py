@@ -201,6 +201,71 @@ def _check_fraction(name: str, value: float) -> float:
     return v
 
 
+def _checked_region(margin, region_height) -> tuple[float, float]:
+    """Validated ``margin`` and ``region_height`` of :func:`effective_moduli`."""
+    margin = _check_fraction("margin", margin)
+    region_height = _check_fraction("region_height", region_height)
+    if region_height <= 0:
+        raise InvalidArgumentError(
+            f"region_height must be positive; got region_height={region_height!r}"
+        )
+    if 0.5 + margin + region_height > 1.0 + 1e-12:
+        raise InvalidArgumentError(
+            f"the averaging region (margin={margin!r}, region_height={region_height!r}) reaches "
+            "beyond the ceiling: need 0.5 + margin + region_height <= 1"
+        )
+    return margin, region_height
+
+
+def _failed(reason: str, method: str, base: dict) -> Moduli:
+    """A ``status="failed"`` :class:`Moduli` with NaN moduli and the reason."""
+    nan2 = np.full(2, np.nan)
+    return Moduli(
+        K=np.nan,
+        G=np.nan,
+        nu=np.nan,
+        G_shear=np.nan,
+        sigma=np.full((2, 2, 2), np.nan),
+        f2=nan2,
+        residual=nan2,
+        method=method,
+        status="failed",
+        reason=reason,
+        **base,
+    )
+
+
+def _moduli_from_stress(sigma, sol, area: float, base: dict) -> Moduli:
+    """K, G, nu and G_shear from the region stresses of the two loads (module docstring)."""
+    f = sol.forces  # (2, n)
+    f2 = np.sum(f * f, axis=1)
+    s_xx, s_yy = sigma[0, 0, 0], sigma[0, 1, 1]
+    s_xy = sigma[1, 0, 1]
+    status, reason = "ok", ""
+    if not (f2[0] > 0 and s_yy != 0 and f2[1] > 0):
+        status, reason = "failed", "zero stress or zero forces in the averaging region"
+    ratio = s_xx / s_yy if s_yy != 0 else np.nan
+    scale = 0.5 * area * s_yy**2 / f2[0] if f2[0] > 0 else np.nan
+    k_mod = scale * (1.0 + ratio)
+    g_mod = scale * (1.0 - ratio)
+    g_shear = area * s_xy**2 / f2[1] if f2[1] > 0 else np.nan
+    if status != "ok":
+        k_mod = g_mod = ratio = g_shear = np.nan
+    return Moduli(
+        K=float(k_mod),
+        G=float(g_mod),
+        nu=float(ratio),
+        G_shear=float(g_shear),
+        sigma=np.asarray(sigma),
+        f2=f2,
+        residual=np.asarray(sol.residual, dtype=np.float64),
+        method=sol.method,
+        status=status,
+        reason=reason,
+        **base,
+    )
+
+
 def effective_moduli(
     network: ContactNetwork,
     *,
@@ -236,26 +301,15 @@ def effective_moduli(
     Moduli
         ``status="failed"`` with the reason (and NaN moduli) when the force problem has no
         verified solution (inconsistent load, residual above its bound, undecidable rank).
-        Bad parameters raise ValueError instead.
+        Bad parameters raise InvalidArgumentError (a ValueError) instead.
     """
-    margin = _check_fraction("margin", margin)
-    region_height = _check_fraction("region_height", region_height)
-    if region_height <= 0:
-        raise InvalidArgumentError(
-            f"region_height must be positive; got region_height={region_height!r}"
-        )
-    if 0.5 + margin + region_height > 1.0 + 1e-12:
-        raise InvalidArgumentError(
-            f"the averaging region (margin={margin!r}, region_height={region_height!r}) reaches "
-            "beyond the ceiling: need 0.5 + margin + region_height <= 1"
-        )
+    margin, region_height = _checked_region(margin, region_height)
     net = with_floor_and_ceiling(network, floor_height=floor_height)
     lx, ly = net.box
     h = float(net.info["floor_height"])
     line = h + 0.5 * ly
     loads, beads = moduli_loads(net, line_height=line)
     region = (0.0, lx, line + margin * ly, line + (margin + region_height) * ly)
-    nan2 = np.full(2, np.nan)
     base = dict(
         L=(lx, ly),
         n_line_beads=int(beads.size),
@@ -267,48 +321,9 @@ def effective_moduli(
         solver = ForceSolver(net, method=method)
         sol = solver.solve(loads)
     except (IsostaticError, RuntimeError, np.linalg.LinAlgError) as exc:
-        return Moduli(
-            K=np.nan,
-            G=np.nan,
-            nu=np.nan,
-            G_shear=np.nan,
-            sigma=np.full((2, 2, 2), np.nan),
-            f2=nan2,
-            residual=nan2,
-            method=method,
-            status="failed",
-            reason=f"{type(exc).__name__}: {exc}",
-            **base,
-        )
-    f = sol.forces  # (2, n)
-    sigma = region_average_stress(net, f, region, weighting=weighting)  # (2, 2, 2)
-    f2 = np.sum(f * f, axis=1)
-    area = lx * ly
-    s_xx, s_yy = sigma[0, 0, 0], sigma[0, 1, 1]
-    s_xy = sigma[1, 0, 1]
-    status, reason = "ok", ""
-    if not (f2[0] > 0 and s_yy != 0 and f2[1] > 0):
-        status, reason = "failed", "zero stress or zero forces in the averaging region"
-    ratio = s_xx / s_yy if s_yy != 0 else np.nan
-    scale = 0.5 * area * s_yy**2 / f2[0] if f2[0] > 0 else np.nan
-    k_mod = scale * (1.0 + ratio)
-    g_mod = scale * (1.0 - ratio)
-    g_shear = area * s_xy**2 / f2[1] if f2[1] > 0 else np.nan
-    if status != "ok":
-        k_mod = g_mod = ratio = g_shear = np.nan
-    return Moduli(
-        K=float(k_mod),
-        G=float(g_mod),
-        nu=float(ratio),
-        G_shear=float(g_shear),
-        sigma=np.asarray(sigma),
-        f2=f2,
-        residual=np.asarray(sol.residual, dtype=np.float64),
-        method=sol.method,
-        status=status,
-        reason=reason,
-        **base,
-    )
+        return _failed(f"{type(exc).__name__}: {exc}", method, base)
+    sigma = region_average_stress(net, sol.forces, region, weighting=weighting)  # (2, 2, 2)
+    return _moduli_from_stress(sigma, sol, lx * ly, base)
 
 
 # ---------------------------------------------------------------------------------- workflow
