@@ -136,6 +136,44 @@ def _line_fit(x: np.ndarray, y: np.ndarray, w: np.ndarray | None) -> tuple[float
     return float(ym - slope * xm), float(slope)
 
 
+def _size_groups(n_beads, values, n_bootstrap, min_packs):
+    """Validated inputs of :func:`fit_power_law`, grouped by size.
+
+    Returns ``(sizes (S,), groups (list of the finite values of each size), counts (S,),
+    n_excluded)``.
+    """
+    n = np.asarray(n_beads, dtype=np.float64).ravel()
+    v = np.asarray(values, dtype=np.float64).ravel()
+    if n.shape != v.shape:
+        raise InvalidArgumentError(
+            f"n_beads and values must have the same length; got {n.size}, {v.size}"
+        )
+    if isinstance(min_packs, bool) or not isinstance(min_packs, (int, np.integer)) or min_packs < 1:
+        raise InvalidArgumentError(f"min_packs must be an integer >= 1; got {min_packs!r}")
+    if int(n_bootstrap) != n_bootstrap or n_bootstrap < 10:
+        raise InvalidArgumentError(
+            f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}"
+        )
+    if not np.all(np.isfinite(n) & (n > 0)):
+        raise InvalidArgumentError("n_beads must be finite and positive")
+    good = np.isfinite(v)
+    n_excluded = int(np.count_nonzero(~good))
+    n, v = n[good], v[good]
+    sizes = np.unique(n)
+    if sizes.size < 2:
+        raise InsufficientDataError(
+            f"need at least two sizes with finite values; got sizes {sizes.tolist()}"
+        )
+    groups = [v[n == s] for s in sizes]
+    counts = np.array([g.size for g in groups])
+    if np.any(counts < min_packs):
+        raise InsufficientDataError(
+            f"every size needs at least min_packs={min_packs} packs with a finite value; got "
+            f"counts {counts.tolist()} at sizes {sizes.tolist()}"
+        )
+    return sizes, groups, counts, n_excluded
+
+
 def fit_power_law(
     n_beads: Sequence[float],
     values: Sequence[float],
@@ -178,35 +216,7 @@ def fit_power_law(
     InvalidArgumentError
         A non-positive per-size mean (no power law on log axes), or bad parameters.
     """
-    n = np.asarray(n_beads, dtype=np.float64).ravel()
-    v = np.asarray(values, dtype=np.float64).ravel()
-    if n.shape != v.shape:
-        raise InvalidArgumentError(
-            f"n_beads and values must have the same length; got {n.size}, {v.size}"
-        )
-    if isinstance(min_packs, bool) or not isinstance(min_packs, (int, np.integer)) or min_packs < 1:
-        raise InvalidArgumentError(f"min_packs must be an integer >= 1; got {min_packs!r}")
-    if int(n_bootstrap) != n_bootstrap or n_bootstrap < 10:
-        raise InvalidArgumentError(
-            f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}"
-        )
-    if not np.all(np.isfinite(n) & (n > 0)):
-        raise InvalidArgumentError("n_beads must be finite and positive")
-    good = np.isfinite(v)
-    n_excluded = int(np.count_nonzero(~good))
-    n, v = n[good], v[good]
-    sizes = np.unique(n)
-    if sizes.size < 2:
-        raise InsufficientDataError(
-            f"need at least two sizes with finite values; got sizes {sizes.tolist()}"
-        )
-    groups = [v[n == s] for s in sizes]
-    counts = np.array([g.size for g in groups])
-    if np.any(counts < min_packs):
-        raise InsufficientDataError(
-            f"every size needs at least min_packs={min_packs} packs with a finite value; got "
-            f"counts {counts.tolist()} at sizes {sizes.tolist()}"
-        )
+    sizes, groups, counts, n_excluded = _size_groups(n_beads, values, n_bootstrap, min_packs)
     means = np.array([g.mean() for g in groups])
     sems = np.array([g.std(ddof=1) / math.sqrt(g.size) if g.size > 1 else np.nan for g in groups])
     if np.any(means <= 0):
