@@ -728,19 +728,21 @@ class _Swaps:
         k_draw = 0
         threshold = stop_rate * window
         recent = self.recent
-        while self.attempts < max_attempts:
+        # Local counters: attribute updates would slow the hot loop; stored back at the end.
+        attempts, rejected_distance, rejected_singular = self.attempts, 0, 0
+        reason = "max_attempts"
+        while attempts < max_attempts:
             if k_draw == block:
                 draws = rng.random((block, 2))
                 k_draw = 0
             ra, rb = draws[k_draw]
             k_draw += 1
-            self.attempts += 1
-            attempts = self.attempts
+            attempts += 1
             k = int(swappable[int(ra * n_swap)])
             q = int(idle[int(rb * n_idle)])
             ba, bb = bin_c[k], cbin[q]
             if ba == bb or u * (cl[bb] - cl[ba] + 1) >= tl[bb] - tl[ba]:
-                self.rejected_distance += 1
+                rejected_distance += 1
                 continue_rank = False
             else:
                 continue_rank = True
@@ -750,22 +752,28 @@ class _Swaps:
                     if deg[bead] - 1 + (bead == p0) + (bead == p1) < 2:
                         continue_rank = False
                 if not continue_rank:
-                    self.rejected_singular += 1
+                    rejected_singular += 1
             if continue_rank:
                 ok, how = basis.try_replace(k, self.cand_rows[q], self.cand_vals[q])
                 if not ok:
-                    self.rejected_singular += 1
+                    rejected_singular += 1
                 else:
-                    self._accept(basis, k, q, how, ba, bb, bin_c)
+                    self._accept(basis, k, q, how, ba, bb, bin_c, attempts)
                     if self.distances[-1] <= reached:
-                        return "target_reached"
+                        reason = "target_reached"
+                        break
             while recent and recent[0] <= attempts - window:
                 recent.popleft()
             if attempts >= window and len(recent) < threshold:
-                return "rate"
-        return "max_attempts"
+                reason = "rate"
+                break
+        self.attempts = attempts
+        self.rejected_distance += rejected_distance
+        self.rejected_singular += rejected_singular
+        return reason
 
-    def _accept(self, basis, k: int, q: int, how: str, ba: int, bb: int, bin_c: list) -> None:
+    def _accept(self, basis, k: int, q: int, how: str, ba: int, bb: int, bin_c: list,
+                attempts: int) -> None:  # fmt: skip
         """Swap contact ``k`` for candidate ``q`` (the basis has already been updated)."""
         contacts, pool, deg, cl = self.contacts, self.pool, self.deg, self.cl
         self.fallbacks += how == "fallback"
@@ -787,8 +795,8 @@ class _Swaps:
         self.cand_of_contact[k] = q
         if how != "nonbasic":
             basis.after_accept()
-        self.accepted_at.append(self.attempts)
-        self.recent.append(self.attempts)
+        self.accepted_at.append(attempts)
+        self.recent.append(attempts)
         self.distances.append(self.distance_of(np.asarray(cl, dtype=np.float64)))
 
 
