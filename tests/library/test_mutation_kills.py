@@ -591,7 +591,7 @@ def test_ensemble_moduli_records_by_closed_form_and_by_direct_calls():
     # A pack that cannot be cut is kept, failed, with its reason.
     flat = _network([(0.0, 0.0), (1.0, 0.0)], [(0, 1)])
     (rec,) = ensemble_moduli([flat])
-    assert rec["status"] == "failed" and rec["reason"].startswith("ValueError: ")
+    assert rec["status"] == "failed" and rec["reason"].startswith("InvalidArgumentError: ")
     assert all(rec[k] is None for k in ("K", "G", "nu", "G_shear"))
 
 

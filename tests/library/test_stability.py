@@ -30,6 +30,7 @@ def test_kagome_without_disorder_has_null_modes_and_reports_them():
     solver = ForceSolver(net)
     assert solver.method == "deflated" and solver.floppy_modes.shape[1] == 4
     load = np.random.default_rng(0).standard_normal((net.n_beads, 2))  # a generic load
+    load[net.fixed] = 0.0  # on the free beads: a load on a fixed bead is refused (issue 28)
     with pytest.raises(iso.InconsistentLoadError, match="floppy mode"):
         solver.solve(load)
 
