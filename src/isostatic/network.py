@@ -271,7 +271,6 @@ class ContactNetwork:
                 f"contacts contain a duplicate pair: contacts {a} and {b} both join beads "
                 f"{sorted(c[a].tolist())}"
             )
-        self._check_periodic_box()
         with np.errstate(over="ignore", invalid="ignore"):  # refused below, with a reason
             vectors = self.contact_vectors()
             lengths = np.linalg.norm(vectors, axis=1)
@@ -292,25 +291,40 @@ class ContactNetwork:
                 f"contact {k} between beads {c[k].tolist()} has zero length "
                 "(coincident bead centres): its direction is undefined"
             )
+        self._check_periodic_box(vectors, lengths)
 
-    def _check_periodic_box(self) -> None:
-        """Refuse a periodic length shorter than twice the largest contact's touching distance.
+    def _check_periodic_box(self, vectors: np.ndarray, lengths: np.ndarray) -> None:
+        """Refuse contacts whose periodic image is ambiguous in a box shorter than twice them.
 
-        A contact's vector is its minimum image; when a box length is below ``2 (r_i + r_j)``
-        the true vector of a touching pair can be longer than half the box and another image is
-        taken instead (a 3-bead arch in a 0.6 x 0.6 box gave forces 0.534 instead of 0.577).
+        A contact's vector is its minimum image. Along a periodic axis shorter than twice the
+        contact's touching length ``t = r_i + r_j`` the true vector of a touching pair may
+        reach past half the box, and then the minimum image is another pair of points (a 3-bead
+        arch in a 0.6 x 0.6 box gave forces 0.534 instead of 0.577). Such a contact is refused
+        when its next image along that axis has a length at least as close to ``t`` as the
+        minimum image's. Boxes at least ``2 t`` long are never refused. ``vectors`` and
+        ``lengths`` are the minimum-image contact vectors and their norms.
         """
         if self.box is None or not any(self.periodic):
             return
-        reach = self.radii[self.contacts[:, 0]] + self.radii[self.contacts[:, 1]]
-        k = int(np.argmax(reach))
+        touch = self.radii[self.contacts[:, 0]] + self.radii[self.contacts[:, 1]]
         for axis, name in ((0, "x"), (1, "y")):
-            if self.periodic[axis] and self.box[axis] < 2.0 * reach[k]:
+            length = self.box[axis]
+            near = np.flatnonzero(length < 2.0 * touch) if self.periodic[axis] else []
+            if len(near) == 0:
+                continue
+            other = vectors[near].copy()
+            other[:, axis] -= np.where(other[:, axis] >= 0.0, length, -length)
+            other_len = np.hypot(other[:, 0], other[:, 1])
+            gain = np.abs(lengths[near] - touch[near]) - np.abs(other_len - touch[near])
+            if np.any(gain >= 0.0):
+                j = int(np.argmax(gain))
+                k = int(near[j])
                 raise NetworkValidationError(
-                    f"the periodic box length L{name} = {self.box[axis]:.6g} is shorter than "
-                    f"twice the largest contact length r_i + r_j = {reach[k]:.6g} (contact {k}, "
-                    f"beads {self.contacts[k].tolist()}): contacts would wrap to other periodic "
-                    "images"
+                    f"the periodic box length L{name} = {length:.6g} is shorter than twice the "
+                    f"touching length r_i + r_j = {touch[k]:.6g} of contact {k} (beads "
+                    f"{self.contacts[k].tolist()}), and its next image (length "
+                    f"{other_len[j]:.6g}) fits that length as well as the minimum image "
+                    f"(length {lengths[k]:.6g}): contacts would wrap to other periodic images"
                 )
 
     # ------------------------------------------------------------------ geometry

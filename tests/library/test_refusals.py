@@ -58,10 +58,23 @@ def test_a_load_on_free_beads_only_still_solves_the_paper_example():
 # ------------------------------------------------------------------ 28.8 box shorter than a contact
 def test_a_periodic_box_shorter_than_twice_a_contact_is_refused():
     # Before: box (0.6, 0.6) wrapped the unit contacts to other images; f_AB came out 0.534.
-    with pytest.raises(NetworkValidationError, match=r"Lx = 0\.6 .* r_i \+ r_j = 1\b"):
+    with pytest.raises(NetworkValidationError, match=r"L[xy] = 0\.6 .* r_i \+ r_j = 1 "):
         _arch(box=(0.6, 0.6), periodic=(True, True))
-    with pytest.raises(NetworkValidationError, match=r"Ly = 1\.9"):
+    # Contact E (bead 1 on floor bead 4, straight down, length 1) needs Ly >= 2.
+    with pytest.raises(NetworkValidationError, match=r"Ly = 1\.9 .* contact 4 .*length 0\.9\)"):
         _arch(box=(5.0, 1.9), periodic=(False, True))
+    # Contact BC is horizontal: Lx = 2 is enough, 1.99 is not.
+    _arch(box=(2.0, 5.0), periodic=(True, False))
+    with pytest.raises(NetworkValidationError, match=r"Lx = 1\.99 .* contact 2 "):
+        _arch(box=(1.99, 5.0), periodic=(True, False))
+    # A bond 25 degrees from the vertical (as in a narrow rhombic lattice) reaches
+    # sin(25 deg) = 0.4226 in x: a box of 0.85 > 2 x 0.4226 reads it right, 0.84 does not.
+    s25, c25 = math.sin(math.radians(25.0)), math.cos(math.radians(25.0))
+    tilted = dict(positions=[[0.0, 0.0], [s25, c25]], radii=[0.5, 0.5], contacts=[[0, 1]],
+                  fixed=[True, False], periodic=(True, False))  # fmt: skip
+    iso.ContactNetwork(**tilted, box=(0.85, 3.0))
+    with pytest.raises(NetworkValidationError, match=r"Lx = 0\.84 .*next image \(length 1\)"):
+        iso.ContactNetwork(**tilted, box=(0.84, 3.0))
     # Twice the contact length is enough: the arch's forces are the paper's again.
     net = _arch(box=(2.0, 2.0), periodic=(True, True))
     load = np.zeros((net.n_beads, 2))
