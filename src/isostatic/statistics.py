@@ -17,8 +17,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.optimize as sopt
-import scipy.stats as sst
+
+from isostatic.errors import InsufficientDataError, InvalidArgumentError
 
 __all__ = [
     "ExponentialFit",
@@ -44,7 +44,10 @@ class PowerLawFit:
         Least-squares fit of ``log mean(value)`` against ``log N`` (weighted by the standard
         error of the log mean when every size has >= 2 packs, else unweighted).
     A_err, B_err : float
-        Standard deviations of A and B over bootstrap resamples of the packs within each size.
+        Errors of A and B: the standard deviations over bootstrap resamples of the packs within
+        each size (``A_err_bootstrap``, ``B_err_bootstrap``) times ``error_scale``. NaN, with
+        ``error_reason``, when a size has fewer than two packs: one pack has no spread to
+        resample, and the bootstrap would report 0 (issue 28).
     chi2_dof : float
         Chi-square per degree of freedom of the weighted fit (NaN when unweighted or with fewer
         than 3 sizes).
@@ -63,6 +66,16 @@ class PowerLawFit:
     n_bootstrap_rejected : int
         Resamples left out because a per-size mean was not positive (no logarithm).
     weighted : bool
+    A_err_bootstrap, B_err_bootstrap : float
+        The bootstrap standard deviations before scaling (NaN as ``A_err``, ``B_err``).
+    error_scale : float
+        ``max(1, sqrt(chi2_dof))`` (1 when ``chi2_dof`` is NaN): when the per-size means scatter
+        about the line more than their errors allow, the errors are widened by this factor (the
+        Birge ratio), so that a misfit is not reported as a precise exponent.
+    error_unit : str
+        The bootstrap's resampling unit: ``"packs"``, drawn with replacement within each size.
+    error_reason : str
+        Why the errors are NaN (empty when they are not).
     """
 
     A: float
@@ -79,6 +92,11 @@ class PowerLawFit:
     n_bootstrap: int
     n_bootstrap_rejected: int
     weighted: bool
+    A_err_bootstrap: float = float("nan")
+    B_err_bootstrap: float = float("nan")
+    error_scale: float = 1.0
+    error_unit: str = "packs"
+    error_reason: str = ""
 
     def as_dict(self) -> dict:
         def clean(v):
@@ -100,6 +118,11 @@ class PowerLawFit:
             "n_bootstrap": int(self.n_bootstrap),
             "n_bootstrap_rejected": int(self.n_bootstrap_rejected),
             "weighted": bool(self.weighted),
+            "A_err_bootstrap": clean(self.A_err_bootstrap),
+            "B_err_bootstrap": clean(self.B_err_bootstrap),
+            "error_scale": clean(self.error_scale),
+            "error_unit": self.error_unit,
+            "error_reason": self.error_reason,
         }
 
 
@@ -113,12 +136,51 @@ def _line_fit(x: np.ndarray, y: np.ndarray, w: np.ndarray | None) -> tuple[float
     return float(ym - slope * xm), float(slope)
 
 
+def _size_groups(n_beads, values, n_bootstrap, min_packs):
+    """Validated inputs of :func:`fit_power_law`, grouped by size.
+
+    Returns ``(sizes (S,), groups (list of the finite values of each size), counts (S,),
+    n_excluded)``.
+    """
+    n = np.asarray(n_beads, dtype=np.float64).ravel()
+    v = np.asarray(values, dtype=np.float64).ravel()
+    if n.shape != v.shape:
+        raise InvalidArgumentError(
+            f"n_beads and values must have the same length; got {n.size}, {v.size}"
+        )
+    if isinstance(min_packs, bool) or not isinstance(min_packs, (int, np.integer)) or min_packs < 1:
+        raise InvalidArgumentError(f"min_packs must be an integer >= 1; got {min_packs!r}")
+    if int(n_bootstrap) != n_bootstrap or n_bootstrap < 10:
+        raise InvalidArgumentError(
+            f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}"
+        )
+    if not np.all(np.isfinite(n) & (n > 0)):
+        raise InvalidArgumentError("n_beads must be finite and positive")
+    good = np.isfinite(v)
+    n_excluded = int(np.count_nonzero(~good))
+    n, v = n[good], v[good]
+    sizes = np.unique(n)
+    if sizes.size < 2:
+        raise InsufficientDataError(
+            f"need at least two sizes with finite values; got sizes {sizes.tolist()}"
+        )
+    groups = [v[n == s] for s in sizes]
+    counts = np.array([g.size for g in groups])
+    if np.any(counts < min_packs):
+        raise InsufficientDataError(
+            f"every size needs at least min_packs={min_packs} packs with a finite value; got "
+            f"counts {counts.tolist()} at sizes {sizes.tolist()}"
+        )
+    return sizes, groups, counts, n_excluded
+
+
 def fit_power_law(
     n_beads: Sequence[float],
     values: Sequence[float],
     *,
     n_bootstrap: int = 1000,
     seed: int = 0,
+    min_packs: int = 1,
 ) -> PowerLawFit:
     """Fit ``value = A N^-B`` with bootstrap uncertainties over packs within each size.
 
@@ -131,40 +193,34 @@ def fit_power_law(
         counted.
     n_bootstrap : int
         Resamples (>= 10): packs are drawn with replacement within each size, the per-size means
-        recomputed and the fit repeated.
+        recomputed and the fit repeated. The resampling is stratified by size (every resample
+        keeps each size's pack count), which :func:`isostatic.resampling.bootstrap`, drawing
+        from all units at once, does not do; the unit is the same (packs).
     seed : int
         Seed of the bootstrap generator.
+    min_packs : int
+        Refuse (:class:`~isostatic.errors.InsufficientDataError`) when a size has fewer packs with
+        a finite value; 2 for a fit whose errors must exist (the moduli fits). The default 1 fits
+        and reports NaN errors instead.
 
     Returns
     -------
     PowerLawFit
+        With the errors scaled by ``max(1, sqrt(chi2_dof))`` (``error_scale``) and NaN errors
+        when a size has fewer than two packs (``error_reason`` says which).
 
     Raises
     ------
-    ValueError
-        Fewer than two sizes, a non-positive per-size mean (no power law on log axes), or bad
-        parameters.
+    InsufficientDataError
+        Fewer than two sizes, or a size with fewer than ``min_packs`` packs.
+    InvalidArgumentError
+        A non-positive per-size mean (no power law on log axes), or bad parameters.
     """
-    n = np.asarray(n_beads, dtype=np.float64).ravel()
-    v = np.asarray(values, dtype=np.float64).ravel()
-    if n.shape != v.shape:
-        raise ValueError(f"n_beads and values must have the same length; got {n.size}, {v.size}")
-    if int(n_bootstrap) != n_bootstrap or n_bootstrap < 10:
-        raise ValueError(f"n_bootstrap must be an integer >= 10; got n_bootstrap={n_bootstrap!r}")
-    if not np.all(np.isfinite(n) & (n > 0)):
-        raise ValueError("n_beads must be finite and positive")
-    good = np.isfinite(v)
-    n_excluded = int(np.count_nonzero(~good))
-    n, v = n[good], v[good]
-    sizes = np.unique(n)
-    if sizes.size < 2:
-        raise ValueError(f"need at least two sizes with finite values; got sizes {sizes.tolist()}")
-    groups = [v[n == s] for s in sizes]
-    counts = np.array([g.size for g in groups])
+    sizes, groups, counts, n_excluded = _size_groups(n_beads, values, n_bootstrap, min_packs)
     means = np.array([g.mean() for g in groups])
     sems = np.array([g.std(ddof=1) / math.sqrt(g.size) if g.size > 1 else np.nan for g in groups])
     if np.any(means <= 0):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"per-size means must be positive for a power-law fit; got {means.tolist()} at "
             f"sizes {sizes.tolist()}"
         )
@@ -179,21 +235,21 @@ def fit_power_law(
     r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else np.nan
     dof = sizes.size - 2
     chi2_dof = float((w * (y - pred) ** 2).sum() / dof) if weighted and dof > 0 else np.nan
-    rng = np.random.Generator(np.random.PCG64(seed))
-    boot = []
-    for _ in range(int(n_bootstrap)):
-        bm = np.array([rng.choice(g, size=g.size, replace=True).mean() for g in groups])
-        if np.any(bm <= 0):
-            continue
-        bi, bs = _line_fit(x, np.log(bm), w)
-        boot.append((math.exp(bi), -bs))
-    boot = np.array(boot).reshape(-1, 2)
-    a_err, b_err = boot.std(axis=0, ddof=1) if boot.shape[0] > 1 else (np.nan, np.nan)
+    a_boot, b_boot, n_boot = _stratified_bootstrap(groups, x, w, int(n_bootstrap), seed)
+    scale = max(1.0, math.sqrt(chi2_dof)) if math.isfinite(chi2_dof) else 1.0
+    thin = [int(sz) for sz in sizes[counts < 2]]
+    reason = ""
+    if thin:
+        reason = (
+            f"sizes {thin} have fewer than 2 packs: one pack has no spread to resample, so the "
+            "errors are undefined (the bootstrap would report 0)"
+        )
+        a_boot = b_boot = float("nan")
     return PowerLawFit(
         A=math.exp(intercept),
         B=-slope,
-        A_err=float(a_err),
-        B_err=float(b_err),
+        A_err=a_boot * scale,
+        B_err=b_boot * scale,
         chi2_dof=chi2_dof,
         r2=float(r2),
         sizes=sizes,
@@ -202,9 +258,33 @@ def fit_power_law(
         sems=sems,
         n_excluded=n_excluded,
         n_bootstrap=int(n_bootstrap),
-        n_bootstrap_rejected=int(n_bootstrap) - int(boot.shape[0]),
+        n_bootstrap_rejected=int(n_bootstrap) - n_boot,
         weighted=weighted,
+        A_err_bootstrap=a_boot,
+        B_err_bootstrap=b_boot,
+        error_scale=float(scale),
+        error_unit="packs",
+        error_reason=reason,
     )
+
+
+def _stratified_bootstrap(groups, x, w, n_bootstrap: int, seed: int) -> tuple[float, float, int]:
+    """Bootstrap standard deviations of A and B, packs drawn with replacement within each size.
+
+    Returns ``(A_err, B_err, accepted resamples)``; a resample with a non-positive per-size mean
+    (no logarithm) is left out; NaN errors below two accepted resamples.
+    """
+    rng = np.random.Generator(np.random.PCG64(seed))
+    boot = []
+    for _ in range(n_bootstrap):
+        bm = np.array([rng.choice(g, size=g.size, replace=True).mean() for g in groups])
+        if np.any(bm <= 0):
+            continue
+        bi, bs = _line_fit(x, np.log(bm), w)
+        boot.append((math.exp(bi), -bs))
+    boot = np.array(boot).reshape(-1, 2)
+    a_err, b_err = boot.std(axis=0, ddof=1) if boot.shape[0] > 1 else (np.nan, np.nan)
+    return float(a_err), float(b_err), int(boot.shape[0])
 
 
 # --------------------------------------------------------------------------- fits
@@ -249,7 +329,9 @@ def fit_exponential(z, y, sigma=None) -> ExponentialFit:
     if s is not None:
         ok &= np.isfinite(s) & (s > 0)
     if ok.sum() < 3:
-        raise ValueError(f"fit_exponential needs at least 3 positive points; got {int(ok.sum())}")
+        raise InvalidArgumentError(
+            f"fit_exponential needs at least 3 positive points; got {int(ok.sum())}"
+        )
     z, y = z[ok], y[ok]
     s = None if s is None else s[ok]
     slope, intercept = np.polyfit(z, np.log(y), 1)
@@ -258,6 +340,8 @@ def fit_exponential(z, y, sigma=None) -> ExponentialFit:
 
     def model(zz, a, xi):
         return a * np.exp(-zz / xi)
+
+    import scipy.optimize as sopt  # lazy: keeps `import isostatic` light (issue 26)
 
     popt, pcov = sopt.curve_fit(
         model, z, y, p0=p0, sigma=s, absolute_sigma=s is not None, maxfev=10000
@@ -314,11 +398,13 @@ class PoissonFit:
 
 def poisson_fit(counts) -> PoissonFit:
     """Fit a Poisson law to non-negative integer counts (see :class:`PoissonFit`)."""
+    import scipy.stats as sst  # lazy: scipy.stats alone is half of `import isostatic` (issue 26)
+
     c = np.asarray(counts)
     if c.ndim != 1 or c.size == 0:
-        raise ValueError("counts must be a non-empty 1-d array")
+        raise InvalidArgumentError("counts must be a non-empty 1-d array")
     if np.any(c < 0) or not np.all(np.equal(np.mod(c, 1), 0)):
-        raise ValueError("counts must be non-negative integers")
+        raise InvalidArgumentError("counts must be non-negative integers")
     c = c.astype(np.int64)
     n = c.size
     lam = float(c.mean())
@@ -421,12 +507,14 @@ def hill_tail_exponent(values, k: int | None = None, *, fraction: float | None =
     x = x[np.isfinite(x) & (x > 0)]
     n = x.size
     if n < 3:
-        raise ValueError(f"values must hold at least 3 positive finite numbers; got {n}")
+        raise InvalidArgumentError(f"values must hold at least 3 positive finite numbers; got {n}")
     if k is not None and fraction is not None:
-        raise ValueError(f"give k or fraction, not both; got k={k!r}, fraction={fraction!r}")
+        raise InvalidArgumentError(
+            f"give k or fraction, not both; got k={k!r}, fraction={fraction!r}"
+        )
     if fraction is not None:
         if not (isinstance(fraction, (int, float)) and 0 < fraction < 1):
-            raise ValueError(f"fraction must lie in (0, 1); got {fraction!r}")
+            raise InvalidArgumentError(f"fraction must lie in (0, 1); got {fraction!r}")
         k = max(2, round(fraction * n))
         rule = f"k = round({fraction:g} n)"
     elif k is None:
@@ -435,13 +523,13 @@ def hill_tail_exponent(values, k: int | None = None, *, fraction: float | None =
     else:
         rule = "k given"
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k < n:
-        raise ValueError(f"k must be an integer with 1 <= k < n = {n}; got {k!r}")
+        raise InvalidArgumentError(f"k must be an integer with 1 <= k < n = {n}; got {k!r}")
     k = int(k)
     top = np.sort(x)[::-1][: k + 1]
     logs = np.log(top[:k] / top[k])
     mean_log = float(logs.mean())
     if mean_log <= 0.0:
-        raise ValueError(
+        raise InvalidArgumentError(
             f"the {k + 1} largest values are all equal ({top[k]!r}): no tail to measure"
         )
     alpha = 1.0 / mean_log
@@ -455,7 +543,7 @@ def top_share(values, fraction: float = 0.01) -> float:
     small ensemble. Returns NaN for an empty input or a zero sum.
     """
     if not (isinstance(fraction, (int, float)) and 0 < fraction <= 1):
-        raise ValueError(f"fraction must lie in (0, 1]; got {fraction!r}")
+        raise InvalidArgumentError(f"fraction must lie in (0, 1]; got {fraction!r}")
     x = np.abs(np.asarray(values, dtype=np.float64).ravel())
     x = x[np.isfinite(x)]
     total = float(x.sum())

@@ -51,7 +51,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from isostatic.errors import IsostaticError
+from isostatic.errors import InvalidArgumentError, IsostaticError
 from isostatic.floors.cuts import straight_floor_beads, with_floor_and_ceiling
 from isostatic.mechanics.solvers import ForceSolver
 from isostatic.network import ContactNetwork
@@ -96,15 +96,15 @@ def moduli_loads(
     """
     if line_height is None:
         if "floor_height" not in network.info or network.box is None:
-            raise ValueError(
+            raise InvalidArgumentError(
                 "line_height is required for a network without info['floor_height'] and a box"
             )
         line_height = float(network.info["floor_height"]) + 0.5 * network.box[1]
     beads = straight_floor_beads(network, line_height)
     if beads.size == 0:
-        raise ValueError(f"the line y = line_height = {line_height!r} crosses no bead")
+        raise InvalidArgumentError(f"the line y = line_height = {line_height!r} crosses no bead")
     if np.any(network.fixed[beads]):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"the line y = line_height = {line_height!r} crosses fixed beads "
             f"{np.flatnonzero(network.fixed[beads]).tolist()[:10]}; its force would be absorbed"
         )
@@ -193,10 +193,77 @@ def _check_fraction(name: str, value: float) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number in (0, 1); got {name}={value!r}") from exc
+        raise InvalidArgumentError(
+            f"{name} must be a number in (0, 1); got {name}={value!r}"
+        ) from exc
     if not (math.isfinite(v) and 0 <= v < 1):
-        raise ValueError(f"{name} must be a number in [0, 1); got {name}={value!r}")
+        raise InvalidArgumentError(f"{name} must be a number in [0, 1); got {name}={value!r}")
     return v
+
+
+def _checked_region(margin, region_height) -> tuple[float, float]:
+    """Validated ``margin`` and ``region_height`` of :func:`effective_moduli`."""
+    margin = _check_fraction("margin", margin)
+    region_height = _check_fraction("region_height", region_height)
+    if region_height <= 0:
+        raise InvalidArgumentError(
+            f"region_height must be positive; got region_height={region_height!r}"
+        )
+    if 0.5 + margin + region_height > 1.0 + 1e-12:
+        raise InvalidArgumentError(
+            f"the averaging region (margin={margin!r}, region_height={region_height!r}) reaches "
+            "beyond the ceiling: need 0.5 + margin + region_height <= 1"
+        )
+    return margin, region_height
+
+
+def _failed(reason: str, method: str, base: dict) -> Moduli:
+    """A ``status="failed"`` :class:`Moduli` with NaN moduli and the reason."""
+    nan2 = np.full(2, np.nan)
+    return Moduli(
+        K=np.nan,
+        G=np.nan,
+        nu=np.nan,
+        G_shear=np.nan,
+        sigma=np.full((2, 2, 2), np.nan),
+        f2=nan2,
+        residual=nan2,
+        method=method,
+        status="failed",
+        reason=reason,
+        **base,
+    )
+
+
+def _moduli_from_stress(sigma, sol, area: float, base: dict) -> Moduli:
+    """K, G, nu and G_shear from the region stresses of the two loads (module docstring)."""
+    f = sol.forces  # (2, n)
+    f2 = np.sum(f * f, axis=1)
+    s_xx, s_yy = sigma[0, 0, 0], sigma[0, 1, 1]
+    s_xy = sigma[1, 0, 1]
+    status, reason = "ok", ""
+    if not (f2[0] > 0 and s_yy != 0 and f2[1] > 0):
+        status, reason = "failed", "zero stress or zero forces in the averaging region"
+    ratio = s_xx / s_yy if s_yy != 0 else np.nan
+    scale = 0.5 * area * s_yy**2 / f2[0] if f2[0] > 0 else np.nan
+    k_mod = scale * (1.0 + ratio)
+    g_mod = scale * (1.0 - ratio)
+    g_shear = area * s_xy**2 / f2[1] if f2[1] > 0 else np.nan
+    if status != "ok":
+        k_mod = g_mod = ratio = g_shear = np.nan
+    return Moduli(
+        K=float(k_mod),
+        G=float(g_mod),
+        nu=float(ratio),
+        G_shear=float(g_shear),
+        sigma=np.asarray(sigma),
+        f2=f2,
+        residual=np.asarray(sol.residual, dtype=np.float64),
+        method=sol.method,
+        status=status,
+        reason=reason,
+        **base,
+    )
 
 
 def effective_moduli(
@@ -234,24 +301,15 @@ def effective_moduli(
     Moduli
         ``status="failed"`` with the reason (and NaN moduli) when the force problem has no
         verified solution (inconsistent load, residual above its bound, undecidable rank).
-        Bad parameters raise ValueError instead.
+        Bad parameters raise InvalidArgumentError (a ValueError) instead.
     """
-    margin = _check_fraction("margin", margin)
-    region_height = _check_fraction("region_height", region_height)
-    if region_height <= 0:
-        raise ValueError(f"region_height must be positive; got region_height={region_height!r}")
-    if 0.5 + margin + region_height > 1.0 + 1e-12:
-        raise ValueError(
-            f"the averaging region (margin={margin!r}, region_height={region_height!r}) reaches "
-            "beyond the ceiling: need 0.5 + margin + region_height <= 1"
-        )
+    margin, region_height = _checked_region(margin, region_height)
     net = with_floor_and_ceiling(network, floor_height=floor_height)
     lx, ly = net.box
     h = float(net.info["floor_height"])
     line = h + 0.5 * ly
     loads, beads = moduli_loads(net, line_height=line)
     region = (0.0, lx, line + margin * ly, line + (margin + region_height) * ly)
-    nan2 = np.full(2, np.nan)
     base = dict(
         L=(lx, ly),
         n_line_beads=int(beads.size),
@@ -263,48 +321,9 @@ def effective_moduli(
         solver = ForceSolver(net, method=method)
         sol = solver.solve(loads)
     except (IsostaticError, RuntimeError, np.linalg.LinAlgError) as exc:
-        return Moduli(
-            K=np.nan,
-            G=np.nan,
-            nu=np.nan,
-            G_shear=np.nan,
-            sigma=np.full((2, 2, 2), np.nan),
-            f2=nan2,
-            residual=nan2,
-            method=method,
-            status="failed",
-            reason=f"{type(exc).__name__}: {exc}",
-            **base,
-        )
-    f = sol.forces  # (2, n)
-    sigma = region_average_stress(net, f, region, weighting=weighting)  # (2, 2, 2)
-    f2 = np.sum(f * f, axis=1)
-    area = lx * ly
-    s_xx, s_yy = sigma[0, 0, 0], sigma[0, 1, 1]
-    s_xy = sigma[1, 0, 1]
-    status, reason = "ok", ""
-    if not (f2[0] > 0 and s_yy != 0 and f2[1] > 0):
-        status, reason = "failed", "zero stress or zero forces in the averaging region"
-    ratio = s_xx / s_yy if s_yy != 0 else np.nan
-    scale = 0.5 * area * s_yy**2 / f2[0] if f2[0] > 0 else np.nan
-    k_mod = scale * (1.0 + ratio)
-    g_mod = scale * (1.0 - ratio)
-    g_shear = area * s_xy**2 / f2[1] if f2[1] > 0 else np.nan
-    if status != "ok":
-        k_mod = g_mod = ratio = g_shear = np.nan
-    return Moduli(
-        K=float(k_mod),
-        G=float(g_mod),
-        nu=float(ratio),
-        G_shear=float(g_shear),
-        sigma=np.asarray(sigma),
-        f2=f2,
-        residual=np.asarray(sol.residual, dtype=np.float64),
-        method=sol.method,
-        status=status,
-        reason=reason,
-        **base,
-    )
+        return _failed(f"{type(exc).__name__}: {exc}", method, base)
+    sigma = region_average_stress(net, sol.forces, region, weighting=weighting)  # (2, 2, 2)
+    return _moduli_from_stress(sigma, sol, lx * ly, base)
 
 
 # ---------------------------------------------------------------------------------- workflow
@@ -319,7 +338,7 @@ def ensemble_moduli(
     """
     region_height = 0.5 - 2.0 * _check_fraction("margin", margin)
     if region_height <= 0:
-        raise ValueError(f"margin must be below 0.25; got margin={margin!r}")
+        raise InvalidArgumentError(f"margin must be below 0.25; got margin={margin!r}")
     records = []
     for p, net in enumerate(networks):
         start = time.perf_counter()

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
 
 __all__ = ["DepthProfile", "average_profiles", "depth_profile", "response_vectors"]
@@ -39,7 +40,9 @@ def _as_stacked_forces(network: ContactNetwork, forces: np.ndarray) -> tuple[np.
         return f[None], False
     if f.ndim == 2 and f.shape[1] == n:
         return f, True
-    raise ValueError(f"forces must have shape (n,) = ({n},) or (k, {n}); got shape {f.shape}")
+    raise InvalidArgumentError(
+        f"forces must have shape (n,) = ({n},) or (k, {n}); got shape {f.shape}"
+    )
 
 
 def response_vectors(
@@ -72,19 +75,19 @@ def response_vectors(
     F = np.asarray(net_force, dtype=np.float64)
     if stacked:
         if F.shape != (f.shape[0], 2):
-            raise ValueError(
+            raise InvalidArgumentError(
                 f"net_force must have shape (k, 2) = ({f.shape[0]}, 2) for stacked forces; "
                 f"got shape {F.shape}"
             )
     else:
         if F.shape != (2,):
-            raise ValueError(f"net_force must have shape (2,); got shape {F.shape}")
+            raise InvalidArgumentError(f"net_force must have shape (2,); got shape {F.shape}")
         F = F[None]
     if not (np.all(np.isfinite(f)) and np.all(np.isfinite(F))):
-        raise ValueError("forces and net_force must be finite")
+        raise InvalidArgumentError("forces and net_force must be finite")
     magnitude = np.linalg.norm(F, axis=1)
     if np.any(magnitude == 0.0):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"net_force must be non-zero (|F| = 0 for load {int(np.argmin(magnitude))}): "
             "G is defined per unit applied force"
         )
@@ -165,8 +168,84 @@ def _interval_fraction(start: np.ndarray, step: np.ndarray, lo: float, hi: float
 def _check_positive(name: str, value: float) -> float:
     v = float(value)
     if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be finite and positive; got {value!r}")
+        raise InvalidArgumentError(f"{name} must be finite and positive; got {value!r}")
     return v
+
+
+def _checked_profile_inputs(network, G, locations, origin, depth, bin_width, strip_height,
+                            weighting, x_range):  # fmt: skip
+    """Validated inputs of :func:`depth_profile`.
+
+    Returns ``(G, locations, origin (2,), depth, bin_width, strip_height)`` as float64.
+    """
+    G = np.asarray(G, dtype=np.float64)
+    n = network.n_contacts
+    if G.shape[-2:] != (n, 2) or G.ndim not in (2, 3):
+        raise InvalidArgumentError(
+            f"G must have shape (n, 2) = ({n}, 2) or (k, {n}, 2); got {G.shape}"
+        )
+    locations = np.asarray(locations, dtype=np.float64)
+    if locations.shape != (n, 2):
+        raise InvalidArgumentError(f"locations must have shape ({n}, 2); got {locations.shape}")
+    origin_arr = np.asarray(origin, dtype=np.float64)
+    if origin_arr.shape != (2,) or not np.all(np.isfinite(origin_arr)):
+        raise InvalidArgumentError(f"origin must be a finite (x, y) pair; got {origin!r}")
+    depth = float(depth)
+    if not (np.isfinite(depth) and depth >= 0):
+        raise InvalidArgumentError(f"depth must be finite and non-negative; got {depth!r}")
+    bw_requested = _check_positive("bin_width", bin_width)
+    height = _check_positive("strip_height", strip_height)
+    if weighting not in ("point", "segment"):
+        raise InvalidArgumentError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
+    if x_range is not None:
+        lo_x, hi_x = (float(x_range[0]), float(x_range[1]))
+        if not (np.isfinite(lo_x) and np.isfinite(hi_x) and hi_x > lo_x):
+            raise InvalidArgumentError(
+                f"x_range must be (xmin, xmax) with xmin < xmax; got {x_range!r}"
+            )
+
+    return G, locations, origin_arr, depth, bw_requested, height
+
+
+def _strip_weights(network, locations, y_line, height, weighting) -> np.ndarray:
+    """Weight (n,) of each contact in the strip ``[-h/2, h/2)`` about the line ``y = y_line``."""
+    periodic_y = network.periodic[1]
+    if weighting == "point":
+        dy = locations[:, 1] - y_line
+        if periodic_y:
+            dy = _wrap(dy, network.box[1])
+        weight = ((dy >= -0.5 * height) & (dy < 0.5 * height)).astype(np.float64)
+    else:
+        start = network.positions[network.contacts[:, 0], 1] - y_line
+        step = network.contact_vectors()[:, 1]
+        if periodic_y:
+            ly = network.box[1]
+            start = _wrap(start, ly)
+            weight = sum(
+                _interval_fraction(start + shift * ly, step, -0.5 * height, 0.5 * height)
+                for shift in (-1.0, 0.0, 1.0)
+            )
+        else:
+            weight = _interval_fraction(start, step, -0.5 * height, 0.5 * height)
+    return weight
+
+
+def _bin_span(network, rel, in_strip, bw_requested, x_range) -> tuple[float, float, int]:
+    """``(lo_x, hi_x, nbins)`` of the profile bins (relative to the origin)."""
+    periodic_x = network.periodic[0]
+    if x_range is None:
+        if periodic_x:
+            lo_x, hi_x = -0.5 * network.box[0], 0.5 * network.box[0]
+            nbins = max(1, round((hi_x - lo_x) / bw_requested))
+        else:
+            half = float(np.max(np.abs(rel[in_strip, 0]))) if np.any(in_strip) else 0.0
+            m = int(np.floor(half / bw_requested + 0.5))
+            nbins = 2 * m + 1
+            lo_x, hi_x = -(m + 0.5) * bw_requested, (m + 0.5) * bw_requested
+    else:
+        lo_x, hi_x = (float(x_range[0]), float(x_range[1]))
+        nbins = max(1, round((hi_x - lo_x) / bw_requested))
+    return lo_x, hi_x, nbins
 
 
 def depth_profile(
@@ -221,65 +300,17 @@ def depth_profile(
     DepthProfile
         ``profile = (sum of weight * G in a bin) / (bin_width * strip_height)``.
     """
-    G = np.asarray(G, dtype=np.float64)
-    n = network.n_contacts
-    if G.shape[-2:] != (n, 2) or G.ndim not in (2, 3):
-        raise ValueError(f"G must have shape (n, 2) = ({n}, 2) or (k, {n}, 2); got {G.shape}")
-    locations = np.asarray(locations, dtype=np.float64)
-    if locations.shape != (n, 2):
-        raise ValueError(f"locations must have shape ({n}, 2); got {locations.shape}")
-    origin_arr = np.asarray(origin, dtype=np.float64)
-    if origin_arr.shape != (2,) or not np.all(np.isfinite(origin_arr)):
-        raise ValueError(f"origin must be a finite (x, y) pair; got {origin!r}")
-    depth = float(depth)
-    if not (np.isfinite(depth) and depth >= 0):
-        raise ValueError(f"depth must be finite and non-negative; got {depth!r}")
-    bw_requested = _check_positive("bin_width", bin_width)
-    height = _check_positive("strip_height", strip_height)
-    if weighting not in ("point", "segment"):
-        raise ValueError(f"weighting must be 'point' or 'segment'; got {weighting!r}")
+    G, locations, origin_arr, depth, bw_requested, height = _checked_profile_inputs(
+        network, G, locations, origin, depth, bin_width, strip_height, weighting, x_range
+    )
     periodic_x = network.periodic[0]
-    periodic_y = network.periodic[1]
-    if x_range is not None:
-        lo_x, hi_x = (float(x_range[0]), float(x_range[1]))
-        if not (np.isfinite(lo_x) and np.isfinite(hi_x) and hi_x > lo_x):
-            raise ValueError(f"x_range must be (xmin, xmax) with xmin < xmax; got {x_range!r}")
-
     y_line = origin_arr[1] - depth
     rel = locations - origin_arr
     if periodic_x:
         rel[:, 0] = _wrap(rel[:, 0], network.box[0])
-    # Strip selection relative to the line, in [-h/2, h/2).
-    if weighting == "point":
-        dy = locations[:, 1] - y_line
-        if periodic_y:
-            dy = _wrap(dy, network.box[1])
-        weight = ((dy >= -0.5 * height) & (dy < 0.5 * height)).astype(np.float64)
-    else:
-        start = network.positions[network.contacts[:, 0], 1] - y_line
-        step = network.contact_vectors()[:, 1]
-        if periodic_y:
-            ly = network.box[1]
-            start = _wrap(start, ly)
-            weight = sum(
-                _interval_fraction(start + shift * ly, step, -0.5 * height, 0.5 * height)
-                for shift in (-1.0, 0.0, 1.0)
-            )
-        else:
-            weight = _interval_fraction(start, step, -0.5 * height, 0.5 * height)
-
+    weight = _strip_weights(network, locations, y_line, height, weighting)
     in_strip = weight > 0
-    if x_range is None:
-        if periodic_x:
-            lo_x, hi_x = -0.5 * network.box[0], 0.5 * network.box[0]
-            nbins = max(1, round((hi_x - lo_x) / bw_requested))
-        else:
-            half = float(np.max(np.abs(rel[in_strip, 0]))) if np.any(in_strip) else 0.0
-            m = int(np.floor(half / bw_requested + 0.5))
-            nbins = 2 * m + 1
-            lo_x, hi_x = -(m + 0.5) * bw_requested, (m + 0.5) * bw_requested
-    else:
-        nbins = max(1, round((hi_x - lo_x) / bw_requested))
+    lo_x, hi_x, nbins = _bin_span(network, rel, in_strip, bw_requested, x_range)
     edges = np.linspace(lo_x, hi_x, nbins + 1)
     bw = (hi_x - lo_x) / nbins
     idx = np.floor((rel[:, 0] - lo_x) / bw).astype(np.int64)
@@ -320,11 +351,11 @@ def _stack_profiles(profiles: np.ndarray | Sequence[DepthProfile]) -> np.ndarray
         else:
             arr = np.asarray(items, dtype=np.float64)
     if arr.ndim not in (2, 3):
-        raise ValueError(
+        raise InvalidArgumentError(
             f"profiles must have shape (R, nbins) or (R, nbins, 2); got shape {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
-        raise ValueError("profiles must be finite")
+        raise InvalidArgumentError("profiles must be finite")
     return arr
 
 
@@ -346,5 +377,7 @@ def average_profiles(
     arr = _stack_profiles(profiles)
     r = arr.shape[0]
     if r < 2:
-        raise ValueError(f"profiles must hold at least 2 realisations for an error; got R = {r}")
+        raise InvalidArgumentError(
+            f"profiles must hold at least 2 realisations for an error; got R = {r}"
+        )
     return arr.mean(axis=0), arr.std(axis=0, ddof=1) / np.sqrt(r)
