@@ -128,7 +128,7 @@ def test_matrix_bookkeeping_on_a_real_pack_with_empty_rows_and_columns():
     """bead_rows, contact_matrix and applied_vector on the real sequential pack extended by an
     isolated free bead (two empty rows of M, last) and a contact between two floor beads (an
     empty column, last): M keeps its full shape (2 N_free, n)."""
-    from isostatic.errors import NetworkValidationError
+    from isostatic.errors import InvalidArgumentError, NetworkValidationError
     from isostatic.mechanics.matrices import applied_vector, bead_rows
 
     _, net = _build("sequential")
@@ -151,14 +151,17 @@ def test_matrix_bookkeeping_on_a_real_pack_with_empty_rows_and_columns():
     assert m.shape == (2 * free.size, extended.n_contacts)
     assert m[-2:].nnz == 0 and m[:, -1].nnz == 0
     np.testing.assert_array_equal(m[:, :-1].toarray()[:-2], contact_matrix(net).toarray())
-    # Loads: (N, 2) -> (2 N_free,), (k, N, 2) -> (2 N_free, k); forces on fixed beads dropped.
+    # Loads: (N, 2) -> (2 N_free,), (k, N, 2) -> (2 N_free, k); a force on a fixed bead has no
+    # row to go to and is refused (it used to be dropped silently: issue 28.7).
     load = np.zeros((extended.n_beads, 2))
     load[free[0]] = (0.25, -1.0)
-    load[floor[0]] = (5.0, 5.0)
     b = applied_vector(extended, load)
     assert b.shape == (2 * free.size,) and b[0] == 0.25 and b[1] == -1.0
     assert np.count_nonzero(b) == 2
     assert applied_vector(extended, np.stack([load, 2 * load])).shape == (2 * free.size, 2)
+    load[floor[0]] = (5.0, 5.0)
+    with pytest.raises(InvalidArgumentError, match=f"fixed bead\\(s\\) {floor[0]}"):
+        applied_vector(extended, load)
     for bad in (np.zeros((2, extended.n_beads + 1, 2)), np.zeros((extended.n_beads, 3))):
         with pytest.raises(NetworkValidationError, match="shape"):
             applied_vector(extended, bad)
