@@ -1,11 +1,18 @@
 """isostatic workflow: build ensembles, compute responses, analyse (see docs/ and design.md).
 
-    snakemake --cores 2            # everything in config.yaml
-    snakemake --cores 2 -n         # dry run: lists one build job per sweep point
+    snakemake --cores 2                                   # config.yaml: the sweep and its studies
+    snakemake --cores 2 -n                                # dry run: the plan
+    snakemake --cores 2 --configfile workflow/configs/paper.yaml   # the paper's ensemble sizes
 
-The config is validated by isostatic.workflow.config before any job is scheduled; an invalid key or value
-stops the workflow with a message naming it. Each heavy job uses Dask inside, sized from the
-rule's threads (or sends its tasks to dask.scheduler when that is set).
+Before any job: every config file is re-parsed strictly (YAML 1.2 numbers, no duplicate keys,
+no aliases: isostatic.workflow.yaml_strict), the merged config is validated against
+workflow/schemas/config.schema.yaml (isostatic.workflow.config; an invalid key or value stops
+the workflow with a message naming it), its cost is estimated and refused above a day of a
+laptop unless allow_expensive is set, and the per-point stamps are refreshed
+(isostatic.workflow.provenance). `rule all` is get_final_output() (workflow/rules/common.smk):
+the sweep's core outputs plus those of each entry of `studies`. Every rule is defined whatever
+the config, so `snakemake --list-rules` is the same for every config. Each heavy job uses Dask
+inside, sized from the rule's threads (or sends its tasks to dask.scheduler when that is set).
 """
 
 from snakemake.exceptions import WorkflowError
@@ -13,9 +20,10 @@ from snakemake.utils import min_version
 
 import sys
 
-from isostatic.workflow.config import sweep_points, validate_config
-from isostatic.workflow.cost import estimate_cost
 from isostatic.errors import ConfigError
+from isostatic.workflow.config import sweep_points, validate_config
+from isostatic.workflow.cost import check_cost
+from isostatic.workflow.yaml_strict import load_strict
 
 min_version("9.0")
 
@@ -24,7 +32,12 @@ configfile: "config.yaml"
 
 
 try:
+    # Snakemake has read these files as YAML 1.1; refuse what YAML 1.2 reads otherwise, repeated
+    # keys and aliases before any value is used (issue 28.4-5).
+    for _path in dict.fromkeys([*workflow.overwrite_configfiles, *workflow.configfiles]):
+        load_strict(_path)
     CONFIG = validate_config(config)
+    COST = check_cost(CONFIG)
 except ConfigError as exc:
     raise WorkflowError(f"invalid configuration: {exc}") from None
 # Jobs see the validated config (defaults filled): scripts read only dask.scheduler from it;
@@ -34,10 +47,6 @@ config.update(CONFIG)
 
 #: Sweep points by id ("family/point"); every rule looks its parameters up here.
 POINTS = {point.id: point for point in sweep_points(CONFIG)}
-FAMILIES = sorted({point.family for point in POINTS.values()})
-
-#: Targets of `rule all`; each included rule file appends its own.
-ALL_TARGETS = []
 
 
 wildcard_constraints:
@@ -49,22 +58,26 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/build.smk"
 include: "workflow/rules/respond.smk"
 include: "workflow/rules/moduli.smk"
-include: "workflow/rules/nullspace.smk"
-include: "workflow/rules/annealing.smk"
-include: "workflow/rules/speed_accuracy.smk"
 include: "workflow/rules/analyse.smk"
-include: "workflow/rules/spectrum.smk"
-include: "workflow/rules/contact_swaps.smk"
-include: "workflow/rules/null_stress.smk"
-include: "workflow/rules/cluster_pull.smk"
+include: "workflow/rules/studies/null_space.smk"
+include: "workflow/rules/studies/annealing.smk"
+include: "workflow/rules/studies/density_of_states.smk"
+include: "workflow/rules/studies/contact_swaps.smk"
+include: "workflow/rules/studies/contact_angles.smk"
+include: "workflow/rules/studies/null_stress.smk"
+include: "workflow/rules/studies/cluster_pull.smk"
+include: "workflow/rules/studies/speed_accuracy.smk"
+include: "workflow/rules/studies/ensemble_size.smk"
+include: "workflow/rules/studies/pack_building.smk"
 
 
 onstart:
     # The effective sweep (config.yaml merged with any --configfile) and its estimated cost.
-    print(estimate_cost(CONFIG).summary(), file=sys.stderr)
+    print(COST.summary(workflow.cores), file=sys.stderr)
+    print(f"isostatic: code version {CODE}", file=sys.stderr)
 
 
 rule all:
     default_target: True
     input:
-        ALL_TARGETS,
+        get_final_output(),

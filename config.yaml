@@ -1,6 +1,8 @@
-# isostatic workflow configuration (validated against workflow/schemas/config.schema.json
-# by isostatic.config before any job runs; unknown keys are errors).
-# Lengths in mean bead diameters.
+# isostatic workflow configuration: parsed strictly (YAML 1.2 numbers, no repeated keys, no
+# aliases) and validated against workflow/schemas/config.schema.yaml (every key, its meaning
+# and its default) before any job runs; unknown keys are errors. Lengths in mean bead diameters.
+# A custom sweep given with --configfile is merged over this file: set `studies: []` there to
+# run the sweep only, or name points of your sweep in the study sections below.
 seed: 2012
 
 sweep:
@@ -14,13 +16,24 @@ sweep:
   lattice:
     kind: [diagonal, kagome_horizontal, kagome_vertical, kagome_horizontal_open]
     beta: [0.2]        # position noise, in bead radii
-    n_beads: [2340]
+    n_beads: [2340]   # requested; ids carry the built size (diagonal: 2346, open kagome: 2310)
   isotropic:
     alpha: [1.4]
     n_beads: [64, 128, 256, 512]
 
+# The paper's argument besides the sweep's core (ensembles, responses, angle table, light cones,
+# moduli fits and their figures). Opt-in benchmarks: speed_accuracy, ensemble_size, pack_building.
+studies:
+  - null_stress
+  - contact_swaps
+  - contact_angles
+  - cluster_pull
+  - annealing
+  - null_space
+  - density_of_states
+
 # Small ensembles for a quick full run (see README for the measured wall time on 2 cores);
-# workflow/profiles/paper/config.yaml has the paper's ensemble sizes.
+# workflow/configs/paper.yaml has the paper's ensemble sizes.
 ensemble:
   packs: {sequential: 60, lattice: 20, isotropic: 30}
   forcings_per_pack: {sequential: 20, lattice: 20, isotropic: 20}
@@ -42,9 +55,32 @@ moduli:
   bootstrap: 1000      # bootstrap resamples over packs for the power-law fits
   margin: 0.1          # fraction of L excluded at each side of the stress region
 
+# The points each study uses (sweep point ids; the config check refuses one not in the sweep).
+null_stress:
+  sequential_point: sequential/bidisperse_alpha1.4_N512
+  isotropic_point: isotropic/alpha1.4_N512       # the paper's N = 500
+
+cluster_pull:
+  point: isotropic/alpha1.4_N512                 # the paper's N = 512, k = 16
+
+spectrum:
+  point: isotropic/alpha1.4_N512                 # the largest with 2N within the dense limit
+
+annealing:
+  points: [isotropic/alpha1.4_N64, isotropic/alpha1.4_N128, isotropic/alpha1.4_N256,
+           isotropic/alpha1.4_N512]
+
+contact_angles:
+  sequential_point: sequential/bidisperse_alpha1.4_N512
+  isotropic_point: isotropic/alpha1.4_N512
+  bidisperse_point: sequential/bidisperse_alpha3.5_N512   # the paper's very bidisperse packs
+  kagome_points: [lattice/kagome_horizontal_beta0.2_N2340, lattice/kagome_vertical_beta0.2_N2340]
+
 # Contact swaps (paper Sec. VI, Fig. FixContactAngles): a few packs of the sequential bidisperse 1.4
 # point and of the largest isotropic point, swapped toward a flat / the sequential P(theta).
 contact_swaps:
+  sequential_point: sequential/bidisperse_alpha1.4_N512
+  isotropic_point: isotropic/alpha1.4_N512
   packs: 6
   forcings_per_pack: 20
   neighbour_factor: 1.4        # candidate pairs: centre distance < 1.4 (r_i + r_j)

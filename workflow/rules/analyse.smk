@@ -3,19 +3,10 @@
 
 report: "../report/workflow.rst"
 
+# Targets: core_output() in common.smk. NOISE_INPUTS (common.smk) are chosen by
+# isostatic.workflow.targets.noise_inputs.
 
-NOISE_INPUTS = noise_inputs()
 TABLE_POINTS = RESPONSE_POINTS
-
-if TABLE_POINTS:
-    ALL_TARGETS.extend(
-        ["results/tables/contact_angle_vs_light_cone.csv",
-         "results/tables/contact_angle_vs_light_cone.md"]
-    )  # fmt: skip
-ALL_TARGETS.extend(f"results/figures/light_cone/{p.id}.png" for p in RESPONSE_POINTS)
-ALL_TARGETS.extend(f"results/figures/hard_top_response/{p.name}.png" for p in ISOTROPIC_POINTS)
-if NOISE_INPUTS:
-    ALL_TARGETS.append("results/figures/noise_function.png")
 
 
 rule light_cone_figure:
@@ -38,6 +29,7 @@ rule light_cone_figure:
         "../envs/isostatic.yaml"
     params:
         point=point_record,
+        code=CODE,
     script:
         "../scripts/light_cone_figure.py"
 
@@ -59,6 +51,7 @@ rule angle_table:
         "../envs/isostatic.yaml"
     params:
         points=[p.to_dict() for p in TABLE_POINTS],
+        code=CODE,
     script:
         "../scripts/angle_table.py"
 
@@ -81,6 +74,7 @@ rule noise_function_figure:
         labels=[label for label, _ in NOISE_INPUTS],
         n_splits=CONFIG["response"]["isotropic_n_splits"],
         seed=CONFIG["seed"],
+        code=CODE,
     script:
         "../scripts/noise_function.py"
 
@@ -104,12 +98,12 @@ rule hard_top_figure:
         "../envs/isostatic.yaml"
     params:
         point=isotropic_record,
+        code=CODE,
     script:
         "../scripts/hard_top_figure.py"
 
 
 # The cones at every stored depth (issue 11): -G_y(x, depth) per sweep point.
-ALL_TARGETS.extend(f"results/figures/response_map/{p.id}.png" for p in RESPONSE_POINTS)
 
 
 rule response_map:
@@ -132,5 +126,6 @@ rule response_map:
         "../envs/isostatic.yaml"
     params:
         point=point_record,
+        code=CODE,
     script:
         "../scripts/response_map.py"

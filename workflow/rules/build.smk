@@ -1,10 +1,11 @@
-# Build one ensemble store per sweep point (packs in CSR layout; docs/store_schema.md).
-
-
-ALL_TARGETS.extend(ensemble_store(point) for point in POINTS.values())
+# Build one ensemble store per sweep point (packs in CSR layout; docs/store_schema.md). The
+# point's stamp (common.smk) is the input: a changed seed, pack count or code version re-runs the
+# build, and with it everything downstream, even without .snakemake/ metadata.
 
 
 rule build_ensemble:
+    input:
+        stamp="results/.stamps/{family}/{point}.json",
     output:
         directory("results/ensembles/{family}/{point}.zarr"),
     log:
@@ -21,5 +22,6 @@ rule build_ensemble:
         n_packs=n_packs,
         seed=CONFIG["seed"],
         max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
+        code=CODE,
     script:
         "../scripts/build_ensemble.py"

@@ -1,11 +1,15 @@
-# Named helpers shared by the rule files (paths, point subsets, input and params functions).
-# The Snakefile defines CONFIG (validated once) and POINTS before including this file. Every
-# config value a job uses reaches it through the params built here, so an edit re-runs
-# exactly the jobs whose params change (Snakemake's params rerun trigger).
+# Named helpers shared by the rule files: point subsets, paths, params, the per-point stamps and
+# get_final_output() (the targets of `rule all`). The Snakefile defines CONFIG (validated once)
+# and POINTS before including this file. Every config value a job uses reaches it through the
+# params built here, so an edit re-runs exactly the jobs whose params change (Snakemake's params
+# rerun trigger); the stamps do the same for the seed, the pack counts and the code version when
+# .snakemake/ is gone (isostatic.workflow.provenance).
 
 import dataclasses
 
 from isostatic.forcing import ResponseSettings
+from isostatic.workflow.provenance import code_version, write_stamp
+from isostatic.workflow.targets import noise_inputs
 
 
 # ------------------------------------------------------------------------------ point subsets
@@ -16,6 +20,11 @@ def points_of(*families):
 
 RESPONSE_POINTS = points_of("sequential", "lattice")
 ISOTROPIC_POINTS = points_of("isotropic")
+#: The three response experiments of every isotropic point (one job writes all three).
+ISOTROPIC_EXPERIMENTS = ("isotropic_floor", "isotropic_ceiling", "isotropic_hyperstatic_ceiling")
+STUDIES = tuple(CONFIG["studies"])
+#: Targets of each study, registered by its file under workflow/rules/studies/.
+STUDY_TARGETS = {}
 
 
 def sweep_point(wildcards):
@@ -33,6 +42,18 @@ def isotropic_point(wildcards):
     return POINTS[f"isotropic/{wildcards.point}"]
 
 
+def named_point(section, key):
+    """The sweep point a study names at CONFIG[section][key] (None when null); the config
+    check has made sure that a named point of a study in `studies` exists."""
+    point_id = CONFIG[section][key]
+    return None if point_id is None else POINTS[point_id]
+
+
+def named_points(section, key):
+    """The sweep points a study names in the list CONFIG[section][key]."""
+    return [POINTS[point_id] for point_id in CONFIG[section][key]]
+
+
 # ------------------------------------------------------------------------------ paths
 def ensemble_store(point):
     """Path of a sweep point's ensemble store."""
@@ -41,40 +62,40 @@ def ensemble_store(point):
 
 def response_store(point, experiment=None):
     """Path of a sweep point's response store: results/responses/{family}/{point}.zarr, or for
-    an isotropic experiment (isotropic_floor, isotropic_ceiling, isotropic_hyperstatic_ceiling)
-    results/responses/{experiment}/{point}.zarr."""
+    an isotropic experiment (ISOTROPIC_EXPERIMENTS) results/responses/{experiment}/{point}.zarr."""
     if experiment is None:
         return f"results/responses/{point.id}.zarr"
     return f"results/responses/{experiment}/{point.name}.zarr"
 
 
-def noise_inputs():
-    """(label, response store) pairs of Fig. NoiseFunction: every isotropic point's floor store,
-    and the sequential bidisperse points with an isotropic alpha (the paper compares packs of
-    the same radius ratio); without such a point, the first sequential point."""
-    seq = points_of("sequential")
-    pairs = [
-        (
-            f"isotropic N={p.parameters['n_beads']} (floor, free top)",
-            response_store(p, "isotropic_floor"),
-        )
-        for p in ISOTROPIC_POINTS
-    ]
-    alphas = {p.parameters["alpha"] for p in ISOTROPIC_POINTS}
-    chosen = [
-        p
-        for p in seq
-        if p.parameters["dispersity"] == "bidisperse" and p.parameters["alpha"] in alphas
-    ] or seq[:1]
-    pairs += [
-        (
-            f"sequential {p.parameters['dispersity']} alpha={p.parameters['alpha']:g} "
-            f"N={p.parameters['n_beads']}",
-            response_store(p),
-        )
-        for p in chosen
-    ]
-    return pairs
+NOISE_INPUTS = noise_inputs(list(POINTS.values()))
+
+
+# ------------------------------------------------------------------------------ provenance
+#: The code version in every job's params: the library's content hash, or the pinned string.
+CODE = code_version(CONFIG)
+#: Stamp of the studies that build their own packs (seed and code only).
+GLOBAL_STAMP = "results/.stamps/global.json"
+
+
+def stamp_path(point):
+    """The stamp of a sweep point: what shapes its ensemble, an input of its build job."""
+    return f"results/.stamps/{point.id}.json"
+
+
+# Written at parse time only when the content changes, so an unchanged config keeps the mtimes.
+for _point in POINTS.values():
+    write_stamp(
+        stamp_path(_point),
+        {
+            "point": _point.to_dict(),
+            "seed": CONFIG["seed"],
+            "packs": CONFIG["ensemble"]["packs"][_point.family],
+            "max_failure_rate": CONFIG["ensemble"]["max_failure_rate"],
+            "code": CODE,
+        },
+    )
+write_stamp(GLOBAL_STAMP, {"seed": CONFIG["seed"], "code": CODE})
 
 
 # ------------------------------------------------------------------------------ params
@@ -102,3 +123,39 @@ def response_settings(wildcards):
 def family_response_settings(family):
     """The response settings of a family (response.*, forcings_per_pack) as a dict."""
     return dataclasses.asdict(ResponseSettings.from_config(CONFIG, family))
+
+
+def section(name, *drop):
+    """A validated config section as a plain dict, without the keys that name points."""
+    return {k: v for k, v in CONFIG[name].items() if k not in drop}
+
+
+# ------------------------------------------------------------------------------ targets
+def core_output():
+    """The sweep's own outputs: ensembles, responses, light cones, response maps, hard-top
+    figures, moduli and their fit, the angle table and the noise function."""
+    resp = [p.id for p in RESPONSE_POINTS]
+    iso = [p.name for p in ISOTROPIC_POINTS]
+    out = expand("results/ensembles/{point}.zarr", point=POINTS)
+    out += expand("results/responses/{point}.zarr", point=resp)
+    out += expand(
+        "results/responses/{experiment}/{point}.zarr", experiment=ISOTROPIC_EXPERIMENTS, point=iso
+    )
+    out += expand("results/figures/{figure}/{point}.png", figure=["light_cone", "response_map"], point=resp)
+    out += expand("results/figures/hard_top_response/{point}.png", point=iso)
+    out += expand("results/moduli/isotropic/{point}.json", point=iso)
+    if iso:
+        out += ["results/fits/moduli_power_law.json", "results/figures/moduli_power_law.png"]
+    if resp:
+        out += expand("results/tables/contact_angle_vs_light_cone.{ext}", ext=["csv", "md"])
+    if NOISE_INPUTS:
+        out.append("results/figures/noise_function.png")
+    return out
+
+
+def get_final_output():
+    """Targets of `rule all`: the core outputs and those of every study in `studies`."""
+    out = core_output()
+    for study in STUDIES:
+        out += STUDY_TARGETS[study]()
+    return out

@@ -3,16 +3,8 @@
 # Config: moduli.bootstrap (resamples) and moduli.margin (schema defaults 1000 and 0.1).
 
 MODULI = CONFIG["moduli"]
-MODULI_POINTS = ISOTROPIC_POINTS
 #: Per-pack moduli of each isotropic sweep point.
-MODULI_JSONS = [f"results/moduli/{p.id}.json" for p in MODULI_POINTS]
-
-
-ALL_TARGETS.extend(MODULI_JSONS)
-if MODULI_POINTS:
-    ALL_TARGETS.extend(
-        ["results/fits/moduli_power_law.json", "results/figures/moduli_power_law.png"]
-    )
+MODULI_JSONS = expand("results/moduli/{point}.json", point=[p.id for p in ISOTROPIC_POINTS])
 
 
 rule moduli:
@@ -30,6 +22,7 @@ rule moduli:
     params:
         point=isotropic_record,
         margin=MODULI["margin"],
+        code=CODE,
     script:
         "../scripts/moduli.py"
 
@@ -55,5 +48,6 @@ rule moduli_fit:
     params:
         bootstrap=MODULI["bootstrap"],
         seed=CONFIG["seed"],
+        code=CODE,
     script:
         "../scripts/moduli.py"

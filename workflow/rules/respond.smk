@@ -2,11 +2,6 @@
 # Stores: results/responses/{family}/{point}.zarr (schema: isostatic.workflow.jobs.respond).
 
 
-ALL_TARGETS.extend(response_store(p) for p in RESPONSE_POINTS)
-for _experiment in ("isotropic_floor", "isotropic_ceiling", "isotropic_hyperstatic_ceiling"):
-    ALL_TARGETS.extend(response_store(p, _experiment) for p in ISOTROPIC_POINTS)
-
-
 rule respond:
     input:
         "results/ensembles/{family}/{point}.zarr",
@@ -28,6 +23,7 @@ rule respond:
         settings=response_settings,
         seed=CONFIG["seed"],
         max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
+        code=CODE,
     script:
         "../scripts/respond.py"
 
@@ -55,5 +51,6 @@ rule respond_isotropic:
         settings=response_settings,
         seed=CONFIG["seed"],
         max_failure_rate=CONFIG["ensemble"]["max_failure_rate"],
+        code=CODE,
     script:
         "../scripts/respond_isotropic.py"

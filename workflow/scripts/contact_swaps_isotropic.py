@@ -10,6 +10,16 @@ from isostatic.workflow.jobs.contact_swaps import (
 from isostatic.workflow.logs import logged_job
 
 
+def swap_settings(sm) -> SwapSettings:
+    """SwapSettings of ``params.swaps`` (the rule's ``contact_swaps`` section, its rerun trigger)."""
+    section = {
+        "seed": sm.config["seed"],
+        "sweep": sm.config["sweep"],
+        "contact_swaps": dict(sm.params.swaps),
+    }
+    return SwapSettings.from_config(section)
+
+
 def main(sm) -> None:
     point = SweepPoint(**sm.params.point)
     outputs = {name: sm.output[name] for name in ISOTROPIC_EXPERIMENTS}
@@ -17,7 +27,7 @@ def main(sm) -> None:
         run_isotropic_swaps(
             point,
             SweepPoint(**sm.params.target_point),
-            SwapSettings.from_dict(sm.params.swaps),
+            swap_settings(sm),
             ResponseSettings(**sm.params.settings),
             sm.input.ensemble,
             sm.input.target,

@@ -1,6 +1,6 @@
 # Snakemake profile for a SLURM cluster (snakemake-executor-plugin-slurm; `pip install
 # snakemake-executor-plugin-slurm`). Use it with the paper profile's config, for example
-#   snakemake --profile workflow/profiles/slurm --configfile workflow/profiles/paper/config.yaml
+#   snakemake --profile workflow/profiles/slurm --configfile workflow/configs/paper.yaml
 # Set slurm_partition / slurm_account for your site. Resources per rule come from the rules'
 # `benchmark:` files of the paper profile measured on a 2-core machine (2026-12-13, README "The
 # workflow"): runtime is 3x the longest measured job of the rule (at least 10 min), memory 2x the

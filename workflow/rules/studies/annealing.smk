@@ -1,36 +1,30 @@
-# Annealed floors of the isotropic packs (paper Sec. IV.C, App. B; issues 6 and 12):
-# isostatic.workflow.jobs.annealing.run_annealing_job on the first `annealing.packs` packs of
-# every isotropic size up to `annealing.max_n_beads`; starts, moves, schedule, restarts and the
+# Study annealing: annealed floors of the isotropic packs (paper Sec. IV.C, App. B; issues 6
+# and 12): isostatic.workflow.jobs.annealing.run_annealing_job on the first `annealing.packs`
+# packs of each point named in `annealing.points`; starts, moves, schedule, restarts and the
 # responses on the chosen floors all come from the config's `annealing` section.
 
 _ANNEALING = CONFIG["annealing"]
-ANNEALING_POINTS = [
-    point
-    for point in POINTS.values()
-    if point.family == "isotropic"
-    and (_ANNEALING["max_n_beads"] is None or point.parameters["n_beads"] <= _ANNEALING["max_n_beads"])
-]
-ANNEALING_JSON = "results/annealing/annealed_floors.json"
-ANNEALING_FIGURE = "results/figures/annealed_floors.png"
-ANNEALING_RESPONSE_FIGURE = "results/figures/annealed_floor_responses.png"
-
-if ANNEALING_POINTS:
-    ALL_TARGETS.extend([ANNEALING_JSON, ANNEALING_FIGURE, ANNEALING_RESPONSE_FIGURE])
+ANNEALING_OUTPUTS = {
+    "json": "results/annealing/annealed_floors.json",
+    "figure": "results/figures/annealed_floors.png",
+    "responses": "results/figures/annealed_floor_responses.png",
+}
+STUDY_TARGETS["annealing"] = lambda: list(ANNEALING_OUTPUTS.values())
 
 
 rule annealed_floors:
     input:
-        [ensemble_store(point) for point in ANNEALING_POINTS],
+        lambda wildcards: [ensemble_store(p) for p in named_points("annealing", "points")],
     output:
-        json=ANNEALING_JSON,
+        json=ANNEALING_OUTPUTS["json"],
         figure=report(
-            ANNEALING_FIGURE,
-            caption="../report/annealed_floors.rst",
+            ANNEALING_OUTPUTS["figure"],
+            caption="../../report/annealed_floors.rst",
             category="Isotropic packs",
         ),
         responses=report(
-            ANNEALING_RESPONSE_FIGURE,
-            caption="../report/annealed_floors.rst",
+            ANNEALING_OUTPUTS["responses"],
+            caption="../../report/annealed_floors.rst",
             category="Isotropic packs",
         ),
     log:
@@ -39,7 +33,7 @@ rule annealed_floors:
         "results/benchmarks/annealing/annealed_floors.tsv"
     threads: 1
     conda:
-        "../envs/isostatic.yaml"
+        "../../envs/isostatic.yaml"
     params:
         seed=CONFIG["seed"],
         max_packs=_ANNEALING["packs"],
@@ -57,7 +51,8 @@ rule annealed_floors:
             )
         },
         forcings_per_floor=_ANNEALING["forcings_per_floor"],
-        response=response_settings(None),  # the isotropic settings
+        response=family_response_settings("isotropic"),
         n_splits=CONFIG["response"]["isotropic_n_splits"],
+        code=CODE,
     script:
-        "../scripts/annealed_floors.py"
+        "../../scripts/annealed_floors.py"

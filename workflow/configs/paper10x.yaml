@@ -1,10 +1,12 @@
 # Ten times the paper's ensembles (issue 16): a cluster configuration. Give it on top of the
-# paper profile, which sets everything else:
+# paper config, which sets everything else:
 #   snakemake --profile workflow/profiles/slurm \
-#     --configfile workflow/profiles/paper/config.yaml workflow/profiles/paper10x/config.yaml
+#     --configfile workflow/configs/paper.yaml workflow/configs/paper10x.yaml
 # Estimated cost (isostatic.workflow.cost, from BENCHMARKS.md per-pack costs; printed at the
 # start of the run): see README "Beyond one machine". On 2 cores this is days; on a cluster with
 # build/respond jobs of 8 cores each (the SLURM profile) the sweep points run in parallel.
 ensemble:
   packs: {sequential: 2970, lattice: 450, isotropic: 1200}
   forcings_per_pack: {sequential: 10, lattice: 10, isotropic: 20}
+# Days on a laptop: above the cost limit of isostatic.workflow.cost.
+allow_expensive: true

@@ -1,4 +1,5 @@
-# The paper's ensemble sizes (run: snakemake --cores 2 --configfile workflow/profiles/paper/config.yaml).
+# The paper's ensemble sizes, a config file over config.yaml (its studies stay on):
+#   snakemake --cores 2 --configfile workflow/configs/paper.yaml
 # Sequential 512: 297 packs x 10 forcings = 2970 realisations per point (paper: 2970);
 # lattices N=2340: 45 x 10 = 450 (paper: ~450); isotropic: 120 packs per size (paper: >= 100 for
 # the moduli) x 20 forcings = 2400 realisations per size and experiment, enough for N_R up to 1024
@@ -45,6 +46,7 @@ moduli:
 
 # Contact swaps: 40 packs x 20 forcings = 800 realisations per experiment (the paper gives no count).
 contact_swaps:
+  isotropic_point: isotropic/alpha1.4_N1024      # the largest isotropic point
   packs: 40
   forcings_per_pack: 20
   neighbour_factor: 1.4        # candidate pairs: centre distance < 1.4 (r_i + r_j)
@@ -66,6 +68,17 @@ null_stress:
   w_ratio: 4.0
   n_locations: 300
   bootstrap: 1000
+
+# The studies' points where the paper sweep's N = 1024 changes them (config.yaml names the rest).
+contact_angles:
+  isotropic_point: isotropic/alpha1.4_N1024
+
+spectrum:
+  point: isotropic/alpha1.4_N1024                # 2N = 2048 rows: within the dense limit
+
+annealing:
+  points: [isotropic/alpha1.4_N64, isotropic/alpha1.4_N128, isotropic/alpha1.4_N256,
+           isotropic/alpha1.4_N512, isotropic/alpha1.4_N1024]
 
 dask:
   scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster

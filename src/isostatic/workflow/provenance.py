@@ -1,0 +1,75 @@
+"""Which code made a result (issue 28, items 2 and 3): the library's content hash and the
+per-point stamp files that make Snakemake re-run when it, the seed or the pack count changes.
+
+:func:`code_hash` hashes the source of the library and experiments (``src/isostatic/**/*.py``
+except ``workflow/`` and ``plotting/``, which cannot change a number): it goes into every job's
+params (the rerun trigger while ``.snakemake/`` exists) and into the stamps. A stamp
+(``results/.stamps/<point id>.json``) holds what shapes a point's ensemble (its parameters, the
+seed, the pack count, the failure threshold, the code version); the Snakefile rewrites it at
+parse time only when its content changes, and it is an input of the point's build job, so the
+file's mtime alone re-runs the build and everything downstream, also in a fresh clone or after
+``.snakemake/`` is removed. ``provenance.code`` in the config pins the code version for
+cosmetic library edits (any string instead of ``auto``).
+
+Note: a dry run (``snakemake -n``) of an edited config also rewrites the stamps it changes, so
+that the plan it prints is the plan of a real run.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+__all__ = ["EXCLUDED", "code_hash", "code_version", "write_stamp"]
+
+#: Sub-packages whose source cannot change a result (I/O adapters and drawing).
+EXCLUDED = ("workflow", "plotting")
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+@functools.cache
+def code_hash() -> str:
+    """SHA-256 (first 16 hex digits) of the library and experiments source.
+
+    Files are hashed in sorted order of their path relative to the package, each as its path
+    and its bytes, so a rename counts as a change and the order of ``os.walk`` does not.
+    """
+    digest = hashlib.sha256()
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        rel = path.relative_to(_PACKAGE)
+        if rel.parts[0] in EXCLUDED:
+            continue
+        digest.update(rel.as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def code_version(config: Mapping[str, Any]) -> str:
+    """The code version of a validated config: :func:`code_hash` for ``provenance.code: auto``,
+    else the pinned string."""
+    pinned = config["provenance"]["code"]
+    return code_hash() if pinned == "auto" else str(pinned)
+
+
+def write_stamp(path: str | Path, record: Mapping[str, Any]) -> bool:
+    """Write ``record`` as JSON to ``path`` unless the file already holds exactly that.
+
+    Returns True when the file was (re)written, i.e. when its mtime moved. The write is atomic
+    (a temporary file and ``os.replace``), so a killed run never leaves a half stamp.
+    """
+    path = Path(path)
+    text = json.dumps(record, indent=1, sort_keys=True) + "\n"
+    try:
+        if path.read_text() == text:
+            return False
+    except FileNotFoundError:
+        pass
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return True
