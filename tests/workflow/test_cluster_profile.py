@@ -34,7 +34,7 @@ def test_profile_gives_every_rule_resources():
 def test_dry_run_with_the_profile_succeeds(tmp_path):
     out = subprocess.run(
         [sys.executable, "-m", "snakemake", "--dry-run", "--profile", str(PROFILE),
-         "--configfile", str(ROOT / "workflow/profiles/paper/config.yaml"),
+         "--configfile", str(ROOT / "workflow/configs/paper.yaml"),
          "-s", str(ROOT / "Snakefile"), "-d", str(tmp_path)],
         capture_output=True, text=True, cwd=ROOT,
     )  # fmt: skip

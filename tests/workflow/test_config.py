@@ -1,4 +1,4 @@
-"""Config schema, validation messages and sweep-point ids."""
+"""Config schema, validation messages, strict YAML, study points and sweep-point ids."""
 
 from __future__ import annotations
 
@@ -14,15 +14,16 @@ import yaml
 from isostatic.errors import ConfigError
 from isostatic.workflow.config import (
     CONFIG_SCHEMA,
+    SCHEMA_PATH,
     SweepPoint,
     default_config,
     format_value,
     load_config,
     point_by_id,
-    schema_json,
     sweep_points,
     validate_config,
 )
+from isostatic.workflow.yaml_strict import loads_strict
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -36,10 +37,12 @@ PAPER_IDS = [
     "sequential/polydisperse_alpha2.0_N512",
     "sequential/polydisperse_alpha3.0_N512",
     "sequential/polydisperse_alpha6.0_N512",
-    "lattice/diagonal_beta0.2_N2340",
+    # Lattice ids carry the built number of free beads (issue 28.9): n_beads 2340 builds 51 x 46
+    # = 2346 diagonal beads and 30 rows x 77 = 2310 beads of the open kagome lattice.
+    "lattice/diagonal_beta0.2_N2346",
     "lattice/kagome_horizontal_beta0.2_N2340",
     "lattice/kagome_vertical_beta0.2_N2340",
-    "lattice/kagome_horizontal_open_beta0.2_N2340",
+    "lattice/kagome_horizontal_open_beta0.2_N2310",
     "isotropic/alpha1.4_N64",
     "isotropic/alpha1.4_N128",
     "isotropic/alpha1.4_N256",
@@ -51,10 +54,49 @@ def minimal(**sweep) -> dict:
     return {"seed": 1, "sweep": sweep or {"isotropic": {"alpha": [1.4]}}}
 
 
-def test_schema_file_matches_module_and_is_valid():
-    path = ROOT / "workflow" / "schemas" / "config.schema.json"
-    assert path.read_text() == schema_json(), "regenerate with python -m isostatic.workflow.config"
+def test_schema_file_is_valid_and_strict_yaml():
+    assert SCHEMA_PATH == ROOT / "workflow" / "schemas" / "config.schema.yaml"
     jsonschema.Draft202012Validator.check_schema(CONFIG_SCHEMA)
+    assert loads_strict(SCHEMA_PATH.read_text()) == CONFIG_SCHEMA
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "workflow/configs/paper.yaml"])
+def test_defaults_are_those_of_snakemake_validate(name):
+    """validate_config fills defaults exactly as snakemake.utils.validate(set_default=True)."""
+    from snakemake.utils import validate
+
+    raw = loads_strict((ROOT / name).read_text())
+    if name != "config.yaml":  # a --configfile merged over config.yaml, as Snakemake does
+        from snakemake.utils import update_config
+
+        base = loads_strict((ROOT / "config.yaml").read_text())
+        sweep = raw["sweep"]
+        update_config(base, raw)
+        raw = {**base, "sweep": sweep}
+    theirs = json.loads(json.dumps(raw))
+    validate(theirs, str(SCHEMA_PATH), set_default=True)
+    assert validate_config(raw) == theirs
+    assert raw == json.loads(json.dumps(raw))  # not modified
+
+
+def test_every_default_is_valid_and_every_size_has_an_upper_bound():
+    """Issue 28.10: every number of the schema is bounded above (or a fraction / an angle)."""
+
+    def walk(node, where):
+        if "$ref" in node:
+            name = node["$ref"].rsplit("/", 1)[1]
+            node = {**CONFIG_SCHEMA["$defs"][name], **node}
+        types = node.get("type", [])
+        types = types if isinstance(types, list) else [types]
+        if {"number", "integer"} & set(types) and "enum" not in node:
+            assert "maximum" in node or "exclusiveMaximum" in node, where
+        if "array" in types:
+            assert "maxItems" in node or "enum" in node.get("items", {}), where  # enum: bounded
+            walk(node.get("items", {}), f"{where}[]")
+        for key, sub in node.get("properties", {}).items():
+            walk(sub, f"{where}.{key}")
+
+    walk(CONFIG_SCHEMA, "<config>")
 
 
 def test_every_object_forbids_unknown_keys_and_every_leaf_is_described():
@@ -67,6 +109,8 @@ def test_every_object_forbids_unknown_keys_and_every_leaf_is_described():
                 walk(sub, f"{where}.{key}")
 
     walk(CONFIG_SCHEMA, "<config>")
+    for name, sub in CONFIG_SCHEMA["$defs"].items():
+        assert "description" in sub, name
 
 
 def test_repository_config_is_valid_and_gives_the_paper_sweep():
@@ -246,10 +290,199 @@ def test_format_value():
 
 
 def test_paper_config_is_valid_and_has_the_paper_ensemble_sizes():
-    config = load_config(ROOT / "workflow" / "profiles" / "paper" / "config.yaml")
+    config = load_config(ROOT / "workflow" / "configs" / "paper.yaml")
     ens = config["ensemble"]
     assert ens["packs"]["sequential"] * ens["forcings_per_pack"]["sequential"] == 2970
     assert ens["packs"]["lattice"] * ens["forcings_per_pack"]["lattice"] == 450
     assert ens["packs"]["isotropic"] >= 100
     ids = [p.id for p in sweep_points(config)]
     assert set(PAPER_IDS) <= set(ids)
+
+
+# ------------------------------------------------------------------------------ strict YAML
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("seed: 012\n", "line 1: seed = 012: a leading zero: YAML 1.1 reads octal (012 = 10"),
+        (
+            "sweep:\n  isotropic:\n    n_beads: [0512]\n",
+            "line 3: sweep.isotropic.n_beads[0] = 0512: a leading zero",
+        ),
+        ("seed: 1:30\n", "line 1: seed = 1:30: YAML 1.1 reads base 60 (1:30 = 90)"),
+        ("seed: 1_000\n", "seed = 1_000: an underscore in a number"),
+        ("allow_expensive: yes\n", "allow_expensive = yes: YAML 1.1 reads a boolean"),
+        ("moduli:\n  bootstrap: 1e3\n", "line 2: moduli.bootstrap = 1e3: YAML 1.2 reads a number"),
+        ("seed: 0o12\n", "seed = 0o12: YAML 1.1 and 1.2 disagree"),
+        (
+            "sweep:\n  sequential: {n_beads: [64]}\n  lattice: {}\n  sequential: {n_beads: [32]}\n",
+            "line 4: duplicate key 'sequential' in sweep (lines 2 and 4)",
+        ),
+        ("seed: 1\nseed: 2\n", "duplicate key 'seed' (lines 1 and 2)"),
+        ("a: &x [1, 2]\nb: *x\n", "line 1: anchor &x: anchors and aliases are not accepted"),
+        ("b: *x\n", "alias *x"),
+        ("a: {b: 1}\nc:\n  <<: {b: 2}\n", "merge keys (<<) are not accepted"),
+    ],
+)
+def test_strict_yaml_refuses_the_yaml_1_1_traps(text, message):
+    with pytest.raises(ConfigError) as info:
+        loads_strict(text, "my.yaml")
+    assert message in str(info.value) and str(info.value).startswith("my.yaml")
+
+
+def test_strict_yaml_refuses_an_alias_bomb_at_once():
+    """Issue 28.5: nine levels of ten aliases (10^9 leaves) are refused before any expansion."""
+    import time
+
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 9)]
+    start = time.perf_counter()
+    with pytest.raises(ConfigError, match="anchor &a0"):
+        loads_strict("\n".join(lines))
+    assert time.perf_counter() - start < 1.0
+
+
+def test_strict_yaml_accepts_what_both_versions_read_alike():
+    text = "seed: 12\nf: [1.0e-08, 0.5, -3, 1.5e+3, .inf]\ns: '012'\nb: true\nn: null\nz: 0\n"
+    assert loads_strict(text) == {
+        "seed": 12, "f": [1e-8, 0.5, -3, 1500.0, float("inf")], "s": "012", "b": True,
+        "n": None, "z": 0,
+    }  # fmt: skip
+    assert yaml.safe_load(text) == loads_strict(text)
+
+
+def test_load_config_is_strict(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("seed: 012\nsweep: {isotropic: {}}\n")
+    with pytest.raises(ConfigError, match=r"c\.yaml, line 1: seed = 012"):
+        load_config(path)
+
+
+# ------------------------------------------------------------------------------ bounds
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (
+            {"sweep": {"sequential": {"bidisperse_alpha": [1e6]}}},
+            "bidisperse_alpha[0] = 1000000.0: must be <= 10",
+        ),
+        (
+            {"sweep": {"isotropic": {"n_beads": [10**9]}}},
+            "sweep.isotropic.n_beads[0] = 1000000000: must be <= 65536",
+        ),
+        ({"moduli": {"bootstrap": 10**12}}, "moduli.bootstrap = 1000000000000: must be <= 100000"),
+        (
+            {"response": {"isotropic_n_splits": 10**9}},
+            "response.isotropic_n_splits = 1000000000: must be <= 10000",
+        ),
+        (
+            {"ensemble": {"forcings_per_pack": {"isotropic": 10**9}}},
+            "ensemble.forcings_per_pack.isotropic = 1000000000: must be <= 10000",
+        ),
+        (
+            {"ensemble": {"packs": {"isotropic": 10**6}}},
+            "ensemble.packs.isotropic = 1000000: must be <= 100000",
+        ),
+        (
+            {"sweep": {"isotropic": {"n_beads": list(range(16, 1000, 8))}}},
+            "sweep.isotropic.n_beads: 123 entries, at most 100",
+        ),
+    ],
+)
+def test_unbounded_work_is_refused(change, message):
+    config = minimal()
+    config.update(change)
+    with pytest.raises(ConfigError) as info:
+        validate_config(config)
+    assert message in str(info.value)
+
+
+def test_lattice_ids_carry_the_built_size():
+    config = minimal(lattice={"kind": ["kagome_horizontal", "diagonal"], "n_beads": [2341, 1]})
+    got = {p.id: p.parameters["n_beads"] for p in sweep_points(config)}
+    # ids: what is built; parameters: what the builder is asked for (and what seeds the packs)
+    assert got == {
+        "lattice/kagome_horizontal_beta0.2_N2340": 2341,
+        "lattice/kagome_horizontal_beta0.2_N6": 1,
+        "lattice/diagonal_beta0.2_N2346": 2341,
+        "lattice/diagonal_beta0.2_N2": 1,
+    }
+    from isostatic.packs.lattices import lattice
+
+    for point in sweep_points(config):
+        net = lattice(
+            kind=point.parameters["kind"], n_beads=point.parameters["n_beads"], beta=0.2, seed=1
+        )
+        assert point.id.endswith(f"_N{len(net.free_beads())}")
+    same = minimal(lattice={"kind": ["kagome_horizontal"], "n_beads": [2340, 2341]})
+    with pytest.raises(ConfigError, match=r"duplicate sweep points .*N2340.*rounds"):
+        sweep_points(same)
+
+
+# ------------------------------------------------------------------------------ studies
+def _with_studies(studies, **sections):
+    config = minimal(
+        sequential={"bidisperse_alpha": [1.4], "n_beads": [64]},
+        isotropic={"alpha": [1.4], "n_beads": [64, 128]},
+    )
+    return {**config, "studies": studies, **sections}
+
+
+def test_studies_default_to_none_and_name_their_points():
+    assert validate_config(minimal())["studies"] == []
+    ok = _with_studies(
+        ["null_stress", "cluster_pull", "annealing"],
+        null_stress={"sequential_point": "sequential/bidisperse_alpha1.4_N64"},
+        cluster_pull={"point": "isotropic/alpha1.4_N128"},
+        annealing={"points": ["isotropic/alpha1.4_N64"]},
+    )
+    assert validate_config(ok)["null_stress"]["isotropic_point"] is None
+
+
+@pytest.mark.parametrize(
+    ("config", "message"),
+    [
+        (
+            _with_studies(["null_stress"]),
+            "null_stress.sequential_point = None: study 'null_stress' is in studies and needs a "
+            "sequential point here (sweep points: sequential/bidisperse_alpha1.4_N64)",
+        ),
+        (
+            _with_studies(["cluster_pull"], cluster_pull={"point": "isotropic/alpha1.4_N512"}),
+            "cluster_pull.point = 'isotropic/alpha1.4_N512': not a sweep point of this config "
+            "(study 'cluster_pull'); isotropic points: isotropic/alpha1.4_N64, "
+            "isotropic/alpha1.4_N128",
+        ),
+        (
+            _with_studies(["annealing"], annealing={"points": ["isotropic/alpha1.4_N64", "x/y"]}),
+            "annealing.points[1] = 'x/y': not a sweep point",
+        ),
+        (
+            _with_studies(
+                ["contact_swaps"],
+                contact_swaps={"sequential_point": "isotropic/alpha1.4_N64"},
+            ),
+            "contact_swaps.sequential_point = 'isotropic/alpha1.4_N64': not a sequential point",
+        ),
+        (_with_studies(["annealing"]), "annealing.points = []: study 'annealing' is in studies"),
+        (_with_studies(["noise"]), "studies[0] = 'noise': must be one of null_stress"),
+        (
+            {**minimal(sequential={"bidisperse_alpha": [1.4]}), "studies": ["null_space"]},
+            "studies: 'null_space' needs a isotropic point",
+        ),
+    ],
+)
+def test_study_points_are_checked(config, message):
+    with pytest.raises(ConfigError) as info:
+        validate_config(config)
+    assert message in str(info.value)
+
+
+def test_a_point_named_by_a_study_that_is_off_is_not_checked():
+    config = _with_studies([], null_stress={"sequential_point": "sequential/none"})
+    assert validate_config(config)["null_stress"]["sequential_point"] == "sequential/none"
+
+
+def test_repository_config_names_points_of_its_sweep():
+    config = load_config(ROOT / "config.yaml")
+    assert {"null_stress", "contact_swaps", "cluster_pull", "annealing"} <= set(config["studies"])
+    assert not {"speed_accuracy", "ensemble_size", "pack_building"} & set(config["studies"])

@@ -57,3 +57,52 @@ def test_cost_estimate_lists_the_sweep_and_warns_when_large():
     big_cost = estimate_cost(validate_config(big))
     # 2000 jammed packs of 4,096 beads at ~6 s (N/1024)^1.95 each: ~50 core-hours.
     assert 30 < big_cost.core_hours < 100 and "WARNING" in big_cost.summary()
+
+
+def test_cost_accounts_for_alpha_bootstrap_splits_and_forcings():
+    """Issue 28.10: every parameter that scales the work raises the estimate."""
+    base = validate_config(default_config())
+    cost = estimate_cost(base).core_seconds
+    for section, key, value in (
+        ("moduli", "bootstrap", 100000),
+        ("response", "isotropic_n_splits", 10000),
+    ):
+        config = copy.deepcopy(base)
+        config[section][key] = value
+        assert estimate_cost(validate_config(config)).core_seconds > cost + 60, key
+    wide = copy.deepcopy(base)
+    wide["sweep"]["sequential"]["bidisperse_alpha"] = [1.4, 2.0, 2.5, 3.0, 10.0]
+    more = copy.deepcopy(base)
+    more["ensemble"]["forcings_per_pack"]["isotropic"] = 2000
+    for config in (wide, more):
+        assert estimate_cost(validate_config(config)).core_seconds > cost
+
+
+def test_summary_never_rounds_to_zero_and_uses_the_cores():
+    config = validate_config(
+        {
+            "seed": 1,
+            "sweep": {"isotropic": {"n_beads": [64]}},
+            "ensemble": {"packs": {"isotropic": 2}},
+        }
+    )
+    text = estimate_cost(config).summary(cores=1)
+    assert "0.00" not in text and "on 1 core)" in text
+    assert " s of core time" in text  # seconds: a tiny run is not "0.00 core-hours"
+
+
+def test_expensive_runs_are_refused_unless_allowed():
+    from isostatic.workflow.cost import REFUSE_CORE_HOURS, check_cost
+
+    big = copy.deepcopy(default_config())
+    big["ensemble"]["packs"]["isotropic"] = 20000
+    big["sweep"]["isotropic"]["n_beads"] = [4096]
+    config = validate_config(big)
+    assert estimate_cost(config).core_hours > REFUSE_CORE_HOURS
+    with pytest.raises(
+        ConfigError, match=r"core-hours, above the limit of 48 .*allow_expensive: true"
+    ):
+        check_cost(config)
+    config["allow_expensive"] = True
+    assert check_cost(config).core_hours > REFUSE_CORE_HOURS
+    assert check_cost(validate_config(default_config())).core_hours < WARN_CORE_HOURS

@@ -62,10 +62,22 @@ KNOWN_LOG_FAILURES = {"moduli", "moduli_fit", "null_space_statistics"}
 DEPTH = 3.0
 
 
+#: Every study, the opt-in benchmarks too, so that the run covers every rule.
+ALL_STUDIES = [
+    "null_stress", "contact_swaps", "contact_angles", "cluster_pull", "annealing", "null_space",
+    "density_of_states", "speed_accuracy", "ensemble_size", "pack_building",
+]  # fmt: skip
+SEQ = "sequential/bidisperse_alpha1.4_N80"
+ISO = "isotropic/alpha1.4_N48"
+
+
 def tiny_config() -> dict:
-    """The tiny config; sections of the schema that exist are shrunk to their minimum."""
-    schema = json.loads((ROOT / "workflow" / "schemas" / "config.schema.json").read_text())
-    sections = schema["properties"]
+    """The tiny config; sections of the schema that exist are shrunk to their minimum. The
+    studies' points are those the workflow picked by itself before they were named in the
+    config (bidisperse alpha 1.4, the largest isotropic point, every isotropic point)."""
+    from isostatic.workflow.config import CONFIG_SCHEMA
+
+    sections = CONFIG_SCHEMA["properties"]
     config: dict = {
         "seed": 2012,
         "sweep": {
@@ -87,10 +99,11 @@ def tiny_config() -> dict:
         },
         "response": {"depth": DEPTH, "isotropic_n_splits": 2},
         "moduli": {"bootstrap": 20},
+        "studies": ALL_STUDIES,
     }
     small = {
         "null_space": {"max_packs": 2},
-        "spectrum": {"packs": 1},
+        "spectrum": {"packs": 1, "point": ISO},
         "speed_accuracy": {
             "n_loads": 1,
             "sizes": [64],  # the sequential builder needs width sqrt(N) >= 7 at alpha 1.4
@@ -102,10 +115,25 @@ def tiny_config() -> dict:
             "force_tols": [1e-10],
             "dphi_mins": [1e-6],
         },
-        "contact_swaps": {"packs": 1, "forcings_per_pack": 2, "window": 50, "max_attempts": 200},
-        "cluster_pull": {"packs": 1, "null_space": 2},
+        "contact_swaps": {
+            "sequential_point": SEQ,
+            "isotropic_point": ISO,
+            "packs": 1,
+            "forcings_per_pack": 2,
+            "window": 50,
+            "max_attempts": 200,
+        },
+        "contact_angles": {
+            "sequential_point": SEQ,
+            "isotropic_point": ISO,
+            "bidisperse_point": SEQ,
+            "kagome_points": ["lattice/kagome_horizontal_beta0.2_N105"],
+        },
+        "cluster_pull": {"point": ISO, "packs": 1, "null_space": 2},
         # The stress ratios keep w_ratio from the walls: small packs need a small w.
         "null_stress": {
+            "sequential_point": SEQ,
+            "isotropic_point": ISO,
             "packs": 2,
             "forcings_per_pack": 2,
             "angles": [0.0, 30.0],
@@ -115,6 +143,7 @@ def tiny_config() -> dict:
             "uniform_margin": 1.0,
         },
         "annealing": {
+            "points": ["isotropic/alpha1.4_N32", ISO],
             "packs": 1,
             "steps": 20,
             "max_starts": 1,

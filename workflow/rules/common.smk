@@ -1,6 +1,6 @@
-# Named helpers shared by the rule files: point subsets, paths, params, the per-point stamps and
-# get_final_output() (the targets of `rule all`). The Snakefile defines CONFIG (validated once)
-# and POINTS before including this file. Every config value a job uses reaches it through the
+# Named helpers shared by the files of rules (point subsets, paths, params, the per-point stamps,
+# the studies' helpers) and get_final_output(), the targets of `all`. The Snakefile defines
+# CONFIG (validated once) and POINTS before including this file. Every config value a job uses reaches it through the
 # params built here, so an edit re-runs exactly the jobs whose params change (Snakemake's params
 # rerun trigger); the stamps do the same for the seed, the pack counts and the code version when
 # .snakemake/ is gone (isostatic.workflow.provenance).
@@ -130,6 +130,78 @@ def section(name, *drop):
     return {k: v for k, v in CONFIG[name].items() if k not in drop}
 
 
+# ------------------------------------------------------------------------------ study helpers
+# Used by the files under studies/ (which hold rules only); they read the points a study names.
+def null_stress_targets():
+    out = list(PULL_AT_ANGLE_OUTPUTS.values())
+    if named_point("null_stress", "isotropic_point") is not None:
+        out += [NULL_STRESS_OUTPUTS[k] for k in ("json", "figure", "maps_figure")]
+    return out
+
+
+def ns_point(key):
+    return lambda wildcards: named_point("null_stress", key)
+
+
+def swap_store(experiment):
+    """Workflow path of a swap experiment's response store."""
+    return f"results/contact_swaps/responses/{experiment}.zarr"
+
+
+def swap_response_settings(family):
+    """The family's response settings with contact_swaps.forcings_per_pack forcings."""
+    return {
+        **family_response_settings(family),
+        "forcings": CONFIG["contact_swaps"]["forcings_per_pack"],
+    }
+
+
+def swap_isotropic_on():
+    """Whether the isotropic experiments run (contact_swaps.isotropic_point is not null)."""
+    return named_point("contact_swaps", "isotropic_point") is not None
+
+
+def swap_experiments():
+    """The experiments the summary reads: the isotropic ones only with an isotropic point."""
+    return list(SWAP_SEQUENTIAL) + (list(SWAP_ISOTROPIC) if swap_isotropic_on() else [])
+
+
+def swap_point(key):
+    return lambda wildcards: named_point("contact_swaps", key)
+
+
+def angle_inputs():
+    """The job's inputs: {role: ensemble store} and, for the kagome lattices, [id, kind,
+    ensemble store, response store] rows."""
+    inputs = {}
+    for role, key in (
+        ("sequential", "sequential_point"),
+        ("isotropic", "isotropic_point"),
+        ("bidisperse_large", "bidisperse_point"),
+    ):
+        point = named_point("contact_angles", key)
+        if point is not None:
+            inputs[role] = ensemble_store(point)
+    kagome = [
+        [p.id, p.parameters["kind"], ensemble_store(p), response_store(p)]
+        for p in named_points("contact_angles", "kagome_points")
+    ]
+    return inputs, kagome
+
+
+def ensemble_size_inputs(point):
+    """Workflow paths of a sequential or lattice point for the ensemble-size job."""
+    kind = point.parameters.get("dispersity", point.parameters.get("kind", ""))
+    return {
+        "id": point.id,
+        "kind": str(kind),
+        "response": response_store(point),
+        "ensemble": ensemble_store(point),
+        "build_benchmark": f"results/benchmarks/build/{point.id}.tsv",
+        "respond_benchmark": f"results/benchmarks/respond/{point.id}.tsv",
+    }
+
+
 # ------------------------------------------------------------------------------ targets
 def core_output():
     """The sweep's own outputs: ensembles, responses, light cones, response maps, hard-top
@@ -154,7 +226,7 @@ def core_output():
 
 
 def get_final_output():
-    """Targets of `rule all`: the core outputs and those of every study in `studies`."""
+    """The targets of `all`, the default target: the core outputs and each study's."""
     out = core_output()
     for study in STUDIES:
         out += STUDY_TARGETS[study]()

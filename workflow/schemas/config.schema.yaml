@@ -33,8 +33,8 @@ $defs:
   point_id:
     type: [string, "null"]
     description: a sweep point id (family/point, as listed at the start of a run)
-  study_length: {type: number, exclusiveMinimum: 0, maximum: 1000}
-  count: {type: integer, minimum: 1, maximum: 10000}
+  study_length: {type: number, exclusiveMinimum: 0, maximum: 1000, description: a length in mean diameters}
+  count: {type: integer, minimum: 1, maximum: 10000, description: a count of packs, loads or draws}
 
 properties:
   seed:
@@ -110,9 +110,9 @@ properties:
             description: lattice kinds
           beta:
             type: array
-            # Above 1 bead radius the Gaussian displacement reverses bonds of length 2R and the
-            # lattice is no longer the paper's (config_checks names the entry).
-            items: {type: number, minimum: 0}
+            # At beta = 1 the Gaussian displacement of a bead is as large as its radius: above,
+            # bonds of length 2R reverse and the lattice is no longer the paper's.
+            items: {type: number, minimum: 0, maximum: 1}
             uniqueItems: true
             maxItems: 100
             default: [0.2]
@@ -124,8 +124,8 @@ properties:
             maxItems: 100
             default: [2340]
             description: >-
-              requested pack sizes; the point id and parameters carry the number of free beads
-              the lattice builder makes of it (2340 -> 2346 for the diagonal lattice)
+              requested pack sizes (the builder's argument); the point id carries the number of
+              free beads the builder makes of it (2340 -> 2346 for the diagonal lattice)
       isotropic:
         type: object
         description: jammed periodic (isotropic) packs, paper Sec. IV
@@ -516,7 +516,7 @@ properties:
         description: bins of the folded P(theta) on [0, pi/2] (45 bins of 2 degrees)
       target:
         type: [array, "null"]
-        items: {type: number, minimum: 0}
+        items: {type: number, minimum: 0, maximum: 1.0e+6}
         minItems: 2
         maxItems: 3600
         default: null

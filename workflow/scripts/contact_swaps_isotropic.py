@@ -11,7 +11,7 @@ from isostatic.workflow.logs import logged_job
 
 
 def swap_settings(sm) -> SwapSettings:
-    """SwapSettings of ``params.swaps`` (the rule's ``contact_swaps`` section, its rerun trigger)."""
+    """SwapSettings of ``params.swaps`` (the rule's contact_swaps section, its rerun trigger)."""
     section = {
         "seed": sm.config["seed"],
         "sweep": sm.config["sweep"],

@@ -18,8 +18,8 @@ Sweep points
 :func:`sweep_points` expands the sweep into :class:`SweepPoint` items, one ensemble store each.
 Their ids (``family/point``) are built from the parameter values alone, so they are stable
 across runs and any value works (``alpha = 1.75`` gives ``sequential/bidisperse_alpha1.75_N512``).
-A lattice point carries the number of free beads the builder makes of the requested size
-(``n_beads: [2340]`` gives ``lattice/diagonal_beta0.2_N2346``: 51 rows x 46 columns).
+A lattice point's id carries the number of free beads the builder makes of the requested size
+(``n_beads: [2340]`` gives ``lattice/diagonal_beta0.2_N2346``); its parameters keep the request.
 
 Sequential width: ``width: null`` stays ``None`` in the point's parameters and the ensemble runner
 uses ``max(sqrt(n_beads), minimum_width(alpha))`` mean diameters. A null width is not part of the
@@ -30,8 +30,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
@@ -68,7 +66,9 @@ def _schema() -> dict[str, Any]:
     import yaml
 
     if not SCHEMA_PATH.is_file():
-        raise ConfigError(f"config schema {SCHEMA_PATH} not found (install the repository editable)")
+        raise ConfigError(
+            f"config schema {SCHEMA_PATH} not found (install the repository editable)"
+        )
     return yaml.load(SCHEMA_PATH.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
@@ -99,12 +99,18 @@ def validate_config(config: Mapping[str, Any]) -> dict[str, Any]:
     ConfigError
         On the first problem (in key order), naming the key path and its value.
     """
-    from isostatic.workflow.config_checks import check_config, check_studies, describe_error
+    from isostatic.workflow.config_checks import (
+        check_config,
+        check_studies,
+        describe_error,
+        plain_json,
+        schema_validators,
+    )
 
     if not isinstance(config, Mapping):
         raise ConfigError(f"<config> = {config!r}: must be a mapping")
-    instance = json.loads(json.dumps(_plain(config, ())))
-    plain, filling = _validators()
+    instance = plain_json(config)
+    plain, filling = schema_validators(CONFIG_SCHEMA)
     # Errors first, without defaults (they are valid by construction), all of them in key order.
     errors = sorted(plain.iter_errors(instance), key=lambda e: [str(p) for p in e.absolute_path])
     if errors:
@@ -113,41 +119,6 @@ def validate_config(config: Mapping[str, Any]) -> dict[str, Any]:
     check_config(instance)
     check_studies(instance, _expand(instance))
     return instance
-
-
-@functools.cache
-def _validators():
-    """(plain validator, default-filling validator) of the schema, built once."""
-    import copy
-
-    from jsonschema import Draft202012Validator, validators
-
-    properties = Draft202012Validator.VALIDATORS["properties"]
-
-    def set_defaults(validator, props, instance, schema):
-        # snakemake.utils.validate's rule: a missing key gets its default, then is validated
-        # (so a defaulted {} section gets its leaves' defaults). Copied: never the schema's own.
-        if isinstance(instance, dict):
-            for key, sub in props.items():
-                if "default" in sub:
-                    instance.setdefault(key, copy.deepcopy(sub["default"]))
-        yield from properties(validator, props, instance, schema)
-
-    filling = validators.extend(Draft202012Validator, {"properties": set_defaults})
-    return Draft202012Validator(CONFIG_SCHEMA), filling(CONFIG_SCHEMA)
-
-
-def _plain(value: Any, path: tuple) -> Any:
-    """Mappings and sequences as plain dict/list (JSON types); refuses NaN and infinities."""
-    from isostatic.workflow.config_checks import key_path
-
-    if isinstance(value, Mapping):
-        return {k: _plain(v, (*path, k)) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v, (*path, i)) for i, v in enumerate(value)]
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ConfigError(f"{key_path(path)} = {value!r}: must be finite")
-    return value
 
 
 def load_config(path: str | Path) -> dict[str, Any]:
@@ -267,9 +238,11 @@ def _expand(config: Mapping[str, Any]) -> list[SweepPoint]:
     for kind in sweep.get("lattice", {}).get("kind", []):
         for beta in sweep["lattice"]["beta"]:
             for n in sweep["lattice"]["n_beads"]:
-                built = lattice_n_beads(kind, int(n))
-                params = {"kind": kind, "beta": float(beta), "n_beads": built}
-                name = f"{kind}_beta{format_value(float(beta))}_N{built}"
+                # The id names the built size; the parameters keep the request, which is what the
+                # builder is called with (and what seeds the packs): building a lattice of the
+                # built size would not always give the same lattice (100 -> 105 -> 108 beads).
+                params = {"kind": kind, "beta": float(beta), "n_beads": int(n)}
+                name = f"{kind}_beta{format_value(float(beta))}_N{lattice_n_beads(kind, int(n))}"
                 points.append(SweepPoint("lattice", params, f"lattice/{name}"))
     for alpha in sweep.get("isotropic", {}).get("alpha", []):
         for n in sweep["isotropic"]["n_beads"]:

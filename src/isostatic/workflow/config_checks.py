@@ -9,13 +9,13 @@ named point is a sweep point of the right family. Both raise
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from isostatic.errors import ConfigError
 
 __all__ = [
-    "MAX_LATTICE_BETA",
     "MIN_PROFILE_LENGTH",
     "MIN_STRIP_HEIGHT",
     "STUDY_POINTS",
@@ -23,11 +23,10 @@ __all__ = [
     "check_studies",
     "describe_error",
     "key_path",
+    "plain_json",
+    "schema_validators",
 ]
 
-#: Largest lattice position noise accepted (bead radii): at beta = 1 the Gaussian displacement of
-#: a bead is as large as its radius, and bonds of length 2R start to reverse direction.
-MAX_LATTICE_BETA = 1.0
 #: Profile bins and strips must hold contacts: a strip thinner than this (mean diameters) holds
 #: almost none (contact points are ~0.5 d apart), and bins narrower than it exhaust memory for
 #: no resolution (the cone positions are set by bead-scale structure).
@@ -106,6 +105,49 @@ def describe_error(error) -> str:
     return f"{path} = {value!r}: {error.message}"
 
 
+# ------------------------------------------------------------------------------ validation
+_VALIDATORS: dict[int, tuple] = {}
+
+
+def schema_validators(schema: Mapping[str, Any]):
+    """(plain validator, default-filling validator) of a schema, built once per schema object."""
+    cached = _VALIDATORS.get(id(schema))
+    if cached is not None and cached[0] is schema:
+        return cached[1]
+    import copy
+
+    from jsonschema import Draft202012Validator, validators
+
+    properties = Draft202012Validator.VALIDATORS["properties"]
+
+    def set_defaults(validator, props, instance, schema):
+        # snakemake.utils.validate's rule: a missing key gets its default, then is validated
+        # (so a defaulted {} section gets its leaves' defaults). Copied: never the schema's own.
+        if isinstance(instance, dict):
+            for key, sub in props.items():
+                if "default" in sub:
+                    instance.setdefault(key, copy.deepcopy(sub["default"]))
+        yield from properties(validator, props, instance, schema)
+
+    filling = validators.extend(Draft202012Validator, {"properties": set_defaults})
+    pair = Draft202012Validator(schema), filling(schema)
+    _VALIDATORS[id(schema)] = (schema, pair)  # the schema is kept: its id cannot be reused
+    return pair
+
+
+def plain_json(value: Any, path: tuple = ()) -> Any:
+    """A copy of ``value`` with mappings and sequences as plain dict/list (JSON types); refuses
+    NaN and infinities, naming the key."""
+
+    if isinstance(value, Mapping):
+        return {k: plain_json(v, (*path, k)) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain_json(v, (*path, i)) for i, v in enumerate(value)]
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(f"{key_path(path)} = {value!r}: must be finite")
+    return value
+
+
 # ------------------------------------------------------------------------------ checks
 def check_config(config: dict[str, Any]) -> None:
     """Checks between keys and against the builders; also turns integral floats into ints.
@@ -144,7 +186,8 @@ def _sequential_checks(entry: Mapping[str, Any] | None) -> None:
             if width < minimum_width(alpha):
                 raise ConfigError(
                     f"sweep.sequential.width = {width!r}: below the builder's minimum width "
-                    f"{minimum_width(alpha):.3f} for alpha {alpha!r} (sweep.sequential.{key}[{i}]); "
+                    f"{minimum_width(alpha):.3f} for alpha {alpha!r} "
+                    f"(sweep.sequential.{key}[{i}]); "
                     "use null or a larger width"
                 )
 
@@ -163,12 +206,6 @@ def _lattice_checks(entry: Mapping[str, Any] | None) -> None:
         return
     from isostatic.packs.lattices import lattice_shape
 
-    for i, beta in enumerate(entry["beta"]):
-        if beta > MAX_LATTICE_BETA:
-            raise ConfigError(
-                f"sweep.lattice.beta[{i}] = {beta!r}: above {MAX_LATTICE_BETA} bead radii the "
-                "position noise reverses bonds and the lattice is no longer the paper's"
-            )
     for kind in entry["kind"]:
         for i, n in enumerate(entry["n_beads"]):
             try:
@@ -229,15 +266,17 @@ def check_studies(config: Mapping[str, Any], points: Sequence[Any]) -> None:
         Its sweep points.
     """
     if not points:
-        raise ConfigError(f"sweep = {config['sweep']!r}: no sweep point (every parameter list is empty)")
+        raise ConfigError(
+            f"sweep = {config['sweep']!r}: no sweep point (every parameter list is empty)"
+        )
     by_id = {p.id: p for p in points}
     for study in config["studies"]:
         for section, key, family, required in STUDY_POINTS.get(study, ()):
             value = config[section][key]
             names = value if isinstance(value, list) else ([] if value is None else [value])
             where = f"{section}.{key}"
+            known = [p.id for p in points if p.family == family]
             if required and not names:
-                known = [p.id for p in points if p.family == family]
                 raise ConfigError(
                     f"{where} = {value!r}: study {study!r} is in studies and needs a {family} "
                     f"point here (sweep points: {', '.join(known) or 'none'}); or remove "
@@ -248,7 +287,7 @@ def check_studies(config: Mapping[str, Any], points: Sequence[Any]) -> None:
                 if name not in by_id:
                     raise ConfigError(
                         f"{at} = {name!r}: not a sweep point of this config (study {study!r}); "
-                        f"{family} points: {', '.join(p.id for p in points if p.family == family) or 'none'}"
+                        f"{family} points: {', '.join(known) or 'none'}"
                     )
                 if by_id[name].family != family:
                     raise ConfigError(f"{at} = {name!r}: not a {family} point (study {study!r})")

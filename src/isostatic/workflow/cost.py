@@ -136,7 +136,10 @@ def _study_costs(config: Mapping[str, Any], per_real: Mapping[str, tuple]) -> li
     """(name, core seconds) of the fits and of each study in ``studies``."""
     realisations = sum(r for _, _, r in per_real.values())
     parts = [
-        ("noise-function splits", config["response"]["isotropic_n_splits"] * realisations * _PER_SPLIT),
+        (
+            "noise-function splits",
+            config["response"]["isotropic_n_splits"] * realisations * _PER_SPLIT,
+        ),
         ("moduli bootstrap", config["moduli"]["bootstrap"] * _PER_RESAMPLE),
     ]
     studies = set(config["studies"])
@@ -161,7 +164,10 @@ def _study_costs(config: Mapping[str, Any], per_real: Mapping[str, tuple]) -> li
     if "ensemble_size" in studies:
         c = config["speed_accuracy"]
         parts.append(
-            ("ensemble_size", len(per_real) * c["ensemble_draws"] * c["ensemble_bootstrap"] * _PER_RESAMPLE)
+            (
+                "ensemble_size",
+                len(per_real) * c["ensemble_draws"] * c["ensemble_bootstrap"] * _PER_RESAMPLE,
+            )
         )
     if "pack_building" in studies:
         c = config["speed_accuracy"]

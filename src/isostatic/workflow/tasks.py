@@ -21,11 +21,67 @@ from typing import Any
 
 from isostatic.errors import IsostaticError
 
-__all__ = ["WorkerVersionError", "dask_client", "map_tasks"]
+__all__ = [
+    "NotASchedulerError",
+    "WorkerVersionError",
+    "check_scheduler",
+    "dask_client",
+    "map_tasks",
+]
+
+#: Seconds a scheduler address has to answer like a Dask scheduler (issue 28.11).
+SCHEDULER_TIMEOUT = 10.0
 
 
 class WorkerVersionError(IsostaticError):
     """A Dask worker imports another version of isostatic than the client."""
+
+
+class NotASchedulerError(IsostaticError, ValueError):
+    """``dask.scheduler`` does not answer like a Dask scheduler."""
+
+
+def check_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT) -> None:
+    """Refuse a ``tcp://`` address that does not greet like a Dask scheduler within ``timeout``.
+
+    A Dask scheduler writes its handshake as soon as a connection is accepted: a frame whose
+    first 8 bytes are its length (little-endian). Without this probe, an HTTP server's reply
+    ("HTTP/1.0...", read as a length) made ``distributed`` allocate 2.82 EiB, and a server that
+    accepts and stays silent hung the job. Other schemes (tls://, inproc://) are not probed.
+
+    Raises
+    ------
+    NotASchedulerError
+        Naming the address and what it did, with "not a Dask scheduler".
+    """
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address)
+    if parts.scheme != "tcp":
+        return
+    if parts.hostname is None or parts.port is None:
+        raise NotASchedulerError(
+            f"dask.scheduler = {address!r}: not a Dask scheduler (no host:port)"
+        )
+    prefix = f"dask.scheduler = {address!r}: not a Dask scheduler"
+    head = b""
+    try:
+        with socket.create_connection((parts.hostname, parts.port), timeout=timeout) as sock:
+            deadline = time.monotonic() + timeout
+            while len(head) < 8:
+                sock.settimeout(max(deadline - time.monotonic(), 0.01))
+                chunk = sock.recv(8 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except TimeoutError:
+        raise NotASchedulerError(f"{prefix} (no Dask handshake within {timeout:g} s)") from None
+    except OSError as exc:
+        raise NotASchedulerError(f"{prefix} (cannot connect: {exc.strerror or exc})") from None
+    # A handshake is a few hundred bytes; anything else (text such as "HTTP/1.") is not one.
+    if len(head) < 8 or not 0 < int.from_bytes(head, "little") < 2**20:
+        raise NotASchedulerError(f"{prefix} (it answered {head!r} instead of a Dask handshake)")
 
 
 def _worker_version() -> str:
@@ -83,7 +139,8 @@ def dask_client(threads: int, scheduler: str | None = None) -> Iterator:
 
     with contextlib.ExitStack() as stack:
         if scheduler is not None:
-            client = stack.enter_context(Client(scheduler))
+            check_scheduler(scheduler)
+            client = stack.enter_context(Client(scheduler, timeout=SCHEDULER_TIMEOUT))
             check_worker_versions(client)
         else:
             cluster = stack.enter_context(

@@ -134,7 +134,9 @@ def _check(node: yaml.Node, path: tuple) -> None:
         seen: dict[Any, int] = {}
         for key_node, value_node in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
-                raise _Refused(key_node.start_mark, "merge keys (<<) are not accepted in config files")
+                raise _Refused(
+                    key_node.start_mark, "merge keys (<<) are not accepted in config files"
+                )
             _check(key_node, path)
             key = key_node.value if isinstance(key_node, yaml.ScalarNode) else repr(key_node)
             line = key_node.start_mark.line + 1

@@ -12,25 +12,6 @@ ANGLE_FIGURES = {
 STUDY_TARGETS["contact_angles"] = lambda: list(ANGLE_FIGURES.values())
 
 
-def angle_inputs():
-    """The job's inputs: {role: ensemble store} and, for the kagome lattices, [id, kind,
-    ensemble store, response store] rows."""
-    inputs = {}
-    for role, key in (
-        ("sequential", "sequential_point"),
-        ("isotropic", "isotropic_point"),
-        ("bidisperse_large", "bidisperse_point"),
-    ):
-        point = named_point("contact_angles", key)
-        if point is not None:
-            inputs[role] = ensemble_store(point)
-    kagome = [
-        [p.id, p.parameters["kind"], ensemble_store(p), response_store(p)]
-        for p in named_points("contact_angles", "kagome_points")
-    ]
-    return inputs, kagome
-
-
 rule angle_figures:
     input:
         ensembles=lambda wildcards: list(angle_inputs()[0].values()),

@@ -23,36 +23,9 @@ STUDY_TARGETS["contact_swaps"] = lambda: [
 ]
 
 
-def swap_store(experiment):
-    """Workflow path of a swap experiment's response store."""
-    return f"results/contact_swaps/responses/{experiment}.zarr"
-
-
-def swap_response_settings(family):
-    """The family's response settings with contact_swaps.forcings_per_pack forcings."""
-    return {
-        **family_response_settings(family),
-        "forcings": CONFIG["contact_swaps"]["forcings_per_pack"],
-    }
-
-
-def swap_isotropic_on():
-    """Whether the isotropic experiments run (contact_swaps.isotropic_point is not null)."""
-    return named_point("contact_swaps", "isotropic_point") is not None
-
-
-def swap_experiments():
-    """The experiments the summary reads: the isotropic ones only with an isotropic point."""
-    return list(SWAP_SEQUENTIAL) + (list(SWAP_ISOTROPIC) if swap_isotropic_on() else [])
-
-
-def _swap_point(key):
-    return lambda wildcards: named_point("contact_swaps", key)
-
-
 rule contact_swaps_sequential:
     input:
-        lambda wildcards: ensemble_store(_swap_point("sequential_point")(wildcards)),
+        lambda wildcards: ensemble_store(swap_point("sequential_point")(wildcards)),
     output:
         **{name: directory(swap_store(name)) for name in SWAP_SEQUENTIAL},
         swaps="results/contact_swaps/sequential_swaps.json",
@@ -64,7 +37,7 @@ rule contact_swaps_sequential:
     conda:
         "../../envs/isostatic.yaml"
     params:
-        point=lambda wildcards: _swap_point("sequential_point")(wildcards).to_dict(),
+        point=lambda wildcards: swap_point("sequential_point")(wildcards).to_dict(),
         swaps=SWAP_SETTINGS,
         settings=swap_response_settings("sequential"),
         seed=CONFIG["seed"],
@@ -76,8 +49,8 @@ rule contact_swaps_sequential:
 
 rule contact_swaps_isotropic:
     input:
-        ensemble=lambda wildcards: ensemble_store(_swap_point("isotropic_point")(wildcards)),
-        target=lambda wildcards: ensemble_store(_swap_point("sequential_point")(wildcards)),
+        ensemble=lambda wildcards: ensemble_store(swap_point("isotropic_point")(wildcards)),
+        target=lambda wildcards: ensemble_store(swap_point("sequential_point")(wildcards)),
     output:
         **{name: directory(swap_store(name)) for name in SWAP_ISOTROPIC},
         swaps="results/contact_swaps/isotropic_swaps.json",
@@ -89,8 +62,8 @@ rule contact_swaps_isotropic:
     conda:
         "../../envs/isostatic.yaml"
     params:
-        point=lambda wildcards: _swap_point("isotropic_point")(wildcards).to_dict(),
-        target_point=lambda wildcards: _swap_point("sequential_point")(wildcards).to_dict(),
+        point=lambda wildcards: swap_point("isotropic_point")(wildcards).to_dict(),
+        target_point=lambda wildcards: swap_point("sequential_point")(wildcards).to_dict(),
         swaps=SWAP_SETTINGS,
         settings=swap_response_settings("isotropic"),
         seed=CONFIG["seed"],

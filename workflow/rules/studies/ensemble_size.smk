@@ -10,19 +10,6 @@ ENSEMBLE_SIZE_OUTPUTS = {
 STUDY_TARGETS["ensemble_size"] = lambda: list(ENSEMBLE_SIZE_OUTPUTS.values())
 
 
-def ensemble_size_inputs(point):
-    """Workflow paths of a sequential or lattice point for the ensemble-size job."""
-    kind = point.parameters.get("dispersity", point.parameters.get("kind", ""))
-    return {
-        "id": point.id,
-        "kind": str(kind),
-        "response": response_store(point),
-        "ensemble": ensemble_store(point),
-        "build_benchmark": f"results/benchmarks/build/{point.id}.tsv",
-        "respond_benchmark": f"results/benchmarks/respond/{point.id}.tsv",
-    }
-
-
 rule ensemble_size:
     input:
         responses=[response_store(p) for p in RESPONSE_POINTS],

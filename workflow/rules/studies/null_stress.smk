@@ -17,27 +17,16 @@ PULL_AT_ANGLE_OUTPUTS = {
 NULL_STRESS_SETTINGS = section("null_stress", "sequential_point", "isotropic_point")
 
 
-def null_stress_targets():
-    out = list(PULL_AT_ANGLE_OUTPUTS.values())
-    if named_point("null_stress", "isotropic_point") is not None:
-        out += [NULL_STRESS_OUTPUTS[k] for k in ("json", "figure", "maps_figure")]
-    return out
-
-
 STUDY_TARGETS["null_stress"] = null_stress_targets
-
-
-def _ns_point(key):
-    return lambda wildcards: named_point("null_stress", key)
 
 
 rule null_stress:
     input:
-        sequential=lambda wildcards: ensemble_store(_ns_point("sequential_point")(wildcards)),
-        isotropic=lambda wildcards: ensemble_store(_ns_point("isotropic_point")(wildcards)),
-        moduli=lambda wildcards: f"results/moduli/{_ns_point('isotropic_point')(wildcards).id}.json",
+        sequential=lambda wildcards: ensemble_store(ns_point("sequential_point")(wildcards)),
+        isotropic=lambda wildcards: ensemble_store(ns_point("isotropic_point")(wildcards)),
+        moduli=lambda wildcards: f"results/moduli/{ns_point('isotropic_point')(wildcards).id}.json",
         light_cone=lambda wildcards: (
-            f"results/fits/light_cone/{_ns_point('sequential_point')(wildcards).id}.json"
+            f"results/fits/light_cone/{ns_point('sequential_point')(wildcards).id}.json"
         ),
     output:
         json=NULL_STRESS_OUTPUTS["json"],
@@ -62,8 +51,8 @@ rule null_stress:
     conda:
         "../../envs/isostatic.yaml"
     params:
-        sequential_point=lambda wildcards: _ns_point("sequential_point")(wildcards).to_dict(),
-        isotropic_point=lambda wildcards: _ns_point("isotropic_point")(wildcards).to_dict(),
+        sequential_point=lambda wildcards: ns_point("sequential_point")(wildcards).to_dict(),
+        isotropic_point=lambda wildcards: ns_point("isotropic_point")(wildcards).to_dict(),
         settings=NULL_STRESS_SETTINGS,
         response=family_response_settings("sequential"),
         seed=CONFIG["seed"],
@@ -74,7 +63,7 @@ rule null_stress:
 
 rule pull_at_angle:
     input:
-        lambda wildcards: ensemble_store(_ns_point("sequential_point")(wildcards)),
+        lambda wildcards: ensemble_store(ns_point("sequential_point")(wildcards)),
     output:
         json=PULL_AT_ANGLE_OUTPUTS["json"],
         figure=report(
@@ -91,7 +80,7 @@ rule pull_at_angle:
     conda:
         "../../envs/isostatic.yaml"
     params:
-        point=lambda wildcards: _ns_point("sequential_point")(wildcards).to_dict(),
+        point=lambda wildcards: ns_point("sequential_point")(wildcards).to_dict(),
         settings=NULL_STRESS_SETTINGS,
         response=family_response_settings("sequential"),
         seed=CONFIG["seed"],
