@@ -35,7 +35,7 @@ def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
         ],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=300,  # the machine is shared: a loaded 2-core box needs minutes for two builds
         check=False,
     )
 
@@ -145,8 +145,8 @@ def test_default_config_plans_the_paper_studies_and_no_benchmark(tmp_path):
         ("moduli: &m {bootstrap: 10}\nnull_space: *m\n", "extra.yaml, line 1: anchor &m"),
         ("null_stress: {sequential_point: sequential/nowhere}\n",
          "null_stress.sequential_point = 'sequential/nowhere': not a sweep point"),
-        ("ensemble: {packs: {isotropic: 90000}}\nsweep: {isotropic: {n_beads: [8192]}}\n",
-         "allow_expensive: true"),
+        ("ensemble: {packs: {isotropic: 90000}}\nsweep: {isotropic: {n_beads: [8192]}}\n"
+         "studies: []\n", "Shrink the sweep or the ensembles, or set allow_expensive: true"),
     ],
 )  # fmt: skip
 def test_config_files_are_checked_strictly_before_any_job(tmp_path, text, message):
@@ -174,7 +174,7 @@ def test_stamps_rerun_builds_without_snakemake_metadata(tmp_path):
         (tmp_path / "edited.yaml").write_text(yaml.safe_dump(config))
         shutil.rmtree(tmp_path / ".snakemake", ignore_errors=True)
         edited = str(tmp_path / "edited.yaml")
-        proc = snakemake(tmp_path, "-n", "--cores", "1", "--configfile", edited, *targets)
+        proc = snakemake(tmp_path, *targets, "-n", "--cores", "1", "--configfile", edited)
         assert proc.returncode == 0, proc.stdout + proc.stderr
         return re.findall(r"output: (\S+)", proc.stdout + proc.stderr)
 
