@@ -336,7 +336,7 @@ def test_angle_table_row_matches_inline_recomputation(run):
     assert set(rows) == {
         "sequential/bidisperse_alpha1.4_N80",
         "sequential/polydisperse_alpha2.0_N80",
-        "lattice/kagome_horizontal_beta0.2_N100",
+        "lattice/kagome_horizontal_beta0.2_N105",  # n_beads 100 builds 105 (the id's N)
     }
     # --- <theta>, polydisperse row: the folded angle of every bead-bead contact, pack means.
     point = "sequential/polydisperse_alpha2.0_N80"
