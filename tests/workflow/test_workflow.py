@@ -161,8 +161,8 @@ def test_config_files_are_checked_strictly_before_any_job(tmp_path, text, messag
 
 
 def test_stamps_rerun_builds_without_snakemake_metadata(tmp_path):
-    """Issue 28.2: a changed seed or pack count re-runs the builds after .snakemake/ is gone;
-    a pinned code version (provenance.code) leaves a finished run alone."""
+    """Issue 28.2-3: a changed seed, pack count or code version re-runs the builds after
+    .snakemake/ is gone; an unchanged config leaves a finished run alone."""
     _tiny_config(tmp_path, [1.4])
     targets = _build_targets(tmp_path)
     proc = snakemake(tmp_path, "--cores", "1", *targets)
@@ -183,6 +183,8 @@ def test_stamps_rerun_builds_without_snakemake_metadata(tmp_path):
     assert plan() == targets  # back to the old seed: the stamp moved again
     proc = snakemake(tmp_path, "--cores", "1", *targets)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    # Another code version (what a library edit gives, here pinned by hand) re-runs them too.
+    assert plan(provenance={"code": "pinned-v1"}) == targets
     config = yaml.safe_load((tmp_path / "config.yaml").read_text())
     packs = {**config["ensemble"]["packs"], "sequential": 3}
     assert plan(ensemble={**config["ensemble"], "packs": packs}) == targets
