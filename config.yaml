@@ -1,8 +1,9 @@
 # isostatic workflow configuration: parsed strictly (YAML 1.2 numbers, no repeated keys, no
 # aliases) and validated against workflow/schemas/config.schema.yaml (every key, its meaning
 # and its default) before any job runs; unknown keys are errors. Lengths in mean bead diameters.
-# A custom sweep given with --configfile is merged over this file: set `studies: []` there to
-# run the sweep only, or name points of your sweep in the study sections below.
+# A --configfile is merged over this file key by key (a list replaces a list, mappings merge), so
+# a custom sweep there sets every list it does not want to []; with `studies: []` it runs the sweep
+# only, else it names points of its own sweep in the study sections below.
 seed: 2012
 
 sweep:
