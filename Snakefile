@@ -69,6 +69,7 @@ include: "workflow/rules/studies/cluster_pull.smk"
 include: "workflow/rules/studies/speed_accuracy.smk"
 include: "workflow/rules/studies/ensemble_size.smk"
 include: "workflow/rules/studies/pack_building.smk"
+include: "workflow/rules/studies/relation.smk"
 
 
 onstart:

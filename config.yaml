@@ -32,6 +32,7 @@ studies:
   - annealing
   - null_space
   - density_of_states
+  - relation
 
 # Small ensembles for a quick full run (see README for the measured wall time on 2 cores);
 # workflow/configs/paper.yaml has the paper's ensemble sizes.
@@ -50,7 +51,7 @@ response:
   isotropic_floor_margin: 2.0   # isotropic forcing beads: at least depth + 2 above the floor
   cluster_max_beads: null       # null: ceil((k + 2) / 2) beads for k floppy modes (the paper's k + 2 forces)
   isotropic_n_splits: 25        # random splits per N_R of the noise function
-  solver: auto                  # sequential/lattice responses: auto, or lu for tall packs (N > ~6,000; BENCHMARKS.md)
+  solver: auto_lu               # sequential/lattice responses: LU accepted on its backward error where auto's rank rule refuses
 
 moduli:
   bootstrap: 1000      # bootstrap resamples over packs for the power-law fits
@@ -90,6 +91,18 @@ contact_swaps:
   stop_rate: 0.01              # stop below 1 % accepted over the last `window` attempts
   window: 1000
   target: null                 # null: flat; or a histogram on equal bins of [0, pi/2]
+
+# Does phi follow <theta>? (docs/light_cones.md) Rhombic lattices with these bond angles, packs
+# of swap_base swapped toward P(theta) centred at swap_targets, and these sequential points.
+relation:
+  sequential_points: [sequential/bidisperse_alpha1.4_N512, sequential/bidisperse_alpha2.0_N512,
+                      sequential/bidisperse_alpha2.5_N512, sequential/bidisperse_alpha3.0_N512,
+                      sequential/bidisperse_alpha3.5_N512, sequential/polydisperse_alpha1.1_N512,
+                      sequential/polydisperse_alpha2.0_N512, sequential/polydisperse_alpha3.0_N512,
+                      sequential/polydisperse_alpha6.0_N512]
+  bond_angles: [25, 35, 45, 55, 65]
+  swap_base: sequential/bidisperse_alpha1.4_N512
+  swap_targets: [15, 75]
 
 dask:
   scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster

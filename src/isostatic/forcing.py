@@ -85,7 +85,7 @@ class ResponseSettings:
     cluster: bool | str = "auto"
     cluster_max_beads: int | None = None
     depths: tuple[float, ...] = ()
-    solver: str = "auto"
+    solver: str = "auto_lu"
 
     def __post_init__(self) -> None:
         if self.solver not in METHODS:
@@ -163,7 +163,7 @@ class ResponseSettings:
             floor_margin=float(r["floor_margin"]),
             # Profiles at several depths for the multi-depth light-cone fit (issue 11).
             depths=tuple(float(d) for d in r.get("depths") or ()),
-            solver=str(r.get("solver", "auto")),
+            solver=str(r["solver"]),
         )
 
 

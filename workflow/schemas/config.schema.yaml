@@ -165,6 +165,7 @@ properties:
         - annealing          # annealed floors, Sec. IV.C
         - null_space         # Figs. HyperstaticNullVectors, NumberNullVectors
         - density_of_states  # Figs. HardTopDoS, CompareDensityOfStates
+        - relation           # phi vs <theta> over 25-65 degrees (rhombic, swapped, sequential)
         - speed_accuracy     # benchmark: solvers and null-space counts
         - ensemble_size      # benchmark: light-cone error against realisations
         - pack_building      # benchmark: jammed-pack minimiser settings
@@ -292,13 +293,15 @@ properties:
           isotropic packs: largest cluster a point force may be spread over (cluster_force);
           null: the paper's ceil((k + 2) / 2) beads (k + 2 force components, k = dim null M^T)
       solver:
-        enum: [auto, lu]
-        default: auto
+        enum: [auto_lu, auto, lu]
+        default: auto_lu
         description: >-
-          force solver of the sequential and lattice response jobs: auto (the package's rank
-          rule: loads along singular values below 1e-10 s_max are refused) or lu (the unique
-          forces of the square, invertible M, accepted on their backward error; tall sequential
-          packs beyond N ~ 6,000, BENCHMARKS.md). Isotropic packs always use auto
+          force solver of the sequential and lattice response jobs: auto_lu (as auto, but a
+          square M whose LU exists keeps it however ill-conditioned, each load accepted on its
+          backward error and reported as "lu (ill-conditioned)": strongly disordered lattices,
+          beta 0.5-1, and tall sequential packs), auto (the package's rank rule: loads along
+          singular values below 1e-10 s_max are refused) or lu (always the LU of a square M).
+          Isotropic packs always use auto
       isotropic_n_splits:
         type: integer
         minimum: 2
@@ -716,6 +719,91 @@ properties:
         description: >-
           point (cluster) forces on each chosen annealed floor and on the straight floor of the
           same pack (0: no responses)
+
+  relation:
+    type: object
+    description: >-
+      study relation: does the light-cone angle follow the mean contact angle? Rhombic lattices
+      whose bond angle sets <theta>, packs of one sequential point swapped toward P(theta)
+      targets at other angles, and the sequential points named here; every phi estimator per
+      row and the fits phi = a + b <theta> (isostatic.experiments.relation_study,
+      docs/light_cones.md)
+    additionalProperties: false
+    default: {}
+    properties:
+      sequential_points:
+        type: array
+        items: {$ref: "#/$defs/point_id"}
+        uniqueItems: true
+        maxItems: 100
+        default: []
+        description: sequential sweep points whose ensembles are rows of the relation
+      bond_angles:
+        type: array
+        items: {type: number, minimum: 10, maximum: 80}
+        uniqueItems: true
+        maxItems: 50
+        default: [25, 35, 45, 55, 65]
+        description: bond angles (degrees from the vertical) of the rhombic-lattice rows
+      lattice_beta:
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.2
+        description: disorder of the rhombic lattices (bead radii)
+      lattice_n_beads:
+        $ref: "#/$defs/n_beads"
+        default: 1000
+        description: free beads of each rhombic lattice (the box is widened for the cones)
+      lattice_packs:
+        $ref: "#/$defs/count"
+        default: 6
+        description: packs of each rhombic-lattice row
+      swap_targets:
+        type: array
+        items: {type: number, minimum: 0, maximum: 90}
+        uniqueItems: true
+        maxItems: 20
+        default: [15, 75]
+        description: >-
+          centres (degrees) of the Gaussian P(theta) targets (8 degrees wide) the swapped rows
+          are moved toward
+      swap_base:
+        $ref: "#/$defs/point_id"
+        default: null
+        description: the sequential point whose packs are swapped (null with no swap targets)
+      swap_packs:
+        $ref: "#/$defs/count"
+        default: 6
+        description: packs of swap_base swapped per target (the first ones)
+      swap_neighbours:
+        type: number
+        minimum: 1
+        maximum: 4
+        default: 2.0
+        description: candidate pairs of the swaps, centre distance below this times r_i + r_j
+      theta_reading:
+        enum: [large_downward, all_contacts, all_downward]
+        default: large_downward
+        description: >-
+          reading of <theta>: contacts going down from large beads (the package's reading of
+          the paper's rule; every downward contact for equal radii), all contacts, or all
+          downward contacts (docs/light_cones.md)
+      depths:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 1000}
+        minItems: 3
+        maxItems: 50
+        default: [3, 4, 5, 6, 7]
+        description: >-
+          depths of the peak-vs-depth fit of every row; deep lines pull the fitted peaks
+          inward as the two peaks broaden and merge, so the default stops at 7
+      n_resamples:
+        type: integer
+        minimum: 2
+        maximum: 100000
+        default: 200
+        description: bootstrap resamples over packs of every row
 
   null_stress:
     type: object

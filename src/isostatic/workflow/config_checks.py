@@ -55,6 +55,10 @@ STUDY_POINTS: dict[str, tuple[tuple[str, str, str, bool], ...]] = {
     "cluster_pull": (("cluster_pull", "point", "isotropic", True),),
     "density_of_states": (("spectrum", "point", "isotropic", True),),
     "annealing": (("annealing", "points", "isotropic", True),),
+    "relation": (
+        ("relation", "sequential_points", "sequential", False),
+        ("relation", "swap_base", "sequential", False),
+    ),
 }
 #: Studies that read every point of some families (they need at least one).
 STUDY_FAMILIES = {
@@ -293,6 +297,8 @@ def check_studies(config: Mapping[str, Any], points: Sequence[Any]) -> None:
                     raise ConfigError(f"{at} = {name!r}: not a {family} point (study {study!r})")
         if study == "density_of_states":
             _dense_limit(by_id[config["spectrum"]["point"]])
+        if study == "relation":
+            _relation_checks(config["relation"])
         for family in STUDY_FAMILIES.get(study, ()):
             if any(p.family == family for p in points):
                 break
@@ -302,6 +308,33 @@ def check_studies(config: Mapping[str, Any], points: Sequence[Any]) -> None:
                     f"studies: {study!r} needs a {' or '.join(STUDY_FAMILIES[study])} point in the "
                     f"sweep; remove it from studies"
                 )
+
+
+def _relation_checks(relation: Mapping[str, Any]) -> None:
+    """The swapped rows need the packs they swap; the rows need a depth fit and three rows."""
+    if relation["swap_targets"] and relation["swap_base"] is None:
+        raise ConfigError(
+            f"relation.swap_targets = {relation['swap_targets']!r}: swapped rows need "
+            "relation.swap_base (a sequential point); set it or make swap_targets []"
+        )
+    if (
+        relation["swap_base"] is not None
+        and relation["swap_base"] not in relation["sequential_points"]
+    ):
+        raise ConfigError(
+            f"relation.swap_base = {relation['swap_base']!r}: must also be one of "
+            f"relation.sequential_points {relation['sequential_points']!r} (its ensemble is read)"
+        )
+    rows = (
+        len(relation["bond_angles"])
+        + len(relation["swap_targets"])
+        + len(relation["sequential_points"])
+    )
+    if rows < 3:
+        raise ConfigError(
+            f"relation: {rows} rows (bond_angles, swap_targets, sequential_points): a line through "
+            "fewer than 3 rows has no error; add rows or remove 'relation' from studies"
+        )
 
 
 def _dense_limit(point) -> None:
