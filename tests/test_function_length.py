@@ -5,9 +5,7 @@ docstring: the numpydoc docstrings of the public API are documentation, and a lo
 long function. Nested functions count in their own right and inside their parent.
 
 One parameter per subpackage of ``src/isostatic`` (plus the top-level modules), so that a failure
-names the layer. The workflow, plotting and experiments layers are expected to fail until the
-three-layer move of issue 25 lands (``xfail``, not strict); so is ``mechanics`` while
-``cluster_force`` is being split in its own branch.
+names the layer.
 """
 
 from __future__ import annotations
@@ -20,13 +18,7 @@ import pytest
 MAX_LINES = 120
 SRC = Path(__file__).resolve().parents[1] / "src" / "isostatic"
 
-_PENDING = "until the three-layer move lands"
-_XFAIL = {
-    "workflow": _PENDING,
-    "plotting": _PENDING,
-    "experiments": _PENDING,
-    "mechanics": "until cluster_force (mechanics/cluster_forces.py) is split",
-}
+_XFAIL: dict[str, str] = {}
 
 
 def _docstring_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:

@@ -228,6 +228,29 @@ def cluster_force(
     NetworkValidationError, InvalidArgumentError
         Bad centre bead, net force or bounds.
     """
+    net_force, centre_bead, solver, limit = _checked_request(
+        network, centre_bead, net_force, solver, max_beads
+    )
+    btol = _bound("backward_tol", backward_tol, solver.backward_tol)
+    fbound = _bound("max_force", max_force, DEFAULT_MAX_FORCE)
+    ctx = _ClusterContext.of(network, centre_bead, net_force, solver, limit)
+    best = (np.inf, "")
+    for b in range(1, ctx.limit + 1):
+        found, backward, why = _try_cluster(ctx, b, btol, fbound)
+        if found is not None:
+            return found
+        if backward < best[0] or not np.isfinite(best[0]):
+            best = (backward, why)  # the message reports the closest candidate
+    raise InconsistentLoadError(
+        f"no cluster of up to {ctx.limit} beads around bead {centre_bead} can carry net force "
+        f"{net_force.tolist()} in the image of M ({ctx.k} floppy modes; the point force's "
+        f"floppy projection is {ctx.point_projection:.3g}; best candidate: {best[1]})",
+        projection=ctx.point_projection,
+    )
+
+
+def _checked_request(network, centre_bead, net_force, solver, max_beads):
+    """The validated net force, centre bead, solver and cluster-size limit of a request."""
     net_force = np.asarray(net_force, dtype=np.float64)
     if net_force.shape != (2,) or not np.all(np.isfinite(net_force)) or not np.any(net_force):
         raise NetworkValidationError(
@@ -252,102 +275,126 @@ def cluster_force(
         raise InvalidArgumentError(
             f"solver must be a ForceSolver of this network; its M is {solver.matrix.shape}"
         )
-    btol = _bound("backward_tol", backward_tol, solver.backward_tol)
-    fbound = _bound("max_force", max_force, DEFAULT_MAX_FORCE)
-    v = solver.floppy_basis()
-    k = v.shape[1]
     if max_beads is None:
-        limit = cluster_cap(k)
+        limit = None
     elif isinstance(max_beads, bool) or not isinstance(max_beads, int | np.integer):
         raise InvalidArgumentError(f"max_beads must be an integer >= 1; got {max_beads!r}")
     elif max_beads < 1:
         raise InvalidArgumentError(f"max_beads must be an integer >= 1; got {max_beads!r}")
     else:
         limit = int(max_beads)
-    rows = bead_rows(network)
-    free = network.free_beads()
-    d = minimum_image(
-        network.positions[free] - network.positions[centre_bead], network.box, network.periodic
-    )
-    dist = np.hypot(d[:, 0], d[:, 1])
-    order = free[np.lexsort((free, dist))]
-    limit = min(limit, free.size)
-    target = np.concatenate([np.zeros(k), net_force])
-    f_net = float(np.linalg.norm(net_force))
+    return net_force, centre_bead, solver, limit
+
+
+@dataclasses.dataclass(frozen=True)
+class _ClusterContext:
+    """What every candidate cluster of one request shares: the floppy basis, the beads by
+    distance from the centre, the row map and the point force's projection."""
+
+    network: ContactNetwork
+    solver: ForceSolver
+    net_force: np.ndarray
+    v: np.ndarray
+    k: int
+    rows: np.ndarray
+    free: np.ndarray
+    dist: np.ndarray
+    order: np.ndarray
+    limit: int
+    target: np.ndarray
+    f_net: float
+    eps_v: float
+    point_projection: float
+
+    @classmethod
+    def of(cls, network, centre_bead, net_force, solver, limit) -> _ClusterContext:
+        v = solver.floppy_basis()
+        k = v.shape[1]
+        limit = cluster_cap(k) if limit is None else limit
+        rows = bead_rows(network)
+        free = network.free_beads()
+        d = minimum_image(
+            network.positions[free] - network.positions[centre_bead], network.box,
+            network.periodic,
+        )  # fmt: skip
+        dist = np.hypot(d[:, 0], d[:, 1])
+        f_net = float(np.linalg.norm(net_force))
+        point_rows = v[[rows[centre_bead], rows[centre_bead] + 1]]
+        return cls(
+            network=network, solver=solver, net_force=net_force, v=v, k=k, rows=rows,
+            free=free, dist=dist, order=free[np.lexsort((free, dist))],
+            limit=min(limit, free.size), target=np.concatenate([np.zeros(k), net_force]),
+            f_net=f_net, eps_v=basis_error(solver),
+            point_projection=(
+                float(np.linalg.norm(point_rows.T @ net_force) / f_net) if k else 0.0
+            ),
+        )  # fmt: skip
+
+
+def _try_cluster(ctx: _ClusterContext, b: int, btol: float, fbound: float):
+    """The cluster of the ``b`` beads nearest the centre: ``(ClusterForce, backward, "")`` when
+    it passes the acceptance rule (module docstring), else ``(None, backward, why)``."""
+    solver, v, net_force, f_net, eps_v = ctx.solver, ctx.v, ctx.net_force, ctx.f_net, ctx.eps_v
     m = solver.matrix.shape[0]
-    eps_v = basis_error(solver)
-    point_rows = v[[rows[centre_bead], rows[centre_bead] + 1]]
-    point_projection = float(np.linalg.norm(point_rows.T @ net_force) / f_net) if k else 0.0
-    best = (np.inf, "")
-    for b in range(1, limit + 1):
-        beads = order[:b]
-        cols = np.concatenate([[rows[i], rows[i] + 1] for i in beads])
-        selection = np.zeros((m, 2 * b))
-        selection[cols, np.arange(2 * b)] = 1.0
-        sum_rows = np.tile(np.eye(2), b)
-        constraints = np.vstack([v.T @ selection, sum_rows])
-        projected = selection - v @ (v.T @ selection)
-        f_cols, _ = solver.min_norm_unchecked(projected)
-        if b == 1:
-            # One bead: the load is the point force itself, judged by the rule as it is.
-            a, step_error = net_force.copy(), 0.0
-        else:
-            a, step_error = _min_energy(constraints, target, f_cols)
-        # The acceptance rule (module docstring), evaluated on the load itself.
-        load = selection @ a
-        # Solved afresh rather than combined from f_cols: on an ill-conditioned M the columns
-        # can be large and inaccurate while the load itself avoids the soft directions.
-        f = solver.min_norm_unchecked((load - v @ (v.T @ load))[:, None])[0][:, 0]
-        load_norm = float(np.linalg.norm(load))
-        f_norm = float(np.linalg.norm(f))
-        residual = float(np.linalg.norm(solver.matrix_csr @ f - load))
-        solve_scale = solver.norm_2 * f_norm + load_norm
-        backward = residual / solve_scale if solve_scale > 0 else np.inf
-        # Rounding of the constraint solve that built a cluster load (none for a point force),
-        # and the step along directions of the constraints that are zero only to the accuracy
-        # of the floppy basis.
-        build_scale = 0.0 if b == 1 else np.linalg.norm(constraints, 2) * np.linalg.norm(a) + f_net
-        build_allowance = btol * build_scale + step_error + eps_v * load_norm * (b > 1)
-        fmax = float(np.abs(f).max()) if f.size else 0.0
-        net_error = float(np.linalg.norm(sum_rows @ a - net_force))
-        relative = residual / load_norm if load_norm > 0 else np.inf
-        # The basis itself is uncertain by eps_v: so is any load's projection on it.
-        allowance = btol * solve_scale + eps_v * load_norm + build_allowance
-        if not (net_error <= build_allowance):
-            why = f"net force missed by {net_error:.3g}"
-        elif not (residual <= allowance):
-            why = (
+    beads = ctx.order[:b]
+    cols = np.concatenate([[ctx.rows[i], ctx.rows[i] + 1] for i in beads])
+    selection = np.zeros((m, 2 * b))
+    selection[cols, np.arange(2 * b)] = 1.0
+    sum_rows = np.tile(np.eye(2), b)
+    constraints = np.vstack([v.T @ selection, sum_rows])
+    projected = selection - v @ (v.T @ selection)
+    f_cols, _ = solver.min_norm_unchecked(projected)
+    if b == 1:
+        # One bead: the load is the point force itself, judged by the rule as it is.
+        a, step_error = net_force.copy(), 0.0
+    else:
+        a, step_error = _min_energy(constraints, ctx.target, f_cols)
+    # The acceptance rule (module docstring), evaluated on the load itself.
+    load = selection @ a
+    # Solved afresh rather than combined from f_cols: on an ill-conditioned M the columns
+    # can be large and inaccurate while the load itself avoids the soft directions.
+    f = solver.min_norm_unchecked((load - v @ (v.T @ load))[:, None])[0][:, 0]
+    load_norm = float(np.linalg.norm(load))
+    f_norm = float(np.linalg.norm(f))
+    residual = float(np.linalg.norm(solver.matrix_csr @ f - load))
+    solve_scale = solver.norm_2 * f_norm + load_norm
+    backward = residual / solve_scale if solve_scale > 0 else np.inf
+    # Rounding of the constraint solve that built a cluster load (none for a point force),
+    # and the step along directions of the constraints that are zero only to the accuracy
+    # of the floppy basis.
+    build_scale = 0.0 if b == 1 else np.linalg.norm(constraints, 2) * np.linalg.norm(a) + f_net
+    build_allowance = btol * build_scale + step_error + eps_v * load_norm * (b > 1)
+    fmax = float(np.abs(f).max()) if f.size else 0.0
+    net_error = float(np.linalg.norm(sum_rows @ a - net_force))
+    relative = residual / load_norm if load_norm > 0 else np.inf
+    # The basis itself is uncertain by eps_v: so is any load's projection on it.
+    allowance = btol * solve_scale + eps_v * load_norm + build_allowance
+    if not (net_error <= build_allowance):
+        return None, backward, f"net force missed by {net_error:.3g}"
+    if not (residual <= allowance):
+        return (
+            None,
+            backward,
+            (
                 f"force-balance residual {residual:.3g} above the rounding allowance "
                 f"{allowance:.3g} (backward error {backward:.3g})"
-            )
-        elif not (fmax <= fbound * f_net):
-            why = f"max |f| {fmax:.3g} > {fbound:g} |F_net|"
-        elif not (relative <= solver.residual_tol or backward <= solver.backward_tol):
-            why = f"the solver's bounds (residual {relative:.3g}, backward error {backward:.3g})"
-        else:
-            applied = np.zeros((n_beads, 2))
-            applied[beads] = a.reshape(b, 2)
-            projection = float(np.linalg.norm(v.T @ load) / load_norm) if k else 0.0
-            return ClusterForce(
-                applied=applied,
-                beads=beads,
-                bead_forces=a.reshape(b, 2),
-                net_force=net_force,
-                n_beads=b,
-                floppy_mode_count=k,
-                radius=float(dist[np.isin(free, beads)].max()),
-                max_beads=limit,
-                point_projection=point_projection,
-                projection=projection,
-                backward_error=float(backward),
-                max_abs_force=fmax,
-                basis_error=eps_v,
-            )
-        if backward < best[0] or not np.isfinite(best[0]):
-            best = (backward, why)  # the message reports the closest candidate
-    raise InconsistentLoadError(
-        f"no cluster of up to {limit} beads around bead {centre_bead} can carry net force "
-        f"{net_force.tolist()} in the image of M ({k} floppy modes; the point force's floppy "
-        f"projection is {point_projection:.3g}; best candidate: {best[1]})",
-        projection=point_projection,
-    )
+            ),
+        )
+    if not (fmax <= fbound * f_net):
+        return None, backward, f"max |f| {fmax:.3g} > {fbound:g} |F_net|"
+    if not (relative <= solver.residual_tol or backward <= solver.backward_tol):
+        return (
+            None,
+            backward,
+            (f"the solver's bounds (residual {relative:.3g}, backward error {backward:.3g})"),
+        )
+    applied = np.zeros((ctx.network.n_beads, 2))
+    applied[beads] = a.reshape(b, 2)
+    projection = float(np.linalg.norm(v.T @ load) / load_norm) if ctx.k else 0.0
+    found = ClusterForce(
+        applied=applied, beads=beads, bead_forces=a.reshape(b, 2), net_force=net_force,
+        n_beads=b, floppy_mode_count=ctx.k, radius=float(ctx.dist[np.isin(ctx.free, beads)].max()),
+        max_beads=ctx.limit, point_projection=ctx.point_projection, projection=projection,
+        backward_error=float(backward), max_abs_force=fmax, basis_error=eps_v,
+    )  # fmt: skip
+    return found, backward, ""
