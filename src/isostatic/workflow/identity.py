@@ -19,11 +19,8 @@ and the expected value. Stores written before identity records existed are read 
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 from isostatic.errors import IsostaticError
@@ -37,6 +34,7 @@ __all__ = [
     "identity_mismatches",
     "identity_record",
     "package_version",
+    "point_expectation",
 ]
 
 #: The fields of an identity record, in the order they are written.
@@ -91,34 +89,21 @@ def package_version() -> str:
         return "unknown"
 
 
-@functools.lru_cache(maxsize=4)
 def _code_hash(root: str | None = None) -> str:
-    """Hash of the library's source: ``src/isostatic/**/*.py`` except ``workflow/``, ``plotting/``.
+    """The code hash of :func:`isostatic.workflow.provenance.code_hash` (the one implementation:
+    ``src/isostatic/**/*.py`` except ``workflow/`` and ``plotting/``)."""
+    from isostatic.workflow.provenance import code_hash
 
-    SHA-256 over the sorted relative paths and the bytes of each file (path, NUL, contents, NUL),
-    first 16 hex digits. Fallback for ``isostatic.workflow.provenance.code_hash``; cached per
-    process (the source does not change while a job runs).
+    return code_hash(root)
 
-    Parameters
-    ----------
-    root : str, optional
-        The package folder; default: the imported ``isostatic``'s.
-    """
-    if root is None:
-        import isostatic
 
-        root = str(Path(isostatic.__file__).parent)
-    base = Path(root)
-    files = sorted(
-        p.relative_to(base).as_posix()
-        for p in base.rglob("*.py")
-        if p.relative_to(base).parts[0] not in _UNHASHED_PACKAGES
-    )
-    h = hashlib.sha256()
-    for rel in files:
-        h.update(rel.encode("utf-8") + b"\0")
-        h.update((base / rel).read_bytes() + b"\0")
-    return h.hexdigest()[:16]
+def _clear_code_hash() -> None:
+    from isostatic.workflow.provenance import code_hash
+
+    code_hash.cache_clear()
+
+
+_code_hash.cache_clear = _clear_code_hash  # type: ignore[attr-defined]
 
 
 def config_excerpt(config: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
@@ -249,3 +234,14 @@ def check_identity(
     if bad:
         field, have, want = bad[0]
         raise StoreIdentityError(path, field, have, want)
+
+
+def point_expectation(point: Any, seed: int | None = None) -> dict[str, Any]:
+    """What a job expects of the ensemble store of ``point`` (a SweepPoint): its id, its
+    parameters and, when given, the config seed. The code hash is not compared: a pinned
+    ``provenance.code`` keeps results of an older code on purpose, and the stamps re-run what a
+    library edit affects."""
+    expect: dict[str, Any] = {"point_id": point.id, "parameters": dict(point.parameters)}
+    if seed is not None:
+        expect["config_seed"] = int(seed)
+    return expect

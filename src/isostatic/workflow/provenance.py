@@ -32,20 +32,34 @@ EXCLUDED = ("workflow", "plotting")
 _PACKAGE = Path(__file__).resolve().parents[1]
 
 
-@functools.cache
-def code_hash() -> str:
+def code_hash(root: str | os.PathLike | None = None) -> str:
     """SHA-256 (first 16 hex digits) of the library and experiments source.
 
     Files are hashed in sorted order of their path relative to the package, each as its path
     and its bytes, so a rename counts as a change and the order of ``os.walk`` does not.
+
+    Parameters
+    ----------
+    root : path-like, optional
+        The package folder to hash; default: this installed ``isostatic``.
     """
+    return _hash_of(str(Path(root).resolve()) if root is not None else str(_PACKAGE))
+
+
+@functools.lru_cache(maxsize=8)
+def _hash_of(root: str) -> str:
+    # Cached per process and folder: the source does not change while a job runs.
+    base = Path(root)
     digest = hashlib.sha256()
-    for path in sorted(_PACKAGE.rglob("*.py")):
-        rel = path.relative_to(_PACKAGE)
+    for path in sorted(base.rglob("*.py")):
+        rel = path.relative_to(base)
         if rel.parts[0] in EXCLUDED:
             continue
         digest.update(rel.as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
+
+
+code_hash.cache_clear = _hash_of.cache_clear  # type: ignore[attr-defined]
 
 
 def code_version(config: Mapping[str, Any]) -> str:

@@ -39,6 +39,7 @@ from isostatic.experiments.hard_top import mean_profile, profile_summary
 from isostatic.experiments.light_cones import error_unit
 from isostatic.experiments.noise import SLOPE_ESTIMATOR, noise_record
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jobs.respond import _load, _quiet_snakemake_marker, read_responses
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.stores import read_scalars
@@ -58,7 +59,7 @@ def angle_table_row(
     """One row of ``contact_angle_vs_light_cone`` from the point's ensemble and response stores
     (:func:`isostatic.experiments.angle_table.angle_table_row`, seeded by the store's
     ``config_seed``)."""
-    networks, pack_ids = _load(ensemble_path)
+    networks, pack_ids = _load(ensemble_path, point_expectation(point))
     with _quiet_snakemake_marker():
         scalars = read_scalars(ensemble_path)
     arrays, attrs = read_responses(response_path)
@@ -102,7 +103,7 @@ def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) 
     from isostatic.plotting.light_cone_map import plot_response_map
     from isostatic.workflow.figures import save_figure
 
-    networks, pack_ids = _load(ensemble_path)
+    networks, pack_ids = _load(ensemble_path, point_expectation(point))
     arrays, attrs = read_responses(response_path)
     rmap = table.response_map(
         point, networks, arrays, attrs, seed=attrs["config_seed"], pack_ids=pack_ids

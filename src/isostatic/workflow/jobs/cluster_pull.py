@@ -84,6 +84,7 @@ def cluster_pull_job(
     """
     from isostatic.plotting.cluster_pull import figure_cluster_pull
     from isostatic.workflow.figures import save_figure
+    from isostatic.workflow.identity import point_expectation
     from isostatic.workflow.jobs.respond import _load
     from isostatic.workflow.jsonfile import write_json_atomic
     from isostatic.workflow.logs import job_logger
@@ -92,7 +93,7 @@ def cluster_pull_job(
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()
     with job_logger(log_path) as logger:
-        networks, idx = _load(ensemble_path)
+        networks, idx = _load(ensemble_path, point_expectation(point))
         if not networks:
             raise IsostaticError(f"{ensemble_path}: the ensemble store holds no pack")
 

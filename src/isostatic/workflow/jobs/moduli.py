@@ -48,7 +48,9 @@ def run_moduli_job(
 
     with job_logger(log_path) as logger:  # appended: the script logged "started" here
         start = time.perf_counter()
-        networks = read_ensemble(store_path)
+        networks = read_ensemble(
+            store_path, expect={"point_id": point_id, "parameters": dict(parameters)}
+        )
         attrs = read_attrs(store_path)
         logger.info("%s: %d packs from %s", point_id, len(networks), store_path)
         result = pack_moduli(networks, margin=margin)

@@ -46,6 +46,7 @@ from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
 from isostatic.observables.realisations import PackResponses
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_arrays, read_ensemble, read_scalars, write_arrays
 from isostatic.workflow.tasks import map_tasks
@@ -212,9 +213,11 @@ def _check(
         raise ResponseFailureError(message)
 
 
-def _load(ensemble_path) -> tuple[list[ContactNetwork], np.ndarray]:
+def _load(ensemble_path, expect=None) -> tuple[list[ContactNetwork], np.ndarray]:
+    """The networks and pack indices of an ensemble store; ``expect`` (identity fields, e.g.
+    :func:`~isostatic.workflow.identity.point_expectation`) refuses a store of another point."""
     with _quiet_snakemake_marker():
-        networks = read_ensemble(ensemble_path)
+        networks = read_ensemble(ensemble_path, expect=expect)
         scalars = read_scalars(ensemble_path)
     idx = scalars.get("pack_index", np.arange(len(networks)))
     return networks, np.asarray(idx, dtype=np.int64)
@@ -243,7 +246,7 @@ def run_response_job(
         raise ValueError(f"point must be a sequential or lattice point; got {point.id!r}")
     run = {"seed": seed, "max_failure_rate": max_failure_rate, "scheduler": scheduler}
     with job_logger(log_path) as logger:
-        networks, idx = _load(ensemble_path)
+        networks, idx = _load(ensemble_path, point_expectation(point, seed))
         experiments = [("point", (point.id,), None, out_path)]
         (path,) = _run_experiments(
             point, run, networks, idx, settings, experiments, threads, logger
@@ -306,7 +309,7 @@ def run_isotropic_job(
     ]
     run = {"seed": seed, "max_failure_rate": max_failure_rate, "scheduler": scheduler}
     with job_logger(log_path) as logger:
-        networks, idx = _load(ensemble_path)
+        networks, idx = _load(ensemble_path, point_expectation(point, seed))
         paths = _run_experiments(
             point, run, networks, idx, settings, experiments, threads, logger,
             allow_skip=True,

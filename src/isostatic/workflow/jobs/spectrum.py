@@ -29,6 +29,7 @@ from isostatic.observables.spectrum import MAX_DENSE_ROWS
 from isostatic.plotting.spectrum import plot_density_of_states
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.figures import save_figure
+from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 
@@ -86,7 +87,7 @@ def density_of_states_job(
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()
     with job_logger(log_path) as logger:
-        networks, idx = _load(ensemble_path)
+        networks, idx = _load(ensemble_path, point_expectation(point))
         if not networks:
             raise IsostaticError(f"{ensemble_path}: the ensemble store holds no pack")
         study = density_of_states_study(
