@@ -93,11 +93,8 @@ def main() -> None:
     print(f"Machine: {machine()}; date {date}.\n")
     print(table(rules, args.wall))
     if args.json is not None:
-        args.json.write_text(
-            json.dumps(
-                {"machine": machine(), "date": date, "wall_s": args.wall, "rules": rules}, indent=1
-            )  # fmt: skip
-        )
+        record = {"machine": machine(), "date": date, "wall_s": args.wall, "rules": rules}
+        args.json.write_text(json.dumps(record, indent=1))
 
 
 if __name__ == "__main__":
