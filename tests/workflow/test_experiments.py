@@ -150,6 +150,9 @@ def test_failing_realisation_is_recorded_with_its_status(tmp_path):
     assert attrs["n_failed"] == 1 and attrs["failure_rate"] == pytest.approx(1 / 3)
 
 
+BIDISPERSE = "sequential/bidisperse_alpha1.4_N80"
+
+
 def tiny_config(**ensemble) -> dict:
     return validate_config(
         {
@@ -161,11 +164,22 @@ def tiny_config(**ensemble) -> dict:
     )
 
 
-def ensemble_store(tmp_path, networks, name="e.zarr"):
+def ensemble_store(tmp_path, networks, name="e.zarr", point_id=BIDISPERSE):
+    """A store of ``networks`` that carries the identity of ``point_id`` (readers check it)."""
+    dispersity, alpha = ("polydisperse", 2.0) if "polydisperse" in point_id else ("bidisperse", 1.4)
+    config = validate_config(
+        {"seed": 11, "sweep": {"sequential": {f"{dispersity}_alpha": [alpha], "n_beads": [80]}}}
+    )
+    point = point_by_id(config, point_id)
     return write_ensemble(
         tmp_path / name,
         networks,
-        attrs={"family": "sequential", "parameters": {}, "config_seed": 11},
+        attrs={
+            "family": "sequential",
+            "parameters": dict(point.parameters),
+            "config_seed": 11,
+            "point_id": point.id,
+        },
         scalars={"pack_index": np.arange(len(networks), dtype=np.int64)},
     )
 
@@ -256,7 +270,7 @@ def test_angle_table_on_tiny_synthetic_stores(tmp_path):
         for s in (1, 2)
     ]
     e1 = ensemble_store(tmp_path, nets_bi, "e1.zarr")
-    e2 = ensemble_store(tmp_path, nets_poly, "e2.zarr")
+    e2 = ensemble_store(tmp_path, nets_poly, "e2.zarr", "sequential/polydisperse_alpha2.0_N80")
     r1 = synthetic_response_store(tmp_path / "r1.zarr", 40.0, point_id=p_bi.id)
     r2 = synthetic_response_store(tmp_path / "r2.zarr", 30.0, seed=1, point_id=p_poly.id)
     csv_path, md_path = tmp_path / "t.csv", tmp_path / "t.md"

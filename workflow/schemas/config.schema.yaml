@@ -757,7 +757,7 @@ properties:
         description: free beads of each rhombic lattice (the box is widened for the cones)
       lattice_packs:
         $ref: "#/$defs/count"
-        default: 6
+        default: 4
         description: packs of each rhombic-lattice row
       swap_targets:
         type: array
@@ -774,7 +774,7 @@ properties:
         description: the sequential point whose packs are swapped (null with no swap targets)
       swap_packs:
         $ref: "#/$defs/count"
-        default: 6
+        default: 4
         description: packs of swap_base swapped per target (the first ones)
       swap_neighbours:
         type: number
@@ -802,7 +802,7 @@ properties:
         type: integer
         minimum: 2
         maximum: 100000
-        default: 200
+        default: 100
         description: bootstrap resamples over packs of every row
 
   null_stress:

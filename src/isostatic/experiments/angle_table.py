@@ -110,6 +110,8 @@ TABLE_COLUMNS = (
     "point", "family", "type", "parameter", "value", "N", "packs", "realisations",
     "placement", "floor",
     "theta_mean_deg", "theta_err_deg", "theta_rule", "theta_all_deg", "theta_all_err_deg",
+    "phi_headline_deg", "phi_headline_err_deg", "phi_headline_estimator",
+    "phi_headline_resolved", "phi_headline_reason",
     "phi_deg", "phi_err_deg", "phi_status", "phi_estimator", "phi_error_unit",
     "phi_median_deg", "phi_median_err_deg", "phi_median_status",
     "phi_depths_deg", "phi_depths_err_deg", "phi_depths_chi2_dof", "phi_depths_used",
@@ -466,6 +468,39 @@ def _depth_columns(multi: ConeDepthFit | None, median: ConeDepthFit | None) -> d
     }
 
 
+#: Bootstrap resamples over packs of every estimator behind the headline phi.
+HEADLINE_RESAMPLES = 100
+
+
+def _headline_columns(responses, attrs, rows, seed) -> dict[str, Any]:
+    """The headline phi by :data:`isostatic.experiments.phi_estimators.HEADLINE_RULE`, from every
+    estimator on the same realisations (bootstrap over packs; NaN without multi-depth
+    profiles or with fewer than 2 packs)."""
+    from isostatic.experiments.phi_estimators import compare_phi_estimators, headline_phi
+    from isostatic.seeding import derive_rng
+
+    nan = {"phi_headline_deg": math.nan, "phi_headline_err_deg": math.nan,
+           "phi_headline_estimator": "", "phi_headline_resolved": False}  # fmt: skip
+    packs = _pack_index(responses, rows)
+    if packs is None or "depth_profiles" not in responses or np.unique(packs).size < 2:
+        return {**nan, "phi_headline_reason": "needs multi-depth profiles of >= 2 packs"}
+    order = np.argsort(packs, kind="stable")
+    profiles = np.asarray(responses["profiles"])[rows][order]
+    depth_profiles = np.asarray(responses["depth_profiles"])[rows][order]
+    _, counts = np.unique(packs[order], return_counts=True)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    est = compare_phi_estimators(
+        profiles, depth_profiles, offsets, np.asarray(responses["bin_centres"]),
+        float(attrs["depth"]), np.asarray(responses["depths"]),
+        bin_width=float(attrs["bin_width"]), n_resamples=HEADLINE_RESAMPLES,
+        rng=derive_rng(seed, "headline_phi", str(attrs["point_id"])),
+    )  # fmt: skip
+    name, phi, err, resolved, why = headline_phi(est)
+    return {"phi_headline_deg": phi, "phi_headline_err_deg": err,
+            "phi_headline_estimator": name, "phi_headline_resolved": resolved,
+            "phi_headline_reason": why}  # fmt: skip
+
+
 def _sequential_columns(point, networks, responses, pack_ids, seed) -> dict[str, float]:
     """Force carriers (bidisperse sequential rows) and noise slopes (sequential rows); NaN
     elsewhere."""
@@ -556,6 +591,7 @@ def angle_table_row(
         "theta_rule": rule,
         "theta_all_deg": theta_all.mean,
         "theta_all_err_deg": theta_all.sem,
+        **_headline_columns(responses, attrs, rows, seed),
         **_cone_columns("phi", cone),
         "phi_estimator": phi_label(PHI_ESTIMATOR, depth=float(attrs["depth"])),
         "phi_error_unit": error_unit(_pack_index(responses, rows)),
@@ -592,7 +628,8 @@ def _pct(v: float) -> str:
 
 _MARKDOWN_HEAD = (
     "family", "type", "alpha / beta", "N", "packs", "realisations", "<theta> (deg)",
-    "theta from", "<theta> all contacts", "phi (deg)", "phi estimator", "phi median profile",
+    "theta from", "<theta> all contacts", "headline phi (deg)", "headline estimator",
+    "paper's phi (deg)", "paper's estimator", "phi median profile",
     "phi from depths", "tail exponent (top 1 % share)", "force carriers large / small "
     "(point; uniform)", "packing fraction", "paper <theta>", "paper phi",
 )  # fmt: skip
@@ -601,9 +638,12 @@ _MARKDOWN_NOTE = (
     "\n\nErrors: <theta> standard error over packs; every phi error is a bootstrap over packs "
     "(column phi_error_unit; the realisations of one pack are correlated; "
     "isostatic.experiments.light_cones) combined with the bin resolution "
-    "h cos^2(phi) / (sqrt(12) depth). 'phi (deg)' is the headline estimator, named in the "
-    f"'phi estimator' column ({PHI_ESTIMATOR} of the realisation-mean profile at the store's "
-    "depth, the paper's); 'phi median profile' the same peak of the bin-wise median profile; "
+    "h cos^2(phi) / (sqrt(12) depth). 'headline phi' follows the stated rule of "
+    "isostatic.experiments.phi_estimators.HEADLINE_RULE (docs/light_cones.md), its estimator "
+    "named in 'headline estimator'; '(unresolved)': its error exceeds 3 deg. 'paper's phi' is "
+    f"the paper's estimator ({PHI_ESTIMATOR} of the realisation-mean profile at the store's "
+    "depth), kept for comparison; 'phi median profile' the same peak of the bin-wise median "
+    "profile; "
     f"'phi from depths': {DEPTH_FIT_ESTIMATOR} of the mean profile's peak positions (line "
     "through the forcing point, weighted by their pack-bootstrap spread). Tail exponent: "
     "Hill's estimator of the per-realisation sum|G_y| dx with k = round(sqrt(R)), in brackets "
@@ -641,6 +681,9 @@ def angle_table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
             str(r["packs"]), str(r["realisations"]),
             _fmt(r["theta_mean_deg"], r["theta_err_deg"]), r["theta_rule"],
             _fmt(r["theta_all_deg"], r["theta_all_err_deg"]),
+            _fmt(r["phi_headline_deg"], r["phi_headline_err_deg"])
+            + ("" if r["phi_headline_resolved"] else " (unresolved)"),
+            r["phi_headline_estimator"] or "-",
             cone(r["phi_deg"], r["phi_err_deg"], r["phi_status"]),
             f"{r['phi_estimator']} (error over {r['phi_error_unit']})",
             cone(r["phi_median_deg"], r["phi_median_err_deg"], r["phi_median_status"]),
