@@ -43,7 +43,7 @@ ensemble:
 
 response:
   depth: 5.0           # depth of the response line below the forcing point
-  depths: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12]   # lines whose cone peaks are fitted against depth
+  depths: [3, 4, 5, 6, 7]   # lines whose cone peaks are fitted against depth (deeper ones merge)
   bin_width: 0.5
   strip_height: 1.0
   surface_band: 2.0    # sequential/lattice forcing beads: within this of the local top surface

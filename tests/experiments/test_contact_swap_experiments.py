@@ -102,6 +102,7 @@ def test_a_parallel_mapper_gives_the_serial_result(seq_run, seq_packs):
     again = sequential_swaps(seq_packs, [0, 1], SEQ_SETTINGS, SWAP, seed=5, point_id="seq/test",
                              mapper=mapper)  # fmt: skip
     assert calls == [2]
+
     def timeless(records):  # wall times differ between runs
         return [{s: {k: v for k, v in r.items() if k != "seconds"} for s, r in p["swaps"].items()}
                 for p in records]  # fmt: skip

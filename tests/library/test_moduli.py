@@ -198,8 +198,9 @@ def test_moduli_jobs_write_json_and_figure(tmp_path):
         params = {"alpha": 1.4, "n_beads": n}
         store = tmp_path / f"N{n}.zarr"
         write_ensemble(
-            store, nets, attrs={"family": "isotropic", "parameters": params, "config_seed": 1}
-        )
+            store, nets, attrs={"family": "isotropic", "parameters": params, "config_seed": 1,
+                                "point_id": f"isotropic/N{n}"},
+        )  # fmt: skip
         out = tmp_path / "moduli" / f"N{n}.json"
         data = run_moduli_job(
             store, out, point_id=f"isotropic/N{n}", parameters=params, log_path=tmp_path / "l.log"

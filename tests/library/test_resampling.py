@@ -34,8 +34,10 @@ def test_pack_resampling_is_wider_than_realisation_resampling_for_correlated_row
 
 def test_failed_resamples_are_counted_and_vectors_work():
     est = bootstrap(
-        lambda u: np.array([u.mean(), np.nan if u[0] == 0 else 1.0]), 5,
-        n_resamples=200, rng=np.random.default_rng(0),
+        lambda u: np.array([u.mean(), np.nan if u[0] == 0 else 1.0]),
+        5,
+        n_resamples=200,
+        rng=np.random.default_rng(0),
     )
     assert est.samples.shape == (200, 2)
     assert 0 < est.n_failed < 200

@@ -126,7 +126,7 @@ def test_defaults_filled():
     assert config["ensemble"]["max_failure_rate"] == 0.5
     assert config["response"] == {
         "depth": 5.0,
-        "depths": [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0],
+        "depths": [3.0, 4.0, 5.0, 6.0, 7.0],
         "bin_width": 0.5,
         "strip_height": 1.0,
         "surface_band": 2.0,
@@ -134,7 +134,7 @@ def test_defaults_filled():
         "isotropic_floor_margin": 2.0,
         "cluster_max_beads": None,
         "isotropic_n_splits": 25,
-        "solver": "auto",
+        "solver": "auto_lu",
     }
     assert config["moduli"] == {"bootstrap": 1000, "margin": 0.1}
     assert config["dask"] == {"scheduler": None}

@@ -47,10 +47,17 @@ RESPONSE = ResponseSettings(depth=3.0, forcings=3)
 
 
 def _store(path, networks, family):
+    """A store of ``networks`` with the identity of SEQ or ISO (the jobs' readers check it)."""
+    point = SEQ if family == "sequential" else ISO
     return write_ensemble(
         path,
         networks,
-        attrs={"family": family, "parameters": {}, "config_seed": 5},
+        attrs={
+            "family": family,
+            "parameters": dict(point.parameters),
+            "config_seed": 5,
+            "point_id": point.id,
+        },
         scalars={"pack_index": np.arange(len(networks), dtype=np.int64)},
     )
 

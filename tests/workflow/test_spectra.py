@@ -46,10 +46,17 @@ def iso_config() -> dict:
 
 
 def iso_store(tmp_path, networks):
+    """A store of ``networks`` with the identity of POINT (the jobs' readers check it)."""
+    point = point_by_id(iso_config(), POINT)
     return write_ensemble(
         tmp_path / "iso.zarr",
         networks,
-        attrs={"family": "isotropic", "parameters": {}, "config_seed": 5},
+        attrs={
+            "family": "isotropic",
+            "parameters": dict(point.parameters),
+            "config_seed": 5,
+            "point_id": point.id,
+        },
         scalars={"pack_index": np.arange(len(networks), dtype=np.int64)},
     )
 

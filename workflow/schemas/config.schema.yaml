@@ -244,10 +244,12 @@ properties:
         items: {type: number, exclusiveMinimum: 0, maximum: 1000}
         uniqueItems: true
         maxItems: 100
-        default: [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0]
+        default: [3.0, 4.0, 5.0, 6.0, 7.0]
         description: >-
           depths of the extra response lines whose light-cone peaks are fitted against depth
-          (sequential and lattice packs); [] for none
+          (sequential and lattice packs; the headline phi's depth fit and the relation study);
+          [] for none. Deeper lines pull the fitted peaks of sequential packs inward as the two
+          peaks broaden and merge (docs/light_cones.md), so the default stops at 7
       bin_width:
         type: number
         exclusiveMinimum: 0
@@ -789,15 +791,6 @@ properties:
           reading of <theta>: contacts going down from large beads (the package's reading of
           the paper's rule; every downward contact for equal radii), all contacts, or all
           downward contacts (docs/light_cones.md)
-      depths:
-        type: array
-        items: {type: number, exclusiveMinimum: 0, maximum: 1000}
-        minItems: 3
-        maxItems: 50
-        default: [3, 4, 5, 6, 7]
-        description: >-
-          depths of the peak-vs-depth fit of every row; deep lines pull the fitted peaks
-          inward as the two peaks broaden and merge, so the default stops at 7
       n_resamples:
         type: integer
         minimum: 2

@@ -298,7 +298,7 @@ def check_studies(config: Mapping[str, Any], points: Sequence[Any]) -> None:
         if study == "density_of_states":
             _dense_limit(by_id[config["spectrum"]["point"]])
         if study == "relation":
-            _relation_checks(config["relation"])
+            _relation_checks(config["relation"], config["response"]["depths"])
         for family in STUDY_FAMILIES.get(study, ()):
             if any(p.family == family for p in points):
                 break
@@ -310,8 +310,13 @@ def check_studies(config: Mapping[str, Any], points: Sequence[Any]) -> None:
                 )
 
 
-def _relation_checks(relation: Mapping[str, Any]) -> None:
+def _relation_checks(relation: Mapping[str, Any], depths: Sequence[float]) -> None:
     """The swapped rows need the packs they swap; the rows need a depth fit and three rows."""
+    if len(depths) < 3:
+        raise ConfigError(
+            f"response.depths = {list(depths)!r}: the relation study fits the cone against depth "
+            "and needs at least 3 depths; add depths or remove 'relation' from studies"
+        )
     if relation["swap_targets"] and relation["swap_base"] is None:
         raise ConfigError(
             f"relation.swap_targets = {relation['swap_targets']!r}: swapped rows need "

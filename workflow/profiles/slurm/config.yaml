@@ -27,11 +27,13 @@ set-threads:
   null_stress: 4
   pull_at_angle: 4
   pack_building: 4
+  relation: 4
 set-resources:
   build_ensemble: {runtime: 60, mem_mb: 4000, cpus_per_task: 8}
   respond: {runtime: 30, mem_mb: 4000, cpus_per_task: 8}
   respond_isotropic: {runtime: 30, mem_mb: 4000, cpus_per_task: 8}
   moduli: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
+  relation: {runtime: 60, mem_mb: 4000, cpus_per_task: 4}
   moduli_fit: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   null_space_statistics: {runtime: 20, mem_mb: 4000, cpus_per_task: 1}
   annealed_floors: {runtime: 60, mem_mb: 4000, cpus_per_task: 1}

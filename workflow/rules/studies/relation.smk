@@ -12,13 +12,9 @@ RELATION_OUTPUTS = {
 STUDY_TARGETS["relation"] = lambda: list(RELATION_OUTPUTS.values())
 
 
-def relation_points():
-    return named_points("relation", "sequential_points")
-
-
 rule relation:
     input:
-        sequential=lambda wildcards: [ensemble_store(p) for p in relation_points()],
+        sequential=lambda wildcards: [ensemble_store(p) for p in named_points("relation", "sequential_points")],
         stamp=GLOBAL_STAMP,
     output:
         json=RELATION_OUTPUTS["json"],
@@ -44,12 +40,9 @@ rule relation:
     conda:
         "../../envs/isostatic.yaml"
     params:
-        labels=lambda wildcards: [p.id for p in relation_points()],
+        labels=lambda wildcards: [p.id for p in named_points("relation", "sequential_points")],
         settings=section("relation", "sequential_points"),
-        response=lambda wildcards: {
-            **family_response_settings("sequential"),
-            "depths": list(CONFIG["relation"]["depths"]),
-        },
+        response=family_response_settings("sequential"),
         seed=CONFIG["seed"],
         code=CODE,
     script:
