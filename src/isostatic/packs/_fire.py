@@ -4,15 +4,16 @@ Units: lengths in mean bead diameters, energy scale eps = 1, bead mass 1. The pa
 ``V_ij = (1 - r_ij / R_ij)**2`` for ``r_ij < R_ij = r_i + r_j``, so the repulsive contact force is
 ``f_ij = 2 (1 - r_ij / R_ij) / R_ij`` (eps per diameter). The box is a periodic square of side L.
 
-All kernels are compiled with ``cache=True``: numba writes its cache next to this file when that
-directory is writable and silently compiles in memory otherwise, so a fresh checkout only pays
-the compile time once (a few seconds).
+All kernels are compiled with ``cache=True`` through :func:`isostatic.packs._jit.njit`: the cache
+lives in a user cache directory (not next to this file), so an install pays the compile time
+once; :func:`fire_minimise` says so on stderr when it compiles.
 """
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
+
+from isostatic.packs._jit import first_use, njit
 
 __all__ = ["fire_minimise", "overlapping_pairs", "pair_forces"]
 
@@ -31,7 +32,7 @@ STALLED = 2
 UNJAMMED = 3
 
 
-@nb.njit(cache=True)
+@njit
 def _wrap(d, box):
     # Pairs within the cut-off are never more than one box apart: a branch beats floor().
     half = 0.5 * box
@@ -42,7 +43,7 @@ def _wrap(d, box):
     return d
 
 
-@nb.njit(cache=True)
+@njit
 def _candidate_pairs(x, radii, box, skin):
     """Pairs (i < j) with r_ij < r_i + r_j + skin, by a cell list (all pairs if the box is small).
 
@@ -118,7 +119,7 @@ def _candidate_pairs(x, radii, box, skin):
     return pairs
 
 
-@nb.njit(cache=True)
+@njit
 def _add_pair_force(f, i, j, dx, dy, rij):
     """Add the harmonic force of pair (i, j) with vector (dx, dy) = x_j - x_i; its energy."""
     r2 = dx * dx + dy * dy
@@ -134,7 +135,7 @@ def _add_pair_force(f, i, j, dx, dy, rij):
     return delta * delta
 
 
-@nb.njit(cache=True)
+@njit
 def _forces(x, radii, box, pairs, f):
     """Harmonic forces into f (N, 2); returns the energy."""
     f[:] = 0.0
@@ -148,7 +149,7 @@ def _forces(x, radii, box, pairs, f):
     return energy
 
 
-@nb.njit(cache=True)
+@njit
 def _pair_vectors(x, box, pairs):
     """Minimum-image vectors ``x_j - x_i`` of the listed pairs, shape (m, 2)."""
     d = np.empty((pairs.shape[0], 2))
@@ -160,7 +161,7 @@ def _pair_vectors(x, box, pairs):
     return d
 
 
-@nb.njit(cache=True)
+@njit
 def _forces_relative(u, radii, pairs, d_ref, f):
     """Harmonic forces into f (N, 2) from displacements ``u`` since the pair list was built.
 
@@ -179,7 +180,7 @@ def _forces_relative(u, radii, pairs, d_ref, f):
     return energy
 
 
-@nb.njit(cache=True)
+@njit
 def _max_norm(f):
     m = 0.0
     for i in range(f.shape[0]):
@@ -189,8 +190,8 @@ def _max_norm(f):
     return np.sqrt(m)
 
 
-@nb.njit(cache=True)
-def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0):
+@njit
+def _fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0):
     """Minimise the harmonic energy by FIRE 2.0 until max_i |F_i| < ftol (or E < e_stop).
 
     Parameters
@@ -308,21 +309,21 @@ def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0)
     return STEP_BUDGET, max_steps, fmax, energy, rebuilds
 
 
-@nb.njit(cache=True)
+@njit
 def _absolute(x, x_ref, u, box):
     """x = x_ref + u, wrapped into [0, box)."""
     x[:, :] = x_ref + u
     _wrap_into_box(x, box)
 
 
-@nb.njit(cache=True)
+@njit
 def _wrap_into_box(x, box):
     for i in range(x.shape[0]):
         for a in range(2):
             x[i, a] -= box * np.floor(x[i, a] / box)
 
 
-@nb.njit(cache=True)
+@njit
 def overlapping_pairs(x, radii, box):
     """Pairs (i < j) with r_ij < R_ij and their relative overlaps ``1 - r_ij / R_ij``.
 
@@ -342,9 +343,20 @@ def overlapping_pairs(x, radii, box):
     return cand, overlap
 
 
-@nb.njit(cache=True)
+@njit
 def pair_forces(x, radii, box, pairs):
     """Net harmonic force on each bead from the listed pairs only, shape (N, 2)."""
     f = np.zeros_like(x)
     _forces(x, radii, box, pairs, f)
     return f
+
+
+#: Typical first-call compile time of the FIRE kernel and its callees on one core (seconds).
+_FIRE_COMPILE_S = 10.0
+
+
+def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0):
+    """The FIRE kernel (:func:`_fire_minimise`, same arguments and returns), announcing on
+    stderr its compilation when the numba cache does not hold it yet."""
+    with first_use(_fire_minimise, "the FIRE kernel", _FIRE_COMPILE_S):
+        return _fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop)

@@ -55,11 +55,11 @@ import math
 import time
 from typing import Any
 
-import numba
 import numpy as np
 
 from isostatic.errors import InvalidArgumentError
 from isostatic.network import ContactNetwork
+from isostatic.packs._jit import first_use, njit
 from isostatic.seeding import as_generator
 
 __all__ = ["DISPERSITIES", "FLOORS", "PLACEMENTS", "minimum_width", "sequential"]
@@ -91,12 +91,16 @@ PACKING_FRACTION_DEFINITION = (
 
 
 # ---------------------------------------------------------------------------------- kernels
-@numba.njit(cache=True)
+#: Typical first-call compile time of the deposition kernel and its callees on one core (s).
+_DEPOSIT_COMPILE_S = 20.0
+
+
+@njit
 def _wrap(dx, width):
     return dx - width * math.floor(dx / width + 0.5)
 
 
-@numba.njit(cache=True)
+@njit
 def _is_buried(i, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe, y_base, buf):
     """True if no disk of radius r_probe can touch bead i without overlapping another bead.
 
@@ -176,7 +180,7 @@ def _is_buried(i, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe, y_
     return reach >= two_pi
 
 
-@numba.njit(cache=True)
+@njit
 def _lowest_support(rr, act_list, n_act, active, x, y, r, head, nxt, nx, ny, cell_w, cell_h,
                     width, overlap_tol, drop, top_row):  # fmt: skip
     """Lowest stable position of a bead of radius ``rr`` on two exposed beads (i < j).
@@ -244,7 +248,7 @@ def _lowest_support(rr, act_list, n_act, active, x, y, r, head, nxt, nx, ny, cel
     return best_y, best_x, best_i, best_j, n_tested
 
 
-@numba.njit(cache=True)
+@njit
 def _bury_near(row, cix, active, act_list, act_pos, n_act, x, y, r, head, nxt, nx, ny,
                cell_w, cell_h, width, r_probe, y_base, r_max, from_above, buf):  # fmt: skip
     """Drop from the exposed set the beads that the new bead (cell ``row``, ``cix``) buried.
@@ -282,7 +286,7 @@ def _bury_near(row, cix, active, act_list, act_pos, n_act, x, y, r, head, nxt, n
     return n_act
 
 
-@numba.njit(cache=True)
+@njit
 def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above):
     """Deposit beads of radii ``r_new`` in order onto the floor ``(fx, fy, fr)``.
 
@@ -383,7 +387,7 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
     return x, y, supports, n_tested, max_active, fell_back, n
 
 
-@numba.njit(cache=True)
+@njit
 def _is_shadowed(i, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe, r_big, buf):
     """True if beads high above bead i block every vertical path down onto any bead touching it.
 
@@ -432,7 +436,7 @@ def _is_shadowed(i, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe, 
     return False
 
 
-@numba.njit(cache=True)
+@njit
 def _clear_above(px, py, rr, x, y, r, head, nxt, nx, top_row, cell_w, cell_h, width):
     """True if a disk of radius rr lowered straight down onto (px, py) meets no bead on the way.
 
@@ -454,7 +458,7 @@ def _clear_above(px, py, rr, x, y, r, head, nxt, nx, top_row, cell_w, cell_h, wi
     return True
 
 
-@numba.njit(cache=True)
+@njit
 def _overlaps(px, py, rr, i, j, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, tol):
     cix = int(px / cell_w) % nx
     ciy = int(py / cell_h)
@@ -742,9 +746,18 @@ def sequential(
     # No centre can lie below the lowest floor centre (see `floor` above).
     y_base = float(fy.min())
 
-    x, y, supports, n_tested, max_active, fell_back, n_done = _deposit(
-        radii, fx, fy, fr, width, 0.5 * d_min, y_base, float(overlap_tol), placement == "from_above"
-    )
+    with first_use(_deposit, "the deposition kernel", _DEPOSIT_COMPILE_S):
+        x, y, supports, n_tested, max_active, fell_back, n_done = _deposit(
+            radii,
+            fx,
+            fy,
+            fr,
+            width,
+            0.5 * d_min,
+            y_base,
+            float(overlap_tol),
+            placement == "from_above",
+        )
     if n_done != n_beads:
         raise RuntimeError(
             f"sequential deposition found no stable position for bead {n_done}; this is a bug "

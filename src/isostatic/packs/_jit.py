@@ -1,0 +1,101 @@
+"""Numba compilation of the pack builders' kernels: where the cache lives, and a line on compiling.
+
+Every kernel is ``njit(cache=True)`` with its cache in a user cache directory, never in the source
+tree (an installed package is often read-only, and a checkout should not fill with ``.nbi`` /
+``.nbc`` files): ``$NUMBA_CACHE_DIR`` when the user set it, else
+``$XDG_CACHE_HOME/isostatic/numba`` (``~/.cache/isostatic/numba`` without XDG_CACHE_HOME). The
+directory is set for this package's kernels only (at decoration time), so other numba code in
+the same process keeps numba's own default. A kernel that is neither compiled in this process
+nor found in the cache prints one line to stderr before it compiles (numba compiles silently,
+for tens of seconds on the first build of a fresh install).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numba
+from numba.core import config
+
+__all__ = ["cache_dir", "first_use", "njit"]
+
+_ANNOUNCED: set[str] = set()
+
+
+def cache_dir() -> Path:
+    """The numba cache directory of this package's kernels.
+
+    Returns
+    -------
+    pathlib.Path
+        ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/isostatic/numba`` or
+        ``~/.cache/isostatic/numba``.
+    """
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user:
+        return Path(user)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "isostatic" / "numba"
+
+
+def njit(func: Callable) -> Any:
+    """``numba.njit(cache=True)(func)`` with its cache in :func:`cache_dir`.
+
+    numba picks a function's cache location when the decorator runs (from
+    ``numba.config.CACHE_DIR``), so the directory is set only around this call.
+    """
+    saved = config.CACHE_DIR
+    config.CACHE_DIR = str(cache_dir())
+    try:
+        return numba.njit(cache=True)(func)
+    finally:
+        config.CACHE_DIR = saved
+
+
+def _needs_compiling(kernel: Any) -> bool:
+    """True when ``kernel`` has no compiled version in memory and none in its on-disk cache."""
+    if kernel.signatures:
+        return False
+    try:
+        # numba's FunctionCache: an empty index (missing, another numba version, or a stale
+        # source stamp) means the first call compiles.
+        return not kernel._cache._cache_file._load_index()
+    except (AttributeError, OSError, EOFError, ValueError):
+        return False  # no cache to inspect (numba internals changed): say nothing
+
+
+@contextmanager
+def first_use(kernel: Any, what: str, seconds: float) -> Iterator[None]:
+    """Around a call of ``kernel``: on stderr, one line before it compiles and one after.
+
+    Parameters
+    ----------
+    kernel : numba dispatcher
+        The top-level kernel about to be called (its callees compile with it).
+    what : str
+        Its name for a reader, e.g. ``"the FIRE kernel"``.
+    seconds : float
+        Typical compile time on one core, quoted as ``~N s``.
+    """
+    if what in _ANNOUNCED or not _needs_compiling(kernel):
+        yield
+        return
+    _ANNOUNCED.add(what)
+    print(
+        f"isostatic: compiling {what} (first use, ~{seconds:.0f} s; cached in {cache_dir()})",
+        file=sys.stderr,
+        flush=True,
+    )
+    start = time.perf_counter()
+    yield
+    print(
+        f"isostatic: {what} compiled (first call {time.perf_counter() - start:.1f} s)",
+        file=sys.stderr,
+        flush=True,
+    )
