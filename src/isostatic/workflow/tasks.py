@@ -5,6 +5,10 @@ A job with ``threads`` cores starts ``LocalCluster(n_workers=threads, threads_pe
 a scheduler address (config ``dask.scheduler``) the same tasks go to an existing cluster
 instead. ``threads == 1`` without a scheduler runs the tasks in this process, one after another.
 
+Progress: every finished task writes one log line when it finishes (its real completion time,
+and the seconds since the map started), and a tqdm bar on stderr counts the tasks when stderr is
+a terminal (``ISOSTATIC_PROGRESS=1`` forces the bar on, ``ISOSTATIC_PROGRESS=0`` off).
+
 Tasks are submitted with ``pure=False`` (identical arguments are still separate tasks) and every
 task carries its own seed in its arguments, so results do not depend on the worker count or the
 completion order. A task is a whole pack (build it, or compute all its responses): at ~2 ms of
@@ -15,6 +19,8 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
+import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
@@ -27,6 +33,7 @@ __all__ = [
     "check_scheduler",
     "dask_client",
     "map_tasks",
+    "progress_enabled",
 ]
 
 #: Seconds a scheduler address has to answer like a Dask scheduler (issue 28.11).
@@ -156,6 +163,36 @@ def dask_client(threads: int, scheduler: str | None = None) -> Iterator:
         yield client
 
 
+def progress_enabled(progress: bool | None = None) -> bool:
+    """Whether :func:`map_tasks` draws a progress bar.
+
+    ``progress`` when given; else ``ISOSTATIC_PROGRESS`` (``1``/``true``/``yes``: on, ``0``/
+    ``false``/``no``: off); else on exactly when stderr is a terminal (not in a log file, a pipe
+    or a batch job's output).
+    """
+    if progress is not None:
+        return bool(progress)
+    value = os.environ.get("ISOSTATIC_PROGRESS", "").strip().lower()
+    if value in {"1", "true", "yes", "on"}:
+        return True
+    if value in {"0", "false", "no", "off"}:
+        return False
+    isatty = getattr(sys.stderr, "isatty", None)
+    return bool(isatty is not None and isatty())
+
+
+@contextlib.contextmanager
+def _progress_bar(total: int, label: str, progress: bool | None) -> Iterator[Callable[[], None]]:
+    """Yield ``step()``: one finished task on a tqdm bar on stderr, or nothing when disabled."""
+    if not progress_enabled(progress):
+        yield lambda: None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=label, unit="task", file=sys.stderr, dynamic_ncols=True) as bar:
+        yield lambda: bar.update(1)
+
+
 def map_tasks(
     func: Callable[..., Any],
     arguments: Sequence[tuple],
@@ -166,6 +203,7 @@ def map_tasks(
     label: str = "task",
     on_result: Callable[[int, Any, int], None] | None = None,
     killed: Callable[[int, BaseException], Any] | None = None,
+    progress: bool | None = None,
 ) -> list[Any]:
     """``[func(*a) for a in arguments]``, one task per item, results in input order.
 
@@ -181,7 +219,8 @@ def map_tasks(
     scheduler : str, optional
         Address of an existing Dask scheduler (``tcp://host:port``).
     logger : logging.Logger, optional
-        Receives one progress line per finished task (``label i done (k/n)``).
+        Receives one line per finished task, when it finishes (``label i done (k/n) after
+        t s``, t counted from the start of the map).
     on_result : callable, optional
         ``on_result(i, result, k)`` after task i finished as the k-th, in completion order
         (progress reporting with task-specific content).
@@ -189,6 +228,9 @@ def map_tasks(
         ``killed(i, exc)`` gives the value recorded for task i when its worker died
         (``distributed.KilledWorker``); without it the death fails the job. Any exception raised
         by ``func`` itself always propagates, with its traceback: a bug is not an outcome.
+    progress : bool, optional
+        Draw a tqdm bar of the finished tasks on stderr; default :func:`progress_enabled`
+        (a terminal, or ``ISOSTATIC_PROGRESS``).
 
     Returns
     -------
@@ -201,18 +243,28 @@ def map_tasks(
     threads = max(1, min(threads, max(n, 1)))
     log = logger or logging.getLogger("isostatic.workflow.tasks")
     out: list[Any] = [None] * n
+    start = time.perf_counter()
+    with _progress_bar(n, label, progress) as step:
 
-    def finished(i: int, value: Any, k: int) -> None:
-        out[i] = value
-        if on_result is not None:
-            on_result(i, value, k)
+        def finished(i: int, value: Any, k: int) -> None:
+            out[i] = value
+            step()
+            if on_result is not None:
+                on_result(i, value, k)
+            else:
+                log.info("%s %d done (%d/%d) after %.1f s", label, i, k, n,
+                         time.perf_counter() - start)  # fmt: skip
+
+        if scheduler is None and threads == 1:
+            for i, args in enumerate(arguments):
+                finished(i, func(*args), i + 1)
         else:
-            log.info("%s %d done (%d/%d)", label, i, k, n)
+            _map_on_dask(func, arguments, threads, scheduler, killed, finished)
+    return out
 
-    if scheduler is None and threads == 1:
-        for i, args in enumerate(arguments):
-            finished(i, func(*args), i + 1)
-        return out
+
+def _map_on_dask(func, arguments, threads, scheduler, killed, finished) -> None:
+    """The Dask branch of :func:`map_tasks`: ``finished(i, value, k)`` as each task completes."""
     from distributed import KilledWorker, as_completed
 
     with dask_client(threads, scheduler) as client:
@@ -228,4 +280,3 @@ def map_tasks(
             finally:
                 future.release()
             finished(i, value, k)
-    return out
