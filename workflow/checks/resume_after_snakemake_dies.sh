@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Resume check (issue 13): kill ONLY the Snakemake process of a reduced sweep mid-run (its
+# Resume check: kill ONLY the Snakemake process of a reduced sweep mid-run (its
 # running jobs become orphans and finish on their own), then follow the README's procedure
 #   snakemake --unlock && snakemake --cores 2 --rerun-incomplete
-# and compare every stored array with an
-# uninterrupted run.   bash workflow/checks/resume_after_snakemake_dies.sh [KILL_AFTER=40]
+# and compare every stored array with an uninterrupted run.
+#   bash workflow/checks/resume_after_snakemake_dies.sh [KILL_AFTER=40]
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 kill_after=${1:-40}
@@ -16,6 +16,10 @@ c["sweep"]["lattice"].update(kind=["diagonal"], n_beads=[300])
 c["sweep"]["isotropic"].update(n_beads=[64])
 c["ensemble"]["packs"] = {"sequential": 6, "lattice": 4, "isotropic": 6}
 c["ensemble"]["forcings_per_pack"] = {"sequential": 5, "lattice": 5, "isotropic": 5}
+c["studies"] = []  # the sweep's core only: the studies name points this reduced sweep lacks
+# Free-top floor cuts of 64-bead packs: many point loads need a larger cluster than the cap
+# allows and fail (recorded per realisation), as in workflow/configs/smoke.yaml.
+c["ensemble"]["max_failure_rate"] = 0.8
 for d in "AB":
     os.makedirs(f"{sys.argv[2]}/{d}")
     yaml.safe_dump(c, open(f"{sys.argv[2]}/{d}/config.yaml", "w"))

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproducibility check of the workflow (issue 4): a reduced sweep run three ways in scratch
+# Reproducibility check of the workflow: a reduced sweep run three ways in scratch
 # directories: uninterrupted on 2 cores (A), killed with SIGKILL after KILL_AFTER seconds and
 # re-run (B), and on 1 core (C); then every stored array of B and C is compared with A.
 #   bash workflow/checks/resume_and_cores.sh [KILL_AFTER=35]
@@ -15,6 +15,10 @@ c["sweep"]["lattice"].update(kind=["diagonal", "kagome_vertical"], n_beads=[300]
 c["sweep"]["isotropic"].update(n_beads=[64, 128])
 c["ensemble"]["packs"] = {"sequential": 6, "lattice": 4, "isotropic": 6}
 c["ensemble"]["forcings_per_pack"] = {"sequential": 5, "lattice": 5, "isotropic": 5}
+c["studies"] = []  # the sweep's core only: the studies name points this reduced sweep lacks
+# Free-top floor cuts of 64-bead packs: many point loads need a larger cluster than the cap
+# allows and fail (recorded per realisation), as in workflow/configs/smoke.yaml.
+c["ensemble"]["max_failure_rate"] = 0.8
 for d in "ABC":
     import os
     os.makedirs(f"{sys.argv[2]}/{d}")
