@@ -38,14 +38,24 @@ def _doc_id(path: Path) -> str:
 _CODE = re.compile(r"^```.*?^```|^(?: {4}|\t)[^\n]*|`[^`\n]*`", re.MULTILINE | re.DOTALL)
 
 
-def relative_links(text: str) -> list[str]:
-    """The relative link targets of a Markdown text (code left out), without their ``#anchor``."""
+def relative_links(text: str, *, anchors: bool = False) -> list[str]:
+    """The relative link targets of a Markdown text (code left out).
+
+    Without their ``#anchor`` unless ``anchors``; links to a place in the same page are skipped.
+    """
     targets = []
     for target in _LINK.findall(_CODE.sub("", text)):
         if re.match(r"^[a-z][a-z0-9+.\-]*:", target, re.IGNORECASE) or target.startswith("#"):
             continue  # http:, https:, mailto:, ... or an anchor in the same page
-        targets.append(target.split("#", 1)[0])
+        targets.append(target if anchors else target.split("#", 1)[0])
     return targets
+
+
+def heading_anchors(text: str) -> set[str]:
+    """GitHub's anchors of a Markdown text's headings: lower case, punctuation dropped, spaces
+    to hyphens."""
+    headings = re.findall(r"^#{1,6}\s+(.+?)\s*#*$", _CODE.sub("", text), re.MULTILINE)
+    return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in headings}
 
 
 def commit_hashes(text: str) -> list[str]:
@@ -86,6 +96,18 @@ def test_every_relative_link_resolves_to_a_file_of_the_repository(doc):
     assert not broken, f"{_doc_id(doc)}: links that resolve to nothing in the repository: {broken}"
 
 
+@pytest.mark.parametrize("doc", LINKED_DOCS, ids=_doc_id)
+def test_every_anchor_of_a_link_to_a_markdown_file_is_one_of_its_headings(doc):
+    bad = []
+    for target in relative_links(doc.read_text(), anchors=True):
+        path, _, anchor = target.partition("#")
+        page = (doc.parent / path).resolve()
+        if anchor and page.suffix == ".md" and page.is_file():
+            if anchor not in heading_anchors(page.read_text()):
+                bad.append(target)
+    assert not bad, f"{_doc_id(doc)}: anchors that name no heading: {bad}"
+
+
 @pytest.mark.parametrize("doc", USER_DOCS, ids=_doc_id)
 def test_no_commit_hash_issue_reference_or_outside_path(doc):
     text = doc.read_text()
@@ -120,7 +142,12 @@ def test_link_detector_keeps_relative_targets_and_drops_urls_anchors_and_code():
     assert relative_links(text) == ["docs/x.md", "img.png", "../y.md", "z.md", "after.md"]
 
 
-def test_a_broken_link_is_reported(tmp_path):
+def test_heading_anchors_follow_github():
+    text = "# Top\n## Default run: cost per rule\n```\n# not a heading\n```\n### Peer: jax-md's x\n"
+    assert heading_anchors(text) == {"top", "default-run-cost-per-rule", "peer-jax-mds-x"}
+
+
+def test_a_broken_link_is_reported():
     assert not _resolves("no/such/file.md", ROOT)
     assert _resolves("docs/index.md", ROOT)
     assert not _resolves("../../etc/passwd", ROOT / "docs")  # outside the repository
