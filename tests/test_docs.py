@@ -169,3 +169,22 @@ def test_escaping_path_detector(tmp_path):
     (root / "README.md").write_text("x")
     text = "`../README.md` and ../shared/paper/ and ../../outside.md"
     assert escaping_paths(text, root / "docs", root) == ["../shared/paper/", "../../outside.md"]
+
+
+# --------------------------------------------------------------------------- the smoke run
+def test_the_smoke_config_the_readme_names_is_a_tiny_valid_sweep_without_studies():
+    pytest.importorskip("snakemake")
+    from snakemake.utils import update_config
+
+    from isostatic.workflow.config import sweep_points, validate_config
+    from isostatic.workflow.cost import estimate_cost
+    from isostatic.workflow.yaml_strict import load_strict
+
+    assert "--configfile workflow/configs/smoke.yaml" in (ROOT / "README.md").read_text()
+    merged = load_strict(ROOT / "config.yaml")  # merged as Snakemake merges a --configfile
+    update_config(merged, load_strict(ROOT / "workflow" / "configs" / "smoke.yaml"))
+    config = validate_config(merged)
+    assert config["studies"] == []
+    points = sweep_points(config)
+    assert sorted(p.id.split("/")[0] for p in points) == ["isotropic", "lattice", "sequential"]
+    assert estimate_cost(config).core_hours < 0.05  # minutes, not hours
