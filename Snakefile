@@ -70,6 +70,7 @@ include: "workflow/rules/studies/speed_accuracy.smk"
 include: "workflow/rules/studies/ensemble_size.smk"
 include: "workflow/rules/studies/pack_building.smk"
 include: "workflow/rules/studies/relation.smk"
+include: "workflow/rules/reproduction.smk"
 
 
 onstart:

@@ -226,8 +226,9 @@ def core_output():
 
 
 def get_final_output():
-    """The targets of `all`, the default target: the core outputs and each study's."""
+    """The targets of `all`, the default target: the core outputs, each study's and the
+    reproduction page (REPRODUCTION_OUTPUTS, workflow/rules/reproduction.smk)."""
     out = core_output()
     for study in STUDIES:
         out += STUDY_TARGETS[study]()
-    return out
+    return out + list(REPRODUCTION_OUTPUTS)

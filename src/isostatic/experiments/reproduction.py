@@ -1,0 +1,475 @@
+"""The reproduction page: every figure and table of the paper, the outputs that reproduce it, the
+paper's values, this run's values and a status for each.
+
+Pure: the catalogue of the paper's figures and tables (:data:`PAPER_ITEMS`, in the paper's order,
+numbered as the paper numbers them), the comparisons of the paper's stated numbers with values a
+run measured (:func:`compare`), the builders that read those values out of already parsed result
+records (rows of a CSV table, JSON documents: :func:`table_comparisons`,
+:func:`kagome_comparisons`, :func:`moduli_comparisons`, :func:`noise_comparisons`), the status of
+an item (:func:`item_status`) and the Markdown page (:func:`reproduction_markdown`). The file
+reading is :mod:`isostatic.workflow.jobs.reproduction`.
+
+Only the paper's own numbers are written here, each with the place of the paper that states it
+(:class:`PaperValue` ``source``); the values of Table AnglesVsPeakPositions and the moduli
+exponents are those the library already holds
+(:data:`isostatic.experiments.angle_table.PAPER_VALUES`,
+:data:`isostatic.observables.moduli.PAPER_EXPONENTS`).
+
+Statuses: ``"within error"`` (``|run - paper| <= SIGMA_LIMIT * sigma``, sigma the paper's and
+the run's errors added in quadrature), ``"differs (n sigma)"``, ``"figure only"`` (the paper
+states no number the run measures), ``"not in this run (study off)"``, ``"not in this run
+(output missing)"`` and ``"out of scope (reason)"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+__all__ = [
+    "SIGMA_LIMIT",
+    "Comparison",
+    "ItemResult",
+    "Measurement",
+    "PAPER_ITEMS",
+    "PaperItem",
+    "PaperValue",
+    "compare",
+    "item_status",
+    "kagome_comparisons",
+    "moduli_comparisons",
+    "noise_comparisons",
+    "reproduction_markdown",
+    "reproduction_record",
+    "table_comparisons",
+]
+
+#: A run's value is "within error" of the paper's when it is at most this many sigma away.
+SIGMA_LIMIT = 2.0
+
+WITHIN = "within error"
+FIGURE_ONLY = "figure only"
+STUDY_OFF = "not in this run (study off)"
+MISSING = "not in this run (output missing)"
+NOT_MEASURED = "not measured"
+
+
+@dataclasses.dataclass(frozen=True)
+class PaperItem:
+    """One figure or table of the paper.
+
+    Attributes
+    ----------
+    kind : {"Fig.", "Table"}
+    number : int
+        The paper's number (figures and tables numbered separately, in order of appearance).
+    label : str
+        The LaTeX label, e.g. ``"Fig:AveragingResponses"``.
+    title : str
+        The first sentence of the caption, shortened.
+    outputs : tuple of str
+        Workflow outputs (paths under ``results/``, ``{point}`` for one file per sweep point)
+        that reproduce it; empty when out of scope.
+    study : str or None
+        The entry of the config's ``studies`` that produces the outputs; None for the core run.
+    out_of_scope : str
+        Why the item is not reproduced (empty when it is).
+    """
+
+    kind: str
+    number: int
+    label: str
+    title: str
+    outputs: tuple[str, ...] = ()
+    study: str | None = None
+    out_of_scope: str = ""
+
+    @property
+    def name(self) -> str:
+        """``"Fig. 3 - Averaging responses (Fig:AveragingResponses)"``."""
+        return f"{self.kind} {self.number} - {self.title} ({self.label})"
+
+
+def _fig(number, label, title, outputs=(), study=None, out_of_scope=""):
+    return PaperItem("Fig.", number, label, title, tuple(outputs), study, out_of_scope)
+
+
+FIG = "results/figures"
+#: Every figure and table of the paper, in the paper's order (figures, then the one table).
+PAPER_ITEMS: tuple[PaperItem, ...] = (
+    _fig(1, "Fig:CompareStressCartoon", "Cartoons of sigma_yy below a point force",
+         out_of_scope="a cartoon of the expected stress, no data"),
+    _fig(2, "Fig:CompareDensityOfStates", "Density of states, isostatic and hyperstatic",
+         [f"{FIG}/density_of_states.png", "results/spectrum/density_of_states.json"],
+         "density_of_states"),
+    _fig(3, "Fig:AveragingResponses", "Response to a point force, one pack and averaged",
+         [f"{FIG}/light_cone/sequential/{{point}}.png",
+          f"{FIG}/response_map/sequential/{{point}}.png"]),
+    _fig(4, "Fig:SampleComputation", "A very small sample pack to illustrate the method",
+         out_of_scope="a worked three-bead example of the method; no measured quantity"),
+    _fig(5, "Fig:PullAtAngle", "Response below a point force pulled at an angle",
+         [f"{FIG}/pull_at_angle.png", "results/pull_at_angle/pull_at_angle.json"],
+         "null_stress"),
+    _fig(6, "Fig:AddFloor", "A small periodic pack and the same pack with a floor",
+         out_of_scope="a drawing of the floor construction; no measured quantity"),
+    _fig(7, "Fig:HyperstaticNullVectors", "Hyperstatic null vectors localised at the floor",
+         [f"{FIG}/null_space_decay.png", "results/nullspace/null_space_statistics.json"],
+         "null_space"),
+    _fig(8, "Fig:NumberNullVectors", "Number of null vectors against system size",
+         [f"{FIG}/null_space_dimension.png", f"{FIG}/null_space_histogram.png"], "null_space"),
+    _fig(9, "Fig:ClusterPull", "Forces applied to a local cluster of beads",
+         [f"{FIG}/cluster_pull.png", "results/cluster_pull/cluster_pull.json"], "cluster_pull"),
+    _fig(10, "Fig:NoiseFunction", "The noise function c, sequential and isotropic packs",
+         [f"{FIG}/noise_function.png", "results/fits/noise_function.json"]),
+    _fig(11, "Fig:ModifyFloor", "Floors deformed to remove the null space",
+         [f"{FIG}/annealed_floors.png", "results/annealing/annealed_floors.json"], "annealing"),
+    _fig(12, "Fig:HardTopDoS", "Density of states before and after a hard ceiling",
+         [f"{FIG}/density_of_states.png", "results/spectrum/density_of_states.json"],
+         "density_of_states"),
+    _fig(13, "Fig:HardTopResponse", "Hard-ceiling response, isostatic and hyperstatic",
+         [f"{FIG}/hard_top_response/{{point}}.png", "results/fits/hard_top_response/{point}.json"]),
+    _fig(14, "Fig:HardTopContours", "sigma_yy with hard ceilings, isotropic and sequential",
+         [f"{FIG}/stress_maps.png", "results/null_stress/stress_maps.zarr"], "null_stress"),
+    _fig(15, "Fig:NullStress", "Ratios of the stress components",
+         [f"{FIG}/null_stress.png", "results/null_stress/null_stress.json"], "null_stress"),
+    _fig(16, "Fig:ModulusDecay", "Bulk and shear moduli against N",
+         [f"{FIG}/moduli_power_law.png", "results/fits/moduli_power_law.json"]),
+    _fig(17, "Fig:PeakedPofTheta", "Contact angles and P(theta)",
+         [f"{FIG}/angles/peaked_p_theta.png", "results/fits/angle_figures.json"],
+         "contact_angles"),
+    _fig(18, "Fig:VeryBidisperseAngles", "P(theta) for a pack with a large bidispersity",
+         [f"{FIG}/angles/very_bidisperse_angles.png", "results/fits/angle_figures.json"],
+         "contact_angles"),
+    _fig(19, "Fig:IsostaticLattices", "A diagonal lattice and two kagome orientations",
+         out_of_scope="a drawing of the lattice geometries (the sweep's lattice family builds "
+         "them); no measured quantity"),
+    _fig(20, "Fig:KagomeAngles", "Contact angles against light cones, kagome lattices",
+         [f"{FIG}/angles/kagome_angles.png", "results/tables/contact_angle_vs_light_cone.csv"],
+         "contact_angles"),
+    _fig(21, "Fig:FixContactAngles", "Contact angle distribution flattened by contact swaps",
+         [f"{FIG}/contact_swaps/fix_contact_angles.png", "results/contact_swaps/summary.json"],
+         "contact_swaps"),
+    PaperItem("Table", 1, "Table:AnglesVsPeakPositions",
+              "Light cone positions phi against the average contact angle",
+              ("results/tables/contact_angle_vs_light_cone.csv",)),
+)  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class PaperValue:
+    """A number the paper states: ``value`` +- ``error`` (NaN: no error stated) in ``unit``,
+    with the place of the paper that states it."""
+
+    quantity: str
+    value: float
+    error: float
+    unit: str
+    source: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Measurement:
+    """This run's value of a quantity: ``value`` +- ``error`` (NaN: none) in ``unit``, read from
+    ``source``; ``reason`` is a measured reason the results give for a difference (e.g. a fit
+    flagged as dominated by a few realisations), empty when they give none."""
+
+    value: float
+    error: float
+    unit: str
+    source: str
+    reason: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class Comparison:
+    """One paper value against this run's (``measured`` None: the run has no value)."""
+
+    label: str
+    paper: PaperValue
+    measured: Measurement | None
+    status: str
+    sigma: float
+    notes: str
+
+
+def _finite(x: Any) -> float:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return math.nan
+    return v
+
+
+def compare(label: str, paper: PaperValue, measured: Measurement | None) -> Comparison:
+    """Compare a paper value with a run's value.
+
+    ``sigma`` is ``|run - paper|`` over the quadrature sum of the finite errors. Status: ``"within
+    error"`` at most :data:`SIGMA_LIMIT` sigma; ``"differs (n sigma)"`` beyond; with no finite
+    error at all, ``"within error"`` only for equal values, else ``"differs (no error)"``;
+    ``"not measured"`` without a finite run value. Notes: the measurement's reason when it differs
+    and has one, else ``"differs: see the row's notes"`` pointing at the source file.
+    """
+    if measured is None or not math.isfinite(_finite(measured.value)):
+        return Comparison(label, paper, measured, NOT_MEASURED, math.nan, "no value in this run")
+    errors = [e for e in (_finite(paper.error), _finite(measured.error)) if math.isfinite(e)]
+    scale = math.sqrt(sum(e * e for e in errors))
+    diff = abs(measured.value - paper.value)
+    if scale > 0:
+        sigma = diff / scale
+        status = WITHIN if sigma <= SIGMA_LIMIT else f"differs ({sigma:.1f} sigma)"
+    else:
+        sigma = 0.0 if diff == 0 else math.inf
+        status = WITHIN if diff == 0 else "differs (no error)"
+    notes = ""
+    if status != WITHIN:
+        notes = measured.reason or f"differs: see the row's notes in {measured.source}"
+    return Comparison(label, paper, measured, status, sigma, notes)
+
+
+# --------------------------------------------------------------------------- value builders
+TABLE_SOURCE = "results/tables/contact_angle_vs_light_cone.csv"
+TABLE_CITE = "paper Table AnglesVsPeakPositions"
+
+
+def _row_reason(row: Mapping[str, Any], prefix: str) -> str:
+    """A measured reason from an angle-table row: a phi fit status other than ok, or a mean
+    dominated by a few realisations."""
+    reasons = []
+    status = str(row.get(f"{prefix}_status", "") or "")
+    if status and status != "ok":
+        reasons.append(f"phi fit status: {status}")
+    if str(row.get("mean_dominated", "")).lower() in ("true", "1"):
+        reasons.append("the mean profile is dominated by a few realisations")
+    return "; ".join(reasons)
+
+
+def _table_pair(row: Mapping[str, Any], paper: tuple[float, float, float, float], cite: str,
+                source: str) -> list[Comparison]:  # fmt: skip
+    theta, theta_err, phi, phi_err = paper
+    point = str(row.get("point", ""))
+    theta_m = Measurement(_finite(row.get("theta_mean_deg")), _finite(row.get("theta_err_deg")),
+                          "deg", source)  # fmt: skip
+    phi_m = Measurement(_finite(row.get("phi_deg")), _finite(row.get("phi_err_deg")), "deg",
+                        source, _row_reason(row, "phi"))  # fmt: skip
+    return [
+        compare(f"{point}: <theta>", PaperValue("<theta>", theta, theta_err, "deg", cite), theta_m),
+        compare(f"{point}: phi", PaperValue("phi", phi, phi_err, "deg", cite), phi_m),
+    ]
+
+
+def table_comparisons(
+    rows: Iterable[Mapping[str, Any]], paper_values: Mapping[tuple[str, str, float], tuple]
+) -> list[Comparison]:
+    """<theta> and phi of each sequential row of the angle table that the paper's Table lists
+    (keyed by family, type and alpha as :data:`~isostatic.experiments.angle_table.PAPER_VALUES`),
+    against the paper's values."""
+    out = []
+    for row in rows:
+        key = (str(row.get("family")), str(row.get("type")), _finite(row.get("value")))
+        if key[0] != "sequential" or key not in paper_values:
+            continue
+        out += _table_pair(row, paper_values[key], TABLE_CITE, TABLE_SOURCE)
+    return out
+
+
+#: Fig. KagomeAngles caption: peaks and light cones at ~30 deg (horizontal-bond orientation,
+#: Fig. IsostaticLattices (b)) and ~60 deg (vertical struts, (c)); the paper states no error.
+KAGOME_PAPER = {"kagome_horizontal": 30.0, "kagome_horizontal_open": 30.0, "kagome_vertical": 60.0}
+KAGOME_CITE = "paper Fig. KagomeAngles caption (~30 and ~60 deg, no error stated)"
+
+
+def kagome_comparisons(rows: Iterable[Mapping[str, Any]]) -> list[Comparison]:
+    """<theta> and phi of the kagome rows of the angle table against the caption's angles."""
+    out = []
+    for row in rows:
+        kind = str(row.get("type"))
+        if row.get("family") != "lattice" or kind not in KAGOME_PAPER:
+            continue
+        angle = KAGOME_PAPER[kind]
+        out += _table_pair(row, (angle, math.nan, angle, math.nan), KAGOME_CITE, TABLE_SOURCE)
+    return out
+
+
+MODULI_SOURCE = "results/fits/moduli_power_law.json"
+
+
+def moduli_comparisons(fit: Mapping[str, Any]) -> list[Comparison]:
+    """Exponents B_K and B_G of ``fits_nonrattler`` (the paper's N; ``fits`` when absent) of the
+    moduli fit JSON against its ``paper`` record (the library's PAPER_EXPONENTS)."""
+    paper = fit.get("paper", {})
+    fits = fit.get("fits_nonrattler") or fit.get("fits", {})
+    out = []
+    for key in ("K", "G"):
+        if key not in paper:
+            continue
+        pv = PaperValue(f"B_{key}", float(paper[key]["B"]), _finite(paper[key].get("B_err")), "",
+                        f"paper Sec. V.A ({paper.get('source', 'Fig. ModulusDecay')})")  # fmt: skip
+        f = fits.get(key, {})
+        reason = "" if f.get("status") == "ok" else str(f.get("reason", "fit failed"))
+        if f.get("error_reason"):
+            reason = str(f["error_reason"])
+        m = Measurement(_finite(f.get("B")), _finite(f.get("B_err")), "", MODULI_SOURCE, reason)
+        out.append(compare(f"B_{key} (moduli ~ N^-B)", pv, m))
+    return out
+
+
+NOISE_SOURCE = "results/fits/noise_function.json"
+#: Fig. NoiseFunction caption: "For sequential packs, c decreases as 1/sqrt(R). For isotropic
+#: packs, it shows no sign of decreasing": log-log slopes -1/2 and 0.
+NOISE_PAPER = {
+    "sequential": PaperValue("slope of log c against log R", -0.5, math.nan, "",
+                             "paper Fig. NoiseFunction caption (c ~ 1/sqrt(R))"),
+    "isotropic": PaperValue("slope of log c against log R", 0.0, math.nan, "",
+                            "paper Fig. NoiseFunction caption (no sign of decreasing)"),
+}  # fmt: skip
+
+
+def noise_comparisons(noise: Mapping[str, Any]) -> list[Comparison]:
+    """The log-log slope of each curve of the noise-function JSON against the caption's slope
+    of its family (the curve label's first word)."""
+    out = []
+    for curve in noise.get("curves", []):
+        label = str(curve.get("label", ""))
+        family = label.split(" ", 1)[0]
+        if family not in NOISE_PAPER:
+            continue
+        reason = str(curve.get("skipped") or "")
+        m = None
+        if "log_log_slope" in curve:
+            m = Measurement(_finite(curve["log_log_slope"]),
+                            _finite(curve.get("log_log_slope_err")), "", NOISE_SOURCE, reason)  # fmt: skip
+        out.append(compare(f"{label}: slope", NOISE_PAPER[family], m))
+    return out
+
+
+# --------------------------------------------------------------------------- item status
+@dataclasses.dataclass(frozen=True)
+class ItemResult:
+    """One item of the page: its outputs found in this run, its comparisons and its status."""
+
+    item: PaperItem
+    outputs: tuple[str, ...]
+    comparisons: tuple[Comparison, ...]
+    status: str
+    notes: str
+
+
+def item_status(
+    item: PaperItem,
+    *,
+    studies: Sequence[str],
+    outputs_present: Sequence[str],
+    comparisons: Sequence[Comparison] = (),
+) -> ItemResult:
+    """The status of a paper item in a run.
+
+    Out of scope first; then ``"not in this run (study off)"`` when its study is not in
+    ``studies``; ``"not in this run (output missing)"`` when none of its outputs is present;
+    ``"figure only"`` without a measured comparison; else ``"within error"`` when every measured
+    comparison is, or the largest ``"differs (n sigma)"`` with the comparisons' notes.
+    """
+    def result(status: str, notes: str = "") -> ItemResult:
+        return ItemResult(item, tuple(outputs_present), tuple(comparisons), status, notes)
+
+    if item.out_of_scope:
+        return result(f"out of scope ({item.out_of_scope})")
+    if item.study is not None and item.study not in studies:
+        return result(STUDY_OFF, f"add {item.study!r} to the config's studies")
+    if not outputs_present:
+        return result(MISSING)
+    measured = [c for c in comparisons if c.status != NOT_MEASURED]
+    if not measured:
+        return result(FIGURE_ONLY)
+    differing = [c for c in measured if c.status != WITHIN]
+    if not differing:
+        return result(WITHIN)
+    worst = max(differing, key=lambda c: c.sigma)
+    notes = "; ".join(dict.fromkeys(f"{c.label}: {c.notes}" for c in differing))
+    return result(worst.status, notes)
+
+
+# --------------------------------------------------------------------------- the page
+def _num(x: float, err: float = math.nan, unit: str = "") -> str:
+    if not math.isfinite(x):
+        return "-"
+    text = f"{x:.3g}"
+    if math.isfinite(err):
+        text += f" +- {err:.2g}"
+    return f"{text} {unit}".strip()
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "/").replace("\n", " ")
+
+
+def _summary(results: ItemResult) -> tuple[str, str]:
+    comps = results.comparisons
+    if len(comps) == 1:
+        c = comps[0]
+        m = c.measured
+        run = _num(m.value, m.error, m.unit) if m is not None else "-"
+        return _num(c.paper.value, c.paper.error, c.paper.unit), run
+    if comps:
+        return f"{len(comps)} values (below)", f"{len(comps)} values (below)"
+    return "-", "-"
+
+
+def reproduction_markdown(results: Sequence[ItemResult], *, header: str = "") -> str:
+    """The page: one row per paper item, then one row per compared value."""
+    lines = ["# Reproduction of the paper's figures and tables", ""]
+    if header:
+        lines += [header, ""]
+    lines += [
+        f"Status: within error (at most {SIGMA_LIMIT:g} sigma, the paper's and this run's "
+        "errors in quadrature), differs (n sigma), figure only (the paper states no number "
+        "that this run measures), not in this run, out of scope.",
+        "",
+        "| Paper | Output | Paper value | This run | Status | Notes |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        paper, run = _summary(r)
+        outs = ", ".join(f"`{o}`" for o in (r.outputs or r.item.outputs)) or "-"
+        lines.append("| " + " | ".join(_cell(t) for t in (
+            r.item.name, outs, paper, run, r.status, r.notes or "")) + " |")  # fmt: skip
+    rows = [(r.item, c) for r in results for c in r.comparisons]
+    if rows:
+        lines += ["", "## Values", "",
+                  "| Paper | Quantity | Paper value (source) | This run (source) | Status | Notes |",
+                  "|---|---|---|---|---|---|"]  # fmt: skip
+        for item, c in rows:
+            m = c.measured
+            run = f"{_num(m.value, m.error, m.unit)} ({m.source})" if m else "-"
+            paper = f"{_num(c.paper.value, c.paper.error, c.paper.unit)} ({c.paper.source})"
+            lines.append("| " + " | ".join(_cell(t) for t in (
+                f"{item.kind} {item.number}", c.label, paper, run, c.status, c.notes)) + " |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def _clean(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def reproduction_record(results: Sequence[ItemResult]) -> dict[str, Any]:
+    """The page as a JSON-able record (NaN as None)."""
+    def comp(c: Comparison) -> dict[str, Any]:
+        m = c.measured
+        return {
+            "label": c.label, "status": c.status, "sigma": _clean(c.sigma), "notes": c.notes,
+            "paper": {**dataclasses.asdict(c.paper), "error": _clean(c.paper.error)},
+            "run": None if m is None else {**dataclasses.asdict(m), "value": _clean(m.value),
+                                           "error": _clean(m.error)},
+        }  # fmt: skip
+
+    return {
+        "sigma_limit": SIGMA_LIMIT,
+        "items": [
+            {"kind": r.item.kind, "number": r.item.number, "label": r.item.label,
+             "title": r.item.title, "name": r.item.name, "study": r.item.study,
+             "outputs": list(r.outputs), "status": r.status, "notes": r.notes,
+             "comparisons": [comp(c) for c in r.comparisons]}
+            for r in results
+        ],
+    }  # fmt: skip

@@ -1,0 +1,99 @@
+"""The reproduction page job: reads this run's result files, compares them with the paper
+(:mod:`isostatic.experiments.reproduction`) and writes ``results/reproduction.md`` and
+``results/reproduction.json``.
+
+Read: the angle table (``results/tables/contact_angle_vs_light_cone.csv``), the moduli fit
+(``results/fits/moduli_power_law.json``) and the noise function
+(``results/fits/noise_function.json``), each when present; and, for every paper item, which of
+its outputs exist (``{point}`` in an output matched against the files present).
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from isostatic.experiments import reproduction as rp
+from isostatic.experiments.angle_table import PAPER_VALUES
+from isostatic.workflow.jsonfile import write_json_atomic
+
+__all__ = ["present_outputs", "reproduction_job", "reproduction_results"]
+
+
+def present_outputs(outputs: Sequence[str], root: str | os.PathLike = ".") -> list[str]:
+    """The outputs found under ``root`` (a ``{point}`` output expands to every match)."""
+    root = Path(root)
+    found = []
+    for out in outputs:
+        if "{point}" in out:
+            pattern = str(root / out.replace("{point}", "*"))
+            found += sorted(str(Path(p).relative_to(root)) for p in glob.glob(pattern))
+        elif (root / out).exists():
+            found.append(out)
+    return found
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    if not path.exists():
+        return None
+    with open(path) as fh:
+        return json.load(fh)
+
+
+def _read_rows(path: Path) -> list[dict[str, str]]:
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _comparisons(root: Path) -> dict[str, list[rp.Comparison]]:
+    """Comparisons per paper label, from the result files present under ``root``."""
+    rows = _read_rows(root / rp.TABLE_SOURCE)
+    moduli = _read_json(root / rp.MODULI_SOURCE)
+    noise = _read_json(root / rp.NOISE_SOURCE)
+    return {
+        "Table:AnglesVsPeakPositions": rp.table_comparisons(rows, PAPER_VALUES),
+        "Fig:KagomeAngles": rp.kagome_comparisons(rows),
+        "Fig:ModulusDecay": rp.moduli_comparisons(moduli) if moduli else [],
+        "Fig:NoiseFunction": rp.noise_comparisons(noise) if noise else [],
+    }
+
+
+def reproduction_results(
+    studies: Sequence[str], root: str | os.PathLike = "."
+) -> list[rp.ItemResult]:
+    """Every paper item's outputs, comparisons and status for the run under ``root``."""
+    root = Path(root)
+    comparisons = _comparisons(root)
+    return [
+        rp.item_status(
+            item,
+            studies=studies,
+            outputs_present=present_outputs(item.outputs, root),
+            comparisons=comparisons.get(item.label, []),
+        )
+        for item in rp.PAPER_ITEMS
+    ]
+
+
+def reproduction_job(
+    studies: Sequence[str],
+    md_path: str | os.PathLike,
+    json_path: str | os.PathLike,
+    *,
+    root: str | os.PathLike = ".",
+    header: str = "",
+) -> list[rp.ItemResult]:
+    """Write the reproduction page (Markdown) and its record (JSON) of the run under ``root``."""
+    results = reproduction_results(studies, root)
+    Path(md_path).parent.mkdir(parents=True, exist_ok=True)
+    Path(md_path).write_text(rp.reproduction_markdown(results, header=header))
+    record = {"studies": list(studies), **rp.reproduction_record(results)}
+    write_json_atomic(json_path, record, indent=1, allow_nan=False)
+    return results
