@@ -29,11 +29,11 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 __all__ = [
+    "PAPER_ITEMS",
     "SIGMA_LIMIT",
     "Comparison",
     "ItemResult",
     "Measurement",
-    "PAPER_ITEMS",
     "PaperItem",
     "PaperValue",
     "compare",
@@ -338,8 +338,8 @@ def noise_comparisons(noise: Mapping[str, Any]) -> list[Comparison]:
         reason = str(curve.get("skipped") or "")
         m = None
         if "log_log_slope" in curve:
-            m = Measurement(_finite(curve["log_log_slope"]),
-                            _finite(curve.get("log_log_slope_err")), "", NOISE_SOURCE, reason)  # fmt: skip
+            slope, err = _finite(curve["log_log_slope"]), _finite(curve.get("log_log_slope_err"))
+            m = Measurement(slope, err, "", NOISE_SOURCE, reason)
         out.append(compare(f"{label}: slope", NOISE_PAPER[family], m))
     return out
 
@@ -365,29 +365,33 @@ def item_status(
 ) -> ItemResult:
     """The status of a paper item in a run.
 
-    Out of scope first; then ``"not in this run (study off)"`` when its study is not in
-    ``studies``; ``"not in this run (output missing)"`` when none of its outputs is present;
-    ``"figure only"`` without a measured comparison; else ``"within error"`` when every measured
-    comparison is, or the largest ``"differs (n sigma)"`` with the comparisons' notes.
+    Out of scope first. Then, without a measured comparison: ``"not in this run (study off)"``
+    when its study is not in ``studies``, ``"not in this run (output missing)"`` when none of its
+    outputs is present, else ``"figure only"``. With measured comparisons (values of the core
+    run, e.g. the kagome rows of the angle table, count even when the item's study is off):
+    ``"within error"`` when every one is, else the largest ``"differs (n sigma)"`` with the
+    differing comparisons' notes.
     """
+
     def result(status: str, notes: str = "") -> ItemResult:
         return ItemResult(item, tuple(outputs_present), tuple(comparisons), status, notes)
 
     if item.out_of_scope:
         return result(f"out of scope ({item.out_of_scope})")
-    if item.study is not None and item.study not in studies:
-        return result(STUDY_OFF, f"add {item.study!r} to the config's studies")
-    if not outputs_present:
-        return result(MISSING)
+    study_off = item.study is not None and item.study not in studies
+    off_note = f"add {item.study!r} to the config's studies for its figure" if study_off else ""
     measured = [c for c in comparisons if c.status != NOT_MEASURED]
     if not measured:
-        return result(FIGURE_ONLY)
+        if study_off:
+            return result(STUDY_OFF, off_note)
+        return result(FIGURE_ONLY if outputs_present else MISSING)
     differing = [c for c in measured if c.status != WITHIN]
     if not differing:
-        return result(WITHIN)
+        return result(WITHIN, off_note)
     worst = max(differing, key=lambda c: c.sigma)
-    notes = "; ".join(dict.fromkeys(f"{c.label}: {c.notes}" for c in differing))
-    return result(worst.status, notes)
+    notes = [off_note] if off_note else []
+    notes += dict.fromkeys(f"{c.label}: {c.notes}" for c in differing)
+    return result(worst.status, "; ".join(notes))
 
 
 # --------------------------------------------------------------------------- the page
@@ -400,8 +404,9 @@ def _num(x: float, err: float = math.nan, unit: str = "") -> str:
     return f"{text} {unit}".strip()
 
 
-def _cell(text: str) -> str:
-    return text.replace("|", "/").replace("\n", " ")
+def _row(*cells: str) -> str:
+    """A Markdown table row (a ``|`` inside a cell would split it: written as ``/``)."""
+    return "| " + " | ".join(str(c).replace("|", "/").replace("\n", " ") for c in cells) + " |"
 
 
 def _summary(results: ItemResult) -> tuple[str, str]:
@@ -426,25 +431,24 @@ def reproduction_markdown(results: Sequence[ItemResult], *, header: str = "") ->
         "errors in quadrature), differs (n sigma), figure only (the paper states no number "
         "that this run measures), not in this run, out of scope.",
         "",
-        "| Paper | Output | Paper value | This run | Status | Notes |",
+        _row("Paper", "Output", "Paper value", "This run", "Status", "Notes"),
         "|---|---|---|---|---|---|",
     ]
     for r in results:
         paper, run = _summary(r)
         outs = ", ".join(f"`{o}`" for o in (r.outputs or r.item.outputs)) or "-"
-        lines.append("| " + " | ".join(_cell(t) for t in (
-            r.item.name, outs, paper, run, r.status, r.notes or "")) + " |")  # fmt: skip
+        lines.append(_row(r.item.name, outs, paper, run, r.status, r.notes))
     rows = [(r.item, c) for r in results for c in r.comparisons]
     if rows:
-        lines += ["", "## Values", "",
-                  "| Paper | Quantity | Paper value (source) | This run (source) | Status | Notes |",
-                  "|---|---|---|---|---|---|"]  # fmt: skip
+        lines += ["", "## Values", ""]
+        lines.append(_row("Paper", "Quantity", "Paper value (source)", "This run (source)",
+                          "Status", "Notes"))  # fmt: skip
+        lines.append("|---|---|---|---|---|---|")
         for item, c in rows:
             m = c.measured
             run = f"{_num(m.value, m.error, m.unit)} ({m.source})" if m else "-"
             paper = f"{_num(c.paper.value, c.paper.error, c.paper.unit)} ({c.paper.source})"
-            lines.append("| " + " | ".join(_cell(t) for t in (
-                f"{item.kind} {item.number}", c.label, paper, run, c.status, c.notes)) + " |")  # fmt: skip
+            lines.append(_row(f"{item.kind} {item.number}", c.label, paper, run, c.status, c.notes))
     return "\n".join(lines) + "\n"
 
 
@@ -454,6 +458,7 @@ def _clean(x: float) -> float | None:
 
 def reproduction_record(results: Sequence[ItemResult]) -> dict[str, Any]:
     """The page as a JSON-able record (NaN as None)."""
+
     def comp(c: Comparison) -> dict[str, Any]:
         m = c.measured
         return {
