@@ -13,6 +13,8 @@ two isotropic sizes (N = 32 and 48). Then:
 * the moduli fit JSON's A and B equal :func:`isostatic.statistics.fit_power_law` on the per-point
   moduli JSONs and, with two sizes, the line through the two per-size means; the per-point
   JSON's first pack equals :func:`isostatic.observables.moduli.effective_moduli` on the store;
+* ``results/reproduction.md`` has a row per paper figure and table, and its Table 1 values are
+  those of the angle table;
 * after the run, a dry run with ``response.depth`` edited plans exactly the respond jobs and
   their dependants, and one with ``ensemble.packs.isotropic`` edited exactly the isotropic
   chain (issue 13 item 1: the rules pass these values as params).
@@ -314,6 +316,33 @@ def test_annealed_floors_runs_and_logs(run):
         if not r["failure"]:
             # The energy is a null-space dimension: never negative, best <= start.
             assert 0 <= r["best_energy"] <= r["start_energy"]
+
+
+def test_reproduction_page_has_a_row_per_paper_item(run):
+    from isostatic.experiments.reproduction import PAPER_ITEMS
+
+    work, _, out, _ = run
+    page = (work / "results" / "reproduction.md").read_text()
+    rows = [line for line in page.splitlines() if re.match(r"^\| (Fig\.|Table) \d+ - ", line)]
+    assert [row.split(" | ")[0][2:] for row in rows] == [i.name for i in PAPER_ITEMS], out[-3000:]
+    record = json.loads((work / "results" / "reproduction.json").read_text())
+    items = {i["label"]: i for i in record["items"]}
+    assert len(items) == len(PAPER_ITEMS)
+    for item in record["items"]:
+        # Every study is on: no row is "study off"; every in-scope row found its outputs.
+        assert item["status"] != "not in this run (study off)", item
+        if not item["status"].startswith("out of scope"):
+            assert item["outputs"], item
+    # Table 1: <theta> and phi of the table's rows that the paper lists, as in the CSV.
+    table = {r["point"]: r for r in _table(work)}
+    comps = items["Table:AnglesVsPeakPositions"]["comparisons"]
+    assert {c["label"].split(": ")[0] for c in comps} == {
+        "sequential/bidisperse_alpha1.4_N80", "sequential/polydisperse_alpha2.0_N80"} & set(table)
+    for c in comps:
+        point, quantity = c["label"].split(": ")
+        column = "theta_mean_deg" if quantity == "<theta>" else "phi_deg"
+        if c["run"]["value"] is not None:
+            assert c["run"]["value"] == pytest.approx(float(table[point][column]))
 
 
 def _table(work: Path) -> list[dict]:
