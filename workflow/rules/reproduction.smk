@@ -5,14 +5,10 @@
 REPRODUCTION_OUTPUTS = ("results/reproduction.md", "results/reproduction.json")
 
 
-def reproduced_outputs():
-    """Every target of `all` but the page itself: the page is written after all of them."""
-    return [t for t in get_final_output() if t not in REPRODUCTION_OUTPUTS]
-
-
 rule reproduction:
     input:
-        lambda wildcards: reproduced_outputs(),
+        # Every target of `all` but the page itself: the page is written after all of them.
+        lambda wildcards: [t for t in get_final_output() if t not in REPRODUCTION_OUTPUTS],
     output:
         md=report(
             REPRODUCTION_OUTPUTS[0],
