@@ -222,3 +222,33 @@ def test_job_writes_the_page_and_its_record(tmp_path):
         "sequential/bidisperse_alpha1.4_N80: <theta>", "sequential/bidisperse_alpha1.4_N80: phi"}
     kagome = next(i for i in record["items"] if i["label"] == "Fig:KagomeAngles")
     assert kagome["status"] == "figure only"
+
+
+def test_poisson_comparison_at_n500_only():
+    fit = {"paper": {"nu_at_N500": 0.9},
+           "poisson_ratio": [{"n_beads": 200, "mean": 0.5, "sem": 0.01},
+                             {"n_beads": 500, "mean": 0.86, "sem": 0.03}]}  # fmt: skip
+    (c,) = rp.poisson_comparisons(fit)
+    assert c.paper.value == 0.9 and c.measured.value == 0.86
+    assert c.status == "within error"
+    assert rp.poisson_comparisons({**fit, "poisson_ratio": fit["poisson_ratio"][:1]}) == []
+
+
+def test_a_table_without_matching_rows_is_table_only_and_says_why():
+    table = rp.PAPER_ITEMS[-1]
+    r = rp.item_status(table, studies=[], outputs_present=list(table.outputs),
+                       unmatched="no matching row")  # fmt: skip
+    assert (r.status, r.notes) == ("table only", "no matching row")
+
+
+def test_job_on_a_run_without_the_papers_alphas(tmp_path):
+    tables = tmp_path / "results/tables"
+    tables.mkdir(parents=True)
+    row = table_row(value="1.6", point="sequential/bidisperse_alpha1.6_N80")
+    with open(tables / "contact_angle_vs_light_cone.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(row))
+        writer.writeheader()
+        writer.writerow(row)
+    results = reproduction_job([], tmp_path / "r.md", tmp_path / "r.json", root=tmp_path)
+    table = results[-1]
+    assert table.status == "table only" and "alpha" in table.notes

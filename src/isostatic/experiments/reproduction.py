@@ -16,8 +16,8 @@ exponents are those the library already holds
 :data:`isostatic.observables.moduli.PAPER_EXPONENTS`).
 
 Statuses: ``"within error"`` (``|run - paper| <= SIGMA_LIMIT * sigma``, sigma the paper's and
-the run's errors added in quadrature), ``"differs (n sigma)"``, ``"figure only"`` (the paper
-states no number the run measures), ``"not in this run (study off)"``, ``"not in this run
+the run's errors added in quadrature), ``"differs (n sigma)"``, ``"figure only"`` / ``"table only"``
+(the paper states no number the run measures), ``"not in this run (study off)"``, ``"not in this run
 (output missing)"`` and ``"out of scope (reason)"``.
 """
 
@@ -41,6 +41,7 @@ __all__ = [
     "kagome_comparisons",
     "moduli_comparisons",
     "noise_comparisons",
+    "poisson_comparisons",
     "reproduction_markdown",
     "reproduction_record",
     "table_comparisons",
@@ -315,6 +316,25 @@ def moduli_comparisons(fit: Mapping[str, Any]) -> list[Comparison]:
     return out
 
 
+def poisson_comparisons(fit: Mapping[str, Any]) -> list[Comparison]:
+    """The mean Poisson ratio of the moduli fit JSON at N = 500 (``poisson_ratio`` per size)
+    against the paper's nu = 0.9 for isotropic packs of that size (its ``paper`` record,
+    ``nu_at_N500``; Fig. NullStress caption); none when the run has no N = 500 point."""
+    paper = fit.get("paper", {})
+    if "nu_at_N500" not in paper:
+        return []
+    pv = PaperValue("Poisson ratio nu at N = 500", float(paper["nu_at_N500"]), math.nan, "",
+                    "paper Fig. NullStress caption (nu = 0.9 estimated for N = 500)")  # fmt: skip
+    out = []
+    for entry in fit.get("poisson_ratio", []):
+        if int(entry.get("n_beads", -1)) != 500:
+            continue
+        m = Measurement(_finite(entry.get("mean")), _finite(entry.get("sem")), "",
+                        MODULI_SOURCE)  # fmt: skip
+        out.append(compare("nu at N = 500 (mean over packs)", pv, m))
+    return out
+
+
 NOISE_SOURCE = "results/fits/noise_function.json"
 #: Fig. NoiseFunction caption: "For sequential packs, c decreases as 1/sqrt(R). For isotropic
 #: packs, it shows no sign of decreasing": log-log slopes -1/2 and 0.
@@ -362,6 +382,7 @@ def item_status(
     studies: Sequence[str],
     outputs_present: Sequence[str],
     comparisons: Sequence[Comparison] = (),
+    unmatched: str = "",
 ) -> ItemResult:
     """The status of a paper item in a run.
 
@@ -370,7 +391,9 @@ def item_status(
     outputs is present, else ``"figure only"``. With measured comparisons (values of the core
     run, e.g. the kagome rows of the angle table, count even when the item's study is off):
     ``"within error"`` when every one is, else the largest ``"differs (n sigma)"`` with the
-    differing comparisons' notes.
+    differing comparisons' notes. ``unmatched`` is the note of an item whose paper values no
+    value of the run matched (e.g. no sweep point at an alpha of the paper's table); a table
+    without a comparison is ``"table only"``.
     """
 
     def result(status: str, notes: str = "") -> ItemResult:
@@ -384,7 +407,9 @@ def item_status(
     if not measured:
         if study_off:
             return result(STUDY_OFF, off_note)
-        return result(FIGURE_ONLY if outputs_present else MISSING)
+        if not outputs_present:
+            return result(MISSING)
+        return result(FIGURE_ONLY if item.kind == "Fig." else "table only", unmatched)
     differing = [c for c in measured if c.status != WITHIN]
     if not differing:
         return result(WITHIN, off_note)

@@ -4,7 +4,8 @@
 
 Read: the angle table (``results/tables/contact_angle_vs_light_cone.csv``), the moduli fit
 (``results/fits/moduli_power_law.json``) and the noise function
-(``results/fits/noise_function.json``), each when present; and, for every paper item, which of
+(``results/fits/noise_function.json``), each when present (the moduli fit also gives the
+Poisson ratio of Fig. NullStress); and, for every paper item, which of
 its outputs exist (``{point}`` in an output matched against the files present).
 """
 
@@ -62,7 +63,18 @@ def _comparisons(root: Path) -> dict[str, list[rp.Comparison]]:
         "Fig:KagomeAngles": rp.kagome_comparisons(rows),
         "Fig:ModulusDecay": rp.moduli_comparisons(moduli) if moduli else [],
         "Fig:NoiseFunction": rp.noise_comparisons(noise) if noise else [],
+        "Fig:NullStress": rp.poisson_comparisons(moduli) if moduli else [],
     }
+
+
+#: Why an item that compares values has none in a run whose outputs exist.
+UNMATCHED = {
+    "Table:AnglesVsPeakPositions": "no sweep point of this run has the type and alpha of a row "
+    "of the paper's table",
+    "Fig:KagomeAngles": "no kagome lattice point in this run's angle table",
+    "Fig:ModulusDecay": "the moduli fit has no exponent (see its status and reason)",
+    "Fig:NoiseFunction": "no curve of the noise function has a slope",
+}
 
 
 def reproduction_results(
@@ -77,6 +89,7 @@ def reproduction_results(
             studies=studies,
             outputs_present=present_outputs(item.outputs, root),
             comparisons=comparisons.get(item.label, []),
+            unmatched=UNMATCHED.get(item.label, ""),
         )
         for item in rp.PAPER_ITEMS
     ]
