@@ -14,7 +14,7 @@ two isotropic sizes (N = 32 and 48). Then:
   moduli JSONs and, with two sizes, the line through the two per-size means; the per-point
   JSON's first pack equals :func:`isostatic.observables.moduli.effective_moduli` on the store;
 * ``results/reproduction.md`` has a row per paper figure and table, and its Table 1 values are
-  those of the angle table;
+  those of the angle table; ``snakemake --report`` renders (no docutils message, the page in it);
 * after the run, a dry run with ``response.depth`` edited plans exactly the respond jobs and
   their dependants, and one with ``ensemble.packs.isotropic`` edited exactly the isotropic
   chain (issue 13 item 1: the rules pass these values as params).
@@ -343,6 +343,17 @@ def test_reproduction_page_has_a_row_per_paper_item(run):
         column = "theta_mean_deg" if quantity == "<theta>" else "phi_deg"
         if c["run"]["value"] is not None:
             assert c["run"]["value"] == pytest.approx(float(table[point][column]))
+
+
+def test_report_renders_without_docutils_errors(run):
+    work, _, _, _ = run
+    proc = snakemake(work, "--report", str(work / "report.html"), timeout=600)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-3000:]
+    assert not re.search(r"\((WARNING|ERROR|SEVERE)/\d\)", out), out[-3000:]
+    html = (work / "report.html").read_text(errors="replace")
+    assert "System Message" not in html
+    assert "reproduction.md" in html  # the report carries the reproduction page
 
 
 def _table(work: Path) -> list[dict]:
