@@ -324,7 +324,9 @@ def test_reproduction_page_has_a_row_per_paper_item(run):
     work, _, out, _ = run
     page = (work / "results" / "reproduction.md").read_text()
     rows = [line for line in page.splitlines() if re.match(r"^\| (Fig\.|Table) \d+ - ", line)]
-    assert [row.split(" | ")[0][2:] for row in rows] == [i.name for i in PAPER_ITEMS], out[-3000:]
+    assert len(rows) == len(PAPER_ITEMS), out[-3000:]
+    for item, row in zip(PAPER_ITEMS, rows, strict=True):
+        assert row.startswith(f"| {item.name}: "), row
     record = json.loads((work / "results" / "reproduction.json").read_text())
     items = {i["label"]: i for i in record["items"]}
     assert len(items) == len(PAPER_ITEMS)

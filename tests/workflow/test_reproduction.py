@@ -26,6 +26,10 @@ PAPER_FIGURES = (
 )  # fmt: skip
 
 
+#: Words of the LaTeX captions that the plain captions write otherwise ("Sec.", "<theta>").
+LATEX_WORDS = {"Section", "Figure", "Equation", "langle", "rangle", "varphi"}
+
+
 def pv(value=1.0, error=0.1):
     return rp.PaperValue("q", value, error, "deg", "paper")
 
@@ -109,6 +113,7 @@ def test_catalogue_is_the_papers_figures_then_its_table_in_order():
     assert [(i.number, i.label) for i in tables] == [(1, "Table:AnglesVsPeakPositions")]
     for item in rp.PAPER_ITEMS:
         assert bool(item.outputs) != bool(item.out_of_scope), item.label
+    assert set(rp.CAPTIONS) == {i.label for i in rp.PAPER_ITEMS}
 
 
 @pytest.mark.skipif("ISOSTATIC_PAPER_TEX" not in os.environ, reason="paper .tex not given")
@@ -119,6 +124,13 @@ def test_catalogue_against_the_tex():
         in_tex = [label for k, label in labels if k == kind]
         ours = sorted((i for i in rp.PAPER_ITEMS if i.kind == prefix), key=lambda i: i.number)
         assert in_tex == [i.label for i in ours]
+    # Each caption's first sentence, LaTeX made plain: its words are the page's.
+    for label, sentence in rp.CAPTIONS.items():
+        caption = tex.split(f"\\caption{{\\label{{{label}}}", 1)[1]
+        words = re.findall(r"[A-Za-z]{4,}", sentence)
+        tex_words = [w for w in re.findall(r"[A-Za-z]{4,}", caption[: 2 * len(sentence)])
+                     if w not in LATEX_WORDS]  # fmt: skip
+        assert words == tex_words[: len(words)], label
 
 
 def test_page_has_a_row_per_item_and_out_of_scope_rows_say_why():
@@ -128,7 +140,7 @@ def test_page_has_a_row_per_item_and_out_of_scope_rows_say_why():
             or line.startswith("| Table")]  # fmt: skip
     assert len(rows) == len(rp.PAPER_ITEMS)
     for item, row in zip(rp.PAPER_ITEMS, rows, strict=True):
-        assert row.startswith(f"| {item.name} |")
+        assert row.startswith(f"| {item.name}: {rp.CAPTIONS[item.label]} |")
         if item.out_of_scope:
             assert f"out of scope ({item.out_of_scope})" in row
 

@@ -29,6 +29,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 __all__ = [
+    "CAPTIONS",
     "PAPER_ITEMS",
     "SIGMA_LIMIT",
     "Comparison",
@@ -156,6 +157,92 @@ PAPER_ITEMS: tuple[PaperItem, ...] = (
               "Light cone positions phi against the average contact angle",
               ("results/tables/contact_angle_vs_light_cone.csv",)),
 )  # fmt: skip
+
+
+#: The first sentence of each caption (LaTeX made plain), by label.
+CAPTIONS: dict[str, str] = {
+    "Fig:CompareStressCartoon": (
+        "Cartoons of sigma_yy as a function of x, a distance y below the forcing point."
+    ),
+    "Fig:CompareDensityOfStates": (
+        "The density of states for an isostatic pack has a plateau at low frequencies."
+    ),
+    "Fig:AveragingResponses": (
+        "The response, computed using the techniques described in Sec. Background, to a point "
+        "force (a) in a single pack with 512 beads and (b) averaged over 2970 different "
+        "realizations."
+    ),
+    "Fig:SampleComputation": (
+        "A very small sample pack to illustrate the method of computing the response described "
+        "in Sec. Background."
+    ),
+    "Fig:PullAtAngle": (
+        "The response five bead-diameters below a point force in a two-dimensional sequential pack."
+    ),
+    "Fig:AddFloor": (
+        "On the left, a small pack created using the method described in Sec. IsotropicPacks, "
+        "with a dashed box indicating the periodic boundaries."
+    ),
+    "Fig:HyperstaticNullVectors": (
+        "On the left, an image of one of the hyperstatic null vectors of the contact matrix M."
+    ),
+    "Fig:NumberNullVectors": (
+        "When a hard floor is added to the system using the method shown in Fig. AddFloor, the "
+        "contact matrix M becomes singular."
+    ),
+    "Fig:ClusterPull": (
+        "Instead of supplying a force to a single bead, we can apply forces as shown to a small"
+        " cluster of beads."
+    ),
+    "Fig:NoiseFunction": (
+        "The function c of Eqn. Noise for both sequential and isotropic packs, a distance of "
+        "five bead-diameters below the location of the applied force."
+    ),
+    "Fig:ModifyFloor": ("On top, a floor made from a straight horizontal line across a pack."),
+    "Fig:HardTopDoS": (
+        "The density of states for a 2000 bead pack before and after a hard ceiling has been "
+        "added using the method described in Sec. HardTop."
+    ),
+    "Fig:HardTopResponse": (
+        "A comparison of the response five bead-diameters below the forcing point for 5584 "
+        "isostatic packs with the same number of hyperstatic (Z ~ 5.6) packs, when hard "
+        "ceilings are added."
+    ),
+    "Fig:HardTopContours": (
+        "On the left, a plot of the stress sigma_yy in isotropic packs with hard ceilings, "
+        "obtained by averaging over 15254 realizations."
+    ),
+    "Fig:NullStress": (
+        "The relationship between the different components of the stress tensor, computed using"
+        " Eqn. StressFromContactForces, with a coarse graining function of width w=4d."
+    ),
+    "Fig:ModulusDecay": (
+        "A log-log plot of the bulk and shear moduli of the isotropic packs with hard ceilings "
+        "and floors of Sec. HardTop as a function of the number of beads N which make up the "
+        "pack."
+    ),
+    "Fig:PeakedPofTheta": ("On the left, we show the contact angles for a bead."),
+    "Fig:VeryBidisperseAngles": (
+        "The probability density function (PDF) of contact angles P(theta) for a pack with a "
+        "large bidispersity."
+    ),
+    "Table:AnglesVsPeakPositions": (
+        "A comparison of the light cone positions phi with the average contact contact angle "
+        "<theta>, for several different pack types."
+    ),
+    "Fig:IsostaticLattices": (
+        "A diagonal lattice (a) and two different orientations of a kagome lattice (b and c)."
+    ),
+    "Fig:KagomeAngles": (
+        "A comparison of the contact angle distribution with the light cone direction for the "
+        "two different orientations of the kagome lattice."
+    ),
+    "Fig:FixContactAngles": (
+        "The original contact angle distribution for a single sequential pack, along with the "
+        "target (flat) distribution that we want to achieve by changing contacts according to "
+        "the algorithm described in Sec. ContactAngles."
+    ),
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -462,7 +549,8 @@ def reproduction_markdown(results: Sequence[ItemResult], *, header: str = "") ->
     for r in results:
         paper, run = _summary(r)
         outs = ", ".join(f"`{o}`" for o in (r.outputs or r.item.outputs)) or "-"
-        lines.append(_row(r.item.name, outs, paper, run, r.status, r.notes))
+        name = f"{r.item.name}: {CAPTIONS.get(r.item.label, '')}".rstrip(": ")
+        lines.append(_row(name, outs, paper, run, r.status, r.notes))
     rows = [(r.item, c) for r in results for c in r.comparisons]
     if rows:
         lines += ["", "## Values", ""]
@@ -497,7 +585,8 @@ def reproduction_record(results: Sequence[ItemResult]) -> dict[str, Any]:
         "sigma_limit": SIGMA_LIMIT,
         "items": [
             {"kind": r.item.kind, "number": r.item.number, "label": r.item.label,
-             "title": r.item.title, "name": r.item.name, "study": r.item.study,
+             "title": r.item.title, "caption": CAPTIONS.get(r.item.label, ""),
+             "name": r.item.name, "study": r.item.study,
              "outputs": list(r.outputs), "status": r.status, "notes": r.notes,
              "comparisons": [comp(c) for c in r.comparisons]}
             for r in results
