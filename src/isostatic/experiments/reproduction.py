@@ -393,7 +393,7 @@ def moduli_comparisons(fit: Mapping[str, Any]) -> list[Comparison]:
         if key not in paper:
             continue
         pv = PaperValue(f"B_{key}", float(paper[key]["B"]), _finite(paper[key].get("B_err")), "",
-                        f"paper Sec. V.A ({paper.get('source', 'Fig. ModulusDecay')})")  # fmt: skip
+                        str(paper.get("source", "paper Sec. V.A, Fig. ModulusDecay")))  # fmt: skip
         f = fits.get(key, {})
         reason = "" if f.get("status") == "ok" else str(f.get("reason", "fit failed"))
         if f.get("error_reason"):
@@ -540,8 +540,8 @@ def reproduction_markdown(results: Sequence[ItemResult], *, header: str = "") ->
         lines += [header, ""]
     lines += [
         f"Status: within error (at most {SIGMA_LIMIT:g} sigma, the paper's and this run's "
-        "errors in quadrature), differs (n sigma), figure only (the paper states no number "
-        "that this run measures), not in this run, out of scope.",
+        "errors in quadrature), differs (n sigma), figure or table only (the paper states no "
+        "number that this run measures), not in this run, out of scope.",
         "",
         _row("Paper", "Output", "Paper value", "This run", "Status", "Notes"),
         "|---|---|---|---|---|---|",
