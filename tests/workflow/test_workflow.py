@@ -121,6 +121,7 @@ def test_rules_are_the_same_for_every_config_and_studies_switch_targets(tmp_path
     core = {
         "build_ensemble", "respond", "respond_isotropic", "light_cone_figure", "response_map",
         "hard_top_figure", "moduli", "moduli_fit", "angle_table", "noise_function_figure",
+        "reproduction",
     }  # fmt: skip
     assert planned == core, out
 
@@ -132,7 +133,7 @@ def test_default_config_plans_the_paper_studies_and_no_benchmark(tmp_path):
     assert proc.returncode == 0, out
     planned = set(re.findall(r"^rule (\w+):$", out, flags=re.M))
     assert {"null_stress", "pull_at_angle", "contact_swaps_summary", "cluster_pull"} <= planned
-    assert {"annealed_floors", "angle_figures", "density_of_states"} <= planned
+    assert {"annealed_floors", "angle_figures", "density_of_states", "relation"} <= planned
     assert not {"speed_accuracy", "ensemble_size", "pack_building"} & planned
 
 

@@ -34,6 +34,7 @@ set-resources:
   respond_isotropic: {runtime: 30, mem_mb: 4000, cpus_per_task: 8}
   moduli: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   relation: {runtime: 60, mem_mb: 4000, cpus_per_task: 4}
+  reproduction: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   moduli_fit: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   null_space_statistics: {runtime: 20, mem_mb: 4000, cpus_per_task: 1}
   annealed_floors: {runtime: 60, mem_mb: 4000, cpus_per_task: 1}
