@@ -1,4 +1,4 @@
-"""isostatic workflow: build ensembles, compute responses, analyse (see docs/ and design.md).
+"""isostatic workflow: build ensembles, compute responses, analyse (see docs/workflow.md).
 
     snakemake --cores 2                                   # config.yaml: the sweep and its studies
     snakemake --cores 2 -n                                # dry run: the plan

@@ -34,7 +34,7 @@ studies:
   - density_of_states
   - relation
 
-# Small ensembles for a quick full run (see README for the measured wall time on 2 cores);
+# Small ensembles for a quick full run (benchmarks/README.md, "Default run: cost per rule");
 # workflow/configs/paper.yaml has the paper's ensemble sizes.
 ensemble:
   packs: {sequential: 60, lattice: 20, isotropic: 30}

@@ -1,4 +1,4 @@
-"""Before/after driver for one version of the jammed builder (issue 16; BENCHMARKS.md).
+"""Before/after driver for one version of the jammed builder (issue 16; benchmarks/README.md).
 
 Run as ``python benchmarks/bench_jammed_search.py MODULE_FILE OUT.json N [N ...] --packs K``
 (``--first F``)

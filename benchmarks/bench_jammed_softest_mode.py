@@ -1,4 +1,4 @@
-"""Softest mode of accepted jammed packs against N (issue 16; BENCHMARKS.md, "Why one
+"""Softest mode of accepted jammed packs against N (issue 16; benchmarks/README.md, "Why one
 relaxation costs ~N FIRE steps").
 
 For ``jammed(N, 1.4, SeedSequence([2012, N, k]))``, k = 0 .. K-1, that reach the isostatic count:

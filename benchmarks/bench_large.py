@@ -12,7 +12,7 @@ count of M (`rank_analysis`, auto: the LU rank method for these square M). Peak 
 (whole process, including SuperLU's C allocations) and tracemalloc's Python peak. Results go to
 benchmarks/results/large_scaling.json and the chart benchmarks/results/large_scaling.png with the
 fitted scaling exponents over N = 512-16,384. Isotropic packs are not built at these sizes
-(jamming 16,384 beads takes hours here; see the jamming section of BENCHMARKS.md).
+(jamming 16,384 beads takes hours here; see the jamming section of benchmarks/README.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Chart the jamming cost against N from recorded runs (BENCHMARKS.md, issue 16).
+"""Chart the jamming cost against N from recorded runs (benchmarks/README.md, issue 16).
 
 Reads the per-pack rows of ``benchmarks/results/jammed_displacement_fire/lost_branch_*.json``
 (``bench_jammed_search.py`` output: one row per pack with its trace, one trace row per FIRE
@@ -13,9 +13,9 @@ relaxation: phi, P, contacts, non-rattlers, excess, steps, stage, ...) and draws
 (d) the same steps against the relaxed state's pressure, one colour per N.
 
 Together they split the cost per pack into N (per step) x steps per relaxation x relaxations
-per pack (BENCHMARKS.md, "Why the exponent is ~2"). Writes
+per pack (benchmarks/README.md, "Why the exponent is ~2"). Writes
 ``benchmarks/results/jammed_scaling.png`` and prints the fitted exponents (least squares over
-the medians per size; BENCHMARKS.md's tables quote the end-point ratios).
+the medians per size; benchmarks/README.md's tables quote the end-point ratios).
 
 Usage: ``python benchmarks/plot_jammed_scaling.py``.
 """

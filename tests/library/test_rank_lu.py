@@ -131,7 +131,7 @@ def test_auto_keeps_an_ill_conditioned_full_rank_lu_and_reports_the_exact_condit
 
 @pytest.mark.slow
 def test_tall_sequential_pack_at_8192_is_numerically_singular_under_the_rule_but_lu_solves_it():
-    """The N = 8,192 finding of issue 16 (BENCHMARKS.md): structurally full rank, one singular
+    """The N = 8,192 finding (benchmarks/README.md): structurally full rank, one singular
     value below 1e-10 s_max (multiplicative force growth), so auto deflates it in seconds (the
     LU rank) and refuses point loads at the top; method ``lu`` solves them backward-stably with
     forces of 1e6-1e8 per unit load."""

@@ -2,7 +2,7 @@
 # paper config, which sets everything else:
 #   snakemake --profile workflow/profiles/slurm \
 #     --configfile workflow/configs/paper.yaml workflow/configs/paper10x.yaml
-# Estimated cost (isostatic.workflow.cost, from BENCHMARKS.md per-pack costs; printed at the
+# Estimated cost (isostatic.workflow.cost, from benchmarks/README.md per-pack costs; printed at the
 # start of the run): see README "Beyond one machine". On 2 cores this is days; on a cluster with
 # build/respond jobs of 8 cores each (the SLURM profile) the sweep points run in parallel.
 ensemble:

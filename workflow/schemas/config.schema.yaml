@@ -14,7 +14,7 @@
 # Upper bounds (issue 28.10). The rule: a bound is the value above which ONE job of that key on a
 # 2-core laptop (24 GB) would take more than about a day or run out of memory, so no accepted
 # value can run without bound; the cost estimate (isostatic.workflow.cost) then refuses a whole
-# run above its own limit unless `allow_expensive: true`. From BENCHMARKS.md: a jammed pack
+# run above its own limit unless `allow_expensive: true`. From benchmarks/README.md: a jammed pack
 # costs ~6 s (N / 1024)^1.95, so N = 65,536 is ~7 hours a pack (n_beads <= 65,536); radius
 # ratios above 10 make the sequential builder's minimum width and the jammed builder's
 # neighbour lists blow up (alpha <= 10); bootstrap resamples, splits and forcings are linear

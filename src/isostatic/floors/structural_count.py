@@ -32,7 +32,7 @@ column permutation (on the natural bead order it is pathologically slow,
 :func:`isostatic.mechanics.solvers.structural_rank`). 1.3-3.6 ms per floor at N = 1,024
 (three measurements on a shared machine), against 15-25 ms for the exact reduced count of
 :mod:`isostatic.floors.null_count` once its band is built, 34-37 ms with the band builds
-(BENCHMARKS.md).
+(benchmarks/README.md).
 
 A verified zero floor can still be close to singular: the zero floors found at N = 1,024 have
 smallest singular values from 4e-5 down to 2e-10 s_max, the last inside the rank rule's

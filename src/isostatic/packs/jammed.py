@@ -41,7 +41,7 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    window's floor) the midpoint can land on phi_J itself, the costliest relaxation of all
    (critical slowing down), so the search aims instead at half the shrink end's pressure on the
    linear ``P = slope (phi - phi_J)`` (a regula falsi with the swell end at P = 0), bisecting
-   when that guess lies within 5 % of the bracket of either end. Measured (BENCHMARKS.md,
+   when that guess lies within 5 % of the bracket of either end. Measured (benchmarks/README.md,
    "Bracketed contact-count search"): in the N = 2,048 pack ``SeedSequence([2012, 2048, 0])``
    four relaxations at one phi cost 363k of the pack's 1.94 M FIRE steps; over six packs at
    N = 2,048, stage 2 took 72 minimisations and 1.46 M steps with the paper's rule, 50 and
@@ -63,7 +63,7 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    seeded uniform jolt of at most ``_KICK = 0.01`` diameters, and the build resumes at stage 1;
    at most ``_MAX_RESTARTS = 5`` times (``info["restarts"]``) before giving up. The paper gives
    up at this point; restarting keeps the protocol quasistatic and the acceptance unchanged.
-   Measured (BENCHMARKS.md): without restarts about half of the N = 4,096 packs gave up.
+   Measured (benchmarks/README.md): without restarts about half of the N = 4,096 packs gave up.
 
 Unjammed states are not relaxed to the end: FIRE stops once the energy proves that the
 relaxed pressure is below 1 % of the pressure the current stage decides on (``p_lo`` in
@@ -749,7 +749,7 @@ def _descent_phi(ev: _Eval, jammed_states: list[_Eval], p_star: float, lo) -> tu
     The target pressure is at most a factor ``_DESCENT`` below ``ev``'s (a factor 3 while the
     slope dP/dphi is only the measured ``_BULK_SLOPE``), so that a slope error of tens of per
     cent still leaves the pack jammed: a relaxation that ends below phi_J costs 1e5 FIRE steps,
-    one from a jammed state by a factor <= 10 in pressure 3e3-1e4 (measured, BENCHMARKS.md).
+    one from a jammed state by a factor <= 10 in pressure 3e3-1e4 (measured, benchmarks/README.md).
     """
     # The caller descends only while no jammed state lies below ``ev``: the nearest one is the
     # previous step above it.

@@ -2,7 +2,7 @@
 run starts (Snakefile ``onstart``); a run above :data:`REFUSE_CORE_HOURS` is refused before any
 job unless the config sets ``allow_expensive: true`` (issue 28.10).
 
-The per-unit costs are fits to this machine's measurements in ``BENCHMARKS.md`` (2-core
+The per-unit costs are fits to this machine's measurements in ``benchmarks/README.md`` (2-core
 x86-64, 2026-12): a sequential pack ~0.05 s at N = 2,000 growing like N^1.25; a jammed pack
 ~6 s at N = 1,024 growing like N^1.95 (the N^2 of jamming); a lattice ~0.03 s at N = 2,340; a
 realisation (one factorisation shared by a pack's loads, a solve and a profile) ~3.5 ms at
@@ -32,7 +32,7 @@ WARN_CORE_HOURS = 2.0
 #: sets ``allow_expensive: true``.
 REFUSE_CORE_HOURS = 48.0
 
-# (seconds at n_ref, n_ref, exponent): per pack, from BENCHMARKS.md.
+# (seconds at n_ref, n_ref, exponent): per pack, from benchmarks/README.md.
 _BUILD = {
     "sequential": (0.05, 2000, 1.25),
     "lattice": (0.03, 2340, 1.0),
@@ -86,7 +86,7 @@ class SweepCost:
         lines.append(
             f"isostatic: estimated {_duration(self.core_seconds)} of core time "
             f"(~{_duration(self.core_seconds / cores)} on {cores} core{'s' * (cores > 1)}), "
-            "from BENCHMARKS.md per-unit costs"
+            "from benchmarks/README.md per-unit costs"
         )
         if self.core_hours > WARN_CORE_HOURS:
             lines.append(
