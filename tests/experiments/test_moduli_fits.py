@@ -81,3 +81,18 @@ def test_nonrattler_sizes_and_pack_moduli(small_jammed_pack):
     assert result.records[0]["status"] == direct.status
     if direct.status == "ok":
         assert result.n_ok == 1 and result.records[0]["K"] == pytest.approx(direct.K, rel=1e-12)
+
+
+def test_a_size_with_one_surviving_pack_fails_the_fit_with_its_reason():
+    """Issue 28.6: no exponent with an error of 0 from a single pack."""
+    import numpy as np
+
+    from isostatic.experiments.moduli import _fit
+
+    sizes = np.array([64, 64, 128, 256, 256])
+    values = np.array([1.0, 1.1, 0.7, 0.5, 0.52])
+    record = _fit(sizes, values, n_bootstrap=50, seed=1)
+    assert record["status"] == "failed"
+    assert "128" in record["reason"]
+    ok = _fit(np.array([64, 64, 128, 128]), np.array([1.0, 1.1, 0.7, 0.72]), 50, 1)
+    assert ok["status"] == "ok" and ok["B_err"] > 0 and ok["error_unit"] == "packs"

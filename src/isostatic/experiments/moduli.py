@@ -125,8 +125,10 @@ class ModuliFits:
 
 def _fit(sizes: np.ndarray, values: np.ndarray, n_bootstrap: int, seed: int) -> dict:
     try:
-        fit = fit_power_law(sizes, values, n_bootstrap=n_bootstrap, seed=seed)
-    except ValueError as exc:  # fewer than two sizes, a non-positive mean: reported, not fatal
+        # At least two surviving packs per size: one pack has no spread, and an exponent with
+        # an error of 0 would be published otherwise.
+        fit = fit_power_law(sizes, values, n_bootstrap=n_bootstrap, seed=seed, min_packs=2)
+    except ValueError as exc:  # fewer than two sizes or packs, a non-positive mean: reported
         return {"status": "failed", "reason": str(exc)}
     return {"status": "ok", "error_unit": "packs", **fit.as_dict()}
 
