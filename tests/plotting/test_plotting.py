@@ -342,3 +342,20 @@ def test_matplotlib_is_imported_by_the_plotting_package_only():
     # plotting layer does not reach up into the workflow.
     assert "matplotlib.pyplot" not in mods
     assert not any(m.startswith("isostatic.workflow") for m in mods)
+
+
+def test_plot_light_cone_takes_the_two_component_mean_of_a_response_store():
+    """A user's mean over realisations of a store's profiles is (nbins, 2): G_y is drawn."""
+    import numpy as np
+
+    from isostatic.plotting.response import plot_light_cone
+
+    x = np.linspace(-5, 5, 21)
+    both = np.stack([np.zeros_like(x), -np.exp(-((np.abs(x) - 3) ** 2))], axis=1)
+    ax = plot_light_cone(x, both, 0.1 * np.ones_like(both), 3.0, None)
+    line = ax.get_lines()[0]
+    np.testing.assert_allclose(line.get_ydata(), -both[:, 1])
+    import pytest
+
+    with pytest.raises(ValueError, match="shape"):
+        plot_light_cone(x, np.zeros((21, 3)), np.zeros((21, 3)), 3.0, None)

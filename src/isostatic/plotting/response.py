@@ -35,6 +35,18 @@ __all__ = [
 _NO_REALISATION = "no realisation:\npack too small for this depth"
 
 
+def _g_y(values, nbins: int, name: str) -> np.ndarray:
+    """The G_y profile of ``values``: (nbins,) as it is, (nbins, 2) its second column."""
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim == 2 and arr.shape == (nbins, 2):
+        return arr[:, 1]
+    if arr.shape != (nbins,):
+        raise ValueError(
+            f"{name} must have shape ({nbins},) or ({nbins}, 2) (G_x, G_y per bin); got {arr.shape}"
+        )
+    return arr
+
+
 def plot_profile(
     x: np.ndarray,
     mean: np.ndarray,
@@ -54,9 +66,10 @@ def plot_profile(
     ----------
     x : ndarray (nbins,)
         Bin centres relative to the forcing point (mean diameters).
-    mean, sem : ndarray (nbins,)
-        Mean G_y and its standard error (per unit force per mean diameter). The line drawn is
-        ``(x / depth, -mean)``.
+    mean, sem : ndarray (nbins,) or (nbins, 2)
+        Mean G_y and its standard error (per unit force per mean diameter); a (nbins, 2) array
+        (G_x, G_y per bin, as the response stores and ``open_responses`` hold them) is reduced
+        to its G_y column. The line drawn is ``(x / depth, -mean)``.
     depth : float
         Depth of the line below the forcing point (mean diameters).
     n_realisations : int
@@ -78,8 +91,8 @@ def plot_profile(
     """
     ax = panels(ax, 1, 1, figsize=(6.4, 4.2), name="plot_profile")[0, 0]
     u = np.asarray(x, dtype=float) / depth
-    y = -np.asarray(mean, dtype=float)
-    e = np.asarray(sem, dtype=float)
+    y = -_g_y(mean, u.size, "mean")
+    e = _g_y(sem, u.size, "sem")
     ax.fill_between(u, y - e, y + e, color="C0", alpha=0.3, lw=0, label="standard error")
     ax.plot(u, y, "o-", color="C0", ms=3, lw=1.2, label=f"mean of {n_realisations} realisations")
     first = True
