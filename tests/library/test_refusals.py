@@ -139,3 +139,42 @@ def test_no_library_module_raises_a_bare_value_error():
                 if isinstance(call, ast.Name) and call.id in ("ValueError", "TypeError"):
                     offenders.append(f"{path.relative_to(src)}:{node.lineno}")
     assert not offenders, offenders
+
+
+def test_the_fixed_bead_refusal_names_the_beads_and_the_load_exactly():
+    """The message a user acts on: the beads (ten at most, then an ellipsis), the load of a
+    stack, the reason. Pinned to the letter: it is the only trace of the refused load."""
+    import numpy as np
+
+    from isostatic.errors import InvalidArgumentError
+    from isostatic.mechanics.matrices import applied_vector
+    from isostatic.packs.lattices import lattice
+
+    net = lattice("diagonal", rows=4, columns=12)
+    fixed = np.flatnonzero(net.fixed)
+    assert fixed.size >= 11
+    tail = (": a fixed bead has no force-balance rows, so this load would be dropped; apply it "
+            "to free beads")  # fmt: skip
+    one = np.zeros((net.n_beads, 2))
+    one[fixed[0], 1] = -1.0
+    with pytest.raises(InvalidArgumentError) as err:
+        applied_vector(net, one)
+    assert str(err.value) == f"applied force on fixed bead(s) {fixed[0]}{tail}"
+    ten = np.zeros((net.n_beads, 2))
+    ten[fixed[:10], 0] = 1.0
+    with pytest.raises(InvalidArgumentError) as err:
+        applied_vector(net, ten)
+    assert (
+        str(err.value) == f"applied force on fixed bead(s) {', '.join(map(str, fixed[:10]))}{tail}"
+    )
+    many = np.zeros((3, net.n_beads, 2))
+    many[2, fixed[:11], 1] = 1.0
+    with pytest.raises(InvalidArgumentError) as err:
+        applied_vector(net, many)
+    listed = ", ".join(map(str, fixed[:10]))
+    assert str(err.value) == f"applied force on fixed bead(s) {listed}, ... (load 2){tail}"
+    rows = applied_vector(net, np.zeros((net.n_beads, 2)))
+    assert rows.dtype == np.float64 and rows.shape == (2 * np.count_nonzero(~net.fixed),)
+    from isostatic.mechanics.matrices import bead_rows
+
+    assert bead_rows(net).dtype == np.int64  # row indices, used for indexing and stored
