@@ -118,7 +118,10 @@ def plot_moduli(
     ax.set_xlabel("number of beads N")
     ax.set_ylabel("modulus / spring constant k")
     counts = [int(np.count_nonzero(n_beads == s)) for s in sizes]
-    lines = [f"packs per size: {', '.join(map(str, counts))} (mean ± s.e.m.)"]
+    lines = [
+        f"packs per size: {', '.join(map(str, counts))} (mean ± s.e.m.); fit errors: bootstrap "
+        "over packs, x sqrt(chi2/dof) when > 1"
+    ]
     if paper is not None:
         lines.insert(
             0,
