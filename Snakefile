@@ -11,9 +11,12 @@ the workflow with a message naming it), its cost is estimated and refused above 
 laptop unless allow_expensive is set, and the per-point stamps are refreshed
 (isostatic.workflow.provenance). `rule all` is get_final_output() (workflow/rules/common.smk):
 the sweep's core outputs plus those of each entry of `studies`. Every rule is defined whatever
-the config, so `snakemake --list-rules` is the same for every config. Each heavy job uses Dask
-inside, sized from the rule's threads (or sends its tasks to dask.scheduler when that is set).
+the config, so `snakemake --list-rules` is the same for every config. A build or response job
+estimated above dask.parallel_above_seconds uses Dask inside, sized from --cores (or sends its
+tasks to dask.scheduler when that is set); smaller ones run serially, two side by side.
 """
+
+import os
 
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version
@@ -44,6 +47,13 @@ except ConfigError as exc:
 # every value that shapes a result reaches its job through the rule's params.
 config.clear()
 config.update(CONFIG)
+
+# One BLAS thread per job process (Dask's workers set the same): every job is sized by its
+# rule's threads and parallel only through Dask processes, and a multi-threaded BLAS on small
+# matrices beside another job oversubscribes the cores (measured: a serial isotropic response
+# job 5 core seconds with one BLAS thread, 31-38 with two, on 2 busy cores).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 #: Sweep points by id ("family/point"); every rule looks its parameters up here.
 POINTS = {point.id: point for point in sweep_points(CONFIG)}

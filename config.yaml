@@ -106,3 +106,4 @@ relation:
 
 dask:
   scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster
+  parallel_above_seconds: 60   # build/respond jobs estimated below this run serially, two side by side

@@ -137,7 +137,7 @@ def test_defaults_filled():
         "solver": "auto_lu",
     }
     assert config["moduli"] == {"bootstrap": 1000, "margin": 0.1}
-    assert config["dask"] == {"scheduler": None}
+    assert config["dask"] == {"scheduler": None, "parallel_above_seconds": 60}
     assert config["sweep"]["isotropic"]["n_beads"] == [256]
     # absent families are not added: they would run sweeps nobody asked for
     assert set(config["sweep"]) == {"isotropic"}

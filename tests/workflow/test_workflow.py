@@ -62,6 +62,32 @@ def test_dry_run_plans_one_build_per_sweep_point(tmp_path):
     assert len(stamps) == n_points + 1
 
 
+def _job_threads(out: str) -> dict[str, set[int]]:
+    """Threads per rule of a dry run's plan (Snakemake prints a line only above 1)."""
+    threads: dict[str, set[int]] = {}
+    for block in re.split(r"\n(?=rule \w+:)", out):
+        name = re.match(r"rule (\w+):", block)
+        if name:
+            n = re.search(r"threads: (\d+)", block)
+            threads.setdefault(name.group(1), set()).add(int(n.group(1)) if n else 1)
+    return threads
+
+
+def test_small_point_jobs_run_serially_and_large_ones_on_every_core(tmp_path):
+    # A job estimated below dask.parallel_above_seconds (the default config's every point) runs
+    # serially, so Snakemake runs two of them on 2 cores without starting a Dask cluster each;
+    # with the threshold at 0, every build and response job takes all of --cores.
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
+    serial = _job_threads(snakemake(tmp_path, "-n", "--cores", "2").stdout)
+    config["dask"]["parallel_above_seconds"] = 0
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(config))
+    parallel = _job_threads(snakemake(tmp_path, "-n", "--cores", "2").stdout)
+    for rule in ("build_ensemble", "respond", "respond_isotropic"):
+        assert serial[rule] == {1}, serial
+        assert parallel[rule] == {2}, parallel
+
+
 def test_bad_config_stops_before_any_job(tmp_path):
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
     config["sweep"]["sequential"]["bidisperse_alpha"] = [1.4, 2.0, 0.5]

@@ -82,3 +82,4 @@ annealing:
 
 dask:
   scheduler: null      # e.g. tcp://127.0.0.1:8786 to use an existing Dask cluster
+  parallel_above_seconds: 60   # build/respond jobs estimated below this run serially, two side by side

@@ -12,7 +12,7 @@ rule build_ensemble:
         "results/logs/build/{family}/{point}.log",
     benchmark:
         "results/benchmarks/build/{family}/{point}.tsv"
-    threads: 2
+    threads: job_threads("build")
     # Before the independent speed_accuracy study, which would otherwise hold a core.
     priority: 2
     conda:

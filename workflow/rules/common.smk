@@ -8,6 +8,7 @@
 import dataclasses
 
 from isostatic.forcing import ResponseSettings
+from isostatic.workflow.cost import point_seconds
 from isostatic.workflow.provenance import code_version, write_stamp
 from isostatic.workflow.targets import noise_inputs
 
@@ -107,6 +108,18 @@ def point_record(wildcards):
 def isotropic_record(wildcards):
     """An isotropic job's sweep point as a plain dict."""
     return isotropic_point(wildcards).to_dict()
+
+
+def job_threads(stage):
+    """Threads of a point's ``build`` or ``respond`` job: 1 (serial, no Dask cluster to start)
+    when its estimated serial time is below dask.parallel_above_seconds, else all of --cores."""
+
+    def threads(wildcards):
+        family = getattr(wildcards, "family", "isotropic")
+        seconds = point_seconds(CONFIG, POINTS[f"{family}/{wildcards.point}"])[stage]
+        return 1 if seconds < CONFIG["dask"]["parallel_above_seconds"] else workflow.cores
+
+    return threads
 
 
 def n_packs(wildcards):

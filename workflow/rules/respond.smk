@@ -13,7 +13,7 @@ rule respond:
         "results/logs/respond/{family}/{point}.log",
     benchmark:
         "results/benchmarks/respond/{family}/{point}.tsv"
-    threads: 2
+    threads: job_threads("respond")
     # Before the independent speed_accuracy study, which would otherwise hold a core.
     priority: 1
     conda:
@@ -41,7 +41,7 @@ rule respond_isotropic:
         "results/logs/respond/isotropic/{point}.log",
     benchmark:
         "results/benchmarks/respond/isotropic/{point}.tsv"
-    threads: 2
+    threads: job_threads("respond")
     # Before the independent speed_accuracy study, which would otherwise hold a core.
     priority: 1
     conda:

@@ -345,6 +345,16 @@ properties:
         description: >-
           address of an existing Dask scheduler (e.g. tcp://host:8786); null: a local cluster
           sized from the rule's threads
+      parallel_above_seconds:
+        type: number
+        minimum: 0
+        maximum: 86400
+        default: 60
+        description: >-
+          a build or response job whose estimated serial time (isostatic.workflow.cost) is
+          below this many core seconds runs serially in one process and lets Snakemake run
+          another job beside it (a local Dask cluster costs ~10 core seconds to start); above
+          it, the job takes every core of --cores and runs its packs on Dask workers
 
   # ------------------------------------------------------------------------------ studies
   # Each section below configures one entry of `studies`; the points it uses are named here

@@ -22,9 +22,16 @@ from collections.abc import Mapping
 from typing import Any
 
 from isostatic.errors import ConfigError
-from isostatic.workflow.config import sweep_points
+from isostatic.workflow.config import SweepPoint, sweep_points
 
-__all__ = ["REFUSE_CORE_HOURS", "WARN_CORE_HOURS", "SweepCost", "check_cost", "estimate_cost"]
+__all__ = [
+    "REFUSE_CORE_HOURS",
+    "WARN_CORE_HOURS",
+    "SweepCost",
+    "check_cost",
+    "estimate_cost",
+    "point_seconds",
+]
 
 #: Above this estimate (core-hours) the run starts with a warning.
 WARN_CORE_HOURS = 2.0
@@ -115,6 +122,21 @@ def _alpha_factor(parameters: Mapping[str, Any]) -> float:
     return max(float(parameters.get("alpha", 1.0)) / 1.4, 1.0) ** 2
 
 
+def point_seconds(config: Mapping[str, Any], point: SweepPoint) -> dict[str, float]:
+    """Estimated serial core seconds of a sweep point's ``build`` and ``respond`` jobs.
+
+    The workflow sizes those jobs from it (``dask.parallel_above_seconds``): a job estimated
+    below the threshold runs serially in its own process, since starting a local Dask cluster
+    (a scheduler, and worker processes that import the package) costs ~10 core seconds.
+    """
+    n = int(point.parameters["n_beads"])
+    p = int(config["ensemble"]["packs"][point.family])
+    f = int(config["ensemble"]["forcings_per_pack"][point.family])
+    real = p * f * _EXPERIMENTS[point.family]
+    build = p * _scaled(_BUILD[point.family], n) * _alpha_factor(point.parameters)
+    return {"build": build, "respond": real * _scaled(_REALISATION[point.family], n)}
+
+
 def estimate_cost(config: Mapping[str, Any]) -> SweepCost:
     """The sweep of a validated ``config`` and its estimated core time."""
     packs = config["ensemble"]["packs"]
@@ -124,8 +146,7 @@ def estimate_cost(config: Mapping[str, Any]) -> SweepCost:
         n = int(point.parameters["n_beads"])
         p, f = int(packs[point.family]), int(forcings[point.family])
         real = p * f * _EXPERIMENTS[point.family]
-        build = p * _scaled(_BUILD[point.family], n) * _alpha_factor(point.parameters)
-        total += build + real * _scaled(_REALISATION[point.family], n)
+        total += sum(point_seconds(config, point).values())
         per_real[point.id] = (_scaled(_REALISATION[point.family], n), p, real)
         rows.append((point.id, p, real))
     parts = _study_costs(config, per_real)
