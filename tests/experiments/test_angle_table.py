@@ -169,16 +169,35 @@ def test_depth_fit_with_errors_over_packs():
     multi, x, depths, packs = multi_depth(30.0)
     fit = pack_light_cone_depths(multi, x, depths, packs, rng=np.random.default_rng(4))
     rows = light_cone_depths(multi, x, depths, seed=np.random.default_rng(4), n_bootstrap=100)
+    plain = light_cone_depths(multi, x, depths, n_bootstrap=0)
     assert fit.used.all() and fit.n_bootstrap == 100
-    # Same peak positions as the library (the bootstrap only sets the weights and errors).
+    # Same peak positions as the library; the value is the library's fit without a bootstrap
+    # (every depth weighted by the bin resolution), the pack bootstrap sets only the errors.
     np.testing.assert_array_equal(fit.x_peak, rows.x_peak)
+    assert fit.phi == plain.phi and fit.slope == plain.slope
     # 12 packs with a slope jitter of 8 %: slope error ~ 0.58 x 0.08 / sqrt(12) = 0.013, i.e.
     # ~0.6 deg; the fitted angle is within 4 of those of 30 deg.
     assert abs(fit.phi - 30.0) < 2.5
     assert fit.slope_bootstrap_std > 1.2 * rows.slope_bootstrap_std
-    assert fit.phi_error == pytest.approx(math.degrees(fit.slope_error / (1 + fit.slope**2)))
+    spread = math.sqrt(fit.phi_error**2 - plain.phi_error**2)  # plain: the bin resolution only
+    assert 0.3 < spread < 1.5
     assert fit.slope_error == pytest.approx(math.hypot(fit.slope_bootstrap_std,
                                                        fit.slope_resolution))  # fmt: skip
+
+
+def test_the_table_and_the_headline_rule_share_one_depth_fit():
+    # One peak-vs-depth estimator: the table's depth fit and phi_estimators' depth_fit give the
+    # same value on the same realisations.
+    from isostatic.experiments.phi_estimators import compare_phi_estimators
+
+    multi, x, depths, packs = multi_depth(30.0)
+    fit = pack_light_cone_depths(multi, x, depths, packs, rng=np.random.default_rng(4))
+    offsets = np.concatenate([[0], np.cumsum(np.bincount(packs))])
+    est = compare_phi_estimators(
+        multi[:, 1], multi, offsets, x, depths[1], depths, bin_width=0.5,
+        rng=np.random.default_rng(4), n_resamples=20,
+    )  # fmt: skip
+    assert est.estimates["depth_fit"].estimate == fit.phi
 
 
 def test_estimator_labels_and_the_response_map():

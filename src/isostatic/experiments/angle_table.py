@@ -30,8 +30,13 @@ from typing import Any
 import numpy as np
 
 from isostatic.experiments.light_cones import error_unit, pack_light_cone, pack_light_cone_depths
+from isostatic.experiments.phi_estimators import (
+    PhiEstimates,
+    compare_phi_estimators,
+    headline_phi,
+)
 from isostatic.network import ContactNetwork
-from isostatic.observables.light_cone import ConeDepthFit, LightCone
+from isostatic.observables.light_cone import ConeDepthFit, LightCone, light_cone_depths
 from isostatic.seeding import derive_rng
 
 __all__ = [
@@ -472,33 +477,79 @@ def _depth_columns(multi: ConeDepthFit | None, median: ConeDepthFit | None) -> d
 HEADLINE_RESAMPLES = 100
 
 
-def _headline_columns(responses, attrs, rows, seed) -> dict[str, Any]:
-    """The headline phi by :data:`isostatic.experiments.phi_estimators.HEADLINE_RULE`, from every
-    estimator on the same realisations (bootstrap over packs; NaN without multi-depth
-    profiles or with fewer than 2 packs)."""
-    from isostatic.experiments.phi_estimators import compare_phi_estimators, headline_phi
-    from isostatic.seeding import derive_rng
-
-    nan = {"phi_headline_deg": math.nan, "phi_headline_err_deg": math.nan,
-           "phi_headline_estimator": "", "phi_headline_resolved": False}  # fmt: skip
+def phi_estimates(responses, attrs, rows, seed, kind: str = "") -> PhiEstimates | None:
+    """Every estimator of :mod:`~isostatic.experiments.phi_estimators` on the selected rows,
+    bootstrapped over packs (:data:`HEADLINE_RESAMPLES` resamples, generator
+    ``derive_rng(seed, "headline_phi", point_id)``); None without multi-depth profiles or with
+    fewer than 2 packs (the table then falls back to :func:`light_cone_fit`'s bootstrap over
+    realisations, named in ``phi_error_unit``)."""
     packs = _pack_index(responses, rows)
     if packs is None or "depth_profiles" not in responses or np.unique(packs).size < 2:
-        return {**nan, "phi_headline_reason": "needs multi-depth profiles of >= 2 packs"}
+        return None
     order = np.argsort(packs, kind="stable")
-    profiles = np.asarray(responses["profiles"])[rows][order]
-    depth_profiles = np.asarray(responses["depth_profiles"])[rows][order]
     _, counts = np.unique(packs[order], return_counts=True)
-    offsets = np.concatenate([[0], np.cumsum(counts)])
-    est = compare_phi_estimators(
-        profiles, depth_profiles, offsets, np.asarray(responses["bin_centres"]),
+    return compare_phi_estimators(
+        np.asarray(responses["profiles"])[rows][order],
+        np.asarray(responses["depth_profiles"])[rows][order],
+        np.concatenate([[0], np.cumsum(counts)]), np.asarray(responses["bin_centres"]),
         float(attrs["depth"]), np.asarray(responses["depths"]),
         bin_width=float(attrs["bin_width"]), n_resamples=HEADLINE_RESAMPLES,
         rng=derive_rng(seed, "headline_phi", str(attrs["point_id"])),
+        central_window=CENTRAL_WINDOW.get(kind, 0.0),
     )  # fmt: skip
+
+
+def _depths_used(responses, rows, kind) -> np.ndarray:
+    fit = light_cone_depths(
+        np.asarray(responses["depth_profiles"])[rows], np.asarray(responses["bin_centres"]),
+        np.asarray(responses["depths"], dtype=np.float64), n_bootstrap=0,
+        central_window=CENTRAL_WINDOW.get(kind, 0.0),
+    )  # fmt: skip
+    return fit.depths[fit.used]
+
+
+def _estimate_columns(prefix: str, est: PhiEstimates, name: str) -> dict[str, Any]:
+    """Value, error (pack bootstrap and bin resolution in quadrature) and status of one
+    estimator."""
+    e = est.estimates[name]
+    return {
+        f"{prefix}_deg": float(e.estimate),
+        f"{prefix}_err_deg": float(np.hypot(e.error, est.resolution[name])),
+        f"{prefix}_status": est.status[name],
+    }
+
+
+def _phi_columns(responses, attrs, rows, seed, kind) -> dict[str, Any]:
+    """The headline phi by :data:`~isostatic.experiments.phi_estimators.HEADLINE_RULE` and the
+    mean-profile, median-profile and depth-fit columns, all from one set of estimates on the
+    same realisations and pack resamples (:func:`phi_estimates`)."""
+    est = phi_estimates(responses, attrs, rows, seed, kind)
+    median_depths = depth_cone_fit(responses, attrs, seed, kind, statistic="median", rows=rows)
+    if est is None:
+        out = {"phi_headline_deg": math.nan, "phi_headline_err_deg": math.nan,
+               "phi_headline_estimator": "", "phi_headline_resolved": False,
+               "phi_headline_reason": "needs multi-depth profiles of >= 2 packs",
+               **_cone_columns("phi", light_cone_fit(responses, attrs, seed, kind, rows=rows)),
+               **_cone_columns("phi_median", light_cone_fit(
+                   responses, attrs, seed, kind, statistic="median", rows=rows)),
+               **_depth_columns(depth_cone_fit(responses, attrs, seed, kind, rows=rows),
+                                median_depths)}  # fmt: skip
+        return out
     name, phi, err, resolved, why = headline_phi(est)
-    return {"phi_headline_deg": phi, "phi_headline_err_deg": err,
-            "phi_headline_estimator": name, "phi_headline_resolved": resolved,
-            "phi_headline_reason": why}  # fmt: skip
+    fit = est.estimates["depth_fit"]
+    # The depths whose mean profile has two peaks on all realisations (the fit's own choice).
+    used = _depths_used(responses, rows, kind)
+    return {
+        "phi_headline_deg": phi, "phi_headline_err_deg": err, "phi_headline_estimator": name,
+        "phi_headline_resolved": resolved, "phi_headline_reason": why,
+        **_estimate_columns("phi", est, "mean_profile_peak"),
+        **_estimate_columns("phi_median", est, "median_profile_peak"),
+        **_depth_columns(None, median_depths),
+        "phi_depths_deg": float(fit.estimate),
+        "phi_depths_err_deg": float(np.hypot(fit.error, est.resolution["depth_fit"])),
+        "phi_depths_chi2_dof": est.extra.get("depth_fit_chi2_dof", math.nan),
+        "phi_depths_used": " ".join(f"{d:g}" for d in used),
+    }  # fmt: skip
 
 
 def _sequential_columns(point, networks, responses, pack_ids, seed) -> dict[str, float]:
@@ -564,10 +615,6 @@ def angle_table_row(
     theta_all = mean_contact_angle(networks)
     kind = point_type(point)
     rows = usable_rows(responses, networks, pack_ids)
-    cone = light_cone_fit(responses, attrs, seed, kind, rows=rows)
-    median = light_cone_fit(responses, attrs, seed, kind, statistic="median", rows=rows)
-    multi = depth_cone_fit(responses, attrs, seed, kind, rows=rows)
-    multi_median = depth_cone_fit(responses, attrs, seed, kind, statistic="median", rows=rows)
     profiles = np.asarray(responses["profiles"])[rows]
     tail = response_tail(profiles, float(attrs["bin_width"])) if profiles.shape[0] >= 3 else None
     pf, pf_err, _ = packing_fraction_summary(scalars or {})
@@ -591,12 +638,9 @@ def angle_table_row(
         "theta_rule": rule,
         "theta_all_deg": theta_all.mean,
         "theta_all_err_deg": theta_all.sem,
-        **_headline_columns(responses, attrs, rows, seed),
-        **_cone_columns("phi", cone),
+        **_phi_columns(responses, attrs, rows, seed, kind),
         "phi_estimator": phi_label(PHI_ESTIMATOR, depth=float(attrs["depth"])),
         "phi_error_unit": error_unit(_pack_index(responses, rows)),
-        **_cone_columns("phi_median", median),
-        **_depth_columns(multi, multi_median),
         "tail_alpha": tail.alpha if tail else nan,
         "tail_alpha_err": tail.alpha_error if tail else nan,
         "tail_k": tail.k if tail else 0,

@@ -28,7 +28,13 @@ from isostatic.observables.light_cone import (
 )
 from isostatic.resampling import bootstrap, rows_of_units
 
-__all__ = ["error_unit", "pack_groups", "pack_light_cone", "pack_light_cone_depths"]
+__all__ = [
+    "depth_fit_chi2",
+    "error_unit",
+    "pack_groups",
+    "pack_light_cone",
+    "pack_light_cone_depths",
+]
 
 
 def pack_groups(pack_index: np.ndarray | None, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
@@ -132,9 +138,38 @@ def pack_light_cone(
     )  # fmt: skip
 
 
-def _weighted_slope(d: np.ndarray, x: np.ndarray, w: np.ndarray) -> float:
-    """Least-squares slope of ``x = s d`` (a line through the forcing point), weights w."""
-    return float(np.sum(w * d * x) / np.sum(w * d * d))
+def depth_fit_chi2(
+    x_peak: np.ndarray, samples: np.ndarray, depths: np.ndarray, bin_width: float
+) -> float:
+    """chi^2/dof of ``x_peak = s depth`` against the scatter between packs: the per-depth errors
+    are the spread of the pack resamples' peak positions with the bin resolution
+    ``bin_width / sqrt(12)`` in quadrature (the straightness test of the headline rule).
+
+    Parameters
+    ----------
+    x_peak : ndarray, shape (D,)
+        Peak positions of all realisations (NaN at a depth without two peaks), mean diameters.
+    samples : ndarray, shape (B, D)
+        The same for B pack resamples (NaN where a resample lost its two peaks).
+    depths : ndarray, shape (D,)
+    bin_width : float
+
+    Returns
+    -------
+    float
+        NaN with fewer than 3 usable depths.
+    """
+    x = np.asarray(x_peak, dtype=np.float64)
+    samples = np.asarray(samples, dtype=np.float64)
+    columns = [samples[np.isfinite(samples[:, j]), j] for j in range(x.size)]
+    boot = np.array([c.std(ddof=1) if c.size > 1 else np.nan for c in columns])
+    err = np.hypot(boot, bin_width / math.sqrt(12.0))
+    use = np.isfinite(x) & np.isfinite(err) & (err > 0)
+    if np.count_nonzero(use) < 3:
+        return math.nan
+    d, xv, w = np.asarray(depths)[use], x[use], 1.0 / err[use] ** 2
+    slope = np.sum(w * d * xv) / np.sum(w * d * d)
+    return float(np.sum(w * (xv - slope * d) ** 2) / (np.count_nonzero(use) - 1))
 
 
 def pack_light_cone_depths(
@@ -150,10 +185,14 @@ def pack_light_cone_depths(
 ) -> ConeDepthFit:
     """:func:`~isostatic.observables.light_cone.light_cone_depths` with a bootstrap over packs.
 
-    The peak positions of every pack resample are found by the library (``n_bootstrap=0``);
-    their spread per depth, with the bin quantisation ``h / sqrt(12)`` in quadrature, weights
-    the fit ``x_peak = s depth`` exactly as the library weights its realisation bootstrap, and
-    the slope's bootstrap error is the spread of the weighted slope over the pack resamples.
+    The one peak-vs-depth estimator of the package (the headline rule's ``depth_fit`` in
+    :mod:`isostatic.experiments.phi_estimators` is the same fit): the library's fit without
+    its own bootstrap (every depth weighted by the bin resolution alone), refitted on every
+    pack resample. ``phi_error`` is the spread of the resamples' phi with the fit's bin
+    resolution (the fit's own ``phi_error`` without a bootstrap) in quadrature, as
+    :func:`~isostatic.experiments.phi_estimators.headline_phi` combines them; ``x_peak_error``
+    the spread of each depth's peak position with ``h / sqrt(12)``; ``chi2_dof`` is
+    :func:`depth_fit_chi2` (straightness against the scatter between packs).
 
     Parameters
     ----------
@@ -178,39 +217,23 @@ def pack_light_cone_depths(
     order, offsets = pack_groups(pack_index, arr.shape[0])
     grouped = arr[order]
 
-    def peaks(units: np.ndarray) -> np.ndarray:
-        sample = grouped[rows_of_units(offsets, units)]
-        return light_cone_depths(sample, bin_centres, d, n_bootstrap=0, **kwargs).x_peak
+    def fit(units: np.ndarray) -> np.ndarray:
+        f = light_cone_depths(grouped[rows_of_units(offsets, units)], bin_centres, d,
+                              n_bootstrap=0, **kwargs)  # fmt: skip
+        return np.concatenate([[f.phi], np.where(f.used, f.x_peak, np.nan)])
 
-    # x_peak of every pack resample, shape (n_resamples, D); NaN where a depth had no two peaks.
-    boot = bootstrap(peaks, offsets.size - 1, unit="packs", n_resamples=n_resamples,
+    boot = bootstrap(fit, offsets.size - 1, unit="packs", n_resamples=n_resamples,
                      rng=rng).samples  # fmt: skip
     x = np.asarray(bin_centres, dtype=np.float64)
     quant = float(x[1] - x[0]) / math.sqrt(12.0)
-    spread = np.zeros(d.size)
-    for j in range(d.size):
-        c = boot[:, j][np.isfinite(boot[:, j])]
-        if c.size > 1:
-            spread[j] = float(np.std(c, ddof=1))
-    x_err = np.hypot(spread, quant)
-    used, xp = base.used, base.x_peak
-    if used.sum() < 2:
-        return dataclasses.replace(base, x_peak_error=x_err, n_bootstrap=int(n_resamples))
-    w = 1.0 / x_err[used] ** 2
-    du = d[used]
-    s = _weighted_slope(du, xp[used], w)
-    s_res = float(quant * np.sqrt(np.sum(w * w * du * du)) / np.sum(w * du * du))
-    slopes = []
-    for b in range(boot.shape[0]):
-        keep = used & np.isfinite(boot[b])
-        if keep.sum() >= 2:
-            slopes.append(_weighted_slope(d[keep], boot[b, keep], 1.0 / x_err[keep] ** 2))
-    s_boot = float(np.std(slopes, ddof=1)) if len(slopes) > 1 else 0.0
-    s_err = float(np.hypot(s_boot, s_res))
+    columns = [boot[np.isfinite(boot[:, j]), j] for j in range(boot.shape[1])]
+    spread = np.array([c.std(ddof=1) if c.size > 1 else 0.0 for c in columns])
+    phis = boot[:, 0][np.isfinite(boot[:, 0])]
+    s_boot = float(np.std(np.tan(np.radians(phis)), ddof=1)) if phis.size > 1 else 0.0
+    x_peak = np.where(base.used, base.x_peak, np.nan)
     return dataclasses.replace(
-        base, phi=float(np.degrees(np.arctan(s))),
-        phi_error=float(np.degrees(s_err / (1.0 + s * s))), slope=s, slope_error=s_err,
-        slope_bootstrap_std=s_boot, slope_resolution=s_res,
-        chi2_dof=float(np.sum(w * (xp[used] - s * du) ** 2) / (used.sum() - 1)),
-        x_peak_error=x_err, n_bootstrap=int(n_resamples),
+        base, phi_error=float(np.hypot(spread[0], base.phi_error)),
+        slope_error=float(np.hypot(s_boot, base.slope_resolution)), slope_bootstrap_std=s_boot,
+        chi2_dof=depth_fit_chi2(x_peak, boot[:, 1:], d, float(x[1] - x[0])),
+        x_peak_error=np.hypot(spread[1:], quant), n_bootstrap=int(n_resamples),
     )  # fmt: skip

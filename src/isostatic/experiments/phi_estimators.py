@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from isostatic.errors import InvalidArgumentError
+from isostatic.experiments.light_cones import depth_fit_chi2
 from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
 from isostatic.network import ContactNetwork
 from isostatic.observables.light_cone import (
@@ -108,9 +109,13 @@ class PhiEstimates:
     extra: Mapping[str, float] = field(default_factory=dict)
 
 
-def _peak_phi(profile: np.ndarray, centres: np.ndarray, depth: float, statistic: str) -> tuple:
+def _peak_phi(
+    profile: np.ndarray, centres: np.ndarray, depth: float, statistic: str, window: float = 0.0
+) -> tuple:
     try:
-        cone = light_cone_angle(profile, centres, depth, n_bootstrap=0, statistic=statistic)
+        cone = light_cone_angle(
+            profile, centres, depth, n_bootstrap=0, statistic=statistic, central_window=window
+        )
     except ValueError:  # all-zero profiles: the library's InvalidArgumentError (a ValueError)
         return "zero_everywhere", float("nan")
     return cone.status, float(cone.phi)
@@ -122,35 +127,20 @@ def _trimmed(rows: np.ndarray, trim: float) -> np.ndarray:
     return trim_mean(rows, trim, axis=0)[None, ...]
 
 
-def _depth_fit(depth_profiles, centres, depths) -> tuple[str, float, float, np.ndarray]:
+def _depth_fit(depth_profiles, centres, depths, window=0.0) -> tuple[str, float, float, np.ndarray]:
     """Status, phi, resolution error (degrees) and peak positions x_peak (D,) of the
     peak-vs-depth fit of the mean profiles."""
-    fit = light_cone_depths(depth_profiles, centres, depths, n_bootstrap=0)
+    fit = light_cone_depths(depth_profiles, centres, depths, n_bootstrap=0, central_window=window)
     status = "ok" if np.count_nonzero(fit.used) >= 3 else "too_few_depths"
     x_peak = np.where(fit.used, fit.x_peak, np.nan)
     return status, float(fit.phi), float(fit.phi_error), x_peak
 
 
 def _straightness(x_peak: BootstrapEstimate, depths: np.ndarray, bin_width: float) -> float:
-    """chi^2/dof of ``x_peak = s depth`` with the per-depth errors of a bootstrap over packs
-    and the bin resolution ``bin_width / sqrt(12)`` in quadrature.
-
-    The library's depth fit weighs the depths by a bootstrap over realisations (too narrow for
-    correlated realisations) or, without one, by the bin resolution alone; a straight cone is
-    judged here against the scatter between packs. Depths where a resample lost its two peaks
-    are left out.
-    """
-    x = np.asarray(x_peak.estimate, dtype=np.float64)
-    samples = np.asarray(x_peak.samples, dtype=np.float64)
-    columns = [samples[np.isfinite(samples[:, d]), d] for d in range(x.size)]
-    boot = np.array([c.std(ddof=1) if c.size > 1 else np.nan for c in columns])
-    err = np.hypot(boot, bin_width / np.sqrt(12.0))
-    use = np.isfinite(x) & np.isfinite(err) & (err > 0)
-    if np.count_nonzero(use) < 3:
-        return float("nan")
-    d, xv, w = depths[use], x[use], 1.0 / err[use] ** 2
-    slope = np.sum(w * d * xv) / np.sum(w * d * d)
-    return float(np.sum(w * (xv - slope * d) ** 2) / (np.count_nonzero(use) - 1))
+    """:func:`~isostatic.experiments.light_cones.depth_fit_chi2` of the bootstrapped peak
+    positions (the library's depth fit weighs the depths by the bin resolution alone; a
+    straight cone is judged against the scatter between packs)."""
+    return depth_fit_chi2(x_peak.estimate, x_peak.samples, depths, bin_width)
 
 
 def _realisation_median(phis: np.ndarray) -> tuple[str, float]:
@@ -159,18 +149,19 @@ def _realisation_median(phis: np.ndarray) -> tuple[str, float]:
     return "ok", float(np.nanmedian(phis))
 
 
-def _statistics(profiles, depth_profiles, centres, depth, depths, trim, per_realisation):
-    """The estimators as functions of the chosen rows: rows -> (status, phi in degrees)."""
+def _statistics(profiles, depth_profiles, centres, depth, depths, trim, per_realisation, w):
+    """The estimators as functions of the chosen rows: rows -> (status, phi in degrees);
+    ``w`` is the central window (fraction of the depth) of every peak search."""
     return {
-        "mean_profile_peak": lambda r: _peak_phi(profiles[r], centres, depth, "mean"),
-        "median_profile_peak": lambda r: _peak_phi(profiles[r], centres, depth, "median"),
+        "mean_profile_peak": lambda r: _peak_phi(profiles[r], centres, depth, "mean", w),
+        "median_profile_peak": lambda r: _peak_phi(profiles[r], centres, depth, "median", w),
         "trimmed_mean_profile_peak": lambda r: _peak_phi(
-            _trimmed(profiles[r], trim), centres, depth, "mean"
+            _trimmed(profiles[r], trim), centres, depth, "mean", w
         ),
         "realisation_peak_median": lambda r: _realisation_median(per_realisation[r]),
-        "depth_fit": lambda r: _depth_fit(depth_profiles[r], centres, depths)[:2],
+        "depth_fit": lambda r: _depth_fit(depth_profiles[r], centres, depths, w)[:2],
         # Not an estimator of phi: the peak positions per depth, for the straightness test.
-        "x_peak": lambda r: ("ok", _depth_fit(depth_profiles[r], centres, depths)[3]),
+        "x_peak": lambda r: ("ok", _depth_fit(depth_profiles[r], centres, depths, w)[3]),
     }
 
 
@@ -186,6 +177,7 @@ def compare_phi_estimators(
     rng: np.random.Generator,
     n_resamples: int = 200,
     trim: float = 0.1,
+    central_window: float = 0.0,
 ) -> PhiEstimates:
     """Every estimator of phi on the same realisations, bootstrapped over packs.
 
@@ -210,6 +202,9 @@ def compare_phi_estimators(
         Bootstrap resamples over packs.
     trim : float
         Fraction cut at each end for the trimmed mean.
+    central_window : float
+        Half-width of the window about the forcing point excluded from every peak search,
+        fraction of the depth (the vertical kagome lattice's central chain).
 
     Returns
     -------
@@ -217,16 +212,17 @@ def compare_phi_estimators(
     """
     profiles = np.asarray(profiles, dtype=np.float64)
     centres = np.asarray(bin_centres, dtype=np.float64)
+    w = float(central_window)
     per_realisation = np.array(
-        [_peak_phi(profiles[i : i + 1], centres, depth, "mean")[1] for i in range(len(profiles))]
+        [_peak_phi(profiles[i : i + 1], centres, depth, "mean", w)[1] for i in range(len(profiles))]
     )
     stats = _statistics(
         profiles, np.asarray(depth_profiles), centres, depth, np.asarray(depths), trim,
-        per_realisation,
+        per_realisation, w,
     )  # fmt: skip
     n_packs = len(offsets) - 1
     estimates, status, resolution = {}, {}, {}
-    fit = _depth_fit(depth_profiles, centres, depths)
+    fit = _depth_fit(depth_profiles, centres, depths, w)
     for name, stat in stats.items():
         status[name], phi_all = stat(np.arange(len(profiles)))
         if name != "x_peak":
