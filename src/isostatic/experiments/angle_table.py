@@ -474,7 +474,7 @@ def _depth_columns(multi: ConeDepthFit | None, median: ConeDepthFit | None) -> d
 
 
 #: Bootstrap resamples over packs of every estimator behind the headline phi.
-HEADLINE_RESAMPLES = 100
+HEADLINE_RESAMPLES = 200
 
 
 def phi_estimates(responses, attrs, rows, seed, kind: str = "") -> PhiEstimates | None:
