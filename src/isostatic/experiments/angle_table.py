@@ -36,7 +36,12 @@ from isostatic.experiments.phi_estimators import (
     headline_phi,
 )
 from isostatic.network import ContactNetwork
-from isostatic.observables.light_cone import ConeDepthFit, LightCone, light_cone_depths
+from isostatic.observables.light_cone import (
+    ConeDepthFit,
+    LightCone,
+    light_cone_angle,
+    light_cone_depths,
+)
 from isostatic.seeding import derive_rng
 
 __all__ = [
@@ -258,26 +263,44 @@ def light_cone_fit(
     *,
     statistic: str = "mean",
     rows: np.ndarray | None = None,
-    n_resamples: int = 200,
+    estimates: PhiEstimates | None = None,
 ) -> LightCone | None:
     """:data:`PHI_ESTIMATOR` of the responses' G_y at ``attrs["depth"]``, of the mean (default)
-    or the median profile, with the error of a bootstrap over packs
-    (:func:`~isostatic.experiments.light_cones.pack_light_cone`).
+    or the median profile: the cone of all selected realisations with the error of the table's
+    estimates (:func:`phi_estimates`: bootstrap over packs and bin resolution in quadrature),
+    so a figure prints the table's numbers.
 
-    The generator is ``derive_rng(seed, "light_cone", attrs["point_id"])``
-    (``"light_cone_median"`` for the median). ``rows`` selects realisations (default all).
-    Returns None when fewer than 2 realisations are selected.
+    ``estimates`` passes estimates already computed for the same rows. Without multi-depth
+    profiles or with a single pack, the error is a bootstrap over realisations
+    (:func:`~isostatic.experiments.light_cones.pack_light_cone`, generator
+    ``derive_rng(seed, "light_cone", attrs["point_id"])``; ``"light_cone_median"`` for the
+    median). ``single_peak_fraction`` is NaN with pack errors (the shared resamples do not
+    record it). Returns None when fewer than 2 realisations are selected.
     """
     profiles = np.asarray(responses["profiles"])
     if rows is not None:
         profiles = profiles[rows]
     if profiles.shape[0] < 2:
         return None
-    tag = "light_cone" if statistic == "mean" else f"light_cone_{statistic}"
-    return pack_light_cone(
-        profiles, responses["bin_centres"], float(attrs["depth"]), _pack_index(responses, rows),
-        rng=derive_rng(int(seed), tag, str(attrs["point_id"])), n_resamples=n_resamples,
-        central_window=CENTRAL_WINDOW.get(kind, 0.0), statistic=statistic,
+    attrs = {"point_id": "", **attrs}
+    window = CENTRAL_WINDOW.get(kind, 0.0)
+    sel = np.ones(np.asarray(responses["profiles"]).shape[0], bool) if rows is None else rows
+    est = estimates if estimates is not None else phi_estimates(responses, attrs, sel, seed, kind)
+    if est is None:
+        tag = "light_cone" if statistic == "mean" else f"light_cone_{statistic}"
+        return pack_light_cone(
+            profiles, responses["bin_centres"], float(attrs["depth"]),
+            _pack_index(responses, rows), rng=derive_rng(int(seed), tag, str(attrs["point_id"])),
+            n_resamples=HEADLINE_RESAMPLES, central_window=window, statistic=statistic,
+        )  # fmt: skip
+    name = {"mean": "mean_profile_peak", "median": "median_profile_peak"}[statistic]
+    base = light_cone_angle(profiles, responses["bin_centres"], float(attrs["depth"]),
+                            n_bootstrap=0, central_window=window, statistic=statistic)  # fmt: skip
+    e = est.estimates[name]
+    return dataclasses.replace(
+        base, phi_error=float(np.hypot(e.error, est.resolution[name])),
+        bootstrap_std=float(e.error), single_peak_fraction=math.nan,
+        n_bootstrap=HEADLINE_RESAMPLES,
     )  # fmt: skip
 
 
@@ -529,7 +552,8 @@ def _phi_columns(responses, attrs, rows, seed, kind) -> dict[str, Any]:
         out = {"phi_headline_deg": math.nan, "phi_headline_err_deg": math.nan,
                "phi_headline_estimator": "", "phi_headline_resolved": False,
                "phi_headline_reason": "needs multi-depth profiles of >= 2 packs",
-               **_cone_columns("phi", light_cone_fit(responses, attrs, seed, kind, rows=rows)),
+               **_cone_columns("phi", light_cone_fit(responses, attrs, seed, kind, rows=rows,
+                                                     estimates=None)),
                **_cone_columns("phi_median", light_cone_fit(
                    responses, attrs, seed, kind, statistic="median", rows=rows)),
                **_depth_columns(depth_cone_fit(responses, attrs, seed, kind, rows=rows),
