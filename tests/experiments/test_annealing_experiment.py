@@ -71,7 +71,12 @@ def test_chosen_floors_have_zero_null_space_by_dense_svd(study, packs):
 
 def test_reproducible_and_json(study, packs):
     # runs are seeded per (N, pack, height): re-running one size reproduces its records exactly
-    again = annealing_study({64: packs[64]}, seed=7, steps=60, heights=HEIGHTS, n_reference=2)
+    lines = []
+    again = annealing_study({64: packs[64]}, seed=7, steps=60, heights=HEIGHTS, n_reference=2,
+                            progress=lines.append)  # fmt: skip
+    # One progress line per pack, numbered, with its runs.
+    assert len(lines) == len(packs[64])
+    assert lines[0].startswith(f"N = 64: pack 1 of {len(packs[64])} annealed (")
 
     def strip(d):
         d = dict(d)

@@ -60,7 +60,9 @@ def test_the_ceiling_removes_the_floor_zero_modes_and_densities_integrate_to_one
     assert var["floor"]["first_bin_density"] >= float(np.mean(zeros / d_omega))
     assert var["floor"]["first_bin_density"] > var["ceiling"]["first_bin_density"]
     # The study is its two steps on the first n_packs packs.
-    one = density_of_states_study(packs, n_packs=1, bins=10, log_bins=6)
+    lines = []
+    one = density_of_states_study(packs, n_packs=1, bins=10, log_bins=6, progress=lines.append)
+    assert lines == ["pack 1 of 1: spectra of 3 boundaries"]
     direct = spectra_summary(pack_spectra(packs[0], 0), bins=10, log_bins=6)
     # (compared as JSON text: one pack has NaN standard errors, and NaN != NaN)
     assert one.n_packs == 1 and json.dumps(one.summary) == json.dumps(direct)

@@ -50,7 +50,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -573,6 +573,7 @@ def annealing_study(
     responses: ResponseSettings | None = None,
     response_splits: int = 25,
     repeats: int = 1,
+    progress: Callable[[str], None] | None = None,
 ) -> AnnealingStudy:
     """Anneal floors of isotropic packs and choose among the zero-null-space floors.
 
@@ -610,6 +611,8 @@ def annealing_study(
         Independent runs (own seeds) from every start height; repeat 0 keeps the seed of a
         single run, ``derive_rng(seed, "annealing", N, pack, height_index)``, repeat r > 0 adds
         r to the identity.
+    progress : callable, optional
+        Called with one line after each pack's runs (the workflow logs it with a timestamp).
 
     Returns
     -------
@@ -633,6 +636,11 @@ def annealing_study(
                 net, n_nominal, p_idx, hs, steps, seed, options, count_straight, repeats
             )
             runs.extend(pack_runs)
+            if progress is not None:
+                progress(
+                    f"N = {n_nominal}: pack {p_idx + 1} of {len(packs)} annealed "
+                    f"({len(pack_runs)} runs, {len(floors)} zero-null-space floors)"
+                )
             if not floors:
                 continue
             if n_nominal not in references:

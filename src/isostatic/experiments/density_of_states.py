@@ -34,7 +34,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -359,6 +359,7 @@ def density_of_states_study(
     bins: int = DOS_BINS,
     log_bins: int = DOS_LOG_BINS,
     max_rows: int = MAX_DENSE_ROWS,
+    progress: Callable[[str], None] | None = None,
 ) -> DensityOfStatesStudy:
     """Spectra of every :data:`DOS_VARIANTS` boundary of the first ``n_packs`` packs, averaged.
 
@@ -374,6 +375,8 @@ def density_of_states_study(
         See :func:`spectra_summary`.
     max_rows : int
         Dense limit of :func:`~isostatic.observables.spectrum.density_of_states`.
+    progress : callable, optional
+        Called with one line after each pack's spectra (the workflow logs it).
 
     Raises
     ------
@@ -388,6 +391,10 @@ def density_of_states_study(
         raise IsostaticError("no pack to compute a density of states of")
     idx = range(len(networks)) if pack_index is None else pack_index
     chosen = list(zip(networks, idx, strict=True))[:n_packs]
-    spectra = [s for net, p in chosen for s in pack_spectra(net, int(p), max_rows=max_rows)]
+    spectra = []
+    for i, (net, p) in enumerate(chosen):
+        spectra.extend(pack_spectra(net, int(p), max_rows=max_rows))
+        if progress is not None:
+            progress(f"pack {i + 1} of {len(chosen)}: spectra of {len(DOS_VARIANTS)} boundaries")
     summary = spectra_summary(spectra, bins=bins, log_bins=log_bins)
     return DensityOfStatesStudy(tuple(spectra), summary, len(chosen))
