@@ -31,3 +31,19 @@ def test_job_logger_passes_a_logger_through_and_propagates_without_a_file(caplog
     with caplog.at_level(logging.INFO), job_logger(None) as logger:
         logger.info("to the root logger")
     assert "to the root logger" in caplog.text
+
+
+def test_library_notices_reach_the_rule_log_while_the_job_runs(tmp_path, capsys):
+    # A numba compile notice (isostatic.notices) goes to stderr and, inside logged_job, to the
+    # rule's log with a timestamp; after the job the listener is gone.
+    from isostatic.notices import LISTENERS, notify
+    from isostatic.workflow.logs import logged_job
+
+    path = tmp_path / "rule.log"
+    with logged_job(path, "job"):
+        notify("isostatic: compiling the FIRE kernel (first use, ~9 s)")
+    notify("isostatic: after the job")
+    log = path.read_text()
+    assert " INFO isostatic: compiling the FIRE kernel" in log
+    assert "after the job" not in log and not LISTENERS
+    assert "compiling the FIRE kernel" in capsys.readouterr().err

@@ -13,7 +13,6 @@ for tens of seconds on the first build of a fresh install).
 from __future__ import annotations
 
 import os
-import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -22,6 +21,8 @@ from typing import Any
 
 import numba
 from numba.core import config
+
+from isostatic.notices import notify
 
 __all__ = ["cache_dir", "first_use", "njit"]
 
@@ -87,15 +88,7 @@ def first_use(kernel: Any, what: str, seconds: float) -> Iterator[None]:
         yield
         return
     _ANNOUNCED.add(what)
-    print(
-        f"isostatic: compiling {what} (first use, ~{seconds:.0f} s; cached in {cache_dir()})",
-        file=sys.stderr,
-        flush=True,
-    )
+    notify(f"isostatic: compiling {what} (first use, ~{seconds:.0f} s; cached in {cache_dir()})")
     start = time.perf_counter()
     yield
-    print(
-        f"isostatic: {what} compiled (first call {time.perf_counter() - start:.1f} s)",
-        file=sys.stderr,
-        flush=True,
-    )
+    notify(f"isostatic: {what} compiled (first call {time.perf_counter() - start:.1f} s)")

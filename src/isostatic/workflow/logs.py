@@ -56,13 +56,20 @@ def job_logger(
 @contextlib.contextmanager
 def logged_job(log: str | os.PathLike | None, what: str) -> Iterator[logging.Logger]:
     """The frame of every workflow script: ``what`` started/finished lines in the rule's log,
-    and the full traceback of a failing job written there before the exception propagates
-    (Snakemake then shows the log and marks the job failed)."""
+    the library's notices (:mod:`isostatic.notices`) while the job runs, and the full
+    traceback of a failing job written there before the exception propagates (Snakemake then
+    shows the log and marks the job failed)."""
+    from isostatic.notices import LISTENERS
+
     with job_logger(log) as logger:
         logger.info("%s: started", what)
+        # The library's notices (numba compiling a kernel) reach this log too, timestamped.
+        LISTENERS.append(logger.info)
         try:
             yield logger
         except BaseException:
             logger.exception("%s: FAILED", what)
             raise
+        finally:
+            LISTENERS.remove(logger.info)
         logger.info("%s: finished", what)
