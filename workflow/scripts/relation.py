@@ -1,9 +1,12 @@
 """Script of the Snakemake rule relation: a thin call into isostatic.workflow.jobs.relation."""
 
+from isostatic.experiments.eta_relation import EtaSettings
 from isostatic.experiments.relation_study import RelationSettings
 from isostatic.forcing import ResponseSettings
 from isostatic.workflow.jobs.relation import relation_job
 from isostatic.workflow.logs import logged_job
+
+OUTPUTS = ("json", "table", "figure", "estimators_figure", "eta_json", "eta_table", "eta_figure")
 
 
 def main(sm) -> None:
@@ -14,12 +17,13 @@ def main(sm) -> None:
             dict(zip(sm.params.labels, sm.input.sequential, strict=True)),
             RelationSettings.from_config(sm.params.settings),
             ResponseSettings(**response),
-            {k: sm.output[k] for k in ("json", "table", "figure", "estimators_figure")},
+            {k: sm.output[k] for k in OUTPUTS},
             seed=int(sm.params.seed),
             code=str(sm.params.code),
             threads=sm.threads,
             scheduler=sm.config["dask"]["scheduler"],
             log_path=sm.log[0],
+            eta=EtaSettings.from_null_stress(sm.params.null_stress),
         )
 
 

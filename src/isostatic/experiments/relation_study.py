@@ -13,6 +13,7 @@ not hang on the choice), headlining the estimator that :func:`headline_phi` pick
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ import numpy as np
 
 from isostatic.errors import InsufficientDataError, InvalidArgumentError
 from isostatic.experiments.contact_angle_readings import ANGLE_READINGS
+from isostatic.experiments.eta_relation import EtaRow, EtaSettings, eta_row
 from isostatic.experiments.phi_estimators import (
     ESTIMATORS,
     PhiEstimates,
@@ -67,6 +69,9 @@ class RelationRow:
         The estimator :func:`headline_phi` picks for this row.
     resolved : bool
         Its error is within the resolved limit.
+    eta : EtaRow or None
+        eta = sigma_xx / sigma_yy of the same packs (point and uniform loads,
+        :func:`~isostatic.experiments.eta_relation.eta_row`); None where not measured.
     """
 
     label: str
@@ -76,6 +81,7 @@ class RelationRow:
     phi: PhiEstimates
     headline: str
     resolved: bool
+    eta: EtaRow | None = None
 
 
 @dataclass(frozen=True)
@@ -322,13 +328,20 @@ class RelationSettings:
 
 
 def relation_row_task(
-    spec: Mapping, response: ResponseSettings, seed: int, theta_reading: str, n_resamples: int
+    spec: Mapping,
+    response: ResponseSettings,
+    seed: int,
+    theta_reading: str,
+    n_resamples: int,
+    eta: EtaSettings | None = None,
 ) -> RelationRow:
     """One row from its spec (a picklable task: the workflow maps rows over workers).
 
     ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
-    swap; ``sequential``: the ``networks``.
+    swap; ``sequential``: the ``networks``. With ``eta`` (and the family in ``eta.families``)
+    the row also measures eta on the same packs and forcing beads
+    (:func:`~isostatic.experiments.eta_relation.eta_row`).
     """
     family = spec["family"]
     if family == "rhombic":
@@ -343,11 +356,15 @@ def relation_row_task(
         )  # fmt: skip
     else:
         nets = list(spec["networks"])
-    return relation_row(
-        spec["label"], family, nets, response, seed=seed,
-        identity=("relation", family, spec["label"]), theta_reading=theta_reading,
-        n_resamples=n_resamples,
+    identity = ("relation", family, spec["label"])
+    row = relation_row(
+        spec["label"], family, nets, response, seed=seed, identity=identity,
+        theta_reading=theta_reading, n_resamples=n_resamples,
     )  # fmt: skip
+    if eta is None or family not in eta.families:
+        return row
+    measured = eta_row(nets, eta, response, seed=seed, identity=identity, n_resamples=n_resamples)
+    return dataclasses.replace(row, eta=measured)
 
 
 def relation_specs(
@@ -385,6 +402,7 @@ def relation_rows(
     *,
     seed: int,
     map_fn: Callable[[Callable, Sequence[tuple]], list] | None = None,
+    eta: EtaSettings | None = None,
 ) -> list[RelationRow]:
     """Every row of the relation study: rhombic lattices, swapped packs, the sweep's packs.
 
@@ -402,13 +420,15 @@ def relation_rows(
     map_fn : callable, optional
         ``map_fn(func, arguments) -> list``: runs one task per row (default: serially here; the
         workflow passes :func:`isostatic.workflow.tasks.map_tasks`).
+    eta : EtaSettings, optional
+        Also measure eta at the rows of ``eta.families`` (:func:`relation_row_task`).
 
     Returns
     -------
     list of RelationRow, in the order rhombic, swapped, sequential
     """
     specs = relation_specs(sequential, settings)
-    args = [(sp, response, seed, settings.theta_reading, settings.n_resamples) for sp in specs]
+    args = [(sp, response, seed, settings.theta_reading, settings.n_resamples, eta) for sp in specs]
     if map_fn is None:
         return [relation_row_task(*a) for a in args]
     return list(map_fn(relation_row_task, args))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -18,7 +19,7 @@ import numpy as np
 from isostatic.observables.elastic_strip import elastic_strip
 from isostatic.observables.null_stress import fit_null_stress, stress_ratios, zero_shear_branches
 from isostatic.observables.stress_maps import StressSum
-from isostatic.resampling import bootstrap
+from isostatic.resampling import BootstrapEstimate, bootstrap
 
 __all__ = [
     "ERROR_UNIT",
@@ -31,6 +32,7 @@ __all__ = [
     "symmetry_line_block",
     "symmetry_lines",
     "uniform_load_rows",
+    "uniform_ratio_bootstrap",
 ]
 
 #: The resampling unit of every error of the null-stress experiment.
@@ -71,6 +73,7 @@ def ratio_block(
     *,
     boot: np.ndarray | None = None,
     source: tuple[float, float] = (0.0, 0.0),
+    samples: bool = False,
 ) -> dict[str, Any]:
     """Ratios, the eta fit, the zero-shear branches and the scatter of one system.
 
@@ -87,6 +90,9 @@ def ratio_block(
         error is also taken over the resamples (same locations).
     source : (float, float)
         Where distances for the near/far Spearman test are measured from.
+    samples : bool
+        With ``boot`` and a fit, also return eta on every resample (``"eta_bootstrap_samples"``,
+        shape (B,), NaN where a resample has no finite ratio): for fits across ensembles.
     """
     from scipy.stats import spearmanr
 
@@ -124,8 +130,12 @@ def ratio_block(
     if boot is not None and fit is not None:
         idx = np.flatnonzero(finite)[keep]
         b_sig = boot[:, idx]
-        etas = np.nanmean(b_sig[:, :, 0, 0] / b_sig[:, :, 1, 1], axis=1)
-        etas = etas[np.isfinite(etas)]
+        with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN resample: NaN
+            all_etas = np.nanmean(b_sig[:, :, 0, 0] / b_sig[:, :, 1, 1], axis=1)
+        if samples:
+            out["eta_bootstrap_samples"] = all_etas
+        etas = all_etas[np.isfinite(all_etas)]
         out["eta_bootstrap_stderr"] = float(etas.std(ddof=1)) if etas.size > 1 else None
         out["n_bootstrap"] = int(etas.size)
         out["error_unit"] = ERROR_UNIT
@@ -213,6 +223,33 @@ def sqrt_eta_vs_tan_phi(block: Mapping[str, Any], cone: Mapping[str, Any]) -> di
     }
 
 
+def uniform_ratio_bootstrap(
+    uni: np.ndarray, n_boot: int, rng: np.random.Generator
+) -> BootstrapEstimate:
+    """sigma_xx / sigma_yy of the pack-mean bulk stress under the uniform top load, per angle,
+    bootstrapped over packs.
+
+    Parameters
+    ----------
+    uni : ndarray, shape (packs, A, 2, 2)
+        Bulk stress of each pack at each of A angles (total load 1; packs >= 2).
+    n_boot : int
+        Resamples of the packs.
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    BootstrapEstimate
+        Estimate and samples of shape (A,) and (n_boot, A); unit ``"packs"``.
+    """
+
+    def ratio(units: np.ndarray) -> np.ndarray:
+        m = uni[units].mean(axis=0)
+        return m[:, 0, 0] / m[:, 1, 1]
+
+    return bootstrap(ratio, uni.shape[0], unit=ERROR_UNIT, n_resamples=n_boot, rng=rng)
+
+
 def uniform_load_rows(
     uni: np.ndarray, angles: Sequence[float], n_boot: int, rng: np.random.Generator
 ) -> list[dict[str, Any]]:
@@ -231,14 +268,7 @@ def uniform_load_rows(
     """
     uni_mean = uni.mean(axis=0)
     uni_se = uni.std(axis=0, ddof=1) / math.sqrt(uni.shape[0]) if uni.shape[0] > 1 else None
-
-    def ratio(units: np.ndarray) -> np.ndarray:
-        m = uni[units].mean(axis=0)
-        return m[:, 0, 0] / m[:, 1, 1]
-
-    boot = None
-    if uni.shape[0] > 1:
-        boot = bootstrap(ratio, uni.shape[0], unit=ERROR_UNIT, n_resamples=n_boot, rng=rng)
+    boot = uniform_ratio_bootstrap(uni, n_boot, rng) if uni.shape[0] > 1 else None
     pack_ratio = uni[:, :, 0, 0] / uni[:, :, 1, 1]
     rows = []
     for a_i, angle in enumerate(angles):

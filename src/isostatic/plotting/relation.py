@@ -3,14 +3,16 @@
 * :func:`plot_relation`: rows with their pack-bootstrap errors, the fitted line ``a + b x`` with
   its errors, and the identity line for reference;
 * :func:`plot_phi_estimators`: phi of every estimator per row, so that a reader sees how much
-  the answer depends on the estimator.
+  the answer depends on the estimator;
+* :func:`plot_sqrt_eta_vs_tan_phi`: the null-stress law sqrt(eta) = tan(phi) at every row, eta
+  from the point loads and from the uniform top load, with the fits.
 
 Angles in degrees; every error bar is a bootstrap over packs (said in the axis labels).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -19,7 +21,7 @@ from isostatic.experiments.relation import RelationFit
 from isostatic.experiments.relation_study import RelationRow
 from isostatic.plotting._figure import panels
 
-__all__ = ["plot_no_relation", "plot_phi_estimators", "plot_relation"]
+__all__ = ["plot_no_relation", "plot_phi_estimators", "plot_relation", "plot_sqrt_eta_vs_tan_phi"]
 
 _MARKERS = {"rhombic": "s", "sequential": "o", "swapped": "^", "lattice": "D"}
 
@@ -131,4 +133,79 @@ def plot_no_relation(reason: str, *, ax: Axes | None = None) -> Axes:
     ax.text(0.5, 0.5, f"no relation fitted:\n{reason}", ha="center", va="center", wrap=True,
             fontsize=8, transform=ax.transAxes)  # fmt: skip
     ax.set_axis_off()
+    return ax
+
+
+_ETA_STYLE = {"point": ("o", "C0", "point loads"), "uniform": ("s", "C3", "uniform top load")}
+
+
+def plot_sqrt_eta_vs_tan_phi(
+    records: Sequence[Mapping],
+    fits: Mapping[str, RelationFit | None],
+    *,
+    phi_estimator: str = "headline",
+    error_unit: str = "packs",
+    ax: Axes | None = None,
+) -> Axes:
+    """sqrt(eta) against tan(phi) per row, both measurements of eta, the fits and the law.
+
+    Parameters
+    ----------
+    records : sequence of mapping
+        Rows of :class:`~isostatic.experiments.eta_relation.EtaStudy` (``tan_phi``,
+        ``tan_phi_error``, ``sqrt_eta_<method>``, ``sqrt_eta_<method>_error``, ``resolved``).
+        Unresolved rows are drawn open (not fitted).
+    fits : mapping of method to RelationFit or None
+        ``sqrt(eta) = a + b tan(phi)`` per method (``"point"``, ``"uniform"``).
+    phi_estimator : str
+        Named in the x label (the rows' headline estimator).
+    error_unit : str
+        The resampling unit of every error bar, named in the labels.
+    ax : Axes, optional
+
+    Returns
+    -------
+    Axes
+    """
+    ax = panels(ax, 1, 1, figsize=(5.4, 4.6), name="plot_sqrt_eta_vs_tan_phi")[0, 0]
+    xs_all = []
+    for method, (marker, colour, what) in _ETA_STYLE.items():
+        t = np.array([r["tan_phi"] for r in records], dtype=float)
+        te = np.array([r["tan_phi_error"] for r in records], dtype=float)
+        y = np.array([r[f"sqrt_eta_{method}"] for r in records], dtype=float)
+        ye = np.array([r[f"sqrt_eta_{method}_error"] for r in records], dtype=float)
+        ok = np.array([bool(r["resolved"]) for r in records]) & np.isfinite(t) & np.isfinite(y)
+        open_ = ~np.array([bool(r["resolved"]) for r in records]) & np.isfinite(t) & np.isfinite(y)
+        xs_all.extend(t[np.isfinite(t) & np.isfinite(y)])
+        ax.errorbar(t[ok], y[ok], xerr=te[ok], yerr=ye[ok], fmt=marker, color=colour, ms=5,
+                    capsize=2, label=what)  # fmt: skip
+        if open_.any():
+            ax.errorbar(t[open_], y[open_], xerr=te[open_], yerr=ye[open_], fmt=marker,
+                        mfc="none", color=colour, alpha=0.6, ms=5, capsize=2,
+                        label=f"{what}, phi unresolved (not fitted)")  # fmt: skip
+    hi = max([1.0, *xs_all]) * 1.1
+    line = np.linspace(0.0, hi, 50)
+    ax.plot(line, line, "k:", lw=1, label=r"null-stress law $\sqrt{\eta} = \tan\varphi$")
+    for method, (_, colour, what) in _ETA_STYLE.items():
+        fit = fits.get(method)
+        if fit is None:
+            continue
+        ax.plot(
+            line, fit.a + fit.b * line, "-", color=colour, lw=1,
+            label=(f"fit ({what}): {fit.a:.2f} ± {fit.a_error:.2f} + ({fit.b:.2f} ± "
+                   f"{fit.b_error:.2f}) x; chi2/dof {fit.chi2_dof:.2g}"),
+        )  # fmt: skip
+    ax.set_xlim(0.0, hi)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel(
+        rf"$\tan\varphi$ ($\varphi$: {phi_estimator}; error: bootstrap over {error_unit})",
+        fontsize=8,
+    )
+    ax.set_ylabel(
+        r"$\sqrt{\eta}$, $\eta = \sigma_{xx}/\sigma_{yy}$"
+        f"\n(error: bootstrap over {error_unit})",
+        fontsize=8,
+    )
+    ax.set_title("Null-stress law at every row (fit errors scaled by sqrt(chi2/dof))", fontsize=9)
+    ax.legend(fontsize=6, loc="upper left")
     return ax

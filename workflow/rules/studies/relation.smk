@@ -1,13 +1,18 @@
 # Study relation: does phi follow <theta>? Rhombic lattices whose bond angle sets <theta>, packs
 # of one sequential point swapped toward P(theta) targets at other angles, and the sequential
 # points named in relation.sequential_points; every phi estimator per row and the fits
-# phi = a + b <theta> (isostatic.experiments.relation_study).
+# phi = a + b <theta> (isostatic.experiments.relation_study); at the lattice and sequential rows
+# also eta = sigma_xx / sigma_yy (point loads, uniform top load) against the headline phi: the
+# null-stress law sqrt(eta) = tan(phi) (isostatic.experiments.eta_relation).
 
 RELATION_OUTPUTS = {
     "json": "results/fits/relation_phi_theta.json",
     "table": "results/tables/relation_phi_theta.csv",
     "figure": "results/figures/relation/phi_vs_theta.png",
     "estimators_figure": "results/figures/relation/phi_estimators.png",
+    "eta_json": "results/fits/relation_eta_phi.json",
+    "eta_table": "results/tables/relation_eta_phi.csv",
+    "eta_figure": "results/figures/relation/sqrt_eta_vs_tan_phi.png",
 }
 STUDY_TARGETS["relation"] = lambda: list(RELATION_OUTPUTS.values())
 
@@ -31,6 +36,14 @@ rule relation:
             category="Contact angles",
             labels={"figure": "phi by estimator"},
         ),
+        eta_json=RELATION_OUTPUTS["eta_json"],
+        eta_table=RELATION_OUTPUTS["eta_table"],
+        eta_figure=report(
+            RELATION_OUTPUTS["eta_figure"],
+            caption="../../report/relation_eta_phi.rst",
+            category="Contact angles",
+            labels={"figure": "sqrt(eta) vs tan(phi)"},
+        ),
     log:
         "results/logs/relation/relation.log",
     benchmark:
@@ -42,6 +55,7 @@ rule relation:
     params:
         labels=lambda wildcards: [p.id for p in named_points("relation", "sequential_points")],
         settings=section("relation", "sequential_points"),
+        null_stress=section("null_stress", "sequential_point", "isotropic_point"),
         response=family_response_settings("sequential"),
         seed=CONFIG["seed"],
         code=CODE,

@@ -4,7 +4,10 @@
 Outputs: ``json`` (every row with all estimators, and one fit per estimator: a, b with errors
 from a bootstrap over packs, scaled by sqrt(chi2/dof)), ``table`` (one CSV row per ensemble),
 ``figure`` (phi against <theta> with the headline estimator's fit) and ``estimators_figure``
-(phi of every estimator per row).
+(phi of every estimator per row). With eta settings, also the null-stress law at every row
+(:mod:`isostatic.experiments.eta_relation`): ``eta_json`` (per row eta from the point loads and
+from the uniform top load, sqrt(eta), tan(phi) of the headline phi, z; the fits sqrt(eta) = a +
+b tan(phi); where the law holds), ``eta_table`` and ``eta_figure``.
 """
 
 from __future__ import annotations
@@ -15,6 +18,13 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
+from isostatic.experiments.eta_relation import (
+    ETA_METHODS,
+    EtaSettings,
+    EtaStudy,
+    eta_study,
+    law_summary,
+)
 from isostatic.experiments.phi_estimators import ESTIMATORS, HEADLINE_RULE, headline_phi
 from isostatic.experiments.relation_study import (
     RelationSettings,
@@ -23,14 +33,19 @@ from isostatic.experiments.relation_study import (
     relation_study,
 )
 from isostatic.forcing import ResponseSettings
-from isostatic.plotting.relation import plot_no_relation, plot_phi_estimators, plot_relation
+from isostatic.plotting.relation import (
+    plot_no_relation,
+    plot_phi_estimators,
+    plot_relation,
+    plot_sqrt_eta_vs_tan_phi,
+)
 from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_ensemble
 from isostatic.workflow.tasks import map_tasks
 
-__all__ = ["TABLE_COLUMNS", "relation_job"]
+__all__ = ["ETA_TABLE_COLUMNS", "TABLE_COLUMNS", "relation_job"]
 
 #: Columns of the relation table (data dictionary in docs/tables.md).
 TABLE_COLUMNS = (
@@ -38,6 +53,52 @@ TABLE_COLUMNS = (
     "phi_error_deg", "phi_estimator", "resolved", "tail_exponent", "error_unit",
     *(f"phi_{name}_deg" for name in ESTIMATORS),
 )  # fmt: skip
+
+
+#: Columns of the sqrt(eta)-against-tan(phi) table (data dictionary in docs/tables.md).
+ETA_TABLE_COLUMNS = (
+    "label", "family", "phi_estimator", "phi_deg", "phi_error_deg", "resolved", "tan_phi",
+    "tan_phi_error",
+    *(f"{q}_{m}{e}" for m in ETA_METHODS for q in ("eta", "sqrt_eta") for e in ("", "_error")),
+    *(f"z_{m}" for m in ETA_METHODS), *(f"holds_{m}" for m in ETA_METHODS),
+    "n_packs", "n_realisations", "n_locations", "error_unit",
+)  # fmt: skip
+
+
+def _write_csv(path: str, columns: tuple, records: list[dict]) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    tmp = f"{path}.partial"
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(records)
+    os.replace(tmp, path)
+
+
+def _write_eta(study: EtaStudy, outputs: Mapping[str, str], provenance: dict) -> None:
+    """The null-stress law at every row: JSON, table, figure."""
+    records = list(study.records)
+    fits = {k: (None if f is None else f.to_dict()) for k, f in study.fits.items()}
+    write_json_atomic(outputs["eta_json"], {
+        "law": "sqrt(eta) = tan(phi), eta = sigma_xx / sigma_yy", "methods": {
+            "point": "ratio block (mean sigma_xx / sigma_yy over the kept locations) of the "
+                     "pack-pooled mean stress of the row's point loads on the symmetry lines "
+                     "x = 0 and x = W/2 below the source",
+            "uniform": "sigma_xx / sigma_yy of the pack-mean bulk stress under a uniform "
+                       "vertical top load"},
+        "phi": "the row's headline phi (" + HEADLINE_RULE + ")",
+        "z": "(sqrt(eta) - tan(phi)) / sqrt(err_sqrt_eta^2 + err_tan_phi^2); the law holds "
+             "where |z| < 2",
+        "error_unit": "packs", "fits": fits, "fit_failures": dict(study.failures),
+        "fit_rows": "rows whose headline phi is resolved", "holds": law_summary(study),
+        "rows": records, **provenance,
+    })  # fmt: skip
+    _write_csv(outputs["eta_table"], ETA_TABLE_COLUMNS, records)
+    names = sorted({r["phi_estimator"] for r in records if r["resolved"]})
+    ax = plot_sqrt_eta_vs_tan_phi(
+        records, study.fits, phi_estimator="headline " + (", ".join(names) or "phi")
+    )
+    save_figure(ax.figure, outputs["eta_figure"])
 
 
 def _row_record(row) -> dict:
@@ -72,15 +133,11 @@ def _write_outputs(study: RelationStudy, outputs: Mapping[str, str], provenance:
         "headline_rule": HEADLINE_RULE, "headline_estimator": study.headline_estimator,
         "fits": fits, "fit_failures": study.failures, "rows": records, **provenance,
     })  # fmt: skip
-    Path(outputs["table"]).parent.mkdir(parents=True, exist_ok=True)
-    tmp = f"{outputs['table']}.partial"
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=TABLE_COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        for rec in records:
-            flat = {f"phi_{k}_deg": v["phi_deg"] for k, v in rec["estimators"].items()}
-            writer.writerow({**rec, **flat})
-    os.replace(tmp, outputs["table"])
+    flat = [
+        {**rec, **{f"phi_{k}_deg": v["phi_deg"] for k, v in rec["estimators"].items()}}
+        for rec in records
+    ]
+    _write_csv(outputs["table"], TABLE_COLUMNS, flat)
     fit = study.fits.get(study.headline_estimator)
     used = [r for r in study.rows if r.resolved]
     flagged = [(r["theta_deg"], r["phi_deg"], r["phi_error_deg"]) for r in records
@@ -105,9 +162,11 @@ def relation_job(
     threads: int = 1,
     scheduler: str | None = None,
     log_path: str | os.PathLike | None = None,
+    eta: EtaSettings | None = None,
 ) -> RelationStudy:
     """Read the ensembles, run the study (one task per row, mapped over ``threads`` workers or
-    the ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure)."""
+    the ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure; with ``eta``
+    also eta_json, eta_table, eta_figure: the null-stress law at every row)."""
     with job_logger(log_path) as log:
         sequential = {label: read_ensemble(path) for label, path in sequential_stores.items()}
         log.info(
@@ -119,10 +178,14 @@ def relation_job(
         mapper = functools.partial(
             map_tasks, threads=threads, scheduler=scheduler, logger=log, label="relation row"
         )
-        rows = relation_rows(sequential, settings, response, seed=seed, map_fn=mapper)
+        rows = relation_rows(sequential, settings, response, seed=seed, map_fn=mapper, eta=eta)
         study = relation_study(rows)
         provenance = {"seed": seed, "code_version": code,
                       "inputs": dict(sequential_stores)}  # fmt: skip
         _write_outputs(study, outputs, provenance)
+        if eta is not None:
+            measured = [(r.label, r.family, r.phi, r.eta) for r in rows if r.eta is not None]
+            _write_eta(eta_study(measured), outputs, provenance)
+            log.info("relation: eta measured at %d rows", len(measured))
         log.info("relation: headline estimator %s", study.headline_estimator)
     return study

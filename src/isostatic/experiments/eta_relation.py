@@ -1,0 +1,374 @@
+"""Does sqrt(eta) follow tan(phi)? The null-stress law tested at every row of the relation study.
+
+The null-stress law ``sigma_xx = eta sigma_yy`` (where the shear vanishes) with its
+characteristics at ``tan(phi) = sqrt(eta)`` (paper Sec. V) is tested in the null-stress study at
+one sweep point. Here every row of the relation study (the rhombic lattices and the sequential
+sweep points; the swapped bond networks have no measurable cone and are skipped) measures eta two
+ways, each with the code path of the null-stress study:
+
+``point``
+    The point loads of the row's own light-cone measurement (the same packs, forcing rule and
+    forcing beads as :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`, so
+    the same realisations): their stress, coarse-grained with the disk of radius ``w_ratio``,
+    is pooled over packs on the two symmetry lines x = 0 and x = W/2 below the source (where the
+    mean sigma_xy vanishes by the left-right symmetry of the ensemble,
+    :func:`~isostatic.experiments.stress_ratios.symmetry_lines`), and eta is the ratio block's
+    eta (:func:`~isostatic.experiments.stress_ratios.ratio_block`: the mean of sigma_xx /
+    sigma_yy over the locations kept by its noise cut).
+``uniform``
+    The uniform top load of Head et al. (every top-surface bead, vertical, total 1): sigma_xx /
+    sigma_yy of the pack-mean bulk stress
+    (:func:`~isostatic.experiments.stress_ratios.uniform_ratio_bootstrap`).
+
+Both are bootstrapped over packs (:func:`isostatic.resampling.bootstrap`, unit ``"packs"``) with
+the relation study's resample count. Each is paired with the row's headline phi
+(:func:`~isostatic.experiments.phi_estimators.headline_phi`; error: its bootstrap over packs and
+the bin resolution in quadrature) and :func:`eta_study` fits ``sqrt(eta) = a + b tan(phi)``
+(:func:`~isostatic.experiments.relation.fit_relation`) per method; per row ``z = (sqrt(eta) -
+tan(phi)) / sqrt(sigma_sqrt_eta^2 + sigma_tan_phi^2)`` says where the law holds (|z| < 2).
+
+A perfect rhombic lattice obeys the law exactly: every bond makes the angle theta with the
+vertical, so any bond stress has ``sigma_xx / sigma_yy = tan^2(theta)``, and phi = theta.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from isostatic.errors import InsufficientDataError
+from isostatic.experiments.null_stress import stress_task
+from isostatic.experiments.phi_estimators import PhiEstimates, headline_phi
+from isostatic.experiments.relation import RelationFit, fit_relation
+from isostatic.experiments.stress_ratios import (
+    ERROR_UNIT,
+    bootstrap_means,
+    ratio_block,
+    sum_stress,
+    symmetry_lines,
+    uniform_ratio_bootstrap,
+)
+from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
+from isostatic.network import ContactNetwork
+from isostatic.observables.stress_maps import pack_walls
+from isostatic.resampling import BootstrapEstimate
+from isostatic.seeding import derive_rng
+
+__all__ = [
+    "ETA_METHODS",
+    "EtaRow",
+    "EtaSettings",
+    "EtaStudy",
+    "eta_row",
+    "eta_study",
+    "law_summary",
+    "row_z",
+    "sqrt_estimate",
+    "tan_phi_estimate",
+]
+
+#: The two measurements of eta (module docstring).
+ETA_METHODS = ("point", "uniform")
+#: |z| below this: the row is within the null-stress law.
+Z_HOLDS = 2.0
+
+
+@dataclass(frozen=True)
+class EtaSettings:
+    """How eta is measured at each row (the null-stress study's settings, config
+    ``null_stress``), and which families are measured.
+
+    Attributes
+    ----------
+    w_ratio : float
+        Disk radius of the coarse-grained stress of the point loads (mean diameters).
+    min_sigma_yy_fraction, branch_min_sigma_yy_fraction, zero_shear_tol, min_sigma_yy_z : float
+        The ratio block's cuts (:func:`~isostatic.experiments.stress_ratios.ratio_block`).
+    uniform_margin : float
+        The uniform load's bulk: the full width, this far inside the floor and top lines.
+    families : tuple of str
+        Families of the relation study whose rows are measured.
+    """
+
+    w_ratio: float = 4.0
+    min_sigma_yy_fraction: float = 0.01
+    branch_min_sigma_yy_fraction: float = 0.001
+    zero_shear_tol: float = 0.05
+    min_sigma_yy_z: float = 3.0
+    uniform_margin: float = 4.0
+    families: tuple = ("rhombic", "sequential")
+
+    @classmethod
+    def from_null_stress(cls, section: Mapping) -> EtaSettings:
+        """From the validated ``null_stress`` config section (schema defaults filled)."""
+        keys = ("w_ratio", "min_sigma_yy_fraction", "branch_min_sigma_yy_fraction",
+                "zero_shear_tol", "min_sigma_yy_z", "uniform_margin")  # fmt: skip
+        return cls(**{k: float(section[k]) for k in keys})
+
+
+@dataclass(frozen=True)
+class EtaRow:
+    """eta of one ensemble, both ways.
+
+    Attributes
+    ----------
+    eta : mapping of str to BootstrapEstimate
+        Per method of :data:`ETA_METHODS`: eta (dimensionless), bootstrapped over packs; a NaN
+        estimate where the method measured nothing (the reason in ``notes``).
+    n_packs : int
+        Packs whose loads were solved.
+    n_realisations : int
+        Point loads pooled.
+    n_locations : int
+        Symmetry-line locations kept by the ratio block.
+    notes : mapping of str to str
+    """
+
+    eta: Mapping[str, BootstrapEstimate]
+    n_packs: int
+    n_realisations: int
+    n_locations: int
+    notes: Mapping[str, str]
+
+
+def _nan_estimate(n_units: int, n_resamples: int) -> BootstrapEstimate:
+    return BootstrapEstimate(
+        math.nan, math.nan, np.full(n_resamples, np.nan), ERROR_UNIT, n_units, n_resamples,
+        n_resamples,
+    )  # fmt: skip
+
+
+def _estimate(value: float, samples: np.ndarray, n_units: int) -> BootstrapEstimate:
+    samples = np.asarray(samples, dtype=np.float64)
+    good = np.isfinite(samples)
+    err = float(samples[good].std(ddof=1)) if np.count_nonzero(good) > 1 else math.nan
+    return BootstrapEstimate(
+        float(value), err, samples, ERROR_UNIT, int(n_units), samples.size,
+        int(np.count_nonzero(~good)),
+    )  # fmt: skip
+
+
+def _forcing_beads(networks, response: ResponseSettings, seed: int, identity: tuple) -> list:
+    """The forcing beads of :func:`ensemble_phi_estimates` (same generators, same draws)."""
+    return [
+        choose_forcings(
+            forcing_candidates(net, response), response.forcings,
+            derive_rng(seed, *identity, "forcing", p),
+        )
+        for p, net in enumerate(networks)
+    ]  # fmt: skip
+
+
+def _line_window(networks, beads) -> tuple[float, float]:
+    """Width (the narrowest box) and the median source height above the floor line: the
+    symmetry lines run from the floor line up to the source (the free top carries no stress
+    above it), as in the null-stress study."""
+    heights = np.concatenate(
+        [net.positions[b, 1] - pack_walls(net)[0] for net, b in zip(networks, beads, strict=True)]
+    )
+    width = float(min(net.box[0] for net in networks))
+    return width, float(np.median(heights)) if heights.size else 0.0
+
+
+def eta_row(
+    networks: Sequence[ContactNetwork],
+    settings: EtaSettings,
+    response: ResponseSettings,
+    *,
+    seed: int,
+    identity: tuple,
+    n_resamples: int,
+) -> EtaRow:
+    """eta of one ensemble from its point loads and from a uniform top load (module docstring).
+
+    Parameters
+    ----------
+    networks : sequence of ContactNetwork, length P (>= 2)
+        The row's packs (free top, periodic in x).
+    settings : EtaSettings
+    response : ResponseSettings
+        The row's forcing rule and count (the forcing beads are those of its phi estimates).
+    seed : int
+        Config seed.
+    identity : tuple
+        The row's identity, as given to
+        :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`; the bootstraps
+        draw from ``derive_rng(seed, *identity, "eta_bootstrap", method)``.
+    n_resamples : int
+        Bootstrap resamples over packs (the relation study's count).
+
+    Returns
+    -------
+    EtaRow
+    """
+    s = settings
+    beads = _forcing_beads(networks, response, seed, identity)
+    width, source_height = _line_window(networks, beads)
+    lines = symmetry_lines(width, (-source_height, 0.0), s.w_ratio)
+    results = [
+        stress_task(net, b, [(lines, s.w_ratio)], (0.0,), s.uniform_margin, response.solver)
+        for net, b in zip(networks, beads, strict=True)
+    ]
+    notes: dict[str, str] = {}
+    eta = {m: _nan_estimate(len(networks), n_resamples) for m in ETA_METHODS}
+    per_pack = [r["sums"][0] for r in results if r["sums"] is not None]
+    n_loc = 0
+    if len(per_pack) > 1 and lines.shape[0] >= 3:
+        boot = bootstrap_means(per_pack, n_resamples, derive_rng(seed, *identity, "eta_bootstrap",
+                                                                 "point"))  # fmt: skip
+        block = ratio_block(lines, sum_stress(per_pack).mean, s, boot=boot, samples=True)
+        if block["fit"] is not None:
+            eta["point"] = _estimate(
+                block["fit"]["eta"], block["eta_bootstrap_samples"], len(per_pack)
+            )
+            n_loc = block["n_kept"]
+        else:
+            notes["point"] = f"fewer than 3 symmetry-line locations kept of {lines.shape[0]}"
+    else:
+        notes["point"] = f"{len(per_pack)} packs with point loads, {lines.shape[0]} locations"
+    uni = [r["uniform"] for r in results if r["uniform"] is not None]
+    if len(uni) > 1:
+        est = uniform_ratio_bootstrap(
+            np.stack(uni), n_resamples, derive_rng(seed, *identity, "eta_bootstrap", "uniform")
+        )
+        eta["uniform"] = _estimate(est.estimate[0], est.samples[:, 0], len(uni))
+    else:
+        notes["uniform"] = f"{len(uni)} packs with a solved uniform load"
+    failed = [f for r in results for f in r["failures"]]
+    if failed:
+        notes["failures"] = f"{len(failed)} failed loads, e.g. {failed[0][1]}"
+    return EtaRow(eta, len(per_pack), int(sum(r.get("n", 0) for r in results)), n_loc, notes)
+
+
+def sqrt_estimate(eta: BootstrapEstimate) -> BootstrapEstimate:
+    """sqrt(eta) and its samples (NaN where eta <= 0 or NaN); error over the finite samples."""
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(np.where(np.asarray(eta.samples) > 0, eta.samples, np.nan))
+    value = math.sqrt(eta.estimate) if eta.estimate > 0 else math.nan
+    return _estimate(value, root, eta.n_units)
+
+
+def tan_phi_estimate(phi: PhiEstimates) -> tuple[str, float, float, bool, BootstrapEstimate]:
+    """The headline phi (degrees) of a row and tan(phi) as a BootstrapEstimate.
+
+    Returns
+    -------
+    (estimator, phi, phi_error, resolved, tan_phi) : tuple
+        As :func:`~isostatic.experiments.phi_estimators.headline_phi`; ``tan_phi`` carries the
+        tangents of the estimator's bootstrap samples and, as its error, the headline error
+        (bootstrap and bin resolution) propagated: ``radians(err) (1 + tan^2 phi)``.
+    """
+    name, value, error, resolved, _ = headline_phi(phi)
+    est = phi.estimates[name]
+    t = math.tan(math.radians(value)) if np.isfinite(value) else math.nan
+    samples = np.tan(np.radians(np.asarray(est.samples, dtype=np.float64)))
+    tan = BootstrapEstimate(
+        t, math.radians(error) * (1.0 + t * t), samples, est.unit, est.n_units, est.n_resamples,
+        int(np.count_nonzero(~np.isfinite(samples))),
+    )  # fmt: skip
+    return name, value, error, resolved, tan
+
+
+def row_z(sqrt_eta: BootstrapEstimate, tan_phi: BootstrapEstimate) -> float:
+    """``(sqrt(eta) - tan(phi)) / sqrt(err_sqrt_eta^2 + err_tan_phi^2)`` (NaN without errors)."""
+    err = math.hypot(sqrt_eta.error, tan_phi.error)
+    if not (np.isfinite(err) and err > 0):
+        return math.nan
+    return float((sqrt_eta.estimate - tan_phi.estimate) / err)
+
+
+@dataclass(frozen=True)
+class EtaStudy:
+    """sqrt(eta) against tan(phi) across rows.
+
+    Attributes
+    ----------
+    records : tuple of dict
+        One per measured row: label, family, headline phi, tan(phi), eta / sqrt(eta) / z per
+        method, with errors (bootstrap over packs).
+    fits : mapping of str to RelationFit or None
+        ``sqrt(eta) = a + b tan(phi)`` per method over the resolved rows (None: too few rows,
+        the reason in ``failures``).
+    failures : mapping of str to str
+    """
+
+    records: tuple
+    fits: Mapping[str, RelationFit | None]
+    failures: Mapping[str, str]
+
+
+def _record(label: str, family: str, phi: PhiEstimates, eta: EtaRow) -> tuple[dict, dict]:
+    name, value, error, resolved, tan = tan_phi_estimate(phi)
+    rec = {"label": label, "family": family, "phi_estimator": name, "phi_deg": value,
+           "phi_error_deg": error, "resolved": resolved, "tan_phi": tan.estimate,
+           "tan_phi_error": tan.error, "n_packs": eta.n_packs,
+           "n_realisations": eta.n_realisations, "n_locations": eta.n_locations,
+           "error_unit": ERROR_UNIT, "notes": dict(eta.notes)}  # fmt: skip
+    roots = {}
+    for m in ETA_METHODS:
+        root = sqrt_estimate(eta.eta[m])
+        roots[m] = root
+        z = row_z(root, tan)
+        rec.update({f"eta_{m}": eta.eta[m].estimate, f"eta_{m}_error": eta.eta[m].error,
+                    f"sqrt_eta_{m}": root.estimate, f"sqrt_eta_{m}_error": root.error,
+                    f"z_{m}": z, f"holds_{m}": bool(abs(z) < Z_HOLDS)})  # fmt: skip
+    return rec, {"tan": tan, **roots}
+
+
+def eta_study(rows: Sequence[tuple[str, str, PhiEstimates, EtaRow]]) -> EtaStudy:
+    """Pair each row's eta with its headline phi and fit ``sqrt(eta) = a + b tan(phi)``.
+
+    Parameters
+    ----------
+    rows : sequence of (label, family, PhiEstimates, EtaRow)
+        Bootstrapped with the same resample count and unit.
+
+    Returns
+    -------
+    EtaStudy
+        Fits over the rows whose headline phi is resolved, per method.
+    """
+    records, estimates = [], []
+    for label, family, phi, eta in rows:
+        rec, est = _record(label, family, phi, eta)
+        records.append(rec)
+        estimates.append(est)
+    fits, failures = {}, {}
+    used = [i for i, r in enumerate(records) if r["resolved"]]
+    for m in ETA_METHODS:
+        try:
+            fits[m] = fit_relation(
+                [estimates[i]["tan"] for i in used], [estimates[i][m] for i in used],
+                [records[i]["label"] for i in used], name=f"sqrt(eta) ({m} load) vs tan(phi)",
+            )  # fmt: skip
+        except InsufficientDataError as exc:
+            fits[m], failures[m] = None, str(exc)
+    return EtaStudy(tuple(records), fits, failures)
+
+
+def _in_sigma(value, fit, error: str) -> float | None:
+    err = None if fit is None else getattr(fit, error)
+    if err is None or not (np.isfinite(err) and err > 0):
+        return None
+    return float(value / err)
+
+
+def law_summary(study: EtaStudy) -> dict:
+    """Where the law sqrt(eta) = tan(phi) holds: per method, the rows within and beyond
+    :data:`Z_HOLDS` sigma, and the fit's distances from a = 0 and b = 1 in its errors."""
+    out = {}
+    for m in ETA_METHODS:
+        rows = [r for r in study.records if np.isfinite(r[f"z_{m}"])]
+        fit = study.fits.get(m)
+        out[m] = {
+            "z_holds": Z_HOLDS,
+            "rows_within": [r["label"] for r in rows if r[f"holds_{m}"]],
+            "rows_beyond": [r["label"] for r in rows if not r[f"holds_{m}"]],
+            "rows_unmeasured": [r["label"] for r in study.records if r not in rows],
+            "fit_a_minus_0_sigma": _in_sigma(None if fit is None else fit.a, fit, "a_error"),
+            "fit_b_minus_1_sigma": _in_sigma(None if fit is None else fit.b - 1.0, fit, "b_error"),
+        }
+    return out
