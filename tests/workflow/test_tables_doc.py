@@ -1,6 +1,6 @@
 """docs/tables.md, the data dictionary, lists exactly the columns of every CSV table the workflow
 writes, in order: the angle table as its writer writes it, the relation table as its writer's
-TABLE_COLUMNS; and it documents every ``results/tables/*.csv`` that a rule names."""
+TABLE_COLUMNS (and its eta table as ETA_TABLE_COLUMNS); and it documents every ``results/tables/*.csv`` that a rule names."""
 
 from __future__ import annotations
 
@@ -66,3 +66,9 @@ def test_every_row_has_unit_meaning_and_estimator(table):
     for row in rows:
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert len(cells) == 4 and all(cells), row
+
+
+def test_relation_eta_table_columns():
+    from isostatic.workflow.jobs.relation import ETA_TABLE_COLUMNS
+
+    assert documented()["results/tables/relation_eta_phi.csv"] == list(ETA_TABLE_COLUMNS)

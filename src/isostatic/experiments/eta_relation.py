@@ -290,8 +290,10 @@ class EtaStudy:
         One per measured row: label, family, headline phi, tan(phi), eta / sqrt(eta) / z per
         method, with errors (bootstrap over packs).
     fits : mapping of str to RelationFit or None
-        ``sqrt(eta) = a + b tan(phi)`` per method over the resolved rows (None: too few rows,
-        the reason in ``failures``).
+        ``sqrt(eta) = a + b tan(phi)`` per method over the resolved rows (key the method), and
+        over the resolved sequential rows only (key ``"<method>_sequential"``: the lattices obey
+        the law by construction and, with their small errors, rule the first fit). None: too
+        few rows, the reason in ``failures``.
     failures : mapping of str to str
     """
 
@@ -337,15 +339,21 @@ def eta_study(rows: Sequence[tuple[str, str, PhiEstimates, EtaRow]]) -> EtaStudy
         records.append(rec)
         estimates.append(est)
     fits, failures = {}, {}
-    used = [i for i, r in enumerate(records) if r["resolved"]]
-    for m in ETA_METHODS:
-        try:
-            fits[m] = fit_relation(
-                [estimates[i]["tan"] for i in used], [estimates[i][m] for i in used],
-                [records[i]["label"] for i in used], name=f"sqrt(eta) ({m} load) vs tan(phi)",
-            )  # fmt: skip
-        except InsufficientDataError as exc:
-            fits[m], failures[m] = None, str(exc)
+    resolved = [i for i, r in enumerate(records) if r["resolved"]]
+    subsets = {"": resolved, "_sequential": [
+        i for i in resolved if records[i]["family"] == "sequential"
+    ]}  # fmt: skip
+    for suffix, used in subsets.items():
+        for m in ETA_METHODS:
+            key = f"{m}{suffix}"
+            try:
+                fits[key] = fit_relation(
+                    [estimates[i]["tan"] for i in used], [estimates[i][m] for i in used],
+                    [records[i]["label"] for i in used],
+                    name=f"sqrt(eta) ({m} load) vs tan(phi){suffix.replace('_', ', ')} rows",
+                )  # fmt: skip
+            except InsufficientDataError as exc:
+                fits[key], failures[key] = None, str(exc)
     return EtaStudy(tuple(records), fits, failures)
 
 

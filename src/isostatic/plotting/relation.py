@@ -12,6 +12,7 @@ Angles in degrees; every error bar is a bootstrap over packs (said in the axis l
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -155,8 +156,9 @@ def plot_sqrt_eta_vs_tan_phi(
         Rows of :class:`~isostatic.experiments.eta_relation.EtaStudy` (``tan_phi``,
         ``tan_phi_error``, ``sqrt_eta_<method>``, ``sqrt_eta_<method>_error``, ``resolved``).
         Unresolved rows are drawn open (not fitted).
-    fits : mapping of method to RelationFit or None
-        ``sqrt(eta) = a + b tan(phi)`` per method (``"point"``, ``"uniform"``).
+    fits : mapping of str to RelationFit or None
+        ``sqrt(eta) = a + b tan(phi)`` per method (``"point"``, ``"uniform"``: solid lines) and
+        over the sequential rows only (``"point_sequential"``, ...: dashed).
     phi_estimator : str
         Named in the x label (the rows' headline estimator).
     error_unit : str
@@ -186,13 +188,16 @@ def plot_sqrt_eta_vs_tan_phi(
     hi = max([1.0, *xs_all]) * 1.1
     line = np.linspace(0.0, hi, 50)
     ax.plot(line, line, "k:", lw=1, label=r"null-stress law $\sqrt{\eta} = \tan\varphi$")
-    for method, (_, colour, what) in _ETA_STYLE.items():
-        fit = fits.get(method)
+    for (method, (_, colour, what)), (suffix, style) in itertools.product(
+        _ETA_STYLE.items(), (("", "-"), ("_sequential", "--"))
+    ):
+        fit = fits.get(f"{method}{suffix}")
         if fit is None:
             continue
+        rows = "all rows" if not suffix else "sequential rows"
         ax.plot(
-            line, fit.a + fit.b * line, "-", color=colour, lw=1,
-            label=(f"fit ({what}): {fit.a:.2f} ± {fit.a_error:.2f} + ({fit.b:.2f} ± "
+            line, fit.a + fit.b * line, style, color=colour, lw=1,
+            label=(f"fit ({what}, {rows}): {fit.a:.2f} ± {fit.a_error:.2f} + ({fit.b:.2f} ± "
                    f"{fit.b_error:.2f}) x; chi2/dof {fit.chi2_dof:.2g}"),
         )  # fmt: skip
     ax.set_xlim(0.0, hi)
