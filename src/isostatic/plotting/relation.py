@@ -158,7 +158,8 @@ def plot_sqrt_eta_vs_tan_phi(
         Unresolved rows are drawn open (not fitted).
     fits : mapping of str to RelationFit or None
         ``sqrt(eta) = a + b tan(phi)`` per method (``"point"``, ``"uniform"``: solid lines) and
-        over the sequential rows only (``"point_sequential"``, ...: dashed).
+        over the sequential rows only (``"point_sequential"``, ...: dashed, drawn over the
+        span of their rows).
     phi_estimator : str
         Named in the x label (the rows' headline estimator).
     error_unit : str
@@ -195,8 +196,12 @@ def plot_sqrt_eta_vs_tan_phi(
         if fit is None:
             continue
         rows = "all rows" if not suffix else "sequential rows"
+        xs = line
+        if suffix:  # over its own rows only: their span of tan(phi) is narrow
+            finite = fit.x[np.isfinite(fit.x)]
+            xs = np.linspace(finite.min() - 0.05, finite.max() + 0.05, 10)
         ax.plot(
-            line, fit.a + fit.b * line, style, color=colour, lw=1,
+            xs, fit.a + fit.b * xs, style, color=colour, lw=1,
             label=(f"fit ({what}, {rows}): {fit.a:.2f} ± {fit.a_error:.2f} + ({fit.b:.2f} ± "
                    f"{fit.b_error:.2f}) x; chi2/dof {fit.chi2_dof:.2g}"),
         )  # fmt: skip
