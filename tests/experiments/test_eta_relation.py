@@ -114,3 +114,28 @@ def test_uniform_ratio_bootstrap_is_the_null_stress_uniform_block():
     assert est.unit == "packs" and est.samples.shape == (50, 2)
     assert [r["ratio_xx_stderr"] for r in rows] == pytest.approx(list(est.error))
     assert [r["ratio_xx"] for r in rows] == pytest.approx(list(est.estimate))
+
+
+def test_ratio_block_samples_are_the_resamples_of_its_eta_error():
+    from types import SimpleNamespace
+
+    from isostatic.experiments.stress_ratios import bootstrap_means, ratio_block
+    from isostatic.observables.stress_maps import StressSum
+
+    rng = np.random.default_rng(5)
+    sigma = np.array([[0.8, 0.05], [0.05, 1.0]])
+    packs = [
+        StressSum(sigma * rng.normal(1.0, 0.1, size=(6, 1, 1)) + rng.normal(0, 0.02, (6, 2, 2)),
+                  np.ones(6, dtype=np.int64))
+        for _ in range(5)
+    ]  # fmt: skip
+    s = SimpleNamespace(min_sigma_yy_z=1.0, min_sigma_yy_fraction=0.01,
+                        branch_min_sigma_yy_fraction=0.001, zero_shear_tol=0.05)  # fmt: skip
+    boot = bootstrap_means(packs, 40, np.random.default_rng(1))
+    mean = sum(p.total for p in packs) / 5
+    points = np.zeros((6, 2)) + np.arange(6)[:, None]
+    block = ratio_block(points, mean, s, boot=boot, samples=True)
+    samples = block["eta_bootstrap_samples"]
+    assert samples.shape == (40,)
+    assert block["eta_bootstrap_stderr"] == pytest.approx(samples.std(ddof=1))
+    assert "eta_bootstrap_samples" not in ratio_block(points, mean, s, boot=boot)

@@ -1,6 +1,7 @@
 """docs/tables.md, the data dictionary, lists exactly the columns of every CSV table the workflow
 writes, in order: the angle table as its writer writes it, the relation table as its writer's
-TABLE_COLUMNS (and its eta table as ETA_TABLE_COLUMNS); and it documents every ``results/tables/*.csv`` that a rule names."""
+TABLE_COLUMNS (and its eta table as ETA_TABLE_COLUMNS); and it documents every
+``results/tables/*.csv`` that a rule names."""
 
 from __future__ import annotations
 
