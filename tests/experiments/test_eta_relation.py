@@ -12,6 +12,7 @@ from isostatic.experiments.eta_relation import (
     eta_row,
     eta_study,
     law_summary,
+    phi_and_eta,
     row_z,
     sqrt_estimate,
 )
@@ -29,7 +30,7 @@ def test_a_perfect_rhombic_lattice_has_eta_tan_squared_theta_both_ways(theta):
     """Every bond makes the angle theta with the vertical: any bond stress has sigma_xx /
     sigma_yy = tan^2(theta) exactly, under point loads and under the uniform top load."""
     nets = rhombic_ensemble(theta, 0.0, 400, 2, seed=1, max_depth=7.0)
-    row = eta_row(nets, EtaSettings(), RESPONSE, seed=1, identity=("t",), n_resamples=10)
+    _, row = phi_and_eta(nets, EtaSettings(), RESPONSE, seed=1, identity=("t",), n_resamples=10)
     expected = math.tan(math.radians(theta)) ** 2
     for method in ("point", "uniform"):
         assert row.eta[method].estimate == pytest.approx(expected, rel=1e-9)
@@ -40,9 +41,12 @@ def test_a_perfect_rhombic_lattice_has_eta_tan_squared_theta_both_ways(theta):
 def test_disordered_lattice_rows_obey_the_law_and_use_the_rows_own_realisations():
     nets = rhombic_ensemble(40.0, 0.2, 400, 3, seed=2, max_depth=7.0)
     identity = ("relation", "rhombic", "r40")
-    phi = ensemble_phi_estimates(nets, RESPONSE, seed=2, identity=identity, n_resamples=30)
-    eta = eta_row(nets, EtaSettings(), RESPONSE, seed=2, identity=identity, n_resamples=30)
-    # Same forcing beads (same generators): the same point loads as the phi estimates.
+    phi, eta = phi_and_eta(nets, EtaSettings(), RESPONSE, seed=2, identity=identity,
+                           n_resamples=30)  # fmt: skip
+    # The phi estimates are those of the plain call: keeping the forces changes nothing.
+    alone = ensemble_phi_estimates(nets, RESPONSE, seed=2, identity=identity, n_resamples=30)
+    assert phi.estimates["depth_fit"].estimate == alone.estimates["depth_fit"].estimate
+    # eta pools exactly the realisations of the phi estimates (no second solve).
     assert eta.n_realisations == phi.n_realisations
     study = eta_study([("r40", "rhombic", phi, eta)])
     rec = study.records[0]
@@ -139,3 +143,22 @@ def test_ratio_block_samples_are_the_resamples_of_its_eta_error():
     assert samples.shape == (40,)
     assert block["eta_bootstrap_stderr"] == pytest.approx(samples.std(ddof=1))
     assert "eta_bootstrap_samples" not in ratio_block(points, mean, s, boot=boot)
+
+
+def test_packs_whose_factorisation_failed_are_left_out():
+    import dataclasses
+
+    from isostatic.observables.realisations import common_x_range, pack_responses
+
+    nets = rhombic_ensemble(45.0, 0.2, 300, 3, seed=3, max_depth=7.0)
+    x_range = common_x_range(nets, RESPONSE.bin_width)
+    responses = [
+        pack_responses(n, [int(np.argmax(n.positions[:, 1]))], RESPONSE, x_range, i,
+                       keep_forces=True)
+        for i, n in enumerate(nets)
+    ]  # fmt: skip
+    responses[1] = dataclasses.replace(responses[1], forces=None)  # as after a failed pack
+    row = eta_row(nets, responses, EtaSettings(), seed=1, identity=("t",), n_resamples=10)
+    assert row.n_packs == 2 and row.n_realisations == 2
+    assert "uniform" in row.notes  # no extra load solved: the uniform method says so
+    assert np.isnan(row.eta["uniform"].estimate)

@@ -7,18 +7,19 @@ sweep points; the swapped bond networks have no measurable cone and are skipped)
 ways, each with the code path of the null-stress study:
 
 ``point``
-    The point loads of the row's own light-cone measurement (the same packs, forcing rule and
-    forcing beads as :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`, so
-    the same realisations): their stress, coarse-grained with the disk of radius ``w_ratio``,
-    is pooled over packs on the two symmetry lines x = 0 and x = W/2 below the source (where the
-    mean sigma_xy vanishes by the left-right symmetry of the ensemble,
-    :func:`~isostatic.experiments.stress_ratios.symmetry_lines`), and eta is the ratio block's
-    eta (:func:`~isostatic.experiments.stress_ratios.ratio_block`: the mean of sigma_xx /
-    sigma_yy over the locations kept by its noise cut).
+    The point loads of the row's own light-cone measurement (:func:`phi_and_eta` keeps the
+    contact forces that :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`
+    solves: the same realisations, no second solve): their stress, coarse-grained with the disk
+    of radius ``w_ratio``, is pooled over packs on the two symmetry lines x = 0 and x = W/2
+    below the source (where the mean sigma_xy vanishes by the left-right symmetry of the
+    ensemble, :func:`~isostatic.experiments.stress_ratios.symmetry_lines`), and eta is the ratio
+    block's eta (:func:`~isostatic.experiments.stress_ratios.ratio_block`: the mean of sigma_xx
+    / sigma_yy over the locations kept by its noise cut).
 ``uniform``
     The uniform top load of Head et al. (every top-surface bead, vertical, total 1): sigma_xx /
     sigma_yy of the pack-mean bulk stress
-    (:func:`~isostatic.experiments.stress_ratios.uniform_ratio_bootstrap`).
+    (:func:`~isostatic.experiments.stress_ratios.uniform_ratio_bootstrap`), solved with the
+    factorisation of the point loads.
 
 Both are bootstrapped over packs (:func:`isostatic.resampling.bootstrap`, unit ``"packs"``) with
 the relation study's resample count. Each is paired with the row's headline phi
@@ -39,9 +40,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isostatic.errors import InsufficientDataError
-from isostatic.experiments.null_stress import stress_task
-from isostatic.experiments.phi_estimators import PhiEstimates, headline_phi
+from isostatic.errors import InsufficientDataError, IsostaticError
+from isostatic.experiments.phi_estimators import (
+    PhiEstimates,
+    ensemble_phi_estimates,
+    headline_phi,
+)
 from isostatic.experiments.relation import RelationFit, fit_relation
 from isostatic.experiments.stress_ratios import (
     ERROR_UNIT,
@@ -51,9 +55,16 @@ from isostatic.experiments.stress_ratios import (
     symmetry_lines,
     uniform_ratio_bootstrap,
 )
-from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
+from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
-from isostatic.observables.stress_maps import pack_walls
+from isostatic.observables.realisations import PackResponses
+from isostatic.observables.stress_maps import (
+    StressSum,
+    pack_walls,
+    relative_stress_sum,
+    uniform_bulk_stress,
+    uniform_top_load,
+)
 from isostatic.resampling import BootstrapEstimate
 from isostatic.seeding import derive_rng
 
@@ -65,9 +76,11 @@ __all__ = [
     "eta_row",
     "eta_study",
     "law_summary",
+    "phi_and_eta",
     "row_z",
     "sqrt_estimate",
     "tan_phi_estimate",
+    "uniform_load",
 ]
 
 #: The two measurements of eta (module docstring).
@@ -151,32 +164,51 @@ def _estimate(value: float, samples: np.ndarray, n_units: int) -> BootstrapEstim
     )  # fmt: skip
 
 
-def _forcing_beads(networks, response: ResponseSettings, seed: int, identity: tuple) -> list:
-    """The forcing beads of :func:`ensemble_phi_estimates` (same generators, same draws)."""
-    return [
-        choose_forcings(
-            forcing_candidates(net, response), response.forcings,
-            derive_rng(seed, *identity, "forcing", p),
-        )
-        for p, net in enumerate(networks)
-    ]  # fmt: skip
+def uniform_load(network: ContactNetwork) -> np.ndarray | None:
+    """The vertical uniform top load of total 1 as one extra load, shape (1, N, 2); None for a
+    pack without a free top (:func:`~isostatic.observables.stress_maps.uniform_top_load`)."""
+    try:
+        return uniform_top_load(network, 0.0)[0][None]
+    except IsostaticError:
+        return None
 
 
-def _line_window(networks, beads) -> tuple[float, float]:
+def _line_window(networks, responses) -> tuple[float, float]:
     """Width (the narrowest box) and the median source height above the floor line: the
     symmetry lines run from the floor line up to the source (the free top carries no stress
     above it), as in the null-stress study."""
-    heights = np.concatenate(
-        [net.positions[b, 1] - pack_walls(net)[0] for net, b in zip(networks, beads, strict=True)]
-    )
+    heights = np.concatenate([
+        r.forcing_position[r.ok, 1] - pack_walls(net)[0]
+        for net, r in zip(networks, responses, strict=True)
+    ])  # fmt: skip
     width = float(min(net.box[0] for net in networks))
     return width, float(np.median(heights)) if heights.size else 0.0
 
 
+def _pack_stress(net, r, lines, s) -> tuple[StressSum | None, np.ndarray | None, int]:
+    """One pack: the StressSum of its realisations on the lines, the bulk stress (2, 2) of its
+    uniform load, and the realisations used (those whose phi profile was measured)."""
+    if r.forces is None:  # the factorisation failed: nothing solved
+        return None, None, 0
+    use = r.ok & np.isfinite(r.forces).all(axis=1)
+    part = None
+    if use.any():
+        part = relative_stress_sum(
+            net, r.forces[use], r.forcing_position[use], lines, s.w_ratio, walls=pack_walls(net)
+        )
+    bulk = None
+    if r.extra_forces is not None:
+        try:
+            bulk = uniform_bulk_stress(net, r.extra_forces, margin=s.uniform_margin)[0]
+        except IsostaticError:
+            bulk = None
+    return part, bulk, int(np.count_nonzero(use))
+
+
 def eta_row(
     networks: Sequence[ContactNetwork],
+    responses: Sequence[PackResponses],
     settings: EtaSettings,
-    response: ResponseSettings,
     *,
     seed: int,
     identity: tuple,
@@ -188,15 +220,16 @@ def eta_row(
     ----------
     networks : sequence of ContactNetwork, length P (>= 2)
         The row's packs (free top, periodic in x).
+    responses : sequence of PackResponses, length P
+        Their point responses with ``forces`` kept and the :func:`uniform_load` solved as the
+        extra load (``extra_forces``), as :func:`phi_and_eta` has them solved: the realisations
+        of the row's phi estimates, no second solve.
     settings : EtaSettings
-    response : ResponseSettings
-        The row's forcing rule and count (the forcing beads are those of its phi estimates).
     seed : int
         Config seed.
     identity : tuple
-        The row's identity, as given to
-        :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`; the bootstraps
-        draw from ``derive_rng(seed, *identity, "eta_bootstrap", method)``.
+        The row's identity; the bootstraps draw from ``derive_rng(seed, *identity,
+        "eta_bootstrap", method)``.
     n_resamples : int
         Bootstrap resamples over packs (the relation study's count).
 
@@ -205,42 +238,64 @@ def eta_row(
     EtaRow
     """
     s = settings
-    beads = _forcing_beads(networks, response, seed, identity)
-    width, source_height = _line_window(networks, beads)
+    width, source_height = _line_window(networks, responses)
     lines = symmetry_lines(width, (-source_height, 0.0), s.w_ratio)
-    results = [
-        stress_task(net, b, [(lines, s.w_ratio)], (0.0,), s.uniform_margin, response.solver)
-        for net, b in zip(networks, beads, strict=True)
-    ]
+    packs = [_pack_stress(n, r, lines, s) for n, r in zip(networks, responses, strict=True)]
     notes: dict[str, str] = {}
     eta = {m: _nan_estimate(len(networks), n_resamples) for m in ETA_METHODS}
-    per_pack = [r["sums"][0] for r in results if r["sums"] is not None]
+    per_pack = [part for part, _, _ in packs if part is not None]
     n_loc = 0
     if len(per_pack) > 1 and lines.shape[0] >= 3:
-        boot = bootstrap_means(per_pack, n_resamples, derive_rng(seed, *identity, "eta_bootstrap",
-                                                                 "point"))  # fmt: skip
+        rng = derive_rng(seed, *identity, "eta_bootstrap", "point")
+        boot = bootstrap_means(per_pack, n_resamples, rng)
         block = ratio_block(lines, sum_stress(per_pack).mean, s, boot=boot, samples=True)
         if block["fit"] is not None:
-            eta["point"] = _estimate(
-                block["fit"]["eta"], block["eta_bootstrap_samples"], len(per_pack)
-            )
+            samples = block["eta_bootstrap_samples"]
+            eta["point"] = _estimate(block["fit"]["eta"], samples, len(per_pack))
             n_loc = block["n_kept"]
         else:
             notes["point"] = f"fewer than 3 symmetry-line locations kept of {lines.shape[0]}"
     else:
         notes["point"] = f"{len(per_pack)} packs with point loads, {lines.shape[0]} locations"
-    uni = [r["uniform"] for r in results if r["uniform"] is not None]
+    uni = [bulk for _, bulk, _ in packs if bulk is not None]
     if len(uni) > 1:
-        est = uniform_ratio_bootstrap(
-            np.stack(uni), n_resamples, derive_rng(seed, *identity, "eta_bootstrap", "uniform")
-        )
+        rng = derive_rng(seed, *identity, "eta_bootstrap", "uniform")
+        est = uniform_ratio_bootstrap(np.stack(uni)[:, None], n_resamples, rng)
         eta["uniform"] = _estimate(est.estimate[0], est.samples[:, 0], len(uni))
     else:
         notes["uniform"] = f"{len(uni)} packs with a solved uniform load"
-    failed = [f for r in results for f in r["failures"]]
-    if failed:
-        notes["failures"] = f"{len(failed)} failed loads, e.g. {failed[0][1]}"
-    return EtaRow(eta, len(per_pack), int(sum(r.get("n", 0) for r in results)), n_loc, notes)
+    n_real = sum(n for _, _, n in packs)
+    return EtaRow(eta, len(per_pack), n_real, n_loc, notes)
+
+
+def phi_and_eta(
+    networks: Sequence[ContactNetwork],
+    settings: EtaSettings,
+    response: ResponseSettings,
+    *,
+    seed: int,
+    identity: tuple,
+    n_resamples: int,
+) -> tuple[PhiEstimates, EtaRow]:
+    """The phi estimates of an ensemble and its eta, on one factorisation per pack.
+
+    :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates` (arguments as there)
+    keeps the contact forces of its point loads and solves the :func:`uniform_load` with the
+    same factorisation; :func:`eta_row` turns them into stresses.
+
+    Returns
+    -------
+    (PhiEstimates, EtaRow)
+    """
+    responses: list[PackResponses] = []
+    phi = ensemble_phi_estimates(
+        networks, response, seed=seed, identity=identity, n_resamples=n_resamples,
+        on_pack=lambda _net, r: responses.append(r), extra_loads=uniform_load,
+    )  # fmt: skip
+    eta = eta_row(
+        networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
+    )
+    return phi, eta
 
 
 def sqrt_estimate(eta: BootstrapEstimate) -> BootstrapEstimate:

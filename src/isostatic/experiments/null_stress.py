@@ -251,15 +251,13 @@ def stress_task(
     point_sets: Sequence[tuple[np.ndarray, float]],
     uniform_angles: Sequence[float],
     uniform_margin: float,
-    solver_method: str = "auto",
 ) -> dict[str, Any]:
     """One pack: forces of the point forces on ``beads``; a StressSum per (points, radius);
-    the bulk stress of each uniform load (empty ``uniform_angles``: none). One factorisation
-    (``ForceSolver(network, method=solver_method)``) serves every load."""
+    the bulk stress of each uniform load (empty ``uniform_angles``: none)."""
     start = time.process_time()
     out: dict[str, Any] = {"failures": [], "sums": None, "uniform": None}
     try:
-        solver = ForceSolver(network, method=solver_method)
+        solver = ForceSolver(network)
     except IsostaticError as exc:
         out["failures"] = [(-1, f"factorisation: {type(exc).__name__}: {exc}")]
         return out

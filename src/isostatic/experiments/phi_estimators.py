@@ -25,7 +25,7 @@ ruled by a few realisations):
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,7 +40,7 @@ from isostatic.observables.light_cone import (
     light_cone_depths,
     response_tail,
 )
-from isostatic.observables.realisations import common_x_range, pack_responses
+from isostatic.observables.realisations import PackResponses, common_x_range, pack_responses
 from isostatic.resampling import BootstrapEstimate, bootstrap, rows_of_units
 from isostatic.seeding import derive_rng
 
@@ -297,6 +297,8 @@ def ensemble_phi_estimates(
     seed: int,
     identity: tuple = (),
     n_resamples: int = 200,
+    on_pack: Callable[[ContactNetwork, PackResponses], None] | None = None,
+    extra_loads: Callable[[ContactNetwork], np.ndarray | None] | None = None,
 ) -> PhiEstimates:
     """Point responses of an ensemble and every phi estimator on them.
 
@@ -312,6 +314,13 @@ def ensemble_phi_estimates(
         The ensemble's identity (e.g. family and parameters) for the generators.
     n_resamples : int
         Bootstrap resamples over packs.
+    on_pack : callable, optional
+        ``on_pack(network, responses)`` is called with each pack's
+        :class:`~isostatic.observables.realisations.PackResponses`, forces kept (``forces``), so
+        that a caller can measure more on the same solves (e.g. stresses).
+    extra_loads : callable, optional
+        ``extra_loads(network) -> (m, N, 2) or None``: further loads of each pack solved with the
+        same factorisation (``responses.extra_forces``, seen by ``on_pack``).
 
     Returns
     -------
@@ -326,7 +335,13 @@ def ensemble_phi_estimates(
     for p, net in enumerate(networks):
         rng = derive_rng(seed, *identity, "forcing", p)
         beads = choose_forcings(forcing_candidates(net, settings), settings.forcings, rng)
-        r = pack_responses(net, beads, settings, x_range, p, depths=settings.depths)
+        r = pack_responses(
+            net, beads, settings, x_range, p, depths=settings.depths,
+            keep_forces=on_pack is not None,
+            extra_loads=None if extra_loads is None else extra_loads(net),
+        )  # fmt: skip
+        if on_pack is not None:
+            on_pack(net, r)
         rows.append(r.profiles[r.ok])
         depth_rows.append(r.depth_profiles[r.ok])
         offsets.append(offsets[-1] + int(np.count_nonzero(r.ok)))

@@ -13,7 +13,6 @@ not hang on the choice), headlining the estimator that :func:`headline_phi` pick
 
 from __future__ import annotations
 
-import dataclasses
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -22,7 +21,7 @@ import numpy as np
 
 from isostatic.errors import InsufficientDataError, InvalidArgumentError
 from isostatic.experiments.contact_angle_readings import ANGLE_READINGS
-from isostatic.experiments.eta_relation import EtaRow, EtaSettings, eta_row
+from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_and_eta
 from isostatic.experiments.phi_estimators import (
     ESTIMATORS,
     PhiEstimates,
@@ -130,6 +129,7 @@ def relation_row(
     identity: tuple,
     theta_reading: str = "large_downward",
     n_resamples: int = 200,
+    eta: EtaSettings | None = None,
 ) -> RelationRow:
     """``<theta>`` and every phi estimator of one ensemble, bootstrapped over its packs.
 
@@ -150,6 +150,9 @@ def relation_row(
         from large beads; all beads of a monodisperse lattice count as large only if radii
         differ, so lattices use every contact), ``"all_contacts"`` or ``"all_downward"``.
     n_resamples : int
+    eta : EtaSettings, optional
+        Also measure eta = sigma_xx / sigma_yy on the same solves
+        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`).
 
     Returns
     -------
@@ -162,11 +165,17 @@ def relation_row(
         n_resamples=n_resamples,
         rng=derive_rng(seed, *identity, "theta_bootstrap"),
     )
-    phi = ensemble_phi_estimates(
-        networks, settings, seed=seed, identity=identity, n_resamples=n_resamples
-    )
+    measured = None
+    if eta is None:
+        phi = ensemble_phi_estimates(
+            networks, settings, seed=seed, identity=identity, n_resamples=n_resamples
+        )
+    else:
+        phi, measured = phi_and_eta(
+            networks, eta, settings, seed=seed, identity=identity, n_resamples=n_resamples
+        )
     name, _, _, resolved, _ = headline_phi(phi)
-    return RelationRow(label, family, theta, theta_reading, phi, name, resolved)
+    return RelationRow(label, family, theta, theta_reading, phi, name, resolved, measured)
 
 
 def rhombic_ensemble(
@@ -340,8 +349,7 @@ def relation_row_task(
     ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
     swap; ``sequential``: the ``networks``. With ``eta`` (and the family in ``eta.families``)
-    the row also measures eta on the same packs and forcing beads
-    (:func:`~isostatic.experiments.eta_relation.eta_row`).
+    the row also measures eta on the same solves (:func:`relation_row`).
     """
     family = spec["family"]
     if family == "rhombic":
@@ -356,15 +364,11 @@ def relation_row_task(
         )  # fmt: skip
     else:
         nets = list(spec["networks"])
-    identity = ("relation", family, spec["label"])
-    row = relation_row(
-        spec["label"], family, nets, response, seed=seed, identity=identity,
-        theta_reading=theta_reading, n_resamples=n_resamples,
+    return relation_row(
+        spec["label"], family, nets, response, seed=seed,
+        identity=("relation", family, spec["label"]), theta_reading=theta_reading,
+        n_resamples=n_resamples, eta=eta if eta is not None and family in eta.families else None,
     )  # fmt: skip
-    if eta is None or family not in eta.families:
-        return row
-    measured = eta_row(nets, eta, response, seed=seed, identity=identity, n_resamples=n_resamples)
-    return dataclasses.replace(row, eta=measured)
 
 
 def relation_specs(

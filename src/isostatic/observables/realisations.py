@@ -110,6 +110,13 @@ class PackResponses:
     #: k = dim null M^T of the pack (-1 when the factorisation failed): the cluster sizes
     #: ``cluster_beads`` are to be read against the paper's cap ``ceil((k + 2) / 2)``.
     floppy_mode_count: int = -1
+    #: Contact forces of every realisation (``pack_responses(..., keep_forces=True)``), shape
+    #: (k, n), f > 0 compressive, per unit applied force; NaN rows where the solve failed. None
+    #: when not asked for or when the factorisation failed.
+    forces: np.ndarray | None = None
+    #: Contact forces of the ``extra_loads`` solved with the same factorisation, shape (m, n);
+    #: None when not asked for or when their solve failed.
+    extra_forces: np.ndarray | None = None
 
     @property
     def ok(self) -> np.ndarray:
@@ -289,6 +296,8 @@ def pack_responses(
     *,
     pack_status: str | None = None,
     depths: Sequence[float] | None = None,
+    keep_forces: bool = False,
+    extra_loads: np.ndarray | None = None,
 ) -> PackResponses:
     """Responses of one pack to a unit downward force at each of ``beads``.
 
@@ -307,6 +316,11 @@ def pack_responses(
         Also bin G at each of these depths (same bins, strip and weighting); the result's
         ``depth_profiles`` has shape (k, D, nbins, 2), NaN where a realisation failed or the
         line ``depth`` below the forcing bead lies below the lowest free bead.
+    keep_forces : bool
+        Also return the contact forces of every realisation (``forces``), e.g. for stresses.
+    extra_loads : ndarray, shape (m, N, 2), optional
+        Further loads solved with the same factorisation (``extra_forces``; e.g. a uniform top
+        load), not realisations of the response.
 
     Returns
     -------
@@ -330,5 +344,18 @@ def pack_responses(
     except IsostaticError as exc:  # a factorisation failure loses this pack's realisations
         return out.fail_all("factorisation_failed", _reason(exc))
     loads = out.loads(solver)
-    out.measure(out.solve(solver, loads))
-    return out.result()
+    forces = out.solve(solver, loads)
+    out.measure(forces)
+    result = out.result()
+    if keep_forces:
+        kept = np.full((beads.size, network.n_contacts), np.nan)
+        for i, f in forces.items():
+            kept[i] = f
+        result = dataclasses.replace(result, forces=kept)
+    if extra_loads is not None:
+        try:
+            extra = solver.solve(np.asarray(extra_loads, dtype=np.float64)).forces
+        except IsostaticError:
+            extra = None
+        result = dataclasses.replace(result, extra_forces=extra)
+    return result
