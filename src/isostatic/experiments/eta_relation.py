@@ -70,6 +70,7 @@ from isostatic.seeding import derive_rng
 
 __all__ = [
     "ETA_METHODS",
+    "Z_HOLDS",
     "EtaRow",
     "EtaSettings",
     "EtaStudy",
@@ -132,9 +133,9 @@ class EtaRow:
         Per method of :data:`ETA_METHODS`: eta (dimensionless), bootstrapped over packs; a NaN
         estimate where the method measured nothing (the reason in ``notes``).
     n_packs : int
-        Packs whose loads were solved.
+        Packs whose point-load stresses were pooled.
     n_realisations : int
-        Point loads pooled.
+        Point loads pooled (the realisations of the row's phi estimates).
     n_locations : int
         Symmetry-line locations kept by the ratio block.
     notes : mapping of str to str
