@@ -21,6 +21,7 @@ import numpy as np
 
 from isostatic.errors import InsufficientDataError, InvalidArgumentError
 from isostatic.experiments.contact_angle_readings import ANGLE_READINGS
+from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_and_eta
 from isostatic.experiments.phi_estimators import (
     ESTIMATORS,
     PhiEstimates,
@@ -67,6 +68,9 @@ class RelationRow:
         The estimator :func:`headline_phi` picks for this row.
     resolved : bool
         Its error is within the resolved limit.
+    eta : EtaRow or None
+        eta = sigma_xx / sigma_yy of the same packs (point and uniform loads,
+        :func:`~isostatic.experiments.eta_relation.eta_row`); None where not measured.
     """
 
     label: str
@@ -76,6 +80,7 @@ class RelationRow:
     phi: PhiEstimates
     headline: str
     resolved: bool
+    eta: EtaRow | None = None
 
 
 @dataclass(frozen=True)
@@ -124,6 +129,7 @@ def relation_row(
     identity: tuple,
     theta_reading: str = "large_downward",
     n_resamples: int = 200,
+    eta: EtaSettings | None = None,
 ) -> RelationRow:
     """``<theta>`` and every phi estimator of one ensemble, bootstrapped over its packs.
 
@@ -144,6 +150,9 @@ def relation_row(
         from large beads; all beads of a monodisperse lattice count as large only if radii
         differ, so lattices use every contact), ``"all_contacts"`` or ``"all_downward"``.
     n_resamples : int
+    eta : EtaSettings, optional
+        Also measure eta = sigma_xx / sigma_yy on the same solves
+        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`).
 
     Returns
     -------
@@ -156,11 +165,17 @@ def relation_row(
         n_resamples=n_resamples,
         rng=derive_rng(seed, *identity, "theta_bootstrap"),
     )
-    phi = ensemble_phi_estimates(
-        networks, settings, seed=seed, identity=identity, n_resamples=n_resamples
-    )
+    measured = None
+    if eta is None:
+        phi = ensemble_phi_estimates(
+            networks, settings, seed=seed, identity=identity, n_resamples=n_resamples
+        )
+    else:
+        phi, measured = phi_and_eta(
+            networks, eta, settings, seed=seed, identity=identity, n_resamples=n_resamples
+        )
     name, _, _, resolved, _ = headline_phi(phi)
-    return RelationRow(label, family, theta, theta_reading, phi, name, resolved)
+    return RelationRow(label, family, theta, theta_reading, phi, name, resolved, measured)
 
 
 def rhombic_ensemble(
@@ -322,13 +337,19 @@ class RelationSettings:
 
 
 def relation_row_task(
-    spec: Mapping, response: ResponseSettings, seed: int, theta_reading: str, n_resamples: int
+    spec: Mapping,
+    response: ResponseSettings,
+    seed: int,
+    theta_reading: str,
+    n_resamples: int,
+    eta: EtaSettings | None = None,
 ) -> RelationRow:
     """One row from its spec (a picklable task: the workflow maps rows over workers).
 
     ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
-    swap; ``sequential``: the ``networks``.
+    swap; ``sequential``: the ``networks``. With ``eta`` (and the family in ``eta.families``)
+    the row also measures eta on the same solves (:func:`relation_row`).
     """
     family = spec["family"]
     if family == "rhombic":
@@ -346,7 +367,7 @@ def relation_row_task(
     return relation_row(
         spec["label"], family, nets, response, seed=seed,
         identity=("relation", family, spec["label"]), theta_reading=theta_reading,
-        n_resamples=n_resamples,
+        n_resamples=n_resamples, eta=eta if eta is not None and family in eta.families else None,
     )  # fmt: skip
 
 
@@ -385,6 +406,7 @@ def relation_rows(
     *,
     seed: int,
     map_fn: Callable[[Callable, Sequence[tuple]], list] | None = None,
+    eta: EtaSettings | None = None,
 ) -> list[RelationRow]:
     """Every row of the relation study: rhombic lattices, swapped packs, the sweep's packs.
 
@@ -402,13 +424,15 @@ def relation_rows(
     map_fn : callable, optional
         ``map_fn(func, arguments) -> list``: runs one task per row (default: serially here; the
         workflow passes :func:`isostatic.workflow.tasks.map_tasks`).
+    eta : EtaSettings, optional
+        Also measure eta at the rows of ``eta.families`` (:func:`relation_row_task`).
 
     Returns
     -------
     list of RelationRow, in the order rhombic, swapped, sequential
     """
     specs = relation_specs(sequential, settings)
-    args = [(sp, response, seed, settings.theta_reading, settings.n_resamples) for sp in specs]
+    args = [(sp, response, seed, settings.theta_reading, settings.n_resamples, eta) for sp in specs]
     if map_fn is None:
         return [relation_row_task(*a) for a in args]
     return list(map_fn(relation_row_task, args))
