@@ -41,3 +41,55 @@ def test_readings_of_bidisperse_sequential_packs_are_ordered_as_measured():
     for reading in FRACTION_READINGS:
         assert r.small_fraction[reading].estimate < r.large_fraction[reading].estimate
     assert np.isfinite(r.small_fraction["any_load"].error)
+
+
+def test_readings_of_kept_forces_equal_the_readings_that_solve_again():
+    # The relation study reads <theta> from the forces of its own solves; on the same packs and
+    # beads that must give the per-pack values of contact_angle_readings (which re-solves).
+    from isostatic.experiments.contact_angle_readings import readings_of_responses
+    from isostatic.experiments.eta_relation import uniform_load
+    from isostatic.forcing import choose_forcings, forcing_candidates
+    from isostatic.observables.realisations import common_x_range, pack_responses
+
+    settings = ResponseSettings(forcings=5)
+    nets = [
+        sequential(200, 14.0, 2.0, seed=derive_rng(3, "k", p), floor="drawn", placement="anywhere")
+        for p in range(3)
+    ]
+    x_range = common_x_range(nets, settings.bin_width)
+    responses = []
+    for p, net in enumerate(nets):
+        beads = choose_forcings(forcing_candidates(net, settings), settings.forcings,
+                                derive_rng(3, "forcing", p))  # fmt: skip
+        responses.append(pack_responses(net, beads, settings, x_range, p, keep_forces=True,
+                                        extra_loads=uniform_load(net)))  # fmt: skip
+    assert all(r.ok.all() for r in responses)
+    kept = readings_of_responses(nets, responses, rng=np.random.default_rng(0), n_resamples=30)
+    again = contact_angle_readings(nets, settings, seed=3, n_resamples=30)
+    for name in ANGLE_READINGS:
+        assert kept.angles[name].estimate == pytest.approx(again.angles[name].estimate, abs=1e-9)
+    for name in FRACTION_READINGS:
+        assert kept.small_fraction[name].estimate == pytest.approx(
+            again.small_fraction[name].estimate, abs=1e-12
+        )
+
+
+def test_readings_against_the_paper_count_z_per_row():
+    from isostatic.experiments.contact_angle_readings import AngleReadings, readings_against_paper
+    from isostatic.resampling import BootstrapEstimate
+
+    def est(value, error):
+        return BootstrapEstimate(value, error, np.array([value]), "packs", 2, 1, 0)
+
+    def readings(value):
+        return AngleReadings({k: est(value, 0.3) for k in ANGLE_READINGS}, {}, {}, 1e-9, 2)
+
+    # Errors 0.3 and 0.4 in quadrature: sigma 0.5; rows 1 sigma and 3 sigma off, one without
+    # a paper value.
+    paper = {"a": (40.0, 0.4), "b": (40.0, 0.4), "c": (float("nan"), float("nan"))}
+    out = readings_against_paper({"a": readings(40.5), "b": readings(41.5), "c": readings(9.0)},
+                                 paper)  # fmt: skip
+    got = out["force_carrying"]
+    assert got["rows"] == 2 and got["within_2_sigma"] == 1
+    assert got["z"] == pytest.approx({"a": 1.0, "b": 3.0})
+    assert got["chi2_per_row"] == pytest.approx(5.0)

@@ -1,8 +1,10 @@
 """Script of the Snakemake rule relation: a thin call into isostatic.workflow.jobs.relation."""
 
+from isostatic.experiments.angle_table import paper_values
 from isostatic.experiments.eta_relation import EtaSettings
 from isostatic.experiments.relation_study import RelationSettings
 from isostatic.forcing import ResponseSettings
+from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.jobs.relation import relation_job
 from isostatic.workflow.logs import logged_job
 
@@ -12,6 +14,7 @@ OUTPUTS = ("json", "table", "figure", "estimators_figure", "eta_json", "eta_tabl
 def main(sm) -> None:
     response = dict(sm.params.response)
     response["depths"] = tuple(response["depths"])
+    points = [SweepPoint(**record) for record in sm.params.points]
     with logged_job(sm.log[0], "relation"):
         relation_job(
             dict(zip(sm.params.labels, sm.input.sequential, strict=True)),
@@ -24,6 +27,7 @@ def main(sm) -> None:
             scheduler=sm.config["dask"]["scheduler"],
             log_path=sm.log[0],
             eta=EtaSettings.from_null_stress(sm.params.null_stress),
+            paper={p.id: paper_values(p)[:2] for p in points},
         )
 
 

@@ -33,7 +33,8 @@ Fraction readings (of small / of large free beads with a contact force above ``f
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +47,16 @@ from isostatic.observables.angles import contact_angles, large_beads, mean_downw
 from isostatic.resampling import BootstrapEstimate, bootstrap
 from isostatic.seeding import derive_rng
 
-__all__ = ["ANGLE_READINGS", "FRACTION_READINGS", "AngleReadings", "contact_angle_readings"]
+__all__ = [
+    "ANGLE_READINGS",
+    "FRACTION_READINGS",
+    "AngleReadings",
+    "contact_angle_readings",
+    "pack_readings",
+    "readings_against_paper",
+    "readings_of_responses",
+    "readings_over_packs",
+]
 
 ANGLE_READINGS = (
     "all_contacts",
@@ -111,15 +121,29 @@ def _bead_fractions(net: ContactNetwork, forces: np.ndarray, tol: float) -> np.n
     return np.array([touched[c].mean() if c.any() else np.nan for c in classes])
 
 
-def _pack_readings(net, beads, tol) -> tuple[dict, np.ndarray]:
-    """One pack's angle readings and its (3 readings, small/large) fractions."""
-    solver = ForceSolver(net)
-    loads = np.zeros((beads.size, net.n_beads, 2))
-    loads[np.arange(beads.size), beads, 1] = -1.0
-    f = np.atleast_2d(solver.solve(loads).forces)
-    top = np.zeros((net.n_beads, 2))
-    top[top_surface_beads(net), 1] = -1.0
-    f_top = solver.solve(top).forces
+def pack_readings(
+    net: ContactNetwork, forces: np.ndarray, top_forces: np.ndarray, tol: float
+) -> tuple[dict, np.ndarray]:
+    """One pack's angle readings and force-carrying fractions from its solved loads.
+
+    Parameters
+    ----------
+    net : ContactNetwork
+    forces : ndarray, shape (L, n_contacts)
+        Contact forces of the pack's L unit point loads (per unit applied force).
+    top_forces : ndarray, shape (n_contacts,)
+        Contact forces of the uniform top load (a unit downward force on every top-surface bead).
+    tol : float
+        A contact carries force when ``|f| > tol``.
+
+    Returns
+    -------
+    angles : dict of str to float
+        Degrees, per :data:`ANGLE_READINGS`.
+    fractions : ndarray, shape (3, 2)
+        Small and large free beads carrying force, per :data:`FRACTION_READINGS`.
+    """
+    f = np.atleast_2d(np.asarray(forces, dtype=np.float64))
     free_contact = ~net.fixed[net.contacts].any(axis=1)
     theta = contact_angles(net)
     carrying = (np.abs(f) > tol).any(axis=0)
@@ -142,10 +166,124 @@ def _pack_readings(net, beads, tol) -> tuple[dict, np.ndarray]:
         [
             per_load,
             _bead_fractions(net, carrying.astype(np.float64), 0.5),
-            _bead_fractions(net, f_top, tol),
+            _bead_fractions(net, np.asarray(top_forces, dtype=np.float64), tol),
         ]
     )
     return angles, fractions
+
+
+def _pack_readings(net, beads, tol) -> tuple[dict, np.ndarray]:
+    """One pack's readings, solving its point loads and its uniform top load."""
+    solver = ForceSolver(net)
+    loads = np.zeros((beads.size, net.n_beads, 2))
+    loads[np.arange(beads.size), beads, 1] = -1.0
+    top = np.zeros((net.n_beads, 2))
+    top[top_surface_beads(net), 1] = -1.0
+    return pack_readings(net, solver.solve(loads).forces, solver.solve(top).forces, tol)
+
+
+def readings_over_packs(
+    per_pack: Sequence[tuple[dict, np.ndarray]],
+    *,
+    rng: np.random.Generator,
+    force_tol: float,
+    n_resamples: int = 200,
+) -> AngleReadings:
+    """:class:`AngleReadings` from every pack's :func:`pack_readings`, bootstrapped over packs
+    (packs weighted equally; a reading a pack lacks is left out of its means)."""
+    a = np.asarray([[angles[k] for k in ANGLE_READINGS] for angles, _ in per_pack])  # (P, A)
+    fr = np.asarray([fractions for _, fractions in per_pack])  # (P, 3, 2)
+
+    def over_packs(values: np.ndarray) -> BootstrapEstimate:
+        return bootstrap(
+            lambda u: np.nanmean(values[u]) if np.isfinite(values[u]).any() else np.nan,
+            len(values),
+            n_resamples=n_resamples,
+            rng=rng,
+        )
+
+    return AngleReadings(
+        angles={k: over_packs(a[:, i]) for i, k in enumerate(ANGLE_READINGS)},
+        small_fraction={k: over_packs(fr[:, i, 0]) for i, k in enumerate(FRACTION_READINGS)},
+        large_fraction={k: over_packs(fr[:, i, 1]) for i, k in enumerate(FRACTION_READINGS)},
+        force_tol=float(force_tol),
+        n_packs=len(per_pack),
+    )
+
+
+def readings_of_responses(
+    networks: Sequence[ContactNetwork],
+    responses: Sequence,
+    *,
+    rng: np.random.Generator,
+    force_tol: float = 1e-9,
+    n_resamples: int = 200,
+) -> AngleReadings | None:
+    """:class:`AngleReadings` from responses solved with their forces kept.
+
+    Parameters
+    ----------
+    networks : sequence of ContactNetwork, length P
+    responses : sequence of PackResponses, length P
+        ``pack_responses(..., keep_forces=True, extra_loads=...)`` of each pack, whose first
+        extra load is the uniform top load (as the relation study solves them); the point
+        loads that failed are left out.
+    rng : numpy.random.Generator
+        For the bootstrap over packs.
+    force_tol, n_resamples
+        As in :func:`contact_angle_readings`.
+
+    Returns
+    -------
+    AngleReadings or None
+        None when fewer than 2 packs have their forces.
+    """
+    per_pack = []
+    for net, r in zip(networks, responses, strict=True):
+        if r.forces is None or r.extra_forces is None or not r.ok.any():
+            continue
+        per_pack.append(pack_readings(net, r.forces[r.ok], r.extra_forces[0], force_tol))
+    if len(per_pack) < 2:
+        return None
+    return readings_over_packs(per_pack, rng=rng, force_tol=force_tol, n_resamples=n_resamples)
+
+
+def readings_against_paper(
+    readings: Mapping[str, AngleReadings], paper: Mapping[str, tuple[float, float]]
+) -> dict[str, dict]:
+    """How well each reading of ``<theta>`` reproduces the paper's column.
+
+    Parameters
+    ----------
+    readings : mapping of row label to AngleReadings
+    paper : mapping of row label to (theta, theta_err)
+        The paper's ``<theta>`` and its error (degrees); rows without a finite paper value
+        are left out.
+
+    Returns
+    -------
+    dict of reading name to dict
+        ``rows`` (compared), ``chi2_per_row`` (mean of ``((reading - paper) / sigma)^2`` with
+        ``sigma^2`` the reading's bootstrap error squared plus the paper's),
+        ``within_2_sigma`` (rows with ``|z| <= 2``) and ``z`` per row label.
+    """
+    out: dict[str, dict] = {}
+    for name in ANGLE_READINGS:
+        z = {}
+        for label, r in readings.items():
+            theta, err = paper.get(label, (math.nan, math.nan))
+            est = r.angles[name]
+            sigma = math.hypot(est.error, err)
+            if math.isfinite(theta) and math.isfinite(est.estimate) and sigma > 0:
+                z[label] = (est.estimate - theta) / sigma
+        values = np.array(list(z.values()))
+        out[name] = {
+            "rows": len(z),
+            "chi2_per_row": float(np.mean(values**2)) if z else math.nan,
+            "within_2_sigma": int(np.sum(np.abs(values) <= 2.0)),
+            "z": z,
+        }
+    return out
 
 
 def contact_angle_readings(
@@ -181,29 +319,14 @@ def contact_angle_readings(
     -------
     AngleReadings
     """
-    per_pack_angles, per_pack_fractions = [], []
+    per_pack = []
     for p, net in enumerate(networks):
         rng = derive_rng(seed, *identity, "forcing", p)
         beads = choose_forcings(forcing_candidates(net, settings), settings.forcings, rng)
-        angles, fractions = _pack_readings(net, np.asarray(beads), force_tol)
-        per_pack_angles.append([angles[k] for k in ANGLE_READINGS])
-        per_pack_fractions.append(fractions)
-    a = np.asarray(per_pack_angles)  # (P, readings)
-    fr = np.asarray(per_pack_fractions)  # (P, 3, 2)
-    rng = derive_rng(seed, *identity, "angle_readings")
-
-    def over_packs(values: np.ndarray) -> BootstrapEstimate:
-        return bootstrap(
-            lambda u: np.nanmean(values[u]) if np.isfinite(values[u]).any() else np.nan,
-            len(values),
-            n_resamples=n_resamples,
-            rng=rng,
-        )
-
-    return AngleReadings(
-        angles={k: over_packs(a[:, i]) for i, k in enumerate(ANGLE_READINGS)},
-        small_fraction={k: over_packs(fr[:, i, 0]) for i, k in enumerate(FRACTION_READINGS)},
-        large_fraction={k: over_packs(fr[:, i, 1]) for i, k in enumerate(FRACTION_READINGS)},
-        force_tol=float(force_tol),
-        n_packs=len(networks),
+        per_pack.append(_pack_readings(net, np.asarray(beads), force_tol))
+    return readings_over_packs(
+        per_pack,
+        rng=derive_rng(seed, *identity, "angle_readings"),
+        force_tol=force_tol,
+        n_resamples=n_resamples,
     )

@@ -78,6 +78,7 @@ __all__ = [
     "eta_study",
     "law_summary",
     "phi_and_eta",
+    "phi_eta_responses",
     "row_z",
     "sqrt_estimate",
     "tan_phi_estimate",
@@ -269,6 +270,28 @@ def eta_row(
     return EtaRow(eta, len(per_pack), n_real, n_loc, notes)
 
 
+def phi_eta_responses(
+    networks: Sequence[ContactNetwork],
+    settings: EtaSettings,
+    response: ResponseSettings,
+    *,
+    seed: int,
+    identity: tuple,
+    n_resamples: int,
+) -> tuple[PhiEstimates, EtaRow, list[PackResponses]]:
+    """:func:`phi_and_eta` and the packs' responses with their forces (point loads and the
+    uniform top load), for readings of the same solves."""
+    responses: list[PackResponses] = []
+    phi = ensemble_phi_estimates(
+        networks, response, seed=seed, identity=identity, n_resamples=n_resamples,
+        on_pack=lambda _net, r: responses.append(r), extra_loads=uniform_load,
+    )  # fmt: skip
+    eta = eta_row(
+        networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
+    )
+    return phi, eta, responses
+
+
 def phi_and_eta(
     networks: Sequence[ContactNetwork],
     settings: EtaSettings,
@@ -288,13 +311,8 @@ def phi_and_eta(
     -------
     (PhiEstimates, EtaRow)
     """
-    responses: list[PackResponses] = []
-    phi = ensemble_phi_estimates(
-        networks, response, seed=seed, identity=identity, n_resamples=n_resamples,
-        on_pack=lambda _net, r: responses.append(r), extra_loads=uniform_load,
-    )  # fmt: skip
-    eta = eta_row(
-        networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
+    phi, eta, _ = phi_eta_responses(
+        networks, settings, response, seed=seed, identity=identity, n_resamples=n_resamples
     )
     return phi, eta
 

@@ -20,8 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from isostatic.errors import InsufficientDataError, InvalidArgumentError
-from isostatic.experiments.contact_angle_readings import ANGLE_READINGS
-from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_and_eta
+from isostatic.experiments.contact_angle_readings import (
+    ANGLE_READINGS,
+    AngleReadings,
+    readings_of_responses,
+)
+from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_eta_responses
 from isostatic.experiments.phi_estimators import (
     ESTIMATORS,
     PhiEstimates,
@@ -71,6 +75,10 @@ class RelationRow:
     eta : EtaRow or None
         eta = sigma_xx / sigma_yy of the same packs (point and uniform loads,
         :func:`~isostatic.experiments.eta_relation.eta_row`); None where not measured.
+    readings : AngleReadings or None
+        Every reading of ``<theta>`` and of the force-carrying fractions on the same solves
+        (:func:`~isostatic.experiments.contact_angle_readings.readings_of_responses`); None
+        where eta is not measured (the forces are kept only then).
     """
 
     label: str
@@ -81,6 +89,7 @@ class RelationRow:
     headline: str
     resolved: bool
     eta: EtaRow | None = None
+    readings: AngleReadings | None = None
 
 
 @dataclass(frozen=True)
@@ -152,7 +161,7 @@ def relation_row(
     n_resamples : int
     eta : EtaSettings, optional
         Also measure eta = sigma_xx / sigma_yy on the same solves
-        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`).
+        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`), and the readings of `<theta>`.
 
     Returns
     -------
@@ -165,17 +174,21 @@ def relation_row(
         n_resamples=n_resamples,
         rng=derive_rng(seed, *identity, "theta_bootstrap"),
     )
-    measured = None
+    measured = readings = None
     if eta is None:
         phi = ensemble_phi_estimates(
             networks, settings, seed=seed, identity=identity, n_resamples=n_resamples
         )
     else:
-        phi, measured = phi_and_eta(
+        phi, measured, responses = phi_eta_responses(
             networks, eta, settings, seed=seed, identity=identity, n_resamples=n_resamples
         )
+        readings = readings_of_responses(
+            networks, responses, rng=derive_rng(seed, *identity, "angle_readings"),
+            n_resamples=n_resamples,
+        )  # fmt: skip
     name, _, _, resolved, _ = headline_phi(phi)
-    return RelationRow(label, family, theta, theta_reading, phi, name, resolved, measured)
+    return RelationRow(label, family, theta, theta_reading, phi, name, resolved, measured, readings)
 
 
 def rhombic_ensemble(

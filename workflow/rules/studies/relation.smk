@@ -54,6 +54,7 @@ rule relation:
         "../../envs/isostatic.yaml"
     params:
         labels=lambda wildcards: [p.id for p in named_points("relation", "sequential_points")],
+        points=lambda wildcards: [p.to_dict() for p in named_points("relation", "sequential_points")],
         settings=section("relation", "sequential_points"),
         null_stress=section("null_stress", "sequential_point", "isotropic_point"),
         response=family_response_settings("sequential"),

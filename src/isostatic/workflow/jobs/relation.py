@@ -18,6 +18,11 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
+from isostatic.experiments.contact_angle_readings import (
+    ANGLE_READINGS,
+    FRACTION_READINGS,
+    readings_against_paper,
+)
 from isostatic.experiments.eta_relation import (
     ETA_METHODS,
     EtaSettings,
@@ -52,7 +57,25 @@ TABLE_COLUMNS = (
     "label", "family", "theta_deg", "theta_error_deg", "theta_reading", "phi_deg",
     "phi_error_deg", "phi_estimator", "resolved", "tail_exponent", "error_unit",
     *(f"phi_{name}_deg" for name in ESTIMATORS),
+    "paper_theta_deg", "paper_theta_error_deg",
+    *(f"theta_{name}{e}_deg" for name in ANGLE_READINGS for e in ("", "_error")),
+    *(f"carry_{size}_{name}{e}" for name in FRACTION_READINGS for size in ("small", "large")
+      for e in ("", "_error")),
 )  # fmt: skip
+
+
+def _readings_columns(row, paper: tuple[float, float]) -> dict:
+    """The paper's <theta> and every reading of <theta> and of the force-carrying fractions."""
+    out = {"paper_theta_deg": paper[0], "paper_theta_error_deg": paper[1]}
+    r = row.readings
+    if r is None:
+        return out
+    for name, e in r.angles.items():
+        out[f"theta_{name}_deg"], out[f"theta_{name}_error_deg"] = e.estimate, e.error
+    for size, fractions in (("small", r.small_fraction), ("large", r.large_fraction)):
+        for name, e in fractions.items():
+            out[f"carry_{size}_{name}"], out[f"carry_{size}_{name}_error"] = e.estimate, e.error
+    return out
 
 
 #: Columns of the sqrt(eta)-against-tan(phi) table (data dictionary in docs/tables.md).
@@ -101,8 +124,9 @@ def _write_eta(study: EtaStudy, outputs: Mapping[str, str], provenance: dict) ->
     save_figure(ax.figure, outputs["eta_figure"])
 
 
-def _row_record(row) -> dict:
+def _row_record(row, paper: Mapping[str, tuple[float, float]]) -> dict:
     name, phi, error, resolved, why = headline_phi(row.phi)
+    nan = (float("nan"), float("nan"))
     return {
         "label": row.label,
         "family": row.family,
@@ -123,15 +147,21 @@ def _row_record(row) -> dict:
                 "resolution_deg": row.phi.resolution[k], "status": row.phi.status[k]}
             for k, e in row.phi.estimates.items()
         },
+        **_readings_columns(row, paper.get(row.label, nan)),
     }  # fmt: skip
 
 
-def _write_outputs(study: RelationStudy, outputs: Mapping[str, str], provenance: dict) -> None:
-    records = [_row_record(r) for r in study.rows]
+def _write_outputs(
+    study: RelationStudy, outputs: Mapping[str, str], provenance: dict, paper: Mapping
+) -> None:
+    records = [_row_record(r, paper) for r in study.rows]
     fits = {k: (None if f is None else f.to_dict()) for k, f in study.fits.items()}
+    readings = {r.label: r.readings for r in study.rows if r.readings is not None}
     write_json_atomic(outputs["json"], {
         "headline_rule": HEADLINE_RULE, "headline_estimator": study.headline_estimator,
-        "fits": fits, "fit_failures": study.failures, "rows": records, **provenance,
+        "fits": fits, "fit_failures": study.failures, "rows": records,
+        "theta_readings_against_paper": readings_against_paper(readings, paper),
+        "theta_readings_error_unit": "packs", **provenance,
     })  # fmt: skip
     flat = [
         {**rec, **{f"phi_{k}_deg": v["phi_deg"] for k, v in rec["estimators"].items()}}
@@ -163,10 +193,12 @@ def relation_job(
     scheduler: str | None = None,
     log_path: str | os.PathLike | None = None,
     eta: EtaSettings | None = None,
+    paper: Mapping[str, tuple[float, float]] | None = None,
 ) -> RelationStudy:
     """Read the ensembles, run the study (one task per row, mapped over ``threads`` workers or
     the ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure; with ``eta``
-    also eta_json, eta_table, eta_figure: the null-stress law at every row)."""
+    also eta_json, eta_table, eta_figure: the null-stress law at every row). ``paper`` maps row
+    labels to the paper's ``(<theta>, error)`` for the readings' comparison."""
     with job_logger(log_path) as log:
         sequential = {label: read_ensemble(path) for label, path in sequential_stores.items()}
         log.info(
@@ -182,7 +214,7 @@ def relation_job(
         study = relation_study(rows)
         provenance = {"seed": seed, "code_version": code,
                       "inputs": dict(sequential_stores)}  # fmt: skip
-        _write_outputs(study, outputs, provenance)
+        _write_outputs(study, outputs, provenance, paper or {})
         if eta is not None:
             measured = [(r.label, r.family, r.phi, r.eta) for r in rows if r.eta is not None]
             _write_eta(eta_study(measured), outputs, provenance)
