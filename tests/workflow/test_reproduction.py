@@ -171,6 +171,26 @@ def test_table_reason_from_the_row():
     assert "no peak" in phi.notes and "dominated" in phi.notes
 
 
+def test_reasons_quote_the_headline_and_the_readings_of_theta():
+    # paper: bidisperse 1.4 has <theta> 43.4 +- 0.6; the run's 40.3 differs by ~4 sigma, and
+    # the relation table's readings on the same packs say which reading lies nearest.
+    row = table_row(theta_mean_deg="40.3", theta_err_deg="0.3", phi_deg="80",
+                    phi_headline_deg="42.5", phi_headline_err_deg="2.4",
+                    phi_headline_estimator="depth_fit", phi_headline_resolved="True",
+                    tail_alpha="1.7")  # fmt: skip
+    readings = {row["point"]: {
+        "theta_large_downward_deg": 40.3, "theta_large_downward_error_deg": 0.3,
+        "theta_force_carrying_deg": 43.0, "theta_force_carrying_error_deg": 0.4}}  # fmt: skip
+    theta, phi = rp.table_comparisons([row], PAPER_VALUES, readings)
+    assert theta.status.startswith("differs")
+    assert "large_downward 40.3 +- 0.3" in theta.notes and "nearest: force_carrying" in theta.notes
+    assert "headline rule reads 42.5 +- 2.4 deg (depth_fit)" in phi.notes
+    assert "tail exponent 1.7 < 2" in phi.notes
+    # Without the relation study the reason says what is not known.
+    theta_alone = rp.table_comparisons([row], PAPER_VALUES)[0]
+    assert "not stated" in theta_alone.notes
+
+
 def test_kagome_comparisons():
     rows = [table_row(family="lattice", type="kagome_vertical", value="0.2", theta_mean_deg="59",
                       theta_err_deg="1", phi_deg="50", phi_err_deg="2"), table_row()]  # fmt: skip

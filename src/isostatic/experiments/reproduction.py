@@ -318,27 +318,83 @@ def compare(label: str, paper: PaperValue, measured: Measurement | None) -> Comp
 
 # --------------------------------------------------------------------------- value builders
 TABLE_SOURCE = "results/tables/contact_angle_vs_light_cone.csv"
+#: The relation study's JSON: its rows hold the readings of <theta> quoted in the reasons.
+RELATION_SOURCE = "results/fits/relation_phi_theta.json"
 TABLE_CITE = "paper Table AnglesVsPeakPositions"
 
 
 def _row_reason(row: Mapping[str, Any], prefix: str) -> str:
-    """A measured reason from an angle-table row: a phi fit status other than ok, or a mean
-    dominated by a few realisations."""
+    """A measured reason from an angle-table row for a phi that differs: a phi fit status other
+    than a cone, a mean dominated by a few realisations (with the tail exponent), and what the
+    headline rule reads on the same realisations."""
     reasons = []
     status = str(row.get(f"{prefix}_status", "") or "")
-    if status and status != "ok":
+    if status and status not in ("ok", "two_peaks"):
         reasons.append(f"phi fit status: {status}")
+    tail = _finite(row.get("tail_alpha"))
     if str(row.get("mean_dominated", "")).lower() in ("true", "1"):
-        reasons.append("the mean profile is dominated by a few realisations")
+        reasons.append(
+            f"the mean profile is dominated by a few realisations (tail exponent {tail:.2g})"
+        )
+    elif math.isfinite(tail) and tail < 2:
+        reasons.append(f"tail exponent {tail:.2g} < 2: a few realisations rule the mean profile")
+    headline, err = _finite(row.get("phi_headline_deg")), _finite(row.get("phi_headline_err_deg"))
+    if math.isfinite(headline):
+        flag = (
+            ""
+            if str(row.get("phi_headline_resolved", "")).lower() in ("true", "1")
+            else (", unresolved")
+        )
+        reasons.append(
+            f"the headline rule reads {headline:.1f} +- {err:.1f} deg "
+            f"({row.get('phi_headline_estimator', '')}{flag})"
+        )
     return "; ".join(reasons)
 
 
-def _table_pair(row: Mapping[str, Any], paper: tuple[float, float, float, float], cite: str,
-                source: str) -> list[Comparison]:  # fmt: skip
+#: The readings of <theta> (isostatic.experiments.contact_angle_readings) quoted in a reason.
+READINGS_QUOTED = ("large_downward", "all_contacts", "force_weighted", "force_carrying")
+
+
+def _theta_reason(reading_row: Mapping[str, Any] | None, paper: float, paper_err: float) -> str:
+    """A measured reason for a <theta> that differs: every reading of <theta> on the same packs
+    (the relation table's row) and which lies nearest the paper's value."""
+    if not reading_row:
+        return (
+            "the paper's exact rule for <theta> is not stated; the package reads contacts going "
+            "down from large beads (study relation measures the other readings)"
+        )
+    parts, best = [], None
+    for name in READINGS_QUOTED:
+        v = _finite(reading_row.get(f"theta_{name}_deg"))
+        e = _finite(reading_row.get(f"theta_{name}_error_deg"))
+        if not math.isfinite(v):
+            continue
+        z = (v - paper) / math.hypot(e if math.isfinite(e) else 0.0, paper_err)
+        parts.append(f"{name} {v:.1f} +- {e:.1f} (z {z:+.1f})")
+        if best is None or abs(z) < abs(best[1]):
+            best = (name, z)
+    if not parts:
+        return "no reading of <theta> measured for this row"
+    nearest = f"; nearest: {best[0]}" if best else ""
+    return (
+        "the paper's exact rule for <theta> is not stated; readings on the same packs: "
+        + ", ".join(parts)
+        + nearest
+    )
+
+
+def _table_pair(
+    row: Mapping[str, Any],
+    paper: tuple[float, float, float, float],
+    cite: str,
+    source: str,
+    reading_row: Mapping[str, Any] | None = None,
+) -> list[Comparison]:
     theta, theta_err, phi, phi_err = paper
     point = str(row.get("point", ""))
     theta_m = Measurement(_finite(row.get("theta_mean_deg")), _finite(row.get("theta_err_deg")),
-                          "deg", source)  # fmt: skip
+                          "deg", source, _theta_reason(reading_row, theta, theta_err))  # fmt: skip
     phi_m = Measurement(_finite(row.get("phi_deg")), _finite(row.get("phi_err_deg")), "deg",
                         source, _row_reason(row, "phi"))  # fmt: skip
     return [
@@ -348,17 +404,21 @@ def _table_pair(row: Mapping[str, Any], paper: tuple[float, float, float, float]
 
 
 def table_comparisons(
-    rows: Iterable[Mapping[str, Any]], paper_values: Mapping[tuple[str, str, float], tuple]
+    rows: Iterable[Mapping[str, Any]],
+    paper_values: Mapping[tuple[str, str, float], tuple],
+    readings: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> list[Comparison]:
     """<theta> and phi of each sequential row of the angle table that the paper's Table lists
     (keyed by family, type and alpha as :data:`~isostatic.experiments.angle_table.PAPER_VALUES`),
-    against the paper's values."""
+    against the paper's values. ``readings`` maps point ids to the relation table's rows (the
+    readings of <theta> on the same packs), quoted as the reason where <theta> differs."""
     out = []
     for row in rows:
         key = (str(row.get("family")), str(row.get("type")), _finite(row.get("value")))
         if key[0] != "sequential" or key not in paper_values:
             continue
-        out += _table_pair(row, paper_values[key], TABLE_CITE, TABLE_SOURCE)
+        reading_row = (readings or {}).get(str(row.get("point", "")))
+        out += _table_pair(row, paper_values[key], TABLE_CITE, TABLE_SOURCE, reading_row)
     return out
 
 

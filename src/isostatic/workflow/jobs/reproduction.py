@@ -4,7 +4,8 @@
 
 Read: the angle table (``results/tables/contact_angle_vs_light_cone.csv``), the moduli fit
 (``results/fits/moduli_power_law.json``) and the noise function
-(``results/fits/noise_function.json``), each when present (the moduli fit also gives the
+(``results/fits/noise_function.json``) and the relation study's readings of <theta>
+(``results/fits/relation_phi_theta.json``), each when present (the moduli fit also gives the
 Poisson ratio of Fig. NullStress); and, for every paper item, which of
 its outputs exist (``{point}`` in an output matched against the files present).
 """
@@ -58,8 +59,10 @@ def _comparisons(root: Path) -> dict[str, list[rp.Comparison]]:
     rows = _read_rows(root / rp.TABLE_SOURCE)
     moduli = _read_json(root / rp.MODULI_SOURCE)
     noise = _read_json(root / rp.NOISE_SOURCE)
+    relation = _read_json(root / rp.RELATION_SOURCE) or {}
+    readings = {r["label"]: r for r in relation.get("rows", [])}
     return {
-        "Table:AnglesVsPeakPositions": rp.table_comparisons(rows, PAPER_VALUES),
+        "Table:AnglesVsPeakPositions": rp.table_comparisons(rows, PAPER_VALUES, readings),
         "Fig:KagomeAngles": rp.kagome_comparisons(rows),
         "Fig:ModulusDecay": rp.moduli_comparisons(moduli) if moduli else [],
         "Fig:NoiseFunction": rp.noise_comparisons(noise) if noise else [],
