@@ -53,3 +53,26 @@ def test_heavy_tails_switch_the_headline_to_a_robust_estimator():
     heavy = type(est.tail)(**{**est.tail.__dict__, "alpha": 1.2, "dominated": True})
     name, *_ = headline_phi(type(est)(**{**est.__dict__, "tail": heavy}))
     assert name in ("median_profile_peak", "trimmed_mean_profile_peak")
+
+
+def test_packs_needed_for_a_3_degree_headline():
+    # The pack-bootstrap part of the error falls like P^-1/2, the bin resolution does not.
+    import dataclasses
+
+    from isostatic.experiments.phi_estimators import packs_for_resolution
+    from isostatic.resampling import BootstrapEstimate
+
+    base = _ensemble(30.0, 0.3)
+    name = headline_phi(base)[0]
+
+    def with_error(boot, res):
+        e = base.estimates[name]
+        est = {**base.estimates, name: dataclasses.replace(e, error=boot)}
+        return dataclasses.replace(base, estimates=est, resolution={**base.resolution, name: res})
+
+    assert isinstance(base.estimates[name], BootstrapEstimate) and base.n_packs == 4
+    # boot 6 deg, resolution 0: 4 packs x (6 / 3)^2 = 16 packs.
+    assert packs_for_resolution(with_error(6.0, 0.0)) == 16.0
+    # resolution 1.8: 4 x 36 / (9 - 3.24) = 25 packs.
+    assert packs_for_resolution(with_error(6.0, 1.8)) == 25.0
+    assert packs_for_resolution(with_error(6.0, 3.0)) == float("inf")

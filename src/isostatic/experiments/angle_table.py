@@ -34,6 +34,7 @@ from isostatic.experiments.phi_estimators import (
     PhiEstimates,
     compare_phi_estimators,
     headline_phi,
+    packs_for_resolution,
 )
 from isostatic.network import ContactNetwork
 from isostatic.observables.light_cone import (
@@ -121,7 +122,7 @@ TABLE_COLUMNS = (
     "placement", "floor",
     "theta_mean_deg", "theta_err_deg", "theta_rule", "theta_all_deg", "theta_all_err_deg",
     "phi_headline_deg", "phi_headline_err_deg", "phi_headline_estimator",
-    "phi_headline_resolved", "phi_headline_reason",
+    "phi_headline_resolved", "phi_headline_reason", "phi_headline_packs_needed",
     "phi_deg", "phi_err_deg", "phi_status", "phi_estimator", "phi_error_unit",
     "phi_median_deg", "phi_median_err_deg", "phi_median_status",
     "phi_depths_deg", "phi_depths_err_deg", "phi_depths_chi2_dof", "phi_depths_used",
@@ -552,6 +553,7 @@ def _phi_columns(responses, attrs, rows, seed, kind) -> dict[str, Any]:
         out = {"phi_headline_deg": math.nan, "phi_headline_err_deg": math.nan,
                "phi_headline_estimator": "", "phi_headline_resolved": False,
                "phi_headline_reason": "needs multi-depth profiles of >= 2 packs",
+               "phi_headline_packs_needed": math.nan,
                **_cone_columns("phi", light_cone_fit(responses, attrs, seed, kind, rows=rows,
                                                      estimates=None)),
                **_cone_columns("phi_median", light_cone_fit(
@@ -566,6 +568,7 @@ def _phi_columns(responses, attrs, rows, seed, kind) -> dict[str, Any]:
     return {
         "phi_headline_deg": phi, "phi_headline_err_deg": err, "phi_headline_estimator": name,
         "phi_headline_resolved": resolved, "phi_headline_reason": why,
+        "phi_headline_packs_needed": packs_for_resolution(est),
         **_estimate_columns("phi", est, "mean_profile_peak"),
         **_estimate_columns("phi_median", est, "median_profile_peak"),
         **_depth_columns(None, median_depths),
@@ -727,6 +730,16 @@ _MARKDOWN_NOTE = (
 )
 
 
+def _unresolved(row: Mapping[str, Any]) -> str:
+    """The headline's flag in the Markdown table: empty, or unresolved with the packs needed."""
+    if row["phi_headline_resolved"]:
+        return ""
+    n = float(row.get("phi_headline_packs_needed", math.nan))
+    if math.isfinite(n):
+        return f" (unresolved; ~{n:.0f} packs for 3 deg)"
+    return " (unresolved; the bin resolution exceeds 3 deg)" if n == math.inf else " (unresolved)"
+
+
 def angle_table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """The angle table as Markdown (rounded), with a note on every estimator and error."""
     lines = ["| " + " | ".join(_MARKDOWN_HEAD) + " |", "|" + "---|" * len(_MARKDOWN_HEAD)]
@@ -750,7 +763,7 @@ def angle_table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
             _fmt(r["theta_mean_deg"], r["theta_err_deg"]), r["theta_rule"],
             _fmt(r["theta_all_deg"], r["theta_all_err_deg"]),
             _fmt(r["phi_headline_deg"], r["phi_headline_err_deg"])
-            + ("" if r["phi_headline_resolved"] else " (unresolved)"),
+            + _unresolved(r),
             r["phi_headline_estimator"] or "-",
             cone(r["phi_deg"], r["phi_err_deg"], r["phi_status"]),
             f"{r['phi_estimator']} (error over {r['phi_error_unit']})",

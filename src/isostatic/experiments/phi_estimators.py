@@ -52,6 +52,7 @@ __all__ = [
     "compare_phi_estimators",
     "ensemble_phi_estimates",
     "headline_phi",
+    "packs_for_resolution",
 ]
 
 ESTIMATORS = (
@@ -284,6 +285,35 @@ def headline_phi(phi: PhiEstimates) -> tuple[str, float, float, bool, str]:
     error = float(np.hypot(est.error, phi.resolution[name]))
     resolved = bool(np.isfinite(error) and error <= RESOLVED_ERROR_DEG)
     return name, float(est.estimate), error, resolved, why
+
+
+def packs_for_resolution(phi: PhiEstimates, target: float = RESOLVED_ERROR_DEG) -> float:
+    """Packs the ensemble would need for its headline error to reach ``target`` (degrees).
+
+    The headline error is the bootstrap over packs, which falls like ``P^-1/2`` for independent
+    packs, and the bin resolution, which does not:
+    ``P_needed = P (boot / sqrt(target^2 - resolution^2))^2``.
+
+    Parameters
+    ----------
+    phi : PhiEstimates
+    target : float
+        Degrees.
+
+    Returns
+    -------
+    float
+        ``ceil`` of that pack count (at most the current count when already resolved); ``inf``
+        when the bin resolution alone exceeds ``target`` (a finer ``response.bin_width`` is
+        needed), NaN without a finite headline.
+    """
+    name, value, _, _, _ = headline_phi(phi)
+    boot, res = phi.estimates[name].error, phi.resolution[name]
+    if not (np.isfinite(value) and np.isfinite(boot) and np.isfinite(res)):
+        return float("nan")
+    if res >= target:
+        return float("inf")
+    return float(np.ceil(phi.n_packs * boot**2 / (target**2 - res**2)))
 
 
 def ensemble_phi_estimates(
