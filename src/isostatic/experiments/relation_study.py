@@ -290,11 +290,6 @@ def relation_study(rows: Sequence[RelationRow], *, resolved_only: bool = True) -
     return RelationStudy(tuple(rows), fits, headline, failures)
 
 
-def relation_fit_of(study: RelationStudy) -> RelationFit | None:
-    """The headline estimator's fit."""
-    return study.fits.get(study.headline_estimator)
-
-
 @dataclass(frozen=True)
 class RelationSettings:
     """What the relation study builds beside the sweep's own ensembles (config ``relation:``).
