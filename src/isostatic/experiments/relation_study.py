@@ -32,7 +32,7 @@ from isostatic.experiments.phi_estimators import (
     ensemble_phi_estimates,
     headline_phi,
 )
-from isostatic.experiments.relation import RelationFit, fit_relation
+from isostatic.experiments.relation import fit_relation
 from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
 from isostatic.observables.angles import contact_angles, mean_downward_angle
