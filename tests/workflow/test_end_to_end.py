@@ -67,7 +67,7 @@ DEPTH = 3.0
 #: Every study, the opt-in benchmarks too, so that the run covers every rule.
 ALL_STUDIES = [
     "null_stress", "contact_swaps", "contact_angles", "cluster_pull", "annealing", "null_space",
-    "density_of_states", "speed_accuracy", "ensemble_size", "pack_building",
+    "density_of_states", "speed_accuracy", "ensemble_size", "pack_building", "relation",
 ]  # fmt: skip
 SEQ = "sequential/bidisperse_alpha1.4_N80"
 ISO = "isotropic/alpha1.4_N48"
@@ -132,6 +132,17 @@ def tiny_config() -> dict:
             "kagome_points": ["lattice/kagome_horizontal_beta0.2_N105"],
         },
         "cluster_pull": {"point": ISO, "packs": 1, "null_space": 2},
+        # Two rhombic lattices, one swapped ensemble and the sequential point, a few packs each.
+        "relation": {
+            "sequential_points": [SEQ],
+            "bond_angles": [35, 55],
+            "lattice_n_beads": 200,
+            "lattice_packs": 2,
+            "swap_base": SEQ,
+            "swap_targets": [20],
+            "swap_packs": 2,
+            "n_resamples": 10,
+        },
         # The stress ratios keep w_ratio from the walls: small packs need a small w.
         "null_stress": {
             "sequential_point": SEQ,
