@@ -6,7 +6,7 @@ Run: ``python benchmarks/bench_annealing.py [--quick] [--skip-dense]``. Writes
 ``--search [SIZES]`` (issue 12) instead measures the search itself against N: for each size the
 packs ``jammed(N, 1.4, seed)`` of :data:`SEARCH_PLAN` (cached as npz under ``--cache``, default
 ``/tmp/isostatic_packs``: an N = 2,048 pack costs about a minute to build) go through
-:func:`isostatic.workflow.jobs.annealing.annealing_study` with starts every 2 d (at most the
+:func:`isostatic.experiments.annealing.annealing_study` with starts every 2 d (at most the
 plan's number per pack) and :data:`SEARCH_OPTIONS`; it writes
 ``benchmarks/results/bench_annealing_search.json`` (the study's summary per N, with process CPU
 times) and the chart ``benchmarks/results/annealing_search.png`` (fraction of starts reaching a
@@ -253,8 +253,8 @@ def search_rows(summaries: dict, label: str = "") -> list[dict]:
 
 
 def search_benchmark(sizes, cache: Path) -> dict:
+    from isostatic.experiments.annealing import annealing_study
     from isostatic.forcing import ResponseSettings
-    from isostatic.workflow.jobs.annealing import annealing_study
 
     settings = ResponseSettings(depth=5.0, forcings=10, rule="interior", floor_margin=2.0,
                                 cluster=True)  # fmt: skip
@@ -321,7 +321,7 @@ def structural_agreement(net, steps: int = 300, every: int = 5) -> dict:
 
 
 def structural_benchmark(sizes, cache: Path) -> dict:
-    from isostatic.workflow.jobs.annealing import annealing_study
+    from isostatic.experiments.annealing import annealing_study
 
     out = {"options": STRUCTURAL_OPTIONS, "plan": {}, "summary": {}, "cpu_seconds": {},
            "agreement": {}, "choices": {}}  # fmt: skip

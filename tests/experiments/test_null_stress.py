@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from isostatic.errors import InsufficientDataError, IsostaticError
+from isostatic.experiments import serial_map
 from isostatic.experiments import stress_ratios as sr
 from isostatic.experiments.null_stress import (
     NullStressSettings,
     light_cone_phi,
     null_stress,
     poisson_ratio,
-    serial_map,
 )
 from isostatic.forcing import ResponseSettings
 from isostatic.observables.stress_maps import StressSum

@@ -223,8 +223,8 @@ def test_moduli_jobs_write_json_and_figure(tmp_path):
 
 
 def test_nonrattler_sizes_are_group_means():
+    from isostatic.experiments.moduli import nonrattler_sizes
     from isostatic.statistics import fit_power_law
-    from isostatic.workflow.jobs.moduli import nonrattler_sizes
 
     req = np.array([64, 64, 128, 128, 128], dtype=float)
     kept = np.array([62, 60, 125, 122, 122], dtype=float)

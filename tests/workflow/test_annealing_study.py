@@ -6,16 +6,16 @@ import json
 
 import pytest
 
-from isostatic.experiments.annealing import annealing_study
-from isostatic.forcing import ResponseSettings
-from isostatic.packs.jammed import jammed
-from isostatic.workflow.jobs.annealing import (
+from isostatic.experiments.annealing import (
     AnnealingStudy,
     AnnealRun,
     PackChoice,
-    run_annealing_job,
+    annealing_study,
     start_heights,
 )
+from isostatic.forcing import ResponseSettings
+from isostatic.packs.jammed import jammed
+from isostatic.workflow.jobs.annealing import run_annealing_job
 from isostatic.workflow.stores import write_ensemble
 
 HEIGHTS = (0.0, 0.5)

@@ -9,21 +9,23 @@ import math
 import numpy as np
 import pytest
 
-from isostatic.experiments.contact_swaps import sequential_swaps
+from isostatic.experiments.contact_swaps import (
+    ISOTROPIC_EXPERIMENTS,
+    SEQUENTIAL_EXPERIMENTS,
+    SwapSettings,
+    sequential_swaps,
+)
 from isostatic.forcing import ResponseSettings
 from isostatic.packs import sequential
 from isostatic.packs.jammed import jammed
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.jobs.contact_swaps import (
-    ISOTROPIC_EXPERIMENTS,
-    SEQUENTIAL_EXPERIMENTS,
-    SwapSettings,
     run_isotropic_swaps,
     run_sequential_swaps,
     summary_job,
 )
-from isostatic.workflow.jobs.respond import ResponseFailureError, read_responses
-from isostatic.workflow.stores import write_ensemble
+from isostatic.workflow.jobs.respond import ResponseFailureError
+from isostatic.workflow.stores import read_responses, write_ensemble
 
 SWAP = SwapSettings(packs=2, forcings_per_pack=4, bins=45, neighbour_factor=1.6,
                     hyperstatic_factor=1.15, hyperstatic_neighbour_factor=1.3, stop_rate=0.02,
@@ -119,7 +121,7 @@ def test_failure_rate_above_the_limit_is_refused(ensembles, tmp_path):
 
 
 def test_angle_figures_job_writes_figures_and_record(ensembles, outputs, tmp_path):
-    from isostatic.workflow.jobs.contact_swaps import angle_figures_job
+    from isostatic.workflow.jobs.angle_figures import angle_figures_job
 
     root, _ = ensembles
     _, stores, _, _ = outputs

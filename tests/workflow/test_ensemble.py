@@ -12,19 +12,24 @@ import pytest
 from scipy.spatial import Delaunay
 
 from isostatic.errors import ConvergenceError
+from isostatic.experiments.ensemble import (
+    BUILDERS,
+    EnsembleFailureError,
+    build_pack,
+    builder_for,
+)
+from isostatic.experiments.ensemble import pack_seed_sequence as _pack_seed_sequence
 from isostatic.network import ContactNetwork
 from isostatic.seeding import as_generator, derive_seed_sequence
 from isostatic.workflow.config import SweepPoint, point_by_id, validate_config
-from isostatic.workflow.jobs.build import (
-    BUILDERS,
-    EnsembleFailureError,
-    build_ensemble,
-    build_pack,
-    builder_for,
-    pack_seed_sequence,
-    run_build_job,
-)
+from isostatic.workflow.jobs.build import build_ensemble, run_build_job
 from isostatic.workflow.stores import is_complete, read_attrs, read_ensemble, read_scalars
+
+
+def pack_seed_sequence(seed, point, k):
+    """The SeedSequence of pack ``k`` of ``point`` (its family and parameters)."""
+    return _pack_seed_sequence(seed, point.family, point.parameters, k)
+
 
 # Dask workers are separate processes: send this module's toy builders by value.
 cloudpickle.register_pickle_by_value(sys.modules[__name__])

@@ -9,18 +9,17 @@ import math
 import numpy as np
 import pytest
 
-from isostatic.packs.jammed import default_tolerances as jammed_default_tolerances
-from isostatic.packs.sequential import sequential
-from isostatic.workflow.jobs.ensemble_size import ensemble_size_job, point_costs, read_benchmark
-from isostatic.workflow.jobs.pack_building import (
+from isostatic.experiments.ensemble_size import point_costs
+from isostatic.experiments.pack_building import (
     build_settings,
-    pack_building_job,
-    pack_building_study,
     settings_for_size,
     summarise_pack_building,
 )
-from isostatic.workflow.jobs.respond import RESPONSE_SCHEMA
-from isostatic.workflow.stores import write_arrays, write_ensemble
+from isostatic.packs.jammed import default_tolerances as jammed_default_tolerances
+from isostatic.packs.sequential import sequential
+from isostatic.workflow.jobs.ensemble_size import ensemble_size_job, read_benchmark
+from isostatic.workflow.jobs.pack_building import pack_building_job, pack_building_study
+from isostatic.workflow.stores import RESPONSE_SCHEMA, write_arrays, write_ensemble
 from synthetic_profiles import DEPTH, synthetic_profiles
 
 
@@ -129,20 +128,3 @@ def test_pack_building_job_writes_chart_and_json(tmp_path):
     assert png.stat().st_size > 20_000
 
 
-def test_workflow_inputs_of_a_sweep_point():
-    from pathlib import Path
-
-    import yaml
-
-    from isostatic.workflow.config import sweep_points, validate_config
-    from isostatic.workflow.jobs.ensemble_size import ensemble_size_inputs
-
-    with open(Path(__file__).resolve().parents[2] / "config.yaml") as fh:
-        config = validate_config(yaml.safe_load(fh))
-    points = {p.id: p for p in sweep_points(config) if p.family in ("sequential", "lattice")}
-    for pid, point in points.items():
-        got = ensemble_size_inputs(point)
-        assert got["response"] == f"results/responses/{pid}.zarr"
-        assert got["respond_benchmark"] == f"results/benchmarks/respond/{pid}.tsv"
-        expected = point.parameters.get("dispersity", point.parameters.get("kind"))
-        assert got["kind"] == expected

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from isostatic.experiments.angle_table import PAPER_VALUES
 from isostatic.forcing import ResponseSettings, choose_forcings, forcing_candidates
 from isostatic.network import ContactNetwork, minimum_image
 from isostatic.observables.realisations import common_x_range, pack_responses
@@ -17,19 +18,19 @@ from isostatic.packs.sequential import sequential
 from isostatic.seeding import derive_rng
 from isostatic.workflow.config import point_by_id, validate_config
 from isostatic.workflow.jobs.analyse import (
-    PAPER_VALUES,
     angle_table_job,
     light_cone_job,
     noise_function_job,
     response_map_job,
 )
-from isostatic.workflow.jobs.respond import (
-    ResponseFailureError,
+from isostatic.workflow.jobs.respond import ResponseFailureError, run_response_job
+from isostatic.workflow.stores import (
+    read_arrays,
     read_responses,
-    run_response_job,
+    write_arrays,
+    write_ensemble,
     write_responses,
 )
-from isostatic.workflow.stores import read_arrays, write_arrays, write_ensemble
 
 
 def small_pack(seed: int = 1, n: int = 80, width: float = 9.0) -> ContactNetwork:

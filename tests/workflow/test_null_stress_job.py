@@ -1,4 +1,5 @@
-"""The null_stress and pull_at_angle jobs on tiny stores (isostatic.workflow.jobs.null_stress)."""
+"""The null_stress and pull_at_angle jobs on tiny stores (isostatic.workflow.jobs.null_stress,
+isostatic.workflow.jobs.pull_at_angle)."""
 
 from __future__ import annotations
 
@@ -9,17 +10,14 @@ import math
 import numpy as np
 import pytest
 
+from isostatic.experiments.null_stress import NullStressSettings
 from isostatic.forcing import ResponseSettings
 from isostatic.packs.jammed import jammed
 from isostatic.packs.sequential import sequential
 from isostatic.workflow.config import SweepPoint, validate_config
 from isostatic.workflow.jobs.moduli import run_moduli_job
-from isostatic.workflow.jobs.null_stress import (
-    NullStressSettings,
-    choose_points,
-    run_null_stress_job,
-    run_pull_at_angle_job,
-)
+from isostatic.workflow.jobs.null_stress import run_null_stress_job
+from isostatic.workflow.jobs.pull_at_angle import run_pull_at_angle_job
 from isostatic.workflow.stores import read_arrays, write_ensemble
 
 SEQ = SweepPoint(
@@ -154,7 +152,7 @@ def test_pull_at_angle_job(stores, tmp_path):
         assert t["dof"] == len(SETTINGS.angles) - 1 and 0.0 <= t["p_value"] <= 1.0
 
 
-def test_choose_points_defaults_and_settings_from_config():
+def test_settings_from_config():
     config = validate_config(
         {
             "seed": 1,
@@ -164,11 +162,6 @@ def test_choose_points_defaults_and_settings_from_config():
             },
         }
     )
-    s, i = choose_points(config)
-    assert s.parameters["alpha"] == 1.4
-    assert i.parameters["n_beads"] == 256  # nearest 500: |256 - 500| < |1024 - 500|
     settings = NullStressSettings.from_config(config)
     assert settings.angles == (0.0, 15.0, 30.0, 45.0, 60.0)
     assert settings.w_map == 1.0 and settings.w_ratio == 4.0
-    with pytest.raises(ValueError, match="not a isotropic point"):
-        choose_points({**config, "null_stress": {"isotropic_point": s.id}})

@@ -1,7 +1,7 @@
 """One real build per family at tiny N through the build job's task (issue 17, "Real builders").
 
 The ensemble tests in ``test_ensemble.py`` replace every family adapter with a toy builder; here
-:func:`isostatic.workflow.jobs.build.build_pack` runs the registered builder of each family
+:func:`isostatic.experiments.ensemble.build_pack` runs the registered builder of each family
 (sequential N = 40, lattice N = 60, isotropic N = 32), the pack is written to an ensemble store
 and read back, and its counting is checked independently of the builder's own bookkeeping:
 
@@ -18,11 +18,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from isostatic.experiments.ensemble import build_pack, builder_for
 from isostatic.mechanics.matrices import contact_matrix
 from isostatic.mechanics.rank import floppy_mode_count, null_space_dimension
 from isostatic.network import ContactNetwork, minimum_image
 from isostatic.workflow.config import point_by_id, validate_config
-from isostatic.workflow.jobs.build import build_pack, builder_for
 from isostatic.workflow.stores import read_ensemble, write_ensemble
 
 SEED = 2012

@@ -17,11 +17,11 @@ from isostatic.mechanics.solvers import ForceSolver
 from isostatic.observables.realisations import pack_responses
 from isostatic.packs.hyperstatic import nearest_neighbour_contacts
 from isostatic.packs.jammed import jammed
-from isostatic.workflow.config import point_by_id, sweep_points, validate_config
+from isostatic.workflow.config import point_by_id, validate_config
 from isostatic.workflow.jobs.analyse import hard_top_job
-from isostatic.workflow.jobs.respond import read_responses, run_isotropic_job
-from isostatic.workflow.jobs.spectrum import density_of_states_job, dos_point
-from isostatic.workflow.stores import write_ensemble
+from isostatic.workflow.jobs.respond import run_isotropic_job
+from isostatic.workflow.jobs.spectrum import density_of_states_job
+from isostatic.workflow.stores import read_responses, write_ensemble
 from networks import dense_min_norm
 
 POINT = "isotropic/alpha1.4_N64"
@@ -118,16 +118,6 @@ def test_hyperstatic_ceiling_experiment_on_tiny_packs(tmp_path, packs):
     assert record["hyperstatic_hard_ceiling"]["n_realisations"] == 6
     assert record["hyperstatic_hard_ceiling"]["mean_coordination"] > 5.0
     assert png.stat().st_size > 10_000
-
-
-def test_dos_point_is_the_largest_isotropic_point_within_the_dense_limit():
-    config = validate_config(
-        {"seed": 1, "sweep": {"isotropic": {"alpha": [1.4], "n_beads": [64, 1024, 4096]}}}
-    )
-    points = sweep_points(config)
-    assert dos_point(points).parameters["n_beads"] == 1024  # 2 x 4096 > 4000
-    assert dos_point(points, max_rows=200).parameters["n_beads"] == 64
-    assert dos_point(points, max_rows=100) is None
 
 
 def test_dos_job_on_a_tiny_store_ceiling_removes_the_floor_zero_modes(tmp_path, packs):

@@ -102,7 +102,7 @@ def test_deleted_int_and_string_chunks_read_as_sentinels_in_plain_zarr(store):
 
 
 def test_deleted_profile_chunk_of_a_response_store(tmp_path):
-    from isostatic.workflow.jobs.respond import read_responses
+    from isostatic.workflow.stores import read_responses
 
     rng = np.random.default_rng(0)
     path = write_arrays(

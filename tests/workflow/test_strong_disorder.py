@@ -8,8 +8,8 @@ from isostatic.experiments.angle_table import angle_table_row
 from isostatic.forcing import ResponseSettings
 from isostatic.workflow.config import sweep_points, validate_config
 from isostatic.workflow.jobs.build import run_build_job
-from isostatic.workflow.jobs.respond import read_responses, run_response_job
-from isostatic.workflow.stores import read_ensemble
+from isostatic.workflow.jobs.respond import run_response_job
+from isostatic.workflow.stores import read_ensemble, read_responses
 
 
 @pytest.mark.parametrize("beta", [0.5, 1.0])

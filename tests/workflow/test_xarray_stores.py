@@ -19,9 +19,6 @@ from isostatic.network import ContactNetwork
 from isostatic.observables.realisations import PackResponses
 from isostatic.workflow import readers
 from isostatic.workflow.identity import StoreIdentityError
-from isostatic.workflow.jobs.null_stress import STORE_SCHEMA as JOB_NULL_STRESS_SCHEMA
-from isostatic.workflow.jobs.respond import RESPONSE_SCHEMA as JOB_RESPONSE_SCHEMA
-from isostatic.workflow.jobs.respond import write_responses
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.stores import (
     NULL_STRESS_SCHEMA,
@@ -30,6 +27,7 @@ from isostatic.workflow.stores import (
     array_layout,
     write_arrays,
     write_ensemble,
+    write_responses,
 )
 
 ATTRS = {"family": "toy", "parameters": {"n": 3}, "config_seed": 4, "point_id": "toy/n3"}
@@ -96,7 +94,7 @@ def stores(tmp_path_factory):
         maps[f"{name}/sigma"] = np.arange(ny * nx * 4, dtype=np.float64).reshape(ny, nx, 2, 2)
         maps[f"{name}/count"] = np.full((ny, nx), 7, dtype=np.int64)
     stress = write_arrays(
-        root / "maps.zarr", maps, {"config_seed": 4}, schema=JOB_NULL_STRESS_SCHEMA
+        root / "maps.zarr", maps, {"config_seed": 4}, schema=NULL_STRESS_SCHEMA
     )
     generic = write_arrays(
         root / "g.zarr",
@@ -110,11 +108,6 @@ def stores(tmp_path_factory):
         "stress": (stress, maps),
         "generic": (generic, None),
     }
-
-
-def test_the_jobs_name_the_schemas_the_layout_table_knows():
-    assert JOB_RESPONSE_SCHEMA == RESPONSE_SCHEMA
-    assert JOB_NULL_STRESS_SCHEMA == NULL_STRESS_SCHEMA
 
 
 def test_every_array_of_every_store_has_dimension_names(stores):

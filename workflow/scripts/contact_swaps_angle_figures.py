@@ -1,6 +1,6 @@
-"""Script of the Snakemake rule angle_figures (isostatic.workflow.jobs.contact_swaps)."""
+"""Script of the Snakemake rule angle_figures (isostatic.workflow.jobs.angle_figures)."""
 
-from isostatic.workflow.jobs.contact_swaps import angle_figures_job
+from isostatic.workflow.jobs.angle_figures import angle_figures_job
 from isostatic.workflow.logs import logged_job
 
 

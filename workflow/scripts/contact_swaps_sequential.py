@@ -1,12 +1,9 @@
 """Script of the Snakemake rule contact_swaps_sequential (isostatic.workflow.jobs.contact_swaps)."""
 
+from isostatic.experiments.contact_swaps import SEQUENTIAL_EXPERIMENTS, SwapSettings
 from isostatic.forcing import ResponseSettings
 from isostatic.workflow.config import SweepPoint
-from isostatic.workflow.jobs.contact_swaps import (
-    SEQUENTIAL_EXPERIMENTS,
-    SwapSettings,
-    run_sequential_swaps,
-)
+from isostatic.workflow.jobs.contact_swaps import run_sequential_swaps
 from isostatic.workflow.logs import logged_job
 
 

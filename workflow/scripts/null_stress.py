@@ -1,8 +1,9 @@
 """Snakemake rule null_stress: a thin call into isostatic.workflow.jobs.null_stress."""
 
+from isostatic.experiments.null_stress import NullStressSettings
 from isostatic.forcing import ResponseSettings
 from isostatic.workflow.config import SweepPoint
-from isostatic.workflow.jobs.null_stress import NullStressSettings, run_null_stress_job
+from isostatic.workflow.jobs.null_stress import run_null_stress_job
 from isostatic.workflow.logs import logged_job
 
 

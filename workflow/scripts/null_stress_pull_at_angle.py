@@ -1,8 +1,9 @@
-"""Snakemake rule pull_at_angle: a thin call into isostatic.workflow.jobs.null_stress."""
+"""Snakemake rule pull_at_angle: a thin call into isostatic.workflow.jobs.pull_at_angle."""
 
+from isostatic.experiments.null_stress import NullStressSettings
 from isostatic.forcing import ResponseSettings
 from isostatic.workflow.config import SweepPoint
-from isostatic.workflow.jobs.null_stress import NullStressSettings, run_pull_at_angle_job
+from isostatic.workflow.jobs.pull_at_angle import run_pull_at_angle_job
 from isostatic.workflow.logs import logged_job
 
 

@@ -268,7 +268,7 @@ def response_statistics(
     ----------
     responses : mapping label -> (arrays, attrs)
         The arrays and attributes of response stores
-        (:func:`~isostatic.workflow.jobs.respond.read_responses`) with ``point_projection``
+        (:func:`~isostatic.workflow.stores.read_responses`) with ``point_projection``
         and ``floppy_modes``; ``attrs`` may carry ``path``.
 
     Returns

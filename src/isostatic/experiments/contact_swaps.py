@@ -76,6 +76,8 @@ from isostatic.observables.realisations import PackResponses, common_x_range, pa
 from isostatic.resampling import bootstrap, rows_of_units
 from isostatic.seeding import derive_rng, derive_seed_sequence
 
+from . import serial_map
+
 __all__ = [
     "CURVE_BLOCK",
     "ISOTROPIC_EXPERIMENTS",
@@ -125,11 +127,6 @@ CONE_RESAMPLES = 200
 KAGOME_WINDOW_DEG = (15.0, 75.0)
 
 Mapper = Callable[[Callable[..., Any], Sequence[tuple]], list]
-
-
-def _serial(func: Callable[..., Any], arguments: Sequence[tuple]) -> list:
-    """The default mapper: the tasks one after the other, in order."""
-    return [func(*a) for a in arguments]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -463,7 +460,7 @@ def sequential_swaps(
     x_range = common_x_range(list(networks), settings.bin_width)
     args = [(net, int(p), settings, x_range, int(seed), point_id, swap)
             for net, p in zip(networks, pack_indices, strict=True)]  # fmt: skip
-    packs = (mapper or _serial)(swap_sequential_pack, args)
+    packs = (mapper or serial_map)(swap_sequential_pack, args)
     return SwapRun(point_id, SEQUENTIAL_EXPERIMENTS, tuple(packs))
 
 
@@ -486,7 +483,7 @@ def isotropic_swaps(
     x_range = common_x_range(list(networks), settings.bin_width)
     args = [(net, int(p), settings, x_range, int(seed), point_id, swap, target)
             for net, p in zip(networks, pack_indices, strict=True)]  # fmt: skip
-    packs = (mapper or _serial)(swap_isotropic_pack, args)
+    packs = (mapper or serial_map)(swap_isotropic_pack, args)
     return SwapRun(point_id, ISOTROPIC_EXPERIMENTS, tuple(packs), target)
 
 

@@ -74,6 +74,7 @@ from isostatic.observables.stress_maps import (
 )
 from isostatic.seeding import derive_rng
 
+from . import serial_map
 from .stress_ratios import (
     ERROR_UNIT,
     bootstrap_means,
@@ -97,7 +98,6 @@ __all__ = [
     "map_summary",
     "null_stress",
     "poisson_ratio",
-    "serial_map",
 ]
 
 #: The paper's numbers (Sec. V, Fig. NullStress caption; Fig. PullAtAngle; Fig. ModulusDecay).
@@ -188,12 +188,6 @@ class NullStressResult:
     failures: dict[str, list]
     skipped_isotropic: list[tuple[int, str]]
     seconds_cpu_tasks: float
-
-
-def serial_map(func: Callable[..., Any], arguments: Sequence[tuple]) -> list[Any]:
-    """``[func(*a) for a in arguments]``: the default ``map_fn`` of the experiments (the
-    workflow passes :func:`isostatic.workflow.tasks.map_tasks`, one task per pack)."""
-    return [func(*a) for a in arguments]
 
 
 # ------------------------------------------------------------------------------ inputs
@@ -550,7 +544,8 @@ def null_stress(
     moduli_source, light_cone_source : str
         Where the inputs came from (recorded).
     map_fn : callable
-        ``map_fn(func, arguments) -> list`` runs one task per pack (:func:`serial_map`).
+        ``map_fn(func, arguments) -> list`` runs one task per pack
+        (:func:`isostatic.experiments.serial_map`).
 
     Returns
     -------

@@ -36,7 +36,8 @@ from isostatic.observables.stress_maps import (
 from isostatic.resampling import bootstrap
 from isostatic.seeding import derive_rng
 
-from .null_stress import PAPER, NullStressSettings, choose_beads, serial_map
+from . import serial_map
+from .null_stress import PAPER, NullStressSettings, choose_beads
 
 __all__ = ["ERROR_UNIT", "PullAtAngleResult", "pull_at_angle", "pull_task"]
 

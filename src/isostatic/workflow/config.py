@@ -45,7 +45,6 @@ __all__ = [
     "SCHEMA_PATH",
     "SweepPoint",
     "default_config",
-    "default_sequential_point",
     "format_value",
     "load_config",
     "point_by_id",
@@ -274,14 +273,3 @@ def point_by_id(config: Mapping[str, Any], point_id: str) -> SweepPoint:
             return point
     raise ConfigError(f"sweep point {point_id!r} is not in the config's sweep")
 
-
-def default_sequential_point(points: list[SweepPoint]) -> SweepPoint | None:
-    """The sequential point an experiment uses by default: bidisperse alpha 1.4 (the paper's
-    packs), else the first sequential point, else None."""
-    seq = [p for p in points if p.family == "sequential"]
-    pick = [
-        p
-        for p in seq
-        if p.parameters["dispersity"] == "bidisperse" and p.parameters["alpha"] == 1.4
-    ]
-    return (pick or seq or [None])[0]

@@ -1,4 +1,5 @@
-"""Result JSON files, written atomically (a killed job never leaves one that looks complete).
+"""Result JSON, CSV and text files, written atomically (a killed job never leaves one that looks
+complete).
 
 A result written with ``identity=`` carries it under the top-level key ``"identity"`` (see
 :mod:`isostatic.workflow.identity`); :func:`read_json` with ``expect=`` checks it.
@@ -6,11 +7,13 @@ A result written with ``identity=`` carries it under the top-level key ``"identi
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +21,14 @@ import numpy as np
 
 from isostatic.workflow.identity import check_identity, identity_from_attrs
 
-__all__ = ["json_safe", "read_json", "write_json_atomic"]
+__all__ = [
+    "json_safe",
+    "read_csv_rows",
+    "read_json",
+    "write_csv_atomic",
+    "write_json_atomic",
+    "write_text_atomic",
+]
 
 
 def json_safe(value: Any) -> Any:
@@ -44,7 +54,7 @@ def write_json_atomic(
     indent: int = 2,
     allow_nan: bool = True,
     identity: Mapping[str, Any] | None = None,
-) -> None:
+) -> Path:
     """Write ``data`` as JSON to a temporary file beside ``path``, then rename it over ``path``.
 
     Parameters
@@ -60,6 +70,11 @@ def write_json_atomic(
     identity : mapping, optional
         Identity record (:func:`isostatic.workflow.identity.identity_record`) stored under the
         top-level key ``"identity"``; ``data`` must then be a mapping without that key.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     if identity is not None:
@@ -68,17 +83,46 @@ def write_json_atomic(
         if "identity" in data:
             raise ValueError(f"{str(path)!r}: data already has an 'identity' key")
         data = {**data, "identity": dict(identity)}
-    path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(json_safe(data) if safe else data, indent=indent, allow_nan=allow_nan)
+    return write_text_atomic(path, text + "\n")
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` to a temporary file beside ``path`` (folder created), then rename it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text + "\n")
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    return path
+
+
+def write_csv_atomic(
+    path: str | os.PathLike, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]
+) -> Path:
+    """Write ``rows`` as CSV with the header ``columns``, atomically; NaN floats as empty cells."""
+    buffer = io.StringIO(newline="")
+    writer = csv.DictWriter(buffer, fieldnames=list(columns))
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else v)
+                         for k, v in row.items()})  # fmt: skip
+    return write_text_atomic(path, buffer.getvalue())
+
+
+def read_csv_rows(path: str | os.PathLike, *, delimiter: str = ",") -> list[dict[str, str]] | None:
+    """The rows of a CSV (or, with ``delimiter="\\t"``, TSV) file as dicts; None without it."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh, delimiter=delimiter))
 
 
 def read_json(path: str | os.PathLike, *, expect: Mapping[str, Any] | None = None) -> Any:

@@ -18,6 +18,7 @@ Dask overhead per task, never a single solve.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import os
 import sys
@@ -34,6 +35,7 @@ __all__ = [
     "dask_client",
     "map_tasks",
     "progress_enabled",
+    "task_mapper",
 ]
 
 #: Seconds a scheduler address has to answer like a Dask scheduler (issue 28.11).
@@ -280,3 +282,14 @@ def _map_on_dask(func, arguments, threads, scheduler, killed, finished) -> None:
             finally:
                 future.release()
             finished(i, value, k)
+
+
+def task_mapper(
+    threads: int, scheduler: str | None, logger: logging.Logger | None, label: str
+) -> Callable[[Callable[..., Any], Sequence[tuple]], list[Any]]:
+    """The ``map_fn(func, arguments)`` an experiment gets: :func:`map_tasks` with the job's
+    workers, scheduler, log and label (the experiments' default is
+    :func:`isostatic.experiments.serial_map`)."""
+    return functools.partial(
+        map_tasks, threads=threads, scheduler=scheduler, logger=logger, label=label
+    )

@@ -2,108 +2,71 @@
 AnglesVsPeakPositions), the light-cone figure and fit of each sweep point, the response map, the
 noise function (Fig. NoiseFunction) and the hard-top response (Fig. HardTopResponse).
 
-I/O adapters: each job reads its stores, calls one experiment of
-:mod:`isostatic.experiments.angle_table` (or :mod:`~isostatic.experiments.noise`,
-:mod:`~isostatic.experiments.hard_top`), and writes the table, JSON and figures (drawn by
-:mod:`isostatic.plotting`, saved by :func:`isostatic.workflow.figures.save_figure`).
+Each job reads its stores, calls :mod:`isostatic.experiments.angle_table` (or
+:mod:`~isostatic.experiments.noise`, :mod:`~isostatic.experiments.hard_top`) and writes the
+table, JSON and figures (drawn by :mod:`isostatic.plotting`).
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from isostatic.experiments import angle_table as table
-from isostatic.experiments.angle_table import (  # re-exported: the workflow's entry points
-    CENTRAL_WINDOW,
-    LATTICE_ANGLE_WINDOW,
-    PAPER_VALUES,
-    TABLE_COLUMNS,
-    contact_angle_summary,
-    depth_cone_fit,
-    force_carrying_summary,
-    light_cone_fit,
-    noise_curve,
-    noise_slopes,
-    packing_fraction_summary,
-    point_type,
-)
 from isostatic.experiments.hard_top import mean_profile, profile_summary
 from isostatic.experiments.light_cones import error_unit
 from isostatic.experiments.noise import SLOPE_ESTIMATOR, noise_record
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.identity import point_expectation
-from isostatic.workflow.jobs.respond import _load, _quiet_snakemake_marker, read_responses
-from isostatic.workflow.jsonfile import write_json_atomic
-from isostatic.workflow.stores import read_scalars
+from isostatic.workflow.jsonfile import write_csv_atomic, write_json_atomic, write_text_atomic
+from isostatic.workflow.stores import (
+    quiet_snakemake_marker,
+    read_packs,
+    read_responses,
+    read_scalars,
+)
 
-__all__ = [
-    "CENTRAL_WINDOW", "LATTICE_ANGLE_WINDOW", "PAPER_VALUES", "TABLE_COLUMNS", "angle_table_job",
-    "angle_table_row", "contact_angle_summary", "depth_cone_fit", "force_carrying_summary",
-    "hard_top_job", "light_cone_fit", "light_cone_job", "noise_curve", "noise_function_job",
-    "noise_slopes", "packing_fraction_summary", "point_type", "response_map_job",
-    "write_angle_table",
-]  # fmt: skip
-
-
-def angle_table_row(
-    point: SweepPoint, ensemble_path: str | os.PathLike, response_path: str | os.PathLike
-) -> dict[str, Any]:
-    """One row of ``contact_angle_vs_light_cone`` from the point's ensemble and response stores
-    (:func:`isostatic.experiments.angle_table.angle_table_row`, seeded by the store's
-    ``config_seed``)."""
-    networks, pack_ids = _load(ensemble_path, point_expectation(point))
-    with _quiet_snakemake_marker():
-        scalars = read_scalars(ensemble_path)
-    arrays, attrs = read_responses(response_path)
-    return table.angle_table_row(
-        point, networks, arrays, attrs, seed=attrs["config_seed"], pack_ids=pack_ids,
-        scalars=scalars,
-    )  # fmt: skip
+__all__ = ["angle_table_job", "hard_top_job", "light_cone_job", "noise_function_job",
+           "response_map_job", "write_angle_table"]  # fmt: skip
 
 
 def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> None:
     """The angle table as CSV (all columns, full precision) and Markdown (rounded)."""
-    for path in (csv_path, md_path):
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-    with open(csv_path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=TABLE_COLUMNS)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else v)
-                             for k, v in row.items()})  # fmt: skip
-    Path(md_path).write_text(table.angle_table_markdown(rows))
+    write_csv_atomic(csv_path, rows, table.TABLE_COLUMNS)
+    write_text_atomic(md_path, table.angle_table_markdown(rows))
 
 
 def angle_table_job(
     points: Sequence[SweepPoint], ensemble_paths, response_paths, csv_path, md_path
 ) -> list[dict[str, Any]]:
-    """The contact-angle vs light-cone table of the sequential and lattice points."""
-    rows = [
-        angle_table_row(p, e, r)
-        for p, e, r in zip(points, ensemble_paths, response_paths, strict=True)
-    ]
+    """The contact-angle vs light-cone table of the sequential and lattice points (one row per
+    point: :func:`isostatic.experiments.angle_table.angle_table_row`, seeded by the store's
+    ``config_seed``)."""
+    rows = []
+    for point, ensemble, response in zip(points, ensemble_paths, response_paths, strict=True):
+        networks, pack_ids = read_packs(ensemble, point_expectation(point))
+        with quiet_snakemake_marker():
+            scalars = read_scalars(ensemble)
+        arrays, attrs = read_responses(response)
+        rows.append(table.angle_table_row(point, networks, arrays, attrs, pack_ids=pack_ids,
+                                          seed=attrs["config_seed"], scalars=scalars))  # fmt: skip
     write_angle_table(rows, csv_path, md_path)
     return rows
 
 
 def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) -> None:
-    """Map of ``-G_y(x, depth)`` of one sweep point with the cone of the depth fit (named as
-    :data:`~isostatic.experiments.angle_table.DEPTH_FIT_ESTIMATOR`) and the paper's angle
-    (:func:`isostatic.experiments.angle_table.response_map`). Raises
-    :class:`~isostatic.errors.InsufficientDataError` (a ValueError) for a store without
-    ``depth_profiles``."""
+    """Map of ``-G_y(x, depth)`` of one sweep point with the cone of the depth fit and the
+    paper's angle (:func:`isostatic.experiments.angle_table.response_map`). Raises
+    :class:`~isostatic.errors.InsufficientDataError` for a store without ``depth_profiles``."""
     from isostatic.plotting.light_cone_map import plot_response_map
     from isostatic.workflow.figures import save_figure
 
-    networks, pack_ids = _load(ensemble_path, point_expectation(point))
+    networks, pack_ids = read_packs(ensemble_path, point_expectation(point))
     arrays, attrs = read_responses(response_path)
     rmap = table.response_map(
         point, networks, arrays, attrs, seed=attrs["config_seed"], pack_ids=pack_ids
@@ -128,8 +91,8 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
     from isostatic.workflow.figures import save_figure
 
     arrays, attrs = read_responses(response_path)
-    kind = point_type(point)
-    cone = light_cone_fit(arrays, attrs, attrs["config_seed"], kind)
+    kind = table.point_type(point)
+    cone = table.light_cone_fit(arrays, attrs, attrs["config_seed"], kind)
     paper = table.paper_values(point)
     mean, sem = mean_profile(arrays["profiles"])
     depth = float(attrs["depth"])
@@ -141,32 +104,20 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
         paper_phi=paper[2], estimator=estimator, error_unit=unit,
     )  # fmt: skip
     save_figure(ax.figure, png_path)
-    write_json_atomic(
-        json_path,
-        {
-            "point": point.id,
-            "depth": depth,
-            "bin_width": attrs["bin_width"],
-            "n_realisations": int(np.asarray(arrays["profiles"]).shape[0]),
-            "n_failed": attrs["n_failed"],
-            "central_window": CENTRAL_WINDOW.get(kind, 0.0),
-            "fit": None if cone is None else dataclasses.asdict(cone),
-            "phi_estimator": estimator,
-            "error_unit": unit,
-            "paper_phi": paper[2],
-            "paper_phi_err": paper[3],
-        },
-        safe=True,
-    )
+    record = {
+        "point": point.id, "depth": depth, "bin_width": attrs["bin_width"],
+        "n_realisations": int(np.asarray(arrays["profiles"]).shape[0]),
+        "n_failed": attrs["n_failed"], "central_window": table.CENTRAL_WINDOW.get(kind, 0.0),
+        "fit": None if cone is None else dataclasses.asdict(cone), "phi_estimator": estimator,
+        "error_unit": unit, "paper_phi": paper[2], "paper_phi_err": paper[3],
+    }  # fmt: skip
+    write_json_atomic(json_path, record, safe=True)
 
 
 def noise_function_job(
-    labelled_paths: Sequence[tuple[str, str | os.PathLike]],
-    seed: int,
-    n_splits: int,
-    png_path,
-    json_path,
-) -> None:
+    labelled_paths: Sequence[tuple[str, str | os.PathLike]], seed: int, n_splits: int,
+    png_path, json_path,
+) -> None:  # fmt: skip
     """Fig. NoiseFunction: c(N_R) of each store's G_y profiles, one curve each, with the slope
     of :func:`~isostatic.observables.noise.noise_slope`."""
     from isostatic.plotting.response import plot_noise_function
@@ -181,10 +132,8 @@ def noise_function_job(
         if nf is not None:
             curves.append((label, nf))
         record.append(entry)
-    ax = plot_noise_function(
-        curves, title=f"Noise function of the response at depth {depth:g} diameters"
-    )
-    save_figure(ax.figure, png_path)
+    title = f"Noise function of the response at depth {depth:g} diameters"
+    save_figure(plot_noise_function(curves, title=title).figure, png_path)
     write_json_atomic(
         json_path,
         {"n_splits": n_splits, "slope_estimator": SLOPE_ESTIMATOR, "curves": record},
@@ -198,9 +147,8 @@ def hard_top_job(
     """Fig. HardTopResponse: averaged profiles with a hard ceiling, and with a free top.
 
     Left panel: the isostatic packs with a hard ceiling and (``hyperstatic_path``) the
-    hyperstatic comparison packs with a hard ceiling, each ``-G_y`` normalised to its own
-    maximum (the paper's normalisation); right panel: the free top on its own scale (its average
-    does not converge and is far larger). The JSON holds, per experiment, the
+    hyperstatic packs with a hard ceiling, each ``-G_y`` normalised to its own maximum; right
+    panel: the free top on its own scale. The JSON holds, per experiment, the
     :func:`~isostatic.experiments.hard_top.profile_summary` and the mean coordination Z = 2n/N.
     """
     from isostatic.plotting.response import ProfileCurve, plot_hard_top
@@ -214,14 +162,13 @@ def hard_top_job(
         arrays, attrs = read_responses(path)
         depth = float(attrs["depth"])
         r = int(np.asarray(arrays["profiles"]).shape[0])
+        z = attrs.get("mean_coordination")
         record[key] = {
             "n_realisations": r, "n_failed": attrs.get("n_failed"),
-            "skipped": attrs.get("skipped", ""),
-            "mean_coordination": attrs.get("mean_coordination"),
+            "skipped": attrs.get("skipped", ""), "mean_coordination": z,
             **profile_summary(arrays, depth),
         }  # fmt: skip
         mean, sem = mean_profile(arrays["profiles"])
-        z = attrs.get("mean_coordination")
         return ProfileCurve(
             label, np.asarray(arrays["bin_centres"]), mean, sem, r,
             coordination=float(z) if isinstance(z, (int, float)) else None,

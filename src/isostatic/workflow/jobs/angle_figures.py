@@ -6,9 +6,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from isostatic.experiments.angle_table import light_cone_fit
 from isostatic.experiments.contact_swaps import angle_figures
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
+from isostatic.workflow.stores import read_ensemble, read_responses
 
 __all__ = ["angle_figures_job"]
 
@@ -21,15 +23,12 @@ def angle_figures_job(
     ``inputs`` keys (each optional except ``sequential``): ``sequential``, ``isotropic``,
     ``bidisperse_large`` (ensemble stores), ``kagome`` (list of (label, kind, ensemble, response
     store)). ``outputs``: ``peaked``, ``bidisperse``, ``kagome`` (PNG paths), ``json``.
-    ``seed``: the config seed (the rule's param; bootstrap of the kagome light cones, fitted as
-    the angle table fits them).
+    ``seed``: the config seed (bootstrap of the kagome light cones, fitted as the angle table
+    fits them).
     """
     from isostatic.plotting.angles import plot_kagome_angles, plot_p_theta, plot_size_resolved
     from isostatic.plotting.contact_swaps import plot_message
     from isostatic.workflow.figures import save_figure
-    from isostatic.workflow.jobs.analyse import light_cone_fit
-    from isostatic.workflow.jobs.respond import read_responses
-    from isostatic.workflow.stores import read_ensemble
 
     keys = ("sequential", "isotropic", "bidisperse_large")
     sources = {k: str(inputs[k]) for k in keys if inputs.get(k) is not None}

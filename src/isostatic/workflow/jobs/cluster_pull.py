@@ -9,29 +9,24 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 from isostatic.errors import IsostaticError
 from isostatic.experiments import cluster_pull as experiment
 from isostatic.forcing import ResponseSettings
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.identity import point_expectation
+from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.logs import job_logger
+from isostatic.workflow.stores import read_packs, read_responses
 
-__all__ = ["cluster_pull_job", "nearest_point", "response_statistics"]
-
-
-def nearest_point(points: Sequence[SweepPoint], n_beads: int) -> SweepPoint | None:
-    """The isotropic point whose ``n_beads`` is nearest ``n_beads`` (first in order on ties)."""
-    iso = [p for p in points if p.family == "isotropic"]
-    if not iso:
-        return None
-    return min(iso, key=lambda p: abs(int(p.parameters["n_beads"]) - int(n_beads)))
+__all__ = ["cluster_pull_job", "read_floor_stores"]
 
 
-def _read(stores: Mapping[str, str | os.PathLike]) -> dict[str, tuple[dict, dict]]:
-    """label -> (arrays, attrs with ``path``) of response stores."""
-    from isostatic.workflow.jobs.respond import read_responses
-
+def read_floor_stores(stores: Mapping[str, str | os.PathLike]) -> dict[str, tuple[dict, dict]]:
+    """label -> (arrays, attrs with ``path``) of response stores, as
+    :func:`isostatic.experiments.cluster_pull.response_statistics` takes them."""
     out = {}
     for label, path in stores.items():
         arrays, attrs = read_responses(path)
@@ -39,35 +34,19 @@ def _read(stores: Mapping[str, str | os.PathLike]) -> dict[str, tuple[dict, dict
     return out
 
 
-def response_statistics(stores: Mapping[str, str | os.PathLike]) -> dict[str, Any]:
-    """:func:`isostatic.experiments.cluster_pull.response_statistics` of response stores
-    (label -> path, written by :func:`~isostatic.workflow.jobs.respond.write_responses` with
-    ``point_projection`` and ``floppy_modes``)."""
-    return experiment.response_statistics(_read(stores))
-
-
 def cluster_pull_job(
-    point: SweepPoint,
-    ensemble_path: str | os.PathLike,
-    floor_stores: Mapping[str, str | os.PathLike],
-    json_path: str | os.PathLike,
-    png_path: str | os.PathLike,
-    *,
-    settings: ResponseSettings,
-    null_space: int = 16,
-    packs: int = 10,
-    height_step: float = 2.0,
-    require_cluster: bool = True,
+    point: SweepPoint, ensemble_path: str | os.PathLike,
+    floor_stores: Mapping[str, str | os.PathLike], json_path: str | os.PathLike,
+    png_path: str | os.PathLike, *, settings: ResponseSettings, null_space: int = 16,
+    packs: int = 10, height_step: float = 2.0, require_cluster: bool = True,
     log_path: str | os.PathLike | None = None,
-) -> dict[str, Any]:
+) -> dict[str, Any]:  # fmt: skip
     """Body of the Snakemake rule ``cluster_pull``.
 
     Parameters
     ----------
     point : SweepPoint
-        The isotropic point of the drawn pack (:func:`nearest_point`).
-    ensemble_path : path
-        Its ensemble store.
+        The isotropic point of the drawn pack; ``ensemble_path`` its ensemble store.
     floor_stores : mapping label -> path
         Isotropic floor response stores (every isotropic point).
     json_path, png_path : path
@@ -84,57 +63,35 @@ def cluster_pull_job(
     """
     from isostatic.plotting.cluster_pull import figure_cluster_pull
     from isostatic.workflow.figures import save_figure
-    from isostatic.workflow.identity import point_expectation
-    from isostatic.workflow.jobs.respond import _load
-    from isostatic.workflow.jsonfile import write_json_atomic
-    from isostatic.workflow.logs import job_logger
 
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()
     with job_logger(log_path) as logger:
-        networks, idx = _load(ensemble_path, point_expectation(point))
+        networks, idx = read_packs(ensemble_path, point_expectation(point))
         if not networks:
             raise IsostaticError(f"{ensemble_path}: the ensemble store holds no pack")
 
         def progress(row):
-            logger.info(
-                "scan pack %d height %.1f: k = %s %s (%.1f s)",
-                row["pack_index"],
-                row["height"],
-                row["k"],
-                row["reason"],
-                row["seconds"],
-            )
+            logger.info("scan pack %d height %.1f: k = %s %s (%.1f s)", row["pack_index"],
+                        row["height"], row["k"], row["reason"], row["seconds"])  # fmt: skip
 
         r = experiment.cluster_pull(
-            networks,
-            idx,
-            _read(floor_stores),
-            settings=settings,
-            null_space=null_space,
-            packs=packs,
-            height_step=height_step,
-            require_cluster=require_cluster,
-            progress=progress,
-        )
+            networks, idx, read_floor_stores(floor_stores), settings=settings,
+            null_space=null_space, packs=packs, height_step=height_step,
+            require_cluster=require_cluster, progress=progress,
+        )  # fmt: skip
         drawn, pooled = r.record["drawn"], r.record["statistics"]["pooled"]
         logger.info(
             "drawn: pack %d, height %.1f, k = %d; bead %d needs %d beads (cap %d), radius %.2f",
-            drawn["pack_index"],
-            drawn["floor_height"],
-            drawn["k"],
-            drawn["centre_bead"],
-            drawn["beads_needed"],
-            drawn["cap"],
-            drawn["radius"],
-        )
+            drawn["pack_index"], drawn["floor_height"], drawn["k"], drawn["centre_bead"],
+            drawn["beads_needed"], drawn["cap"], drawn["radius"],
+        )  # fmt: skip
         record = {"point": point.id, "ensemble": str(ensemble_path), **r.record}
-        k = drawn["k"]
         title = (
             f"{point.id}, pack {drawn['pack_index']}, floor cut at y = {drawn['floor_height']:g}, "
-            f"free top: k = {k}\nunit downward net force spread over {r.cluster.n_beads} beads "
-            f"(cap ceil((k + 2) / 2) = {r.cluster.max_beads})"
+            f"free top: k = {drawn['k']}\nunit downward net force spread over "
+            f"{r.cluster.n_beads} beads (cap ceil((k + 2) / 2) = {r.cluster.max_beads})"
         )
         fig = figure_cluster_pull(r.cut, r.cluster, r.forces, r.groups, pooled, title=title)
         save_figure(fig, png_path)
@@ -142,10 +99,8 @@ def cluster_pull_job(
         write_json_atomic(json_path, record, safe=True)
         logger.info(
             "pooled: %d decided, %.3f accepted alone, gap %s decades, mean beads %.2f vs cap %.2f",
-            pooled["n_decided"],
-            pooled["single_bead_fraction"] or math.nan,
-            pooled["gap"]["decades"],
-            pooled["mean_beads"] or math.nan,
+            pooled["n_decided"], pooled["single_bead_fraction"] or math.nan,
+            pooled["gap"]["decades"], pooled["mean_beads"] or math.nan,
             pooled["mean_cap"] or math.nan,
-        )
+        )  # fmt: skip
     return record

@@ -1,129 +1,41 @@
-"""Jobs of the contact-swap rules (paper Sec. VI; issue 15) and of ``angle_figures``: I/O adapters.
+"""Jobs of the contact-swap rules (paper Sec. VI; issue 15): I/O adapters.
 
 The experiments, their seeds and every number in the outputs are documented in
 :mod:`isostatic.experiments.contact_swaps`; the figures are drawn by
-:mod:`isostatic.plotting.contact_swaps` and :mod:`isostatic.plotting.angles`. Here: which sweep
-points the experiments use (:func:`choose_points`), where their stores live (:func:`store_path`),
-reading the ensembles, writing one response store per experiment under
-``results/contact_swaps/responses/``, ``results/contact_swaps/{sequential,isotropic}_swaps.json``
-(per pack and stage the swap records; per experiment <theta> and Z), ``summary.json`` (one row per
-experiment) and the figures. The experiment's names stay importable from here, and so does
-:func:`~isostatic.workflow.jobs.angle_figures.angle_figures_job` (the contact-angle figures).
+:mod:`isostatic.plotting.contact_swaps`. Here: reading the ensembles, writing one response store
+per experiment under ``results/contact_swaps/responses/``,
+``results/contact_swaps/{sequential,isotropic}_swaps.json`` (per pack and stage the swap
+records; per experiment <theta> and Z), ``summary.json`` (one row per experiment) and the
+figures.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from isostatic.experiments.contact_swaps import (
-    ISOTROPIC_EXPERIMENTS,
-    SEQUENTIAL_EXPERIMENTS,
     SwapRun,
     SwapSettings,
-    experiment_summary,
     isotropic_swaps,
     sequential_swaps,
     summarise_swaps,
 )
 from isostatic.forcing import ResponseSettings
-from isostatic.workflow.config import (
-    SweepPoint,
-    default_sequential_point,
-    point_by_id,
-    sweep_points,
-    validate_config,
-)
-from isostatic.workflow.jobs.angle_figures import angle_figures_job
-from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.jobs.respond import ResponseFailureError
+from isostatic.workflow.jsonfile import read_json, write_json_atomic
 from isostatic.workflow.logs import job_logger
+from isostatic.workflow.stores import read_ensemble, read_packs, read_responses, write_responses
+from isostatic.workflow.tasks import task_mapper
 
-__all__ = [
-    "ISOTROPIC_EXPERIMENTS",
-    "SEQUENTIAL_EXPERIMENTS",
-    "SwapSettings",
-    "angle_figures_job",
-    "choose_points",
-    "experiment_summary",
-    "run_isotropic_swaps",
-    "run_sequential_swaps",
-    "store_path",
-    "summary_job",
-    "swap_response_settings",
-]
-
-
-# ------------------------------------------------------------------------------ points
-def choose_points(config: Mapping[str, Any]) -> tuple[SweepPoint | None, SweepPoint | None]:
-    """(sequential point, isotropic point) of the experiments, None where the sweep has none.
-
-    ``contact_swaps.sequential_point`` / ``isotropic_point`` name them; null: the sequential
-    bidisperse point with alpha 1.4 (else the first sequential point) and the isotropic point with
-    the most beads (the first such in config order).
-    """
-    config = validate_config(config)
-    c = config["contact_swaps"]
-    points = sweep_points(config)
-    seq = [p for p in points if p.family == "sequential"]
-    iso = [p for p in points if p.family == "isotropic"]
-    if c["sequential_point"] is not None:
-        s = point_by_id(config, c["sequential_point"])
-    else:
-        s = default_sequential_point(seq)
-    if c["isotropic_point"] is not None:
-        i = point_by_id(config, c["isotropic_point"])
-    else:
-        i = max(iso, key=lambda p: p.parameters["n_beads"]) if iso else None
-    for point, family in ((s, "sequential"), (i, "isotropic")):
-        if point is not None and point.family != family:
-            raise ValueError(f"contact_swaps.{family}_point = {point.id!r}: not a {family} point")
-    return s, i
-
-
-def store_path(experiment: str) -> str:
-    """Workflow path of an experiment's response store."""
-    return f"results/contact_swaps/responses/{experiment}.zarr"
-
-
-def swap_response_settings(config: Mapping[str, Any], family: str) -> ResponseSettings:
-    """The response settings of a swap experiment: the family's, with ``forcings_per_pack`` from
-    ``contact_swaps`` (what the rules pass as ``params.settings``)."""
-    config = validate_config(config)
-    return dataclasses.replace(
-        ResponseSettings.from_config(config, family),
-        forcings=int(config["contact_swaps"]["forcings_per_pack"]),
-    )
-
-
-# ------------------------------------------------------------------------------ swap jobs
-def _load(path, packs: int):
-    """The first ``packs`` networks of an ensemble store and their pack indices."""
-    from isostatic.workflow.stores import read_ensemble, read_scalars
-
-    networks = read_ensemble(path)
-    idx = np.asarray(read_scalars(path).get("pack_index", np.arange(len(networks))), np.int64)
-    return networks[:packs], idx[:packs]
-
-
-def _mapper(threads, scheduler, logger, label):
-    from isostatic.workflow.tasks import map_tasks
-
-    def mapper(func, arguments):
-        return map_tasks(func, arguments, threads=threads, scheduler=scheduler, logger=logger,
-                         label=label)  # fmt: skip
-
-    return mapper
+__all__ = ["run_isotropic_swaps", "run_sequential_swaps", "summary_job"]
 
 
 def _write(run: SwapRun, out_paths, point, seed, max_failure_rate, settings, logger) -> None:
     """One response store per experiment; refuse a failure rate above ``max_failure_rate``."""
-    from isostatic.workflow.jobs.respond import ResponseFailureError, write_responses
-
     max_rate = float(max_failure_rate)
     for name in run.experiments:
         n_att, n_bad, reasons = run.failures(name)
@@ -158,16 +70,16 @@ def run_sequential_swaps(
 ) -> Path:  # fmt: skip
     """Body of the rule ``contact_swaps_sequential``: the five sequential experiments.
 
-    Every value that shapes the result arrives as an argument (the rule's ``params``), so an edit
-    of any of them re-runs the job. ``out_paths`` maps each name of
-    :data:`SEQUENTIAL_EXPERIMENTS` to its response store path.
+    Every value that shapes the result arrives as an argument (the rule's ``params``).
+    ``out_paths`` maps each name of
+    :data:`~isostatic.experiments.contact_swaps.SEQUENTIAL_EXPERIMENTS` to its store path.
     """
     if point.family != "sequential":
         raise ValueError(f"contact_swaps_sequential: {point.id!r} is not a sequential point")
     with job_logger(log_path) as logger:
-        networks, idx = _load(ensemble_path, swap.packs)
+        networks, idx = read_packs(ensemble_path, packs=swap.packs)
         logger.info("contact swaps on %d packs of %s; %s", len(networks), point.id, swap)
-        mapper = _mapper(threads, scheduler, logger, "contact_swaps sequential pack")
+        mapper = task_mapper(threads, scheduler, logger, "contact_swaps sequential pack")
         run = sequential_swaps(networks, idx, settings, swap, seed=int(seed), point_id=point.id,
                                mapper=mapper)  # fmt: skip
         _write(run, out_paths, point, seed, max_failure_rate, settings, logger)
@@ -183,8 +95,6 @@ def run_isotropic_swaps(
     """Body of the rule ``contact_swaps_isotropic``: the two isotropic experiments, toward the
     pooled P(theta) of the sequential ensemble at ``sequential_ensemble_path`` (``target_point``).
     Arguments as :func:`run_sequential_swaps`."""
-    from isostatic.workflow.stores import read_ensemble
-
     if point.family != "isotropic" or target_point.family != "sequential":
         raise ValueError(
             f"contact_swaps_isotropic needs an isotropic and a sequential point; got {point.id!r} "
@@ -192,11 +102,11 @@ def run_isotropic_swaps(
         )
     with job_logger(log_path) as logger:
         target_networks = read_ensemble(sequential_ensemble_path)
-        networks, idx = _load(ensemble_path, swap.packs)
+        networks, idx = read_packs(ensemble_path, packs=swap.packs)
         logger.info(
             "contact swaps on %d packs of %s toward %s", len(networks), point.id, target_point.id
         )
-        mapper = _mapper(threads, scheduler, logger, "contact_swaps isotropic pack")
+        mapper = task_mapper(threads, scheduler, logger, "contact_swaps isotropic pack")
         run = isotropic_swaps(networks, idx, target_networks, settings, swap, seed=int(seed),
                               point_id=point.id, mapper=mapper)  # fmt: skip
         _write(run, out_paths, point, seed, max_failure_rate, settings, logger)
@@ -205,7 +115,6 @@ def run_isotropic_swaps(
         return write_json_atomic(json_path, payload, safe=True)
 
 
-# ------------------------------------------------------------------------------ summary
 def summary_job(
     response_paths: Mapping[str, Any], swap_json_paths: Sequence[Any], summary_path,
     figure_paths: Mapping[str, Any], *, seed: int, n_splits: int, log_path=None,
@@ -218,9 +127,8 @@ def summary_job(
     """
     from isostatic.plotting import contact_swaps as figures
     from isostatic.workflow.figures import save_figure
-    from isostatic.workflow.jobs.respond import read_responses
 
-    swaps = {Path(p).stem: json.loads(Path(p).read_text()) for p in swap_json_paths}
+    swaps = {Path(p).stem: read_json(p) for p in swap_json_paths}
     with job_logger(log_path) as logger:
         stores = {name: read_responses(path) for name, path in response_paths.items()}
         summary = summarise_swaps(stores, swaps, seed=int(seed), n_splits=int(n_splits))

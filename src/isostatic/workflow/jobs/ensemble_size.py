@@ -5,50 +5,32 @@ ensemble stores and the Snakemake benchmarks, run the study per point, write the
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import os
 import time
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 
-from isostatic.experiments.ensemble_size import (  # re-exported: the workflow's entry points
-    DEFAULT_DPHI_MIN,
-    EnsembleSizeStudy,
-    SubsetRecord,
-    ensemble_size_study,
-    fit_inverse_sqrt,
-    point_costs,
-    subset_sizes,
-)
-from isostatic.plotting.speed_accuracy import plot_ensemble_size
-from isostatic.workflow.figures import save_figure
-from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.experiments.angle_table import CENTRAL_WINDOW
+from isostatic.experiments.ensemble_size import EnsembleSizeStudy, ensemble_size_study, point_costs
+from isostatic.workflow.jsonfile import read_csv_rows, write_json_atomic
+from isostatic.workflow.stores import read_responses, read_scalars
 
-__all__ = [
-    "DEFAULT_DPHI_MIN",
-    "EnsembleSizeStudy",
-    "SubsetRecord",
-    "ensemble_size_inputs",
-    "ensemble_size_job",
-    "ensemble_size_study",
-    "fit_inverse_sqrt",
-    "point_costs",
-    "read_benchmark",
-    "subset_sizes",
-]
+__all__ = ["ensemble_size_job", "read_benchmark"]
+
+DESCRIPTION = (
+    "light-cone angle phi (degrees) of nested random subsets of packs; pack_bootstrap_std is "
+    "the statistical error, fitted as a R^-1/2 (R realisations); total error = hypot(a R^-1/2, "
+    "resolution); phi_error of each point: bootstrap over packs with the resolution; noise slope "
+    "by isostatic.observables.noise.noise_slope; costs in core-seconds (see cost_source)"
+)
 
 
 def read_benchmark(path: str | os.PathLike) -> dict[str, float] | None:
     """Last row of a Snakemake benchmark TSV (``s`` wall seconds, ``cpu_time`` core-seconds,
-    ...) as floats, or None when the file does not exist."""
-    path = Path(path)
-    if not path.exists():
-        return None
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh, delimiter="\t"))
+    ...) as floats, or None when the file does not exist or has no row."""
+    rows = read_csv_rows(path, delimiter="\t")
     if not rows:
         return None
     out = {}
@@ -60,49 +42,24 @@ def read_benchmark(path: str | os.PathLike) -> dict[str, float] | None:
     return out
 
 
-def ensemble_size_inputs(point) -> dict[str, str]:
-    """Workflow paths of a sequential or lattice :class:`~isostatic.workflow.config.SweepPoint` for
-    :func:`ensemble_size_job`: ``id``, ``kind`` (dispersity or lattice kind), ``response``,
-    ``ensemble``, ``build_benchmark``, ``respond_benchmark``."""
-    kind = point.parameters.get("dispersity", point.parameters.get("kind", ""))
-    return {
-        "id": point.id,
-        "kind": str(kind),
-        "response": f"results/responses/{point.id}.zarr",
-        "ensemble": f"results/ensembles/{point.id}.zarr",
-        "build_benchmark": f"results/benchmarks/build/{point.id}.tsv",
-        "respond_benchmark": f"results/benchmarks/respond/{point.id}.tsv",
-    }
-
-
 def ensemble_size_job(
-    points: Sequence[Mapping[str, str]],
-    seed: int,
-    png_path,
-    json_path,
-    *,
-    n_draws: int = 6,
-    n_bootstrap: int = 100,
-    targets: Sequence[float] = (0.5, 1.0, 2.0, 5.0),
-    logger=None,
-) -> list[EnsembleSizeStudy]:
+    points: Sequence[Mapping[str, str]], seed: int, png_path, json_path, *, n_draws: int = 6,
+    n_bootstrap: int = 100, targets: Sequence[float] = (0.5, 1.0, 2.0, 5.0), logger=None,
+) -> list[EnsembleSizeStudy]:  # fmt: skip
     """Chart 2 from stores: ``points`` items hold ``id``, ``kind`` (table type), ``response``,
     ``ensemble``, ``build_benchmark``, ``respond_benchmark`` paths; writes the PNG and JSON."""
-    from isostatic.experiments.angle_table import CENTRAL_WINDOW
-    from isostatic.workflow.jobs.respond import read_responses
-    from isostatic.workflow.stores import read_scalars
+    from isostatic.plotting.speed_accuracy import plot_ensemble_size
+    from isostatic.workflow.figures import save_figure
 
     studies = []
     for pt in points:
         t0 = time.perf_counter()
         arrays, attrs = read_responses(pt["response"])
-        scalars = read_scalars(pt["ensemble"])
         pack_cost, real_cost, source = point_costs(
-            scalars,
+            read_scalars(pt["ensemble"]),
             int(attrs.get("n_attempted", np.asarray(arrays["profiles"]).shape[0])),
-            read_benchmark(pt["build_benchmark"]),
-            read_benchmark(pt["respond_benchmark"]),
-        )
+            read_benchmark(pt["build_benchmark"]), read_benchmark(pt["respond_benchmark"]),
+        )  # fmt: skip
         if np.asarray(arrays["profiles"]).shape[0] < 2:
             if logger:
                 logger.warning("%s: fewer than 2 realisations, skipped", pt["id"])
@@ -123,23 +80,8 @@ def ensemble_size_job(
                 study.fit_exponent, time.perf_counter() - t0,
             )  # fmt: skip
     save_figure(plot_ensemble_size(studies)[0, 0].figure, png_path, dpi=110)
-    write_json_atomic(
-        json_path,
-        {
-            "description": (
-                "light-cone angle phi (degrees) of nested random subsets of packs; "
-                "pack_bootstrap_std is the statistical error, fitted as a R^-1/2 (R "
-                "realisations); total error = hypot(a R^-1/2, resolution); phi_error of each "
-                "point: bootstrap over packs with the resolution; noise slope by "
-                "isostatic.observables.noise.noise_slope; costs in core-seconds (see "
-                "cost_source)"
-            ),
-            "error_unit": "packs",
-            "config_seed": int(seed),
-            "n_draws": n_draws,
-            "n_bootstrap": n_bootstrap,
-            "points": [dataclasses.asdict(s) for s in studies],
-        },
-        safe=True,
-    )
+    record = {"description": DESCRIPTION, "error_unit": "packs", "config_seed": int(seed),
+              "n_draws": n_draws, "n_bootstrap": n_bootstrap,
+              "points": [dataclasses.asdict(s) for s in studies]}  # fmt: skip
+    write_json_atomic(json_path, record, safe=True)
     return studies

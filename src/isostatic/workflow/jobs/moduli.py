@@ -5,52 +5,37 @@ of :mod:`isostatic.experiments.moduli`.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Sequence
 
-from isostatic.experiments.moduli import (  # re-exported: the workflow's entry points
-    FIT_QUANTITIES,
-    collect_moduli,
-    fit_moduli,
-    nonrattler_sizes,
-    pack_moduli,
-)
+from isostatic.experiments.moduli import FIT_QUANTITIES, collect_moduli, fit_moduli, pack_moduli
 from isostatic.observables.moduli import PAPER_EXPONENTS
-from isostatic.plotting.moduli import MODULUS_STYLES, plot_moduli
-from isostatic.workflow.figures import save_figure
-from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.jsonfile import read_json, write_json_atomic
 from isostatic.workflow.logs import job_logger
+from isostatic.workflow.stores import read_attrs, read_ensemble
 
-__all__ = ["nonrattler_sizes", "run_moduli_fit_job", "run_moduli_job"]
+__all__ = ["run_moduli_fit_job", "run_moduli_job"]
 
 
 def run_moduli_job(
-    store_path: str | os.PathLike,
-    output_path: str | os.PathLike,
-    *,
-    point_id: str,
-    parameters: dict,
-    margin: float = 0.1,
-    log_path: str | os.PathLike | None = None,
-) -> dict:
+    store_path: str | os.PathLike, output_path: str | os.PathLike, *, point_id: str,
+    parameters: dict, margin: float = 0.1, log_path: str | os.PathLike | None = None,
+) -> dict:  # fmt: skip
     """Moduli of every pack of an isotropic ensemble store, written as one JSON file.
 
-    The JSON holds ``point_id``, ``parameters`` (of the sweep point: ``n_beads`` requested,
-    ``alpha``), ``margin`` and ``region_height`` (fractions of Ly), ``packs`` (per-pack records of
+    The JSON holds ``point_id``, ``parameters`` (of the sweep point), ``margin`` and
+    ``region_height`` (fractions of Ly), ``packs`` (per-pack records of
     :func:`~isostatic.experiments.moduli.pack_moduli`: K, G, nu, G_shear per unit spring
-    constant, status, reason, ...), ``n_ok``, ``n_failed``, ``build_failures`` (packs the builder
-    could not make, from the store's attributes) and the package version. Written atomically.
+    constant, status, reason, ...), ``n_ok``, ``n_failed``, ``build_failures`` (from the store's
+    attributes) and the package version.
     """
     from isostatic import __version__
-    from isostatic.workflow.stores import read_attrs, read_ensemble
 
     with job_logger(log_path) as logger:  # appended: the script logged "started" here
         start = time.perf_counter()
-        networks = read_ensemble(
-            store_path, expect={"point_id": point_id, "parameters": dict(parameters)}
-        )
+        expect = {"point_id": point_id, "parameters": dict(parameters)}
+        networks = read_ensemble(store_path, expect=expect)
         attrs = read_attrs(store_path)
         logger.info("%s: %d packs from %s", point_id, len(networks), store_path)
         result = pack_moduli(networks, margin=margin)
@@ -60,51 +45,37 @@ def run_moduli_job(
                 rec["K"], rec["G"], rec["nu"], rec["G_shear"], rec.get("reason", ""),
             )  # fmt: skip
         out = {
-            "point_id": point_id,
-            "parameters": dict(parameters),
-            "margin": float(margin),
+            "point_id": point_id, "parameters": dict(parameters), "margin": float(margin),
             "region_height": 0.5 - 2.0 * float(margin),
             "units": "moduli per unit spring constant k = 1 (2-D: force per length)",
-            "procedure": (
-                "isostatic.observables.moduli.effective_moduli "
-                "(paper Sec. V.A, Eqn. IndividualModuli)"
-            ),
-            "packs": list(result.records),
-            "n_ok": result.n_ok,
-            "n_failed": result.n_failed,
-            "build_failures": attrs.get("failures", []),
-            "package_version": __version__,
+            "procedure": "isostatic.observables.moduli.effective_moduli "
+            "(paper Sec. V.A, Eqn. IndividualModuli)",
+            "packs": list(result.records), "n_ok": result.n_ok, "n_failed": result.n_failed,
+            "build_failures": attrs.get("failures", []), "package_version": __version__,
             "seconds": round(time.perf_counter() - start, 3),
-        }
+        }  # fmt: skip
         write_json_atomic(output_path, out, indent=1, allow_nan=False)
         logger.info("wrote %s (%d ok, %d failed)", output_path, result.n_ok, result.n_failed)
         return out
 
 
 def run_moduli_fit_job(
-    point_files: Sequence[str | os.PathLike],
-    output_path: str | os.PathLike,
-    figure_path: str | os.PathLike,
-    *,
-    n_bootstrap: int = 1000,
-    seed: int = 0,
+    point_files: Sequence[str | os.PathLike], output_path: str | os.PathLike,
+    figure_path: str | os.PathLike, *, n_bootstrap: int = 1000, seed: int = 0,
     log_path: str | os.PathLike | None = None,
-) -> dict:
+) -> dict:  # fmt: skip
     """Fit K, G (and G_shear) = A N^-B over the per-point moduli files; JSON and a PNG figure.
 
-    :func:`~isostatic.experiments.moduli.fit_moduli`: ``fits`` use the sweep point's requested
-    bead count as N, ``fits_nonrattler`` the mean number of beads kept after rattler removal
-    per requested N (the paper's N). Only packs with ``status == "ok"`` enter; a quantity whose
-    fit is impossible gets ``status="failed"`` and the reason. Errors: bootstrap over packs
-    within each size (``error_unit``). The JSON also holds the paper's values
+    :func:`~isostatic.experiments.moduli.fit_moduli`: ``fits`` use the requested bead count as
+    N, ``fits_nonrattler`` the mean number of beads kept after rattler removal (the paper's N).
+    Errors: bootstrap over packs within each size. The JSON also holds the paper's values
     (:data:`~isostatic.observables.moduli.PAPER_EXPONENTS`) and the mean Poisson ratio per size.
     """
+    from isostatic.plotting.moduli import MODULUS_STYLES, plot_moduli
+    from isostatic.workflow.figures import save_figure
+
     with job_logger(log_path) as logger:  # appended: the script logged "started" here
-        points = []
-        for path in point_files:
-            with open(path) as fh:
-                points.append(json.load(fh))
-        data = collect_moduli(points)
+        data = collect_moduli([read_json(path) for path in point_files])
         result = fit_moduli(data, n_bootstrap=n_bootstrap, seed=seed)
         for key in FIT_QUANTITIES:
             logger.info("%s: %s; against N without rattlers: %s", key, result.fits[key],
@@ -114,15 +85,11 @@ def run_moduli_fit_job(
             "fits": result.fits,
             "n_definition": "fits: N = requested beads; fits_nonrattler: N = mean beads kept "
             "after rattler removal per requested N (the paper's N)",
-            "fits_nonrattler": result.fits_nonrattler,
-            "mean_nonrattlers": result.mean_nonrattlers,
-            "poisson_ratio": result.poisson_ratio,
-            "error_unit": "packs",
-            "paper": PAPER_EXPONENTS,
-            "inputs": [str(p) for p in point_files],
-            "n_bootstrap": int(n_bootstrap),
+            "fits_nonrattler": result.fits_nonrattler, "mean_nonrattlers": result.mean_nonrattlers,
+            "poisson_ratio": result.poisson_ratio, "error_unit": "packs", "paper": PAPER_EXPONENTS,
+            "inputs": [str(p) for p in point_files], "n_bootstrap": int(n_bootstrap),
             "seed": int(seed),
-        }
+        }  # fmt: skip
         ax = plot_moduli(data["n_beads"], {k: data[k] for k in MODULUS_STYLES}, result.fits,
                          paper=PAPER_EXPONENTS)  # fmt: skip
         save_figure(ax.figure, figure_path)

@@ -6,42 +6,33 @@ write the JSON and figures (paper Figs. HyperstaticNullVectors and NumberNullVec
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Sequence
-from pathlib import Path
 
 from isostatic.experiments.null_space import null_space_study
 from isostatic.observables.null_space import NullSpaceStatistics
-from isostatic.plotting.null_space import (
-    plot_null_dimension_histograms,
-    plot_null_dimension_scaling,
-    plot_null_vector_decay,
-)
-from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.logs import job_logger
+from isostatic.workflow.stores import read_ensemble
 
-__all__ = ["run_nullspace_job", "save_figures"]
+__all__ = ["run_nullspace_job"]
 
 
 def run_nullspace_job(
-    ensemble_paths: Sequence[str | os.PathLike],
-    json_path: str | os.PathLike,
-    figure_paths: Sequence[str | os.PathLike],
-    *,
-    spacing: float = 2.0,
-    heights_per_pack: int | None = None,
-    max_packs: int | None = None,
+    ensemble_paths: Sequence[str | os.PathLike], json_path: str | os.PathLike,
+    figure_paths: Sequence[str | os.PathLike], *, spacing: float = 2.0,
+    heights_per_pack: int | None = None, max_packs: int | None = None,
     log_path: str | os.PathLike | None = None,
-) -> NullSpaceStatistics:
-    """Read isotropic ensemble stores, compute the statistics, write JSON and figures.
+) -> NullSpaceStatistics:  # fmt: skip
+    """Read isotropic ensemble stores, compute the statistics, write JSON and three figures
+    (decay profile, mean dimension vs sqrt(N), histograms).
 
     Packs whose ``info["status"]`` is not ``"isostatic"`` are skipped and counted in the JSON;
     ``max_packs`` keeps only the first isostatic packs of each size (store order), which bounds
     the cost at paper ensemble sizes.
-    The JSON is written atomically (temporary file, then rename).
     """
-    import time
-
-    from isostatic.workflow.stores import read_ensemble
+    from isostatic.plotting import null_space as plots
+    from isostatic.workflow.figures import save_figure
 
     if len(figure_paths) != 3:
         # Checked before the statistics, which take minutes at paper sizes.
@@ -57,35 +48,17 @@ def run_nullspace_job(
     out["skipped_packs_not_isostatic"] = study.skipped
     out["seconds"] = time.perf_counter() - t0
     write_json_atomic(json_path, out)
-    save_figures(stats, figure_paths)
-    if log_path is not None:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        # Appended: the script's logged_job already wrote its "started" line to this file.
-        with open(log_path, "a", encoding="utf-8") as fh:
-            fh.write(
-                f"null-space statistics: {sum(study.n_packs.values())} packs, "
-                f"sizes {sorted(study.n_packs)}, {len(stats.failures)} failed floors, "
-                f"{out['seconds']:.1f} s\n"
-            )
-    return stats
-
-
-def save_figures(stats: NullSpaceStatistics, paths: Sequence[str | os.PathLike]) -> list[Path]:
-    """Write the three figures: decay profile, mean dimension vs sqrt(N), histograms.
-
-    Parameters
-    ----------
-    paths : three paths
-        Image files for :func:`~isostatic.plotting.null_space.plot_null_vector_decay`,
-        :func:`~isostatic.plotting.null_space.plot_null_dimension_scaling` and
-        :func:`~isostatic.plotting.null_space.plot_null_dimension_histograms`.
-    """
-    paths = [Path(p) for p in paths]
-    if len(paths) != 3:
-        raise ValueError(f"paths must hold 3 figure paths; got {len(paths)}: {paths}")
     axes = (
-        plot_null_vector_decay(stats.profiles, stats.profile),
-        plot_null_dimension_scaling(stats.dimensions),
-        plot_null_dimension_histograms(stats.dimensions),
+        plots.plot_null_vector_decay(stats.profiles, stats.profile),
+        plots.plot_null_dimension_scaling(stats.dimensions),
+        plots.plot_null_dimension_histograms(stats.dimensions),
     )
-    return [save_figure(ax.figure, path) for ax, path in zip(axes, paths, strict=True)]
+    for ax, path in zip(axes, figure_paths, strict=True):
+        save_figure(ax.figure, path)
+    if log_path is not None:
+        # Appended: the script's logged_job already wrote its "started" line to this file.
+        with job_logger(log_path) as logger:
+            logger.info("null-space statistics: %d packs, sizes %s, %d failed floors, %.1f s",
+                        sum(study.n_packs.values()), sorted(study.n_packs), len(stats.failures),
+                        out["seconds"])  # fmt: skip
+    return stats

@@ -1,7 +1,6 @@
 """The pack-building chart of the speed-accuracy study (chart 3): the protocol is
 :mod:`isostatic.experiments.pack_building`; this module maps its per-pack task over Dask workers
-(:func:`isostatic.workflow.tasks.map_tasks`), draws the chart
-(:func:`isostatic.plotting.speed_accuracy.plot_pack_building`) and writes the JSON.
+(:func:`isostatic.workflow.tasks.map_tasks`), draws the chart and writes the JSON.
 """
 
 from __future__ import annotations
@@ -18,36 +17,27 @@ from isostatic.experiments.pack_building import (
     build_settings,
     pack_building_defaults,
     pack_building_tasks,
-    settings_for_size,
     summarise_pack_building,
     warm_up,
 )
-from isostatic.plotting.speed_accuracy import plot_pack_building
-from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.tasks import map_tasks
 
-__all__ = [
-    "PackBuildRecord",
-    "SettingSummary",
-    "build_settings",
-    "pack_building_job",
-    "pack_building_study",
-    "settings_for_size",
-    "summarise_pack_building",
-]
+__all__ = ["pack_building_job", "pack_building_study"]
+
+DESCRIPTION = (
+    "jammed packs (isostatic.packs.jammed, bidisperse) built with one minimiser setting varied "
+    "at a time; same pack seeds for every setting; build_time is wall time inside the builder "
+    "(s), cpu_time CPU seconds of the build; phi the packing fraction of all beads at "
+    "acceptance; success = status 'isostatic' (contact count 2 N')"
+)
 
 
 def pack_building_study(
-    seed: int,
-    *,
-    sizes: Sequence[int] = (64, 128),
-    n_packs: int = 8,
-    alpha: float = 1.4,
-    settings: Sequence[tuple[str, float | None, float]] | None = None,
-    threads: int = 1,
+    seed: int, *, sizes: Sequence[int] = (64, 128), n_packs: int = 8, alpha: float = 1.4,
+    settings: Sequence[tuple[str, float | None, float]] | None = None, threads: int = 1,
     logger: logging.Logger | None = None,
-) -> list[PackBuildRecord]:
+) -> list[PackBuildRecord]:  # fmt: skip
     """:func:`isostatic.experiments.pack_building.pack_building_study` with one task per pack:
     ``threads == 1`` runs serially in this process (cleanest timings), otherwise on a local Dask
     cluster. One log line per pack when ``logger`` is given."""
@@ -63,44 +53,28 @@ def pack_building_study(
 
 
 def pack_building_job(
-    seed: int,
-    png_path,
-    json_path,
-    *,
-    sizes: Sequence[int] = (64, 128),
-    n_packs: int = 8,
-    alpha: float = 1.4,
-    force_tols: Sequence[float] = (1e-8, 1e-10, 1e-12, 1e-13, 1e-14),
-    dphi_mins: Sequence[float] = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12),
-    threads: int = 1,
+    seed: int, png_path, json_path, *, sizes: Sequence[int] = (64, 128), n_packs: int = 8,
+    alpha: float = 1.4, force_tols: Sequence[float] = (1e-8, 1e-10, 1e-12, 1e-13, 1e-14),
+    dphi_mins: Sequence[float] = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12), threads: int = 1,
     logger=None,
-) -> list[SettingSummary]:
+) -> list[SettingSummary]:  # fmt: skip
     """Chart 3: build, summarise, plot and write the JSON (records and summaries)."""
+    from isostatic.plotting.speed_accuracy import plot_pack_building
+    from isostatic.workflow.figures import save_figure
+
     t0 = time.perf_counter()
-    settings = build_settings(force_tols, dphi_mins)
     records = pack_building_study(seed, sizes=sizes, n_packs=n_packs, alpha=alpha,
-                                  settings=settings, threads=threads, logger=logger)  # fmt: skip
+                                  settings=build_settings(force_tols, dphi_mins),
+                                  threads=threads, logger=logger)  # fmt: skip
     summaries = summarise_pack_building(records)
     save_figure(plot_pack_building(summaries)[0, 0].figure, png_path, dpi=110)
-    write_json_atomic(
-        json_path,
-        {
-            "description": (
-                "jammed packs (isostatic.packs.jammed, bidisperse) built with one minimiser "
-                "setting varied at a time; same pack seeds for every setting; build_time is "
-                "wall time inside the builder (s), cpu_time CPU seconds of the build; phi the "
-                "packing fraction of all beads at acceptance; success = status 'isostatic' "
-                "(contact count 2 N')"
-            ),
-            "config_seed": int(seed),
-            "alpha": alpha,
-            "sizes": list(sizes),
-            "n_packs": n_packs,
-            "defaults": pack_building_defaults(sizes, alpha),
-            "total_seconds": time.perf_counter() - t0,
-            "summaries": [dataclasses.asdict(s) for s in summaries],
-            "records": [dataclasses.asdict(r) for r in records],
-        },
-        safe=True,
-    )
+    record = {
+        "description": DESCRIPTION, "config_seed": int(seed), "alpha": alpha,
+        "sizes": list(sizes), "n_packs": n_packs,
+        "defaults": pack_building_defaults(sizes, alpha),
+        "total_seconds": time.perf_counter() - t0,
+        "summaries": [dataclasses.asdict(s) for s in summaries],
+        "records": [dataclasses.asdict(r) for r in records],
+    }  # fmt: skip
+    write_json_atomic(json_path, record, safe=True)
     return summaries

@@ -11,17 +11,19 @@ its outputs exist (``{point}`` in an output matched against the files present).
 
 from __future__ import annotations
 
-import csv
 import glob
-import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from isostatic.experiments import reproduction as rp
 from isostatic.experiments.angle_table import PAPER_VALUES
-from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.jsonfile import (
+    read_csv_rows,
+    read_json,
+    write_json_atomic,
+    write_text_atomic,
+)
 
 __all__ = ["present_outputs", "reproduction_job", "reproduction_results"]
 
@@ -39,25 +41,11 @@ def present_outputs(outputs: Sequence[str], root: str | os.PathLike = ".") -> li
     return found
 
 
-def _read_json(path: Path) -> dict[str, Any] | None:
-    if not path.exists():
-        return None
-    with open(path) as fh:
-        return json.load(fh)
-
-
-def _read_rows(path: Path) -> list[dict[str, str]]:
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
 def _comparisons(root: Path) -> dict[str, list[rp.Comparison]]:
     """Comparisons per paper label, from the result files present under ``root``."""
-    rows = _read_rows(root / rp.TABLE_SOURCE)
-    moduli = _read_json(root / rp.MODULI_SOURCE)
-    noise = _read_json(root / rp.NOISE_SOURCE)
+    rows = read_csv_rows(root / rp.TABLE_SOURCE) or []
+    moduli, noise = (read_json(root / p) if (root / p).exists() else None
+                     for p in (rp.MODULI_SOURCE, rp.NOISE_SOURCE))  # fmt: skip
     return {
         "Table:AnglesVsPeakPositions": rp.table_comparisons(rows, PAPER_VALUES),
         "Fig:KagomeAngles": rp.kagome_comparisons(rows),
@@ -105,8 +93,7 @@ def reproduction_job(
 ) -> list[rp.ItemResult]:
     """Write the reproduction page (Markdown) and its record (JSON) of the run under ``root``."""
     results = reproduction_results(studies, root)
-    Path(md_path).parent.mkdir(parents=True, exist_ok=True)
-    Path(md_path).write_text(rp.reproduction_markdown(results, header=header))
+    write_text_atomic(md_path, rp.reproduction_markdown(results, header=header))
     record = {"studies": list(studies), **rp.reproduction_record(results)}
     write_json_atomic(json_path, record, indent=1, allow_nan=False)
     return results

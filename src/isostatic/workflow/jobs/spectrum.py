@@ -8,86 +8,49 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Sequence
 from typing import Any
 
 from isostatic.errors import IsostaticError
 from isostatic.experiments.density_of_states import (
     DOS_BINS,
     DOS_LOG_BINS,
-    DOS_LOG_RANGE,
     DOS_PACKS,
-    DOS_VARIANTS,
-    ONSET_FIT_RANGE,
-    PackSpectrum,
     density_of_states_study,
-    pack_spectra,
-    spectra_summary,
 )
 from isostatic.floors.preparations import HYPERSTATIC_FACTOR
-from isostatic.observables.spectrum import MAX_DENSE_ROWS
-from isostatic.plotting.spectrum import plot_density_of_states
 from isostatic.workflow.config import SweepPoint
-from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
+from isostatic.workflow.stores import read_packs
 
-__all__ = [
-    "DOS_BINS",
-    "DOS_LOG_BINS",
-    "DOS_LOG_RANGE",
-    "DOS_PACKS",
-    "DOS_VARIANTS",
-    "ONSET_FIT_RANGE",
-    "PackSpectrum",
-    "density_of_states_job",
-    "dos_point",
-    "pack_spectra",
-    "spectra_summary",
-]
+__all__ = ["density_of_states_job"]
 
-
-def dos_point(points: Sequence[SweepPoint], max_rows: int = MAX_DENSE_ROWS) -> SweepPoint | None:
-    """The isotropic sweep point with the most beads whose 2N fits the dense limit.
-
-    ``2 * n_beads <= max_rows`` (the builder's N before rattlers are removed bounds the free
-    beads of every prepared network). None when no isotropic point qualifies.
-    """
-    fitting = [
-        p
-        for p in points
-        if p.family == "isotropic" and 2 * int(p.parameters["n_beads"]) <= int(max_rows)
-    ]
-    if not fitting:
-        return None
-    return max(fitting, key=lambda p: (int(p.parameters["n_beads"]), p.id))
+UNITS = {
+    "omega": "sqrt(k/m), unit spring constant and bead mass",
+    "density": "modes per mode (2N) per unit omega",
+}
 
 
 def density_of_states_job(
-    point: SweepPoint,
-    ensemble_path: str | os.PathLike,
-    json_path: str | os.PathLike,
-    png_path: str | os.PathLike,
-    *,
-    n_packs: int = DOS_PACKS,
-    bins: int = DOS_BINS,
-    log_bins: int = DOS_LOG_BINS,
-    log_path: str | os.PathLike | None = None,
-) -> dict[str, Any]:
+    point: SweepPoint, ensemble_path: str | os.PathLike, json_path: str | os.PathLike,
+    png_path: str | os.PathLike, *, n_packs: int = DOS_PACKS, bins: int = DOS_BINS,
+    log_bins: int = DOS_LOG_BINS, log_path: str | os.PathLike | None = None,
+) -> dict[str, Any]:  # fmt: skip
     """Body of the Snakemake rule ``density_of_states`` (Figs. HardTopDoS and
     CompareDensityOfStates): spectra of the first ``n_packs`` packs of an isotropic ensemble.
 
-    Writes ``json_path`` (the :func:`spectra_summary` record plus the point, the store and the
-    timing) and the three-panel figure ``png_path``; returns the record.
+    Writes ``json_path`` (the study's summary plus the point, the store and the timing) and the
+    three-panel figure ``png_path``; returns the record.
     """
-    from isostatic.workflow.jobs.respond import _load
+    from isostatic.plotting.spectrum import plot_density_of_states
+    from isostatic.workflow.figures import save_figure
 
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()
     with job_logger(log_path) as logger:
-        networks, idx = _load(ensemble_path, point_expectation(point))
+        networks, idx = read_packs(ensemble_path, point_expectation(point))
         if not networks:
             raise IsostaticError(f"{ensemble_path}: the ensemble store holds no pack")
         study = density_of_states_study(
@@ -101,25 +64,16 @@ def density_of_states_job(
             )  # fmt: skip
         summary = study.summary
         record = {
-            "point": point.id,
-            "ensemble": str(ensemble_path),
-            "n_packs_requested": n_packs,
-            "n_packs_in_store": len(networks),
-            "hyperstatic_factor": HYPERSTATIC_FACTOR,
-            "units": {
-                "omega": "sqrt(k/m), unit spring constant and bead mass",
-                "density": "modes per mode (2N) per unit omega",
-            },
-            **summary,
-            "seconds": time.perf_counter() - start,
-        }
-        n = point.parameters["n_beads"]
+            "point": point.id, "ensemble": str(ensemble_path), "n_packs_requested": n_packs,
+            "n_packs_in_store": len(networks), "hyperstatic_factor": HYPERSTATIC_FACTOR,
+            "units": UNITS, **summary, "seconds": time.perf_counter() - start,
+        }  # fmt: skip
         title = (
             f"{point.id}: density of states of $D = M M^T$, first {study.n_packs} packs "
-            f"(N = {n} before rattler removal), mean over packs ± standard error"
+            f"(N = {point.parameters['n_beads']} before rattler removal), mean over packs ± "
+            "standard error"
         )
-        axes = plot_density_of_states(record, title=title)
-        save_figure(axes[0].figure, png_path)
+        save_figure(plot_density_of_states(record, title=title)[0].figure, png_path)
         write_json_atomic(json_path, record, safe=True)
         for v, e in summary["variants"].items():
             logger.info(

@@ -27,7 +27,8 @@ shell. The public, user-facing readers are in :mod:`isostatic.workflow.readers`.
 Modules (import from this package; the ``_`` modules are its implementation): ``_layout``
 (schemas, :data:`LAYOUTS`, chunking, codecs), ``_errors``, ``_encoding`` (attributes, hashes,
 fill values, CSR), ``_write`` (lock, atomic rename, manifest), ``_read`` (manifest checks,
-hash-checked reads), ``_ensemble`` (networks <-> ensemble stores), ``_cli`` (the checker).
+hash-checked reads), ``_ensemble`` (networks <-> ensemble stores), ``_responses`` (response
+stores as the jobs use them), ``_cli`` (the checker).
 """
 
 from __future__ import annotations
@@ -77,6 +78,12 @@ from isostatic.workflow.stores._read import (
     read_identity,
     verify_store,
 )
+from isostatic.workflow.stores._responses import (
+    quiet_snakemake_marker,
+    read_packs,
+    read_responses,
+    write_responses,
+)
 from isostatic.workflow.stores._write import (
     recover_store,
     write_arrays,
@@ -108,14 +115,18 @@ __all__ = [
     "group_names",
     "is_complete",
     "main",
+    "quiet_snakemake_marker",
     "read_arrays",
     "read_attrs",
     "read_ensemble",
     "read_group",
     "read_identity",
+    "read_packs",
+    "read_responses",
     "read_scalars",
     "recover_store",
     "verify_store",
     "write_arrays",
     "write_ensemble",
+    "write_responses",
 ]
