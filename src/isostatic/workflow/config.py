@@ -272,4 +272,3 @@ def point_by_id(config: Mapping[str, Any], point_id: str) -> SweepPoint:
         if point.id == point_id:
             return point
     raise ConfigError(f"sweep point {point_id!r} is not in the config's sweep")
-

@@ -21,7 +21,15 @@ from isostatic.experiments import angle_table as table
 from isostatic.experiments.hard_top import mean_profile, profile_summary
 from isostatic.experiments.light_cones import error_unit
 from isostatic.experiments.noise import SLOPE_ESTIMATOR, noise_record
+from isostatic.plotting.light_cone_map import plot_response_map
+from isostatic.plotting.response import (
+    ProfileCurve,
+    plot_hard_top,
+    plot_light_cone,
+    plot_noise_function,
+)
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_csv_atomic, write_json_atomic, write_text_atomic
 from isostatic.workflow.stores import (
@@ -39,6 +47,12 @@ def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> N
     """The angle table as CSV (all columns, full precision) and Markdown (rounded)."""
     write_csv_atomic(csv_path, rows, table.TABLE_COLUMNS)
     write_text_atomic(md_path, table.angle_table_markdown(rows))
+
+
+def _responses(path) -> tuple[dict[str, Any], dict[str, Any], float, int]:
+    """``(arrays, attrs, depth, realisations)`` of a response store."""
+    arrays, attrs = read_responses(path)
+    return arrays, attrs, float(attrs["depth"]), int(np.asarray(arrays["profiles"]).shape[0])
 
 
 def angle_table_job(
@@ -63,9 +77,6 @@ def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) 
     """Map of ``-G_y(x, depth)`` of one sweep point with the cone of the depth fit and the
     paper's angle (:func:`isostatic.experiments.angle_table.response_map`). Raises
     :class:`~isostatic.errors.InsufficientDataError` for a store without ``depth_profiles``."""
-    from isostatic.plotting.light_cone_map import plot_response_map
-    from isostatic.workflow.figures import save_figure
-
     networks, pack_ids = read_packs(ensemble_path, point_expectation(point))
     arrays, attrs = read_responses(response_path)
     rmap = table.response_map(
@@ -87,15 +98,11 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
     """Averaged light-cone profile figure and its fit (JSON) of one sweep point: the table's
     headline estimator (:data:`~isostatic.experiments.angle_table.PHI_ESTIMATOR`), errors over
     packs."""
-    from isostatic.plotting.response import plot_light_cone
-    from isostatic.workflow.figures import save_figure
-
-    arrays, attrs = read_responses(response_path)
+    arrays, attrs, depth, n = _responses(response_path)
     kind = table.point_type(point)
     cone = table.light_cone_fit(arrays, attrs, attrs["config_seed"], kind)
     paper = table.paper_values(point)
     mean, sem = mean_profile(arrays["profiles"])
-    depth = float(attrs["depth"])
     estimator = table.phi_label(table.PHI_ESTIMATOR, depth=depth)
     unit = error_unit(arrays.get("pack_index"))
     ax = plot_light_cone(
@@ -106,23 +113,18 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
     save_figure(ax.figure, png_path)
     record = {
         "point": point.id, "depth": depth, "bin_width": attrs["bin_width"],
-        "n_realisations": int(np.asarray(arrays["profiles"]).shape[0]),
-        "n_failed": attrs["n_failed"], "central_window": table.CENTRAL_WINDOW.get(kind, 0.0),
+        "n_realisations": n, "n_failed": attrs["n_failed"],
+        "central_window": table.CENTRAL_WINDOW.get(kind, 0.0),
         "fit": None if cone is None else dataclasses.asdict(cone), "phi_estimator": estimator,
         "error_unit": unit, "paper_phi": paper[2], "paper_phi_err": paper[3],
     }  # fmt: skip
     write_json_atomic(json_path, record, safe=True)
 
 
-def noise_function_job(
-    labelled_paths: Sequence[tuple[str, str | os.PathLike]], seed: int, n_splits: int,
-    png_path, json_path,
-) -> None:  # fmt: skip
+def noise_function_job(labelled_paths: Sequence[tuple[str, str | os.PathLike]], seed: int,
+                       n_splits: int, png_path, json_path) -> None:  # fmt: skip
     """Fig. NoiseFunction: c(N_R) of each store's G_y profiles, one curve each, with the slope
     of :func:`~isostatic.observables.noise.noise_slope`."""
-    from isostatic.plotting.response import plot_noise_function
-    from isostatic.workflow.figures import save_figure
-
     curves, record, depth = [], [], None
     for label, path in labelled_paths:
         arrays, attrs = read_responses(path)
@@ -134,34 +136,23 @@ def noise_function_job(
         record.append(entry)
     title = f"Noise function of the response at depth {depth:g} diameters"
     save_figure(plot_noise_function(curves, title=title).figure, png_path)
-    write_json_atomic(
-        json_path,
-        {"n_splits": n_splits, "slope_estimator": SLOPE_ESTIMATOR, "curves": record},
-        safe=True,
-    )
+    record = {"n_splits": n_splits, "slope_estimator": SLOPE_ESTIMATOR, "curves": record}
+    write_json_atomic(json_path, record, safe=True)
 
 
 def hard_top_job(
     point: SweepPoint, ceiling_path, floor_path, png_path, json_path, hyperstatic_path=None
 ) -> None:
-    """Fig. HardTopResponse: averaged profiles with a hard ceiling, and with a free top.
-
-    Left panel: the isostatic packs with a hard ceiling and (``hyperstatic_path``) the
-    hyperstatic packs with a hard ceiling, each ``-G_y`` normalised to its own maximum; right
-    panel: the free top on its own scale. The JSON holds, per experiment, the
-    :func:`~isostatic.experiments.hard_top.profile_summary` and the mean coordination Z = 2n/N.
-    """
-    from isostatic.plotting.response import ProfileCurve, plot_hard_top
-    from isostatic.workflow.figures import save_figure
-
+    """Fig. HardTopResponse: averaged profiles with a hard ceiling (isostatic and, given
+    ``hyperstatic_path``, hyperstatic packs; each normalised to its maximum) and with a free top.
+    The JSON holds per experiment :func:`~isostatic.experiments.hard_top.profile_summary` and
+    the mean coordination Z = 2n/N."""
     record: dict[str, Any] = {"point": point.id}
     depth = math.nan
 
     def curve(label: str, key: str, path) -> ProfileCurve:
         nonlocal depth
-        arrays, attrs = read_responses(path)
-        depth = float(attrs["depth"])
-        r = int(np.asarray(arrays["profiles"]).shape[0])
+        arrays, attrs, depth, r = _responses(path)
         z = attrs.get("mean_coordination")
         record[key] = {
             "n_realisations": r, "n_failed": attrs.get("n_failed"),
@@ -176,9 +167,8 @@ def hard_top_job(
 
     ceiling = [curve("isostatic, hard ceiling", "hard_ceiling", ceiling_path)]
     if hyperstatic_path is not None:
-        ceiling.append(
-            curve("hyperstatic, hard ceiling", "hyperstatic_hard_ceiling", hyperstatic_path)
-        )
+        ceiling += [curve("hyperstatic, hard ceiling", "hyperstatic_hard_ceiling",
+                          hyperstatic_path)]  # fmt: skip
     free_top = curve("isostatic, free top", "free_top", floor_path)
     axes = plot_hard_top(
         ceiling, free_top, depth,

@@ -8,6 +8,9 @@ from typing import Any
 
 from isostatic.experiments.angle_table import light_cone_fit
 from isostatic.experiments.contact_swaps import angle_figures
+from isostatic.plotting.angles import plot_kagome_angles, plot_p_theta, plot_size_resolved
+from isostatic.plotting.contact_swaps import plot_message
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_ensemble, read_responses
@@ -26,10 +29,6 @@ def angle_figures_job(
     ``seed``: the config seed (bootstrap of the kagome light cones, fitted as the angle table
     fits them).
     """
-    from isostatic.plotting.angles import plot_kagome_angles, plot_p_theta, plot_size_resolved
-    from isostatic.plotting.contact_swaps import plot_message
-    from isostatic.workflow.figures import save_figure
-
     keys = ("sequential", "isotropic", "bidisperse_large")
     sources = {k: str(inputs[k]) for k in keys if inputs.get(k) is not None}
     ensembles = {k: read_ensemble(path) for k, path in sources.items()}

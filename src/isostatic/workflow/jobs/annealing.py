@@ -18,6 +18,8 @@ from isostatic.experiments.annealing import (
     isostatic_packs_by_size,
 )
 from isostatic.forcing import ResponseSettings
+from isostatic.plotting.annealing import plot_annealed_responses, plot_annealing
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_ensemble
@@ -41,9 +43,6 @@ def run_annealing_job(
     figure (mean profiles of the largest size and c(N_R), annealed vs straight floors) is
     written to ``response_figure_path`` when given (empty panels without responses).
     """
-    from isostatic.plotting.annealing import plot_annealed_responses, plot_annealing
-    from isostatic.workflow.figures import save_figure
-
     t0 = time.perf_counter()
     packs, skipped = isostatic_packs_by_size(
         [net for path in ensemble_paths for net in read_ensemble(path)]

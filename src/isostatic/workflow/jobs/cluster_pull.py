@@ -15,7 +15,9 @@ from typing import Any
 from isostatic.errors import IsostaticError
 from isostatic.experiments import cluster_pull as experiment
 from isostatic.forcing import ResponseSettings
+from isostatic.plotting.cluster_pull import figure_cluster_pull
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
@@ -61,9 +63,6 @@ def cluster_pull_job(
     dict
         The record written to ``json_path``.
     """
-    from isostatic.plotting.cluster_pull import figure_cluster_pull
-    from isostatic.workflow.figures import save_figure
-
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()

@@ -16,51 +16,54 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from isostatic.experiments.contact_swaps import (
-    SwapRun,
-    SwapSettings,
-    isotropic_swaps,
-    sequential_swaps,
-    summarise_swaps,
-)
+from isostatic.experiments import contact_swaps as experiment
+from isostatic.experiments.contact_swaps import SwapSettings
 from isostatic.forcing import ResponseSettings
+from isostatic.plotting import contact_swaps as figures
+from isostatic.workflow import stores
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jobs.respond import ResponseFailureError
 from isostatic.workflow.jsonfile import read_json, write_json_atomic
 from isostatic.workflow.logs import job_logger
-from isostatic.workflow.stores import read_ensemble, read_packs, read_responses, write_responses
 from isostatic.workflow.tasks import task_mapper
 
 __all__ = ["run_isotropic_swaps", "run_sequential_swaps", "summary_job"]
 
 
-def _write(run: SwapRun, out_paths, point, seed, max_failure_rate, settings, logger) -> None:
-    """One response store per experiment; refuse a failure rate above ``max_failure_rate``."""
-    max_rate = float(max_failure_rate)
-    for name in run.experiments:
-        n_att, n_bad, reasons = run.failures(name)
-        rate = n_bad / n_att if n_att else 1.0
-        logger.info("%s: %d realisations, %d failed", name, n_att - n_bad, n_bad)
-        if rate > max_rate:
-            raise ResponseFailureError(
-                f"contact_swaps [{name}]: {n_bad} of {n_att} realisations failed (rate "
-                f"{rate:.3f} > ensemble.max_failure_rate {max_rate}); reasons: {reasons[:3]}"
-            )
-        attrs = {
-            "family": point.family, "experiment": name, "point_id": f"contact_swaps/{name}",
-            "source_point": point.id, "parameters": dict(point.parameters),
-            "config_seed": int(seed), "depth": settings.depth,
-            "requested_bin_width": settings.bin_width, "strip_height": settings.strip_height,
-            "forcings_per_pack": settings.forcings, "forcing_rule": settings.describe(),
-            "max_failure_rate": max_rate, "skipped": "",
-            "mean_coordination": run.mean_coordination(name),
-        }  # fmt: skip
-        write_responses(out_paths[name], run.realisations(name), attrs)
-
-
-def _payload(run: SwapRun, point, swap, **extra) -> dict[str, Any]:
-    return {"point": point.id, **extra, "settings": dataclasses.asdict(swap),
-            "experiments": run.angles(), "packs": run.pack_records()}  # fmt: skip
+def _swap_job(kind: str, point: SweepPoint, swap: SwapSettings, settings: ResponseSettings,
+              ensemble_path, out_paths, json_path, run: Mapping[str, Any], target=None,
+              ) -> Path:  # fmt: skip
+    """Run the ``kind`` experiments (``target``: (point, ensemble path) of the isotropic ones),
+    write one response store per experiment (refused above ``max_failure_rate``) and the JSON."""
+    seed, max_rate = int(run["seed"]), float(run["max_failure_rate"])
+    with job_logger(run["log_path"]) as logger:
+        target_networks = stores.read_ensemble(target[1]) if target else None
+        networks, idx = stores.read_packs(ensemble_path, packs=swap.packs)
+        where = f"toward {target[0].id}" if target else swap
+        logger.info("contact swaps on %d packs of %s; %s", len(networks), point.id, where)
+        mapper = task_mapper(run["threads"], run["scheduler"], logger, f"contact_swaps {kind} pack")
+        common = {"seed": seed, "point_id": point.id, "mapper": mapper}
+        swaps = (experiment.sequential_swaps(networks, idx, settings, swap, **common) if not target
+                 else experiment.isotropic_swaps(networks, idx, target_networks, settings, swap,
+                                                 **common))  # fmt: skip
+        for name in swaps.experiments:
+            n_att, n_bad, reasons = swaps.failures(name)
+            rate = n_bad / n_att if n_att else 1.0
+            logger.info("%s: %d realisations, %d failed", name, n_att - n_bad, n_bad)
+            if rate > max_rate:
+                raise ResponseFailureError(
+                    f"contact_swaps [{name}]: {n_bad} of {n_att} realisations failed (rate "
+                    f"{rate:.3f} > ensemble.max_failure_rate {max_rate}); reasons: {reasons[:3]}"
+                )
+            z, store_id = swaps.mean_coordination(name), f"contact_swaps/{name}"
+            attrs = stores.response_attrs(point, name, settings, seed, max_rate, point_id=store_id,
+                                          mean_coordination=z)  # fmt: skip
+            stores.write_responses(out_paths[name], swaps.realisations(name), attrs)
+        extra = {"target_point": target[0].id, "target": swaps.target.tolist()} if target else {}
+        payload = {"point": point.id, **extra, "settings": dataclasses.asdict(swap),
+                   "experiments": swaps.angles(), "packs": swaps.pack_records()}  # fmt: skip
+        return write_json_atomic(json_path, payload, safe=True)
 
 
 def run_sequential_swaps(
@@ -76,14 +79,9 @@ def run_sequential_swaps(
     """
     if point.family != "sequential":
         raise ValueError(f"contact_swaps_sequential: {point.id!r} is not a sequential point")
-    with job_logger(log_path) as logger:
-        networks, idx = read_packs(ensemble_path, packs=swap.packs)
-        logger.info("contact swaps on %d packs of %s; %s", len(networks), point.id, swap)
-        mapper = task_mapper(threads, scheduler, logger, "contact_swaps sequential pack")
-        run = sequential_swaps(networks, idx, settings, swap, seed=int(seed), point_id=point.id,
-                               mapper=mapper)  # fmt: skip
-        _write(run, out_paths, point, seed, max_failure_rate, settings, logger)
-        return write_json_atomic(json_path, _payload(run, point, swap), safe=True)
+    run = {"seed": seed, "max_failure_rate": max_failure_rate, "threads": threads,
+           "log_path": log_path, "scheduler": scheduler}  # fmt: skip
+    return _swap_job("sequential", point, swap, settings, ensemble_path, out_paths, json_path, run)
 
 
 def run_isotropic_swaps(
@@ -100,19 +98,10 @@ def run_isotropic_swaps(
             f"contact_swaps_isotropic needs an isotropic and a sequential point; got {point.id!r} "
             f"and {target_point.id!r}"
         )
-    with job_logger(log_path) as logger:
-        target_networks = read_ensemble(sequential_ensemble_path)
-        networks, idx = read_packs(ensemble_path, packs=swap.packs)
-        logger.info(
-            "contact swaps on %d packs of %s toward %s", len(networks), point.id, target_point.id
-        )
-        mapper = task_mapper(threads, scheduler, logger, "contact_swaps isotropic pack")
-        run = isotropic_swaps(networks, idx, target_networks, settings, swap, seed=int(seed),
-                              point_id=point.id, mapper=mapper)  # fmt: skip
-        _write(run, out_paths, point, seed, max_failure_rate, settings, logger)
-        payload = _payload(run, point, swap, target_point=target_point.id,
-                           target=run.target.tolist())  # fmt: skip
-        return write_json_atomic(json_path, payload, safe=True)
+    run = {"seed": seed, "max_failure_rate": max_failure_rate, "threads": threads,
+           "log_path": log_path, "scheduler": scheduler}  # fmt: skip
+    return _swap_job("isotropic", point, swap, settings, ensemble_path, out_paths, json_path, run,
+                     target=(target_point, sequential_ensemble_path))  # fmt: skip
 
 
 def summary_job(
@@ -125,13 +114,11 @@ def summary_job(
     ``seed`` (the config seed: bootstraps and noise-function splits) and ``n_splits``
     (``response.isotropic_n_splits``) are the rule's params.
     """
-    from isostatic.plotting import contact_swaps as figures
-    from isostatic.workflow.figures import save_figure
-
     swaps = {Path(p).stem: read_json(p) for p in swap_json_paths}
     with job_logger(log_path) as logger:
-        stores = {name: read_responses(path) for name, path in response_paths.items()}
-        summary = summarise_swaps(stores, swaps, seed=int(seed), n_splits=int(n_splits))
+        responses = {name: stores.read_responses(path) for name, path in response_paths.items()}
+        summary = experiment.summarise_swaps(responses, swaps, seed=int(seed),
+                                             n_splits=int(n_splits))  # fmt: skip
         for row in summary.rows:
             logger.info("%s", row)
         write_json_atomic(summary_path, summary.to_json(), safe=True)

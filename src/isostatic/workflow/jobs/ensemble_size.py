@@ -14,6 +14,8 @@ import numpy as np
 
 from isostatic.experiments.angle_table import CENTRAL_WINDOW
 from isostatic.experiments.ensemble_size import EnsembleSizeStudy, ensemble_size_study, point_costs
+from isostatic.plotting.speed_accuracy import plot_ensemble_size
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import read_csv_rows, write_json_atomic
 from isostatic.workflow.stores import read_responses, read_scalars
 
@@ -48,9 +50,6 @@ def ensemble_size_job(
 ) -> list[EnsembleSizeStudy]:  # fmt: skip
     """Chart 2 from stores: ``points`` items hold ``id``, ``kind`` (table type), ``response``,
     ``ensemble``, ``build_benchmark``, ``respond_benchmark`` paths; writes the PNG and JSON."""
-    from isostatic.plotting.speed_accuracy import plot_ensemble_size
-    from isostatic.workflow.figures import save_figure
-
     studies = []
     for pt in points:
         t0 = time.perf_counter()

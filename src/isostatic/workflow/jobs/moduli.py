@@ -11,6 +11,8 @@ from collections.abc import Sequence
 
 from isostatic.experiments.moduli import FIT_QUANTITIES, collect_moduli, fit_moduli, pack_moduli
 from isostatic.observables.moduli import PAPER_EXPONENTS
+from isostatic.plotting.moduli import MODULUS_STYLES, plot_moduli
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import read_json, write_json_atomic
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_attrs, read_ensemble
@@ -71,9 +73,6 @@ def run_moduli_fit_job(
     Errors: bootstrap over packs within each size. The JSON also holds the paper's values
     (:data:`~isostatic.observables.moduli.PAPER_EXPONENTS`) and the mean Poisson ratio per size.
     """
-    from isostatic.plotting.moduli import MODULUS_STYLES, plot_moduli
-    from isostatic.workflow.figures import save_figure
-
     with job_logger(log_path) as logger:  # appended: the script logged "started" here
         data = collect_moduli([read_json(path) for path in point_files])
         result = fit_moduli(data, n_bootstrap=n_bootstrap, seed=seed)

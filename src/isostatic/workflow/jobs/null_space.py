@@ -11,6 +11,8 @@ from collections.abc import Sequence
 
 from isostatic.experiments.null_space import null_space_study
 from isostatic.observables.null_space import NullSpaceStatistics
+from isostatic.plotting import null_space as plots
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import read_ensemble
@@ -31,9 +33,6 @@ def run_nullspace_job(
     ``max_packs`` keeps only the first isostatic packs of each size (store order), which bounds
     the cost at paper ensemble sizes.
     """
-    from isostatic.plotting import null_space as plots
-    from isostatic.workflow.figures import save_figure
-
     if len(figure_paths) != 3:
         # Checked before the statistics, which take minutes at paper sizes.
         raise ValueError(f"figure_paths must hold 3 paths; got {len(figure_paths)}")

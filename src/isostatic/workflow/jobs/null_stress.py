@@ -25,6 +25,7 @@ from typing import Any
 
 from isostatic.experiments.null_stress import NullStressSettings, map_summary, null_stress
 from isostatic.forcing import ResponseSettings
+from isostatic.plotting.null_stress import figure_stress_maps, plot_null_stress
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import read_json, write_json_atomic
@@ -54,7 +55,6 @@ def run_null_stress_job(
     panel) and ``maps_figure`` (Fig. HardTopContours). Returns the JSON record.
     """
     from isostatic import __version__
-    from isostatic.plotting.null_stress import figure_stress_maps, plot_null_stress
 
     with job_logger(log_path) as logger:
         t0 = time.process_time()

@@ -20,6 +20,8 @@ from isostatic.experiments.pack_building import (
     summarise_pack_building,
     warm_up,
 )
+from isostatic.plotting.speed_accuracy import plot_pack_building
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.tasks import map_tasks
 
@@ -59,9 +61,6 @@ def pack_building_job(
     logger=None,
 ) -> list[SettingSummary]:  # fmt: skip
     """Chart 3: build, summarise, plot and write the JSON (records and summaries)."""
-    from isostatic.plotting.speed_accuracy import plot_pack_building
-    from isostatic.workflow.figures import save_figure
-
     t0 = time.perf_counter()
     records = pack_building_study(seed, sizes=sizes, n_packs=n_packs, alpha=alpha,
                                   settings=build_settings(force_tols, dphi_mins),

@@ -13,6 +13,7 @@ from typing import Any
 from isostatic.experiments.null_stress import NullStressSettings
 from isostatic.experiments.pull_at_angle import pull_at_angle
 from isostatic.forcing import ResponseSettings
+from isostatic.plotting.null_stress import plot_pull_at_angle
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import write_json_atomic
@@ -32,7 +33,6 @@ def run_pull_at_angle_job(
     """Body of the rule ``pull_at_angle`` (Fig. PullAtAngle). ``outputs``: ``json`` and
     ``figure``. Returns the JSON record."""
     from isostatic import __version__
-    from isostatic.plotting.null_stress import plot_pull_at_angle
 
     with job_logger(log_path) as logger:
         t0 = time.process_time()

@@ -28,7 +28,7 @@ from isostatic.forcing import ResponseSettings
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.logs import job_logger
-from isostatic.workflow.stores import read_packs, write_responses
+from isostatic.workflow.stores import read_packs, response_attrs, write_responses
 from isostatic.workflow.tasks import map_tasks
 
 __all__ = ["ISOTROPIC_EXPERIMENTS", "ResponseFailureError", "run_isotropic_job", "run_response_job"]
@@ -85,15 +85,9 @@ def _run(
                 )
                 logger.error(message)
                 raise ResponseFailureError(message)
-            attrs = {
-                "family": point.family, "experiment": name, "point_id": point.id,
-                "parameters": dict(point.parameters), "config_seed": seed,
-                "depth": settings.depth, "requested_bin_width": settings.bin_width,
-                "strip_height": settings.strip_height, "forcings_per_pack": settings.forcings,
-                "forcing_rule": settings.describe(), "max_failure_rate": max_rate,
-                "skipped": t.skipped, "mean_coordination": t.mean_coordination,
-                "mean_contacts": t.mean_contacts,
-            }  # fmt: skip
+            attrs = response_attrs(point, name, settings, seed, max_rate, skipped=t.skipped,
+                                   mean_coordination=t.mean_coordination,
+                                   mean_contacts=t.mean_contacts)  # fmt: skip
             pending.append((out_path, got.results, attrs))
         paths = []
         for out_path, results, attrs in pending:

@@ -9,6 +9,8 @@ import dataclasses
 from collections.abc import Mapping, Sequence
 
 from isostatic.experiments.solver_study import compare_rank_methods, compare_solvers, study_networks
+from isostatic.plotting.speed_accuracy import plot_rank_comparison, plot_solver_comparison
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.jsonfile import json_safe, write_json_atomic
 
 __all__ = ["records_to_json", "speed_accuracy_job"]
@@ -26,9 +28,6 @@ def speed_accuracy_job(
     """Body of the rule ``speed_accuracy``: :func:`compare_solvers` and
     :func:`compare_rank_methods` on the study's networks; ``outputs`` keys ``solvers_json``,
     ``solvers_png``, ``rank_json``, ``rank_png``."""
-    from isostatic.plotting.speed_accuracy import plot_rank_comparison, plot_solver_comparison
-    from isostatic.workflow.figures import save_figure
-
     nets = study_networks(seed, sizes=tuple(sizes))
     logger.info("built %d networks: %s", len(nets), ", ".join(nets))
     records, refs = compare_solvers(nets, n_loads=n_loads)

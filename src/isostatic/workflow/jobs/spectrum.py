@@ -18,7 +18,9 @@ from isostatic.experiments.density_of_states import (
     density_of_states_study,
 )
 from isostatic.floors.preparations import HYPERSTATIC_FACTOR
+from isostatic.plotting.spectrum import plot_density_of_states
 from isostatic.workflow.config import SweepPoint
+from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_json_atomic
 from isostatic.workflow.logs import job_logger
@@ -43,9 +45,6 @@ def density_of_states_job(
     Writes ``json_path`` (the study's summary plus the point, the store and the timing) and the
     three-panel figure ``png_path``; returns the record.
     """
-    from isostatic.plotting.spectrum import plot_density_of_states
-    from isostatic.workflow.figures import save_figure
-
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()

@@ -82,6 +82,7 @@ from isostatic.workflow.stores._responses import (
     quiet_snakemake_marker,
     read_packs,
     read_responses,
+    response_attrs,
     write_responses,
 )
 from isostatic.workflow.stores._write import (
@@ -125,6 +126,7 @@ __all__ = [
     "read_responses",
     "read_scalars",
     "recover_store",
+    "response_attrs",
     "verify_store",
     "write_arrays",
     "write_ensemble",

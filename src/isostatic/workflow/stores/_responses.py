@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from isostatic.experiments.responses import response_arrays
+from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
 from isostatic.observables.realisations import PackResponses
 from isostatic.workflow.stores._ensemble import read_ensemble, read_scalars
@@ -27,6 +28,29 @@ def quiet_snakemake_marker() -> Iterator[None]:
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*snakemake_timestamp.*")
         yield
+
+
+def response_attrs(
+    point, experiment: str, settings: ResponseSettings, seed: int, max_failure_rate: float, *,
+    point_id: str | None = None, skipped: str = "", mean_coordination: float | None = None,
+    **extra: Any,
+) -> dict[str, Any]:  # fmt: skip
+    """Root attributes of a response store before the counts of :func:`write_responses`.
+
+    ``point`` is the sweep point (``family``, ``parameters``); a ``point_id`` other than its id
+    names the store and records ``source_point``. ``mean_coordination``: Z = 2n/N of the
+    prepared networks, mean over packs; ``extra`` entries come last.
+    """
+    ids = {"point_id": point.id} if point_id is None else {"point_id": point_id,
+                                                           "source_point": point.id}  # fmt: skip
+    return {
+        "family": point.family, "experiment": experiment, **ids,
+        "parameters": dict(point.parameters), "config_seed": int(seed), "depth": settings.depth,
+        "requested_bin_width": settings.bin_width, "strip_height": settings.strip_height,
+        "forcings_per_pack": settings.forcings, "forcing_rule": settings.describe(),
+        "max_failure_rate": float(max_failure_rate), "skipped": skipped,
+        "mean_coordination": mean_coordination, **extra,
+    }  # fmt: skip
 
 
 def write_responses(
