@@ -1,10 +1,7 @@
-"""Analysis jobs that read stores only: the contact-angle against light-cone table (paper Table
+"""Analysis jobs that read stores only (I/O adapters of :mod:`isostatic.experiments.angle_table`,
+``noise`` and ``hard_top``): the contact-angle against light-cone table (paper Table
 AnglesVsPeakPositions), the light-cone figure and fit of each sweep point, the response map, the
 noise function (Fig. NoiseFunction) and the hard-top response (Fig. HardTopResponse).
-
-Each job reads its stores, calls :mod:`isostatic.experiments.angle_table` (or
-:mod:`~isostatic.experiments.noise`, :mod:`~isostatic.experiments.hard_top`) and writes the
-table, JSON and figures (drawn by :mod:`isostatic.plotting`).
 """
 
 from __future__ import annotations
@@ -21,23 +18,13 @@ from isostatic.experiments import angle_table as table
 from isostatic.experiments.hard_top import mean_profile, profile_summary
 from isostatic.experiments.light_cones import error_unit
 from isostatic.experiments.noise import SLOPE_ESTIMATOR, noise_record
+from isostatic.plotting import response as plots
 from isostatic.plotting.light_cone_map import plot_response_map
-from isostatic.plotting.response import (
-    ProfileCurve,
-    plot_hard_top,
-    plot_light_cone,
-    plot_noise_function,
-)
+from isostatic.workflow import stores
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_csv_atomic, write_json_atomic, write_text_atomic
-from isostatic.workflow.stores import (
-    quiet_snakemake_marker,
-    read_packs,
-    read_responses,
-    read_scalars,
-)
 
 __all__ = ["angle_table_job", "hard_top_job", "light_cone_job", "noise_function_job",
            "response_map_job", "write_angle_table"]  # fmt: skip
@@ -51,22 +38,21 @@ def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> N
 
 def _responses(path) -> tuple[dict[str, Any], dict[str, Any], float, int]:
     """``(arrays, attrs, depth, realisations)`` of a response store."""
-    arrays, attrs = read_responses(path)
+    arrays, attrs = stores.read_responses(path)
     return arrays, attrs, float(attrs["depth"]), int(np.asarray(arrays["profiles"]).shape[0])
 
 
 def angle_table_job(
     points: Sequence[SweepPoint], ensemble_paths, response_paths, csv_path, md_path
 ) -> list[dict[str, Any]]:
-    """The contact-angle vs light-cone table of the sequential and lattice points (one row per
-    point: :func:`isostatic.experiments.angle_table.angle_table_row`, seeded by the store's
-    ``config_seed``)."""
+    """The contact-angle vs light-cone table of the sequential and lattice points (one
+    :func:`~isostatic.experiments.angle_table.angle_table_row` per point)."""
     rows = []
     for point, ensemble, response in zip(points, ensemble_paths, response_paths, strict=True):
-        networks, pack_ids = read_packs(ensemble, point_expectation(point))
-        with quiet_snakemake_marker():
-            scalars = read_scalars(ensemble)
-        arrays, attrs = read_responses(response)
+        networks, pack_ids = stores.read_packs(ensemble, point_expectation(point))
+        with stores.quiet_snakemake_marker():
+            scalars = stores.read_scalars(ensemble)
+        arrays, attrs = stores.read_responses(response)
         rows.append(table.angle_table_row(point, networks, arrays, attrs, pack_ids=pack_ids,
                                           seed=attrs["config_seed"], scalars=scalars))  # fmt: skip
     write_angle_table(rows, csv_path, md_path)
@@ -77,11 +63,10 @@ def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) 
     """Map of ``-G_y(x, depth)`` of one sweep point with the cone of the depth fit and the
     paper's angle (:func:`isostatic.experiments.angle_table.response_map`). Raises
     :class:`~isostatic.errors.InsufficientDataError` for a store without ``depth_profiles``."""
-    networks, pack_ids = read_packs(ensemble_path, point_expectation(point))
-    arrays, attrs = read_responses(response_path)
-    rmap = table.response_map(
-        point, networks, arrays, attrs, seed=attrs["config_seed"], pack_ids=pack_ids
-    )
+    networks, pack_ids = stores.read_packs(ensemble_path, point_expectation(point))
+    arrays, attrs = stores.read_responses(response_path)
+    rmap = table.response_map(point, networks, arrays, attrs, seed=attrs["config_seed"],
+                              pack_ids=pack_ids)  # fmt: skip
     fit = rmap.fit
     ax = plot_response_map(
         rmap.depth_profiles, arrays["bin_centres"], arrays["depths"], statistic=rmap.statistic,
@@ -95,9 +80,8 @@ def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) 
 
 
 def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> None:
-    """Averaged light-cone profile figure and its fit (JSON) of one sweep point: the table's
-    headline estimator (:data:`~isostatic.experiments.angle_table.PHI_ESTIMATOR`), errors over
-    packs."""
+    """Averaged light-cone profile figure and its fit (JSON; the table's headline estimator,
+    errors over packs) of one sweep point."""
     arrays, attrs, depth, n = _responses(response_path)
     kind = table.point_type(point)
     cone = table.light_cone_fit(arrays, attrs, attrs["config_seed"], kind)
@@ -105,7 +89,7 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
     mean, sem = mean_profile(arrays["profiles"])
     estimator = table.phi_label(table.PHI_ESTIMATOR, depth=depth)
     unit = error_unit(arrays.get("pack_index"))
-    ax = plot_light_cone(
+    ax = plots.plot_light_cone(
         arrays["bin_centres"], mean, sem, depth, cone,
         title=f"{point.id}: response at depth {depth:g} diameters",
         paper_phi=paper[2], estimator=estimator, error_unit=unit,
@@ -127,7 +111,7 @@ def noise_function_job(labelled_paths: Sequence[tuple[str, str | os.PathLike]], 
     of :func:`~isostatic.observables.noise.noise_slope`."""
     curves, record, depth = [], [], None
     for label, path in labelled_paths:
-        arrays, attrs = read_responses(path)
+        arrays, attrs = stores.read_responses(path)
         depth = attrs["depth"]
         nf, entry = noise_record(label, arrays, seed, n_splits)
         entry.update(store=str(path), skipped=attrs.get("skipped", ""))
@@ -135,7 +119,7 @@ def noise_function_job(labelled_paths: Sequence[tuple[str, str | os.PathLike]], 
             curves.append((label, nf))
         record.append(entry)
     title = f"Noise function of the response at depth {depth:g} diameters"
-    save_figure(plot_noise_function(curves, title=title).figure, png_path)
+    save_figure(plots.plot_noise_function(curves, title=title).figure, png_path)
     record = {"n_splits": n_splits, "slope_estimator": SLOPE_ESTIMATOR, "curves": record}
     write_json_atomic(json_path, record, safe=True)
 
@@ -150,7 +134,7 @@ def hard_top_job(
     record: dict[str, Any] = {"point": point.id}
     depth = math.nan
 
-    def curve(label: str, key: str, path) -> ProfileCurve:
+    def curve(label: str, key: str, path) -> plots.ProfileCurve:
         nonlocal depth
         arrays, attrs, depth, r = _responses(path)
         z = attrs.get("mean_coordination")
@@ -160,7 +144,7 @@ def hard_top_job(
             **profile_summary(arrays, depth),
         }  # fmt: skip
         mean, sem = mean_profile(arrays["profiles"])
-        return ProfileCurve(
+        return plots.ProfileCurve(
             label, np.asarray(arrays["bin_centres"]), mean, sem, r,
             coordination=float(z) if isinstance(z, (int, float)) else None,
         )  # fmt: skip
@@ -170,10 +154,7 @@ def hard_top_job(
         ceiling += [curve("hyperstatic, hard ceiling", "hyperstatic_hard_ceiling",
                           hyperstatic_path)]  # fmt: skip
     free_top = curve("isostatic, free top", "free_top", floor_path)
-    axes = plot_hard_top(
-        ceiling, free_top, depth,
-        title=f"{point.id}: floor-cut packs, response at depth {depth:g} diameters "
-        "(shaded: standard error)",
-    )  # fmt: skip
+    title = f"{point.id}: floor-cut packs, response at depth {depth:g} diameters "
+    axes = plots.plot_hard_top(ceiling, free_top, depth, title=title + "(shaded: standard error)")
     save_figure(axes[0].figure, png_path)
     write_json_atomic(json_path, record, safe=True)

@@ -1,9 +1,6 @@
-"""Job of the rule ``annealed_floors`` (issue 6; paper Sec. IV.C, App. B): an I/O adapter.
-
-Reads the isotropic ensemble stores, runs :func:`isostatic.experiments.annealing.annealing_study`
-(the protocol, its records and their meaning are documented there), writes the JSON record
-(atomically), the study figure and the response figure, and logs a summary.
-"""
+"""Job of the rule ``annealed_floors`` (issue 6; paper Sec. IV.C, App. B): an I/O adapter of
+:func:`isostatic.experiments.annealing.annealing_study` (the protocol, its records and their
+meaning are documented there)."""
 
 from __future__ import annotations
 
@@ -12,11 +9,7 @@ import os
 import time
 from collections.abc import Mapping, Sequence
 
-from isostatic.experiments.annealing import (
-    AnnealingStudy,
-    annealing_study,
-    isostatic_packs_by_size,
-)
+from isostatic.experiments import annealing as experiment
 from isostatic.forcing import ResponseSettings
 from isostatic.plotting.annealing import plot_annealed_responses, plot_annealing
 from isostatic.workflow.figures import save_figure
@@ -35,7 +28,7 @@ def run_annealing_job(
     anneal_options: Mapping | None = None, responses: ResponseSettings | None = None,
     response_splits: int = 25, response_figure_path: str | os.PathLike | None = None,
     repeats: int = 1,
-) -> AnnealingStudy:  # fmt: skip
+) -> experiment.AnnealingStudy:  # fmt: skip
     """Read isotropic stores, run :func:`~isostatic.experiments.annealing.annealing_study`
     (arguments as there), write JSON (atomically) and figures.
 
@@ -44,10 +37,10 @@ def run_annealing_job(
     written to ``response_figure_path`` when given (empty panels without responses).
     """
     t0 = time.perf_counter()
-    packs, skipped = isostatic_packs_by_size(
+    packs, skipped = experiment.isostatic_packs_by_size(
         [net for path in ensemble_paths for net in read_ensemble(path)]
     )
-    study = annealing_study(
+    study = experiment.annealing_study(
         packs, seed=seed, steps=steps, heights=heights, n_reference=n_reference,
         max_packs=max_packs, start_spacing=start_spacing, max_starts=max_starts,
         anneal_options=anneal_options, responses=responses, response_splits=response_splits,

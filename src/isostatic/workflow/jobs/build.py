@@ -1,11 +1,6 @@
-"""Build the ensemble of one sweep point: one task per pack, serially or on a Dask cluster.
-
-The pack, its seed and the failure bookkeeping are :mod:`isostatic.experiments.ensemble`
-(:func:`~isostatic.experiments.ensemble.build_pack` is the task); this module maps it over packs
-(:func:`isostatic.workflow.tasks.map_tasks`), logs progress and writes the store. Only
-successful packs are stored; the attributes carry ``n_requested``, ``n_failed``,
-``failure_rate`` and ``failures``. A failure rate above ``max_failure_rate`` raises
-:class:`~isostatic.experiments.ensemble.EnsembleFailureError` and writes no store.
+"""Build the ensemble of one sweep point: :func:`isostatic.experiments.ensemble.build_pack` (the
+pack, its seed, its failure) mapped over packs, serially or on a Dask cluster; only successful
+packs are stored, the attributes count the failures (``docs/store_schema.md``).
 """
 
 from __future__ import annotations
@@ -16,16 +11,7 @@ import shutil
 import time
 from pathlib import Path
 
-from isostatic.experiments.ensemble import (
-    Builder,
-    EnsembleBuild,
-    EnsembleFailureError,
-    PackOutcome,
-    build_pack,
-    builder_for,
-    check_build_request,
-    failed_outcome,
-)
+from isostatic.experiments import ensemble as ens
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.logs import job_logger
 from isostatic.workflow.stores import is_complete, read_attrs, write_ensemble
@@ -38,28 +24,16 @@ def build_ensemble(
     point: SweepPoint, n_packs: int, seed: int, *, threads: int = 1,
     scheduler: str | None = None, log: str | os.PathLike | logging.Logger | None = None,
     progress: bool = True, max_failure_rate: float | None = None,
-    builder: Builder | None = None,
-) -> EnsembleBuild:  # fmt: skip
-    """Build the ``n_packs`` packs of a sweep point.
+    builder: ens.Builder | None = None,
+) -> ens.EnsembleBuild:  # fmt: skip
+    """Build the ``n_packs`` packs of a sweep point with the config ``seed``.
 
-    Parameters
-    ----------
-    point : SweepPoint
-    n_packs, seed : int
-        Packs to build (>= 1) and the config seed (>= 0).
-    threads : int
-        Local worker processes; 1 builds serially here. Ignored with ``scheduler``.
-    scheduler : str, optional
-        Address of an existing Dask scheduler.
-    log : path, Logger or None
-        Where progress lines go (a file is appended to).
-    progress : bool
-        Log one line per completed pack (otherwise only failures and the summary).
-    max_failure_rate : float, optional
-        Raise :class:`EnsembleFailureError` when more than this fraction of packs fail.
-    builder : callable, optional
-        ``builder(parameters, seed_sequence) -> ContactNetwork`` (picklable); default
-        ``builder_for(point.family)``.
+    ``threads`` local worker processes (1: serially here) or the Dask ``scheduler``; progress
+    lines to ``log`` (path, Logger or None), one per pack with ``progress``, else failures and
+    the summary only; more than ``max_failure_rate`` failed packs raise
+    :class:`~isostatic.experiments.ensemble.EnsembleFailureError`.
+    ``builder(parameters, seed_sequence) -> ContactNetwork`` (picklable) overrides
+    ``builder_for(point.family)``.
 
     Returns
     -------
@@ -68,8 +42,8 @@ def build_ensemble(
     """
     if not isinstance(point, SweepPoint):
         raise TypeError(f"point must be a SweepPoint; got {type(point).__name__}")
-    check_build_request(n_packs, seed, threads, max_failure_rate)
-    build = builder if builder is not None else builder_for(point.family)
+    ens.check_build_request(n_packs, seed, threads, max_failure_rate)
+    build = builder if builder is not None else ens.builder_for(point.family)
     params = dict(point.parameters)
     # More workers than packs would only cost start-up time.
     n_packs, seed, threads = int(n_packs), int(seed), min(int(threads), int(n_packs))
@@ -78,7 +52,7 @@ def build_ensemble(
         where = scheduler or ("serial" if threads == 1 else f"LocalCluster({threads} processes)")
         logger.info("building %s: %d packs, seed %d, on %s", point.id, n_packs, seed, where)
 
-        def report(k: int, o: PackOutcome, done: int) -> None:
+        def report(k: int, o: ens.PackOutcome, done: int) -> None:
             if o.ok and progress:
                 logger.info("pack %d done (%d/%d) in %.2f s", o.pack_index, done, n_packs,
                             o.seconds)  # fmt: skip
@@ -86,27 +60,27 @@ def build_ensemble(
                 logger.warning("pack %d FAILED (%d/%d): status=%s reason=%s", o.pack_index,
                                done, n_packs, o.status, o.reason)  # fmt: skip
 
-        def killed(k: int, exc: BaseException) -> PackOutcome:
+        def killed(k: int, exc: BaseException) -> ens.PackOutcome:
             # A dead worker (KilledWorker) loses that pack only; it is recorded, never dropped.
-            return failed_outcome(seed, point.family, params, k, exc)
+            return ens.failed_outcome(seed, point.family, params, k, exc)
 
         tasks = [(build, point.family, params, seed, k) for k in range(n_packs)]
-        built = map_tasks(build_pack, tasks, threads=threads, scheduler=scheduler,
+        built = map_tasks(ens.build_pack, tasks, threads=threads, scheduler=scheduler,
                           on_result=report, killed=killed)  # fmt: skip
-        result = EnsembleBuild(point, seed, tuple(built), time.perf_counter() - start)
+        result = ens.EnsembleBuild(point, seed, tuple(built), time.perf_counter() - start)
         logger.info("%s: %d/%d packs ok, failure rate %.3f, %.2f s", point.id,
                     len(result.networks), n_packs, result.failure_rate, result.seconds)  # fmt: skip
         message = result.failure_message(max_failure_rate)
         if message is not None:
             logger.error(message)
-            raise EnsembleFailureError(message)
+            raise ens.EnsembleFailureError(message)
     return result
 
 
 def run_build_job(
     point: SweepPoint, out_path: str | os.PathLike, *, n_packs: int, seed: int,
     max_failure_rate: float, threads: int = 1, log_path: str | os.PathLike | None = None,
-    scheduler: str | None = None, builder: Builder | None = None,
+    scheduler: str | None = None, builder: ens.Builder | None = None,
 ) -> Path:  # fmt: skip
     """Body of the rule ``build_ensemble``: one sweep point's ensemble store at ``out_path``.
 

@@ -1,8 +1,5 @@
-"""Job body of the rule ``cluster_pull`` (paper Sec. IV.B, Fig. ClusterPull): read the isotropic
-ensemble and every isotropic floor response store, call
-:func:`isostatic.experiments.cluster_pull.cluster_pull` (the science and its description),
-write the JSON record and the three-panel figure.
-"""
+"""Job body of the rule ``cluster_pull`` (paper Sec. IV.B, Fig. ClusterPull), an I/O adapter of
+:func:`isostatic.experiments.cluster_pull.cluster_pull` (the science and its description)."""
 
 from __future__ import annotations
 
@@ -12,7 +9,6 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-from isostatic.errors import IsostaticError
 from isostatic.experiments import cluster_pull as experiment
 from isostatic.forcing import ResponseSettings
 from isostatic.plotting.cluster_pull import figure_cluster_pull
@@ -43,20 +39,10 @@ def cluster_pull_job(
     packs: int = 10, height_step: float = 2.0, require_cluster: bool = True,
     log_path: str | os.PathLike | None = None,
 ) -> dict[str, Any]:  # fmt: skip
-    """Body of the Snakemake rule ``cluster_pull``.
-
-    Parameters
-    ----------
-    point : SweepPoint
-        The isotropic point of the drawn pack; ``ensemble_path`` its ensemble store.
-    floor_stores : mapping label -> path
-        Isotropic floor response stores (every isotropic point).
-    json_path, png_path : path
-        Outputs: the record and the three-panel figure.
-    settings : ResponseSettings
-        The isotropic response settings (forcing candidates).
-    null_space, packs, height_step, require_cluster
-        The ``cluster_pull`` config (schema descriptions).
+    """Body of the Snakemake rule ``cluster_pull``: the drawn pack of the isotropic ``point``
+    (its store ``ensemble_path``), the statistics of the isotropic ``floor_stores`` (label ->
+    path), the isotropic response ``settings``; ``null_space``, ``packs``, ``height_step``,
+    ``require_cluster`` are the ``cluster_pull`` config (schema descriptions).
 
     Returns
     -------
@@ -67,9 +53,7 @@ def cluster_pull_job(
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()
     with job_logger(log_path) as logger:
-        networks, idx = read_packs(ensemble_path, point_expectation(point))
-        if not networks:
-            raise IsostaticError(f"{ensemble_path}: the ensemble store holds no pack")
+        networks, idx = read_packs(ensemble_path, point_expectation(point), require=True)
 
         def progress(row):
             logger.info("scan pack %d height %.1f: k = %s %s (%.1f s)", row["pack_index"],

@@ -1,12 +1,7 @@
-"""Jobs of the contact-swap rules (paper Sec. VI; issue 15): I/O adapters.
-
-The experiments, their seeds and every number in the outputs are documented in
-:mod:`isostatic.experiments.contact_swaps`; the figures are drawn by
-:mod:`isostatic.plotting.contact_swaps`. Here: reading the ensembles, writing one response store
-per experiment under ``results/contact_swaps/responses/``,
-``results/contact_swaps/{sequential,isotropic}_swaps.json`` (per pack and stage the swap
-records; per experiment <theta> and Z), ``summary.json`` (one row per experiment) and the
-figures.
+"""Jobs of the contact-swap rules (paper Sec. VI; issue 15), I/O adapters of
+:mod:`isostatic.experiments.contact_swaps` (the experiments, their seeds and every number in the
+outputs): one response store per experiment, the swap records
+(``results/contact_swaps/{sequential,isotropic}_swaps.json``), ``summary.json`` and the figures.
 """
 
 from __future__ import annotations
@@ -71,12 +66,9 @@ def run_sequential_swaps(
     out_paths: Mapping[str, Any], json_path, *, seed: int, max_failure_rate: float,
     threads: int = 1, log_path=None, scheduler: str | None = None,
 ) -> Path:  # fmt: skip
-    """Body of the rule ``contact_swaps_sequential``: the five sequential experiments.
-
-    Every value that shapes the result arrives as an argument (the rule's ``params``).
+    """Body of the rule ``contact_swaps_sequential``: the five sequential experiments;
     ``out_paths`` maps each name of
-    :data:`~isostatic.experiments.contact_swaps.SEQUENTIAL_EXPERIMENTS` to its store path.
-    """
+    :data:`~isostatic.experiments.contact_swaps.SEQUENTIAL_EXPERIMENTS` to its store path."""
     if point.family != "sequential":
         raise ValueError(f"contact_swaps_sequential: {point.id!r} is not a sequential point")
     run = {"seed": seed, "max_failure_rate": max_failure_rate, "threads": threads,

@@ -1,7 +1,5 @@
 """Speed against accuracy of the ensembles (speed/accuracy study, chart 2): the I/O adapter of
-:func:`isostatic.experiments.ensemble_size.ensemble_size_study` (read the response and
-ensemble stores and the Snakemake benchmarks, run the study per point, write the chart and JSON).
-"""
+:func:`isostatic.experiments.ensemble_size.ensemble_size_study`."""
 
 from __future__ import annotations
 

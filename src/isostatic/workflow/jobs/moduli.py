@@ -24,14 +24,10 @@ def run_moduli_job(
     store_path: str | os.PathLike, output_path: str | os.PathLike, *, point_id: str,
     parameters: dict, margin: float = 0.1, log_path: str | os.PathLike | None = None,
 ) -> dict:  # fmt: skip
-    """Moduli of every pack of an isotropic ensemble store, written as one JSON file.
-
-    The JSON holds ``point_id``, ``parameters`` (of the sweep point), ``margin`` and
-    ``region_height`` (fractions of Ly), ``packs`` (per-pack records of
-    :func:`~isostatic.experiments.moduli.pack_moduli`: K, G, nu, G_shear per unit spring
-    constant, status, reason, ...), ``n_ok``, ``n_failed``, ``build_failures`` (from the store's
-    attributes) and the package version.
-    """
+    """Moduli of every pack of an isotropic ensemble store as one JSON file: the point,
+    ``margin`` and ``region_height`` (fractions of Ly), ``packs`` (the records of
+    :func:`~isostatic.experiments.moduli.pack_moduli`), the counts, the store's build failures
+    and the package version."""
     from isostatic import __version__
 
     with job_logger(log_path) as logger:  # appended: the script logged "started" here
@@ -66,13 +62,9 @@ def run_moduli_fit_job(
     figure_path: str | os.PathLike, *, n_bootstrap: int = 1000, seed: int = 0,
     log_path: str | os.PathLike | None = None,
 ) -> dict:  # fmt: skip
-    """Fit K, G (and G_shear) = A N^-B over the per-point moduli files; JSON and a PNG figure.
-
-    :func:`~isostatic.experiments.moduli.fit_moduli`: ``fits`` use the requested bead count as
-    N, ``fits_nonrattler`` the mean number of beads kept after rattler removal (the paper's N).
-    Errors: bootstrap over packs within each size. The JSON also holds the paper's values
-    (:data:`~isostatic.observables.moduli.PAPER_EXPONENTS`) and the mean Poisson ratio per size.
-    """
+    """Fit K, G (and G_shear) = A N^-B over the per-point moduli files
+    (:func:`~isostatic.experiments.moduli.fit_moduli`; errors: bootstrap over packs); JSON with
+    the paper's values and the mean Poisson ratio per size, and a PNG figure."""
     with job_logger(log_path) as logger:  # appended: the script logged "started" here
         data = collect_moduli([read_json(path) for path in point_files])
         result = fit_moduli(data, n_bootstrap=n_bootstrap, seed=seed)

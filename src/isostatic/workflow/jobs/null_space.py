@@ -1,7 +1,5 @@
-"""The null-space statistics job: read the isotropic ensemble stores, run
-:func:`isostatic.experiments.null_space.null_space_study` (straight floors, their null spaces),
-write the JSON and figures (paper Figs. HyperstaticNullVectors and NumberNullVectors; Appendix B).
-"""
+"""The null-space statistics job (paper Figs. HyperstaticNullVectors and NumberNullVectors; App.
+B), an I/O adapter of :func:`isostatic.experiments.null_space.null_space_study`."""
 
 from __future__ import annotations
 

@@ -1,19 +1,8 @@
 """Job body of the rule ``null_stress``: read the stores and JSON, call
 :func:`isostatic.experiments.null_stress.null_stress` (the science and its description), write
-the JSON, the stress-map store and the figures. One task per pack.
-
-Inputs: the moduli JSON of the isotropic point (``results/moduli/isotropic/<point>.json``, its
-``packs`` rows give nu) and the light-cone fit JSON of the sequential point
-(``results/fits/light_cone/sequential/<point>.json``, its ``fit`` gives phi).
-
-Stress-map store ``results/null_stress/stress_maps.zarr`` (schema
-:data:`~isostatic.workflow.stores.NULL_STRESS_SCHEMA`; one
-:class:`~isostatic.experiments.null_stress.StressMap` per system ``isotropic_ceiling``,
-``sequential_ceiling`` and ``elastic_strip``): ``<system>/x``, ``<system>/y`` (nx,), (ny,) the
-grid relative to the forcing point; ``<system>/sigma`` (ny, nx, 2, 2) the mean coarse-grained
-stress (w = w_map), compression positive, per unit force; ``<system>/count`` (ny, nx) the
-realisations averaged at each point (elastic strip: 1 where evaluated, 0 within w of a wall).
-Attributes: ``nu``, ``w_map``, point ids, realisation counts.
+the JSON, the stress-map store (layout: ``docs/store_schema.md``) and the figures. One task per
+pack. Inputs: the moduli JSON of the isotropic point (its ``packs`` rows give nu) and the
+light-cone fit JSON of the sequential point (its ``fit`` gives phi).
 """
 
 from __future__ import annotations
@@ -74,11 +63,8 @@ def run_null_stress_job(
         record = {**result.record, "package_version": __version__}
         n = record["realisations"]
         logger.info("nu = %.4f; phi = %.2f", record["nu"]["value"], record["light_cone"]["phi"])
-        arrays = {
-            f"{name}/{k}": getattr(m, k)
-            for name, m in result.maps.items()
-            for k in ("x", "y", "sigma", "count")
-        }
+        arrays = {f"{name}/{k}": getattr(m, k) for name, m in result.maps.items()
+                  for k in ("x", "y", "sigma", "count")}  # fmt: skip
         attrs = {
             "sequential_point": sequential_point.id, "isotropic_point": isotropic_point.id,
             "nu": record["nu"]["value"], "w_map": settings.w_map,

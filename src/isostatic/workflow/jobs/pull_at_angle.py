@@ -1,7 +1,5 @@
-"""Job body of the rule ``pull_at_angle`` (Fig. PullAtAngle): read the sequential ensemble, call
-:func:`isostatic.experiments.pull_at_angle.pull_at_angle` (the science and its description),
-write the JSON and the figure. One task per pack.
-"""
+"""Job body of the rule ``pull_at_angle`` (Fig. PullAtAngle), an I/O adapter of
+:func:`isostatic.experiments.pull_at_angle.pull_at_angle`; one task per pack."""
 
 from __future__ import annotations
 

@@ -1,12 +1,6 @@
-"""The reproduction page job: reads this run's result files, compares them with the paper
-(:mod:`isostatic.experiments.reproduction`) and writes ``results/reproduction.md`` and
-``results/reproduction.json``.
-
-Read: the angle table (``results/tables/contact_angle_vs_light_cone.csv``), the moduli fit
-(``results/fits/moduli_power_law.json``) and the noise function
-(``results/fits/noise_function.json``), each when present (the moduli fit also gives the
-Poisson ratio of Fig. NullStress); and, for every paper item, which of
-its outputs exist (``{point}`` in an output matched against the files present).
+"""The reproduction page job: compares this run's angle table, moduli fit and noise function
+(each when present) with the paper (:mod:`isostatic.experiments.reproduction`), finds which
+outputs of every paper item exist, and writes ``results/reproduction.md`` and ``.json``.
 """
 
 from __future__ import annotations
@@ -25,7 +19,7 @@ from isostatic.workflow.jsonfile import (
     write_text_atomic,
 )
 
-__all__ = ["present_outputs", "reproduction_job", "reproduction_results"]
+__all__ = ["present_outputs", "reproduction_job"]
 
 
 def present_outputs(outputs: Sequence[str], root: str | os.PathLike = ".") -> list[str]:
@@ -65,34 +59,21 @@ UNMATCHED = {
 }
 
 
-def reproduction_results(
-    studies: Sequence[str], root: str | os.PathLike = "."
-) -> list[rp.ItemResult]:
-    """Every paper item's outputs, comparisons and status for the run under ``root``."""
+def reproduction_job(
+    studies: Sequence[str], md_path: str | os.PathLike, json_path: str | os.PathLike, *,
+    root: str | os.PathLike = ".", header: str = "",
+) -> list[rp.ItemResult]:  # fmt: skip
+    """Write the reproduction page (Markdown) and its record (JSON) of the run under ``root``:
+    every paper item's outputs, comparisons and status."""
     root = Path(root)
     comparisons = _comparisons(root)
-    return [
+    results = [
         rp.item_status(
-            item,
-            studies=studies,
-            outputs_present=present_outputs(item.outputs, root),
-            comparisons=comparisons.get(item.label, []),
-            unmatched=UNMATCHED.get(item.label, ""),
+            item, studies=studies, outputs_present=present_outputs(item.outputs, root),
+            comparisons=comparisons.get(item.label, []), unmatched=UNMATCHED.get(item.label, ""),
         )
         for item in rp.PAPER_ITEMS
-    ]
-
-
-def reproduction_job(
-    studies: Sequence[str],
-    md_path: str | os.PathLike,
-    json_path: str | os.PathLike,
-    *,
-    root: str | os.PathLike = ".",
-    header: str = "",
-) -> list[rp.ItemResult]:
-    """Write the reproduction page (Markdown) and its record (JSON) of the run under ``root``."""
-    results = reproduction_results(studies, root)
+    ]  # fmt: skip
     write_text_atomic(md_path, rp.reproduction_markdown(results, header=header))
     record = {"studies": list(studies), **rp.reproduction_record(results)}
     write_json_atomic(json_path, record, indent=1, allow_nan=False)

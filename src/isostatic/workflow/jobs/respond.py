@@ -1,17 +1,9 @@
 """Response jobs: every pack of a sweep point forced and solved (one task = one pack), the
-realisations checked against the failure rate and written to a response store.
-
-The per-pack task is :func:`isostatic.experiments.responses.pack_experiments`; the store is
-:func:`isostatic.workflow.stores.write_responses`. Root attributes: ``family``, ``experiment``,
-``point_id``, ``parameters``, ``config_seed``, ``depth``, ``bin_width`` (actual),
-``requested_bin_width``, ``strip_height``, ``forcing_rule``, ``n_packs``, ``n_attempted``,
-``n_failed``, ``failure_rate``, ``max_failure_rate``, ``units``, ``skipped`` (a reason when no
-pack can hold the experiment, else ""), ``mean_coordination`` (Z = 2n/N of the prepared
-networks, mean over packs) and ``mean_contacts``.
-
-Isotropic experiments (:data:`ISOTROPIC_EXPERIMENTS`): ``floor`` (floor cut, free top),
-``ceiling`` (floor cut + hard ceiling) and ``hyperstatic_ceiling`` (floor cut + contacts between
-all nearest-neighbour pairs + hard ceiling; forced at the same beads as ``ceiling``).
+realisations checked against the failure rate and written to a response store (arrays and root
+attributes: ``docs/store_schema.md``). The per-pack task is
+:func:`isostatic.experiments.responses.pack_experiments`; the isotropic preparations (floor, hard
+ceiling, hyperstatic packs with a hard ceiling) are
+:data:`isostatic.floors.preparations.ISOTROPIC_PREPARE`.
 """
 
 from __future__ import annotations
@@ -118,15 +110,10 @@ def run_isotropic_job(
     max_failure_rate: float, threads: int = 1, log_path: str | os.PathLike | None = None,
     scheduler: str | None = None,
 ) -> tuple[Path, ...]:  # fmt: skip
-    """Body of ``respond_isotropic``: ``outputs`` maps names of :data:`ISOTROPIC_EXPERIMENTS`
-    to store paths; returns the stores in that order.
-
-    Each load is a unit downward net force spread by
-    :func:`~isostatic.mechanics.cluster_forces.cluster_force`; the preparations are
-    :data:`isostatic.floors.preparations.ISOTROPIC_PREPARE` (paper Sec. V, Fig.
-    HardTopResponse). A point whose packs are too small for the depth is written with no
-    realisation and a ``skipped`` reason.
-    """
+    """Body of ``respond_isotropic`` (paper Sec. V, Fig. HardTopResponse): ``outputs`` maps
+    names of :data:`ISOTROPIC_EXPERIMENTS` to store paths; returns the stores in that order. A
+    point whose packs are too small for the depth is written with no realisation and a
+    ``skipped`` reason."""
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     unknown = sorted(set(outputs) - set(ISOTROPIC_EXPERIMENTS))

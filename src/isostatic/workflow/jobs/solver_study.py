@@ -1,7 +1,5 @@
-"""The speed-accuracy study of the force solvers (chart 1) and of the null-space count: the
-protocol is :mod:`isostatic.experiments.solver_study`; this module writes its records as plain
-JSON and draws the two charts.
-"""
+"""The speed-accuracy study of the force solvers (chart 1) and of the null-space count, an I/O
+adapter of :mod:`isostatic.experiments.solver_study`."""
 
 from __future__ import annotations
 

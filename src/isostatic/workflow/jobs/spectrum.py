@@ -1,8 +1,5 @@
-"""The density-of-states job (paper Sec. V, Figs. HardTopDoS and CompareDensityOfStates): read
-the first packs of an isotropic ensemble store, run
-:func:`isostatic.experiments.density_of_states.density_of_states_study`, write the JSON record and
-the three-panel figure (:func:`isostatic.plotting.spectrum.plot_density_of_states`).
-"""
+"""The density-of-states job (paper Sec. V, Figs. HardTopDoS and CompareDensityOfStates), an I/O
+adapter of :func:`isostatic.experiments.density_of_states.density_of_states_study`."""
 
 from __future__ import annotations
 
@@ -10,13 +7,7 @@ import os
 import time
 from typing import Any
 
-from isostatic.errors import IsostaticError
-from isostatic.experiments.density_of_states import (
-    DOS_BINS,
-    DOS_LOG_BINS,
-    DOS_PACKS,
-    density_of_states_study,
-)
+from isostatic.experiments import density_of_states as dos
 from isostatic.floors.preparations import HYPERSTATIC_FACTOR
 from isostatic.plotting.spectrum import plot_density_of_states
 from isostatic.workflow.config import SweepPoint
@@ -36,23 +27,18 @@ UNITS = {
 
 def density_of_states_job(
     point: SweepPoint, ensemble_path: str | os.PathLike, json_path: str | os.PathLike,
-    png_path: str | os.PathLike, *, n_packs: int = DOS_PACKS, bins: int = DOS_BINS,
-    log_bins: int = DOS_LOG_BINS, log_path: str | os.PathLike | None = None,
+    png_path: str | os.PathLike, *, n_packs: int = dos.DOS_PACKS, bins: int = dos.DOS_BINS,
+    log_bins: int = dos.DOS_LOG_BINS, log_path: str | os.PathLike | None = None,
 ) -> dict[str, Any]:  # fmt: skip
-    """Body of the Snakemake rule ``density_of_states`` (Figs. HardTopDoS and
-    CompareDensityOfStates): spectra of the first ``n_packs`` packs of an isotropic ensemble.
-
-    Writes ``json_path`` (the study's summary plus the point, the store and the timing) and the
-    three-panel figure ``png_path``; returns the record.
-    """
+    """Body of the rule ``density_of_states``: spectra of the first ``n_packs`` packs of an
+    isotropic ensemble; writes ``json_path`` (the study's summary plus the point, the store and
+    the timing) and the three-panel figure ``png_path``; returns the record."""
     if point.family != "isotropic":
         raise ValueError(f"point must be an isotropic point; got {point.id!r}")
     start = time.perf_counter()
     with job_logger(log_path) as logger:
-        networks, idx = read_packs(ensemble_path, point_expectation(point))
-        if not networks:
-            raise IsostaticError(f"{ensemble_path}: the ensemble store holds no pack")
-        study = density_of_states_study(
+        networks, idx = read_packs(ensemble_path, point_expectation(point), require=True)
+        study = dos.density_of_states_study(
             networks, idx, n_packs=n_packs, bins=bins, log_bins=log_bins
         )
         for s in study.spectra:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from isostatic.errors import IsostaticError
 from isostatic.experiments.responses import response_arrays
 from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
@@ -90,8 +91,9 @@ def read_responses(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, A
 
 
 def read_packs(
-    path: str | os.PathLike, expect: Mapping[str, Any] | None = None, packs: int | None = None
-) -> tuple[list[ContactNetwork], np.ndarray]:
+    path: str | os.PathLike, expect: Mapping[str, Any] | None = None, packs: int | None = None,
+    *, require: bool = False,
+) -> tuple[list[ContactNetwork], np.ndarray]:  # fmt: skip
     """The networks and pack indices of an ensemble store.
 
     Parameters
@@ -102,9 +104,13 @@ def read_packs(
         of another point is refused.
     packs : int, optional
         Keep the first ``packs`` only.
+    require : bool
+        Raise :class:`~isostatic.errors.IsostaticError` for a store without packs.
     """
     with quiet_snakemake_marker():
         networks = read_ensemble(path, expect=expect)
         scalars = read_scalars(path)
+    if require and not networks:
+        raise IsostaticError(f"{path}: the ensemble store holds no pack")
     idx = np.asarray(scalars.get("pack_index", np.arange(len(networks))), dtype=np.int64)
     return networks[:packs], idx[:packs]
