@@ -14,7 +14,8 @@ from isostatic.experiments.relation_study import RelationSettings
 from isostatic.forcing import ResponseSettings
 from isostatic.packs.sequential import sequential
 from isostatic.seeding import derive_rng
-from isostatic.workflow.jobs.relation import ETA_TABLE_COLUMNS, TABLE_COLUMNS, relation_job
+from isostatic.experiments.relation_tables import ETA_TABLE_COLUMNS, TABLE_COLUMNS
+from isostatic.workflow.jobs.relation import relation_job
 from isostatic.workflow.stores import write_ensemble
 
 SETTINGS = RelationSettings(

@@ -55,7 +55,7 @@ def test_angle_table_columns_as_written(tmp_path):
 
 
 def test_relation_table_columns():
-    from isostatic.workflow.jobs.relation import TABLE_COLUMNS
+    from isostatic.experiments.relation_tables import TABLE_COLUMNS
 
     assert documented()["results/tables/relation_phi_theta.csv"] == list(TABLE_COLUMNS)
 
@@ -70,6 +70,6 @@ def test_every_row_has_unit_meaning_and_estimator(table):
 
 
 def test_relation_eta_table_columns():
-    from isostatic.workflow.jobs.relation import ETA_TABLE_COLUMNS
+    from isostatic.experiments.relation_tables import ETA_TABLE_COLUMNS
 
     assert documented()["results/tables/relation_eta_phi.csv"] == list(ETA_TABLE_COLUMNS)

@@ -1,0 +1,121 @@
+"""The relation study's tables and documents: the rows and the JSON records the workflow writes
+(``results/tables/relation_*.csv``, ``results/fits/relation_*.json``; data dictionary in
+docs/tables.md). Pure: records from the study's frozen results.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from isostatic.experiments.contact_angle_readings import (
+    ANGLE_READINGS,
+    FRACTION_READINGS,
+    readings_against_paper,
+)
+from isostatic.experiments.eta_relation import ETA_METHODS, EtaStudy, law_summary
+from isostatic.experiments.phi_estimators import ESTIMATORS, HEADLINE_RULE, headline_phi
+from isostatic.experiments.relation_study import RelationRow, RelationStudy
+
+__all__ = [
+    "ETA_TABLE_COLUMNS",
+    "TABLE_COLUMNS",
+    "eta_document",
+    "relation_document",
+    "relation_record",
+]
+
+#: Columns of ``relation_phi_theta.csv``.
+TABLE_COLUMNS = (
+    "label", "family", "theta_deg", "theta_error_deg", "theta_reading", "phi_deg",
+    "phi_error_deg", "phi_estimator", "resolved", "tail_exponent", "error_unit",
+    *(f"phi_{name}_deg" for name in ESTIMATORS),
+    "paper_theta_deg", "paper_theta_error_deg",
+    *(f"theta_{name}{e}_deg" for name in ANGLE_READINGS for e in ("", "_error")),
+    *(f"carry_{size}_{name}{e}" for name in FRACTION_READINGS for size in ("small", "large")
+      for e in ("", "_error")),
+)  # fmt: skip
+
+#: Columns of ``relation_eta_phi.csv``.
+ETA_TABLE_COLUMNS = (
+    "label", "family", "phi_estimator", "phi_deg", "phi_error_deg", "resolved", "tan_phi",
+    "tan_phi_error",
+    *(f"{q}_{m}{e}" for m in ETA_METHODS for q in ("eta", "sqrt_eta") for e in ("", "_error")),
+    *(f"z_{m}" for m in ETA_METHODS), *(f"holds_{m}" for m in ETA_METHODS),
+    "n_packs", "n_realisations", "n_locations", "error_unit",
+)  # fmt: skip
+
+
+def _readings_columns(row: RelationRow, paper: tuple[float, float]) -> dict[str, Any]:
+    """The paper's <theta> and every reading of <theta> and of the force-carrying fractions."""
+    out = {"paper_theta_deg": paper[0], "paper_theta_error_deg": paper[1]}
+    r = row.readings
+    if r is None:
+        return out
+    for name, e in r.angles.items():
+        out[f"theta_{name}_deg"], out[f"theta_{name}_error_deg"] = e.estimate, e.error
+    for size, fractions in (("small", r.small_fraction), ("large", r.large_fraction)):
+        for name, e in fractions.items():
+            out[f"carry_{size}_{name}"], out[f"carry_{size}_{name}_error"] = e.estimate, e.error
+    return out
+
+
+def relation_record(row: RelationRow, paper: Mapping[str, tuple[float, float]]) -> dict:
+    """One row of the relation table (and of its JSON, with every estimator nested).
+
+    Parameters
+    ----------
+    row : RelationRow
+    paper : mapping of row label to (theta, theta_err)
+        The paper's ``<theta>`` (degrees) where it has one.
+    """
+    name, phi, error, resolved, why = headline_phi(row.phi)
+    estimators = {
+        k: {"phi_deg": e.estimate, "bootstrap_error_deg": e.error,
+            "resolution_deg": row.phi.resolution[k], "status": row.phi.status[k]}
+        for k, e in row.phi.estimates.items()
+    }  # fmt: skip
+    return {
+        "label": row.label, "family": row.family, "theta_deg": row.theta.estimate,
+        "theta_error_deg": row.theta.error, "theta_reading": row.theta_reading,
+        "phi_deg": phi, "phi_error_deg": error, "phi_estimator": name,
+        "phi_estimator_reason": why, "resolved": resolved, "tail_exponent": row.phi.tail.alpha,
+        "error_unit": row.theta.unit, "n_packs": row.phi.n_packs,
+        "n_realisations": row.phi.n_realisations, "estimators": estimators,
+        **{f"phi_{k}_deg": v["phi_deg"] for k, v in estimators.items()},
+        **_readings_columns(row, paper.get(row.label, (math.nan, math.nan))),
+    }  # fmt: skip
+
+
+def relation_document(study: RelationStudy, paper: Mapping[str, tuple[float, float]]) -> dict:
+    """The relation JSON without provenance: the rule, the fits, the rows and the readings of
+    ``<theta>`` against the paper's column."""
+    readings = {r.label: r.readings for r in study.rows if r.readings is not None}
+    return {
+        "headline_rule": HEADLINE_RULE, "headline_estimator": study.headline_estimator,
+        "fits": {k: (None if f is None else f.to_dict()) for k, f in study.fits.items()},
+        "fit_failures": study.failures, "rows": [relation_record(r, paper) for r in study.rows],
+        "theta_readings_against_paper": readings_against_paper(readings, paper),
+        "theta_readings_error_unit": "packs",
+    }  # fmt: skip
+
+
+def eta_document(study: EtaStudy) -> dict:
+    """The null-stress-law JSON without provenance: methods, fits, where the law holds, rows."""
+    return {
+        "law": "sqrt(eta) = tan(phi), eta = sigma_xx / sigma_yy", "methods": {
+            "point": "ratio block (mean sigma_xx / sigma_yy over the kept locations) of the "
+                     "pack-pooled mean stress of the row's point loads on the symmetry lines "
+                     "x = 0 and x = W/2 below the source",
+            "uniform": "sigma_xx / sigma_yy of the pack-mean bulk stress under a uniform "
+                       "vertical top load"},
+        "phi": "the row's headline phi (" + HEADLINE_RULE + ")",
+        "z": "(sqrt(eta) - tan(phi)) / sqrt(err_sqrt_eta^2 + err_tan_phi^2); the law holds "
+             "where |z| < 2",
+        "error_unit": "packs",
+        "fits": {k: (None if f is None else f.to_dict()) for k, f in study.fits.items()},
+        "fit_failures": dict(study.failures),
+        "fit_rows": "rows whose headline phi is resolved", "holds": law_summary(study),
+        "rows": list(study.records),
+    }  # fmt: skip
