@@ -1,30 +1,26 @@
-"""The reproduction page job: reads this run's result files, compares them with the paper
-(:mod:`isostatic.experiments.reproduction`) and writes ``results/reproduction.md`` and
-``results/reproduction.json``.
-
-Read: the angle table (``results/tables/contact_angle_vs_light_cone.csv``), the moduli fit
-(``results/fits/moduli_power_law.json``) and the noise function
-(``results/fits/noise_function.json``) and the relation study's readings of <theta>
-(``results/fits/relation_phi_theta.json``), each when present (the moduli fit also gives the
-Poisson ratio of Fig. NullStress); and, for every paper item, which of
-its outputs exist (``{point}`` in an output matched against the files present).
+"""The reproduction page job: compares this run's angle table, moduli fit, noise function and
+relation study (its readings of <theta>; each when present) with the paper
+(:mod:`isostatic.experiments.reproduction`), finds which outputs of every paper item exist, and
+writes ``results/reproduction.md`` and ``.json``.
 """
 
 from __future__ import annotations
 
-import csv
 import glob
-import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from isostatic.experiments import reproduction as rp
 from isostatic.experiments.angle_table import PAPER_VALUES
-from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.jsonfile import (
+    read_csv_rows,
+    read_json,
+    write_json_atomic,
+    write_text_atomic,
+)
 
-__all__ = ["present_outputs", "reproduction_job", "reproduction_results"]
+__all__ = ["present_outputs", "reproduction_job"]
 
 
 def present_outputs(outputs: Sequence[str], root: str | os.PathLike = ".") -> list[str]:
@@ -40,27 +36,13 @@ def present_outputs(outputs: Sequence[str], root: str | os.PathLike = ".") -> li
     return found
 
 
-def _read_json(path: Path) -> dict[str, Any] | None:
-    if not path.exists():
-        return None
-    with open(path) as fh:
-        return json.load(fh)
-
-
-def _read_rows(path: Path) -> list[dict[str, str]]:
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
 def _comparisons(root: Path) -> dict[str, list[rp.Comparison]]:
     """Comparisons per paper label, from the result files present under ``root``."""
-    rows = _read_rows(root / rp.TABLE_SOURCE)
-    moduli = _read_json(root / rp.MODULI_SOURCE)
-    noise = _read_json(root / rp.NOISE_SOURCE)
-    relation = _read_json(root / rp.RELATION_SOURCE) or {}
-    readings = {r["label"]: r for r in relation.get("rows", [])}
+    rows = read_csv_rows(root / rp.TABLE_SOURCE) or []
+    moduli, noise, relation = (read_json(root / p) if (root / p).exists() else None
+                               for p in (rp.MODULI_SOURCE, rp.NOISE_SOURCE,
+                                         rp.RELATION_SOURCE))  # fmt: skip
+    readings = {r["label"]: r for r in (relation or {}).get("rows", [])}
     return {
         "Table:AnglesVsPeakPositions": rp.table_comparisons(rows, PAPER_VALUES, readings),
         "Fig:KagomeAngles": rp.kagome_comparisons(rows),
@@ -80,36 +62,22 @@ UNMATCHED = {
 }
 
 
-def reproduction_results(
-    studies: Sequence[str], root: str | os.PathLike = "."
-) -> list[rp.ItemResult]:
-    """Every paper item's outputs, comparisons and status for the run under ``root``."""
+def reproduction_job(
+    studies: Sequence[str], md_path: str | os.PathLike, json_path: str | os.PathLike, *,
+    root: str | os.PathLike = ".", header: str = "",
+) -> list[rp.ItemResult]:  # fmt: skip
+    """Write the reproduction page (Markdown) and its record (JSON) of the run under ``root``:
+    every paper item's outputs, comparisons and status."""
     root = Path(root)
     comparisons = _comparisons(root)
-    return [
+    results = [
         rp.item_status(
-            item,
-            studies=studies,
-            outputs_present=present_outputs(item.outputs, root),
-            comparisons=comparisons.get(item.label, []),
-            unmatched=UNMATCHED.get(item.label, ""),
+            item, studies=studies, outputs_present=present_outputs(item.outputs, root),
+            comparisons=comparisons.get(item.label, []), unmatched=UNMATCHED.get(item.label, ""),
         )
         for item in rp.PAPER_ITEMS
-    ]
-
-
-def reproduction_job(
-    studies: Sequence[str],
-    md_path: str | os.PathLike,
-    json_path: str | os.PathLike,
-    *,
-    root: str | os.PathLike = ".",
-    header: str = "",
-) -> list[rp.ItemResult]:
-    """Write the reproduction page (Markdown) and its record (JSON) of the run under ``root``."""
-    results = reproduction_results(studies, root)
-    Path(md_path).parent.mkdir(parents=True, exist_ok=True)
-    Path(md_path).write_text(rp.reproduction_markdown(results, header=header))
+    ]  # fmt: skip
+    write_text_atomic(md_path, rp.reproduction_markdown(results, header=header))
     record = {"studies": list(studies), **rp.reproduction_record(results)}
     write_json_atomic(json_path, record, indent=1, allow_nan=False)
     return results
