@@ -9,11 +9,14 @@ report: "../report/workflow.rst"
 TABLE_POINTS = RESPONSE_POINTS
 
 
-rule light_cone_figure:
+# One job per sequential or lattice point draws both of its figures (one Python start-up, not
+# two): the light cone at the response depth with its fit, and the map at every stored depth.
+rule point_figures:
     input:
-        "results/responses/{family}/{point}.zarr",
+        ensemble="results/ensembles/{family}/{point}.zarr",
+        responses="results/responses/{family}/{point}.zarr",
     output:
-        figure=report(
+        light_cone=report(
             "results/figures/light_cone/{family}/{point}.png",
             caption="../report/light_cone.rst",
             category="Light cones",
@@ -21,17 +24,24 @@ rule light_cone_figure:
             labels={"family": "{family}", "point": "{point}"},
         ),
         fit="results/fits/light_cone/{family}/{point}.json",
+        response_map=report(
+            "results/figures/response_map/{family}/{point}.png",
+            caption="../report/response_map.rst",
+            category="Light cones",
+            subcategory="{family}",
+            labels={"figure": "response map", "point": "{point}"},
+        ),
     wildcard_constraints:
         family="sequential|lattice",
     log:
-        "results/logs/analyse/light_cone/{family}/{point}.log",
+        "results/logs/analyse/point_figures/{family}/{point}.log",
     conda:
         "../envs/isostatic.yaml"
     params:
         point=point_record,
         code=CODE,
     script:
-        "../scripts/light_cone_figure.py"
+        "../scripts/point_figures.py"
 
 
 rule angle_table:
@@ -103,29 +113,3 @@ rule hard_top_figure:
         "../scripts/hard_top_figure.py"
 
 
-# The cones at every stored depth (issue 11): -G_y(x, depth) per sweep point.
-
-
-rule response_map:
-    input:
-        ensemble="results/ensembles/{family}/{point}.zarr",
-        responses="results/responses/{family}/{point}.zarr",
-    output:
-        report(
-            "results/figures/response_map/{family}/{point}.png",
-            caption="../report/response_map.rst",
-            category="Light cones",
-            subcategory="{family}",
-            labels={"figure": "response map", "point": "{point}"},
-        ),
-    wildcard_constraints:
-        family="sequential|lattice",
-    log:
-        "results/logs/analyse/response_map/{family}/{point}.log",
-    conda:
-        "../envs/isostatic.yaml"
-    params:
-        point=point_record,
-        code=CODE,
-    script:
-        "../scripts/response_map.py"

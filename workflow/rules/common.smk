@@ -117,7 +117,7 @@ def job_threads(stage):
     def threads(wildcards):
         family = getattr(wildcards, "family", "isotropic")
         seconds = point_seconds(CONFIG, POINTS[f"{family}/{wildcards.point}"])[stage]
-        return 1 if seconds < CONFIG["dask"]["parallel_above_seconds"] else workflow.cores
+        return 1 if seconds < CONFIG["dask"]["parallel_above_seconds"] else (workflow.cores or 1)
 
     return threads
 

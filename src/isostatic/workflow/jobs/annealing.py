@@ -37,25 +37,25 @@ def run_annealing_job(
     written to ``response_figure_path`` when given (empty panels without responses).
     """
     t0 = time.perf_counter()
-    packs, skipped = experiment.isostatic_packs_by_size(
-        [net for path in ensemble_paths for net in read_ensemble(path)]
-    )
-    study = experiment.annealing_study(
-        packs, seed=seed, steps=steps, heights=heights, n_reference=n_reference,
-        max_packs=max_packs, start_spacing=start_spacing, max_starts=max_starts,
-        anneal_options=anneal_options, responses=responses, response_splits=response_splits,
-        repeats=repeats,
-    )  # fmt: skip
-    out = study.to_dict()
-    out["inputs"] = [str(p) for p in ensemble_paths]
-    out["skipped_packs_not_isostatic"] = skipped
-    out["seconds"] = time.perf_counter() - t0
-    write_json_atomic(json_path, out)
-    save_figure(plot_annealing(study)[0, 0].figure, figure_path)
-    if response_figure_path is not None:
-        save_figure(plot_annealed_responses(study.responses)[0, 0].figure, response_figure_path)
-    # Appended: the script's logged_job has written "started" already.
     with job_logger(log_path) as logger:
+        packs, skipped = experiment.isostatic_packs_by_size(
+            [net for path in ensemble_paths for net in read_ensemble(path)]
+        )
+        study = experiment.annealing_study(
+            packs, seed=seed, steps=steps, heights=heights, n_reference=n_reference,
+            max_packs=max_packs, start_spacing=start_spacing, max_starts=max_starts,
+            anneal_options=anneal_options, responses=responses, response_splits=response_splits,
+            repeats=repeats, progress=logger.info,
+        )  # fmt: skip
+        out = study.to_dict()
+        out["inputs"] = [str(p) for p in ensemble_paths]
+        out["skipped_packs_not_isostatic"] = skipped
+        out["seconds"] = time.perf_counter() - t0
+        write_json_atomic(json_path, out)
+        save_figure(plot_annealing(study)[0, 0].figure, figure_path)
+        if response_figure_path is not None:
+            save_figure(plot_annealed_responses(study.responses)[0, 0].figure,
+                        response_figure_path)  # fmt: skip
         logger.info("annealed floors: sizes %s, %d runs, %.1f s", study.sizes, len(study.runs),
                     out["seconds"])  # fmt: skip
         for n, summary in out["summary"].items():

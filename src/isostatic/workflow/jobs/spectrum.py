@@ -39,7 +39,7 @@ def density_of_states_job(
     with job_logger(log_path) as logger:
         networks, idx = read_packs(ensemble_path, point_expectation(point), require=True)
         study = dos.density_of_states_study(
-            networks, idx, n_packs=n_packs, bins=bins, log_bins=log_bins
+            networks, idx, n_packs=n_packs, bins=bins, log_bins=log_bins, progress=logger.info
         )
         for s in study.spectra:
             logger.info(
