@@ -24,8 +24,8 @@ rule density_of_states:
         "results/logs/spectrum/density_of_states.log",
     benchmark:
         "results/benchmarks/spectrum/density_of_states.tsv"
-    # Serial over packs; the dense SVDs use the BLAS threads.
-    threads: 2
+    # Serial over packs, one BLAS thread (the Snakefile sets it): another job runs beside it.
+    threads: 1
     conda:
         "../../envs/isostatic.yaml"
     params:
