@@ -112,7 +112,7 @@ def test_plot_light_cone_marks_the_fitted_peaks_and_draws_into_given_axes():
     ax = plot_light_cone(x, mean, sem, 5.0, cone, estimator="depth-5 mean-profile peak",
                          error_unit="packs")  # fmt: skip
     labels = [ln.get_label() for ln in ax.get_lines()]
-    assert any("(depth-5 mean-profile peak) = 45.0 $\\pm$ 1.0 deg, error over packs" in lab
+    assert any("= 45.0 $\\pm$ 1.0 deg\n(depth-5 mean-profile peak, error over packs)" in lab
                for lab in labels), labels  # fmt: skip
 
 

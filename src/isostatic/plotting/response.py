@@ -147,8 +147,9 @@ def plot_light_cone(
     error_unit : str, optional
         Resampling unit of ``cone.phi_error`` (e.g. "packs"), printed in the legend.
     """
-    name = f" ({estimator})" if estimator else ""
-    unit = f", error over {error_unit}" if error_unit else ""
+    # The estimator and the error unit on a second line: one line overflows the axes.
+    parts = [p for p in (estimator, f"error over {error_unit}" if error_unit else "") if p]
+    name, unit = "", ("\n(" + ", ".join(parts) + ")") if parts else ""
     if cone is None:
         peaks, label = (), ""
     elif cone.status == "two_peaks":

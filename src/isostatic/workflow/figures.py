@@ -62,7 +62,8 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: int = FIGURE_DPI) 
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     try:
-        fig.savefig(tmp, format=fmt, dpi=dpi)
+        # Tight: a label or legend reaching past the figure's edge is kept, not cut off.
+        fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
         os.replace(tmp, path)
     finally:
         plt.close(fig)

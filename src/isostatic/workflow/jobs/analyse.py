@@ -71,7 +71,7 @@ def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) 
     ax = plot_response_map(
         rmap.depth_profiles, arrays["bin_centres"], arrays["depths"], statistic=rmap.statistic,
         phi=fit.phi if fit else None, phi_error=fit.phi_error if fit else None,
-        phi_label=f"phi ({rmap.estimator}, error over {rmap.error_unit})",
+        phi_label=f"phi ({rmap.estimator},\nerror over {rmap.error_unit})",
         paper_phi=rmap.paper_phi,
         title=f"{point.id}: {rmap.statistic} of {rmap.depth_profiles.shape[0]} realisations"
         + (" (mean dominated by a few)" if rmap.dominated else ""),
