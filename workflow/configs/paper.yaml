@@ -6,6 +6,10 @@
 # (the paper's noise function spans three decades). Estimated run time on 2 cores: 1-1.5 hours
 # (from the per-pack times of the default sweep; dominated by jamming the isotropic packs and their
 # rank-deficient response solves); the moduli rules of the other helpers come on top.
+# Resolution: the default run (60 packs x 20 forcings) reports per row the packs its headline phi
+# needs for a 3-degree error (angle table, phi_headline_packs_needed): 91-250 for the unresolved
+# sequential rows at 20 forcings per pack. 297 packs cover that count, but with 10 forcings per
+# pack each pack's value is noisier, so a row may still come out unresolved; the table flags it.
 
 seed: 2012
 
