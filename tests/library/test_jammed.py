@@ -480,9 +480,7 @@ def test_stage_one_reaches_the_window_from_above():
     assert net.info["status"] == "isostatic"
     stage1 = [t for t in net.info["trace"] if t[6] == 1]
     first_jam = next(i for i, t in enumerate(stage1) if t[1] > 1e-6)
-    # A state relaxed to the loose tolerance inside the window is relaxed on to force_tol at the
-    # same phi (jammed._LOOSE): one state of the descent, counted once.
-    descent = [t for i, t in enumerate(stage1) if i >= first_jam and t[0] != stage1[i - 1][0]]
+    descent = stage1[first_jam:]
     pressures = [t[1] for t in descent]
     assert all(p > 1e-8 for p in pressures)
     steps = list(itertools.pairwise(pressures))

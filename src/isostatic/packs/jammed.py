@@ -26,16 +26,7 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    down from above on the new branch (up to ``_MAX_LOST = 3`` times, then bisection). A
    decompression's FIRE run stops as unjammed once ``P < 1e-3`` of its target pressure is
    proven. After a restart's decompression the first swelling step is ``2 dphi0``, so that the
-   pack does not land next to the old jamming point. A tolerance per step (``_LOOSE``):
-   swelling relaxations converge to ``max(force_tol, 1e-3 p_lo)`` and decompressions aimed at
-   ``P >= 10 p_hi`` to ``max(force_tol, 1e-3 P_aim)``, since their states are only compared
-   with the window and used for the secant; every other relaxation, and a loose state that
-   lands inside the window (relaxed on at the same phi before its contacts are counted),
-   converges to ``force_tol``. Measured (benchmarks/README.md, "Jamming: relaxations per pack
-   and seed yield"): 25-27 % fewer FIRE steps at N = 1,024-2,048. Loosening the last
-   decompressions too cost more: a state relaxed to 1e-3 of P ~ 3e-7 lies far from its minimum
-   along the softest modes (its contact count off by ten) and relaxing it on to force_tol took
-   2.8e5 FIRE steps at N = 2,048, against 2-5e4 for a tight relaxation from the state above.
+   pack does not land next to the old jamming point.
 2. **Contact count (the paper's bisection, on a kept bracket).** With ``n`` contacts among the
    ``N'`` non-rattlers, a jammed state with ``n`` above the isostatic target (or a pressure above
    ``accept_window``) wants shrinking; one with ``n`` short of it, an unjammed one, or one with
@@ -157,12 +148,6 @@ _DESCENT = 10.0
 # Times per stage 1 that a pack which came unjammed below a jammed state swells again (then the
 # bracket between them is bisected).
 _MAX_LOST = 3
-# Stage-1 swelling steps converge to max(force_tol, _LOOSE * p_lo), decompressions aimed at
-# P_aim >= _LOOSE_ABOVE * p_hi to max(force_tol, _LOOSE * P_aim); a loose state that lands inside
-# the pressure window is relaxed on to force_tol before its contacts are counted. None: every
-# relaxation to force_tol.
-_LOOSE: float | None = 1e-3
-_LOOSE_ABOVE = 10.0
 # Round-off of an overlap computed from absolute positions, per sqrt(N): ~10 ulp of the box side
 # (L ~ sqrt(N) mean diameters, ulp(L) ~ 2.2e-16 L), so that the ambiguity band's lower edge,
 # contact_overlap / 10, stays above it.
@@ -350,13 +335,9 @@ class _Protocol:
         # Below this the relaxed state is unjammed: force_tol bounds its residual overlaps.
         self.p_floor = 100.0 * kw["force_tol"]
 
-    def relax(
-        self, phi: float, stage: int, p_decision: float | None = None, ftol: float | None = None
-    ) -> _Eval:
+    def relax(self, phi: float, stage: int, p_decision: float | None = None) -> _Eval:
         kw, counters = self.kw, self.counters
         force_tol, max_minimisations = kw["force_tol"], kw["max_minimisations"]
-        if ftol is not None:
-            force_tol = max(force_tol, ftol)
         if counters["minimisations"] >= max_minimisations:
             raise _Fail(f"minimisation budget max_minimisations={max_minimisations} spent")
         new_box = math.sqrt(self.area / phi)
@@ -389,7 +370,7 @@ class _Protocol:
                 f"minimisation at phi={phi:.10f} did not converge ({why}; "
                 f"max force {fmax:.3e} > force_tol={force_tol:g} after {steps} steps)"
             )
-        ev = self.evaluate(phi, unjammed, 100.0 * force_tol)
+        ev = self.evaluate(phi, unjammed)
         if self.trace:
             self.history.append(
                 (ev.phi, ev.pressure, ev.contacts, ev.nonrattlers, ev.excess, int(steps), stage,
@@ -397,7 +378,7 @@ class _Protocol:
             )  # fmt: skip
         return ev
 
-    def evaluate(self, phi: float, unjammed: bool = False, p_floor: float | None = None) -> _Eval:
+    def evaluate(self, phi: float, unjammed: bool = False) -> _Eval:
         contact_overlap = self.kw["contact_overlap"]
         pairs, overlap = _fire.overlapping_pairs(self.x, self.radii, self.box)
         pressure = _virial_pressure(self.x, self.radii, self.box, pairs)
@@ -407,7 +388,7 @@ class _Protocol:
         n_c = int(np.count_nonzero(alive[contacts[:, 0]] & alive[contacts[:, 1]]))
         excess = n_c - isostatic_target(n_alive, self.target)
         band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
-        jam = not unjammed and pressure > (self.p_floor if p_floor is None else p_floor)
+        jam = not unjammed and pressure > self.p_floor
         return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam)
 
     def reach_window(self, ev: _Eval, first_step: float) -> tuple[_Eval, list[_Eval], _Eval | None]:
@@ -424,13 +405,7 @@ class _Protocol:
         softenings = 0
         lost = 0
         p_star = math.sqrt(p_lo * p_hi)
-        loose = False  # ev relaxed to a looser tolerance than force_tol
-        while True:
-            if ev.jammed and p_lo <= ev.pressure <= p_hi:
-                if not loose:
-                    break
-                ev, loose = self.relax(ev.phi, 1), False  # on to force_tol, then count
-                continue
+        while not (ev.jammed and p_lo <= ev.pressure <= p_hi):
             if not ev.jammed and hi is not None and lost < _MAX_LOST:
                 # A relaxation below a jammed state ended unjammed: the pack has rearranged and
                 # its jamming point moved (by up to 5e-4 in phi, measured at N = 8,192). Between
@@ -458,7 +433,6 @@ class _Protocol:
                 ev.jammed and ev.pressure > p_hi and not any(s.phi < ev.phi for s in jammed_states)
             )
             p_decision = None  # relax's default for stage 1 (p_lo)
-            p_aim = p_lo  # swelling: loose; below the top descents: force_tol
             if hi is None:
                 phi = ev.phi + first_step * 0.5**softenings
                 first_step = dphi0
@@ -466,14 +440,11 @@ class _Protocol:
                 phi, p_target = _descent_phi(ev, jammed_states, p_star, lo)
                 # Stop early once the energy proves P < 1e-3 p_target: the pack came unjammed.
                 p_decision = max(p_lo, 0.1 * p_target)
-                p_aim = p_target if p_target >= _LOOSE_ABOVE * p_hi else None
             elif lo is None:
-                phi, p_aim = ev.phi - dphi0, None
+                phi = ev.phi - dphi0
             else:
-                phi, p_aim = _next_phi(lo, hi, jammed_states, p_star), None
-            ftol = None if _LOOSE is None or p_aim is None else _LOOSE * p_aim
-            ev = self.relax(phi, 1, p_decision, ftol)
-            loose = ftol is not None and ftol > self.kw["force_tol"]
+                phi = _next_phi(lo, hi, jammed_states, p_star)
+            ev = self.relax(phi, 1, p_decision)
         jammed_states.append(ev)
         return ev, jammed_states, lo
 
@@ -673,8 +644,7 @@ def jammed(
         Record ``info["trace"]``: one ``(phi, pressure, contacts, nonrattlers, excess, steps,
         stage, pair_list_builds, seconds, ambiguous_pairs, jammed)`` tuple per minimisation;
         stage 1 (pressure window), 2 (contact count) or 0 (relaxation after a restart's jolt);
-        ``jammed`` is False for a state FIRE stopped as unjammed or with P below 100 times the
-        tolerance it was relaxed to (force_tol, or the looser one of a stage-1 step).
+        ``jammed`` is False for a state FIRE stopped as unjammed or with P below 100 force_tol.
 
     Returns
     -------
