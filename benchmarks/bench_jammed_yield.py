@@ -5,8 +5,10 @@ where MODULE_FILE is a copy of ``src/isostatic/packs/jammed.py`` (or the file it
 ``jammed(N, 1.4, seed)`` with integer seeds ``first .. last`` one after the other, one process,
 and rewrites OUT.json after every pack (so a run stopped at a deadline keeps the finished seeds).
 A pack counts as isostatic when ``status == "isostatic"``, its contact count equals the target,
-it has no ambiguous pair and its force residual is below ``2 force_tol`` (the checks of
-``tests/library/test_jammed.py``). CPU seconds are ``time.process_time`` of the build.
+it has no ambiguous pair and its pressure exceeds 1e3 times its force residual (the checks of
+``tests/library/test_jammed.py`` that hold at any N; the residual of a large pack is set by the
+round-off of absolute positions, above ``2 force_tol``, see the module docstring of
+``isostatic.packs.jammed``). CPU seconds are ``time.process_time`` of the build.
 """
 
 import argparse
@@ -31,10 +33,11 @@ def _row(n, seed, info, cpu):
         info["status"] == "isostatic"
         and info["contacts"] == info["target_contacts"]
         and info["ambiguous_pairs"] == 0
-        and info["max_force_residual"] < 2.0 * info["force_tol"]
+        and info["pressure"] > 1e3 * info["max_force_residual"]
     )
     keys = ("status", "reason", "minimisations", "minimiser_steps", "restarts", "phi",
-            "pressure", "contacts", "nonrattlers", "rattlers", "max_force_residual")  # fmt: skip
+            "pressure", "contacts", "target_contacts", "nonrattlers", "rattlers", "ambiguous_pairs",
+            "max_force_residual", "force_tol")  # fmt: skip
     return dict(n=n, seed=seed, isostatic=bool(ok), cpu_s=cpu, **{k: info[k] for k in keys})
 
 
