@@ -275,7 +275,10 @@ def test_angle_table_on_tiny_synthetic_stores(tmp_path):
     r1 = synthetic_response_store(tmp_path / "r1.zarr", 40.0, point_id=p_bi.id)
     r2 = synthetic_response_store(tmp_path / "r2.zarr", 30.0, seed=1, point_id=p_poly.id)
     csv_path, md_path = tmp_path / "t.csv", tmp_path / "t.md"
-    rows = angle_table_job([p_bi, p_poly], [e1, e2], [r1, r2], csv_path, md_path)
+    lines = []
+    rows = angle_table_job([p_bi, p_poly], [e1, e2], [r1, r2], csv_path, md_path,
+                           progress=lines.append)  # fmt: skip
+    assert lines == [f"row 1 of 2: {p_bi.id}", f"row 2 of 2: {p_poly.id}"]
     with open(csv_path, newline="") as fh:
         got = list(csv.DictReader(fh))
     assert [g["type"] for g in got] == ["bidisperse", "polydisperse"]

@@ -7,10 +7,10 @@ from isostatic.workflow.logs import logged_job
 
 def main(sm) -> None:
     points = [SweepPoint(**record) for record in sm.params.points]
-    with logged_job(sm.log[0], "angle_table"):
+    with logged_job(sm.log[0], "angle_table") as logger:
         angle_table_job(
             points, list(sm.input.ensembles), list(sm.input.responses), sm.output.csv,
-            sm.output.md,
+            sm.output.md, progress=logger.info,
         )  # fmt: skip
 
 

@@ -43,10 +43,11 @@ def _responses(path) -> tuple[dict[str, Any], dict[str, Any], float, int]:
 
 
 def angle_table_job(
-    points: Sequence[SweepPoint], ensemble_paths, response_paths, csv_path, md_path
+    points: Sequence[SweepPoint], ensemble_paths, response_paths, csv_path, md_path, progress=None
 ) -> list[dict[str, Any]]:
     """The contact-angle vs light-cone table of the sequential and lattice points (one
-    :func:`~isostatic.experiments.angle_table.angle_table_row` per point)."""
+    :func:`~isostatic.experiments.angle_table.angle_table_row` per point; ``progress(line)``
+    after each, e.g. the job's logger)."""
     rows = []
     for point, ensemble, response in zip(points, ensemble_paths, response_paths, strict=True):
         networks, pack_ids = stores.read_packs(ensemble, point_expectation(point))
@@ -55,6 +56,8 @@ def angle_table_job(
         arrays, attrs = stores.read_responses(response)
         rows.append(table.angle_table_row(point, networks, arrays, attrs, pack_ids=pack_ids,
                                           seed=attrs["config_seed"], scalars=scalars))  # fmt: skip
+        if progress is not None:
+            progress(f"row {len(rows)} of {len(points)}: {point.id}")
     write_angle_table(rows, csv_path, md_path)
     return rows
 
