@@ -50,6 +50,12 @@ def test_lattice_rows_fall_on_phi_equals_theta_and_every_row_is_reported():
     # Only resolved rows are fitted; the others stay in the study with their flag.
     assert fit.x.size == sum(r.resolved for r in rows)
     assert len(study.rows) == 5
+    # Each fitted row's phi error is the one the tables give it: the bootstrap over packs and
+    # the bin resolution in quadrature (a bootstrap alone cannot see a peak locked to a bin).
+    used = [r for r in rows if r.resolved]
+    table_errors = [np.hypot(r.phi.estimates["depth_fit"].error, r.phi.resolution["depth_fit"])
+                    for r in used]  # fmt: skip
+    np.testing.assert_allclose(fit.y_error, table_errors, rtol=1e-12)
 
 
 def test_a_swap_base_that_is_not_in_the_sweep_is_refused():

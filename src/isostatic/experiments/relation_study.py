@@ -13,6 +13,7 @@ not hang on the choice), headlining the estimator that :func:`headline_phi` pick
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -256,8 +257,16 @@ def swapped_ensemble(
     ]  # fmt: skip
 
 
+def _with_resolution(phi: PhiEstimates, name: str) -> BootstrapEstimate:
+    """One estimator's phi with the error the tables give it: the bootstrap over packs and the
+    bin resolution in quadrature (the replicates stay those of the bootstrap)."""
+    e = phi.estimates[name]
+    return dataclasses.replace(e, error=float(np.hypot(e.error, phi.resolution[name])))
+
+
 def relation_study(rows: Sequence[RelationRow], *, resolved_only: bool = True) -> RelationStudy:
-    """Fit ``phi = a + b <theta>`` across rows, once per phi estimator.
+    """Fit ``phi = a + b <theta>`` across rows, once per phi estimator, each row's phi error
+    being the one its table gives (bootstrap over packs and bin resolution in quadrature).
 
     Parameters
     ----------
@@ -279,7 +288,7 @@ def relation_study(rows: Sequence[RelationRow], *, resolved_only: bool = True) -
         try:
             fits[name] = fit_relation(
                 [r.theta for r in used],
-                [r.phi.estimates[name] for r in used],
+                [_with_resolution(r.phi, name) for r in used],
                 labels,
                 name=f"phi ({name}) vs <theta>",
             )
