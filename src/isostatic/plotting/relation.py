@@ -7,7 +7,8 @@
 * :func:`plot_sqrt_eta_vs_tan_phi`: the null-stress law sqrt(eta) = tan(phi) at every row, eta
   from the point loads and from the uniform top load, with the fits.
 
-Angles in degrees; every error bar is a bootstrap over packs (said in the axis labels).
+Angles in degrees; every error bar is a bootstrap over packs, phi's with the bin resolution in
+quadrature (said in the axis labels).
 """
 
 from __future__ import annotations
@@ -82,7 +83,8 @@ def plot_relation(
     if identity:
         ax.plot(xs, xs, ":", color="grey", lw=1, label="y = x")
     ax.set_xlabel(f"{xlabel} (error: bootstrap over {fit.error_unit})")
-    ax.set_ylabel(f"{ylabel} (error: bootstrap over {fit.error_unit})")
+    # The relation study weighs each row's phi by its table error: bootstrap and bin resolution.
+    ax.set_ylabel(f"{ylabel} (error: bootstrap over {fit.error_unit}\nwith the bin resolution)")
     ax.set_title(fit.name, fontsize=10)
     ax.legend(fontsize=7, loc="upper left")
     return ax
