@@ -30,7 +30,7 @@ def test_a_perfect_rhombic_lattice_has_eta_tan_squared_theta_both_ways(theta):
     """Every bond makes the angle theta with the vertical: any bond stress has sigma_xx /
     sigma_yy = tan^2(theta) exactly, under point loads and under the uniform top load."""
     nets = rhombic_ensemble(theta, 0.0, 400, 2, seed=1, max_depth=7.0)
-    _, row = phi_and_eta(nets, EtaSettings(), RESPONSE, seed=1, identity=("t",), n_resamples=10)
+    _, row, _ = phi_and_eta(nets, EtaSettings(), RESPONSE, seed=1, identity=("t",), n_resamples=10)
     expected = math.tan(math.radians(theta)) ** 2
     for method in ("point", "uniform"):
         assert row.eta[method].estimate == pytest.approx(expected, rel=1e-9)
@@ -41,8 +41,8 @@ def test_a_perfect_rhombic_lattice_has_eta_tan_squared_theta_both_ways(theta):
 def test_disordered_lattice_rows_obey_the_law_and_use_the_rows_own_realisations():
     nets = rhombic_ensemble(40.0, 0.2, 400, 3, seed=2, max_depth=7.0)
     identity = ("relation", "rhombic", "r40")
-    phi, eta = phi_and_eta(nets, EtaSettings(), RESPONSE, seed=2, identity=identity,
-                           n_resamples=30)  # fmt: skip
+    phi, eta, _ = phi_and_eta(nets, EtaSettings(), RESPONSE, seed=2, identity=identity,
+                              n_resamples=30)  # fmt: skip
     # The phi estimates are those of the plain call: keeping the forces changes nothing.
     alone = ensemble_phi_estimates(nets, RESPONSE, seed=2, identity=identity, n_resamples=30)
     assert phi.estimates["depth_fit"].estimate == alone.estimates["depth_fit"].estimate

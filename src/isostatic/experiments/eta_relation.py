@@ -78,7 +78,6 @@ __all__ = [
     "eta_study",
     "law_summary",
     "phi_and_eta",
-    "phi_eta_responses",
     "row_z",
     "sqrt_estimate",
     "tan_phi_estimate",
@@ -270,7 +269,7 @@ def eta_row(
     return EtaRow(eta, len(per_pack), n_real, n_loc, notes)
 
 
-def phi_eta_responses(
+def phi_and_eta(
     networks: Sequence[ContactNetwork],
     settings: EtaSettings,
     response: ResponseSettings,
@@ -279,8 +278,18 @@ def phi_eta_responses(
     identity: tuple,
     n_resamples: int,
 ) -> tuple[PhiEstimates, EtaRow, list[PackResponses]]:
-    """:func:`phi_and_eta` and the packs' responses with their forces (point loads and the
-    uniform top load), for readings of the same solves."""
+    """The phi estimates of an ensemble and its eta, on one factorisation per pack.
+
+    :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates` (arguments as there)
+    keeps the contact forces of its point loads and solves the :func:`uniform_load` with the
+    same factorisation; :func:`eta_row` turns them into stresses.
+
+    Returns
+    -------
+    (PhiEstimates, EtaRow, list of PackResponses)
+        The responses keep their forces (point loads and the uniform top load), for other
+        readings of the same solves.
+    """
     responses: list[PackResponses] = []
     phi = ensemble_phi_estimates(
         networks, response, seed=seed, identity=identity, n_resamples=n_resamples,
@@ -290,31 +299,6 @@ def phi_eta_responses(
         networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
     )
     return phi, eta, responses
-
-
-def phi_and_eta(
-    networks: Sequence[ContactNetwork],
-    settings: EtaSettings,
-    response: ResponseSettings,
-    *,
-    seed: int,
-    identity: tuple,
-    n_resamples: int,
-) -> tuple[PhiEstimates, EtaRow]:
-    """The phi estimates of an ensemble and its eta, on one factorisation per pack.
-
-    :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates` (arguments as there)
-    keeps the contact forces of its point loads and solves the :func:`uniform_load` with the
-    same factorisation; :func:`eta_row` turns them into stresses.
-
-    Returns
-    -------
-    (PhiEstimates, EtaRow)
-    """
-    phi, eta, _ = phi_eta_responses(
-        networks, settings, response, seed=seed, identity=identity, n_resamples=n_resamples
-    )
-    return phi, eta
 
 
 def sqrt_estimate(eta: BootstrapEstimate) -> BootstrapEstimate:

@@ -26,7 +26,7 @@ from isostatic.experiments.contact_angle_readings import (
     AngleReadings,
     readings_of_responses,
 )
-from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_eta_responses
+from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_and_eta
 from isostatic.experiments.phi_estimators import (
     ESTIMATORS,
     PhiEstimates,
@@ -162,7 +162,7 @@ def relation_row(
     n_resamples : int
     eta : EtaSettings, optional
         Also measure eta = sigma_xx / sigma_yy on the same solves
-        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`), and the readings of `<theta>`.
+        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`), and the readings of `<theta>`
 
     Returns
     -------
@@ -181,7 +181,7 @@ def relation_row(
             networks, settings, seed=seed, identity=identity, n_resamples=n_resamples
         )
     else:
-        phi, measured, responses = phi_eta_responses(
+        phi, measured, responses = phi_and_eta(
             networks, eta, settings, seed=seed, identity=identity, n_resamples=n_resamples
         )
         readings = readings_of_responses(
