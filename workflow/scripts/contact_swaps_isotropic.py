@@ -7,16 +7,6 @@ from isostatic.workflow.jobs.contact_swaps import run_isotropic_swaps
 from isostatic.workflow.logs import logged_job
 
 
-def swap_settings(sm) -> SwapSettings:
-    """SwapSettings of ``params.swaps`` (the rule's contact_swaps section, its rerun trigger)."""
-    section = {
-        "seed": sm.config["seed"],
-        "sweep": sm.config["sweep"],
-        "contact_swaps": dict(sm.params.swaps),
-    }
-    return SwapSettings.from_config(section)
-
-
 def main(sm) -> None:
     point = SweepPoint(**sm.params.point)
     outputs = {name: sm.output[name] for name in ISOTROPIC_EXPERIMENTS}
@@ -24,7 +14,8 @@ def main(sm) -> None:
         run_isotropic_swaps(
             point,
             SweepPoint(**sm.params.target_point),
-            swap_settings(sm),
+            # The rule's contact_swaps section (its rerun trigger) is all SwapSettings reads.
+            SwapSettings.from_config({"contact_swaps": dict(sm.params.swaps)}),
             ResponseSettings(**sm.params.settings),
             sm.input.ensemble,
             sm.input.target,
