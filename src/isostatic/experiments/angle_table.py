@@ -554,8 +554,7 @@ def _phi_columns(responses, attrs, rows, seed, kind) -> dict[str, Any]:
                "phi_headline_estimator": "", "phi_headline_resolved": False,
                "phi_headline_reason": "needs multi-depth profiles of >= 2 packs",
                "phi_headline_packs_needed": math.nan,
-               **_cone_columns("phi", light_cone_fit(responses, attrs, seed, kind, rows=rows,
-                                                     estimates=None)),
+               **_cone_columns("phi", light_cone_fit(responses, attrs, seed, kind, rows=rows)),
                **_cone_columns("phi_median", light_cone_fit(
                    responses, attrs, seed, kind, statistic="median", rows=rows)),
                **_depth_columns(depth_cone_fit(responses, attrs, seed, kind, rows=rows),

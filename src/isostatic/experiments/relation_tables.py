@@ -6,7 +6,7 @@ docs/tables.md). Pure: records from the study's frozen results.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from isostatic.experiments.contact_angle_readings import (
@@ -24,6 +24,7 @@ __all__ = [
     "eta_document",
     "relation_document",
     "relation_record",
+    "table_rows",
 ]
 
 #: Columns of ``relation_phi_theta.csv``.
@@ -62,7 +63,7 @@ def _readings_columns(row: RelationRow, paper: tuple[float, float]) -> dict[str,
 
 
 def relation_record(row: RelationRow, paper: Mapping[str, tuple[float, float]]) -> dict:
-    """One row of the relation table (and of its JSON, with every estimator nested).
+    """One row of the relation JSON, every estimator nested (:func:`table_rows` flattens it).
 
     Parameters
     ----------
@@ -83,9 +84,18 @@ def relation_record(row: RelationRow, paper: Mapping[str, tuple[float, float]]) 
         "phi_estimator_reason": why, "resolved": resolved, "tail_exponent": row.phi.tail.alpha,
         "error_unit": row.theta.unit, "n_packs": row.phi.n_packs,
         "n_realisations": row.phi.n_realisations, "estimators": estimators,
-        **{f"phi_{k}_deg": v["phi_deg"] for k, v in estimators.items()},
         **_readings_columns(row, paper.get(row.label, (math.nan, math.nan))),
     }  # fmt: skip
+
+
+def table_rows(records: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> list[dict]:
+    """CSV rows of JSON records: each nested estimator's phi as ``phi_<name>_deg``, then only
+    ``columns`` (an absent one empty)."""
+    rows = []
+    for rec in records:
+        flat = {f"phi_{k}_deg": v["phi_deg"] for k, v in rec.get("estimators", {}).items()}
+        rows.append({k: {**rec, **flat}.get(k, "") for k in columns})
+    return rows
 
 
 def relation_document(study: RelationStudy, paper: Mapping[str, tuple[float, float]]) -> dict:

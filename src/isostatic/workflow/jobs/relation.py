@@ -28,6 +28,7 @@ from isostatic.experiments.relation_tables import (
     TABLE_COLUMNS,
     eta_document,
     relation_document,
+    table_rows,
 )
 from isostatic.forcing import ResponseSettings
 from isostatic.plotting.relation import (
@@ -45,15 +46,11 @@ from isostatic.workflow.tasks import map_tasks
 __all__ = ["relation_job"]
 
 
-def _table(records, columns) -> list[dict]:
-    return [{k: r.get(k, "") for k in columns} for r in records]
-
-
 def _write_eta(study: EtaStudy, outputs: Mapping[str, str], provenance: dict) -> None:
     """The null-stress law at every row: JSON, table, figure."""
     document = eta_document(study)
     write_json_atomic(outputs["eta_json"], {**document, **provenance})
-    write_csv_atomic(outputs["eta_table"], _table(document["rows"], ETA_TABLE_COLUMNS),
+    write_csv_atomic(outputs["eta_table"], table_rows(document["rows"], ETA_TABLE_COLUMNS),
                      ETA_TABLE_COLUMNS)  # fmt: skip
     names = sorted({r["phi_estimator"] for r in document["rows"] if r["resolved"]})
     ax = plot_sqrt_eta_vs_tan_phi(
@@ -68,7 +65,7 @@ def _write_outputs(
     document = relation_document(study, paper)
     records = document["rows"]
     write_json_atomic(outputs["json"], {**document, **provenance})
-    write_csv_atomic(outputs["table"], _table(records, TABLE_COLUMNS), TABLE_COLUMNS)
+    write_csv_atomic(outputs["table"], table_rows(records, TABLE_COLUMNS), TABLE_COLUMNS)
     fit = study.fits.get(study.headline_estimator)
     used = [r for r in study.rows if r.resolved]
     flagged = [(r["theta_deg"], r["phi_deg"], r["phi_error_deg"]) for r in records
