@@ -2,15 +2,10 @@
 
 Everything (reading the isotropic ensemble stores, annealing floors from a few heights, choosing
 among zero-null-space floors against sequential packs, JSON and figure) lives in
-:func:`isostatic.workflow.jobs.annealing.run_annealing_job`. BLAS is limited to one thread before numpy
-is imported: the rule runs with ``threads: 1`` and the many small dense SVDs of the null-space
-count only contend with threads.
+:func:`isostatic.workflow.jobs.annealing.run_annealing_job`. BLAS runs with one thread (the
+Snakefile sets it for every job): the many small dense SVDs of the null-space count only contend
+with threads.
 """
-
-import os
-
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
 
 import dataclasses
 

@@ -4,17 +4,12 @@ isostatic.workflow.jobs.null_space.
 Everything (reading the isotropic ensemble stores, straight floors every ``spacing`` diameters,
 null vectors, fits, JSON and figures) lives in
 :func:`isostatic.workflow.jobs.null_space.run_nullspace_job`.
-BLAS is limited to one thread before numpy is imported: the rule runs with ``threads: 1`` and
-many small dense SVDs only contend with threads.
+BLAS runs with one thread (the Snakefile sets it for every job): many small dense SVDs only
+contend with threads.
 """
 
-import os
-
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
-from isostatic.workflow.jobs.null_space import run_nullspace_job  # noqa: E402
-from isostatic.workflow.logs import logged_job  # noqa: E402
+from isostatic.workflow.jobs.null_space import run_nullspace_job
+from isostatic.workflow.logs import logged_job
 
 
 def main(sm) -> None:
