@@ -62,7 +62,8 @@ def test_schema_file_is_valid_and_strict_yaml():
 
 @pytest.mark.parametrize("name", ["config.yaml", "workflow/configs/paper.yaml"])
 def test_defaults_are_those_of_snakemake_validate(name):
-    """validate_config fills defaults exactly as snakemake.utils.validate(set_default=True)."""
+    """validate_config's defaults are those of snakemake.utils.validate(set_default=True) on the raw
+    config, and the input is not modified."""
     from snakemake.utils import validate
 
     raw = loads_strict((ROOT / name).read_text())

@@ -2,15 +2,12 @@
 
 ``workflow/schemas/config.schema.yaml`` (JSON Schema draft 2020-12, hand-written and commented)
 is the single source of every key, its description and its default. :func:`validate_config`
-runs jsonschema on it once for errors, named by key path and value (e.g.
-``sweep.sequential.bidisperse_alpha[2] = 0.5: must be >= 1``; Snakemake's own message is
-jsonschema's "best match" without the path), then fills the defaults exactly as
-``snakemake.utils.validate(config, schema, set_default=True)`` does (the jsonschema FAQ's
-``properties`` extension; a test keeps the two equal). It does not call Snakemake's function
-itself because that re-parses the YAML schema on every call (0.2 s), and jobs and tests validate
-configs hundreds of times; the schema is parsed once per process here. The checks a schema
-cannot express (two keys against each other, the builders' limits, the points a study names)
-are :mod:`isostatic.workflow.config_checks`. Config files are parsed strictly first
+first looks for errors with a plain jsonschema validator, so that the message names the key path
+and value (e.g. ``sweep.sequential.bidisperse_alpha[2] = 0.5: must be >= 1``; Snakemake's own
+message is jsonschema's "best match" without the path), then applies
+``snakemake.utils.validate(config, schema, set_default=True)``, which fills the defaults. The
+checks a schema cannot express (two keys against each other, the builders' limits, the points a
+study names) are :mod:`isostatic.workflow.config_checks`. Config files are parsed strictly first
 (:mod:`isostatic.workflow.yaml_strict`, used by :func:`load_config` and the Snakefile).
 
 Sweep points
@@ -98,23 +95,25 @@ def validate_config(config: Mapping[str, Any]) -> dict[str, Any]:
     ConfigError
         On the first problem (in key order), naming the key path and its value.
     """
+    from snakemake.utils import validate
+
     from isostatic.workflow.config_checks import (
         check_config,
         check_studies,
         describe_error,
         plain_json,
-        schema_validators,
+        schema_validator,
     )
 
     if not isinstance(config, Mapping):
         raise ConfigError(f"<config> = {config!r}: must be a mapping")
     instance = plain_json(config)
-    plain, filling = schema_validators(CONFIG_SCHEMA)
     # Errors first, without defaults (they are valid by construction), all of them in key order.
-    errors = sorted(plain.iter_errors(instance), key=lambda e: [str(p) for p in e.absolute_path])
+    errors = schema_validator(CONFIG_SCHEMA).iter_errors(instance)
+    errors = sorted(errors, key=lambda e: [str(p) for p in e.absolute_path])
     if errors:
         raise ConfigError(describe_error(errors[0]))
-    filling.validate(instance)
+    validate(instance, str(SCHEMA_PATH), set_default=True)  # fills the defaults in place
     check_config(instance)
     check_studies(instance, _expand(instance))
     return instance

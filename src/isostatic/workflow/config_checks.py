@@ -24,7 +24,7 @@ __all__ = [
     "describe_error",
     "key_path",
     "plain_json",
-    "schema_validators",
+    "schema_validator",
 ]
 
 #: Profile bins and strips must hold contacts: a strip thinner than this (mean diameters) holds
@@ -113,30 +113,16 @@ def describe_error(error) -> str:
 _VALIDATORS: dict[int, tuple] = {}
 
 
-def schema_validators(schema: Mapping[str, Any]):
-    """(plain validator, default-filling validator) of a schema, built once per schema object."""
+def schema_validator(schema: Mapping[str, Any]):
+    """A plain (non-filling) draft 2020-12 validator of a schema, built once per schema object."""
     cached = _VALIDATORS.get(id(schema))
     if cached is not None and cached[0] is schema:
         return cached[1]
-    import copy
+    from jsonschema import Draft202012Validator
 
-    from jsonschema import Draft202012Validator, validators
-
-    properties = Draft202012Validator.VALIDATORS["properties"]
-
-    def set_defaults(validator, props, instance, schema):
-        # snakemake.utils.validate's rule: a missing key gets its default, then is validated
-        # (so a defaulted {} section gets its leaves' defaults). Copied: never the schema's own.
-        if isinstance(instance, dict):
-            for key, sub in props.items():
-                if "default" in sub:
-                    instance.setdefault(key, copy.deepcopy(sub["default"]))
-        yield from properties(validator, props, instance, schema)
-
-    filling = validators.extend(Draft202012Validator, {"properties": set_defaults})
-    pair = Draft202012Validator(schema), filling(schema)
-    _VALIDATORS[id(schema)] = (schema, pair)  # the schema is kept: its id cannot be reused
-    return pair
+    validator = Draft202012Validator(schema)
+    _VALIDATORS[id(schema)] = (schema, validator)  # the schema is kept: its id cannot be reused
+    return validator
 
 
 def plain_json(value: Any, path: tuple = ()) -> Any:
