@@ -57,6 +57,27 @@ def test_map_names_its_estimator_and_says_why_it_is_empty():
     plt.close("all")
 
 
+
+def test_a_nearly_blank_median_map_says_why_and_a_missing_cone_is_named():
+    x = np.arange(-10, 11) * 0.5
+    depths = np.array([2.0, 4.0])
+    prof = np.zeros((5, depths.size, x.size))
+    prof[:3, 1, 3] = -2.0  # 3 of 5 realisations carry force in one cell: its median is 2
+    label = "phi (peak-vs-depth fit, median profile)"
+    ax = plot_response_map(prof, x, depths, statistic="median", phi=math.nan, phi_label=label)
+    notes = [t.get_text() for t in ax.texts]
+    assert notes == ["the median is zero in 98 % of the cells\n"
+                     "(most realisations put no force in a given bin)"]  # fmt: skip
+    assert f"{label}: no cone found" in [ln.get_label() for ln in ax.lines]
+    lo, hi = ax.collections[0].get_clim()
+    assert hi == -lo > 0  # symmetric, and not the blank fallback scale of 1
+    assert hi != 1.0
+    # The same sparse data as a mean has a value in that cell only for the mean: no note.
+    ax = plot_response_map(prof, x, depths, statistic="mean")
+    assert not ax.texts
+    plt.close("all")
+
+
 def test_map_refuses_mismatched_shapes():
     with pytest.raises(ValueError, match="must match"):
         plot_response_map(np.zeros((2, 3, 5)), np.arange(4.0), [1.0, 2.0, 3.0])

@@ -3,6 +3,7 @@ follows the ``ax=None`` / ``axes=None`` convention, and matplotlib stays out of 
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -114,6 +115,31 @@ def test_plot_light_cone_marks_the_fitted_peaks_and_draws_into_given_axes():
     labels = [ln.get_label() for ln in ax.get_lines()]
     assert any("= 45.0 $\\pm$ 1.0 deg\n(depth-5 mean-profile peak, error over packs)" in lab
                for lab in labels), labels  # fmt: skip
+
+
+
+def test_plot_light_cone_says_unresolved_and_prints_the_headline():
+    """A cone whose error exceeds max_error is not labelled as fitted peaks, and the table's
+    headline (estimator, phi, error, resolved) is in the legend with its flag."""
+    x, mean, sem = _profile_data()
+    wide = LightCone(phi=59.7, phi_error=14.5, phi_left=55.0, phi_right=64.0, x_left=-4.5,
+                     x_right=5.5, bootstrap_std=14.0, resolution=0.5, status="two_peaks",
+                     single_peak_fraction=0.0, n_realisations=30, n_bootstrap=10)  # fmt: skip
+    ax = plot_light_cone(x, mean, sem, 5.0, wide, max_error=3.0,
+                         headline=("trimmed_mean_profile_peak", 29.2, 9.4, False))  # fmt: skip
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert not any("fitted peaks" in lab for lab in labels), labels
+    assert any(lab.startswith("largest excursions (unresolved: error > 3 deg)") for lab in labels)
+    assert any("headline: $\\phi$ = 29.2 $\\pm$ 9.4 deg, unresolved\n(trimmed_mean_profile_peak)"
+               == lab for lab in labels), labels  # fmt: skip
+    np.testing.assert_allclose(_vlines(ax, "--"), [-0.9, 1.1], **EXACT)  # the lines stay drawn
+    # A resolved cone keeps its name; a resolved headline carries no flag.
+    narrow = dataclasses.replace(wide, phi_error=2.0)
+    ax = plot_light_cone(x, mean, sem, 5.0, narrow, max_error=3.0,
+                         headline=("depth_fit", 40.0, 1.5, True))  # fmt: skip
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any(lab.startswith("fitted peaks") for lab in labels), labels
+    assert "headline: $\\phi$ = 40.0 $\\pm$ 1.5 deg\n(depth_fit)" in labels, labels
 
 
 def test_plot_noise_function_draws_each_curve_and_the_guide():

@@ -151,7 +151,8 @@ def phi_label(
         return name if depth is None else f"depth-{depth:g} {name}"
     if estimator == DEPTH_FIT_ESTIMATOR:
         used = [float(d) for d in (depths if depths is not None else [])]
-        span = f", depths {min(used):g}-{max(used):g}" if used else ""
+        span = f", depths {min(used):g}-{max(used):g}" if len(set(used)) > 1 else ""
+        span = f", depth {used[0]:g}" if len(set(used)) == 1 else span
         return f"{DEPTH_FIT_ESTIMATOR}, {statistic} profile{span}"
     raise ValueError(f"unknown phi estimator {estimator!r}")
 

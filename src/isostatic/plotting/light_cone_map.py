@@ -62,8 +62,11 @@ def plot_response_map(
     Returns
     -------
     Axes
-        The image's colour scale is symmetric about 0 at the 99th percentile of ``|G_y|``; each
-        depth row is a band of the height half-way to its neighbours.
+        The image's colour scale is symmetric about 0 at the 99th percentile of ``|G_y|`` (its
+        maximum when that percentile is 0); each depth row is a band of the height half-way to
+        its neighbours. A median map that is zero in more than half of its cells says so on
+        the figure, and a named estimator without a cone (``phi`` None or NaN) is listed in
+        the legend as "no cone found".
     """
     arr = np.asarray(depth_profiles, dtype=np.float64)
     if arr.ndim == 4:
@@ -94,12 +97,16 @@ def plot_response_map(
         d_edges = np.array([d[0] - 0.5, d[0] + 0.5])
     finite = image[np.isfinite(image)]
     scale = float(np.percentile(np.abs(finite), 99)) if finite.size else 1.0
+    # A median that vanishes in more than 99 % of the cells: scale to its largest value instead.
+    scale = scale if scale > 0 else float(np.max(np.abs(finite), initial=0.0))
     scale = scale if scale > 0 else 1.0
     mesh = ax.pcolormesh(x_edges, d_edges, image, cmap="RdBu_r", vmin=-scale, vmax=scale)
     ax.figure.colorbar(mesh, ax=ax, label=rf"$-G_y$ ({statistic} over realisations)")
     err = f" +- {phi_error:.1f}" if phi_error is not None and math.isfinite(phi_error) else ""
     for angle, style, label, e in ((phi, "-", phi_label, err), (paper_phi, "--", "paper", "")):
         if angle is None or not math.isfinite(angle):
+            if label is phi_label and phi_label != "fit":  # a named estimator found no cone
+                ax.plot([], [], " ", label=f"{phi_label}: no cone found")
             continue
         t = math.tan(math.radians(angle))
         dd = np.array([0.0, d_edges[-1]])
@@ -109,10 +116,16 @@ def plot_response_map(
     ax.set_ylim(d_edges[-1], 0.0)  # depth increases downwards
     ax.set_xlabel("x - x_force (mean diameters)")
     ax.set_ylabel("depth below the forcing point (mean diameters)")
+    zero = float(np.mean(np.abs(finite) < 1e-12)) if finite.size else 1.0
     if not np.any(finite):
         # A median of sparse realisations vanishes in every bin: say so instead of a blank map.
         ax.text(0.5, 0.5, f"the {statistic} over realisations is zero at every depth:\n"
                 "no cone to show", ha="center", va="center", transform=ax.transAxes)  # fmt: skip
+    elif zero > 0.5 and statistic == "median":
+        # A nearly blank map needs its reason on it: most realisations put no force in a bin.
+        ax.text(0.02, 0.97, f"the {statistic} is zero in {100 * zero:.0f} % of the cells\n"
+                "(most realisations put no force in a given bin)", fontsize=8, va="top",
+                transform=ax.transAxes)  # fmt: skip
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8, loc="lower right")
     if title:

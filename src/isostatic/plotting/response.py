@@ -127,6 +127,8 @@ def plot_light_cone(
     paper_phi: float | None = None,
     estimator: str | None = None,
     error_unit: str | None = None,
+    max_error: float | None = None,
+    headline: tuple[str, float, float, bool] | None = None,
     ax: Axes | None = None,
 ) -> Axes:
     """:func:`plot_profile` with the fitted peaks of a light-cone fit.
@@ -146,26 +148,44 @@ def plot_light_cone(
         the legend: two estimators of one ensemble can differ by many degrees.
     error_unit : str, optional
         Resampling unit of ``cone.phi_error`` (e.g. "packs"), printed in the legend.
+    max_error : float, optional
+        A cone whose ``phi_error`` (degrees) exceeds this is not a resolved cone: its lines are
+        labelled as the profile's largest excursions, "unresolved", not as fitted peaks.
+    headline : (estimator, phi, phi_error, resolved), optional
+        The table's headline phi (degrees) and the estimator its rule chose, added to the
+        legend (with "unresolved" when ``resolved`` is false), so the figure states the number
+        the table reports beside the paper's estimator it draws.
     """
     # The estimator and the error unit on a second line: one line overflows the axes.
     parts = [p for p in (estimator, f"error over {error_unit}" if error_unit else "") if p]
-    name, unit = "", ("\n(" + ", ".join(parts) + ")") if parts else ""
+    unit = ("\n(" + ", ".join(parts) + ")") if parts else ""
     if cone is None:
         peaks, label = (), ""
-    elif cone.status == "two_peaks":
-        peaks = (cone.x_left, cone.x_right)
-        label = (f"fitted peaks: $\\phi${name} = {cone.phi:.1f} $\\pm$ {cone.phi_error:.1f} deg"
-                 f"{unit}")  # fmt: skip
     else:
-        t = depth * math.tan(math.radians(cone.phi))
-        peaks = (t,) if t == 0 else (-t, t)
-        label = (f"single peak: $\\phi${name} = {cone.phi:.1f} $\\pm$ {cone.phi_error:.1f} deg"
-                 f"{unit}")  # fmt: skip
+        if cone.status == "two_peaks":
+            peaks, what = (cone.x_left, cone.x_right), "fitted peaks"
+        else:
+            t = depth * math.tan(math.radians(cone.phi))
+            peaks, what = ((t,) if t == 0 else (-t, t)), "single peak"
+        if max_error is not None and not cone.phi_error <= max_error:
+            what = f"largest excursions (unresolved: error > {max_error:g} deg)"
+        label = f"{what}: $\\phi$ = {cone.phi:.1f} $\\pm$ {cone.phi_error:.1f} deg{unit}"
     n = cone.n_realisations if cone is not None else 0
-    return plot_profile(
+    ax = plot_profile(
         x, mean, sem, depth, n_realisations=n, peaks=peaks, peak_label=label,
         paper_angle=paper_phi, title=title, ax=ax,
     )  # fmt: skip
+    if headline is not None:
+        name, phi, err, resolved = headline
+        flag = "" if resolved else ", unresolved"
+        ax.plot([], [], " ", label=f"headline: $\\phi$ = {phi:.1f} $\\pm$ {err:.1f} deg{flag}"
+                                   f"\n({name})")  # fmt: skip
+        # Five entries do not fit above the curve: the legend goes below the axes, and the head
+        # room plot_profile left for it is taken back.
+        lo, top = ax.get_ylim()
+        ax.set_ylim(lo, (top + 0.3 * lo) / 1.3)
+        ax.legend(fontsize=8, loc="upper center", ncol=2, bbox_to_anchor=(0.5, -0.14))
+    return ax
 
 
 def plot_noise_function(
