@@ -8,8 +8,12 @@
 # rank-deficient response solves); the moduli rules of the other helpers come on top.
 # Resolution: the default run (60 packs x 20 forcings) reports per row the packs its headline phi
 # needs for a 3-degree error (angle table, phi_headline_packs_needed): 91-250 for the unresolved
-# sequential rows at 20 forcings per pack. 297 packs cover that count, but with 10 forcings per
-# pack each pack's value is noisier, so a row may still come out unresolved; the table flags it.
+# sequential rows at 20 forcings per pack. Measured with this file (angle table only, studies
+# off): at 297 packs x 10 forcings, bidisperse 1.4-2.5, polydisperse 1.1-3.0, the diagonal,
+# vertical and open kagome rows resolve (headline errors 0.4-2.5 deg); bidisperse 3.0 (+- 3.9),
+# bidisperse 3.5 (+- 3.5), polydisperse 6.0 (+- 3.2) and kagome horizontal (+- 9.4) stay
+# flagged unresolved, needing ~530, ~400, ~350 and ~530 packs at 10 forcings. The paper's own
+# errors on those sequential rows are 4-5 deg. The sizes here stay the paper's.
 
 seed: 2012
 
