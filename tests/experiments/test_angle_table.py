@@ -17,6 +17,7 @@ from isostatic.experiments.angle_table import (
     TABLE_COLUMNS,
     angle_table_markdown,
     angle_table_row,
+    phi_estimates,
     phi_label,
     response_map,
     stack_pack_responses,
@@ -218,6 +219,14 @@ def test_estimator_labels_and_the_response_map():
     assert rmap.estimator == "peak-vs-depth fit, mean profile, depths 3-9"
     assert rmap.error_unit == "packs" and rmap.paper_phi == 45.0
     assert abs(rmap.fit.phi - 30.0) < 2.5
+    # The mean map prints the table's depth_fit: same value, same error (pack resamples of the
+    # headline estimates and the bin resolution in quadrature), not a second bootstrap.
+    attrs = {"point_id": pt.id, "depth": 5.0, "bin_width": 0.5}
+    est = phi_estimates(responses, attrs, np.ones(len(packs), bool), 1, "diagonal")
+    assert rmap.fit.phi == est.estimates["depth_fit"].estimate
+    assert rmap.fit.phi_error == pytest.approx(
+        math.hypot(est.estimates["depth_fit"].error, est.resolution["depth_fit"]), rel=1e-12)
+    assert phi_label(DEPTH_FIT_ESTIMATOR, depths=[3.0]) == "peak-vs-depth fit, mean profile, depth 3"
     with pytest.raises(InsufficientDataError, match="depth_profiles"):
         response_map(pt, [], {"profiles": multi[:, 1]}, {"depth": 5.0, "bin_width": 0.5}, seed=1)
 

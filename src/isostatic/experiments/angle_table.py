@@ -836,6 +836,13 @@ def response_map(
     statistic = "median" if dominated else "mean"
     fit = depth_cone_fit(responses, attrs, seed, point_type(point), statistic=statistic,
                          rows=rows)  # fmt: skip
+    est = phi_estimates(responses, attrs, rows, seed, point_type(point))
+    if fit is not None and statistic == "mean" and est is not None:
+        # The mean map's cone is the table's depth_fit: print the table's error (its 200 pack
+        # resamples and bin resolution), not a second bootstrap of the same estimator.
+        e = est.estimates["depth_fit"]
+        error = float(np.hypot(e.error, est.resolution["depth_fit"]))
+        fit = dataclasses.replace(fit, phi_error=error)
     used = fit.depths[fit.used] if fit is not None else None
     return ResponseMap(
         depth_profiles=np.asarray(responses["depth_profiles"])[rows], statistic=statistic,
