@@ -226,7 +226,8 @@ def test_estimator_labels_and_the_response_map():
     assert rmap.fit.phi == est.estimates["depth_fit"].estimate
     assert rmap.fit.phi_error == pytest.approx(
         math.hypot(est.estimates["depth_fit"].error, est.resolution["depth_fit"]), rel=1e-12)
-    assert phi_label(DEPTH_FIT_ESTIMATOR, depths=[3.0]) == "peak-vs-depth fit, mean profile, depth 3"
+    one_depth = phi_label(DEPTH_FIT_ESTIMATOR, depths=[3.0])
+    assert one_depth == "peak-vs-depth fit, mean profile, depth 3"
     with pytest.raises(InsufficientDataError, match="depth_profiles"):
         response_map(pt, [], {"profiles": multi[:, 1]}, {"depth": 5.0, "bin_width": 0.5}, seed=1)
 
