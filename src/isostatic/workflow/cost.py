@@ -122,6 +122,15 @@ def _alpha_factor(parameters: Mapping[str, Any]) -> float:
     return max(float(parameters.get("alpha", 1.0)) / 1.4, 1.0) ** 2
 
 
+def _point_cost(config: Mapping[str, Any], point: SweepPoint) -> tuple[int, int, float, float]:
+    """``(packs, realisations, seconds per realisation, build seconds)`` of a sweep point."""
+    family, n = point.family, int(point.parameters["n_beads"])
+    p = int(config["ensemble"]["packs"][family])
+    real = p * int(config["ensemble"]["forcings_per_pack"][family]) * _EXPERIMENTS[family]
+    build = p * _scaled(_BUILD[family], n) * _alpha_factor(point.parameters)
+    return p, real, _scaled(_REALISATION[family], n), build
+
+
 def point_seconds(config: Mapping[str, Any], point: SweepPoint) -> dict[str, float]:
     """Estimated serial core seconds of a sweep point's ``build`` and ``respond`` jobs.
 
@@ -129,33 +138,22 @@ def point_seconds(config: Mapping[str, Any], point: SweepPoint) -> dict[str, flo
     below the threshold runs serially in its own process, since starting a local Dask cluster
     (a scheduler, and worker processes that import the package) costs ~10 core seconds.
     """
-    n = int(point.parameters["n_beads"])
-    p = int(config["ensemble"]["packs"][point.family])
-    f = int(config["ensemble"]["forcings_per_pack"][point.family])
-    real = p * f * _EXPERIMENTS[point.family]
-    build = p * _scaled(_BUILD[point.family], n) * _alpha_factor(point.parameters)
-    return {"build": build, "respond": real * _scaled(_REALISATION[point.family], n)}
+    _, real, one, build = _point_cost(config, point)
+    return {"build": build, "respond": real * one}
 
 
 def estimate_cost(config: Mapping[str, Any]) -> SweepCost:
     """The sweep of a validated ``config`` and its estimated core time."""
-    packs = config["ensemble"]["packs"]
-    forcings = config["ensemble"]["forcings_per_pack"]
-    rows, total, per_real = [], 0.0, {}
-    for point in sweep_points(config):
-        n = int(point.parameters["n_beads"])
-        p, f = int(packs[point.family]), int(forcings[point.family])
-        real = p * f * _EXPERIMENTS[point.family]
-        total += sum(point_seconds(config, point).values())
-        per_real[point.id] = (_scaled(_REALISATION[point.family], n), p, real)
-        rows.append((point.id, p, real))
-    parts = _study_costs(config, per_real)
-    return SweepCost(tuple(rows), total + sum(s for _, s in parts), tuple(parts))
+    costs = [(point.id, _point_cost(config, point)) for point in sweep_points(config)]
+    total = sum(build + real * one for _, (_, real, one, build) in costs)
+    parts = _study_costs(config, dict(costs))
+    rows = tuple((pid, p, real) for pid, (p, real, _, _) in costs)
+    return SweepCost(rows, total + sum(s for _, s in parts), tuple(parts))
 
 
 def _study_costs(config: Mapping[str, Any], per_real: Mapping[str, tuple]) -> list:
     """(name, core seconds) of the fits and of each study in ``studies``."""
-    realisations = sum(r for _, _, r in per_real.values())
+    realisations = sum(r for _, r, _, _ in per_real.values())
     parts = [
         (
             "noise-function splits",
@@ -169,7 +167,7 @@ def _study_costs(config: Mapping[str, Any], per_real: Mapping[str, tuple]) -> li
         seconds = c["bootstrap"] * _PER_RESAMPLE * 4
         for key in ("sequential_point", "isotropic_point"):
             if c[key] in per_real:
-                one, p, _ = per_real[c[key]]
+                p, _, one, _ = per_real[c[key]]
                 used = p if c["packs"] is None else min(p, c["packs"])
                 seconds += used * c["forcings_per_pack"] * (2 + len(c["angles"])) * one
         parts.append(("null_stress", seconds))
