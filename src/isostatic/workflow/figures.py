@@ -10,7 +10,6 @@ who imports :mod:`isostatic.plotting` in a notebook keeps their own backend.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -21,6 +20,8 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # after the backend is chosen
 from matplotlib.figure import Figure
+
+from isostatic.workflow.jsonfile import atomic_path
 
 __all__ = ["FIGURE_DPI", "save_figure"]
 
@@ -58,15 +59,10 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: int = FIGURE_DPI) 
     fmt = path.suffix.lstrip(".").lower()
     if not fmt:
         raise ValueError(f"path must end in a figure format suffix such as .png; got {str(path)!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
     try:
-        # Tight: a label or legend reaching past the figure's edge is kept, not cut off.
-        fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
-        os.replace(tmp, path)
+        with atomic_path(path, suffix=path.suffix) as tmp:
+            # Tight: a label or legend reaching past the figure's edge is kept, not cut off.
+            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path

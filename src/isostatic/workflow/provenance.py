@@ -17,6 +17,7 @@ that the plan it prints is the plan of a real run.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
@@ -75,15 +76,12 @@ def write_stamp(path: str | Path, record: Mapping[str, Any]) -> bool:
     Returns True when the file was (re)written, i.e. when its mtime moved. The write is atomic
     (a temporary file and ``os.replace``), so a killed run never leaves a half stamp.
     """
+    from isostatic.workflow.jsonfile import write_text_atomic
+
     path = Path(path)
     text = json.dumps(record, indent=1, sort_keys=True) + "\n"
-    try:
+    with contextlib.suppress(FileNotFoundError):
         if path.read_text() == text:
             return False
-    except FileNotFoundError:
-        pass
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    write_text_atomic(path, text)
     return True
