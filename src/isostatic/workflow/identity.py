@@ -24,6 +24,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from isostatic.errors import IsostaticError
+from isostatic.workflow.provenance import code_hash as _code_hash
 
 __all__ = [
     "IDENTITY_FIELDS",
@@ -49,9 +50,6 @@ IDENTITY_FIELDS = (
 
 #: Stands for a field the stored record lacks (in messages and in mismatches).
 ABSENT = "<absent>"
-
-#: Source folders of ``isostatic`` left out of the code hash: I/O and drawing do not change numbers.
-_UNHASHED_PACKAGES = ("workflow", "plotting")
 
 
 class StoreIdentityError(IsostaticError):
@@ -87,23 +85,6 @@ def package_version() -> str:
         return version("isostatic")
     except PackageNotFoundError:  # pragma: no cover - only without an installed distribution
         return "unknown"
-
-
-def _code_hash(root: str | None = None) -> str:
-    """The code hash of :func:`isostatic.workflow.provenance.code_hash` (the one implementation:
-    ``src/isostatic/**/*.py`` except ``workflow/`` and ``plotting/``)."""
-    from isostatic.workflow.provenance import code_hash
-
-    return code_hash(root)
-
-
-def _clear_code_hash() -> None:
-    from isostatic.workflow.provenance import code_hash
-
-    code_hash.cache_clear()
-
-
-_code_hash.cache_clear = _clear_code_hash  # type: ignore[attr-defined]
 
 
 def config_excerpt(config: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
@@ -157,7 +138,7 @@ def identity_record(
         The config values that shaped the output (e.g. ``{"response.depth": 3.0}`` or nested).
     config_seed : int, optional
     code_hash : str, optional
-        The code hash (``isostatic.workflow.provenance.code_hash()``); default: :func:`_code_hash`.
+        The code hash (``isostatic.workflow.provenance.code_hash()``, the default).
 
     Returns
     -------
@@ -212,9 +193,7 @@ def identity_mismatches(
 
 
 def _plain(value: Any) -> Any:
-    if isinstance(value, tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, list):
+    if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
     if isinstance(value, Mapping):
         return {k: _plain(v) for k, v in value.items()}

@@ -14,17 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from isostatic.workflow.identity import (
-    package_version,
-)
 from isostatic.workflow.stores._layout import (
     CHUNK_ROWS,
     STRING_FILL,
 )
-
-
-def _package_version() -> str:
-    return package_version()
 
 
 def _jsonable(value: Any, where: str) -> Any:

@@ -20,16 +20,13 @@ from typing import Any
 import numpy as np
 import zarr
 
-from isostatic.workflow.identity import (
-    identity_record,
-)
+from isostatic.workflow.identity import identity_record, package_version
 from isostatic.workflow.stores._encoding import (
     _chunk_files,
     _chunk_shape,
     _json_hash,
     _jsonable,
     _n_chunks,
-    _package_version,
     _zarr_dtype_name,
     content_hash,
     csr_concatenate,
@@ -362,7 +359,7 @@ def _write_locked(
             "schema": schema,
             "schema_version": SCHEMA_VERSION,
             "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-            "package_version": _package_version(),
+            "package_version": package_version(),
             **root_attrs,
             "ragged": ragged,
             "complete": False,
