@@ -34,21 +34,14 @@ stores as the jobs use them), ``_cli`` (the checker).
 from __future__ import annotations
 
 from isostatic.workflow.identity import StoreIdentityError
-from isostatic.workflow.stores._cli import (
-    expected_identity,
-    main,
-)
+from isostatic.workflow.stores._cli import expected_identity, main
 from isostatic.workflow.stores._encoding import (
     content_hash,
     csr_concatenate,
     csr_split,
     fill_value_for,
 )
-from isostatic.workflow.stores._ensemble import (
-    read_ensemble,
-    read_scalars,
-    write_ensemble,
-)
+from isostatic.workflow.stores._ensemble import read_ensemble, read_scalars, write_ensemble
 from isostatic.workflow.stores._errors import (
     CorruptStoreError,
     IncompleteStoreError,
@@ -85,10 +78,7 @@ from isostatic.workflow.stores._responses import (
     response_attrs,
     write_responses,
 )
-from isostatic.workflow.stores._write import (
-    recover_store,
-    write_arrays,
-)
+from isostatic.workflow.stores._write import recover_store, write_arrays
 
 __all__ = [
     "ARRAYS_SCHEMA",

@@ -8,19 +8,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from isostatic.workflow.identity import (
-    StoreIdentityError,
-)
-from isostatic.workflow.stores._errors import (
-    StoreError,
-)
-from isostatic.workflow.stores._read import (
-    read_identity,
-    verify_store,
-)
-from isostatic.workflow.stores._write import (
-    recover_store,
-)
+from isostatic.workflow.identity import StoreIdentityError
+from isostatic.workflow.stores._errors import StoreError
+from isostatic.workflow.stores._read import read_identity, verify_store
+from isostatic.workflow.stores._write import recover_store
 
 
 def _stores_under(paths: Iterable[str]) -> list[Path]:

@@ -14,10 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from isostatic.workflow.stores._layout import (
-    CHUNK_ROWS,
-    STRING_FILL,
-)
+from isostatic.workflow.stores._layout import CHUNK_ROWS, STRING_FILL
 
 
 def _jsonable(value: Any, where: str) -> Any:

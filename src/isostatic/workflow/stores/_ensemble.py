@@ -11,12 +11,8 @@ from typing import Any
 import numpy as np
 
 from isostatic.network import ContactNetwork
-from isostatic.workflow.stores._encoding import (
-    _jsonable,
-)
-from isostatic.workflow.stores._errors import (
-    _corrupt,
-)
+from isostatic.workflow.stores._encoding import _jsonable
+from isostatic.workflow.stores._errors import _corrupt
 from isostatic.workflow.stores._layout import (
     _CORE_ARRAYS,
     _REQUIRED_ENSEMBLE_ATTRS,
@@ -24,12 +20,8 @@ from isostatic.workflow.stores._layout import (
     UNITS,
     _is_volatile,
 )
-from isostatic.workflow.stores._read import (
-    _Store,
-)
-from isostatic.workflow.stores._write import (
-    write_arrays,
-)
+from isostatic.workflow.stores._read import _Store
+from isostatic.workflow.stores._write import write_arrays
 
 
 def _scalar_kind(value: Any) -> str | None:

@@ -10,42 +10,32 @@ import numpy as np
 from zarr.codecs import Crc32cCodec, ZstdCodec
 
 ENSEMBLE_SCHEMA = "isostatic.workflow.jobs.build"
-
-
 ARRAYS_SCHEMA = "isostatic.arrays"
-
 
 #: Schema of response stores (written by ``jobs/respond.py`` through :func:`write_arrays`).
 RESPONSE_SCHEMA = "isostatic.responses"
 
-
 #: Schema of the null-stress map store (written by ``jobs/null_stress.py``).
 NULL_STRESS_SCHEMA = "isostatic.null_stress_maps"
 
-
 SCHEMA_VERSION = 1
-
 
 #: Version of the ``manifest`` root attribute's layout.
 MANIFEST_VERSION = 1
 
-
 #: Rows per chunk along axis 0: a few MB per chunk keeps the file count small (design notes:
 #: 1000 packs of 1000 beads in a few dozen files) while keeping partial reads cheap.
 CHUNK_ROWS = 1 << 18
-
 
 #: Fill value of signed integer arrays (what a missing chunk reads as in plain zarr): the most
 #: negative int64, which no offset, index, count or seed word takes. The writer refuses it as
 #: data. Unsigned arrays use their largest value in the same way.
 INT_FILL = int(np.iinfo(np.int64).min)
 
-
 #: Fill value of string arrays. A NUL never occurs in the stores' strings (statuses, reasons,
 #: solver names, and JSON text, which escapes NUL as ``\u0000``); the writer refuses it as data.
 #: It does not end in NUL because numpy's fixed-width strings drop trailing NULs.
 STRING_FILL = "\x00<missing>"
-
 
 UNITS = {
     "length": "mean bead diameter",
@@ -54,7 +44,6 @@ UNITS = {
     "radii": "mean bead diameters",
     "box": "mean bead diameters",
 }
-
 
 _LENGTH = {"units": "mean bead diameters"}
 _NONE: dict[str, Any] = {}
@@ -161,34 +150,27 @@ _CORE_ARRAYS = (
     "periodic",
 )
 
-
 _REQUIRED_ENSEMBLE_ATTRS = ("family", "parameters", "config_seed")
-
 
 _RESERVED_ATTRS = frozenset(
     {"schema", "schema_version", "created", "package_version", "ragged", "complete", "manifest"}
 )
 
-
 #: Root attributes from which a store's identity record is drawn when the writer gives none.
 _IDENTITY_ATTRS = ("point_id", "parameters", "config_seed")
-
 
 #: Root attributes not covered by the manifest's attribute hash: the manifest itself, and the
 #: creation time (so that identical input gives an identical manifest).
 _UNHASHED_ATTRS = ("manifest", "created")
-
 
 #: zstd at zarr's default level (the bytes compressed as before), then a CRC-32C of the
 #: compressed chunk, checked on read before the decompressor sees the bytes (it detects every
 #: single-bit flip and burst up to 32 bits; the manifest's content hash covers the rest).
 _COMPRESSORS = (ZstdCodec(level=0, checksum=False), Crc32cCodec())
 
-
 #: Info entries that measure time: kept apart under ``timings/`` so that ``scalars/`` and the
 #: core arrays are byte-identical between runs and worker counts.
 _VOLATILE_SUFFIXES = ("_time_s", "_seconds", "_elapsed", "_wall_time")
-
 
 _VOLATILE_NAMES = ("build_time", "elapsed", "seconds", "wall_time")
 

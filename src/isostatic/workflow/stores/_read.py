@@ -11,16 +11,8 @@ from typing import Any
 import numpy as np
 import zarr
 
-from isostatic.workflow.identity import (
-    check_identity,
-    identity_from_attrs,
-)
-from isostatic.workflow.stores._encoding import (
-    _chunk_files,
-    _json_hash,
-    content_hash,
-    csr_split,
-)
+from isostatic.workflow.identity import check_identity, identity_from_attrs
+from isostatic.workflow.stores._encoding import _chunk_files, _json_hash, content_hash, csr_split
 from isostatic.workflow.stores._errors import (
     IncompleteStoreError,
     StoreError,
@@ -34,9 +26,7 @@ from isostatic.workflow.stores._layout import (
     SCHEMA_VERSION,
     array_layout,
 )
-from isostatic.workflow.stores._write import (
-    _siblings,
-)
+from isostatic.workflow.stores._write import _siblings
 
 
 def _root_metadata(path: Path) -> dict[str, Any]:

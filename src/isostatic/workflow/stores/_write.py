@@ -32,9 +32,7 @@ from isostatic.workflow.stores._encoding import (
     csr_concatenate,
     fill_value_for,
 )
-from isostatic.workflow.stores._errors import (
-    StoreLockedError,
-)
+from isostatic.workflow.stores._errors import StoreLockedError
 from isostatic.workflow.stores._layout import (
     _COMPRESSORS,
     _IDENTITY_ATTRS,
