@@ -35,12 +35,7 @@ from __future__ import annotations
 
 from isostatic.workflow.identity import StoreIdentityError
 from isostatic.workflow.stores._cli import expected_identity, main
-from isostatic.workflow.stores._encoding import (
-    content_hash,
-    csr_concatenate,
-    csr_split,
-    fill_value_for,
-)
+from isostatic.workflow.stores._encoding import content_hash, csr_concatenate, csr_split
 from isostatic.workflow.stores._ensemble import read_ensemble, read_scalars, write_ensemble
 from isostatic.workflow.stores._errors import (
     CorruptStoreError,
@@ -50,16 +45,13 @@ from isostatic.workflow.stores._errors import (
 )
 from isostatic.workflow.stores._layout import (
     ARRAYS_SCHEMA,
-    CHUNK_ROWS,
     ENSEMBLE_SCHEMA,
     INT_FILL,
     LAYOUTS,
-    MANIFEST_VERSION,
     NULL_STRESS_SCHEMA,
     RESPONSE_SCHEMA,
     SCHEMA_VERSION,
     STRING_FILL,
-    UNITS,
     array_layout,
 )
 from isostatic.workflow.stores._read import (
@@ -82,16 +74,13 @@ from isostatic.workflow.stores._write import recover_store, write_arrays
 
 __all__ = [
     "ARRAYS_SCHEMA",
-    "CHUNK_ROWS",
     "ENSEMBLE_SCHEMA",
     "INT_FILL",
     "LAYOUTS",
-    "MANIFEST_VERSION",
     "NULL_STRESS_SCHEMA",
     "RESPONSE_SCHEMA",
     "SCHEMA_VERSION",
     "STRING_FILL",
-    "UNITS",
     "CorruptStoreError",
     "IncompleteStoreError",
     "StoreError",
@@ -102,7 +91,6 @@ __all__ = [
     "csr_concatenate",
     "csr_split",
     "expected_identity",
-    "fill_value_for",
     "group_names",
     "is_complete",
     "main",
