@@ -1,28 +1,11 @@
 """Zarr v3 stores of the workflow: one group per sweep point, ragged data in CSR layout.
 
-The layout of every store kind (arrays, dimension names, dtypes, units, root attributes), the
-integrity guarantees and how to open a store with plain zarr or xarray are described once, in
-``docs/store_schema.md`` (checked against real stores by ``tests/workflow``). In short:
-
-* a store is written by one writer (a lock file ``.<name>.lock`` beside it; a second writer gets
-  :class:`StoreLockedError` naming the holder's pid and host) into a writer-unique hidden
-  temporary ``.<name>.partial-<hex>``, and renamed to its final name when complete; a store
-  replaced by ``overwrite=True`` is moved aside as ``.<name>.old-<hex>`` for the moment between
-  the two renames, and restored by the next write or :func:`recover_store` after a crash there;
-* every chunk is written and ends in a CRC-32C (zarr's ``crc32c`` codec), fill values are not
-  data (NaN, the extreme integers, :data:`STRING_FILL`), and the root attribute ``manifest``
-  (written last, with ``complete = true``) lists every array's metadata, chunk count, stored
-  bytes and content hash: the readers check the layout and the hashes, so a missing chunk
-  never reads as data (:class:`CorruptStoreError`, :class:`IncompleteStoreError`);
-* every array carries zarr v3 ``dimension_names`` (and ``units`` where it has one), so
-  ``xarray.open_zarr(store)`` (``group="scalars"`` etc. for subgroups) or
-  ``xarray.open_datatree(store, engine="zarr")`` opens it; the names come from :data:`LAYOUTS`;
-* the root attribute ``identity`` records the point id, parameters, config values, seed,
-  package version and code hash (:mod:`isostatic.workflow.identity`); readers given
-  ``expect=`` refuse a store made for something else (:class:`StoreIdentityError`).
-
+The layout of every store kind, its integrity guarantees (one writer under a lock, an atomic
+rename, CRC-32C chunks, fill values that are not data, a manifest with content hashes, an
+``identity`` record), how to open a store with zarr or xarray and how to repair one are described
+once, in ``docs/store_schema.md`` (checked against real stores by ``tests/workflow``).
 ``python -m isostatic.workflow.stores [--config CONFIG] STORE...`` verifies stores from the
-shell. The public, user-facing readers are in :mod:`isostatic.workflow.readers`.
+shell; the public, user-facing readers are in :mod:`isostatic.workflow.readers`.
 
 Modules (import from this package; the ``_`` modules are its implementation): ``_layout``
 (schemas, :data:`LAYOUTS`, chunking, codecs), ``_errors``, ``_encoding`` (attributes, hashes,
