@@ -2,16 +2,13 @@
 run starts (Snakefile ``onstart``); a run above :data:`REFUSE_CORE_HOURS` is refused before any
 job unless the config sets ``allow_expensive: true`` (issue 28.10).
 
-The per-unit costs are fits to this machine's measurements in ``benchmarks/README.md`` (2-core
-x86-64, 2026-12): a sequential pack ~0.05 s at N = 2,000 growing like N^1.25; a jammed pack
-~6 s at N = 1,024 growing like N^1.95 (the N^2 of jamming); a lattice ~0.03 s at N = 2,340; a
-realisation (one factorisation shared by a pack's loads, a solve and a profile) ~3.5 ms at
-N = 512 growing like N (isotropic experiments, with cluster forces on floppy floors: ~21 ms at
-N = 1,024). Every parameter that scales the work enters: the radius ratio (the builders' widths
-and neighbour searches grow like alpha^2 above the paper's 1.4), the pack and forcing counts,
-the bootstrap resamples, the noise-function splits and each study's counts. They are
-order-of-magnitude guides (the paper config is estimated at 0.4 core-hours of builds and
-responses; its whole run measured 0.95 core-hours with the studies).
+The per-unit costs (:data:`_BUILD`, :data:`_REALISATION` and the smaller loops below) are fits
+to this machine's measurements in ``benchmarks/README.md`` (2-core x86-64, 2026-12). Every
+parameter that scales the work enters: the radius ratio (the builders' widths and neighbour
+searches grow like alpha^2 above the paper's 1.4), the pack and forcing counts, the bootstrap
+resamples, the noise-function splits and each study's counts. They are order-of-magnitude guides
+(the paper config is estimated at 0.4 core-hours of builds and responses; its whole run measured
+0.95 core-hours with the studies).
 """
 
 from __future__ import annotations

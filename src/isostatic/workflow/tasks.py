@@ -69,11 +69,9 @@ def check_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT) -> None:
     parts = urlsplit(address)
     if parts.scheme != "tcp":
         return
-    if parts.hostname is None or parts.port is None:
-        raise NotASchedulerError(
-            f"dask.scheduler = {address!r}: not a Dask scheduler (no host:port)"
-        )
     prefix = f"dask.scheduler = {address!r}: not a Dask scheduler"
+    if parts.hostname is None or parts.port is None:
+        raise NotASchedulerError(f"{prefix} (no host:port)")
     head = b""
     try:
         with socket.create_connection((parts.hostname, parts.port), timeout=timeout) as sock:
