@@ -1,20 +1,11 @@
 """Identity records: what made a store or a JSON result, and checks of it against expectations.
 
 Every store (root attribute ``identity``) and every JSON result written with an identity
-carries one record::
-
-    {"point_id": "sequential/bidisperse_alpha1.4_N512",   # the sweep point, when there is one
-     "parameters": {...},                                 # the point's builder parameters
-     "config": {...},                                     # the config values that shaped it
-     "config_seed": 2012,                                 # the config's seed
-     "package_version": "0.1.0",                          # importlib.metadata, single-sourced
-     "code_hash": "0123456789abcdef"}                     # hash of the library's source
-
-A reader given ``expect`` (a mapping of some of these fields) compares them with what is stored
-(:func:`identity_mismatches`; mappings are compared key by key, only the keys expected) and
-refuses a mismatch with :class:`StoreIdentityError`, which names the file, the field, the stored
-and the expected value. Stores written before identity records existed are read through
-:func:`identity_from_attrs`, which takes the same fields from their root attributes.
+carries one record of the fields :data:`IDENTITY_FIELDS` (described in ``docs/store_schema.md``,
+"Identity"). A reader given ``expect`` (some of these fields) compares them with what is stored
+(:func:`identity_mismatches`) and refuses a mismatch with :class:`StoreIdentityError`, which
+names the file, the field, the stored and the expected value. Stores written before identity
+records existed are read through :func:`identity_from_attrs`.
 """
 
 from __future__ import annotations

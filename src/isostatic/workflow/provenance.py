@@ -1,18 +1,11 @@
 """Which code made a result (issue 28, items 2 and 3): the library's content hash and the
 per-point stamp files that make Snakemake re-run when it, the seed or the pack count changes.
 
-:func:`code_hash` hashes the source of the library and experiments (``src/isostatic/**/*.py``
-except ``workflow/`` and ``plotting/``, which cannot change a number): it goes into every job's
-params (the rerun trigger while ``.snakemake/`` exists) and into the stamps. A stamp
-(``results/.stamps/<point id>.json``) holds what shapes a point's ensemble (its parameters, the
-seed, the pack count, the failure threshold, the code version); the Snakefile rewrites it at
-parse time only when its content changes, and it is an input of the point's build job, so the
-file's mtime alone re-runs the build and everything downstream, also in a fresh clone or after
-``.snakemake/`` is removed. ``provenance.code`` in the config pins the code version for
-cosmetic library edits (any string instead of ``auto``).
-
-Note: a dry run (``snakemake -n``) of an edited config also rewrites the stamps it changes, so
-that the plan it prints is the plan of a real run.
+How params, stamps and the code hash decide what re-runs, and ``provenance.code`` pins the code
+version, is described in ``docs/workflow.md`` ("What re-runs"). The Snakefile rewrites a stamp
+(``results/.stamps/<point id>.json``) at parse time only when its content changes; a dry run
+(``snakemake -n``) of an edited config rewrites the stamps it changes too, so that the plan it
+prints is the plan of a real run.
 """
 
 from __future__ import annotations
