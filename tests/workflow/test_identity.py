@@ -14,6 +14,7 @@ import isostatic
 from isostatic.errors import IsostaticError
 from isostatic.network import ContactNetwork
 from isostatic.workflow import identity as ident
+from isostatic.workflow import provenance
 from isostatic.workflow.config import sweep_points, validate_config
 from isostatic.workflow.jsonfile import read_json, write_json_atomic
 from isostatic.workflow.stores import (
@@ -73,17 +74,17 @@ def test_code_hash_covers_the_library_not_the_workflow(tmp_path):
     }.items():
         (root / rel).parent.mkdir(parents=True, exist_ok=True)
         (root / rel).write_text(text)
-    base = ident._code_hash(str(root))
+    base = provenance.code_hash(str(root))
     assert len(base) == 16 and int(base, 16) >= 0
     (root / "workflow/jobs.py").write_text("z = 30\n")
     (root / "plotting/draw.py").write_text("w = 40\n")
-    ident._code_hash.cache_clear()
-    assert ident._code_hash(str(root)) == base  # I/O and drawing do not change results
+    provenance.code_hash.cache_clear()
+    assert provenance.code_hash(str(root)) == base  # I/O and drawing do not change results
     (root / "network.py").write_text("y = 3\n")
-    ident._code_hash.cache_clear()
-    assert ident._code_hash(str(root)) != base  # a library edit does
-    ident._code_hash.cache_clear()
-    assert ident._code_hash() == ident._code_hash(str(Path(isostatic.__file__).parent))
+    provenance.code_hash.cache_clear()
+    assert provenance.code_hash(str(root)) != base  # a library edit does
+    provenance.code_hash.cache_clear()
+    assert provenance.code_hash() == provenance.code_hash(str(Path(isostatic.__file__).parent))
 
 
 def test_every_store_records_point_parameters_seed_and_code(tmp_path):
@@ -94,7 +95,7 @@ def test_every_store_records_point_parameters_seed_and_code(tmp_path):
         "parameters": dict(POINTS[1.4].parameters),
         "config_seed": 7,
         "package_version": isostatic.__version__,
-        "code_hash": ident._code_hash(),
+        "code_hash": provenance.code_hash(),
     }
     assert read_attrs(path)["identity"] == record
     given = {"config": {"ensemble.packs": 2}, "code_hash": "feedfacecafebeef"}
@@ -155,7 +156,7 @@ def test_json_results_carry_and_check_their_identity(tmp_path):
     write_json_atomic(path, {"slope": -0.5}, identity=record)
     data = json.loads(path.read_text())
     assert data["identity"]["point_id"] == "sequential/x" and data["slope"] == -0.5
-    assert data["identity"]["code_hash"] == ident._code_hash()
+    assert data["identity"]["code_hash"] == provenance.code_hash()
     assert read_json(path, expect={"config": {"depth": 3.0}, "config_seed": 7}) == data
     with pytest.raises(StoreIdentityError) as err:
         read_json(path, expect={"config": {"depth": 5.0}})
@@ -206,11 +207,8 @@ def test_checker_compares_stores_with_the_config(tmp_path, capsys):
     assert "config_seed = 7" in capsys.readouterr().out
 
 
-def test_config_excerpt_names_the_values_an_output_depends_on():
-    excerpt = ident.config_excerpt(CONFIG, ["seed", "sweep.sequential.n_beads"])
-    assert excerpt == {"seed": 7, "sweep.sequential.n_beads": [64]}
-    with pytest.raises(KeyError, match=r"sweep\.sequential\.nope"):
-        ident.config_excerpt(CONFIG, ["sweep.sequential.nope"])
+def test_a_config_excerpt_is_compared_key_by_key():
+    excerpt = {"seed": 7, "sweep.sequential.n_beads": [64]}
     record = ident.identity_record(config=excerpt, config_seed=7)
     assert not ident.identity_mismatches(record, {"config": {"seed": 7}})
     assert ident.identity_mismatches(record, {"config": {"sweep.sequential.n_beads": [128]}}) == [

@@ -11,17 +11,16 @@ records existed are read through :func:`identity_from_attrs`.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 from isostatic.errors import IsostaticError
-from isostatic.workflow.provenance import code_hash as _code_hash
+from isostatic.workflow.provenance import code_hash
 
 __all__ = [
     "IDENTITY_FIELDS",
     "StoreIdentityError",
     "check_identity",
-    "config_excerpt",
     "identity_from_attrs",
     "identity_mismatches",
     "identity_record",
@@ -78,44 +77,12 @@ def package_version() -> str:
         return "unknown"
 
 
-def config_excerpt(config: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
-    """The config values an output depends on, by dotted key, for an identity's ``config``.
-
-    Parameters
-    ----------
-    config : mapping
-        A validated config.
-    keys : sequence of str
-        Dotted paths, e.g. ``["response.depth", "ensemble.packs.sequential"]``.
-
-    Returns
-    -------
-    dict
-        ``{key: value}``, in the order given.
-
-    Raises
-    ------
-    KeyError
-        A key the config does not have (naming it).
-    """
-    out: dict[str, Any] = {}
-    for key in keys:
-        value: Any = config
-        for part in key.split("."):
-            if not isinstance(value, Mapping) or part not in value:
-                raise KeyError(f"config has no {key!r} (missing {part!r})")
-            value = value[part]
-        out[key] = value
-    return out
-
-
 def identity_record(
     *,
     point_id: str | None = None,
     parameters: Mapping[str, Any] | None = None,
     config: Mapping[str, Any] | None = None,
     config_seed: int | None = None,
-    code_hash: str | None = None,
 ) -> dict[str, Any]:
     """The identity record of an output (fields given as None are left out).
 
@@ -128,13 +95,12 @@ def identity_record(
     config : mapping, optional
         The config values that shaped the output (e.g. ``{"response.depth": 3.0}`` or nested).
     config_seed : int, optional
-    code_hash : str, optional
-        The code hash (``isostatic.workflow.provenance.code_hash()``, the default).
 
     Returns
     -------
     dict
-        JSON-serialisable; always holds ``package_version`` and ``code_hash``.
+        JSON-serialisable; always holds ``package_version`` and ``code_hash`` (of the running
+        code: :func:`isostatic.workflow.provenance.code_hash`).
     """
     record: dict[str, Any] = {
         "point_id": point_id,
@@ -144,7 +110,7 @@ def identity_record(
     }
     record = {k: v for k, v in record.items() if v is not None}
     record["package_version"] = package_version()
-    record["code_hash"] = code_hash if code_hash is not None else _code_hash()
+    record["code_hash"] = code_hash()
     return record
 
 
