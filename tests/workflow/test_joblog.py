@@ -7,9 +7,9 @@ import logging
 from isostatic.workflow.logs import job_logger
 
 
-def test_job_logger_writes_appends_or_starts_afresh_and_closes(tmp_path):
+def test_job_logger_writes_appends_and_closes(tmp_path):
     path = tmp_path / "logs" / "job.log"
-    with job_logger(path, mode="w") as logger:
+    with job_logger(path) as logger:
         logger.info("first")
         name = logger.name
         assert not logger.propagate
@@ -19,9 +19,6 @@ def test_job_logger_writes_appends_or_starts_afresh_and_closes(tmp_path):
     lines = path.read_text().splitlines()
     assert [line.split(" INFO ")[1] for line in lines] == ["first", "second"]
     assert name not in logging.Logger.manager.loggerDict  # nothing left behind
-    with job_logger(path, mode="w") as logger:
-        logger.info("third")
-    assert path.read_text().count("INFO") == 1
 
 
 def test_job_logger_passes_a_logger_through_and_propagates_without_a_file(caplog):

@@ -13,19 +13,15 @@ __all__ = ["job_logger", "logged_job"]
 
 
 @contextlib.contextmanager
-def job_logger(
-    log: str | os.PathLike | logging.Logger | None, *, mode: str = "a"
-) -> Iterator[logging.Logger]:
+def job_logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[logging.Logger]:
     """A fresh INFO logger for one job, writing ``time LEVEL message`` lines to ``log``.
 
     Parameters
     ----------
     log : path, Logger or None
-        A path: the file is opened with ``mode`` (its folder created), the logger does not
-        propagate, and the file is closed when the block ends. A Logger: used as it is. None:
-        no file; records propagate to the root logger.
-    mode : str
-        ``"a"`` (append) or ``"w"`` (start the file afresh).
+        A path: the file is appended to (its folder created), the logger does not propagate,
+        and the file is closed when the block ends. A Logger: used as it is. None: no file;
+        records propagate to the root logger.
 
     Yields
     ------
@@ -41,7 +37,7 @@ def job_logger(
     handler: logging.Handler | None = None
     if log is not None:
         Path(log).parent.mkdir(parents=True, exist_ok=True)
-        handler = logging.FileHandler(log, mode=mode, encoding="utf-8")
+        handler = logging.FileHandler(log, mode="a", encoding="utf-8")
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
         logger.addHandler(handler)
     try:
