@@ -5,9 +5,8 @@ A job with ``threads`` cores starts ``LocalCluster(n_workers=threads, threads_pe
 a scheduler address (config ``dask.scheduler``) the same tasks go to an existing cluster
 instead. ``threads == 1`` without a scheduler runs the tasks in this process, one after another.
 
-Progress: every finished task writes one log line when it finishes (its real completion time,
-and the seconds since the map started), and a tqdm bar on stderr counts the tasks when stderr is
-a terminal (``ISOSTATIC_PROGRESS=1`` forces the bar on, ``ISOSTATIC_PROGRESS=0`` off).
+Progress: one log line per finished task, when it finishes, and a tqdm bar on stderr
+(:func:`progress_enabled` says when).
 
 Tasks are submitted with ``pure=False`` (identical arguments are still separate tasks) and every
 task carries its own seed in its arguments, so results do not depend on the worker count or the
