@@ -1,35 +1,26 @@
 """Identity records: what made a store or a JSON result, and checks of it against expectations.
 
 Every store (root attribute ``identity``) and every JSON result written with an identity
-carries one record::
-
-    {"point_id": "sequential/bidisperse_alpha1.4_N512",   # the sweep point, when there is one
-     "parameters": {...},                                 # the point's builder parameters
-     "config": {...},                                     # the config values that shaped it
-     "config_seed": 2012,                                 # the config's seed
-     "package_version": "0.1.0",                          # importlib.metadata, single-sourced
-     "code_hash": "0123456789abcdef"}                     # hash of the library's source
-
-A reader given ``expect`` (a mapping of some of these fields) compares them with what is stored
-(:func:`identity_mismatches`; mappings are compared key by key, only the keys expected) and
-refuses a mismatch with :class:`StoreIdentityError`, which names the file, the field, the stored
-and the expected value. Stores written before identity records existed are read through
-:func:`identity_from_attrs`, which takes the same fields from their root attributes.
+carries one record of the fields :data:`IDENTITY_FIELDS` (described in ``docs/store_schema.md``,
+"Identity"). A reader given ``expect`` (some of these fields) compares them with what is stored
+(:func:`identity_mismatches`) and refuses a mismatch with :class:`StoreIdentityError`, which
+names the file, the field, the stored and the expected value. Stores written before identity
+records existed are read through :func:`identity_from_attrs`.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 from isostatic.errors import IsostaticError
+from isostatic.workflow.provenance import code_hash
 
 __all__ = [
     "IDENTITY_FIELDS",
     "StoreIdentityError",
     "check_identity",
-    "config_excerpt",
     "identity_from_attrs",
     "identity_mismatches",
     "identity_record",
@@ -49,9 +40,6 @@ IDENTITY_FIELDS = (
 
 #: Stands for a field the stored record lacks (in messages and in mismatches).
 ABSENT = "<absent>"
-
-#: Source folders of ``isostatic`` left out of the code hash: I/O and drawing do not change numbers.
-_UNHASHED_PACKAGES = ("workflow", "plotting")
 
 
 class StoreIdentityError(IsostaticError):
@@ -89,61 +77,12 @@ def package_version() -> str:
         return "unknown"
 
 
-def _code_hash(root: str | None = None) -> str:
-    """The code hash of :func:`isostatic.workflow.provenance.code_hash` (the one implementation:
-    ``src/isostatic/**/*.py`` except ``workflow/`` and ``plotting/``)."""
-    from isostatic.workflow.provenance import code_hash
-
-    return code_hash(root)
-
-
-def _clear_code_hash() -> None:
-    from isostatic.workflow.provenance import code_hash
-
-    code_hash.cache_clear()
-
-
-_code_hash.cache_clear = _clear_code_hash  # type: ignore[attr-defined]
-
-
-def config_excerpt(config: Mapping[str, Any], keys: Sequence[str]) -> dict[str, Any]:
-    """The config values an output depends on, by dotted key, for an identity's ``config``.
-
-    Parameters
-    ----------
-    config : mapping
-        A validated config.
-    keys : sequence of str
-        Dotted paths, e.g. ``["response.depth", "ensemble.packs.sequential"]``.
-
-    Returns
-    -------
-    dict
-        ``{key: value}``, in the order given.
-
-    Raises
-    ------
-    KeyError
-        A key the config does not have (naming it).
-    """
-    out: dict[str, Any] = {}
-    for key in keys:
-        value: Any = config
-        for part in key.split("."):
-            if not isinstance(value, Mapping) or part not in value:
-                raise KeyError(f"config has no {key!r} (missing {part!r})")
-            value = value[part]
-        out[key] = value
-    return out
-
-
 def identity_record(
     *,
     point_id: str | None = None,
     parameters: Mapping[str, Any] | None = None,
     config: Mapping[str, Any] | None = None,
     config_seed: int | None = None,
-    code_hash: str | None = None,
 ) -> dict[str, Any]:
     """The identity record of an output (fields given as None are left out).
 
@@ -156,13 +95,12 @@ def identity_record(
     config : mapping, optional
         The config values that shaped the output (e.g. ``{"response.depth": 3.0}`` or nested).
     config_seed : int, optional
-    code_hash : str, optional
-        The code hash (``isostatic.workflow.provenance.code_hash()``); default: :func:`_code_hash`.
 
     Returns
     -------
     dict
-        JSON-serialisable; always holds ``package_version`` and ``code_hash``.
+        JSON-serialisable; always holds ``package_version`` and ``code_hash`` (of the running
+        code: :func:`isostatic.workflow.provenance.code_hash`).
     """
     record: dict[str, Any] = {
         "point_id": point_id,
@@ -172,7 +110,7 @@ def identity_record(
     }
     record = {k: v for k, v in record.items() if v is not None}
     record["package_version"] = package_version()
-    record["code_hash"] = code_hash if code_hash is not None else _code_hash()
+    record["code_hash"] = code_hash()
     return record
 
 
@@ -212,9 +150,7 @@ def identity_mismatches(
 
 
 def _plain(value: Any) -> Any:
-    if isinstance(value, tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, list):
+    if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
     if isinstance(value, Mapping):
         return {k: _plain(v) for k, v in value.items()}
