@@ -93,13 +93,17 @@ contact_swaps:
   target: null                 # null: flat; or a histogram on equal bins of [0, pi/2]
 
 # Does phi follow <theta>? (docs/light_cones.md) Rhombic lattices with these bond angles, packs
-# of swap_base swapped toward P(theta) centred at swap_targets, and these sequential points.
+# of swap_base swapped toward P(theta) centred at swap_targets, these sequential points and these
+# lattice points (eta at every sweep point; a kagome lattice stays out of the phi-vs-<theta> fit).
 relation:
   sequential_points: [sequential/bidisperse_alpha1.4_N512, sequential/bidisperse_alpha2.0_N512,
                       sequential/bidisperse_alpha2.5_N512, sequential/bidisperse_alpha3.0_N512,
                       sequential/bidisperse_alpha3.5_N512, sequential/polydisperse_alpha1.1_N512,
                       sequential/polydisperse_alpha2.0_N512, sequential/polydisperse_alpha3.0_N512,
                       sequential/polydisperse_alpha6.0_N512]
+  lattice_points: [lattice/diagonal_beta0.2_N2346, lattice/kagome_horizontal_beta0.2_N2340,
+                   lattice/kagome_vertical_beta0.2_N2340,
+                   lattice/kagome_horizontal_open_beta0.2_N2310]
   bond_angles: [25, 35, 45, 55, 65]
   swap_base: sequential/bidisperse_alpha1.4_N512
   swap_targets: [15, 75]

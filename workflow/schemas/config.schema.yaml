@@ -737,8 +737,8 @@ properties:
     description: >-
       study relation: does the light-cone angle follow the mean contact angle? Rhombic lattices
       whose bond angle sets <theta>, packs of one sequential point swapped toward P(theta)
-      targets at other angles, and the sequential points named here; every phi estimator per
-      row and the fits phi = a + b <theta> (isostatic.experiments.relation_study,
+      targets at other angles, and the sequential and lattice points named here; every phi
+      estimator per row and the fits phi = a + b <theta> (isostatic.experiments.relation_study,
       docs/light_cones.md)
     additionalProperties: false
     default: {}
@@ -750,6 +750,17 @@ properties:
         maxItems: 100
         default: []
         description: sequential sweep points whose ensembles are rows of the relation
+      lattice_points:
+        type: array
+        items: {$ref: "#/$defs/point_id"}
+        uniqueItems: true
+        maxItems: 100
+        default: []
+        description: >-
+          lattice sweep points whose rows join the relation: phi is the angle table's headline
+          phi of their response store, eta is measured on the same realisations (solved again
+          with their forces kept); only a lattice whose angle window keeps every bond (diagonal)
+          enters the phi-vs-<theta> fit, a kagome lattice's windowed <theta> does not
       bond_angles:
         type: array
         items: {type: number, minimum: 10, maximum: 80}

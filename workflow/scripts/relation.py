@@ -11,15 +11,18 @@ from isostatic.workflow.logs import logged_job
 OUTPUTS = ("json", "table", "figure", "estimators_figure", "eta_json", "eta_table", "eta_figure")
 
 
+def _settings(record) -> ResponseSettings:
+    return ResponseSettings(**{**record, "depths": tuple(record["depths"])})
+
+
 def main(sm) -> None:
-    response = dict(sm.params.response)
-    response["depths"] = tuple(response["depths"])
     points = [SweepPoint(**record) for record in sm.params.points]
+    lattices = [SweepPoint(**record) for record in sm.params.lattice_points]
     with logged_job(sm.log[0], "relation"):
         relation_job(
             dict(zip(sm.params.labels, sm.input.sequential, strict=True)),
             RelationSettings.from_config(sm.params.settings),
-            ResponseSettings(**response),
+            _settings(sm.params.response),
             {k: sm.output[k] for k in OUTPUTS},
             seed=int(sm.params.seed),
             code=str(sm.params.code),
@@ -28,6 +31,10 @@ def main(sm) -> None:
             log_path=sm.log[0],
             eta=EtaSettings.from_null_stress(sm.params.null_stress),
             paper={p.id: paper_values(p)[:2] for p in points},
+            lattice_stores=list(
+                zip(lattices, sm.input.lattice, sm.input.lattice_responses, strict=True)
+            ),
+            lattice_response=_settings(sm.params.lattice_response),
         )
 
 

@@ -59,6 +59,7 @@ __all__ = [
     "contact_angle_summary",
     "depth_cone_fit",
     "force_carrying_summary",
+    "lattice_pack_angles",
     "light_cone_fit",
     "noise_curve",
     "noise_slopes",
@@ -173,6 +174,22 @@ def paper_values(point: Any) -> tuple[float, float, float, float]:
     return PAPER_VALUES.get((point.family, point_type(point), value), (math.nan,) * 4)
 
 
+def lattice_pack_angles(networks: Sequence[ContactNetwork], kind: str) -> np.ndarray:
+    """Per pack, the mean folded angle (degrees) of the free bonds inside
+    :data:`LATTICE_ANGLE_WINDOW` of the lattice ``kind`` (NaN for a pack with none): the
+    lattice rows' ``<theta>`` of :func:`contact_angle_summary`."""
+    from isostatic.observables.angles import contact_angles
+
+    lo, hi = LATTICE_ANGLE_WINDOW[kind]
+    means = []
+    for net in networks:
+        keep = ~net.fixed[net.contacts].any(axis=1)
+        theta = np.degrees(contact_angles(net)[keep])
+        theta = theta[(theta > lo) & (theta < hi)]
+        means.append(float(theta.mean()) if theta.size else math.nan)
+    return np.asarray(means, dtype=np.float64)
+
+
 def contact_angle_summary(
     networks: Sequence[ContactNetwork], point: Any
 ) -> tuple[float, float, str]:
@@ -184,7 +201,7 @@ def contact_angle_summary(
     (:func:`~isostatic.observables.angles.mean_contact_angle`); lattices: the mean folded angle
     of the bonds inside :data:`LATTICE_ANGLE_WINDOW` (pack means, error over packs).
     """
-    from isostatic.observables.angles import contact_angles, mean_contact_angle, mean_downward_angle
+    from isostatic.observables.angles import mean_contact_angle, mean_downward_angle
 
     if point.family == "sequential":
         if point.parameters["dispersity"] == "bidisperse" and point.parameters["alpha"] > 1:
@@ -194,16 +211,10 @@ def contact_angle_summary(
         return m.mean, m.sem, "all contacts"
     if point.family == "lattice":
         lo, hi = LATTICE_ANGLE_WINDOW[point.parameters["kind"]]
-        means = []
-        for net in networks:
-            keep = ~net.fixed[net.contacts].any(axis=1)
-            theta = np.degrees(contact_angles(net)[keep])
-            theta = theta[(theta > lo) & (theta < hi)]
-            if theta.size:
-                means.append(float(theta.mean()))
-        if not means:
+        m = lattice_pack_angles(networks, point.parameters["kind"])
+        m = m[np.isfinite(m)]
+        if not m.size:
             return math.nan, math.nan, f"bonds with theta in ({lo:g}, {hi:g}) deg"
-        m = np.asarray(means)
         sem = float(m.std(ddof=1) / math.sqrt(m.size)) if m.size > 1 else math.nan
         return float(m.mean()), sem, f"bonds with theta in ({lo:g}, {hi:g}) deg"
     m = mean_contact_angle(networks)

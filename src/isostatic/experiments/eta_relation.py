@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isostatic.errors import InsufficientDataError, IsostaticError
+from isostatic.errors import InsufficientDataError, InvalidArgumentError, IsostaticError
 from isostatic.experiments.phi_estimators import (
     PhiEstimates,
     ensemble_phi_estimates,
@@ -57,7 +57,7 @@ from isostatic.experiments.stress_ratios import (
 )
 from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
-from isostatic.observables.realisations import PackResponses
+from isostatic.observables.realisations import PackResponses, common_x_range, pack_responses
 from isostatic.observables.stress_maps import (
     StressSum,
     pack_walls,
@@ -80,6 +80,7 @@ __all__ = [
     "phi_and_eta",
     "row_z",
     "sqrt_estimate",
+    "stored_eta",
     "tan_phi_estimate",
     "uniform_load",
 ]
@@ -113,7 +114,7 @@ class EtaSettings:
     zero_shear_tol: float = 0.05
     min_sigma_yy_z: float = 3.0
     uniform_margin: float = 4.0
-    families: tuple = ("rhombic", "sequential")
+    families: tuple = ("rhombic", "lattice", "sequential")
 
     @classmethod
     def from_null_stress(cls, section: Mapping) -> EtaSettings:
@@ -299,6 +300,88 @@ def phi_and_eta(
         networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
     )
     return phi, eta, responses
+
+
+def _same_profiles(resolved: np.ndarray, stored: np.ndarray) -> bool:
+    scale = max(1.0, float(np.max(np.abs(stored), initial=0.0)))
+    return resolved.shape == stored.shape and bool(
+        np.allclose(resolved, stored, rtol=1e-6, atol=1e-9 * scale)
+    )
+
+
+def stored_eta(
+    networks: Sequence[ContactNetwork],
+    arrays: Mapping[str, np.ndarray],
+    rows: np.ndarray,
+    response: ResponseSettings,
+    settings: EtaSettings,
+    *,
+    pack_ids: Sequence[int] | None = None,
+    seed: int,
+    identity: tuple,
+    n_resamples: int,
+) -> tuple[EtaRow, list[PackResponses]]:
+    """eta of a sweep point from the realisations of its response store (:func:`eta_row`).
+
+    The store keeps profiles, not forces, so the selected realisations are solved again: the
+    same forcing beads of the same packs with the same response settings (bins over
+    :func:`~isostatic.observables.realisations.common_x_range` of the packs, as the response
+    job has them), the forces kept and the :func:`uniform_load` solved with the same
+    factorisation. The re-solved profiles must equal the stored ones: these are the
+    realisations of the point's phi, not new ones.
+
+    Parameters
+    ----------
+    networks : sequence of ContactNetwork
+        The point's packs as built.
+    arrays : mapping
+        The response store's arrays (``profiles``, ``pack_index``, ``forcing_bead``).
+    rows : ndarray of bool, shape (R,)
+        The realisations analysed (the angle table's
+        :func:`~isostatic.experiments.angle_table.usable_rows`).
+    response : ResponseSettings
+        The settings the store was made with (the family's response settings).
+    settings : EtaSettings
+    pack_ids : sequence of int, optional
+        The builder's pack index of each network (the store's ``pack_index`` values; default
+        0, 1, ...).
+    seed, identity, n_resamples
+        As :func:`eta_row`.
+
+    Returns
+    -------
+    (EtaRow, list of PackResponses)
+
+    Raises
+    ------
+    InvalidArgumentError
+        A re-solved realisation failed or differs from the stored one (the settings or the
+        packs are not those of the store).
+    """
+    rows = np.asarray(rows, dtype=bool)
+    packs = np.asarray(arrays["pack_index"])[rows]
+    beads = np.asarray(arrays["forcing_bead"])[rows]
+    stored = np.asarray(arrays["profiles"])[rows]
+    x_range = common_x_range(networks, response.bin_width)
+    ids = range(len(networks)) if pack_ids is None else pack_ids
+    responses = []
+    for p, net in zip(ids, networks, strict=True):
+        mine = packs == p
+        r = pack_responses(
+            net, beads[mine], response, x_range, int(p), keep_forces=True,
+            extra_loads=uniform_load(net),
+        )  # fmt: skip
+        if not (r.ok.all() and _same_profiles(r.profiles, stored[mine])):
+            raise InvalidArgumentError(
+                f"pack {p}: the re-solved realisations differ from the response store's (failed: "
+                f"{int(np.count_nonzero(~r.ok))} of {r.ok.size}); the response settings or the "
+                "packs are not those of the store"
+            )
+        responses.append(r)
+    row = eta_row(
+        networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
+    )
+    return row, responses
 
 
 def sqrt_estimate(eta: BootstrapEstimate) -> BootstrapEstimate:

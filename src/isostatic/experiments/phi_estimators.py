@@ -51,6 +51,7 @@ __all__ = [
     "PhiEstimates",
     "compare_phi_estimators",
     "ensemble_phi_estimates",
+    "estimator_error",
     "headline_phi",
     "packs_for_resolution",
 ]
@@ -281,10 +282,24 @@ def headline_phi(phi: PhiEstimates) -> tuple[str, float, float, bool, str]:
     else:
         name = "mean_profile_peak"
         why = f"no straight cone (depth fit {phi.status['depth_fit']}, chi2/dof {chi2:.2g})"
+    error, resolved = estimator_error(phi, name)
+    return name, float(phi.estimates[name].estimate), error, resolved, why
+
+
+def estimator_error(phi: PhiEstimates, name: str) -> tuple[float, bool]:
+    """One estimator's phi error as the tables give it and whether it is resolved.
+
+    Returns
+    -------
+    (error, resolved) : (float, bool)
+        The bootstrap over packs and the bin resolution in quadrature (degrees), and whether
+        that error is at most :data:`RESOLVED_ERROR_DEG` (the criterion of
+        :func:`headline_phi`, applied to any estimator).
+    """
     est = phi.estimates[name]
     error = float(np.hypot(est.error, phi.resolution[name]))
     resolved = bool(np.isfinite(error) and error <= RESOLVED_ERROR_DEG)
-    return name, float(est.estimate), error, resolved, why
+    return error, resolved
 
 
 def packs_for_resolution(phi: PhiEstimates, target: float = RESOLVED_ERROR_DEG) -> float:

@@ -49,7 +49,8 @@ class RelationFit:
     error_unit : str
         The bootstrap's resampling unit (``"packs"``).
     n_replicates, n_failed : int
-        Bootstrap replicates used, and those left out (a row's sample was not finite).
+        Bootstrap replicates used, and those left out (a row's sample was not finite); at most
+        the smallest resample count of the rows.
     """
 
     name: str
@@ -125,7 +126,10 @@ def fit_relation(
     x, y : sequence of BootstrapEstimate, length rows
         Each row's estimates of the two observables, bootstrapped over the SAME packs (the
         statistic of replicate k of x and of y saw the same resampled packs) or over independent
-        draws; all with the same number of resamples and the same resampling unit.
+        draws; all with the same resampling unit. Rows may differ in their number of resamples
+        (e.g. a row whose phi is the angle table's, bootstrapped there): replicate k of the fit
+        uses replicate k of every row, for k below the smallest count (each row's replicates
+        are independent draws, so the first ones of a longer run are as good as any).
     labels : sequence of str, length rows
     name : str
         What the relation is, for tables and figures.
@@ -140,18 +144,16 @@ def fit_relation(
         Fewer than 3 rows with finite values and errors (a line through two points has no
         error).
     InvalidArgumentError
-        Mismatched lengths, resample counts or units.
+        Mismatched lengths or units.
     """
     if not (len(x) == len(y) == len(labels)):
         raise InvalidArgumentError(
             f"x, y and labels must have one entry per row; got {len(x)}, {len(y)}, {len(labels)}"
         )
     units = {e.unit for e in (*x, *y)}
-    counts = {e.n_resamples for e in (*x, *y)}
-    if len(units) > 1 or len(counts) > 1:
+    if len(units) > 1:
         raise InvalidArgumentError(
-            f"every row must be bootstrapped the same way; got units {sorted(units)} and "
-            f"resample counts {sorted(counts)}"
+            f"every row must be bootstrapped the same way; got units {sorted(units)}"
         )
     xv = np.array([e.estimate for e in x], dtype=np.float64)
     yv = np.array([e.estimate for e in y], dtype=np.float64)
@@ -168,8 +170,10 @@ def fit_relation(
     dof = int(np.count_nonzero(keep)) - 2
     chi2_dof = float(np.sum(resid[keep] ** 2) / dof) if dof > 0 else float("nan")
     scale = max(1.0, float(np.sqrt(chi2_dof))) if np.isfinite(chi2_dof) else 1.0
-    xs = np.stack([np.asarray(e.samples, dtype=np.float64) for e in x], axis=1)[:, keep]
-    ys = np.stack([np.asarray(e.samples, dtype=np.float64) for e in y], axis=1)[:, keep]
+    used = np.flatnonzero(keep)
+    n_common = min(np.asarray(e.samples).size for i in used for e in (x[i], y[i]))
+    xs = np.stack([np.asarray(x[i].samples, dtype=np.float64)[:n_common] for i in used], axis=1)
+    ys = np.stack([np.asarray(y[i].samples, dtype=np.float64)[:n_common] for i in used], axis=1)
     good = np.isfinite(xs).all(axis=1) & np.isfinite(ys).all(axis=1)
     reps = np.array(
         [_line(xs[k], ys[k], sx[keep], sy[keep]) for k in np.flatnonzero(good)]

@@ -5,10 +5,17 @@ bootstrapped over its packs. Families:
 
 * rhombic lattices (:func:`isostatic.packs.rhombic.rhombic_lattice`) whose bond angle sets
   ``<theta>`` anywhere in 20-65 degrees (phi = theta exactly for the perfect lattice);
+* the lattice sweep points (diagonal and kagome, :func:`lattice_point_row`): their phi is the
+  angle table's headline phi of the same realisations, their eta is measured on those
+  realisations solved again; only a lattice whose angle window keeps every bond (the diagonal
+  one) enters the phi-vs-``<theta>`` fit (:data:`LATTICE_ANGLE_WINDOW`: a kagome lattice's
+  ``<theta>`` is the mean over one bond family chosen by angle, not the other rows' reading);
 * the sequential packs of the sweep (``<theta>`` 40-46 degrees only, the paper's table).
 
 :func:`relation_study` fits ``phi = a + b <theta>`` once per phi estimator (the conclusion must
-not hang on the choice), headlining the estimator that :func:`headline_phi` picks most often.
+not hang on the choice), each over the rows where that estimator is resolved
+(:func:`~isostatic.experiments.phi_estimators.estimator_error`), headlining the estimator that
+:func:`headline_phi` picks most often.
 """
 
 from __future__ import annotations
@@ -21,16 +28,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from isostatic.errors import InsufficientDataError, InvalidArgumentError
+from isostatic.experiments.angle_table import (
+    LATTICE_ANGLE_WINDOW,
+    lattice_pack_angles,
+    phi_estimates,
+    usable_rows,
+)
 from isostatic.experiments.contact_angle_readings import (
     ANGLE_READINGS,
     AngleReadings,
     readings_of_responses,
 )
-from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_and_eta
+from isostatic.experiments.eta_relation import EtaRow, EtaSettings, phi_and_eta, stored_eta
 from isostatic.experiments.phi_estimators import (
     ESTIMATORS,
     PhiEstimates,
     ensemble_phi_estimates,
+    estimator_error,
     headline_phi,
 )
 from isostatic.experiments.relation import fit_relation
@@ -42,15 +56,18 @@ from isostatic.resampling import BootstrapEstimate, bootstrap
 from isostatic.seeding import derive_rng
 
 __all__ = [
+    "LATTICE_THETA_READING",
     "RelationRow",
     "RelationSettings",
     "RelationStudy",
     "gaussian_target",
+    "lattice_point_row",
     "relation_row",
     "relation_row_task",
     "relation_rows",
     "relation_specs",
     "relation_study",
+    "resolved_rows",
     "rhombic_ensemble",
     "swapped_ensemble",
 ]
@@ -79,7 +96,14 @@ class RelationRow:
     readings : AngleReadings or None
         Every reading of ``<theta>`` and of the force-carrying fractions on the same solves
         (:func:`~isostatic.experiments.contact_angle_readings.readings_of_responses`); None
-        where eta is not measured (the forces are kept only then).
+        where eta is not measured (the forces are kept only then) and at the lattice sweep
+        points.
+    in_theta_fit : bool
+        Whether ``<theta>`` is read by the rule of the other rows, so that the row can enter
+        the phi-vs-``<theta>`` fits (False for a kagome lattice sweep point:
+        :func:`lattice_point_row`).
+    theta_note : str
+        Why a row is kept out of those fits ("" otherwise).
     """
 
     label: str
@@ -91,6 +115,8 @@ class RelationRow:
     resolved: bool
     eta: EtaRow | None = None
     readings: AngleReadings | None = None
+    in_theta_fit: bool = True
+    theta_note: str = ""
 
 
 @dataclass(frozen=True)
@@ -101,7 +127,8 @@ class RelationStudy:
     ----------
     rows : tuple of RelationRow
     fits : mapping of str to RelationFit or None
-        Per estimator (None with the reason in ``failures`` where too few rows had it).
+        Per estimator, over the rows where that estimator is resolved (None with the reason
+        in ``failures`` where too few rows had it).
     headline_estimator : str
         The estimator the headline rule picks most often across rows.
     failures : mapping of str to str
@@ -192,6 +219,110 @@ def relation_row(
     return RelationRow(label, family, theta, theta_reading, phi, name, resolved, measured, readings)
 
 
+#: ``theta_reading`` of a lattice sweep row whose ``<theta>`` is the angle table's window rule.
+LATTICE_THETA_READING = "lattice_window"
+
+
+def lattice_point_row(
+    label: str,
+    kind: str,
+    networks: Sequence[ContactNetwork],
+    arrays: Mapping[str, np.ndarray],
+    attrs: Mapping,
+    response: ResponseSettings,
+    *,
+    seed: int,
+    pack_ids: Sequence[int] | None = None,
+    theta_reading: str = "large_downward",
+    n_resamples: int = 200,
+    eta: EtaSettings | None = None,
+) -> RelationRow:
+    """The row of a lattice sweep point (diagonal or kagome) from its ensemble and response store.
+
+    phi is the angle table's: the same call on the same realisations
+    (:func:`~isostatic.experiments.angle_table.phi_estimates` on
+    :func:`~isostatic.experiments.angle_table.usable_rows`, with the central window of the
+    kind, the store's config seed and the table's pack resamples), so the headline phi, its
+    error, estimator and flag equal the table's. With ``eta``, eta is measured on those
+    realisations solved again (:func:`~isostatic.experiments.eta_relation.stored_eta`).
+
+    ``<theta>``: where :data:`LATTICE_ANGLE_WINDOW` keeps every bond ((0, 90): the diagonal
+    lattice) the window mean is the mean over all contacts, i.e. the other rows' reading for
+    equal radii, so the row reads ``<theta>`` by ``theta_reading`` like the rhombic rows and
+    enters the phi-vs-``<theta>`` fits. A kagome window keeps one bond family chosen by its
+    angle (it drops the horizontal or the vertical bonds, which carry no cone), a rule no
+    other row follows; the row then gives the table's windowed ``<theta>``
+    (:func:`~isostatic.experiments.angle_table.lattice_pack_angles`, reading
+    :data:`LATTICE_THETA_READING`) and stays out of those fits (``in_theta_fit`` False), but
+    its phi and eta enter the sqrt(eta)-vs-tan(phi) relation.
+
+    Parameters
+    ----------
+    label : str
+        The sweep point's id (names the table's bootstrap generators).
+    kind : str
+        Lattice kind (a key of :data:`LATTICE_ANGLE_WINDOW`).
+    networks : sequence of ContactNetwork
+        The point's packs as built.
+    arrays, attrs : mapping
+        The response store's arrays (with ``depth_profiles``) and root attributes (``depth``,
+        ``bin_width``, ``config_seed``).
+    response : ResponseSettings
+        The settings the store was made with (for eta's solves).
+    seed : int
+        Config seed of ``<theta>``'s and eta's bootstraps (``derive_rng(seed, "relation",
+        "lattice", label, ...)``).
+    pack_ids : sequence of int, optional
+        Builder's pack index of each network.
+    theta_reading : str
+        As :func:`relation_row` (diagonal lattice only).
+    n_resamples : int
+        Resamples over packs of ``<theta>`` and eta (phi keeps the table's).
+    eta : EtaSettings, optional
+
+    Returns
+    -------
+    RelationRow
+        Family ``"lattice"``.
+
+    Raises
+    ------
+    InsufficientDataError
+        The store has no multi-depth profiles of at least 2 packs (no headline phi).
+    """
+    rows = usable_rows(arrays, networks, pack_ids)
+    phi = phi_estimates(arrays, {"point_id": label, **attrs}, rows, int(attrs["config_seed"]), kind)
+    if phi is None:
+        raise InsufficientDataError(
+            f"{label}: the response store needs multi-depth profiles of >= 2 packs for phi"
+        )
+    identity = ("relation", "lattice", label)
+    lo, hi = LATTICE_ANGLE_WINDOW[kind]
+    in_fit = (lo, hi) == (0.0, 90.0)
+    if in_fit:
+        per_pack = np.array([_theta_of(n, theta_reading) for n in networks])
+        reading, note = theta_reading, ""
+    else:
+        per_pack, reading = lattice_pack_angles(networks, kind), LATTICE_THETA_READING
+        note = (
+            f"<theta> of the bonds in ({lo:g}, {hi:g}) deg (the angle table's window): not the "
+            "other rows' reading, so not in the phi-vs-<theta> fits"
+        )
+    theta = bootstrap(
+        lambda u: float(np.nanmean(per_pack[u])), len(networks), n_resamples=n_resamples,
+        rng=derive_rng(seed, *identity, "theta_bootstrap"),
+    )  # fmt: skip
+    measured = None
+    if eta is not None:
+        measured, _ = stored_eta(
+            networks, arrays, rows, response, eta, pack_ids=pack_ids, seed=seed,
+            identity=identity, n_resamples=n_resamples,
+        )  # fmt: skip
+    name, _, _, resolved, _ = headline_phi(phi)
+    return RelationRow(label, "lattice", theta, reading, phi, name, resolved, measured, None,
+                       in_fit, note)  # fmt: skip
+
+
 def rhombic_ensemble(
     bond_angle: float,
     beta: float,
@@ -264,6 +395,19 @@ def _with_resolution(phi: PhiEstimates, name: str) -> BootstrapEstimate:
     return dataclasses.replace(e, error=float(np.hypot(e.error, phi.resolution[name])))
 
 
+def resolved_rows(
+    rows: Sequence[RelationRow], estimator: str, *, resolved_only: bool = True
+) -> list[RelationRow]:
+    """The rows of the phi-vs-``<theta>`` fit of one estimator: those whose ``<theta>`` is
+    read by the common rule (``in_theta_fit``) and, with ``resolved_only``, whose phi by that
+    estimator is resolved (:func:`~isostatic.experiments.phi_estimators.estimator_error`: its
+    error, bootstrap and bin resolution, at most 3 deg; the headline's criterion)."""
+    return [
+        r for r in rows
+        if r.in_theta_fit and (not resolved_only or estimator_error(r.phi, estimator)[1])
+    ]  # fmt: skip
+
+
 def relation_study(rows: Sequence[RelationRow], *, resolved_only: bool = True) -> RelationStudy:
     """Fit ``phi = a + b <theta>`` across rows, once per phi estimator, each row's phi error
     being the one its table gives (bootstrap over packs and bin resolution in quadrature).
@@ -271,29 +415,30 @@ def relation_study(rows: Sequence[RelationRow], *, resolved_only: bool = True) -
     Parameters
     ----------
     rows : sequence of RelationRow
-        Bootstrapped with the same number of resamples.
+        Bootstrapped over packs (the resample counts may differ: :func:`fit_relation`).
     resolved_only : bool
-        Fit only the rows whose headline phi is resolved (error <= 3 deg): a row without a
-        measurable cone (swapped packs, heavy tails) has no phi to relate; it stays in
-        ``rows`` with its flag.
+        Fit each estimator over the rows where that estimator is resolved (error <= 3 deg,
+        :func:`resolved_rows`): a row without a measurable cone (swapped packs, heavy tails)
+        has no phi to relate; it stays in ``rows`` with its flags. Rows with ``in_theta_fit``
+        False are never fitted.
 
     Returns
     -------
     RelationStudy
     """
-    used = [r for r in rows if r.resolved or not resolved_only]
-    labels = [r.label for r in used]
     fits, failures = {}, {}
     for name in ESTIMATORS:
+        used = resolved_rows(rows, name, resolved_only=resolved_only)
         try:
             fits[name] = fit_relation(
                 [r.theta for r in used],
                 [_with_resolution(r.phi, name) for r in used],
-                labels,
+                [r.label for r in used],
                 name=f"phi ({name}) vs <theta>",
             )
         except InsufficientDataError as exc:
             fits[name], failures[name] = None, str(exc)
+    used = [r for r in rows if r.in_theta_fit and (r.resolved or not resolved_only)]
     counts = Counter(r.headline for r in used)
     headline = counts.most_common(1)[0][0] if counts else ESTIMATORS[0]
     return RelationStudy(tuple(rows), fits, headline, failures)
@@ -365,10 +510,19 @@ def relation_row_task(
 
     ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
-    swap; ``sequential``: the ``networks``. With ``eta`` (and the family in ``eta.families``)
-    the row also measures eta on the same solves (:func:`relation_row`).
+    swap; ``sequential``: the ``networks``; ``lattice`` (a lattice sweep point,
+    :func:`lattice_point_row`): ``kind``, ``networks``, ``pack_ids``, the response store's
+    ``arrays`` and ``attrs`` and its ``response`` settings. With ``eta`` (and the family in
+    ``eta.families``) the row also measures eta on the same realisations (:func:`relation_row`).
     """
     family = spec["family"]
+    eta = eta if eta is not None and family in eta.families else None
+    if family == "lattice":
+        return lattice_point_row(
+            spec["label"], spec["kind"], spec["networks"], spec["arrays"], spec["attrs"],
+            spec["response"], seed=seed, pack_ids=spec["pack_ids"], theta_reading=theta_reading,
+            n_resamples=n_resamples, eta=eta,
+        )  # fmt: skip
     if family == "rhombic":
         nets = rhombic_ensemble(
             spec["bond_angle"], spec["beta"], spec["n_beads"], spec["packs"],
@@ -384,14 +538,18 @@ def relation_row_task(
     return relation_row(
         spec["label"], family, nets, response, seed=seed,
         identity=("relation", family, spec["label"]), theta_reading=theta_reading,
-        n_resamples=n_resamples, eta=eta if eta is not None and family in eta.families else None,
+        n_resamples=n_resamples, eta=eta,
     )  # fmt: skip
 
 
 def relation_specs(
-    sequential: Mapping[str, Sequence[ContactNetwork]], settings: RelationSettings
+    sequential: Mapping[str, Sequence[ContactNetwork]],
+    settings: RelationSettings,
+    lattices: Mapping[str, Mapping] | None = None,
 ) -> list[dict]:
-    """The row specs of the study: rhombic lattices, swapped packs, the sweep's packs."""
+    """The row specs of the study: rhombic lattices, the lattice sweep points (``lattices``:
+    label to the ``lattice`` spec entries of :func:`relation_row_task`), swapped packs, the
+    sweep's sequential packs."""
     if settings.swap_targets and settings.swap_base not in sequential:
         raise InvalidArgumentError(
             f"relation.swap_base = {settings.swap_base!r} is not one of the sequential "
@@ -403,6 +561,9 @@ def relation_specs(
          "packs": settings.lattice_packs}
         for a in settings.bond_angles
     ]  # fmt: skip
+    specs += [
+        {"label": label, "family": "lattice", **spec} for label, spec in (lattices or {}).items()
+    ]
     base = list(sequential.get(settings.swap_base, ()))[: settings.swap_packs]
     specs += [
         {"label": f"{settings.swap_base} swapped to {c:g} deg", "family": "swapped",
@@ -424,8 +585,10 @@ def relation_rows(
     seed: int,
     map_fn: Callable[[Callable, Sequence[tuple]], list] | None = None,
     eta: EtaSettings | None = None,
+    lattices: Mapping[str, Mapping] | None = None,
 ) -> list[RelationRow]:
-    """Every row of the relation study: rhombic lattices, swapped packs, the sweep's packs.
+    """Every row of the relation study: rhombic lattices, the lattice sweep points, swapped
+    packs, the sweep's sequential packs.
 
     Parameters
     ----------
@@ -443,12 +606,16 @@ def relation_rows(
         workflow passes :func:`isostatic.workflow.tasks.map_tasks`).
     eta : EtaSettings, optional
         Also measure eta at the rows of ``eta.families`` (:func:`relation_row_task`).
+    lattices : mapping of label to mapping, optional
+        The lattice sweep points: per point id, ``kind``, ``networks``, ``pack_ids``, the
+        response store's ``arrays`` and ``attrs`` and the ``response`` settings it was made
+        with (:func:`lattice_point_row`).
 
     Returns
     -------
-    list of RelationRow, in the order rhombic, swapped, sequential
+    list of RelationRow, in the order rhombic, lattice, swapped, sequential
     """
-    specs = relation_specs(sequential, settings)
+    specs = relation_specs(sequential, settings, lattices)
     args = [(sp, response, seed, settings.theta_reading, settings.n_resamples, eta) for sp in specs]
     if map_fn is None:
         return [relation_row_task(*a) for a in args]

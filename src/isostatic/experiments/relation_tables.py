@@ -15,13 +15,19 @@ from isostatic.experiments.contact_angle_readings import (
     readings_against_paper,
 )
 from isostatic.experiments.eta_relation import ETA_METHODS, EtaStudy, law_summary
-from isostatic.experiments.phi_estimators import ESTIMATORS, HEADLINE_RULE, headline_phi
+from isostatic.experiments.phi_estimators import (
+    ESTIMATORS,
+    HEADLINE_RULE,
+    estimator_error,
+    headline_phi,
+)
 from isostatic.experiments.relation_study import RelationRow, RelationStudy
 
 __all__ = [
     "ETA_TABLE_COLUMNS",
     "TABLE_COLUMNS",
     "eta_document",
+    "off_fit_points",
     "relation_document",
     "relation_record",
     "table_rows",
@@ -29,9 +35,10 @@ __all__ = [
 
 #: Columns of ``relation_phi_theta.csv``.
 TABLE_COLUMNS = (
-    "label", "family", "theta_deg", "theta_error_deg", "theta_reading", "phi_deg",
-    "phi_error_deg", "phi_estimator", "resolved", "tail_exponent", "error_unit",
+    "label", "family", "theta_deg", "theta_error_deg", "theta_reading", "in_theta_fit",
+    "phi_deg", "phi_error_deg", "phi_estimator", "resolved", "tail_exponent", "error_unit",
     *(f"phi_{name}_deg" for name in ESTIMATORS),
+    *(f"phi_{name}_resolved" for name in ESTIMATORS),
     "paper_theta_deg", "paper_theta_error_deg",
     *(f"theta_{name}{e}_deg" for name in ANGLE_READINGS for e in ("", "_error")),
     *(f"carry_{size}_{name}{e}" for name in FRACTION_READINGS for size in ("small", "large")
@@ -72,30 +79,53 @@ def relation_record(row: RelationRow, paper: Mapping[str, tuple[float, float]]) 
         The paper's ``<theta>`` (degrees) where it has one.
     """
     name, phi, error, resolved, why = headline_phi(row.phi)
-    estimators = {
-        k: {"phi_deg": e.estimate, "bootstrap_error_deg": e.error,
-            "resolution_deg": row.phi.resolution[k], "status": row.phi.status[k]}
-        for k, e in row.phi.estimates.items()
-    }  # fmt: skip
+    estimators = {}
+    for k, e in row.phi.estimates.items():
+        err, ok = estimator_error(row.phi, k)
+        estimators[k] = {"phi_deg": e.estimate, "bootstrap_error_deg": e.error,
+                         "resolution_deg": row.phi.resolution[k], "error_deg": err,
+                         "resolved": ok, "status": row.phi.status[k]}  # fmt: skip
     return {
         "label": row.label, "family": row.family, "theta_deg": row.theta.estimate,
         "theta_error_deg": row.theta.error, "theta_reading": row.theta_reading,
-        "phi_deg": phi, "phi_error_deg": error, "phi_estimator": name,
+        "in_theta_fit": row.in_theta_fit, "theta_note": row.theta_note, "phi_deg": phi,
+        "phi_error_deg": error, "phi_estimator": name,
         "phi_estimator_reason": why, "resolved": resolved, "tail_exponent": row.phi.tail.alpha,
         "error_unit": row.theta.unit, "n_packs": row.phi.n_packs,
-        "n_realisations": row.phi.n_realisations, "estimators": estimators,
+        "n_realisations": row.phi.n_realisations,
+        "n_resamples": row.phi.estimates[name].n_resamples, "estimators": estimators,
         **_readings_columns(row, paper.get(row.label, (math.nan, math.nan))),
     }  # fmt: skip
 
 
 def table_rows(records: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> list[dict]:
-    """CSV rows of JSON records: each nested estimator's phi as ``phi_<name>_deg``, then only
-    ``columns`` (an absent one empty)."""
+    """CSV rows of JSON records: each nested estimator's phi as ``phi_<name>_deg`` and its flag
+    as ``phi_<name>_resolved``, then only ``columns`` (an absent one empty)."""
     rows = []
     for rec in records:
-        flat = {f"phi_{k}_deg": v["phi_deg"] for k, v in rec.get("estimators", {}).items()}
+        flat = {}
+        for k, v in rec.get("estimators", {}).items():
+            flat[f"phi_{k}_deg"], flat[f"phi_{k}_resolved"] = v["phi_deg"], v["resolved"]
         rows.append({k: {**rec, **flat}.get(k, "") for k in columns})
     return rows
+
+
+def off_fit_points(
+    records: Sequence[Mapping[str, Any]], fitted: Sequence[str], estimator: str
+) -> tuple[list[tuple[float, float, float]], list[tuple[float, float, float]]]:
+    """The rows a phi-vs-``<theta>`` figure draws beside the fit of ``estimator``: ``(theta,
+    phi, phi_error)`` by that estimator of the rows not in the fit (labels ``fitted``) with a
+    finite phi, split into those left out as unresolved by it and those whose ``<theta>`` is
+    read by another rule (``in_theta_fit`` False: the kagome lattices)."""
+    flagged, others = [], []
+    for r in records:
+        e = r["estimators"][estimator]
+        if r["label"] in fitted or not math.isfinite(e["phi_deg"]):
+            continue
+        (flagged if r["in_theta_fit"] else others).append(
+            (r["theta_deg"], e["phi_deg"], e["error_deg"])
+        )
+    return flagged, others
 
 
 def relation_document(study: RelationStudy, paper: Mapping[str, tuple[float, float]]) -> dict:
@@ -108,6 +138,9 @@ def relation_document(study: RelationStudy, paper: Mapping[str, tuple[float, flo
         "fit_failures": study.failures, "rows": [relation_record(r, paper) for r in study.rows],
         "theta_readings_against_paper": readings_against_paper(readings, paper),
         "theta_readings_error_unit": "packs",
+        "fit_rows": "per estimator, the rows whose phi by that estimator is resolved (its own "
+                    "error, bootstrap and bin resolution, <= 3 deg) and whose <theta> is read "
+                    "by the common rule (in_theta_fit)",
     }  # fmt: skip
 
 
@@ -126,6 +159,8 @@ def eta_document(study: EtaStudy) -> dict:
         "error_unit": "packs",
         "fits": {k: (None if f is None else f.to_dict()) for k, f in study.fits.items()},
         "fit_failures": dict(study.failures),
-        "fit_rows": "rows whose headline phi is resolved", "holds": law_summary(study),
+        "fit_rows": "rows whose headline phi is resolved (lattice sweep points included: their "
+                    "phi is the angle table's headline, their eta from its realisations)",
+        "holds": law_summary(study),
         "rows": list(study.records),
     }  # fmt: skip

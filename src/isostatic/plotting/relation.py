@@ -36,6 +36,7 @@ def plot_relation(
     ylabel: str = r"$\varphi$ (deg)",
     identity: bool = True,
     flagged: Sequence[tuple[float, float, float]] = (),
+    others: Sequence[tuple[float, float, float]] = (),
     ax: Axes | None = None,
 ) -> Axes:
     """Rows of a relation with the fitted line.
@@ -52,6 +53,9 @@ def plot_relation(
         Draw ``y = x`` (the claim "phi is set by <theta>").
     flagged : sequence of (x, y, y_error)
         Rows left out of the fit (unresolved: no measurable cone), drawn as open grey markers.
+    others : sequence of (x, y, y_error)
+        Rows left out because their x is read by another rule (the kagome lattices' windowed
+        ``<theta>``), drawn as open diamonds.
     ax : Axes, optional
 
     Returns
@@ -70,6 +74,10 @@ def plot_relation(
         fx, fy, fe = (np.asarray(v, dtype=float) for v in zip(*flagged, strict=True))
         ax.errorbar(fx, fy, yerr=fe, fmt="o", mfc="none", color="grey", ms=5, capsize=2,
                     label="unresolved (not fitted)")  # fmt: skip
+    if len(others):
+        ox, oy, oe = (np.asarray(v, dtype=float) for v in zip(*others, strict=True))
+        ax.errorbar(ox, oy, yerr=oe, fmt="D", mfc="none", color="C4", ms=5, capsize=2,
+                    label="kagome lattices (<theta> of one bond family; not fitted)")  # fmt: skip
     finite = np.isfinite(fit.x)
     lo, hi = np.min(fit.x[finite]) - 3.0, np.max(fit.x[finite]) + 3.0
     xs = np.linspace(lo, hi, 50)
@@ -188,6 +196,11 @@ def plot_sqrt_eta_vs_tan_phi(
             ax.errorbar(t[open_], y[open_], xerr=te[open_], yerr=ye[open_], fmt=marker,
                         mfc="none", color=colour, alpha=0.6, ms=5, capsize=2,
                         label=f"{what}, phi unresolved (not fitted)")  # fmt: skip
+    for r in records:  # the lattice sweep points, named (their kind) beside the point loads
+        t, y = r["tan_phi"], r["sqrt_eta_point"]
+        if r.get("family") == "lattice" and np.isfinite(t) and np.isfinite(y):
+            name = str(r["label"]).split("/")[-1].split("_beta")[0]
+            ax.annotate(name, (t, y), xytext=(4, -9), textcoords="offset points", fontsize=6)
     hi = max([1.0, *xs_all]) * 1.1
     line = np.linspace(0.0, hi, 50)
     ax.plot(line, line, "k:", lw=1, label=r"null-stress law $\sqrt{\eta} = \tan\varphi$")

@@ -57,6 +57,7 @@ STUDY_POINTS: dict[str, tuple[tuple[str, str, str, bool], ...]] = {
     "annealing": (("annealing", "points", "isotropic", True),),
     "relation": (
         ("relation", "sequential_points", "sequential", False),
+        ("relation", "lattice_points", "lattice", False),
         ("relation", "swap_base", "sequential", False),
     ),
 }
@@ -334,10 +335,12 @@ def _relation_checks(relation: Mapping[str, Any], depths: Sequence[float]) -> No
         len(relation["bond_angles"])
         + len(relation["swap_targets"])
         + len(relation["sequential_points"])
+        + len(relation["lattice_points"])
     )
     if rows < 3:
         raise ConfigError(
-            f"relation: {rows} rows (bond_angles, swap_targets, sequential_points): a line through "
+            f"relation: {rows} rows (bond_angles, swap_targets, sequential_points, "
+            "lattice_points): a line through "
             "fewer than 3 rows has no error; add rows or remove 'relation' from studies"
         )
 

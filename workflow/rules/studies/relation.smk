@@ -1,9 +1,10 @@
 # Study relation: does phi follow <theta>? Rhombic lattices whose bond angle sets <theta>, packs
-# of one sequential point swapped toward P(theta) targets at other angles, and the sequential
-# points named in relation.sequential_points; every phi estimator per row and the fits
-# phi = a + b <theta> (isostatic.experiments.relation_study); at the lattice and sequential rows
-# also eta = sigma_xx / sigma_yy (point loads, uniform top load) against the headline phi: the
-# null-stress law sqrt(eta) = tan(phi) (isostatic.experiments.eta_relation).
+# of one sequential point swapped toward P(theta) targets at other angles, the sequential points
+# named in relation.sequential_points and the lattice sweep points of relation.lattice_points
+# (their phi the angle table's, from their response stores); every phi estimator per row and the
+# fits phi = a + b <theta> (isostatic.experiments.relation_study); at the lattice and sequential
+# rows also eta = sigma_xx / sigma_yy (point loads, uniform top load) against the headline phi:
+# the null-stress law sqrt(eta) = tan(phi) (isostatic.experiments.eta_relation).
 
 RELATION_OUTPUTS = {
     "json": "results/fits/relation_phi_theta.json",
@@ -20,6 +21,8 @@ STUDY_TARGETS["relation"] = lambda: list(RELATION_OUTPUTS.values())
 rule relation:
     input:
         sequential=lambda wildcards: [ensemble_store(p) for p in named_points("relation", "sequential_points")],
+        lattice=lambda wildcards: [ensemble_store(p) for p in named_points("relation", "lattice_points")],
+        lattice_responses=lambda wildcards: [response_store(p) for p in named_points("relation", "lattice_points")],
         stamp=GLOBAL_STAMP,
     output:
         json=RELATION_OUTPUTS["json"],
@@ -55,9 +58,11 @@ rule relation:
     params:
         labels=lambda wildcards: [p.id for p in named_points("relation", "sequential_points")],
         points=lambda wildcards: [p.to_dict() for p in named_points("relation", "sequential_points")],
-        settings=section("relation", "sequential_points"),
+        lattice_points=lambda wildcards: [p.to_dict() for p in named_points("relation", "lattice_points")],
+        settings=section("relation", "sequential_points", "lattice_points"),
         null_stress=section("null_stress", "sequential_point", "isotropic_point"),
         response=family_response_settings("sequential"),
+        lattice_response=family_response_settings("lattice"),
         seed=CONFIG["seed"],
         code=CODE,
     script:

@@ -1,4 +1,5 @@
-"""The relation job: read the sweep's sequential ensembles, run the phi-vs-<theta> study
+"""The relation job: read the sweep's sequential ensembles and the lattice sweep points'
+ensembles and response stores, run the phi-vs-<theta> study
 (:func:`isostatic.experiments.relation_study.relation_rows`), write its JSON, table and figures.
 
 Outputs: ``json`` (every row with all estimators, and one fit per estimator: a, b with errors
@@ -13,8 +14,9 @@ from __future__ import annotations
 
 import functools
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
+from isostatic.experiments.angle_table import point_type
 from isostatic.experiments.eta_relation import EtaSettings, EtaStudy, eta_study
 from isostatic.experiments.phi_estimators import ESTIMATORS
 from isostatic.experiments.relation_study import (
@@ -27,6 +29,7 @@ from isostatic.experiments.relation_tables import (
     ETA_TABLE_COLUMNS,
     TABLE_COLUMNS,
     eta_document,
+    off_fit_points,
     relation_document,
     table_rows,
 )
@@ -37,10 +40,12 @@ from isostatic.plotting.relation import (
     plot_relation,
     plot_sqrt_eta_vs_tan_phi,
 )
+from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.figures import save_figure
+from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_csv_atomic, write_json_atomic
 from isostatic.workflow.logs import job_logger
-from isostatic.workflow.stores import read_ensemble
+from isostatic.workflow.stores import read_ensemble, read_packs, read_responses
 from isostatic.workflow.tasks import map_tasks
 
 __all__ = ["relation_job"]
@@ -67,16 +72,29 @@ def _write_outputs(
     write_json_atomic(outputs["json"], {**document, **provenance})
     write_csv_atomic(outputs["table"], table_rows(records, TABLE_COLUMNS), TABLE_COLUMNS)
     fit = study.fits.get(study.headline_estimator)
-    used = [r for r in study.rows if r.resolved]
-    flagged = [(r["theta_deg"], r["phi_deg"], r["phi_error_deg"]) for r in records
-               if not r["resolved"] and r["phi_deg"] == r["phi_deg"]]  # fmt: skip
     if fit is not None:
-        ax = plot_relation(fit, [r.family for r in used], flagged=flagged)
+        family = {r.label: r.family for r in study.rows}
+        flagged, others = off_fit_points(records, fit.labels, study.headline_estimator)
+        ax = plot_relation(fit, [family[k] for k in fit.labels], flagged=flagged, others=others)
         save_figure(ax.figure, outputs["figure"])
     else:
         reason = study.failures.get(study.headline_estimator, "no resolved row")
         save_figure(plot_no_relation(reason).figure, outputs["figure"])
     save_figure(plot_phi_estimators(study.rows, ESTIMATORS).figure, outputs["estimators_figure"])
+
+
+def _lattices(
+    lattice_stores: Sequence[tuple[SweepPoint, str, str]], response: ResponseSettings | None
+) -> dict[str, dict]:
+    """The lattice specs of :func:`~isostatic.experiments.relation_study.relation_rows`."""
+    out = {}
+    for point, ensemble, responses in lattice_stores:
+        networks, pack_ids = read_packs(ensemble, point_expectation(point))
+        arrays, attrs = read_responses(responses)
+        out[point.id] = {"kind": point_type(point), "networks": networks,
+                         "pack_ids": [int(p) for p in pack_ids], "arrays": arrays,
+                         "attrs": attrs, "response": response}  # fmt: skip
+    return out
 
 
 def relation_job(
@@ -92,25 +110,33 @@ def relation_job(
     log_path: str | os.PathLike | None = None,
     eta: EtaSettings | None = None,
     paper: Mapping[str, tuple[float, float]] | None = None,
+    lattice_stores: Sequence[tuple[SweepPoint, str, str]] = (),
+    lattice_response: ResponseSettings | None = None,
 ) -> RelationStudy:
     """Read the ensembles, run the study (one task per row, mapped over ``threads`` workers or
     the ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure; with ``eta``
     also eta_json, eta_table, eta_figure: the null-stress law at every row). ``paper`` maps row
-    labels to the paper's ``(<theta>, error)`` for the readings' comparison."""
+    labels to the paper's ``(<theta>, error)`` for the readings' comparison.
+    ``lattice_stores``: ``(point, ensemble store, response store)`` of each lattice sweep point
+    whose row is added (:func:`~isostatic.experiments.relation_study.lattice_point_row`), its
+    response store made with ``lattice_response``."""
     with job_logger(log_path) as log:
         sequential = {label: read_ensemble(path) for label, path in sequential_stores.items()}
-        log.info(
-            "relation: %d sequential ensembles read; %d lattice and %d swapped rows to build",
-            len(sequential),
-            len(settings.bond_angles),
-            len(settings.swap_targets),
-        )
+        lattices = _lattices(lattice_stores, lattice_response)
+        log.info("relation: %d sequential and %d lattice sweep points read; %d rhombic and %d "
+                 "swapped rows to build", len(sequential), len(lattices),
+                 len(settings.bond_angles), len(settings.swap_targets))  # fmt: skip
         mapper = functools.partial(
             map_tasks, threads=threads, scheduler=scheduler, logger=log, label="relation row"
         )
-        rows = relation_rows(sequential, settings, response, seed=seed, map_fn=mapper, eta=eta)
+        rows = relation_rows(
+            sequential, settings, response, seed=seed, map_fn=mapper, eta=eta, lattices=lattices
+        )
         study = relation_study(rows)
-        provenance = {"seed": seed, "code_version": code, "inputs": dict(sequential_stores),
+        lattice_inputs = {p.id: {"ensemble": str(e), "responses": str(r)}
+                          for p, e, r in lattice_stores}  # fmt: skip
+        provenance = {"seed": seed, "code_version": code,
+                      "inputs": {**sequential_stores, **lattice_inputs},
                       "depth": response.depth, "depths": list(response.depths),
                       "bin_width": response.bin_width}  # fmt: skip
         _write_outputs(study, outputs, provenance, paper or {})
