@@ -73,3 +73,21 @@ def test_too_few_rows_and_mixed_units_are_refused():
     other = BootstrapEstimate(1.0, 0.1, np.ones(400), "realisations", 10, 400, 0)
     with pytest.raises(InvalidArgumentError, match="bootstrapped the same way"):
         fit_relation([other, *xs[1:]], ys, ["a", "b", "c"], name="t")
+
+
+def test_rows_with_more_resamples_enter_with_their_first_replicates():
+    """A row bootstrapped elsewhere with more resamples (the lattice sweep points keep the angle
+    table's) is paired replicate by replicate with the others, up to the smallest count: the
+    fit equals the one of the rows cut to that count."""
+    import dataclasses
+
+    rng = np.random.default_rng(4)
+    x = np.linspace(25.0, 65.0, 5)
+    xs, ys = _rows(x, 1.0 + x + rng.normal(0, 0.5, 5), np.full(5, 0.3), np.full(5, 0.5), rng)
+    long = [dataclasses.replace(ys[0], samples=np.concatenate([ys[0].samples, ys[0].samples]),
+                                n_resamples=800)]  # fmt: skip
+    mixed = fit_relation(xs, long + ys[1:], list("abcde"), name="t")
+    same = fit_relation(xs, ys, list("abcde"), name="t")
+    assert mixed.n_replicates == same.n_replicates == 400
+    assert (mixed.a, mixed.b, mixed.a_error, mixed.b_error) == (same.a, same.b, same.a_error,
+                                                                 same.b_error)  # fmt: skip

@@ -132,9 +132,11 @@ def tiny_config() -> dict:
             "kagome_points": ["lattice/kagome_horizontal_beta0.2_N105"],
         },
         "cluster_pull": {"point": ISO, "packs": 1, "null_space": 2},
-        # Two rhombic lattices, one swapped ensemble and the sequential point, a few packs each.
+        # Two rhombic lattices, one swapped ensemble, the sequential point and the lattice
+        # point (its phi from its response store), a few packs each.
         "relation": {
             "sequential_points": [SEQ],
+            "lattice_points": ["lattice/kagome_horizontal_beta0.2_N105"],
             "bond_angles": [35, 55],
             "lattice_n_beads": 200,
             "lattice_packs": 2,

@@ -62,3 +62,50 @@ def test_job_writes_the_eta_relation_json_table_and_figure(store, tmp_path):
     for k in ("figure", "estimators_figure", "eta_figure"):
         assert (tmp_path / f"{k}.png").stat().st_size > 10_000
     assert "eta measured at 4 rows" in (tmp_path / "r.log").read_text()
+
+
+def test_job_adds_the_lattice_sweep_points_from_their_stores(store, tmp_path):
+    """A lattice sweep point's row reads its ensemble and response store: its phi is the
+    angle table's of that store, its eta is in the eta table, and a kagome lattice stays out of
+    the phi-vs-<theta> fits (its CSV row says so)."""
+    from isostatic.experiments.angle_table import angle_table_row
+    from isostatic.experiments.responses import ensemble_responses
+    from isostatic.packs.lattices import lattice
+    from isostatic.workflow.config import SweepPoint
+    from isostatic.workflow.stores import read_packs, read_responses, response_attrs, write_responses
+
+    response = ResponseSettings(forcings=6, depths=(3, 4, 5, 6, 7))
+    params = {"kind": "kagome_vertical", "beta": 0.2, "n_beads": 500}
+    point = SweepPoint(id="lattice/kagome_vertical_beta0.2_N500", family="lattice",
+                       parameters=params)  # fmt: skip
+    nets = [lattice("kagome_vertical", 500, 0.2, derive_rng(3, "kv", p)) for p in range(3)]
+    ens = write_ensemble(tmp_path / "kv.zarr", nets, attrs={
+        "family": "lattice", "parameters": params, "config_seed": 4, "point_id": point.id})  # fmt: skip
+    got = ensemble_responses(nets, response, 4, [((point.id,), None)])[0]
+    resp = write_responses(tmp_path / "kv_r.zarr", got.results,
+                           response_attrs(point, "point", response, 4, 0.5))  # fmt: skip
+    names = ("json", "table", "figure", "estimators_figure", "eta_json", "eta_table",
+             "eta_figure")  # fmt: skip
+    suffix = {"json": ".json", "table": ".csv", "eta_json": ".json", "eta_table": ".csv"}
+    outputs = {k: str(tmp_path / f"{k}{suffix.get(k, '.png')}") for k in names}
+    relation_job({"seq": str(store)}, SETTINGS, response, outputs, seed=4, code="test",
+                 log_path=tmp_path / "r.log", eta=EtaSettings(),
+                 lattice_stores=[(point, str(ens), str(resp))], lattice_response=response)  # fmt: skip
+    with open(outputs["table"], encoding="utf-8") as fh:
+        rows = {r["label"]: r for r in csv.DictReader(fh)}
+    kv = rows[point.id]
+    assert kv["family"] == "lattice" and kv["in_theta_fit"] == "False"
+    assert kv["theta_reading"] == "lattice_window"
+    packs, ids = read_packs(ens)
+    arrays, attrs = read_responses(resp)
+    table = angle_table_row(point, packs, arrays, attrs, seed=attrs["config_seed"], pack_ids=ids)
+    assert float(kv["phi_deg"]) == table["phi_headline_deg"]
+    assert float(kv["phi_error_deg"]) == table["phi_headline_err_deg"]
+    record = json.loads(Path(outputs["json"]).read_text(encoding="utf-8"))
+    assert all(point.id not in [r["label"] for r in (f or {"rows": []})["rows"]]
+               for f in record["fits"].values())  # fmt: skip
+    assert record["inputs"][point.id] == {"ensemble": str(ens), "responses": str(resp)}
+    with open(outputs["eta_table"], encoding="utf-8") as fh:
+        eta = {r["label"]: r for r in csv.DictReader(fh)}
+    assert eta[point.id]["family"] == "lattice" and float(eta[point.id]["eta_uniform"]) > 0
+    assert "eta measured at 5 rows" in (tmp_path / "r.log").read_text()

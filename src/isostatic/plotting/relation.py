@@ -147,6 +147,27 @@ def plot_no_relation(reason: str, *, ax: Axes | None = None) -> Axes:
     return ax
 
 
+def _clip_off_scale(ax: Axes, records: Sequence[Mapping], *, top: float) -> None:
+    """y from 0 to ``top``: a row whose sqrt(eta) lies above (a heavy-tailed eta, e.g. of a
+    nearly singular lattice) is drawn as an arrow at the top edge with its value written, so
+    that it neither hides nor squashes the others."""
+    ax.set_ylim(0.0, top)
+    xmax = ax.get_xlim()[1]
+    k = 0
+    for r in records:
+        for method, (_, colour, _) in _ETA_STYLE.items():
+            y, t = r[f"sqrt_eta_{method}"], r["tan_phi"]
+            if np.isfinite(y) and np.isfinite(t) and y > top:
+                ax.annotate(
+                    f"{str(r['label']).split('/')[-1]} ({method}): "
+                    f"{y:.3g} ± {r[f'sqrt_eta_{method}_error']:.2g}",
+                    (t, top), xytext=(min(max(t, 0.3 * xmax), 0.7 * xmax), top * (0.93 - 0.05 * k)),
+                    color=colour, fontsize=6, ha="center",
+                    arrowprops={"arrowstyle": "->", "color": colour},
+                )  # fmt: skip
+                k += 1
+
+
 _ETA_STYLE = {"point": ("o", "C0", "point loads"), "uniform": ("s", "C3", "uniform top load")}
 
 
@@ -180,7 +201,7 @@ def plot_sqrt_eta_vs_tan_phi(
     -------
     Axes
     """
-    ax = panels(ax, 1, 1, figsize=(5.4, 4.6), name="plot_sqrt_eta_vs_tan_phi")[0, 0]
+    ax = panels(ax, 1, 1, figsize=(5.6, 6.4), name="plot_sqrt_eta_vs_tan_phi")[0, 0]
     xs_all = []
     for method, (marker, colour, what) in _ETA_STYLE.items():
         t = np.array([r["tan_phi"] for r in records], dtype=float)
@@ -221,7 +242,7 @@ def plot_sqrt_eta_vs_tan_phi(
                    f"{fit.b_error:.2f}) x; chi2/dof {fit.chi2_dof:.2g}"),
         )  # fmt: skip
     ax.set_xlim(0.0, hi)
-    ax.set_ylim(bottom=0.0)
+    _clip_off_scale(ax, records, top=1.5 * hi)
     ax.set_xlabel(
         rf"$\tan\varphi$ ($\varphi$: {phi_estimator}; error: bootstrap over {error_unit})",
         fontsize=8,
@@ -232,5 +253,5 @@ def plot_sqrt_eta_vs_tan_phi(
         fontsize=8,
     )
     ax.set_title("Null-stress law at every row (fit errors scaled by sqrt(chi2/dof))", fontsize=9)
-    ax.legend(fontsize=6, loc="upper left")
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
     return ax
