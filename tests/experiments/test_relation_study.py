@@ -117,5 +117,8 @@ def test_each_estimator_fits_the_rows_it_resolves_itself():
     assert [r.label for r in resolved_rows(rows, "depth_fit", resolved_only=False)] == [
         f"r{i}" for i in range(5)
     ]
+    # The headline fit takes each row's headline phi where that is resolved (r0's depth fit
+    # is not, and its median profile is not its headline).
+    assert study.fits["headline"].labels == ("r1", "r2", "r3", "r4")
     for fit in study.fits.values():
         assert fit.b == pytest.approx(1.0, abs=0.05) and "kagome" not in fit.labels

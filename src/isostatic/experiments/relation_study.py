@@ -56,6 +56,7 @@ from isostatic.resampling import BootstrapEstimate, bootstrap
 from isostatic.seeding import derive_rng
 
 __all__ = [
+    "HEADLINE_FIT",
     "LATTICE_THETA_READING",
     "RelationRow",
     "RelationSettings",
@@ -127,8 +128,9 @@ class RelationStudy:
     ----------
     rows : tuple of RelationRow
     fits : mapping of str to RelationFit or None
-        Per estimator, over the rows where that estimator is resolved (None with the reason
-        in ``failures`` where too few rows had it).
+        Per estimator, over the rows where that estimator is resolved, and (key
+        :data:`HEADLINE_FIT`) of each row's headline phi over the rows whose headline is
+        resolved (None with the reason in ``failures`` where too few rows had it).
     headline_estimator : str
         The estimator the headline rule picks most often across rows.
     failures : mapping of str to str
@@ -218,6 +220,10 @@ def relation_row(
     name, _, _, resolved, _ = headline_phi(phi)
     return RelationRow(label, family, theta, theta_reading, phi, name, resolved, measured, readings)
 
+
+#: Key of the fit of each row's headline phi (its own estimator by the headline rule) in
+#: :attr:`RelationStudy.fits`, beside one fit per estimator.
+HEADLINE_FIT = "headline"
 
 #: ``theta_reading`` of a lattice sweep row whose ``<theta>`` is the angle table's window rule.
 LATTICE_THETA_READING = "lattice_window"
@@ -439,6 +445,13 @@ def relation_study(rows: Sequence[RelationRow], *, resolved_only: bool = True) -
         except InsufficientDataError as exc:
             fits[name], failures[name] = None, str(exc)
     used = [r for r in rows if r.in_theta_fit and (r.resolved or not resolved_only)]
+    try:  # each row's headline phi (the table's column), over the rows it resolves
+        fits[HEADLINE_FIT] = fit_relation(
+            [r.theta for r in used], [_with_resolution(r.phi, r.headline) for r in used],
+            [r.label for r in used], name="phi (headline rule) vs <theta>",
+        )  # fmt: skip
+    except InsufficientDataError as exc:
+        fits[HEADLINE_FIT], failures[HEADLINE_FIT] = None, str(exc)
     counts = Counter(r.headline for r in used)
     headline = counts.most_common(1)[0][0] if counts else ESTIMATORS[0]
     return RelationStudy(tuple(rows), fits, headline, failures)

@@ -116,15 +116,15 @@ def off_fit_points(
     """The rows a phi-vs-``<theta>`` figure draws beside the fit of ``estimator``: ``(theta,
     phi, phi_error)`` by that estimator of the rows not in the fit (labels ``fitted``) with a
     finite phi, split into those left out as unresolved by it and those whose ``<theta>`` is
-    read by another rule (``in_theta_fit`` False: the kagome lattices)."""
+    read by another rule (``in_theta_fit`` False: the kagome lattices). For the headline fit
+    (an ``estimator`` that is not one of the rows' estimators) each row's headline phi."""
     flagged, others = [], []
     for r in records:
-        e = r["estimators"][estimator]
-        if r["label"] in fitted or not math.isfinite(e["phi_deg"]):
+        e = r["estimators"].get(estimator, r)  # the headline fit: the row's own phi
+        phi, err = e["phi_deg"], e.get("error_deg", r["phi_error_deg"])
+        if r["label"] in fitted or not math.isfinite(phi):
             continue
-        (flagged if r["in_theta_fit"] else others).append(
-            (r["theta_deg"], e["phi_deg"], e["error_deg"])
-        )
+        (flagged if r["in_theta_fit"] else others).append((r["theta_deg"], phi, err))
     return flagged, others
 
 
@@ -140,7 +140,8 @@ def relation_document(study: RelationStudy, paper: Mapping[str, tuple[float, flo
         "theta_readings_error_unit": "packs",
         "fit_rows": "per estimator, the rows whose phi by that estimator is resolved (its own "
                     "error, bootstrap and bin resolution, <= 3 deg) and whose <theta> is read "
-                    "by the common rule (in_theta_fit)",
+                    "by the common rule (in_theta_fit); fit 'headline': each row's headline "
+                    "phi, over the rows whose headline is resolved",
     }  # fmt: skip
 
 

@@ -4,7 +4,7 @@ ensembles and response stores, run the phi-vs-<theta> study
 
 Outputs: ``json`` (every row with all estimators, and one fit per estimator: a, b with errors
 from a bootstrap over packs, scaled by sqrt(chi2/dof)), ``table`` (one CSV row per ensemble),
-``figure`` (phi against <theta> with the headline estimator's fit) and ``estimators_figure``
+``figure`` (each row's headline phi against <theta>, with its fit) and ``estimators_figure``
 (phi of every estimator per row). With eta settings, also the null-stress law at every row
 (:mod:`isostatic.experiments.eta_relation`): ``eta_json``, ``eta_table`` and ``eta_figure``.
 The records are :mod:`isostatic.experiments.relation_tables`.
@@ -20,6 +20,7 @@ from isostatic.experiments.angle_table import point_type
 from isostatic.experiments.eta_relation import EtaSettings, EtaStudy, eta_study
 from isostatic.experiments.phi_estimators import ESTIMATORS
 from isostatic.experiments.relation_study import (
+    HEADLINE_FIT,
     RelationSettings,
     RelationStudy,
     relation_rows,
@@ -71,14 +72,14 @@ def _write_outputs(
     records = document["rows"]
     write_json_atomic(outputs["json"], {**document, **provenance})
     write_csv_atomic(outputs["table"], table_rows(records, TABLE_COLUMNS), TABLE_COLUMNS)
-    fit = study.fits.get(study.headline_estimator)
+    fit = study.fits.get(HEADLINE_FIT)
     if fit is not None:
         family = {r.label: r.family for r in study.rows}
-        flagged, others = off_fit_points(records, fit.labels, study.headline_estimator)
+        flagged, others = off_fit_points(records, fit.labels, HEADLINE_FIT)
         ax = plot_relation(fit, [family[k] for k in fit.labels], flagged=flagged, others=others)
         save_figure(ax.figure, outputs["figure"])
     else:
-        reason = study.failures.get(study.headline_estimator, "no resolved row")
+        reason = study.failures.get(HEADLINE_FIT, "no resolved row")
         save_figure(plot_no_relation(reason).figure, outputs["figure"])
     save_figure(plot_phi_estimators(study.rows, ESTIMATORS).figure, outputs["estimators_figure"])
 
