@@ -26,6 +26,7 @@ from isostatic.plotting._figure import panels
 __all__ = ["plot_no_relation", "plot_phi_estimators", "plot_relation", "plot_sqrt_eta_vs_tan_phi"]
 
 _MARKERS = {"rhombic": "s", "sequential": "o", "swapped": "^", "lattice": "D"}
+_FAMILY_LABELS = {"rhombic": "rhombic lattices", "lattice": "lattice sweep points"}
 
 
 def plot_relation(
@@ -68,7 +69,7 @@ def plot_relation(
         m = np.array([f == fam for f in families])
         ax.errorbar(
             fit.x[m], fit.y[m], xerr=fit.x_error[m], yerr=fit.y_error[m],
-            fmt=_MARKERS.get(fam, "o"), ms=5, capsize=2, label=fam,
+            fmt=_MARKERS.get(fam, "o"), ms=5, capsize=2, label=_FAMILY_LABELS.get(fam, fam),
         )  # fmt: skip
     if len(flagged):
         fx, fy, fe = (np.asarray(v, dtype=float) for v in zip(*flagged, strict=True))
@@ -94,7 +95,7 @@ def plot_relation(
     # The relation study weighs each row's phi by its table error: bootstrap and bin resolution.
     ax.set_ylabel(f"{ylabel} (error: bootstrap over {fit.error_unit}\nwith the bin resolution)")
     ax.set_title(fit.name, fontsize=10)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="best")
     return ax
 
 
