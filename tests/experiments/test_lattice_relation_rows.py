@@ -57,8 +57,8 @@ def store(kind: str, beta: float, packs: int = 3, n_beads: int = 600, *, anywher
     arrays = response_arrays(got.results)
     attrs = {"depth": RESPONSE.depth, "bin_width": float(got.results[0].bin_width),
              "config_seed": SEED, "point_id": pid}  # fmt: skip
-    point = SimpleNamespace(id=pid, family="lattice",
-                            parameters={"kind": kind, "beta": beta, "n_beads": n_beads})  # fmt: skip
+    params = {"kind": kind, "beta": beta, "n_beads": n_beads}
+    point = SimpleNamespace(id=pid, family="lattice", parameters=params)
     return point, nets, arrays, attrs
 
 
@@ -131,7 +131,7 @@ def test_phi_and_theta_are_the_angle_tables_and_eta_uses_its_realisations(kind):
 
 
 def test_eta_refuses_a_store_made_with_other_settings():
-    point, nets, arrays, _ = store("diagonal", 0.2, packs=2)
+    _, nets, arrays, _ = store("diagonal", 0.2, packs=2)
     other = ResponseSettings(forcings=6, depths=(3, 4, 5, 6, 7), strip_height=2.0)
     rows = np.ones(arrays["profiles"].shape[0], dtype=bool)
     with pytest.raises(InvalidArgumentError, match="differ from the response store"):

@@ -105,8 +105,9 @@ def test_each_estimator_fits_the_rows_it_resolves_itself():
             errors["depth_fit"] = 4.0  # unresolved headline, resolved median profile
         rows.append(_synthetic_row(f"r{i}", theta, dict.fromkeys(ESTIMATORS, theta), errors,
                                    seed=i))  # fmt: skip
-    rows.append(_synthetic_row("kagome", 30.0, dict.fromkeys(ESTIMATORS, 30.0),
-                               dict.fromkeys(ESTIMATORS, 0.5), in_theta_fit=False, seed=9))  # fmt: skip
+    flat = dict.fromkeys(ESTIMATORS, 0.5)
+    rows.append(_synthetic_row("kagome", 30.0, dict.fromkeys(ESTIMATORS, 30.0), flat,
+                               in_theta_fit=False, seed=9))  # fmt: skip
     # The flag is the headline's criterion: for the headline estimator they agree.
     for r in rows:
         assert estimator_error(r.phi, r.headline)[1] == headline_phi(r.phi)[3] == r.resolved

@@ -11,10 +11,10 @@ import pytest
 
 from isostatic.experiments.eta_relation import EtaSettings
 from isostatic.experiments.relation_study import RelationSettings
+from isostatic.experiments.relation_tables import ETA_TABLE_COLUMNS, TABLE_COLUMNS
 from isostatic.forcing import ResponseSettings
 from isostatic.packs.sequential import sequential
 from isostatic.seeding import derive_rng
-from isostatic.experiments.relation_tables import ETA_TABLE_COLUMNS, TABLE_COLUMNS
 from isostatic.workflow.jobs.relation import relation_job
 from isostatic.workflow.stores import write_ensemble
 
@@ -72,15 +72,20 @@ def test_job_adds_the_lattice_sweep_points_from_their_stores(store, tmp_path):
     from isostatic.experiments.responses import ensemble_responses
     from isostatic.packs.lattices import lattice
     from isostatic.workflow.config import SweepPoint
-    from isostatic.workflow.stores import read_packs, read_responses, response_attrs, write_responses
+    from isostatic.workflow.stores import (
+        read_packs,
+        read_responses,
+        response_attrs,
+        write_responses,
+    )
 
     response = ResponseSettings(forcings=6, depths=(3, 4, 5, 6, 7))
     params = {"kind": "kagome_vertical", "beta": 0.2, "n_beads": 500}
     point = SweepPoint(id="lattice/kagome_vertical_beta0.2_N500", family="lattice",
                        parameters=params)  # fmt: skip
     nets = [lattice("kagome_vertical", 500, 0.2, derive_rng(3, "kv", p)) for p in range(3)]
-    ens = write_ensemble(tmp_path / "kv.zarr", nets, attrs={
-        "family": "lattice", "parameters": params, "config_seed": 4, "point_id": point.id})  # fmt: skip
+    attrs = {"family": "lattice", "parameters": params, "config_seed": 4, "point_id": point.id}
+    ens = write_ensemble(tmp_path / "kv.zarr", nets, attrs=attrs)
     got = ensemble_responses(nets, response, 4, [((point.id,), None)])[0]
     resp = write_responses(tmp_path / "kv_r.zarr", got.results,
                            response_attrs(point, "point", response, 4, 0.5))  # fmt: skip
@@ -89,8 +94,8 @@ def test_job_adds_the_lattice_sweep_points_from_their_stores(store, tmp_path):
     suffix = {"json": ".json", "table": ".csv", "eta_json": ".json", "eta_table": ".csv"}
     outputs = {k: str(tmp_path / f"{k}{suffix.get(k, '.png')}") for k in names}
     relation_job({"seq": str(store)}, SETTINGS, response, outputs, seed=4, code="test",
-                 log_path=tmp_path / "r.log", eta=EtaSettings(),
-                 lattice_stores=[(point, str(ens), str(resp))], lattice_response=response)  # fmt: skip
+                 log_path=tmp_path / "r.log", eta=EtaSettings(), lattice_response=response,
+                 lattice_stores=[(point, str(ens), str(resp))])  # fmt: skip
     with open(outputs["table"], encoding="utf-8") as fh:
         rows = {r["label"]: r for r in csv.DictReader(fh)}
     kv = rows[point.id]

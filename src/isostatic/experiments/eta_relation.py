@@ -175,33 +175,35 @@ def uniform_load(network: ContactNetwork) -> np.ndarray | None:
         return None
 
 
-def _line_window(networks, responses) -> tuple[float, float]:
+def _line_window(networks, responses, walls) -> tuple[float, float]:
     """Width (the narrowest box) and the median source height above the floor line: the
     symmetry lines run from the floor line up to the source (the free top carries no stress
     above it), as in the null-stress study."""
     heights = np.concatenate([
-        r.forcing_position[r.ok, 1] - pack_walls(net)[0]
-        for net, r in zip(networks, responses, strict=True)
+        r.forcing_position[r.ok, 1] - w[0] for r, w in zip(responses, walls, strict=True)
     ])  # fmt: skip
     width = float(min(net.box[0] for net in networks))
     return width, float(np.median(heights)) if heights.size else 0.0
 
 
-def _pack_stress(net, r, lines, s) -> tuple[StressSum | None, np.ndarray | None, int]:
+def _pack_stress(net, r, lines, s, walls) -> tuple[StressSum | None, np.ndarray | None, int]:
     """One pack: the StressSum of its realisations on the lines, the bulk stress (2, 2) of its
-    uniform load, and the realisations used (those whose phi profile was measured)."""
+    uniform load, and the realisations used (those whose phi profile was measured); ``walls``
+    its :func:`~isostatic.observables.stress_maps.pack_walls` (a top-surface search, computed
+    once per pack)."""
     if r.forces is None:  # the factorisation failed: nothing solved
         return None, None, 0
     use = r.ok & np.isfinite(r.forces).all(axis=1)
     part = None
     if use.any():
         part = relative_stress_sum(
-            net, r.forces[use], r.forcing_position[use], lines, s.w_ratio, walls=pack_walls(net)
+            net, r.forces[use], r.forcing_position[use], lines, s.w_ratio, walls=walls
         )
     bulk = None
     if r.extra_forces is not None:
         try:
-            bulk = uniform_bulk_stress(net, r.extra_forces, margin=s.uniform_margin)[0]
+            bulk = uniform_bulk_stress(net, r.extra_forces, margin=s.uniform_margin,
+                                       walls=walls)[0]  # fmt: skip
         except IsostaticError:
             bulk = None
     return part, bulk, int(np.count_nonzero(use))
@@ -240,9 +242,11 @@ def eta_row(
     EtaRow
     """
     s = settings
-    width, source_height = _line_window(networks, responses)
+    walls = [pack_walls(net) for net in networks]
+    width, source_height = _line_window(networks, responses, walls)
     lines = symmetry_lines(width, (-source_height, 0.0), s.w_ratio)
-    packs = [_pack_stress(n, r, lines, s) for n, r in zip(networks, responses, strict=True)]
+    packs = [_pack_stress(n, r, lines, s, w) for n, r, w in zip(networks, responses, walls,
+                                                                strict=True)]  # fmt: skip
     notes: dict[str, str] = {}
     eta = {m: _nan_estimate(len(networks), n_resamples) for m in ETA_METHODS}
     per_pack = [part for part, _, _ in packs if part is not None]
