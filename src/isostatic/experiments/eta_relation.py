@@ -2,14 +2,16 @@
 
 The null-stress law ``sigma_xx = eta sigma_yy`` (where the shear vanishes) with its
 characteristics at ``tan(phi) = sqrt(eta)`` (paper Sec. V) is tested in the null-stress study at
-one sweep point. Here every row of the relation study (the rhombic lattices and the sequential
-sweep points; the swapped bond networks have no measurable cone and are skipped) measures eta two
-ways, each with the code path of the null-stress study:
+one sweep point. Here every row of the relation study (the rhombic lattices, the lattice and the
+sequential sweep points; the swapped bond networks have no measurable cone and are skipped)
+measures eta two ways, each with the code path of the null-stress study:
 
 ``point``
     The point loads of the row's own light-cone measurement (:func:`phi_and_eta` keeps the
     contact forces that :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`
-    solves: the same realisations, no second solve): their stress, coarse-grained with the disk
+    solves: the same realisations, no second solve; a lattice sweep point's phi comes from its
+    response store, whose realisations :func:`stored_eta` solves again with the forces kept):
+    their stress, coarse-grained with the disk
     of radius ``w_ratio``, is pooled over packs on the two symmetry lines x = 0 and x = W/2
     below the source (where the mean sigma_xy vanishes by the left-right symmetry of the
     ensemble, :func:`~isostatic.experiments.stress_ratios.symmetry_lines`), and eta is the ratio

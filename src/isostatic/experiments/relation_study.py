@@ -9,7 +9,8 @@ bootstrapped over its packs. Families:
   angle table's headline phi of the same realisations, their eta is measured on those
   realisations solved again; only a lattice whose angle window keeps every bond (the diagonal
   one) enters the phi-vs-``<theta>`` fit (:data:`LATTICE_ANGLE_WINDOW`: a kagome lattice's
-  ``<theta>`` is the mean over one bond family chosen by angle, not the other rows' reading);
+  ``<theta>`` is the mean over the bonds inside a window chosen by angle, not the other rows'
+  reading);
 * the sequential packs of the sweep (``<theta>`` 40-46 degrees only, the paper's table).
 
 :func:`relation_study` fits ``phi = a + b <theta>`` once per phi estimator (the conclusion must
@@ -255,8 +256,8 @@ def lattice_point_row(
     ``<theta>``: where :data:`LATTICE_ANGLE_WINDOW` keeps every bond ((0, 90): the diagonal
     lattice) the window mean is the mean over all contacts, i.e. the other rows' reading for
     equal radii, so the row reads ``<theta>`` by ``theta_reading`` like the rhombic rows and
-    enters the phi-vs-``<theta>`` fits. A kagome window keeps one bond family chosen by its
-    angle (it drops the horizontal or the vertical bonds, which carry no cone), a rule no
+    enters the phi-vs-``<theta>`` fits. A kagome window keeps the inclined bonds only (it
+    drops the horizontal bonds, or the vertical struts with their central chain), a rule no
     other row follows; the row then gives the table's windowed ``<theta>``
     (:func:`~isostatic.experiments.angle_table.lattice_pack_angles`, reading
     :data:`LATTICE_THETA_READING`) and stays out of those fits (``in_theta_fit`` False), but
