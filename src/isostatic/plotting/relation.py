@@ -78,7 +78,7 @@ def plot_relation(
     if len(others):
         ox, oy, oe = (np.asarray(v, dtype=float) for v in zip(*others, strict=True))
         ax.errorbar(ox, oy, yerr=oe, fmt="D", mfc="none", color="C4", ms=5, capsize=2,
-                    label="kagome lattices (<theta> of one bond family; not fitted)")  # fmt: skip
+                    label="kagome lattices (<theta> by the angle window; not fitted)")  # fmt: skip
     finite = np.isfinite(fit.x)
     lo, hi = np.min(fit.x[finite]) - 3.0, np.max(fit.x[finite]) + 3.0
     xs = np.linspace(lo, hi, 50)
@@ -95,7 +95,7 @@ def plot_relation(
     # The relation study weighs each row's phi by its table error: bootstrap and bin resolution.
     ax.set_ylabel(f"{ylabel} (error: bootstrap over {fit.error_unit}\nwith the bin resolution)")
     ax.set_title(fit.name, fontsize=10)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="lower right")
     return ax
 
 
