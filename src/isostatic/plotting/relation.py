@@ -63,7 +63,7 @@ def plot_relation(
     -------
     Axes
     """
-    ax = panels(ax, 1, 1, figsize=(5.2, 4.4), name="plot_relation")[0, 0]
+    ax = panels(ax, 1, 1, figsize=(5.2, 5.8), name="plot_relation")[0, 0]
     families = list(families)
     for fam in dict.fromkeys(families):
         m = np.array([f == fam for f in families])
@@ -95,7 +95,7 @@ def plot_relation(
     # The relation study weighs each row's phi by its table error: bootstrap and bin resolution.
     ax.set_ylabel(f"{ylabel} (error: bootstrap over {fit.error_unit}\nwith the bin resolution)")
     ax.set_title(fit.name, fontsize=10)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     return ax
 
 
