@@ -2,14 +2,16 @@
 
 The null-stress law ``sigma_xx = eta sigma_yy`` (where the shear vanishes) with its
 characteristics at ``tan(phi) = sqrt(eta)`` (paper Sec. V) is tested in the null-stress study at
-one sweep point. Here every row of the relation study (the rhombic lattices and the sequential
-sweep points; the swapped bond networks have no measurable cone and are skipped) measures eta two
-ways, each with the code path of the null-stress study:
+one sweep point. Here every row of the relation study (the rhombic lattices, the lattice and the
+sequential sweep points; the swapped bond networks have no measurable cone and are skipped)
+measures eta two ways, each with the code path of the null-stress study:
 
 ``point``
     The point loads of the row's own light-cone measurement (:func:`phi_and_eta` keeps the
     contact forces that :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`
-    solves: the same realisations, no second solve): their stress, coarse-grained with the disk
+    solves: the same realisations, no second solve; a lattice sweep point's phi comes from its
+    response store, whose realisations :func:`stored_eta` solves again with the forces kept):
+    their stress, coarse-grained with the disk
     of radius ``w_ratio``, is pooled over packs on the two symmetry lines x = 0 and x = W/2
     below the source (where the mean sigma_xy vanishes by the left-right symmetry of the
     ensemble, :func:`~isostatic.experiments.stress_ratios.symmetry_lines`), and eta is the ratio
@@ -40,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isostatic.errors import InsufficientDataError, IsostaticError
+from isostatic.errors import InsufficientDataError, InvalidArgumentError, IsostaticError
 from isostatic.experiments.phi_estimators import (
     PhiEstimates,
     ensemble_phi_estimates,
@@ -57,7 +59,7 @@ from isostatic.experiments.stress_ratios import (
 )
 from isostatic.forcing import ResponseSettings
 from isostatic.network import ContactNetwork
-from isostatic.observables.realisations import PackResponses
+from isostatic.observables.realisations import PackResponses, common_x_range, pack_responses
 from isostatic.observables.stress_maps import (
     StressSum,
     pack_walls,
@@ -80,6 +82,7 @@ __all__ = [
     "phi_and_eta",
     "row_z",
     "sqrt_estimate",
+    "stored_eta",
     "tan_phi_estimate",
     "uniform_load",
 ]
@@ -113,7 +116,7 @@ class EtaSettings:
     zero_shear_tol: float = 0.05
     min_sigma_yy_z: float = 3.0
     uniform_margin: float = 4.0
-    families: tuple = ("rhombic", "sequential")
+    families: tuple = ("rhombic", "lattice", "sequential")
 
     @classmethod
     def from_null_stress(cls, section: Mapping) -> EtaSettings:
@@ -174,33 +177,35 @@ def uniform_load(network: ContactNetwork) -> np.ndarray | None:
         return None
 
 
-def _line_window(networks, responses) -> tuple[float, float]:
+def _line_window(networks, responses, walls) -> tuple[float, float]:
     """Width (the narrowest box) and the median source height above the floor line: the
     symmetry lines run from the floor line up to the source (the free top carries no stress
     above it), as in the null-stress study."""
     heights = np.concatenate([
-        r.forcing_position[r.ok, 1] - pack_walls(net)[0]
-        for net, r in zip(networks, responses, strict=True)
+        r.forcing_position[r.ok, 1] - w[0] for r, w in zip(responses, walls, strict=True)
     ])  # fmt: skip
     width = float(min(net.box[0] for net in networks))
     return width, float(np.median(heights)) if heights.size else 0.0
 
 
-def _pack_stress(net, r, lines, s) -> tuple[StressSum | None, np.ndarray | None, int]:
+def _pack_stress(net, r, lines, s, walls) -> tuple[StressSum | None, np.ndarray | None, int]:
     """One pack: the StressSum of its realisations on the lines, the bulk stress (2, 2) of its
-    uniform load, and the realisations used (those whose phi profile was measured)."""
+    uniform load, and the realisations used (those whose phi profile was measured); ``walls``
+    its :func:`~isostatic.observables.stress_maps.pack_walls` (a top-surface search, computed
+    once per pack)."""
     if r.forces is None:  # the factorisation failed: nothing solved
         return None, None, 0
     use = r.ok & np.isfinite(r.forces).all(axis=1)
     part = None
     if use.any():
         part = relative_stress_sum(
-            net, r.forces[use], r.forcing_position[use], lines, s.w_ratio, walls=pack_walls(net)
+            net, r.forces[use], r.forcing_position[use], lines, s.w_ratio, walls=walls
         )
     bulk = None
     if r.extra_forces is not None:
         try:
-            bulk = uniform_bulk_stress(net, r.extra_forces, margin=s.uniform_margin)[0]
+            bulk = uniform_bulk_stress(net, r.extra_forces, margin=s.uniform_margin,
+                                       walls=walls)[0]  # fmt: skip
         except IsostaticError:
             bulk = None
     return part, bulk, int(np.count_nonzero(use))
@@ -239,9 +244,11 @@ def eta_row(
     EtaRow
     """
     s = settings
-    width, source_height = _line_window(networks, responses)
+    walls = [pack_walls(net) for net in networks]
+    width, source_height = _line_window(networks, responses, walls)
     lines = symmetry_lines(width, (-source_height, 0.0), s.w_ratio)
-    packs = [_pack_stress(n, r, lines, s) for n, r in zip(networks, responses, strict=True)]
+    packs = [_pack_stress(n, r, lines, s, w) for n, r, w in zip(networks, responses, walls,
+                                                                strict=True)]  # fmt: skip
     notes: dict[str, str] = {}
     eta = {m: _nan_estimate(len(networks), n_resamples) for m in ETA_METHODS}
     per_pack = [part for part, _, _ in packs if part is not None]
@@ -299,6 +306,88 @@ def phi_and_eta(
         networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
     )
     return phi, eta, responses
+
+
+def _same_profiles(resolved: np.ndarray, stored: np.ndarray) -> bool:
+    scale = max(1.0, float(np.max(np.abs(stored), initial=0.0)))
+    return resolved.shape == stored.shape and bool(
+        np.allclose(resolved, stored, rtol=1e-6, atol=1e-9 * scale)
+    )
+
+
+def stored_eta(
+    networks: Sequence[ContactNetwork],
+    arrays: Mapping[str, np.ndarray],
+    rows: np.ndarray,
+    response: ResponseSettings,
+    settings: EtaSettings,
+    *,
+    pack_ids: Sequence[int] | None = None,
+    seed: int,
+    identity: tuple,
+    n_resamples: int,
+) -> tuple[EtaRow, list[PackResponses]]:
+    """eta of a sweep point from the realisations of its response store (:func:`eta_row`).
+
+    The store keeps profiles, not forces, so the selected realisations are solved again: the
+    same forcing beads of the same packs with the same response settings (bins over
+    :func:`~isostatic.observables.realisations.common_x_range` of the packs, as the response
+    job has them), the forces kept and the :func:`uniform_load` solved with the same
+    factorisation. The re-solved profiles must equal the stored ones: these are the
+    realisations of the point's phi, not new ones.
+
+    Parameters
+    ----------
+    networks : sequence of ContactNetwork
+        The point's packs as built.
+    arrays : mapping
+        The response store's arrays (``profiles``, ``pack_index``, ``forcing_bead``).
+    rows : ndarray of bool, shape (R,)
+        The realisations analysed (the angle table's
+        :func:`~isostatic.experiments.angle_table.usable_rows`).
+    response : ResponseSettings
+        The settings the store was made with (the family's response settings).
+    settings : EtaSettings
+    pack_ids : sequence of int, optional
+        The builder's pack index of each network (the store's ``pack_index`` values; default
+        0, 1, ...).
+    seed, identity, n_resamples
+        As :func:`eta_row`.
+
+    Returns
+    -------
+    (EtaRow, list of PackResponses)
+
+    Raises
+    ------
+    InvalidArgumentError
+        A re-solved realisation failed or differs from the stored one (the settings or the
+        packs are not those of the store).
+    """
+    rows = np.asarray(rows, dtype=bool)
+    packs = np.asarray(arrays["pack_index"])[rows]
+    beads = np.asarray(arrays["forcing_bead"])[rows]
+    stored = np.asarray(arrays["profiles"])[rows]
+    x_range = common_x_range(networks, response.bin_width)
+    ids = range(len(networks)) if pack_ids is None else pack_ids
+    responses = []
+    for p, net in zip(ids, networks, strict=True):
+        mine = packs == p
+        r = pack_responses(
+            net, beads[mine], response, x_range, int(p), keep_forces=True,
+            extra_loads=uniform_load(net),
+        )  # fmt: skip
+        if not (r.ok.all() and _same_profiles(r.profiles, stored[mine])):
+            raise InvalidArgumentError(
+                f"pack {p}: the re-solved realisations differ from the response store's (failed: "
+                f"{int(np.count_nonzero(~r.ok))} of {r.ok.size}); the response settings or the "
+                "packs are not those of the store"
+            )
+        responses.append(r)
+    row = eta_row(
+        networks, responses, settings, seed=seed, identity=identity, n_resamples=n_resamples
+    )
+    return row, responses
 
 
 def sqrt_estimate(eta: BootstrapEstimate) -> BootstrapEstimate:

@@ -26,6 +26,7 @@ from isostatic.plotting._figure import panels
 __all__ = ["plot_no_relation", "plot_phi_estimators", "plot_relation", "plot_sqrt_eta_vs_tan_phi"]
 
 _MARKERS = {"rhombic": "s", "sequential": "o", "swapped": "^", "lattice": "D"}
+_FAMILY_LABELS = {"rhombic": "rhombic lattices", "lattice": "lattice sweep points"}
 
 
 def plot_relation(
@@ -36,6 +37,7 @@ def plot_relation(
     ylabel: str = r"$\varphi$ (deg)",
     identity: bool = True,
     flagged: Sequence[tuple[float, float, float]] = (),
+    others: Sequence[tuple[float, float, float]] = (),
     ax: Axes | None = None,
 ) -> Axes:
     """Rows of a relation with the fitted line.
@@ -52,24 +54,31 @@ def plot_relation(
         Draw ``y = x`` (the claim "phi is set by <theta>").
     flagged : sequence of (x, y, y_error)
         Rows left out of the fit (unresolved: no measurable cone), drawn as open grey markers.
+    others : sequence of (x, y, y_error)
+        Rows left out because their x is read by another rule (the kagome lattices' windowed
+        ``<theta>``), drawn as open diamonds.
     ax : Axes, optional
 
     Returns
     -------
     Axes
     """
-    ax = panels(ax, 1, 1, figsize=(5.2, 4.4), name="plot_relation")[0, 0]
+    ax = panels(ax, 1, 1, figsize=(5.2, 5.8), name="plot_relation")[0, 0]
     families = list(families)
     for fam in dict.fromkeys(families):
         m = np.array([f == fam for f in families])
         ax.errorbar(
             fit.x[m], fit.y[m], xerr=fit.x_error[m], yerr=fit.y_error[m],
-            fmt=_MARKERS.get(fam, "o"), ms=5, capsize=2, label=fam,
+            fmt=_MARKERS.get(fam, "o"), ms=5, capsize=2, label=_FAMILY_LABELS.get(fam, fam),
         )  # fmt: skip
     if len(flagged):
         fx, fy, fe = (np.asarray(v, dtype=float) for v in zip(*flagged, strict=True))
         ax.errorbar(fx, fy, yerr=fe, fmt="o", mfc="none", color="grey", ms=5, capsize=2,
                     label="unresolved (not fitted)")  # fmt: skip
+    if len(others):
+        ox, oy, oe = (np.asarray(v, dtype=float) for v in zip(*others, strict=True))
+        ax.errorbar(ox, oy, yerr=oe, fmt="D", mfc="none", color="C4", ms=5, capsize=2,
+                    label="kagome lattices (<theta> by the angle window; not fitted)")  # fmt: skip
     finite = np.isfinite(fit.x)
     lo, hi = np.min(fit.x[finite]) - 3.0, np.max(fit.x[finite]) + 3.0
     xs = np.linspace(lo, hi, 50)
@@ -86,7 +95,7 @@ def plot_relation(
     # The relation study weighs each row's phi by its table error: bootstrap and bin resolution.
     ax.set_ylabel(f"{ylabel} (error: bootstrap over {fit.error_unit}\nwith the bin resolution)")
     ax.set_title(fit.name, fontsize=10)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     return ax
 
 
@@ -139,6 +148,27 @@ def plot_no_relation(reason: str, *, ax: Axes | None = None) -> Axes:
     return ax
 
 
+def _clip_off_scale(ax: Axes, records: Sequence[Mapping], *, top: float) -> None:
+    """y from 0 to ``top``: a row whose sqrt(eta) lies above (a heavy-tailed eta, e.g. of a
+    nearly singular lattice) is drawn as an arrow at the top edge with its value written, so
+    that it neither hides nor squashes the others."""
+    ax.set_ylim(0.0, top)
+    xmax = ax.get_xlim()[1]
+    k = 0
+    for r in records:
+        for method, (_, colour, _) in _ETA_STYLE.items():
+            y, t = r[f"sqrt_eta_{method}"], r["tan_phi"]
+            if np.isfinite(y) and np.isfinite(t) and y > top:
+                ax.annotate(
+                    f"{str(r['label']).split('/')[-1]} ({method}): "
+                    f"{y:.3g} ± {r[f'sqrt_eta_{method}_error']:.2g}",
+                    (t, top), xytext=(min(max(t, 0.3 * xmax), 0.7 * xmax), top * (0.93 - 0.05 * k)),
+                    color=colour, fontsize=6, ha="center",
+                    arrowprops={"arrowstyle": "->", "color": colour},
+                )  # fmt: skip
+                k += 1
+
+
 _ETA_STYLE = {"point": ("o", "C0", "point loads"), "uniform": ("s", "C3", "uniform top load")}
 
 
@@ -172,7 +202,7 @@ def plot_sqrt_eta_vs_tan_phi(
     -------
     Axes
     """
-    ax = panels(ax, 1, 1, figsize=(5.4, 4.6), name="plot_sqrt_eta_vs_tan_phi")[0, 0]
+    ax = panels(ax, 1, 1, figsize=(5.6, 6.4), name="plot_sqrt_eta_vs_tan_phi")[0, 0]
     xs_all = []
     for method, (marker, colour, what) in _ETA_STYLE.items():
         t = np.array([r["tan_phi"] for r in records], dtype=float)
@@ -188,6 +218,11 @@ def plot_sqrt_eta_vs_tan_phi(
             ax.errorbar(t[open_], y[open_], xerr=te[open_], yerr=ye[open_], fmt=marker,
                         mfc="none", color=colour, alpha=0.6, ms=5, capsize=2,
                         label=f"{what}, phi unresolved (not fitted)")  # fmt: skip
+    for r in records:  # the lattice sweep points, named (their kind) beside the point loads
+        t, y = r["tan_phi"], r["sqrt_eta_point"]
+        if r.get("family") == "lattice" and np.isfinite(t) and np.isfinite(y):
+            name = str(r["label"]).split("/")[-1].split("_beta")[0]
+            ax.annotate(name, (t, y), xytext=(4, -9), textcoords="offset points", fontsize=6)
     hi = max([1.0, *xs_all]) * 1.1
     line = np.linspace(0.0, hi, 50)
     ax.plot(line, line, "k:", lw=1, label=r"null-stress law $\sqrt{\eta} = \tan\varphi$")
@@ -208,7 +243,7 @@ def plot_sqrt_eta_vs_tan_phi(
                    f"{fit.b_error:.2f}) x; chi2/dof {fit.chi2_dof:.2g}"),
         )  # fmt: skip
     ax.set_xlim(0.0, hi)
-    ax.set_ylim(bottom=0.0)
+    _clip_off_scale(ax, records, top=1.5 * hi)
     ax.set_xlabel(
         rf"$\tan\varphi$ ($\varphi$: {phi_estimator}; error: bootstrap over {error_unit})",
         fontsize=8,
@@ -219,5 +254,5 @@ def plot_sqrt_eta_vs_tan_phi(
         fontsize=8,
     )
     ax.set_title("Null-stress law at every row (fit errors scaled by sqrt(chi2/dof))", fontsize=9)
-    ax.legend(fontsize=6, loc="upper left")
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
     return ax
