@@ -317,6 +317,22 @@ def light_cone_fit(
     )  # fmt: skip
 
 
+def light_cone_with_headline(
+    responses: Mapping[str, Any], attrs: Mapping[str, Any], seed: int, kind: str = ""
+) -> tuple[LightCone | None, dict[str, Any] | None]:
+    """The light-cone figure's numbers over all realisations: :func:`light_cone_fit` and the
+    headline of the same estimates (``{"estimator", "phi_deg", "phi_err_deg", "resolved"}``,
+    :func:`~isostatic.experiments.phi_estimators.headline_phi`; None without pack estimates)."""
+    attrs = {"point_id": "", **attrs}  # as light_cone_fit reads them (the same resamples)
+    n = np.asarray(responses["profiles"]).shape[0]
+    est = phi_estimates(responses, attrs, np.ones(n, bool), seed, kind) if n >= 2 else None
+    cone = light_cone_fit(responses, attrs, seed, kind, estimates=est)
+    if est is None:
+        return cone, None
+    keys = ("estimator", "phi_deg", "phi_err_deg", "resolved")
+    return cone, dict(zip(keys, headline_phi(est)[:4], strict=True))
+
+
 def depth_cone_fit(
     responses: Mapping[str, Any],
     attrs: Mapping[str, Any],

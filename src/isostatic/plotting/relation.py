@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
 
 from isostatic.experiments.relation import RelationFit
-from isostatic.experiments.relation_study import RelationRow
+from isostatic.experiments.relation_study import HEADLINE_FIT, RelationRow, RelationStudy
+from isostatic.experiments.relation_tables import off_fit_points
 from isostatic.plotting._figure import panels
 
 __all__ = ["plot_no_relation", "plot_phi_estimators", "plot_relation", "plot_sqrt_eta_vs_tan_phi"]
@@ -256,3 +258,29 @@ def plot_sqrt_eta_vs_tan_phi(
     ax.set_title("Null-stress law at every row (fit errors scaled by sqrt(chi2/dof))", fontsize=9)
     ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1)
     return ax
+
+
+def plot_relation_study(
+    study: RelationStudy, records: Sequence[Mapping], *, ax: Axes | None = None
+) -> Axes:
+    """:func:`plot_relation` of the study's headline fit, with the rows left out of it
+    (``records``: the rows of :func:`~isostatic.experiments.relation_tables.relation_document`);
+    :func:`plot_no_relation` with the reason when there is no such fit."""
+    fit = study.fits.get(HEADLINE_FIT)
+    if fit is None:
+        return plot_no_relation(study.failures.get(HEADLINE_FIT, "no resolved row"), ax=ax)
+    family = {r.label: r.family for r in study.rows}
+    flagged, others = off_fit_points(records, fit.labels, HEADLINE_FIT)
+    return plot_relation(fit, [family[k] for k in fit.labels], flagged=flagged, others=others,
+                         ax=ax)  # fmt: skip
+
+
+def plot_eta_study(
+    records: Sequence[Mapping], fits: Mapping[str, Any], *, ax: Axes | None = None
+) -> Axes:
+    """:func:`plot_sqrt_eta_vs_tan_phi` of the rows of
+    :func:`~isostatic.experiments.relation_tables.eta_document`, its phi axis named by the
+    headline estimators of the resolved rows."""
+    names = sorted({r["phi_estimator"] for r in records if r["resolved"]})
+    label = "headline " + (", ".join(names) or "phi")
+    return plot_sqrt_eta_vs_tan_phi(records, fits, phi_estimator=label, ax=ax)

@@ -18,7 +18,7 @@ from isostatic.experiments import angle_table as table
 from isostatic.experiments.hard_top import mean_profile, profile_summary
 from isostatic.experiments.light_cones import error_unit
 from isostatic.experiments.noise import SLOPE_ESTIMATOR, noise_record
-from isostatic.experiments.phi_estimators import RESOLVED_ERROR_DEG, headline_phi
+from isostatic.experiments.phi_estimators import RESOLVED_ERROR_DEG
 from isostatic.plotting import response as plots
 from isostatic.plotting.light_cone_map import plot_response_map
 from isostatic.workflow import stores
@@ -87,11 +87,8 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
     """Averaged light-cone profile figure and its fit (JSON; the table's headline estimator,
     errors over packs) of one sweep point."""
     arrays, attrs, depth, n = _responses(response_path)
-    kind, seed = table.point_type(point), attrs["config_seed"]
-    attrs = {"point_id": "", **attrs}  # as light_cone_fit reads them (the same resamples)
-    est = table.phi_estimates(arrays, attrs, np.ones(n, bool), seed, kind) if n >= 2 else None
-    cone = table.light_cone_fit(arrays, attrs, seed, kind, estimates=est)
-    headline = headline_phi(est)[:4] if est is not None else None
+    kind = table.point_type(point)
+    cone, headline = table.light_cone_with_headline(arrays, attrs, attrs["config_seed"], kind)
     paper = table.paper_values(point)
     mean, sem = mean_profile(arrays["profiles"])
     estimator = table.phi_label(table.PHI_ESTIMATOR, depth=depth)
@@ -100,7 +97,7 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
         arrays["bin_centres"], mean, sem, depth, cone,
         title=f"{point.id}: response at depth {depth:g} diameters",
         paper_phi=paper[2], estimator=estimator, error_unit=unit,
-        max_error=RESOLVED_ERROR_DEG, headline=headline,
+        max_error=RESOLVED_ERROR_DEG, headline=headline and tuple(headline.values()),
     )  # fmt: skip
     save_figure(ax.figure, png_path)
     record = {
@@ -109,8 +106,7 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
         "central_window": table.CENTRAL_WINDOW.get(kind, 0.0),
         "fit": None if cone is None else dataclasses.asdict(cone), "phi_estimator": estimator,
         "error_unit": unit, "paper_phi": paper[2], "paper_phi_err": paper[3],
-        "headline": None if headline is None else dict(zip(
-            ("estimator", "phi_deg", "phi_err_deg", "resolved"), headline, strict=True)),
+        "headline": headline,
     }  # fmt: skip
     write_json_atomic(json_path, record, safe=True)
 

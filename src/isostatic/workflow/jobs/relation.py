@@ -16,31 +16,18 @@ import functools
 import os
 from collections.abc import Mapping, Sequence
 
+from isostatic.experiments import relation_tables as tables
 from isostatic.experiments.angle_table import point_type
 from isostatic.experiments.eta_relation import EtaSettings, EtaStudy, eta_study
 from isostatic.experiments.phi_estimators import ESTIMATORS
 from isostatic.experiments.relation_study import (
-    HEADLINE_FIT,
     RelationSettings,
     RelationStudy,
     relation_rows,
     relation_study,
 )
-from isostatic.experiments.relation_tables import (
-    ETA_TABLE_COLUMNS,
-    TABLE_COLUMNS,
-    eta_document,
-    off_fit_points,
-    relation_document,
-    table_rows,
-)
 from isostatic.forcing import ResponseSettings
-from isostatic.plotting.relation import (
-    plot_no_relation,
-    plot_phi_estimators,
-    plot_relation,
-    plot_sqrt_eta_vs_tan_phi,
-)
+from isostatic.plotting.relation import plot_eta_study, plot_phi_estimators, plot_relation_study
 from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
@@ -54,33 +41,23 @@ __all__ = ["relation_job"]
 
 def _write_eta(study: EtaStudy, outputs: Mapping[str, str], provenance: dict) -> None:
     """The null-stress law at every row: JSON, table, figure."""
-    document = eta_document(study)
+    document = tables.eta_document(study)
     write_json_atomic(outputs["eta_json"], {**document, **provenance})
-    write_csv_atomic(outputs["eta_table"], table_rows(document["rows"], ETA_TABLE_COLUMNS),
-                     ETA_TABLE_COLUMNS)  # fmt: skip
-    names = sorted({r["phi_estimator"] for r in document["rows"] if r["resolved"]})
-    ax = plot_sqrt_eta_vs_tan_phi(
-        document["rows"], study.fits, phi_estimator="headline " + (", ".join(names) or "phi")
-    )
+    columns = tables.ETA_TABLE_COLUMNS
+    write_csv_atomic(outputs["eta_table"], tables.table_rows(document["rows"], columns), columns)
+    ax = plot_eta_study(document["rows"], study.fits)
     save_figure(ax.figure, outputs["eta_figure"])
 
 
 def _write_outputs(
     study: RelationStudy, outputs: Mapping[str, str], provenance: dict, paper: Mapping
 ) -> None:
-    document = relation_document(study, paper)
+    document = tables.relation_document(study, paper)
     records = document["rows"]
     write_json_atomic(outputs["json"], {**document, **provenance})
-    write_csv_atomic(outputs["table"], table_rows(records, TABLE_COLUMNS), TABLE_COLUMNS)
-    fit = study.fits.get(HEADLINE_FIT)
-    if fit is not None:
-        family = {r.label: r.family for r in study.rows}
-        flagged, others = off_fit_points(records, fit.labels, HEADLINE_FIT)
-        ax = plot_relation(fit, [family[k] for k in fit.labels], flagged=flagged, others=others)
-        save_figure(ax.figure, outputs["figure"])
-    else:
-        reason = study.failures.get(HEADLINE_FIT, "no resolved row")
-        save_figure(plot_no_relation(reason).figure, outputs["figure"])
+    columns = tables.TABLE_COLUMNS
+    write_csv_atomic(outputs["table"], tables.table_rows(records, columns), columns)
+    save_figure(plot_relation_study(study, records).figure, outputs["figure"])
     save_figure(plot_phi_estimators(study.rows, ESTIMATORS).figure, outputs["estimators_figure"])
 
 
