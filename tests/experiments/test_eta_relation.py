@@ -9,6 +9,7 @@ import pytest
 from isostatic.experiments.eta_relation import (
     EtaRow,
     EtaSettings,
+    eta_measured,
     eta_row,
     eta_study,
     law_summary,
@@ -162,3 +163,28 @@ def test_packs_whose_factorisation_failed_are_left_out():
     assert row.n_packs == 2 and row.n_realisations == 2
     assert "uniform" in row.notes  # no extra load solved: the uniform method says so
     assert np.isnan(row.eta["uniform"].estimate)
+
+
+def test_a_row_whose_eta_has_no_square_root_in_its_resamples_leaves_that_fit():
+    """eta <= 0 in more than 5 % of the pack resamples, or an error above the value (a few
+    packs set it), is not measured: the row is out of that method's fit, which then keeps every
+    replicate, and it is in neither list of where the law holds."""
+    assert eta_measured(_estimate(0.64, 0.01)) == (True, "")
+    ok, why = eta_measured(_estimate(0.05, 0.05))  # about 16 % of resamples below 0
+    assert not ok and "pack resamples" in why
+    assert not eta_measured(_estimate(-0.1, 0.01))[0]
+    wild = _estimate(4.0, 1.0)
+    wild = type(wild)(4.0, 6.0, np.abs(wild.samples), "packs", 10, wild.n_resamples, 0)
+    ok, why = eta_measured(wild)  # all resamples positive, but the error exceeds the value
+    assert not ok and "few packs" in why
+    rows = _synthetic_rows(1.0, n=6)
+    label, family, phi, eta = rows[5]
+    rows[5] = (label, family, phi, EtaRow({**eta.eta, "uniform": _estimate(0.05, 0.05)},
+                                          10, 100, 20, {}))  # fmt: skip
+    study = eta_study(rows)
+    assert "row 5" not in study.fits["uniform"].labels and "row 5" in study.fits["point"].labels
+    assert study.fits["uniform"].n_failed == 0
+    record = study.records[5]
+    assert not record["measured_uniform"] and record["not_measured_uniform"]
+    summary = law_summary(study)["uniform"]
+    assert "row 5" in summary["rows_unmeasured"] and "row 5" not in summary["rows_beyond"]

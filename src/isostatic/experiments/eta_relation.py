@@ -72,10 +72,12 @@ from isostatic.seeding import derive_rng
 
 __all__ = [
     "ETA_METHODS",
+    "MIN_POSITIVE_SHARE",
     "Z_HOLDS",
     "EtaRow",
     "EtaSettings",
     "EtaStudy",
+    "eta_measured",
     "eta_row",
     "eta_study",
     "law_summary",
@@ -91,6 +93,11 @@ __all__ = [
 ETA_METHODS = ("point", "uniform")
 #: |z| below this: the row is within the null-stress law.
 Z_HOLDS = 2.0
+#: sqrt(eta) of a row is measured when eta > 0 in at least this share of its pack resamples and
+#: its error is below its value: otherwise eta is consistent with 0 or set by a few packs (the
+#: nearly singular kagome lattices under a uniform load), and a fit would have to drop every
+#: replicate in which the row has no square root.
+MIN_POSITIVE_SHARE = 0.95
 
 
 @dataclass(frozen=True)
@@ -419,6 +426,20 @@ def tan_phi_estimate(phi: PhiEstimates) -> tuple[str, float, float, bool, Bootst
     return name, value, error, resolved, tan
 
 
+def eta_measured(eta: BootstrapEstimate) -> tuple[bool, str]:
+    """Whether ``eta`` (a row's estimate, bootstrapped over packs) has a square root worth
+    fitting (:data:`MIN_POSITIVE_SHARE`), and why not."""
+    samples = np.asarray(eta.samples, dtype=np.float64)
+    if not (np.isfinite(eta.estimate) and eta.estimate > 0):
+        return False, f"eta = {eta.estimate:.3g}: no square root"
+    share = float(np.mean(samples > 0)) if samples.size else 0.0
+    if share < MIN_POSITIVE_SHARE:
+        return False, f"eta <= 0 or not measured in {100 * (1 - share):.0f} % of pack resamples"
+    if not eta.error < eta.estimate:
+        return False, f"error {eta.error:.3g} >= eta {eta.estimate:.3g}: set by a few packs"
+    return True, ""
+
+
 def row_z(sqrt_eta: BootstrapEstimate, tan_phi: BootstrapEstimate) -> float:
     """``(sqrt(eta) - tan(phi)) / sqrt(err_sqrt_eta^2 + err_tan_phi^2)`` (NaN without errors)."""
     err = math.hypot(sqrt_eta.error, tan_phi.error)
@@ -461,9 +482,11 @@ def _record(label: str, family: str, phi: PhiEstimates, eta: EtaRow) -> tuple[di
         root = sqrt_estimate(eta.eta[m])
         roots[m] = root
         z = row_z(root, tan)
+        measured, why = eta_measured(eta.eta[m])
         rec.update({f"eta_{m}": eta.eta[m].estimate, f"eta_{m}_error": eta.eta[m].error,
                     f"sqrt_eta_{m}": root.estimate, f"sqrt_eta_{m}_error": root.error,
-                    f"z_{m}": z, f"holds_{m}": bool(abs(z) < Z_HOLDS)})  # fmt: skip
+                    f"measured_{m}": measured, f"not_measured_{m}": why,
+                    f"z_{m}": z, f"holds_{m}": bool(measured and abs(z) < Z_HOLDS)})  # fmt: skip
     return rec, {"tan": tan, **roots}
 
 
@@ -478,7 +501,8 @@ def eta_study(rows: Sequence[tuple[str, str, PhiEstimates, EtaRow]]) -> EtaStudy
     Returns
     -------
     EtaStudy
-        Fits over the rows whose headline phi is resolved, per method.
+        Fits over the rows whose headline phi is resolved and whose eta by that method is
+        measured (:func:`eta_measured`), per method.
     """
     records, estimates = [], []
     for label, family, phi, eta in rows:
@@ -493,10 +517,11 @@ def eta_study(rows: Sequence[tuple[str, str, PhiEstimates, EtaRow]]) -> EtaStudy
     for suffix, used in subsets.items():
         for m in ETA_METHODS:
             key = f"{m}{suffix}"
+            rows_m = [i for i in used if records[i][f"measured_{m}"]]
             try:
                 fits[key] = fit_relation(
-                    [estimates[i]["tan"] for i in used], [estimates[i][m] for i in used],
-                    [records[i]["label"] for i in used],
+                    [estimates[i]["tan"] for i in rows_m], [estimates[i][m] for i in rows_m],
+                    [records[i]["label"] for i in rows_m],
                     name=f"sqrt(eta) ({m} load) vs tan(phi){suffix.replace('_', ', ')} rows",
                 )  # fmt: skip
             except InsufficientDataError as exc:
@@ -516,7 +541,7 @@ def law_summary(study: EtaStudy) -> dict:
     :data:`Z_HOLDS` sigma, and the fit's distances from a = 0 and b = 1 in its errors."""
     out = {}
     for m in ETA_METHODS:
-        rows = [r for r in study.records if np.isfinite(r[f"z_{m}"])]
+        rows = [r for r in study.records if r[f"measured_{m}"] and np.isfinite(r[f"z_{m}"])]
         fit = study.fits.get(m)
         out[m] = {
             "z_holds": Z_HOLDS,

@@ -50,6 +50,7 @@ ETA_TABLE_COLUMNS = (
     "label", "family", "phi_estimator", "phi_deg", "phi_error_deg", "resolved", "tan_phi",
     "tan_phi_error",
     *(f"{q}_{m}{e}" for m in ETA_METHODS for q in ("eta", "sqrt_eta") for e in ("", "_error")),
+    *(f"{q}_{m}" for m in ETA_METHODS for q in ("measured", "not_measured")),
     *(f"z_{m}" for m in ETA_METHODS), *(f"holds_{m}" for m in ETA_METHODS),
     "n_packs", "n_realisations", "n_locations", "error_unit",
 )  # fmt: skip

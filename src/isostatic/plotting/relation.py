@@ -189,7 +189,8 @@ def plot_sqrt_eta_vs_tan_phi(
     records : sequence of mapping
         Rows of :class:`~isostatic.experiments.eta_relation.EtaStudy` (``tan_phi``,
         ``tan_phi_error``, ``sqrt_eta_<method>``, ``sqrt_eta_<method>_error``, ``resolved``).
-        Unresolved rows are drawn open (not fitted).
+        Unresolved rows, and rows whose eta by a method is not measured (``measured_<method>``
+        False), are drawn open (not fitted).
     fits : mapping of str to RelationFit or None
         ``sqrt(eta) = a + b tan(phi)`` per method (``"point"``, ``"uniform"``: solid lines) and
         over the sequential rows only (``"point_sequential"``, ...: dashed, drawn over the
@@ -211,15 +212,18 @@ def plot_sqrt_eta_vs_tan_phi(
         te = np.array([r["tan_phi_error"] for r in records], dtype=float)
         y = np.array([r[f"sqrt_eta_{method}"] for r in records], dtype=float)
         ye = np.array([r[f"sqrt_eta_{method}_error"] for r in records], dtype=float)
-        ok = np.array([bool(r["resolved"]) for r in records]) & np.isfinite(t) & np.isfinite(y)
-        open_ = ~np.array([bool(r["resolved"]) for r in records]) & np.isfinite(t) & np.isfinite(y)
+        fitted = np.array([bool(r["resolved"] and r.get(f"measured_{method}", True))
+                           for r in records])  # fmt: skip
+        ok = fitted & np.isfinite(t) & np.isfinite(y)
+        open_ = ~fitted & np.isfinite(t) & np.isfinite(y)
         xs_all.extend(t[np.isfinite(t) & np.isfinite(y)])
         ax.errorbar(t[ok], y[ok], xerr=te[ok], yerr=ye[ok], fmt=marker, color=colour, ms=5,
                     capsize=2, label=what)  # fmt: skip
         if open_.any():
             ax.errorbar(t[open_], y[open_], xerr=te[open_], yerr=ye[open_], fmt=marker,
                         mfc="none", color=colour, alpha=0.6, ms=5, capsize=2,
-                        label=f"{what}, phi unresolved (not fitted)")  # fmt: skip
+                        label=f"{what}, not fitted (phi unresolved or eta not measured)",
+                        )  # fmt: skip
     for r in records:  # the lattice sweep points, named (their kind) beside the point loads
         t, y = r["tan_phi"], r["sqrt_eta_point"]
         if r.get("family") == "lattice" and np.isfinite(t) and np.isfinite(y):
