@@ -339,11 +339,10 @@ def test_energy_bound_on_the_pressure_behind_the_early_stop():
 
 
 def test_stuck_branches_restart_and_are_reported(monkeypatch):
-    # Declare every bracket stuck: the build restarts _MAX_RESTARTS times from jolted packs,
-    # then gives up and says why.
-    # Seed 10 brackets on every branch (seeds 10, 14 and 15 of 0-39 do with the stage-1 descent;
-    # most small packs are accepted before any bracket).
-    monkeypatch.setattr(jammed_module, "_STUCK_FRACTION", 1e12)
+    # Declare every branch stuck: the build restarts _MAX_RESTARTS times from new random
+    # states, then gives up and says why. (Restarts draw fresh states, so a seed that brackets
+    # on its first branch need not bracket again: every count search is made to fail.)
+    _every_search_stuck(monkeypatch)
     net = jammed(64, 1.4, 10)
     info = net.info
     assert info["status"] == "gave_up"
@@ -501,3 +500,114 @@ def test_a_pack_that_comes_unjammed_below_a_jammed_state_swells_again():
     assert top[1] > 1e-6 and top[10] and not landing[10]  # jammed above the window, then not
     assert stage1[i + 1][0] == pytest.approx(landing[0] + 2e-3, abs=1e-15)
     assert all(t[0] > top[0] for t in stage1[i + 1 :])
+
+
+def _linear_network(phi, phi_c=0.8413, k=0.8, n=40, opening=(0.84129, 2e-13)):
+    """Synthetic fixed network: overlaps and P linear in phi, P = k (phi - phi_c). Every contact
+    closes at phi_c except one, whose overlap falls to ``opening[1]`` at ``opening[0]``."""
+    rng = np.random.default_rng(3)
+    rates = rng.uniform(0.2, 1.0, size=n)
+    overlap = rates * (phi - phi_c)
+    phi_open, at = opening
+    rate = 2.0
+    overlap[7] = at + rate * (phi - phi_open)  # the first to open on decompression
+    state = jammed_module._Eval(phi, k * (phi - phi_c), 0, 0, 2, 0, True)
+    return state, overlap
+
+
+def test_opening_pressure_extrapolates_each_overlap_of_a_fixed_network():
+    # The count drops where the first overlap falls to contact_overlap; on a fixed network the
+    # overlaps and the pressure are linear in phi, so two states give that pressure exactly.
+    co = 2e-13
+    a, ov_a = _linear_network(0.8413 + 1e-7)
+    b, ov_b = _linear_network(0.8413 + 5e-8)
+    p_open = jammed_module._opening_pressure(a, ov_a, b, ov_b, co)
+    # Contact 7 would open only below the network's own jamming point phi_c; the others reach
+    # contact_overlap just above it (P = k co / rate <= 8e-13).
+    assert 0.0 < p_open < 1e-12
+    # A contact that opens above phi_c: P at its opening, whichever state comes first.
+    phi_open = 0.8413 + 1e-8
+    a, ov_a = _linear_network(0.8413 + 1e-7, opening=(phi_open, co))
+    b, ov_b = _linear_network(0.8413 + 5e-8, opening=(phi_open, co))
+    expected = 0.8 * 1e-8
+    assert jammed_module._opening_pressure(a, ov_a, b, ov_b, co) == pytest.approx(expected)
+    assert jammed_module._opening_pressure(b, ov_b, a, ov_a, co) == pytest.approx(expected)
+    # No overlap falls on decompression: nothing opens.
+    assert jammed_module._opening_pressure(a, -ov_a, b, -ov_b, co) == 0.0
+
+
+class _ScriptedProtocol(jammed_module._Protocol):
+    """Stage 2 on a synthetic branch: every relaxation lands on one fixed hyperstatic network
+    (excess +2, overlaps linear in phi), which first loses a contact at ``phi_open``."""
+
+    def __init__(self, phi_open):
+        kw = jammed_module._settings(
+            256, 1.4, force_tol=None, contact_overlap=None, dt0=None, dt_max=None,
+            phi_init=0.8, dphi0=2e-3, dphi_min=1e-12, pressure_window=(1e-8, 1e-6),
+            accept_window=(1e-9, 1e-3), skin=0.1, max_steps=10, max_minimisations=400,
+        )  # fmt: skip
+        super().__init__(np.zeros((256, 2)), np.full(256, 0.5), 10.0, None, target="paper",
+                         kw=kw, trace=False)  # fmt: skip
+        self.phi_open = phi_open
+        self.relaxed = []
+
+    def relax(self, phi, stage, p_decision=None):
+        self.relaxed.append(phi)
+        state, overlap = _linear_network(phi, opening=(self.phi_open, self.kw["contact_overlap"]))
+        if state.pressure <= self.a_lo:
+            state = jammed_module._Eval(phi, max(state.pressure, 0.0), 0, 0, 0, 0, False)
+        self.network = (np.arange(overlap.size), overlap)
+        return state
+
+
+def test_a_network_that_keeps_its_excess_down_to_the_floor_is_left_early():
+    # Opening below the accept window's floor (P = 0.8 * 5e-10 = 4e-10 < 1e-9): the second
+    # hyperstatic state already proves the branch has no target count; leave it there.
+    p = _ScriptedProtocol(phi_open=0.8413 + 5e-10)
+    start, overlap = _linear_network(0.8413 + 1e-6 / 0.8, opening=(p.phi_open, 1e-12))
+    p.network = (np.arange(overlap.size), _linear_network(start.phi, opening=(
+        p.phi_open, p.kw["contact_overlap"]))[1])  # fmt: skip
+    with pytest.raises(jammed_module._Stuck, match="below the accept window's floor"):
+        p.count_search(start, 0.8)
+    assert len(p.relaxed) == 1
+    # Opening inside the window (P = 8e-9): the search goes on past the second state.
+    q = _ScriptedProtocol(phi_open=0.8413 + 1e-8)
+    q.network = (np.arange(overlap.size), _linear_network(start.phi, opening=(
+        q.phi_open, q.kw["contact_overlap"]))[1])  # fmt: skip
+    with pytest.raises(jammed_module._Fail):
+        q.kw["max_minimisations"] = 8
+        q.counters["minimisations"] = 0
+        q.relax = _budgeted(q)
+        q.count_search(start, 0.8)
+    assert len(q.relaxed) >= 3
+
+
+def _budgeted(protocol):
+    scripted = protocol.relax
+
+    def relax(phi, stage, p_decision=None):
+        if len(protocol.relaxed) >= protocol.kw["max_minimisations"]:
+            raise jammed_module._Fail("budget")
+        return scripted(phi, stage, p_decision)
+
+    return relax
+
+
+def _every_search_stuck(monkeypatch):
+    def stuck(self, ev, slope):
+        raise jammed_module._Stuck(f"the contact count jumps over the target near P={ev.pressure}")
+
+    monkeypatch.setattr(jammed_module._Protocol, "count_search", stuck)
+
+
+def test_restarts_draw_a_new_random_state_at_phi_init(monkeypatch):
+    # Every branch stuck: each restart relaxes a fresh random state at phi_init (trace stage 0)
+    # and swells from there by dphi0, not from next to the old jamming point.
+    _every_search_stuck(monkeypatch)
+    net = jammed(64, 1.4, 10, trace=True)
+    trace = net.info["trace"]
+    restarts = [i for i, t in enumerate(trace) if t[6] == 0]
+    assert len(restarts) == jammed_module._MAX_RESTARTS
+    for i in restarts:
+        assert trace[i][0] == 0.8 and not trace[i][10]
+        assert trace[i + 1][0] == pytest.approx(0.802, abs=1e-15)

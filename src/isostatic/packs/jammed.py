@@ -142,6 +142,11 @@ _STUCK_FRACTION = 0.02
 # Restarts from a jolted pack when a branch has no target count; jolt amplitude (diameters).
 _MAX_RESTARTS = 5
 _KICK = 1e-2
+# Stage 2 leaves a branch whose contact network is predicted to keep its excess contacts down to
+# the accept window's floor (_opening_pressure; module docstring, point 3).
+_FLOOR_BOUND = True
+# Restarts draw new random positions at phi_init (restart's docstring) instead of jolting.
+_FRESH_RESTART = True
 _TARGETED = True  # single-state pressure-targeted step in stage 1 (measured, see BENCHMARKS)
 # Stage 1 reaches the pressure window from above, by decompressions of at most this factor.
 _DESCENT = 10.0
@@ -389,6 +394,12 @@ class _Protocol:
         excess = n_c - isostatic_target(n_alive, self.target)
         band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
         jam = not unjammed and pressure > self.p_floor
+        # The counted contacts (pair keys i * N + j, sorted) and their overlaps, for stage 2's
+        # prediction of the pressure at which this contact network first loses a contact.
+        counted = (overlap > contact_overlap) & alive[pairs[:, 0]] & alive[pairs[:, 1]]
+        keys = pairs[counted, 0].astype(np.int64) * self.n_beads + pairs[counted, 1]
+        order = np.argsort(keys, kind="stable")
+        self.network = (keys[order], overlap[counted][order])
         return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam)
 
     def reach_window(self, ev: _Eval, first_step: float) -> tuple[_Eval, list[_Eval], _Eval | None]:
@@ -457,12 +468,33 @@ class _Protocol:
         swell: _Eval | None = None  # largest phi whose relaxed state wants swelling
         shrink: _Eval | None = None  # smallest phi whose relaxed state wants shrinking
         p_ref = ev.pressure  # pressure of the latest jammed state
+        hyperstatic: list[tuple[_Eval, np.ndarray, np.ndarray]] = []  # jammed, excess > 0
+        network = self.network
         while True:
             jammed_ = ev.jammed and ev.pressure > a_lo
             if jammed_:
                 p_ref = ev.pressure
             if ev.excess == 0 and jammed_ and ev.pressure <= a_hi and ev.ambiguous == 0:
                 return ev
+            if _FLOOR_BOUND and jammed_ and ev.excess > 0:
+                # Two hyperstatic states with the same contacts: on a fixed network the overlaps
+                # are linear in phi, so the pressure of the network's first lost contact is
+                # known. Below the accept window's floor: no target count on this branch.
+                keys, overlap = network
+                for other, keys_o, overlap_o in reversed(hyperstatic):
+                    if np.array_equal(keys, keys_o):
+                        p_open = _opening_pressure(
+                            ev, overlap, other, overlap_o, self.kw["contact_overlap"]
+                        )
+                        if p_open < a_lo:
+                            raise _Stuck(
+                                f"the contact network keeps {ev.excess:+d} contacts relative to "
+                                f"the target down to P={p_open:.3e} (predicted from P="
+                                f"{other.pressure:.3e} and {ev.pressure:.3e}), below the accept "
+                                f"window's floor {a_lo:g}"
+                            )
+                        break
+                hyperstatic.append((ev, keys, overlap))
             # Hyperstatic or over-compressed: shrink. Hypostatic, unjammed, or a contact too
             # weak to count unambiguously: swell.
             want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1
@@ -485,17 +517,24 @@ class _Protocol:
                     )
                 phi = ev.phi + direction * dphi
             ev = self.relax(phi, 2)
+            network = self.network
 
     def restart(self, ev: _Eval, slope: float) -> _Eval:
-        """Leave the branch of ``ev``: decompress, jolt and relax (returns the relaxed state).
+        """Leave the branch of ``ev``: a new random state at phi_init, relaxed (returned).
 
-        Decompress by dphi0 below the extrapolated jamming point (the linear
-        P = slope (phi - phi_J) of harmonic disks), jolt every bead by up to _KICK diameters (the
-        gaps there are ~1e-3), relax, and swell again from stage 1. Without the jolt the
-        decompressed pack has no overlaps, re-swells affinely and lands on the same branch; a
-        jolt of 1e-6 at the same phi (a hundred times the overlaps) was tried and did not leave
-        it either.
+        The old rule (decompress by dphi0 below the extrapolated jamming point, jolt every bead
+        by up to _KICK diameters, swell again) returned the pack to the same jammed state:
+        measured, N = 2,048, ``SeedSequence([2012, 2048, 8])``, three successive restarts
+        re-jammed at the same phi to 1e-10 with the same contact count (benchmarks/README.md).
+        Branches of one pack were therefore not independent, and a pack whose branch had no
+        target count in the accept window gave up after _MAX_RESTARTS. New positions drawn from
+        the build's generator make each branch an independent draw.
         """
+        if _FRESH_RESTART:
+            phi = self.kw["phi_init"]
+            self.box = math.sqrt(self.area / phi)
+            self.x[:] = self.rng.uniform(0.0, self.box, size=self.x.shape)
+            return self.relax(phi, 0)
         dphi0 = self.kw["dphi0"]
         phi_j = ev.phi - max(ev.pressure, 0.0) / slope
         new_box = math.sqrt(self.area / (phi_j - dphi0))
@@ -522,7 +561,7 @@ class _Protocol:
                         raise _Fail(f"{stuck}; gave up after {_MAX_RESTARTS} restarts") from None
                     self.counters["restarts"] += 1
                     ev = self.restart(ev, slope)
-                    first_step = 2.0 * self.kw["dphi0"]
+                    first_step = (1.0 if _FRESH_RESTART else 2.0) * self.kw["dphi0"]
         except _Fail as fail:
             return "gave_up", str(fail)
 
@@ -540,6 +579,26 @@ class _Protocol:
             **({"trace": self.history} if self.trace else {}),
             **{k: (list(v) if isinstance(v, tuple) else v) for k, v in self.kw.items()},
         )
+
+
+def _opening_pressure(a: _Eval, overlap_a, b: _Eval, overlap_b, contact_overlap: float) -> float:
+    """Pressure at which a contact network first loses a contact on decompression.
+
+    ``a`` and ``b`` are two relaxed states with the same contacts (``overlap_a``, ``overlap_b``:
+    their overlaps, same order). While the network is fixed, the equilibrium overlaps and the
+    pressure of harmonic disks are linear in phi (the geometry moves by ~P, 1e-7 d); each
+    overlap is extrapolated to the phi where it falls to ``contact_overlap`` (where the count
+    drops), and the pressure there is returned (0 when no overlap falls).
+    """
+    hi, lo = (a, b) if a.phi > b.phi else (b, a)
+    ov_hi, ov_lo = (overlap_a, overlap_b) if a.phi > b.phi else (overlap_b, overlap_a)
+    rate = (ov_hi - ov_lo) / (hi.phi - lo.phi)  # d overlap / d phi
+    falling = rate > 0
+    if not np.any(falling):
+        return 0.0
+    phi_open = float(np.max(lo.phi - (ov_lo[falling] - contact_overlap) / rate[falling]))
+    p_rate = (hi.pressure - lo.pressure) / (hi.phi - lo.phi)
+    return max(0.0, lo.pressure + (min(phi_open, lo.phi) - lo.phi) * p_rate)
 
 
 def _bracketed_phi(swell, shrink, ev, slope, p_ref, dphi_min, a_lo) -> float:
