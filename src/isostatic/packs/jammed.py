@@ -54,16 +54,40 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    when ``n`` equals the target at a pressure inside ``accept_window`` (default
    1e-9 .. 1e-3) with no ambiguous pair, leaves the
    branch (point 3) when half the bracket is narrower than ``dphi_min`` or spans less than
-   ``_STUCK_FRACTION`` of the pressure (``slope * half < 0.02 P``), or gives up when the
-   minimisation budget is spent.
+   ``_STUCK_FRACTION`` of the pressure (``slope * half < 0.02 P``), or when two hyperstatic
+   states with the same contacts predict the network's first lost contact below the accept
+   window's floor (point 3, "Floor-bound branches"), or gives up when the minimisation budget
+   is spent.
 3. **Restarts.** A branch of states can skip the target (the count jumps from +1 to -1 or
    lower at one phi, or stays above it down to the accept window's floor). Once the bracket
-   spans less than 2 % of the pressure (``_STUCK_FRACTION``), or ``|dphi| < dphi_min``, the
-   pack is decompressed by ``dphi0`` below the extrapolated phi_J, every bead is displaced by a
-   seeded uniform jolt of at most ``_KICK = 0.01`` diameters, and the build resumes at stage 1;
-   at most ``_MAX_RESTARTS = 5`` times (``info["restarts"]``) before giving up. The paper gives
-   up at this point; restarting keeps the protocol quasistatic and the acceptance unchanged.
-   Measured (benchmarks/README.md): without restarts about half of the N = 4,096 packs gave up.
+   spans less than 2 % of the pressure (``_STUCK_FRACTION``), or ``|dphi| < dphi_min``, or the
+   branch is proven floor-bound (below), the build draws new random positions at ``phi_init``
+   from its generator, relaxes them and resumes at stage 1; at most ``_MAX_RESTARTS = 5`` times
+   (``info["restarts"]``) before giving up. The paper gives up at this point; restarting keeps
+   the protocol quasistatic and the acceptance unchanged. Measured (benchmarks/README.md):
+   without restarts about half of the N = 4,096 packs gave up.
+
+   Why a new random state and not a jolt: the earlier rule (decompress by ``dphi0`` below the
+   extrapolated phi_J, jolt every bead by at most ``_KICK = 0.01`` diameters, swell from
+   ``2 dphi0``) re-jammed on the same branch: in ``SeedSequence([2012, 2048, 8])`` three
+   successive restarts came back to phi = 0.8419858338 (10 digits) with the same contact count
+   and excess, so one pack's branches were not independent draws, and a pack whose branch was
+   floor-bound stayed so (3 of 18 fresh seeds at N = 4,096 gave up after 5 restarts, each
+   ending at the floor).
+
+   Floor-bound branches. At N >= 2,048 most stuck searches end at the accept window's floor
+   with the count 1-5 above the target, unchanged over a factor 10-100 in pressure. On such a
+   branch the contact network does not change: its overlaps fall in proportion to P (all 3,886
+   contacts within 1-3 % of the pressure ratio over 6e-8 .. 2e-9, N = 2,048), as on a fixed
+   network, where overlaps and pressure are linear in phi. The pressure at which the network
+   first loses a contact is therefore predicted by two hyperstatic states with the same
+   contacts (``_opening_pressure``; 2e-10 in that pack, below the floor, and the weakest
+   contacts fall into the ambiguity band, below, from P ~ 3e-9 at N = 2,048-4,096 anyway).
+   Once the prediction lies below the floor, stage 2 leaves the branch at once instead of
+   halving the pressure down to the floor (10-20 relaxations, each costlier as P falls).
+   Lowering the floor with N was measured not to help: below P ~ 3e-9 the weakest contacts of
+   a 4,096 pack overlap by 1e-12 .. 1e-13, inside the ambiguity band (5-20 ambiguous pairs in
+   every stored floor-bound state), so no state there could be accepted.
 
 Unjammed states are not relaxed to the end: FIRE stops once the energy proves that the
 relaxed pressure is below 1 % of the pressure the current stage decides on (``p_lo`` in
