@@ -1,13 +1,13 @@
 """The default workflow's isotropic packs, built by one version of the jammed builder.
 
-Run as ``python benchmarks/bench_jammed_default_packs.py MODULE_FILE OUT.npz [--config config.yaml]``
-where MODULE_FILE is a copy of ``src/isostatic/packs/jammed.py``. Builds every pack of every
-isotropic sweep point of the config (default: the repository's ``config.yaml``: N = 64-512,
-``ensemble.packs.isotropic`` packs each, the config seed) with the workflow's own seeds
-(``isostatic.experiments.ensemble.pack_seed_sequence``) and writes, per pack, the positions,
-radii, box and contacts plus a summary (status, restarts, minimisations, FIRE steps). Two such
-files from two versions are compared with ``--compare A.npz B.npz``: it prints which packs
-differ (any position, radius, box or contact not bit-identical).
+Run as ``python benchmarks/bench_jammed_default_packs.py MODULE_FILE OUT.npz`` (``--config
+config.yaml``) where MODULE_FILE is a copy of ``src/isostatic/packs/jammed.py``. Builds every
+pack of every isotropic sweep point of the config (default: the repository's ``config.yaml``: N
+= 64-512, ``ensemble.packs.isotropic`` packs each, the config seed) with the workflow's own
+seeds (``isostatic.experiments.ensemble.pack_seed_sequence``) and writes, per pack, the
+positions, radii, box and contacts plus a summary (status, restarts, minimisations, FIRE steps).
+Two such files from two versions are compared with ``--compare A.npz B.npz``: it prints which
+packs differ (any position, radius, box or contact not bit-identical).
 """
 
 import argparse

@@ -73,7 +73,9 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    successive restarts came back to phi = 0.8419858338 (10 digits) with the same contact count
    and excess, so one pack's branches were not independent draws, and a pack whose branch was
    floor-bound stayed so (3 of 18 fresh seeds at N = 4,096 gave up after 5 restarts, each
-   ending at the floor).
+   ending at the floor). Small packs too: 2 of the default workflow's 30 packs at N = 64 gave
+   up, their five restarts re-jamming at the same phi to 11 digits and jumping over the target
+   at the same pressure; drawn afresh, each is accepted after one restart.
 
    Floor-bound branches. At N >= 2,048 most stuck searches end at the accept window's floor
    with the count 1-5 above the target, unchanged over a factor 10-100 in pressure. On such a
