@@ -79,8 +79,9 @@ def test_moduli_decrease_from_32_to_128_beads():
     means = {}
     for n in (32, 128):
         rows, tried = [], 0
-        # About half of the N = 32 packs give up at the contact-count target: keep trying.
-        while len(rows) < 4:
+        # A pack may give up at the contact-count target (about half did at N = 32 before
+        # restarts drew fresh states; none of these 16 does now): keep trying.
+        while len(rows) < 8:
             assert tried < 12, f"fewer than 4 isostatic packs of N={n} in {tried} tries"
             net = jammed(n, 1.4, seed=derive_seed_sequence(SEED, "moduli_fast", n, tried))
             tried += 1
@@ -93,8 +94,9 @@ def test_moduli_decrease_from_32_to_128_beads():
             rows.append(m.K)
         means[n] = float(np.mean(rows))
     # Paper: K ~ N^-0.21, a ratio of 0.75 over a factor 4 in N; at these sizes the ratio is
-    # about 0.5 and four packs give K to ~10 % (1 sigma) per size. G (paper N^-0.85) scatters
-    # from pack to pack by more than its mean at N = 32, so four packs cannot order it.
+    # about 0.5-0.65 and eight packs give K to ~15 % (1 sigma) per size (K of single N = 32
+    # packs spans 0.16-0.58; four packs gave a ratio of 0.85). G (paper N^-0.85) scatters
+    # from pack to pack by more than its mean at N = 32, so a few packs cannot order it.
     assert means[128] < 0.85 * means[32]
 
 

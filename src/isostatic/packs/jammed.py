@@ -78,18 +78,18 @@ The build has two stages, both quasistatic, each minimisation starting from the 
    at the same pressure; drawn afresh, each is accepted after one restart.
 
    Floor-bound branches. At N >= 2,048 most stuck searches end at the accept window's floor
-   with the count 1-5 above the target, unchanged over a factor 10-100 in pressure. On such a
-   branch the contact network does not change: its overlaps fall in proportion to P (all 3,886
-   contacts within 1-3 % of the pressure ratio over 6e-8 .. 2e-9, N = 2,048), as on a fixed
-   network, where overlaps and pressure are linear in phi. The pressure at which the network
-   first loses a contact is therefore predicted by two hyperstatic states with the same
-   contacts (``_opening_pressure``; 2e-10 in that pack, below the floor, and the weakest
-   contacts fall into the ambiguity band, below, from P ~ 3e-9 at N = 2,048-4,096 anyway).
-   Once the prediction lies below the floor, stage 2 leaves the branch at once instead of
-   halving the pressure down to the floor (10-20 relaxations, each costlier as P falls).
-   Lowering the floor with N was measured not to help: below P ~ 3e-9 the weakest contacts of
-   a 4,096 pack overlap by 1e-12 .. 1e-13, inside the ambiguity band (5-20 ambiguous pairs in
-   every stored floor-bound state), so no state there could be accepted.
+   with the count 1-5 above the target, unchanged over a factor 6-100 in pressure (13 of 17
+   stored ones). On such a branch the contact network does not change: its overlaps fall in
+   proportion to P (N = 2,048: all 3,886 contacts within 1-3 % of the pressure ratio between
+   P = 6e-8 and 1.5e-8, the weakest up to 25 % off by 4e-9), as on a fixed network, where
+   overlaps and pressure are linear in phi. The pressure at which the network first loses a
+   contact is therefore predicted by two hyperstatic states with the same contacts
+   (``_opening_pressure``; 6e-10 in that pack, below the floor). Once the prediction lies
+   below the floor, stage 2 leaves the branch at once instead of halving the pressure down to
+   it (10-20 relaxations, each costlier as P falls). A floor lowered with N would not help:
+   below P ~ 3e-9 the weakest contacts of a 4,096 pack overlap by 1e-12 .. 1e-13, inside the
+   ambiguity band (5-29 ambiguous pairs in every stored floor-bound final state), so no state
+   there could be accepted.
 
 Unjammed states are not relaxed to the end: FIRE stops once the energy proves that the
 relaxed pressure is below 1 % of the pressure the current stage decides on (``p_lo`` in
