@@ -82,7 +82,7 @@ def test_moduli_decrease_from_32_to_128_beads():
         # A pack may give up at the contact-count target (about half did at N = 32 before
         # restarts drew fresh states; none of these 16 does now): keep trying.
         while len(rows) < 8:
-            assert tried < 12, f"fewer than 4 isostatic packs of N={n} in {tried} tries"
+            assert tried < 12, f"fewer than 8 isostatic packs of N={n} in {tried} tries"
             net = jammed(n, 1.4, seed=derive_seed_sequence(SEED, "moduli_fast", n, tried))
             tried += 1
             if net.info["status"] != "isostatic":
