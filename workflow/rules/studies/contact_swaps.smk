@@ -33,7 +33,9 @@ rule contact_swaps_sequential:
         "results/logs/contact_swaps/sequential.log",
     benchmark:
         "results/benchmarks/contact_swaps/sequential.tsv"
-    threads: 2
+    # Serial: a two-worker Dask cluster tripled the CPU (46 core s against 13 for both jobs
+    # of the default config, identical outputs; benchmarks/README.md).
+    threads: 1
     conda:
         "../../envs/isostatic.yaml"
     params:
@@ -58,7 +60,9 @@ rule contact_swaps_isotropic:
         "results/logs/contact_swaps/isotropic.log",
     benchmark:
         "results/benchmarks/contact_swaps/isotropic.tsv"
-    threads: 2
+    # Serial: a two-worker Dask cluster tripled the CPU (46 core s against 13 for both jobs
+    # of the default config, identical outputs; benchmarks/README.md).
+    threads: 1
     conda:
         "../../envs/isostatic.yaml"
     params:

@@ -51,8 +51,9 @@ rule relation:
         "results/logs/relation/relation.log",
     benchmark:
         "results/benchmarks/relation/relation.tsv"
-    # One Dask task per row (lattice, swapped and sequential rows are independent).
-    threads: 2
+    # One task per row, serially: a two-worker Dask cluster doubled the CPU (144 core s against
+    # 68 in the default config, identical outputs; benchmarks/README.md) and was slower in wall.
+    threads: 1
     conda:
         "../../envs/isostatic.yaml"
     params:
