@@ -11,21 +11,14 @@ packs differ (any position, radius, box or contact not bit-identical).
 """
 
 import argparse
-import importlib.util
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from _module_under_test import load_module
 
-
-def _load(path):
-    spec = importlib.util.spec_from_file_location("jm_under_test", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["jm_under_test"] = module
-    spec.loader.exec_module(module)
-    return module
+_load = load_module
 
 
 def build(module_path: str, out: str, config_path: str) -> None:

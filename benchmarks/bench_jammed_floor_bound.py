@@ -11,18 +11,12 @@ library's ``_opening_pressure``: each overlap extrapolated linearly in phi to
 ratio (equal on a network whose forces scale with P).
 """
 
-import importlib.util
 import sys
 
 import numpy as np
+from _module_under_test import load_module
 
-
-def _load(path):
-    spec = importlib.util.spec_from_file_location("jm_under_test", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["jm_under_test"] = module
-    spec.loader.exec_module(module)
-    return module
+_load = load_module
 
 
 class _Done(Exception):

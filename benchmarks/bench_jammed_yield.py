@@ -12,20 +12,13 @@ round-off of absolute positions, above ``2 force_tol``, see the module docstring
 """
 
 import argparse
-import importlib.util
 import json
-import sys
 import time
 
 import numpy as np
+from _module_under_test import load_module
 
-
-def _load(path):
-    spec = importlib.util.spec_from_file_location("jm_under_test", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["jm_under_test"] = module
-    spec.loader.exec_module(module)
-    return module
+_load = load_module
 
 
 def _row(n, seed, info, cpu):

@@ -9,20 +9,13 @@ so that a change of protocol can be checked not to move the downstream physics.
 """
 
 import argparse
-import importlib.util
 import json
-import sys
 import time
 
 import numpy as np
+from _module_under_test import load_module
 
-
-def _load(path, name):
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+_load = load_module
 
 
 def main() -> None:
