@@ -104,7 +104,7 @@ relation:
   lattice_points: [lattice/diagonal_beta0.2_N2346, lattice/kagome_horizontal_beta0.2_N2340,
                    lattice/kagome_vertical_beta0.2_N2340,
                    lattice/kagome_horizontal_open_beta0.2_N2310]
-  bond_angles: [25, 35, 45, 55, 65]
+  bond_angles: [25, 30, 35, 45, 55, 60, 65]   # rhombic rows: <theta> over 25-65 deg
   swap_base: sequential/bidisperse_alpha1.4_N512
   swap_targets: [15, 75]
 

@@ -766,7 +766,7 @@ properties:
         items: {type: number, minimum: 10, maximum: 80}
         uniqueItems: true
         maxItems: 50
-        default: [25, 35, 45, 55, 65]
+        default: [25, 30, 35, 45, 55, 60, 65]
         description: bond angles (degrees from the vertical) of the rhombic-lattice rows
       lattice_beta:
         type: number
