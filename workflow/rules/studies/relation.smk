@@ -54,6 +54,9 @@ rule relation:
     # One task per row, serially: a two-worker Dask cluster doubled the CPU (144 core s against
     # 68 in the default config, identical outputs; benchmarks/README.md) and was slower in wall.
     threads: 1
+    # The longest single job (~70 s): started as soon as its stores exist, beside the other
+    # jobs, not last (it was the run's tail).
+    priority: 3
     conda:
         "../../envs/isostatic.yaml"
     params:
