@@ -28,6 +28,15 @@ def test_an_off_scale_row_is_an_arrow_with_its_value_and_lattices_are_named():
     assert any("kagome_horizontal_beta0.2_N2340 (uniform): 2.01e+03" in t for t in texts)
     assert "kagome_horizontal" in texts  # the point-load marker is named by its kind
     plt.close(ax.figure)
+    # A row whose eta is not measured by a method is drawn open and its arrow says so.
+    records[-1] = {**records[-1], "measured_point": True, "measured_uniform": False}
+    ax = plot_sqrt_eta_vs_tan_phi(records, {})
+    texts = [t.get_text() for t in ax.texts]
+    assert any(t.endswith("(uniform): 2.01e+03 ± 8.6e+02, not measured") for t in texts), texts
+    assert not any("(point)" in t and "not measured" in t for t in texts)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "uniform top load, not fitted (phi unresolved or eta not measured)" in labels
+    plt.close(ax.figure)
 
 
 def test_rows_with_another_theta_rule_are_drawn_beside_the_fit():

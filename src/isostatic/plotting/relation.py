@@ -161,9 +161,10 @@ def _clip_off_scale(ax: Axes, records: Sequence[Mapping], *, top: float) -> None
         for method, (_, colour, _) in _ETA_STYLE.items():
             y, t = r[f"sqrt_eta_{method}"], r["tan_phi"]
             if np.isfinite(y) and np.isfinite(t) and y > top:
+                unmeasured = "" if r.get(f"measured_{method}", True) else ", not measured"
                 ax.annotate(
                     f"{str(r['label']).split('/')[-1]} ({method}): "
-                    f"{y:.3g} ± {r[f'sqrt_eta_{method}_error']:.2g}",
+                    f"{y:.3g} ± {r[f'sqrt_eta_{method}_error']:.2g}{unmeasured}",
                     (t, top), xytext=(min(max(t, 0.3 * xmax), 0.7 * xmax), top * (0.93 - 0.05 * k)),
                     color=colour, fontsize=6, ha="center",
                     arrowprops={"arrowstyle": "->", "color": colour},
