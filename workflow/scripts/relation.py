@@ -35,6 +35,9 @@ def main(sm) -> None:
                 zip(lattices, sm.input.lattice, sm.input.lattice_responses, strict=True)
             ),
             lattice_response=_settings(sm.params.lattice_response),
+            sequential_responses=list(
+                zip(points, sm.input.sequential, sm.input.sequential_responses, strict=True)
+            ),
         )
 
 

@@ -71,6 +71,7 @@ __all__ = [
     "relation_study",
     "resolved_rows",
     "rhombic_ensemble",
+    "sequential_point_row",
     "swapped_ensemble",
 ]
 
@@ -230,6 +231,69 @@ HEADLINE_FIT = "headline"
 LATTICE_THETA_READING = "lattice_window"
 
 
+def _stored_phi(label, kind, networks, arrays, attrs, pack_ids) -> tuple[np.ndarray, PhiEstimates]:
+    """The angle table's realisations and phi estimates of a sweep point's response store."""
+    rows = usable_rows(arrays, networks, pack_ids)
+    phi = phi_estimates(arrays, {"point_id": label, **attrs}, rows, int(attrs["config_seed"]), kind)
+    if phi is None:
+        raise InsufficientDataError(
+            f"{label}: the response store needs multi-depth profiles of >= 2 packs for phi"
+        )
+    return rows, phi
+
+
+def sequential_point_row(
+    label: str,
+    kind: str,
+    networks: Sequence[ContactNetwork],
+    arrays: Mapping[str, np.ndarray],
+    attrs: Mapping,
+    response: ResponseSettings,
+    *,
+    seed: int,
+    pack_ids: Sequence[int] | None = None,
+    theta_reading: str = "large_downward",
+    n_resamples: int = 200,
+    eta: EtaSettings | None = None,
+) -> RelationRow:
+    """The row of a sequential sweep point from its ensemble and response store.
+
+    phi is the angle table's, as in :func:`lattice_point_row` (same realisations, estimates and
+    pack resamples), so the relation table and the angle table give one phi per sweep point.
+    ``<theta>`` is read by ``theta_reading`` like every row of the phi-vs-``<theta>`` fits.
+    With ``eta``, eta and the readings of ``<theta>`` and of the force-carrying fractions come
+    from those realisations solved again with their forces kept
+    (:func:`~isostatic.experiments.eta_relation.stored_eta`, which refuses a store whose
+    profiles it does not reproduce). Parameters as :func:`lattice_point_row`; ``kind`` is the
+    dispersity (the angle table's row type).
+
+    Returns
+    -------
+    RelationRow
+        Family ``"sequential"``.
+    """
+    rows, phi = _stored_phi(label, kind, networks, arrays, attrs, pack_ids)
+    identity = ("relation", "sequential", label)
+    per_pack = np.array([_theta_of(n, theta_reading) for n in networks])
+    theta = bootstrap(
+        lambda u: float(per_pack[u].mean()), len(networks), n_resamples=n_resamples,
+        rng=derive_rng(seed, *identity, "theta_bootstrap"),
+    )  # fmt: skip
+    measured = readings = None
+    if eta is not None:
+        measured, responses = stored_eta(
+            networks, arrays, rows, response, eta, pack_ids=pack_ids, seed=seed,
+            identity=identity, n_resamples=n_resamples,
+        )  # fmt: skip
+        readings = readings_of_responses(
+            networks, responses, rng=derive_rng(seed, *identity, "angle_readings"),
+            n_resamples=n_resamples,
+        )  # fmt: skip
+    name, _, _, resolved, _ = headline_phi(phi)
+    return RelationRow(label, "sequential", theta, theta_reading, phi, name, resolved, measured,
+                       readings)  # fmt: skip
+
+
 def lattice_point_row(
     label: str,
     kind: str,
@@ -297,12 +361,7 @@ def lattice_point_row(
     InsufficientDataError
         The store has no multi-depth profiles of at least 2 packs (no headline phi).
     """
-    rows = usable_rows(arrays, networks, pack_ids)
-    phi = phi_estimates(arrays, {"point_id": label, **attrs}, rows, int(attrs["config_seed"]), kind)
-    if phi is None:
-        raise InsufficientDataError(
-            f"{label}: the response store needs multi-depth profiles of >= 2 packs for phi"
-        )
+    rows, phi = _stored_phi(label, kind, networks, arrays, attrs, pack_ids)
     identity = ("relation", "lattice", label)
     lo, hi = LATTICE_ANGLE_WINDOW[kind]
     in_fit = (lo, hi) == (0.0, 90.0)
@@ -524,7 +583,9 @@ def relation_row_task(
 
     ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
-    swap; ``sequential``: the ``networks``; ``lattice`` (a lattice sweep point,
+    swap; ``sequential``: the ``networks`` and, for a sweep point with a response store
+    (:func:`sequential_point_row`), the entries of a ``lattice`` spec; ``lattice`` (a lattice
+    sweep point,
     :func:`lattice_point_row`): ``kind``, ``networks``, ``pack_ids``, the response store's
     ``arrays`` and ``attrs`` and its ``response`` settings. With ``eta`` (and the family in
     ``eta.families``) the row also measures eta on the same realisations (:func:`relation_row`).
@@ -533,6 +594,12 @@ def relation_row_task(
     eta = eta if eta is not None and family in eta.families else None
     if family == "lattice":
         return lattice_point_row(
+            spec["label"], spec["kind"], spec["networks"], spec["arrays"], spec["attrs"],
+            spec["response"], seed=seed, pack_ids=spec["pack_ids"], theta_reading=theta_reading,
+            n_resamples=n_resamples, eta=eta,
+        )  # fmt: skip
+    if family == "sequential" and "arrays" in spec:
+        return sequential_point_row(
             spec["label"], spec["kind"], spec["networks"], spec["arrays"], spec["attrs"],
             spec["response"], seed=seed, pack_ids=spec["pack_ids"], theta_reading=theta_reading,
             n_resamples=n_resamples, eta=eta,
@@ -560,10 +627,12 @@ def relation_specs(
     sequential: Mapping[str, Sequence[ContactNetwork]],
     settings: RelationSettings,
     lattices: Mapping[str, Mapping] | None = None,
+    stored: Mapping[str, Mapping] | None = None,
 ) -> list[dict]:
     """The row specs of the study: rhombic lattices, the lattice sweep points (``lattices``:
     label to the ``lattice`` spec entries of :func:`relation_row_task`), swapped packs, the
-    sweep's sequential packs."""
+    sweep's sequential packs (``stored``: label to the same entries for the sequential points
+    whose response stores give their phi, :func:`sequential_point_row`)."""
     if settings.swap_targets and settings.swap_base not in sequential:
         raise InvalidArgumentError(
             f"relation.swap_base = {settings.swap_base!r} is not one of the sequential "
@@ -585,7 +654,8 @@ def relation_specs(
         for c in settings.swap_targets
     ]  # fmt: skip
     specs += [
-        {"label": label, "family": "sequential", "networks": list(nets)}
+        {"label": label, "family": "sequential", "networks": list(nets),
+         **(stored or {}).get(label, {})}
         for label, nets in sequential.items()
     ]
     return specs
@@ -600,6 +670,7 @@ def relation_rows(
     map_fn: Callable[[Callable, Sequence[tuple]], list] | None = None,
     eta: EtaSettings | None = None,
     lattices: Mapping[str, Mapping] | None = None,
+    stored: Mapping[str, Mapping] | None = None,
 ) -> list[RelationRow]:
     """Every row of the relation study: rhombic lattices, the lattice sweep points, swapped
     packs, the sweep's sequential packs.
@@ -624,12 +695,15 @@ def relation_rows(
         The lattice sweep points: per point id, ``kind``, ``networks``, ``pack_ids``, the
         response store's ``arrays`` and ``attrs`` and the ``response`` settings it was made
         with (:func:`lattice_point_row`).
+    stored : mapping of label to mapping, optional
+        The same entries for sequential points of ``sequential`` whose phi comes from their
+        response store (:func:`sequential_point_row`); the others are solved here.
 
     Returns
     -------
     list of RelationRow, in the order rhombic, lattice, swapped, sequential
     """
-    specs = relation_specs(sequential, settings, lattices)
+    specs = relation_specs(sequential, settings, lattices, stored)
     args = [(sp, response, seed, settings.theta_reading, settings.n_resamples, eta) for sp in specs]
     if map_fn is None:
         return [relation_row_task(*a) for a in args]

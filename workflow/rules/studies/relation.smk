@@ -4,7 +4,8 @@
 # (their phi the angle table's, from their response stores); every phi estimator per row and the
 # fits phi = a + b <theta> (isostatic.experiments.relation_study); at the lattice and sequential
 # rows also eta = sigma_xx / sigma_yy (point loads, uniform top load) against the headline phi:
-# the null-stress law sqrt(eta) = tan(phi) (isostatic.experiments.eta_relation).
+# the null-stress law sqrt(eta) = tan(phi) (isostatic.experiments.eta_relation). The sweep points'
+# phi is the angle table's, from their response stores.
 
 RELATION_OUTPUTS = {
     "json": "results/fits/relation_phi_theta.json",
@@ -21,6 +22,7 @@ STUDY_TARGETS["relation"] = lambda: list(RELATION_OUTPUTS.values())
 rule relation:
     input:
         sequential=lambda wildcards: [ensemble_store(p) for p in named_points("relation", "sequential_points")],
+        sequential_responses=lambda wildcards: [response_store(p) for p in named_points("relation", "sequential_points")],
         lattice=lambda wildcards: [ensemble_store(p) for p in named_points("relation", "lattice_points")],
         lattice_responses=lambda wildcards: [response_store(p) for p in named_points("relation", "lattice_points")],
         stamp=GLOBAL_STAMP,

@@ -61,12 +61,12 @@ def _write_outputs(
     save_figure(plot_phi_estimators(study.rows, ESTIMATORS).figure, outputs["estimators_figure"])
 
 
-def _lattices(
-    lattice_stores: Sequence[tuple[SweepPoint, str, str]], response: ResponseSettings | None
+def _stored_points(
+    stores: Sequence[tuple[SweepPoint, str, str]], response: ResponseSettings | None
 ) -> dict[str, dict]:
-    """The lattice specs of :func:`~isostatic.experiments.relation_study.relation_rows`."""
+    """The specs of sweep points read from their stores (``lattices``, ``stored``)."""
     out = {}
-    for point, ensemble, responses in lattice_stores:
+    for point, ensemble, responses in stores:
         networks, pack_ids = read_packs(ensemble, point_expectation(point))
         arrays, attrs = read_responses(responses)
         out[point.id] = {"kind": point_type(point), "networks": networks,
@@ -90,6 +90,7 @@ def relation_job(
     paper: Mapping[str, tuple[float, float]] | None = None,
     lattice_stores: Sequence[tuple[SweepPoint, str, str]] = (),
     lattice_response: ResponseSettings | None = None,
+    sequential_responses: Sequence[tuple[SweepPoint, str, str]] = (),
 ) -> RelationStudy:
     """Read the ensembles, run the study (one task per row, mapped over ``threads`` workers or
     the ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure; with ``eta``
@@ -97,10 +98,12 @@ def relation_job(
     labels to the paper's ``(<theta>, error)`` for the readings' comparison.
     ``lattice_stores``: ``(point, ensemble store, response store)`` of each lattice sweep point
     whose row is added (:func:`~isostatic.experiments.relation_study.lattice_point_row`), its
-    response store made with ``lattice_response``."""
+    response store made with ``lattice_response``; ``sequential_responses`` the same for the
+    sequential points whose phi comes from their response store (made with ``response``)."""
     with job_logger(log_path) as log:
         sequential = {label: read_ensemble(path) for label, path in sequential_stores.items()}
-        lattices = _lattices(lattice_stores, lattice_response)
+        lattices = _stored_points(lattice_stores, lattice_response)
+        stored = _stored_points(sequential_responses, response)
         log.info("relation: %d sequential and %d lattice sweep points read; %d rhombic and %d "
                  "swapped rows to build", len(sequential), len(lattices),
                  len(settings.bond_angles), len(settings.swap_targets))  # fmt: skip
@@ -108,11 +111,12 @@ def relation_job(
             map_tasks, threads=threads, scheduler=scheduler, logger=log, label="relation row"
         )
         rows = relation_rows(
-            sequential, settings, response, seed=seed, map_fn=mapper, eta=eta, lattices=lattices
+            sequential, settings, response, seed=seed, map_fn=mapper, eta=eta, lattices=lattices,
+            stored=stored,
         )
         study = relation_study(rows)
         lattice_inputs = {p.id: {"ensemble": str(e), "responses": str(r)}
-                          for p, e, r in lattice_stores}  # fmt: skip
+                          for p, e, r in (*lattice_stores, *sequential_responses)}  # fmt: skip
         provenance = {"seed": seed, "code_version": code,
                       "inputs": {**sequential_stores, **lattice_inputs},
                       "depth": response.depth, "depths": list(response.depths),
