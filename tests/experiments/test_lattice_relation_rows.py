@@ -1,4 +1,4 @@
-"""The lattice sweep points as rows of the relation study (relation_study.lattice_point_row):
+"""The lattice sweep points as rows of the relation study (relation_study.sweep_point_row):
 phi is the angle table's, eta comes from the same realisations solved again, and the exact
 lattices have closed forms for eta that the rows must reproduce.
 
@@ -29,9 +29,9 @@ from isostatic.experiments.eta_relation import EtaSettings, eta_study, stored_et
 from isostatic.experiments.relation_study import (
     LATTICE_THETA_READING,
     RelationSettings,
-    lattice_point_row,
     relation_rows,
     relation_study,
+    sweep_point_row,
 )
 from isostatic.experiments.responses import ensemble_responses, response_arrays
 from isostatic.forcing import ResponseSettings
@@ -63,8 +63,8 @@ def store(kind: str, beta: float, packs: int = 3, n_beads: int = 600, *, anywher
 
 
 def row_of(point, nets, arrays, attrs, n_resamples=40):
-    return lattice_point_row(
-        point.id, point.parameters["kind"], nets, arrays, attrs, RESPONSE, seed=SEED,
+    return sweep_point_row(
+        point.id, "lattice", point.parameters["kind"], nets, arrays, attrs, RESPONSE, seed=SEED,
         n_resamples=n_resamples, eta=EtaSettings(),
     )  # fmt: skip
 

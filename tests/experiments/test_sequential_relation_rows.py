@@ -1,4 +1,4 @@
-"""The sequential sweep points as rows of the relation study (relation_study.sequential_point_row):
+"""The sequential sweep points as rows of the relation study (relation_study.sweep_point_row):
 their phi is the angle table's (one phi per sweep point in both tables), eta and the readings of
 <theta> come from the same realisations solved again, and relation_rows uses the stores when
 given them."""
@@ -16,7 +16,7 @@ from isostatic.experiments.eta_relation import EtaSettings
 from isostatic.experiments.relation_study import (
     RelationSettings,
     relation_rows,
-    sequential_point_row,
+    sweep_point_row,
 )
 from isostatic.experiments.responses import ensemble_responses, response_arrays
 from isostatic.forcing import ResponseSettings
@@ -42,8 +42,8 @@ def store(packs: int = 3):
 
 def test_a_sequential_rows_phi_is_the_angle_tables_and_eta_its_realisations():
     point, nets, arrays, attrs = store()
-    row = sequential_point_row(point.id, "bidisperse", nets, arrays, attrs, RESPONSE, seed=SEED,
-                               n_resamples=40, eta=EtaSettings())  # fmt: skip
+    row = sweep_point_row(point.id, "sequential", "bidisperse", nets, arrays, attrs, RESPONSE,
+                          seed=SEED, n_resamples=40, eta=EtaSettings())  # fmt: skip
     table = angle_table_row(point, nets, arrays, attrs, seed=SEED)
     name = row.headline
     err = math.hypot(row.phi.estimates[name].error, row.phi.resolution[name])

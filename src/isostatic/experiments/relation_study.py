@@ -5,7 +5,7 @@ bootstrapped over its packs. Families:
 
 * rhombic lattices (:func:`isostatic.packs.rhombic.rhombic_lattice`) whose bond angle sets
   ``<theta>`` anywhere in 20-65 degrees (phi = theta exactly for the perfect lattice);
-* the lattice sweep points (diagonal and kagome, :func:`lattice_point_row`): their phi is the
+* the lattice sweep points (diagonal and kagome, :func:`sweep_point_row`): their phi is the
   angle table's headline phi of the same realisations, their eta is measured on those
   realisations solved again; only a lattice whose angle window keeps every bond (the diagonal
   one) enters the phi-vs-``<theta>`` fit (:data:`LATTICE_ANGLE_WINDOW`: a kagome lattice's
@@ -63,7 +63,6 @@ __all__ = [
     "RelationSettings",
     "RelationStudy",
     "gaussian_target",
-    "lattice_point_row",
     "relation_row",
     "relation_row_task",
     "relation_rows",
@@ -71,8 +70,8 @@ __all__ = [
     "relation_study",
     "resolved_rows",
     "rhombic_ensemble",
-    "sequential_point_row",
     "swapped_ensemble",
+    "sweep_point_row",
 ]
 
 
@@ -104,7 +103,7 @@ class RelationRow:
     in_theta_fit : bool
         Whether ``<theta>`` is read by the rule of the other rows, so that the row can enter
         the phi-vs-``<theta>`` fits (False for a kagome lattice sweep point:
-        :func:`lattice_point_row`).
+        :func:`sweep_point_row`).
     theta_note : str
         Why a row is kept out of those fits ("" otherwise).
     """
@@ -242,8 +241,9 @@ def _stored_phi(label, kind, networks, arrays, attrs, pack_ids) -> tuple[np.ndar
     return rows, phi
 
 
-def sequential_point_row(
+def sweep_point_row(
     label: str,
+    family: str,
     kind: str,
     networks: Sequence[ContactNetwork],
     arrays: Mapping[str, np.ndarray],
@@ -256,70 +256,21 @@ def sequential_point_row(
     n_resamples: int = 200,
     eta: EtaSettings | None = None,
 ) -> RelationRow:
-    """The row of a sequential sweep point from its ensemble and response store.
-
-    phi is the angle table's, as in :func:`lattice_point_row` (same realisations, estimates and
-    pack resamples), so the relation table and the angle table give one phi per sweep point.
-    ``<theta>`` is read by ``theta_reading`` like every row of the phi-vs-``<theta>`` fits.
-    With ``eta``, eta and the readings of ``<theta>`` and of the force-carrying fractions come
-    from those realisations solved again with their forces kept
-    (:func:`~isostatic.experiments.eta_relation.stored_eta`, which refuses a store whose
-    profiles it does not reproduce). Parameters as :func:`lattice_point_row`; ``kind`` is the
-    dispersity (the angle table's row type).
-
-    Returns
-    -------
-    RelationRow
-        Family ``"sequential"``.
-    """
-    rows, phi = _stored_phi(label, kind, networks, arrays, attrs, pack_ids)
-    identity = ("relation", "sequential", label)
-    per_pack = np.array([_theta_of(n, theta_reading) for n in networks])
-    theta = bootstrap(
-        lambda u: float(per_pack[u].mean()), len(networks), n_resamples=n_resamples,
-        rng=derive_rng(seed, *identity, "theta_bootstrap"),
-    )  # fmt: skip
-    measured = readings = None
-    if eta is not None:
-        measured, responses = stored_eta(
-            networks, arrays, rows, response, eta, pack_ids=pack_ids, seed=seed,
-            identity=identity, n_resamples=n_resamples,
-        )  # fmt: skip
-        readings = readings_of_responses(
-            networks, responses, rng=derive_rng(seed, *identity, "angle_readings"),
-            n_resamples=n_resamples,
-        )  # fmt: skip
-    name, _, _, resolved, _ = headline_phi(phi)
-    return RelationRow(label, "sequential", theta, theta_reading, phi, name, resolved, measured,
-                       readings)  # fmt: skip
-
-
-def lattice_point_row(
-    label: str,
-    kind: str,
-    networks: Sequence[ContactNetwork],
-    arrays: Mapping[str, np.ndarray],
-    attrs: Mapping,
-    response: ResponseSettings,
-    *,
-    seed: int,
-    pack_ids: Sequence[int] | None = None,
-    theta_reading: str = "large_downward",
-    n_resamples: int = 200,
-    eta: EtaSettings | None = None,
-) -> RelationRow:
-    """The row of a lattice sweep point (diagonal or kagome) from its ensemble and response store.
+    """The row of a sweep point (sequential, or a diagonal or kagome lattice) from its ensemble
+    and response store.
 
     phi is the angle table's: the same call on the same realisations
     (:func:`~isostatic.experiments.angle_table.phi_estimates` on
     :func:`~isostatic.experiments.angle_table.usable_rows`, with the central window of the
     kind, the store's config seed and the table's pack resamples), so the headline phi, its
-    error, estimator and flag equal the table's. With ``eta``, eta is measured on those
-    realisations solved again (:func:`~isostatic.experiments.eta_relation.stored_eta`).
+    error, estimator and flag equal the table's: one phi per sweep point in both tables. With
+    ``eta``, eta is measured on those realisations solved again
+    (:func:`~isostatic.experiments.eta_relation.stored_eta`), and a sequential row also gets the
+    readings of ``<theta>`` and of the force-carrying fractions from those solves.
 
-    ``<theta>``: where :data:`LATTICE_ANGLE_WINDOW` keeps every bond ((0, 90): the diagonal
-    lattice) the window mean is the mean over all contacts, i.e. the other rows' reading for
-    equal radii, so the row reads ``<theta>`` by ``theta_reading`` like the rhombic rows and
+    ``<theta>``: a sequential row, and a lattice whose :data:`LATTICE_ANGLE_WINDOW` keeps every
+    bond ((0, 90): the diagonal lattice, where the window mean is the mean over all contacts,
+    the other rows' reading for equal radii), reads ``<theta>`` by ``theta_reading`` and
     enters the phi-vs-``<theta>`` fits. A kagome window keeps the inclined bonds only (it
     drops the horizontal bonds, or the vertical struts with their central chain), a rule no
     other row follows; the row then gives the table's windowed ``<theta>``
@@ -331,8 +282,10 @@ def lattice_point_row(
     ----------
     label : str
         The sweep point's id (names the table's bootstrap generators).
+    family : {"sequential", "lattice"}
     kind : str
-        Lattice kind (a key of :data:`LATTICE_ANGLE_WINDOW`).
+        The angle table's row type: the dispersity, or the lattice kind (a key of
+        :data:`LATTICE_ANGLE_WINDOW`).
     networks : sequence of ContactNetwork
         The point's packs as built.
     arrays, attrs : mapping
@@ -342,11 +295,11 @@ def lattice_point_row(
         The settings the store was made with (for eta's solves).
     seed : int
         Config seed of ``<theta>``'s and eta's bootstraps (``derive_rng(seed, "relation",
-        "lattice", label, ...)``).
+        family, label, ...)``).
     pack_ids : sequence of int, optional
         Builder's pack index of each network.
     theta_reading : str
-        As :func:`relation_row` (diagonal lattice only).
+        As :func:`relation_row`.
     n_resamples : int
         Resamples over packs of ``<theta>`` and eta (phi keeps the table's).
     eta : EtaSettings, optional
@@ -354,7 +307,6 @@ def lattice_point_row(
     Returns
     -------
     RelationRow
-        Family ``"lattice"``.
 
     Raises
     ------
@@ -362,30 +314,35 @@ def lattice_point_row(
         The store has no multi-depth profiles of at least 2 packs (no headline phi).
     """
     rows, phi = _stored_phi(label, kind, networks, arrays, attrs, pack_ids)
-    identity = ("relation", "lattice", label)
-    lo, hi = LATTICE_ANGLE_WINDOW[kind]
-    in_fit = (lo, hi) == (0.0, 90.0)
-    if in_fit:
-        per_pack = np.array([_theta_of(n, theta_reading) for n in networks])
-        reading, note = theta_reading, ""
-    else:
+    identity = ("relation", family, label)
+    in_fit, reading, note = True, theta_reading, ""
+    if family == "lattice" and LATTICE_ANGLE_WINDOW[kind] != (0.0, 90.0):
+        lo, hi = LATTICE_ANGLE_WINDOW[kind]
         per_pack, reading = lattice_pack_angles(networks, kind), LATTICE_THETA_READING
+        in_fit = False
         note = (
             f"<theta> of the bonds in ({lo:g}, {hi:g}) deg (the angle table's window): not the "
             "other rows' reading, so not in the phi-vs-<theta> fits"
         )
+    else:
+        per_pack = np.array([_theta_of(n, theta_reading) for n in networks])
     theta = bootstrap(
         lambda u: float(np.nanmean(per_pack[u])), len(networks), n_resamples=n_resamples,
         rng=derive_rng(seed, *identity, "theta_bootstrap"),
     )  # fmt: skip
-    measured = None
+    measured = readings = None
     if eta is not None:
-        measured, _ = stored_eta(
+        measured, responses = stored_eta(
             networks, arrays, rows, response, eta, pack_ids=pack_ids, seed=seed,
             identity=identity, n_resamples=n_resamples,
         )  # fmt: skip
+        if family == "sequential":
+            readings = readings_of_responses(
+                networks, responses, rng=derive_rng(seed, *identity, "angle_readings"),
+                n_resamples=n_resamples,
+            )  # fmt: skip
     name, _, _, resolved, _ = headline_phi(phi)
-    return RelationRow(label, "lattice", theta, reading, phi, name, resolved, measured, None,
+    return RelationRow(label, family, theta, reading, phi, name, resolved, measured, readings,
                        in_fit, note)  # fmt: skip
 
 
@@ -584,23 +541,17 @@ def relation_row_task(
     ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
     swap; ``sequential``: the ``networks`` and, for a sweep point with a response store
-    (:func:`sequential_point_row`), the entries of a ``lattice`` spec; ``lattice`` (a lattice
+    (:func:`sweep_point_row`), the entries of a ``lattice`` spec; ``lattice`` (a lattice
     sweep point,
-    :func:`lattice_point_row`): ``kind``, ``networks``, ``pack_ids``, the response store's
+    :func:`sweep_point_row`): ``kind``, ``networks``, ``pack_ids``, the response store's
     ``arrays`` and ``attrs`` and its ``response`` settings. With ``eta`` (and the family in
     ``eta.families``) the row also measures eta on the same realisations (:func:`relation_row`).
     """
     family = spec["family"]
     eta = eta if eta is not None and family in eta.families else None
-    if family == "lattice":
-        return lattice_point_row(
-            spec["label"], spec["kind"], spec["networks"], spec["arrays"], spec["attrs"],
-            spec["response"], seed=seed, pack_ids=spec["pack_ids"], theta_reading=theta_reading,
-            n_resamples=n_resamples, eta=eta,
-        )  # fmt: skip
-    if family == "sequential" and "arrays" in spec:
-        return sequential_point_row(
-            spec["label"], spec["kind"], spec["networks"], spec["arrays"], spec["attrs"],
+    if "arrays" in spec:  # a sweep point with its response store
+        return sweep_point_row(
+            spec["label"], family, spec["kind"], spec["networks"], spec["arrays"], spec["attrs"],
             spec["response"], seed=seed, pack_ids=spec["pack_ids"], theta_reading=theta_reading,
             n_resamples=n_resamples, eta=eta,
         )  # fmt: skip
@@ -632,7 +583,7 @@ def relation_specs(
     """The row specs of the study: rhombic lattices, the lattice sweep points (``lattices``:
     label to the ``lattice`` spec entries of :func:`relation_row_task`), swapped packs, the
     sweep's sequential packs (``stored``: label to the same entries for the sequential points
-    whose response stores give their phi, :func:`sequential_point_row`)."""
+    whose response stores give their phi, :func:`sweep_point_row`)."""
     if settings.swap_targets and settings.swap_base not in sequential:
         raise InvalidArgumentError(
             f"relation.swap_base = {settings.swap_base!r} is not one of the sequential "
@@ -694,10 +645,10 @@ def relation_rows(
     lattices : mapping of label to mapping, optional
         The lattice sweep points: per point id, ``kind``, ``networks``, ``pack_ids``, the
         response store's ``arrays`` and ``attrs`` and the ``response`` settings it was made
-        with (:func:`lattice_point_row`).
+        with (:func:`sweep_point_row`).
     stored : mapping of label to mapping, optional
         The same entries for sequential points of ``sequential`` whose phi comes from their
-        response store (:func:`sequential_point_row`); the others are solved here.
+        response store (:func:`sweep_point_row`); the others are solved here.
 
     Returns
     -------

@@ -97,7 +97,7 @@ def relation_job(
     also eta_json, eta_table, eta_figure: the null-stress law at every row). ``paper`` maps row
     labels to the paper's ``(<theta>, error)`` for the readings' comparison.
     ``lattice_stores``: ``(point, ensemble store, response store)`` of each lattice sweep point
-    whose row is added (:func:`~isostatic.experiments.relation_study.lattice_point_row`), its
+    whose row is added (:func:`~isostatic.experiments.relation_study.sweep_point_row`), its
     response store made with ``lattice_response``; ``sequential_responses`` the same for the
     sequential points whose phi comes from their response store (made with ``response``)."""
     with job_logger(log_path) as log:
