@@ -33,6 +33,7 @@ from isostatic.experiments.light_cones import error_unit, pack_light_cone, pack_
 from isostatic.experiments.phi_estimators import (
     PhiEstimates,
     compare_phi_estimators,
+    estimator_error,
     headline_phi,
     packs_for_resolution,
 )
@@ -311,7 +312,7 @@ def light_cone_fit(
                             n_bootstrap=0, central_window=window, statistic=statistic)  # fmt: skip
     e = est.estimates[name]
     return dataclasses.replace(
-        base, phi_error=float(np.hypot(e.error, est.resolution[name])),
+        base, phi_error=estimator_error(est, name)[0],
         bootstrap_std=float(e.error), single_peak_fraction=math.nan,
         n_bootstrap=HEADLINE_RESAMPLES,
     )  # fmt: skip
@@ -566,7 +567,7 @@ def _estimate_columns(prefix: str, est: PhiEstimates, name: str) -> dict[str, An
     e = est.estimates[name]
     return {
         f"{prefix}_deg": float(e.estimate),
-        f"{prefix}_err_deg": float(np.hypot(e.error, est.resolution[name])),
+        f"{prefix}_err_deg": estimator_error(est, name)[0],
         f"{prefix}_status": est.status[name],
     }
 
@@ -600,7 +601,7 @@ def _phi_columns(responses, attrs, rows, seed, kind) -> dict[str, Any]:
         **_estimate_columns("phi_median", est, "median_profile_peak"),
         **_depth_columns(None, median_depths),
         "phi_depths_deg": float(fit.estimate),
-        "phi_depths_err_deg": float(np.hypot(fit.error, est.resolution["depth_fit"])),
+        "phi_depths_err_deg": estimator_error(est, "depth_fit")[0],
         "phi_depths_chi2_dof": est.extra.get("depth_fit_chi2_dof", math.nan),
         "phi_depths_used": " ".join(f"{d:g}" for d in used),
     }  # fmt: skip
@@ -863,13 +864,12 @@ def response_map(
     statistic = "median" if dominated else "mean"
     fit = depth_cone_fit(responses, attrs, seed, point_type(point), statistic=statistic,
                          rows=rows)  # fmt: skip
-    est = phi_estimates(responses, attrs, rows, seed, point_type(point))
-    if fit is not None and statistic == "mean" and est is not None:
+    mean_fit = fit is not None and statistic == "mean"
+    est = phi_estimates(responses, attrs, rows, seed, point_type(point)) if mean_fit else None
+    if est is not None:
         # The mean map's cone is the table's depth_fit: print the table's error (its 200 pack
         # resamples and bin resolution), not a second bootstrap of the same estimator.
-        e = est.estimates["depth_fit"]
-        error = float(np.hypot(e.error, est.resolution["depth_fit"]))
-        fit = dataclasses.replace(fit, phi_error=error)
+        fit = dataclasses.replace(fit, phi_error=estimator_error(est, "depth_fit")[0])
     used = fit.depths[fit.used] if fit is not None else None
     return ResponseMap(
         depth_profiles=np.asarray(responses["depth_profiles"])[rows], statistic=statistic,

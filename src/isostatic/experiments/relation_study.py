@@ -414,8 +414,7 @@ def swapped_ensemble(
 def _with_resolution(phi: PhiEstimates, name: str) -> BootstrapEstimate:
     """One estimator's phi with the error the tables give it: the bootstrap over packs and the
     bin resolution in quadrature (the replicates stay those of the bootstrap)."""
-    e = phi.estimates[name]
-    return dataclasses.replace(e, error=float(np.hypot(e.error, phi.resolution[name])))
+    return dataclasses.replace(phi.estimates[name], error=estimator_error(phi, name)[0])
 
 
 def resolved_rows(

@@ -92,18 +92,18 @@ def relation_job(
     lattice_response: ResponseSettings | None = None,
     sequential_responses: Sequence[tuple[SweepPoint, str, str]] = (),
 ) -> RelationStudy:
-    """Read the ensembles, run the study (one task per row, mapped over ``threads`` workers or
-    the ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure; with ``eta``
-    also eta_json, eta_table, eta_figure: the null-stress law at every row). ``paper`` maps row
-    labels to the paper's ``(<theta>, error)`` for the readings' comparison.
+    """Read the ensembles, run the study (one task per row over ``threads`` workers or the
+    ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure; with ``eta`` also
+    eta_json, eta_table, eta_figure). ``paper``: row label to the paper's ``(<theta>, error)``.
     ``lattice_stores``: ``(point, ensemble store, response store)`` of each lattice sweep point
     whose row is added (:func:`~isostatic.experiments.relation_study.sweep_point_row`), its
     response store made with ``lattice_response``; ``sequential_responses`` the same for the
     sequential points whose phi comes from their response store (made with ``response``)."""
     with job_logger(log_path) as log:
-        sequential = {label: read_ensemble(path) for label, path in sequential_stores.items()}
         lattices = _stored_points(lattice_stores, lattice_response)
-        stored = _stored_points(sequential_responses, response)
+        stored = _stored_points(sequential_responses, response)  # their packs are read once
+        sequential = {label: stored[label]["networks"] if label in stored else read_ensemble(path)
+                      for label, path in sequential_stores.items()}  # fmt: skip
         log.info("relation: %d sequential and %d lattice sweep points read; %d rhombic and %d "
                  "swapped rows to build", len(sequential), len(lattices),
                  len(settings.bond_angles), len(settings.swap_targets))  # fmt: skip
