@@ -126,7 +126,8 @@ def test_plot_light_cone_says_unresolved_and_prints_the_headline():
                      x_right=5.5, bootstrap_std=14.0, resolution=0.5, status="two_peaks",
                      single_peak_fraction=0.0, n_realisations=30, n_bootstrap=10)  # fmt: skip
     ax = plot_light_cone(x, mean, sem, 5.0, wide, max_error=3.0,
-                         headline=("trimmed_mean_profile_peak", 29.2, 9.4, False))  # fmt: skip
+                         headline={"estimator": "trimmed_mean_profile_peak", "phi_deg": 29.2,
+                                   "phi_err_deg": 9.4, "resolved": False})  # fmt: skip
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert not any("fitted peaks" in lab for lab in labels), labels
     assert any(lab.startswith("largest excursions (unresolved: error > 3 deg)") for lab in labels)
@@ -136,7 +137,8 @@ def test_plot_light_cone_says_unresolved_and_prints_the_headline():
     # A resolved cone keeps its name; a resolved headline carries no flag.
     narrow = dataclasses.replace(wide, phi_error=2.0)
     ax = plot_light_cone(x, mean, sem, 5.0, narrow, max_error=3.0,
-                         headline=("depth_fit", 40.0, 1.5, True))  # fmt: skip
+                         headline={"estimator": "depth_fit", "phi_deg": 40.0,
+                                   "phi_err_deg": 1.5, "resolved": True})  # fmt: skip
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any(lab.startswith("fitted peaks") for lab in labels), labels
     assert "headline: $\\phi$ = 40.0 $\\pm$ 1.5 deg\n(depth_fit)" in labels, labels

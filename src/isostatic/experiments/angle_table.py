@@ -152,9 +152,11 @@ def phi_label(
         name = PHI_ESTIMATOR.replace("mean", statistic)
         return name if depth is None else f"depth-{depth:g} {name}"
     if estimator == DEPTH_FIT_ESTIMATOR:
-        used = [float(d) for d in (depths if depths is not None else [])]
-        span = f", depths {min(used):g}-{max(used):g}" if len(set(used)) > 1 else ""
-        span = f", depth {used[0]:g}" if len(set(used)) == 1 else span
+        used = sorted({float(d) for d in (depths if depths is not None else [])})
+        if len(used) > 1:
+            span = f", depths {used[0]:g}-{used[-1]:g}"
+        else:
+            span = f", depth {used[0]:g}" if used else ""
         return f"{DEPTH_FIT_ESTIMATOR}, {statistic} profile{span}"
     raise ValueError(f"unknown phi estimator {estimator!r}")
 

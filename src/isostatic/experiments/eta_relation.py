@@ -9,9 +9,9 @@ measures eta two ways, each with the code path of the null-stress study:
 ``point``
     The point loads of the row's own light-cone measurement (:func:`phi_and_eta` keeps the
     contact forces that :func:`~isostatic.experiments.phi_estimators.ensemble_phi_estimates`
-    solves: the same realisations, no second solve; a lattice sweep point's phi comes from its
-    response store, whose realisations :func:`stored_eta` solves again with the forces kept):
-    their stress, coarse-grained with the disk
+    solves: the same realisations, no second solve; a sweep point's phi comes from its response
+    store, whose realisations :func:`stored_eta` solves again with the forces kept): their
+    stress, coarse-grained with the disk
     of radius ``w_ratio``, is pooled over packs on the two symmetry lines x = 0 and x = W/2
     below the source (where the mean sigma_xy vanishes by the left-right symmetry of the
     ensemble, :func:`~isostatic.experiments.stress_ratios.symmetry_lines`), and eta is the ratio

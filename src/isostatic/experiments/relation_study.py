@@ -11,7 +11,9 @@ bootstrapped over its packs. Families:
   one) enters the phi-vs-``<theta>`` fit (:data:`LATTICE_ANGLE_WINDOW`: a kagome lattice's
   ``<theta>`` is the mean over the bonds inside a window chosen by angle, not the other rows'
   reading);
-* the sequential packs of the sweep (``<theta>`` 40-46 degrees only, the paper's table).
+* the sequential sweep points (``<theta>`` 40-46 degrees only, the paper's table): with their
+  response stores, their phi is the angle table's too (:func:`sweep_point_row`); otherwise
+  the row solves its own forcings (:func:`relation_row`).
 
 :func:`relation_study` fits ``phi = a + b <theta>`` once per phi estimator (the conclusion must
 not hang on the choice), each over the rows where that estimator is resolved
@@ -192,7 +194,7 @@ def relation_row(
     n_resamples : int
     eta : EtaSettings, optional
         Also measure eta = sigma_xx / sigma_yy on the same solves
-        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`), and the readings of `<theta>`
+        (:func:`~isostatic.experiments.eta_relation.phi_and_eta`), and the readings of `<theta>`.
 
     Returns
     -------
@@ -539,11 +541,10 @@ def relation_row_task(
 
     ``spec`` holds ``label``, ``family`` and, by family: ``rhombic``: ``bond_angle``, ``beta``,
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
-    swap; ``sequential``: the ``networks`` and, for a sweep point with a response store
-    (:func:`sweep_point_row`), the entries of a ``lattice`` spec; ``lattice`` (a lattice
-    sweep point,
-    :func:`sweep_point_row`): ``kind``, ``networks``, ``pack_ids``, the response store's
-    ``arrays`` and ``attrs`` and its ``response`` settings. With ``eta`` (and the family in
+    swap; ``lattice`` (a lattice sweep point, :func:`sweep_point_row`): ``kind``,
+    ``networks``, ``pack_ids``, the response store's ``arrays`` and ``attrs`` and its
+    ``response`` settings; ``sequential``: the ``networks`` and, for a sweep point read with
+    its response store, the entries of a ``lattice`` spec. With ``eta`` (and the family in
     ``eta.families``) the row also measures eta on the same realisations (:func:`relation_row`).
     """
     family = spec["family"]

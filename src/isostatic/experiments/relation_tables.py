@@ -161,8 +161,10 @@ def eta_document(study: EtaStudy) -> dict:
         "error_unit": "packs",
         "fits": {k: (None if f is None else f.to_dict()) for k, f in study.fits.items()},
         "fit_failures": dict(study.failures),
-        "fit_rows": "rows whose headline phi is resolved (lattice sweep points included: their "
-                    "phi is the angle table's headline, their eta from its realisations)",
+        "fit_rows": "per method, the rows whose headline phi is resolved and whose eta by that "
+                    "method is measured (eta_measured: positive in >= 95 % of the pack "
+                    "resamples, error below the value); a sweep point's phi is the angle "
+                    "table's headline, its eta from the same realisations",
         "holds": law_summary(study),
         "rows": list(study.records),
     }  # fmt: skip

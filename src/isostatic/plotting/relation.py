@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -221,10 +220,9 @@ def plot_sqrt_eta_vs_tan_phi(
         ax.errorbar(t[ok], y[ok], xerr=te[ok], yerr=ye[ok], fmt=marker, color=colour, ms=5,
                     capsize=2, label=what)  # fmt: skip
         if open_.any():
+            label = f"{what}, not fitted (phi unresolved or eta not measured)"
             ax.errorbar(t[open_], y[open_], xerr=te[open_], yerr=ye[open_], fmt=marker,
-                        mfc="none", color=colour, alpha=0.6, ms=5, capsize=2,
-                        label=f"{what}, not fitted (phi unresolved or eta not measured)",
-                        )  # fmt: skip
+                        mfc="none", color=colour, alpha=0.6, ms=5, capsize=2, label=label)
     for r in records:  # the lattice sweep points, named (their kind) beside the point loads
         t, y = r["tan_phi"], r["sqrt_eta_point"]
         if r.get("family") == "lattice" and np.isfinite(t) and np.isfinite(y):
@@ -281,7 +279,8 @@ def plot_relation_study(
 
 
 def plot_eta_study(
-    records: Sequence[Mapping], fits: Mapping[str, Any], *, ax: Axes | None = None
+    records: Sequence[Mapping], fits: Mapping[str, RelationFit | None], *,
+    ax: Axes | None = None,
 ) -> Axes:
     """:func:`plot_sqrt_eta_vs_tan_phi` of the rows of
     :func:`~isostatic.experiments.relation_tables.eta_document`, its phi axis named by the

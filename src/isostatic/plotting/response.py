@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -128,7 +128,7 @@ def plot_light_cone(
     estimator: str | None = None,
     error_unit: str | None = None,
     max_error: float | None = None,
-    headline: tuple[str, float, float, bool] | None = None,
+    headline: Mapping[str, Any] | None = None,
     ax: Axes | None = None,
 ) -> Axes:
     """:func:`plot_profile` with the fitted peaks of a light-cone fit.
@@ -151,10 +151,11 @@ def plot_light_cone(
     max_error : float, optional
         A cone whose ``phi_error`` (degrees) exceeds this is not a resolved cone: its lines are
         labelled as the profile's largest excursions, "unresolved", not as fitted peaks.
-    headline : (estimator, phi, phi_error, resolved), optional
-        The table's headline phi (degrees) and the estimator its rule chose, added to the
-        legend (with "unresolved" when ``resolved`` is false), so the figure states the number
-        the table reports beside the paper's estimator it draws.
+    headline : mapping, optional
+        The table's headline phi: ``estimator``, ``phi_deg``, ``phi_err_deg`` (degrees) and
+        ``resolved`` (as :func:`~isostatic.experiments.angle_table.light_cone_with_headline`
+        gives it), added to the legend (with "unresolved" when not resolved), so the figure
+        states the number the table reports beside the paper's estimator it draws.
     """
     # The estimator and the error unit on a second line: one line overflows the axes.
     parts = [p for p in (estimator, f"error over {error_unit}" if error_unit else "") if p]
@@ -176,8 +177,8 @@ def plot_light_cone(
         paper_angle=paper_phi, title=title, ax=ax,
     )  # fmt: skip
     if headline is not None:
-        name, phi, err, resolved = headline
-        flag = "" if resolved else ", unresolved"
+        name, phi, err = headline["estimator"], headline["phi_deg"], headline["phi_err_deg"]
+        flag = "" if headline["resolved"] else ", unresolved"
         ax.plot([], [], " ", label=f"headline: $\\phi$ = {phi:.1f} $\\pm$ {err:.1f} deg{flag}"
                                    f"\n({name})")  # fmt: skip
         # Five entries do not fit above the curve: the legend goes below the axes, and the head

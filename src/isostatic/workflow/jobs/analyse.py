@@ -97,7 +97,7 @@ def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> Non
         arrays["bin_centres"], mean, sem, depth, cone,
         title=f"{point.id}: response at depth {depth:g} diameters",
         paper_phi=paper[2], estimator=estimator, error_unit=unit,
-        max_error=RESOLVED_ERROR_DEG, headline=headline and tuple(headline.values()),
+        max_error=RESOLVED_ERROR_DEG, headline=headline,
     )  # fmt: skip
     save_figure(ax.figure, png_path)
     record = {
