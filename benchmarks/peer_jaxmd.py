@@ -4,7 +4,7 @@ Run as ``taskset -c 1 python benchmarks/peer_jaxmd.py [--sizes 256 ... 8192] [--
 [--protocol-packs K]] [--check 256 1024]`` after ``pip install -e ".[benchmarks]"``. One
 minimisation (``--sizes``) goes to ``benchmarks/results/peer_jaxmd.json``; the whole protocol
 (``--protocol``, seeds ``SeedSequence([2012, N, k])``, k < K) and the check of the jitted path
-(``--check``) to ``benchmarks/results/peer_jaxmd_protocol.json``.
+(``--check``) to ``benchmarks/results/peer_jaxmd_protocol.json`` (``--out`` names another file).
 
 Same problem for both minimisers:
 
@@ -461,6 +461,9 @@ def main() -> None:
     parser.add_argument("--protocol-packs", type=int, default=1, help="seeds k = 0..K-1 per N")
     parser.add_argument("--check", type=int, nargs="*", default=[], help="check_rebuilt_path N")
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument(
+        "--out", default="peer_jaxmd_protocol.json", help="file under benchmarks/results"
+    )
     args = parser.parse_args()
     import jax
     import jax_md
@@ -491,7 +494,7 @@ def main() -> None:
         ).stdout.strip()
         checks = [r for n in args.check for r in check_rebuilt_path(n)]
         rows = []
-        out = results / "peer_jaxmd_protocol.json"
+        out = results / args.out
 
         def write() -> None:
             doc = dict(benchmark="peer_jaxmd_protocol", **common, commit=commit)
