@@ -1,4 +1,4 @@
-"""How far FIRE converges: the force floor of one version of the kernel (issue 16; benchmarks/README.md).
+"""How far FIRE converges: the force floor of one version of the kernel (benchmarks/README.md).
 
 Run as ``python benchmarks/bench_fire_floor.py FIRE_FILE [N] [PHI]`` with FIRE_FILE a copy of
 ``src/isostatic/packs/_fire.py`` at the commit under test (``git show c8eb648:src/isostatic/

@@ -15,7 +15,7 @@ import grimp
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 LAYERS = [
     ("workflow", ["isostatic.workflow.jobs", "isostatic.workflow"]),
@@ -82,7 +82,9 @@ def main() -> Path:
     ax.set_xlim(-5.5, 4.8)
     ax.set_ylim(-3.8, 0.6)
     ax.axis("off")
-    ax.set_title("isostatic: layers and the imports between subpackages (arrow: importer -> imported)")
+    ax.set_title(
+        "isostatic: layers and the imports between subpackages (arrow: importer -> imported)"
+    )
     out = Path(__file__).with_name("architecture.png")
     fig.savefig(out, dpi=110, bbox_inches="tight")
     return out

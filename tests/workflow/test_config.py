@@ -468,7 +468,8 @@ def test_studies_default_to_none_and_name_their_points():
             _with_studies(
                 ["relation"], relation={"lattice_points": ["sequential/bidisperse_alpha1.4_N64"]}
             ),
-            "relation.lattice_points[0] = 'sequential/bidisperse_alpha1.4_N64': not a lattice point",
+            "relation.lattice_points[0] = 'sequential/bidisperse_alpha1.4_N64': "
+            "not a lattice point",
         ),
         (_with_studies(["annealing"]), "annealing.points = []: study 'annealing' is in studies"),
         (_with_studies(["noise"]), "studies[0] = 'noise': must be one of null_stress"),
