@@ -21,6 +21,22 @@ def test_job_logger_writes_appends_and_closes(tmp_path):
     assert name not in logging.Logger.manager.loggerDict  # nothing left behind
 
 
+def test_a_job_body_writes_through_its_scripts_handler(tmp_path):
+    # The script opens the rule log (logged_job) and the job body opens it again by path: one
+    # handler, so every line is written once, in order, and the file is closed at the end.
+    path = tmp_path / "rule.log"
+    with job_logger(path) as outer:
+        outer.info("started")
+        with job_logger(str(path)) as inner:
+            assert inner is outer and len(outer.handlers) == 1
+            inner.info("working")
+        outer.info("finished")
+    with job_logger(path) as again:
+        assert again is not outer
+    lines = path.read_text().splitlines()
+    assert [line.split(" INFO ")[1] for line in lines] == ["started", "working", "finished"]
+
+
 def test_job_logger_passes_a_logger_through_and_propagates_without_a_file(caplog):
     given = logging.getLogger("isostatic.test.given")
     with job_logger(given) as logger:

@@ -11,6 +11,10 @@ from pathlib import Path
 
 __all__ = ["job_logger", "logged_job"]
 
+# The loggers open in this process, by the absolute path of their file: a job body that opens
+# the log its script already opened (logged_job) writes through the same handler.
+_OPEN: dict[str, logging.Logger] = {}
+
 
 @contextlib.contextmanager
 def job_logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[logging.Logger]:
@@ -20,8 +24,9 @@ def job_logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[loggi
     ----------
     log : path, Logger or None
         A path: the file is appended to (its folder created), the logger does not propagate,
-        and the file is closed when the block ends. A Logger: used as it is. None: no file;
-        records propagate to the root logger.
+        and the file is closed when the block ends; a path already open in an enclosing block
+        yields that block's logger. A Logger: used as it is. None: no file; records propagate
+        to the root logger.
 
     Yields
     ------
@@ -29,6 +34,10 @@ def job_logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[loggi
     """
     if isinstance(log, logging.Logger):
         yield log
+        return
+    key = os.path.abspath(log) if log is not None else None
+    if key in _OPEN:
+        yield _OPEN[key]
         return
     # A unique name per job: two jobs in one process never share handlers.
     logger = logging.getLogger(f"isostatic.job.{uuid.uuid4().hex}")
@@ -40,9 +49,11 @@ def job_logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[loggi
         handler = logging.FileHandler(log, mode="a", encoding="utf-8")
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
         logger.addHandler(handler)
+        _OPEN[key] = logger
     try:
         yield logger
     finally:
+        _OPEN.pop(key, None)
         if handler is not None:
             logger.removeHandler(handler)
             handler.close()
