@@ -4,6 +4,7 @@ worker-count invariance, failure bookkeeping, and the analysis on tiny synthetic
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 
@@ -244,8 +245,9 @@ def test_job_fails_above_the_failure_rate_and_writes_nothing(tmp_path):
     assert not out.exists()
 
 
-def synthetic_response_store(path, phi_deg, depth=5.0, r=60, seed=0, point_id="p"):
-    """G_y profiles with two Gaussian peaks at +-depth tan(phi), plus noise."""
+def synthetic_response_store(path, phi_deg, depth=5.0, r=60, seed=0, point_id="p", extra=None):
+    """G_y profiles with two Gaussian peaks at +-depth tan(phi), plus noise (and ``extra``
+    arrays)."""
     rng = np.random.default_rng(seed)
     x = np.arange(-10.0, 10.01, 0.5)
     x0 = depth * math.tan(math.radians(phi_deg))
@@ -254,7 +256,7 @@ def synthetic_response_store(path, phi_deg, depth=5.0, r=60, seed=0, point_id="p
     prof[:, :, 1] = base + 0.05 * rng.standard_normal((r, x.size))
     edges = np.concatenate([x - 0.25, [x[-1] + 0.25]])
     arrays = {"profiles": prof, "bin_centres": x, "bin_edges": edges,
-              "pack_index": np.repeat(np.arange(r // 10), 10)}  # fmt: skip
+              "pack_index": np.repeat(np.arange(r // 10), 10), **(extra or {})}  # fmt: skip
     attrs = {"depth": depth, "bin_width": 0.5, "point_id": point_id, "config_seed": 3,
              "n_failed": 0, "skipped": ""}  # fmt: skip
     return write_arrays(path, arrays, attrs, schema="isostatic.responses")
@@ -313,7 +315,8 @@ def test_light_cone_and_noise_figures_from_synthetic_stores(tmp_path):
     )
     point = point_by_id(config, "sequential/bidisperse_alpha1.4_N80")
     store = synthetic_response_store(tmp_path / "r.zarr", 40.0, point_id=point.id)
-    light_cone_job(point, store, tmp_path / "lc.png", tmp_path / "lc.json")
+    ens = ensemble_store(tmp_path, [small_pack(seed=s) for s in range(6)])
+    light_cone_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
     fit = json.loads((tmp_path / "lc.json").read_text())
     assert fit["fit"]["status"] == "two_peaks" and abs(fit["fit"]["phi"] - 40.0) < 2.0
     # The figure's angle is the table's headline estimator, its error over packs.
@@ -328,6 +331,31 @@ def test_light_cone_and_noise_figures_from_synthetic_stores(tmp_path):
     # The slope is noise_slope's: weighted, with an error, and the JSON says so.
     assert 0 < curve["log_log_slope_err"] < 0.2
     assert "noise_slope" in json.loads((tmp_path / "n.json").read_text())["slope_estimator"]
+
+
+def test_light_cone_figure_prints_the_angle_tables_phi_on_a_forcing_window(tmp_path):
+    # Packs that name a forcing window (as the open-line kagome lattice does): the figure and
+    # its JSON analyse the forcings inside it, as the angle table does, and print its headline.
+    config = validate_config(
+        {"seed": 3, "sweep": {"sequential": {"bidisperse_alpha": [1.4], "n_beads": [80]}}}
+    )
+    point = point_by_id(config, "sequential/bidisperse_alpha1.4_N80")
+    nets = [small_pack(seed=s) for s in range(6)]
+    nets = [dataclasses.replace(n, info={**n.info, "forcing_x_range": [0.0, 5.0]}) for n in nets]
+    ens = ensemble_store(tmp_path, nets)
+    x = np.random.default_rng(4).uniform(0.0, 9.0, 60)
+    store = synthetic_response_store(tmp_path / "r.zarr", 40.0, point_id=point.id,
+                                     extra={"forcing_position": np.column_stack([x, 0 * x])})
+    light_cone_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
+    fit = json.loads((tmp_path / "lc.json").read_text())
+    (row,) = angle_table_job([point], [ens], [store], tmp_path / "t.csv", tmp_path / "t.md")
+    inside = int(np.count_nonzero(x <= 5.0))
+    assert fit["n_realisations"] == row["realisations"] == inside < 60
+    assert fit["n_stored_realisations"] == 60
+    # The figure's cone is the table's paper-estimator column, value and error.
+    assert fit["fit"]["phi"] == pytest.approx(row["phi_deg"], rel=1e-12)
+    assert fit["fit"]["phi_error"] == pytest.approx(row["phi_err_deg"], rel=1e-12)
+    assert fit["phi_estimator"] == row["phi_estimator"]
 
 
 def test_response_map_job_reads_depth_profiles_and_refuses_a_store_without(tmp_path):

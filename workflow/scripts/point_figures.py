@@ -8,7 +8,9 @@ from isostatic.workflow.logs import logged_job
 def main(sm) -> None:
     point = SweepPoint(**sm.params.point)
     with logged_job(sm.log[0], f"point_figures {point.id}"):
-        light_cone_job(point, sm.input.responses, sm.output.light_cone, sm.output.fit)
+        light_cone_job(
+            point, sm.input.ensemble, sm.input.responses, sm.output.light_cone, sm.output.fit
+        )
         response_map_job(point, sm.input.ensemble, sm.input.responses, sm.output.response_map)
 
 

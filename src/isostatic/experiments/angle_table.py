@@ -54,6 +54,7 @@ __all__ = [
     "PAPER_VALUES",
     "PHI_ESTIMATOR",
     "TABLE_COLUMNS",
+    "LightConeFigure",
     "ResponseMap",
     "angle_table_markdown",
     "angle_table_row",
@@ -61,6 +62,7 @@ __all__ = [
     "depth_cone_fit",
     "force_carrying_summary",
     "lattice_pack_angles",
+    "light_cone_figure",
     "light_cone_fit",
     "noise_curve",
     "noise_slopes",
@@ -320,20 +322,67 @@ def light_cone_fit(
     )  # fmt: skip
 
 
-def light_cone_with_headline(
-    responses: Mapping[str, Any], attrs: Mapping[str, Any], seed: int, kind: str = ""
-) -> tuple[LightCone | None, dict[str, Any] | None]:
-    """The light-cone figure's numbers over all realisations: :func:`light_cone_fit` and the
-    headline of the same estimates (``{"estimator", "phi_deg", "phi_err_deg", "resolved"}``,
-    :func:`~isostatic.experiments.phi_estimators.headline_phi`; None without pack estimates)."""
-    attrs = {"point_id": "", **attrs}  # as light_cone_fit reads them (the same resamples)
-    n = np.asarray(responses["profiles"]).shape[0]
-    est = phi_estimates(responses, attrs, np.ones(n, bool), seed, kind) if n >= 2 else None
-    cone = light_cone_fit(responses, attrs, seed, kind, estimates=est)
-    if est is None:
-        return cone, None
+@dataclasses.dataclass(frozen=True, eq=False)
+class LightConeFigure:
+    """What the light-cone figure of one sweep point draws, over the realisations the angle
+    table analyses (:func:`usable_rows`).
+
+    Attributes
+    ----------
+    mean, sem : ndarray, shape (nbins,)
+        Mean G_y profile at the responses' depth and its standard error over realisations.
+    cone : LightCone or None
+        :func:`light_cone_fit` of the same rows (None for fewer than 2).
+    headline : dict or None
+        ``{"estimator", "phi_deg", "phi_err_deg", "resolved"}`` of the table's headline rule
+        (:func:`~isostatic.experiments.phi_estimators.headline_phi`; None without pack
+        estimates).
+    n_analysed, n_stored : int
+        Realisations analysed and stored (fewer analysed on the open-line kagome lattice).
+    estimator : str
+        :func:`phi_label` of the cone.
+    error_unit : str
+        Resampling unit of the errors.
+    """
+
+    mean: np.ndarray
+    sem: np.ndarray
+    cone: LightCone | None
+    headline: dict[str, Any] | None
+    n_analysed: int
+    n_stored: int
+    estimator: str
+    error_unit: str
+
+
+def light_cone_figure(
+    point: Any,
+    networks: Sequence[ContactNetwork],
+    responses: Mapping[str, Any],
+    attrs: Mapping[str, Any],
+    *,
+    seed: int,
+    pack_ids: Sequence[int] | None = None,
+) -> LightConeFigure:
+    """The light-cone figure of one sweep point: the mean profile at ``attrs["depth"]``, the
+    cone of :data:`PHI_ESTIMATOR` and the headline phi, all of the angle table's rows and
+    resamples, so that the figure prints the table's numbers (arguments as
+    :func:`response_map`)."""
+    from isostatic.experiments.hard_top import mean_profile
+
+    attrs = {"point_id": point.id, **attrs}
+    kind = point_type(point)
+    rows = usable_rows(responses, networks, pack_ids)
+    est = phi_estimates(responses, attrs, rows, seed, kind) if rows.sum() >= 2 else None
+    cone = light_cone_fit(responses, attrs, seed, kind, rows=rows, estimates=est)
     keys = ("estimator", "phi_deg", "phi_err_deg", "resolved")
-    return cone, dict(zip(keys, headline_phi(est)[:4], strict=True))
+    headline = None if est is None else dict(zip(keys, headline_phi(est)[:4], strict=True))
+    mean, sem = mean_profile(np.asarray(responses["profiles"])[rows])
+    return LightConeFigure(
+        mean=mean, sem=sem, cone=cone, headline=headline, n_analysed=int(rows.sum()),
+        n_stored=int(rows.size), estimator=phi_label(PHI_ESTIMATOR, depth=float(attrs["depth"])),
+        error_unit=error_unit(_pack_index(responses, rows)),
+    )  # fmt: skip
 
 
 def depth_cone_fit(

@@ -153,7 +153,7 @@ def plot_light_cone(
         labelled as the profile's largest excursions, "unresolved", not as fitted peaks.
     headline : mapping, optional
         The table's headline phi: ``estimator``, ``phi_deg``, ``phi_err_deg`` (degrees) and
-        ``resolved`` (as :func:`~isostatic.experiments.angle_table.light_cone_with_headline`
+        ``resolved`` (as :class:`~isostatic.experiments.angle_table.LightConeFigure`
         gives it), added to the legend (with "unresolved" when not resolved), so the figure
         states the number the table reports beside the paper's estimator it draws.
     """

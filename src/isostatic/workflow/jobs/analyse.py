@@ -16,7 +16,6 @@ import numpy as np
 
 from isostatic.experiments import angle_table as table
 from isostatic.experiments.hard_top import mean_profile, profile_summary
-from isostatic.experiments.light_cones import error_unit
 from isostatic.experiments.noise import SLOPE_ESTIMATOR, noise_record
 from isostatic.experiments.phi_estimators import RESOLVED_ERROR_DEG
 from isostatic.plotting import response as plots
@@ -83,30 +82,32 @@ def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) 
     save_figure(ax.figure, png_path)
 
 
-def light_cone_job(point: SweepPoint, response_path, png_path, json_path) -> None:
-    """Averaged light-cone profile figure and its fit (JSON; the table's headline estimator,
-    errors over packs) of one sweep point."""
-    arrays, attrs, depth, n = _responses(response_path)
-    kind = table.point_type(point)
-    cone, headline = table.light_cone_with_headline(arrays, attrs, attrs["config_seed"], kind)
+def light_cone_job(point: SweepPoint, ensemble_path, response_path, png_path, json_path) -> None:
+    """Averaged light-cone profile figure and its fit (JSON) of one sweep point: the angle
+    table's realisations, headline and errors (:func:`~isostatic.experiments.angle_table.
+    light_cone_figure`)."""
+    networks, pack_ids = stores.read_packs(ensemble_path, point_expectation(point))
+    arrays, attrs, depth, _ = _responses(response_path)
+    fig = table.light_cone_figure(point, networks, arrays, attrs, seed=attrs["config_seed"],
+                                  pack_ids=pack_ids)  # fmt: skip
     paper = table.paper_values(point)
-    mean, sem = mean_profile(arrays["profiles"])
-    estimator = table.phi_label(table.PHI_ESTIMATOR, depth=depth)
-    unit = error_unit(arrays.get("pack_index"))
+    window = fig.n_analysed < fig.n_stored
     ax = plots.plot_light_cone(
-        arrays["bin_centres"], mean, sem, depth, cone,
-        title=f"{point.id}: response at depth {depth:g} diameters",
-        paper_phi=paper[2], estimator=estimator, error_unit=unit,
-        max_error=RESOLVED_ERROR_DEG, headline=headline,
+        arrays["bin_centres"], fig.mean, fig.sem, depth, fig.cone,
+        title=f"{point.id}: response at depth {depth:g} diameters" + (f"\n{fig.n_analysed} of "
+              f"{fig.n_stored} realisations: forcings in the forcing window" if window else ""),
+        paper_phi=paper[2], estimator=fig.estimator, error_unit=fig.error_unit,
+        max_error=RESOLVED_ERROR_DEG, headline=fig.headline,
     )  # fmt: skip
     save_figure(ax.figure, png_path)
     record = {
         "point": point.id, "depth": depth, "bin_width": attrs["bin_width"],
-        "n_realisations": n, "n_failed": attrs["n_failed"],
-        "central_window": table.CENTRAL_WINDOW.get(kind, 0.0),
-        "fit": None if cone is None else dataclasses.asdict(cone), "phi_estimator": estimator,
-        "error_unit": unit, "paper_phi": paper[2], "paper_phi_err": paper[3],
-        "headline": headline,
+        "n_realisations": fig.n_analysed, "n_stored_realisations": fig.n_stored,
+        "n_failed": attrs["n_failed"], "central_window": table.CENTRAL_WINDOW.get(
+            table.point_type(point), 0.0),
+        "fit": None if fig.cone is None else dataclasses.asdict(fig.cone),
+        "phi_estimator": fig.estimator, "error_unit": fig.error_unit, "paper_phi": paper[2],
+        "paper_phi_err": paper[3], "headline": fig.headline,
     }  # fmt: skip
     write_json_atomic(json_path, record, safe=True)
 
