@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -218,6 +219,41 @@ def test_sequential_ceiling_fixes_the_top_layer():
     # Exactly the ceiling beads' rows are gone.
     m0, m1 = contact_matrix(pack), contact_matrix(ceil)
     assert m1.shape == (m0.shape[0] - 2 * top.size, m0.shape[1])
+
+
+def _dense_top_surface(net, depth=1.0):
+    """The top layer by all pairs (the definition of top_surface_beads, written out)."""
+    x, r = net.positions[:, 0], net.radii
+    top = net.positions[:, 1] + r
+    dx = x[None, :] - x[:, None]
+    if net.periodic[0]:
+        dx -= net.box[0] * np.floor(dx / net.box[0] + 0.5)
+    local = np.max(np.where(np.abs(dx) < r[:, None] + r[None, :], top[None, :], -np.inf), 1)
+    return np.flatnonzero((top >= local - depth) & ~net.fixed)
+
+
+@pytest.mark.parametrize(
+    "case", ["sequential", "sequential_narrow", "polydisperse", "floor_cut", "open_x"]
+)
+def test_top_surface_beads_equals_the_all_pairs_definition(case, jammed64):
+    if case == "sequential":
+        net = sequential(600, 14.0, 1.4, seed=3)
+    elif case == "sequential_narrow":  # x folded into the narrowest box a network allows
+        pack = sequential(200, 8.0, 2.0, seed=4)
+        pos = pack.positions.copy()
+        pos[:, 0] = np.mod(pos[:, 0], 2.7)
+        net = dataclasses.replace(pack, positions=pos, box=np.array([2.7, pack.box[1]]))
+    elif case == "polydisperse":
+        net = sequential(400, 10.0, 3.0, dispersity="polydisperse", seed=6)
+    elif case == "floor_cut":
+        net = floor_cut(jammed64, 0.0)
+    else:  # not periodic along x, beads near both side walls
+        pack = sequential(300, 12.0, 1.4, seed=7)
+        net = dataclasses.replace(pack, periodic=(False, False))
+    for depth in (0.3, 1.0, 2.5):
+        np.testing.assert_array_equal(
+            top_surface_beads(net, depth=depth), _dense_top_surface(net, depth)
+        )
 
 
 # ------------------------------------------------------------------ hyperstatic packs

@@ -218,20 +218,42 @@ def top_surface_beads(network: ContactNetwork, *, depth: float = 1.0) -> np.ndar
     depth = float(depth)
     if not (math.isfinite(depth) and depth > 0):
         raise InvalidArgumentError(f"depth must be finite and positive; got depth={depth!r}")
-    x = network.positions[:, 0]
     top = network.positions[:, 1] + network.radii
-    r = network.radii
-    local_top = np.empty(x.size)
-    for start in range(0, x.size, 512):  # blocks keep the memory at 512 N
-        sl = slice(start, start + 512)
-        dx = x[None, :] - x[sl, None]
-        if network.periodic[0]:
-            lx = network.box[0]
-            dx -= lx * np.floor(dx / lx + 0.5)
-        overlap = np.abs(dx) < (r[sl, None] + r[None, :])
-        local_top[sl] = np.max(np.where(overlap, top[None, :], -np.inf), axis=1)
-    layer = (top >= local_top - depth) & ~network.fixed
+    layer = (top >= _local_tops(network, top) - depth) & ~network.fixed
     return np.flatnonzero(layer).astype(np.int64)
+
+
+def _local_tops(network: ContactNetwork, top: np.ndarray) -> np.ndarray:
+    """``h_i = max_j top_j`` over beads j with ``|x_j - x_i| < r_i + r_j`` (minimum image along
+    a periodic x), shape (N,).
+
+    Only beads within ``r_i + max(r)`` in x can qualify, so the candidates of bead i are a window
+    of the beads sorted by x (three copies shifted by -L, 0, +L when x is periodic), scanned
+    one offset at a time for all beads at once: O(N w) for windows of w beads, against O(N^2)
+    for all pairs. The pair test itself is the all-pairs one, on the same minimum-image
+    difference.
+    """
+    x, r = network.positions[:, 0], network.radii
+    order = np.argsort(x, kind="stable")
+    periodic, lx = bool(network.periodic[0]), float(network.box[0])
+    shifts = (-lx, 0.0, lx) if periodic else (0.0,)
+    cand = np.concatenate([order] * len(shifts))
+    xc = np.concatenate([x[order] + s for s in shifts])
+    # A margin of 1e-9 diameters around the window: the exact test below decides.
+    reach = r + float(r.max()) + 1e-9
+    lo = np.searchsorted(xc, x - reach, side="left")
+    hi = np.searchsorted(xc, x + reach, side="right")
+    local = np.full(x.size, -np.inf)
+    for k in range(int((hi - lo).max(initial=0))):
+        i = np.flatnonzero(lo + k < hi)
+        j = cand[lo[i] + k]
+        dx = x[j] - x[i]
+        if periodic:
+            dx -= lx * np.floor(dx / lx + 0.5)
+        hit = np.abs(dx) < r[i] + r[j]
+        i, j = i[hit], j[hit]  # one candidate per bead and offset: no repeated index
+        local[i] = np.maximum(local[i], top[j])
+    return local
 
 
 def hard_ceiling(
