@@ -5,15 +5,17 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import threading
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
 __all__ = ["job_logger", "logged_job"]
 
-# The loggers open in this process, by the absolute path of their file: a job body that opens
-# the log its script already opened (logged_job) writes through the same handler.
-_OPEN: dict[str, logging.Logger] = {}
+# The loggers open in this process, by thread and absolute path of their file: a job body that
+# opens the log its script already opened (logged_job) writes through the same handler; another
+# thread never borrows a handler that its owner may close.
+_OPEN: dict[tuple[int, str], logging.Logger] = {}
 
 
 @contextlib.contextmanager
@@ -35,7 +37,7 @@ def job_logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[loggi
     if isinstance(log, logging.Logger):
         yield log
         return
-    key = os.path.abspath(log) if log is not None else None
+    key = (threading.get_ident(), os.path.abspath(log)) if log is not None else None
     if key in _OPEN:
         yield _OPEN[key]
         return
