@@ -90,8 +90,7 @@ def light_cone_job(point: SweepPoint, ensemble_path, response_path, png_path, js
     arrays, attrs, depth, _ = _responses(response_path)
     fig = table.light_cone_figure(point, networks, arrays, attrs, seed=attrs["config_seed"],
                                   pack_ids=pack_ids)  # fmt: skip
-    paper = table.paper_values(point)
-    window = fig.n_analysed < fig.n_stored
+    paper, window = table.paper_values(point), fig.n_analysed < fig.n_stored
     ax = plots.plot_light_cone(
         arrays["bin_centres"], fig.mean, fig.sem, depth, fig.cone,
         title=f"{point.id}: response at depth {depth:g} diameters" + (f"\n{fig.n_analysed} of "
