@@ -266,6 +266,14 @@ def usable_rows(
     return keep
 
 
+def _analysed(point, networks, responses, attrs, pack_ids) -> tuple[dict, str, np.ndarray]:
+    """What the angle table, the light-cone figure and the response map of one sweep point all
+    analyse: ``attrs`` with the point's id (it names the bootstrap generators), the row type
+    (:func:`point_type`) and the realisations (:func:`usable_rows`)."""
+    attrs = {"point_id": point.id, **attrs}
+    return attrs, point_type(point), usable_rows(responses, networks, pack_ids)
+
+
 def _pack_index(responses: Mapping[str, Any], rows: np.ndarray | None) -> np.ndarray | None:
     if "pack_index" not in responses:
         return None  # no pack labels: every realisation is its own unit (named so)
@@ -370,9 +378,7 @@ def light_cone_figure(
     :func:`response_map`)."""
     from isostatic.experiments.hard_top import mean_profile
 
-    attrs = {"point_id": point.id, **attrs}
-    kind = point_type(point)
-    rows = usable_rows(responses, networks, pack_ids)
+    attrs, kind, rows = _analysed(point, networks, responses, attrs, pack_ids)
     est = phi_estimates(responses, attrs, rows, seed, kind) if rows.sum() >= 2 else None
     cone = light_cone_fit(responses, attrs, seed, kind, rows=rows, estimates=est)
     keys = ("estimator", "phi_deg", "phi_err_deg", "resolved")
@@ -715,12 +721,10 @@ def angle_table_row(
     from isostatic.observables.angles import mean_contact_angle
     from isostatic.observables.light_cone import response_tail
 
-    attrs = {"point_id": point.id, **attrs}
+    attrs, kind, rows = _analysed(point, networks, responses, attrs, pack_ids)
     theta, theta_err, rule = contact_angle_summary(networks, point)
     # The folded angle of every bead-bead contact, beside the paper's rule, for comparison.
     theta_all = mean_contact_angle(networks)
-    kind = point_type(point)
-    rows = usable_rows(responses, networks, pack_ids)
     profiles = np.asarray(responses["profiles"])[rows]
     tail = response_tail(profiles, float(attrs["bin_width"])) if profiles.shape[0] >= 3 else None
     pf, pf_err, _ = packing_fraction_summary(scalars or {})
@@ -906,17 +910,15 @@ def response_map(
 
     if "depth_profiles" not in responses:
         raise InsufficientDataError(f"{point.id}: the responses hold no depth_profiles")
-    attrs = {"point_id": point.id, **attrs}
-    rows = usable_rows(responses, networks, pack_ids)
+    attrs, kind, rows = _analysed(point, networks, responses, attrs, pack_ids)
     profiles = np.asarray(responses["profiles"])[rows]
     dominated = bool(
         profiles.shape[0] >= 3 and response_tail(profiles, float(attrs["bin_width"])).dominated
     )
     statistic = "median" if dominated else "mean"
-    fit = depth_cone_fit(responses, attrs, seed, point_type(point), statistic=statistic,
-                         rows=rows)  # fmt: skip
+    fit = depth_cone_fit(responses, attrs, seed, kind, statistic=statistic, rows=rows)
     mean_fit = fit is not None and statistic == "mean"
-    est = phi_estimates(responses, attrs, rows, seed, point_type(point)) if mean_fit else None
+    est = phi_estimates(responses, attrs, rows, seed, kind) if mean_fit else None
     if est is not None:
         # The mean map's cone is the table's depth_fit: print the table's error (its 200 pack
         # resamples and bin resolution), not a second bootstrap of the same estimator.
