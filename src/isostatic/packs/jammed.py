@@ -413,16 +413,17 @@ class _Protocol:
         contact_overlap = self.kw["contact_overlap"]
         pairs, overlap = _fire.overlapping_pairs(self.x, self.radii, self.box)
         pressure = _virial_pressure(self.x, self.radii, self.box, pairs)
-        contacts = pairs[overlap > contact_overlap]
-        alive = remove_rattlers(self.n_beads, contacts)
+        touching = overlap > contact_overlap
+        alive = remove_rattlers(self.n_beads, pairs[touching])
         n_alive = int(alive.sum())
-        n_c = int(np.count_nonzero(alive[contacts[:, 0]] & alive[contacts[:, 1]]))
+        # The counted contacts: touching pairs of non-rattlers.
+        counted = touching & alive[pairs[:, 0]] & alive[pairs[:, 1]]
+        n_c = int(np.count_nonzero(counted))
         excess = n_c - isostatic_target(n_alive, self.target)
         band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
         jam = not unjammed and pressure > self.p_floor
-        # The counted contacts (pair keys i * N + j, sorted) and their overlaps, for stage 2's
-        # prediction of the pressure at which this contact network first loses a contact.
-        counted = (overlap > contact_overlap) & alive[pairs[:, 0]] & alive[pairs[:, 1]]
+        # Their pair keys i * N + j (sorted) and overlaps, for stage 2's prediction of the
+        # pressure at which this contact network first loses a contact.
         keys = pairs[counted, 0].astype(np.int64) * self.n_beads + pairs[counted, 1]
         order = np.argsort(keys, kind="stable")
         self.network = (keys[order], overlap[counted][order])
