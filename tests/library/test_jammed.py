@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from isostatic.errors import ConvergenceError
 from isostatic.network import ContactNetwork
 from isostatic.packs import _fire
 from isostatic.packs.jammed import isostatic_target, jammed, remove_rattlers
@@ -220,6 +221,39 @@ def test_fire_converges_below_the_round_off_of_absolute_positions():
     # Restarting from the rounded positions finds the same minimum at once.
     status, steps, fmax, _, _ = _fire.fire_minimise(x, radii, box, 1e-15, 0.05, 0.29, 10**5, 0.1)
     assert status == _fire.CONVERGED and steps < 2000
+
+
+def test_split_force_pass_equals_the_fused_loop_bit_for_bit():
+    # FIRE's force pass gathers the pair separations, computes the force terms in a vectorised
+    # loop and scatters them in pair order; with zero displacements it must give exactly what
+    # the fused loop over the same pairs gives (the same expressions, the same summation order),
+    # touching and non-touching pairs (the skin) alike.
+    rng = np.random.default_rng(7)
+    n = 400
+    radii = np.where(np.arange(n) < n // 2, 0.5 / 1.2, 0.7 / 1.2)
+    box = float(np.sqrt(np.pi * np.sum(radii**2) / 0.84))
+    x = rng.uniform(0, box, size=(n, 2))
+    _fire.fire_minimise(x, radii, box, 1e-4, 0.05, 0.29, 10**4, 0.1)
+    pairs = _fire._candidate_pairs(x, radii, box, 0.1)
+    rij = _fire._touching_lengths(radii, pairs)
+    touching = np.sum(_fire._pair_vectors(x, box, pairs) ** 2, axis=1) < rij**2
+    assert 0 < touching.sum() < len(pairs)  # both kinds of pair are exercised
+    split, fused = np.zeros_like(x), np.zeros_like(x)
+    energy = _fire._forces_relative(
+        np.zeros_like(x), pairs, _fire._pair_vectors(x, box, pairs), rij,
+        _fire._work_arrays(len(pairs)), split,
+    )  # fmt: skip
+    assert energy == _fire._forces(x, radii, box, pairs, fused)
+    assert np.array_equal(split, fused)
+
+
+def test_fire_refuses_coincident_bead_centres():
+    # The vectorised force terms divide by r without a zero check: r = 0 gives a NaN force,
+    # which must stop FIRE with the package's error, not pass for a small force.
+    radii = np.full(4, 0.5)
+    x = np.array([[1.0, 1.0], [1.0, 1.0], [3.0, 3.0], [2.2, 1.0]])
+    with pytest.raises(ConvergenceError, match="NaN"):
+        _fire.fire_minimise(x, radii, 5.0, 1e-13, 0.05, 0.3, 100, 0.1)
 
 
 def test_default_tolerances_tighten_above_1024_beads():

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from isostatic.errors import ConvergenceError
 from isostatic.packs._jit import first_use, njit
 
 __all__ = ["fire_minimise", "overlapping_pairs", "pair_forces"]
@@ -162,31 +163,83 @@ def _pair_vectors(x, box, pairs):
 
 
 @njit
-def _forces_relative(u, radii, pairs, d_ref, f):
+def _touching_lengths(radii, pairs):
+    """``R_ij = r_i + r_j`` of the listed pairs, shape (m,): fixed while the pair list is."""
+    rij = np.empty(pairs.shape[0])
+    for k in range(pairs.shape[0]):
+        rij[k] = radii[pairs[k, 0]] + radii[pairs[k, 1]]
+    return rij
+
+
+@njit
+def _work_arrays(m):
+    """Per-pair scratch of :func:`_forces_relative`: separations x, y; force x, y; energy."""
+    return np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+
+
+@njit(error_model="numpy")
+def _pair_force_terms(sx, sy, rij, fx, fy, e2):
+    """Force of each pair on its bead j, ``(fx, fy)``, and its energy ``e2``; 0 if not touching.
+
+    The same expressions as :func:`_add_pair_force`, so the forces are the same to the bit.
+    Compiled with numba's ``error_model="numpy"``: without its zero-division branch LLVM
+    vectorises this loop (about 8x faster than the scalar loop on AVX-512). The price is that
+    coincident centres (r = 0) give NaN instead of raising; :func:`_max_norm` refuses it.
+    """
+    for k in range(sx.shape[0]):
+        dx = sx[k]
+        dy = sy[k]
+        r2 = dx * dx + dy * dy
+        r = np.sqrt(r2)
+        delta = 1.0 - r / rij[k]
+        fr = 2.0 * delta / (rij[k] * r)
+        touching = r2 < rij[k] * rij[k]
+        fx[k] = fr * dx if touching else 0.0
+        fy[k] = fr * dy if touching else 0.0
+        e2[k] = delta * delta if touching else 0.0
+
+
+@njit
+def _forces_relative(u, pairs, d_ref, rij, work, f):
     """Harmonic forces into f (N, 2) from displacements ``u`` since the pair list was built.
 
     The pair vector is ``d_ref + (u_j - u_i)``: the displacements are small, so their difference
     keeps the round-off of a unit length (~1e-16) instead of that of the box (L ~ sqrt(N)).
+    Three passes (gather the separations, the vectorised force terms, scatter them in pair
+    order) give the forces and energy of one fused loop bit for bit, faster: the gather and the
+    scatter cannot be vectorised, the square root and the two divisions can.
     Returns the energy.
     """
+    sx, sy, fx, fy, e2 = work
+    for k in range(pairs.shape[0]):
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        sx[k] = d_ref[k, 0] + (u[j, 0] - u[i, 0])
+        sy[k] = d_ref[k, 1] + (u[j, 1] - u[i, 1])
+    _pair_force_terms(sx, sy, rij, fx, fy, e2)
     f[:] = 0.0
     energy = 0.0
     for k in range(pairs.shape[0]):
         i = pairs[k, 0]
         j = pairs[k, 1]
-        dx = d_ref[k, 0] + (u[j, 0] - u[i, 0])
-        dy = d_ref[k, 1] + (u[j, 1] - u[i, 1])
-        energy += _add_pair_force(f, i, j, dx, dy, radii[i] + radii[j])
+        f[i, 0] -= fx[k]
+        f[i, 1] -= fy[k]
+        f[j, 0] += fx[k]
+        f[j, 1] += fy[k]
+        energy += e2[k]
     return energy
 
 
 @njit
 def _max_norm(f):
+    """Largest |f_i|; a NaN force (coincident bead centres) raises ConvergenceError."""
     m = 0.0
     for i in range(f.shape[0]):
         v = f[i, 0] * f[i, 0] + f[i, 1] * f[i, 1]
         if v > m:
             m = v
+        elif v != v:
+            raise ConvergenceError("FIRE: a net force is NaN (two bead centres coincide?)")
     return np.sqrt(m)
 
 
@@ -232,13 +285,15 @@ def _fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0
     # absolute positions (ulp(L) ~ 1e-14 at N = 8,192), so ftol can go to ~1e-15.
     pairs = _candidate_pairs(x, radii, box, skin)
     d_ref = _pair_vectors(x, box, pairs)
+    rij = _touching_lengths(radii, pairs)
+    work = _work_arrays(pairs.shape[0])
     rebuilds = 1
     x_ref = x.copy()
     u = np.zeros_like(x)
     half2 = (0.5 * skin) ** 2
     f = np.zeros_like(x)
     v = np.zeros_like(x)
-    energy = _forces_relative(u, radii, pairs, d_ref, f)
+    energy = _forces_relative(u, pairs, d_ref, rij, work, f)
     fmax = _max_norm(f)
     if fmax < ftol:
         return CONVERGED, 0, fmax, energy, rebuilds
@@ -296,10 +351,12 @@ def _fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0
             _absolute(x, x_ref, u, box)
             pairs = _candidate_pairs(x, radii, box, skin)
             d_ref = _pair_vectors(x, box, pairs)
+            rij = _touching_lengths(radii, pairs)
+            work = _work_arrays(pairs.shape[0])
             rebuilds += 1
             x_ref[:, :] = x
             u[:, :] = 0.0
-        energy = _forces_relative(u, radii, pairs, d_ref, f)
+        energy = _forces_relative(u, pairs, d_ref, rij, work, f)
         fmax = _max_norm(f)
         if fmax < ftol or energy < e_stop:
             _absolute(x, x_ref, u, box)

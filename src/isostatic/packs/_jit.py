@@ -45,16 +45,19 @@ def cache_dir() -> Path:
     return Path(base) / "isostatic" / "numba"
 
 
-def njit(func: Callable) -> Any:
-    """``numba.njit(cache=True)(func)`` with its cache in :func:`cache_dir`.
+def njit(func: Callable | None = None, **options: Any) -> Any:
+    """``numba.njit(cache=True, **options)(func)`` with its cache in :func:`cache_dir`.
 
-    numba picks a function's cache location when the decorator runs (from
-    ``numba.config.CACHE_DIR``), so the directory is set only around this call.
+    Used bare (``@njit``) or with numba options (``@njit(error_model="numpy")``). numba picks a
+    function's cache location when the decorator runs (from ``numba.config.CACHE_DIR``), so the
+    directory is set only around this call.
     """
+    if func is None:
+        return lambda f: njit(f, **options)
     saved = config.CACHE_DIR
     config.CACHE_DIR = str(cache_dir())
     try:
-        return numba.njit(cache=True)(func)
+        return numba.njit(cache=True, **options)(func)
     finally:
         config.CACHE_DIR = saved
 
