@@ -6,6 +6,7 @@ of the numba kernels that built the pack.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import itertools
 
@@ -590,8 +591,7 @@ class _ScriptedProtocol(jammed_module._Protocol):
         state, overlap = _linear_network(phi, opening=(self.phi_open, self.kw["contact_overlap"]))
         if state.pressure <= self.a_lo:
             state = jammed_module._Eval(phi, max(state.pressure, 0.0), 0, 0, 0, 0, False)
-        self.network = (np.arange(overlap.size), overlap)
-        return state
+        return dataclasses.replace(state, network=(np.arange(overlap.size), overlap))
 
 
 def test_a_network_that_keeps_its_excess_down_to_the_floor_is_left_early():
@@ -599,20 +599,20 @@ def test_a_network_that_keeps_its_excess_down_to_the_floor_is_left_early():
     # hyperstatic state already proves the branch has no target count; leave it there.
     p = _ScriptedProtocol(phi_open=0.8413 + 5e-10)
     start, overlap = _linear_network(0.8413 + 1e-6 / 0.8, opening=(p.phi_open, 1e-12))
-    p.network = (np.arange(overlap.size), _linear_network(start.phi, opening=(
-        p.phi_open, p.kw["contact_overlap"]))[1])  # fmt: skip
+    start_p = dataclasses.replace(start, network=(np.arange(overlap.size), _linear_network(
+        start.phi, opening=(p.phi_open, p.kw["contact_overlap"]))[1]))  # fmt: skip
     with pytest.raises(jammed_module._Stuck, match="below the accept window's floor"):
-        p.count_search(start, 0.8)
+        p.count_search(start_p, 0.8)
     assert len(p.relaxed) == 1
     # Opening inside the window (P = 8e-9): the search goes on past the second state.
     q = _ScriptedProtocol(phi_open=0.8413 + 1e-8)
-    q.network = (np.arange(overlap.size), _linear_network(start.phi, opening=(
-        q.phi_open, q.kw["contact_overlap"]))[1])  # fmt: skip
+    start_q = dataclasses.replace(start, network=(np.arange(overlap.size), _linear_network(
+        start.phi, opening=(q.phi_open, q.kw["contact_overlap"]))[1]))  # fmt: skip
     with pytest.raises(jammed_module._Fail):
         q.kw["max_minimisations"] = 8
         q.counters["minimisations"] = 0
         q.relax = _budgeted(q)
-        q.count_search(start, 0.8)
+        q.count_search(start_q, 0.8)
     assert len(q.relaxed) >= 3
 
 

@@ -146,7 +146,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -233,6 +233,9 @@ class _Eval:
     excess: int  # contacts - target
     ambiguous: int  # pairs with overlap within a factor 10 of contact_overlap
     jammed: bool  # converged with P > p_floor (not stopped early as unjammed)
+    # The counted contacts' pair keys i * N + j (sorted) and their overlaps, for stage 2's
+    # prediction of the pressure at which this contact network first loses a contact.
+    network: tuple[np.ndarray, np.ndarray] | None = field(repr=False, compare=False, default=None)
 
 
 def _radii(n_beads: int, alpha: float, dispersity: str, rng: np.random.Generator) -> np.ndarray:
@@ -422,12 +425,10 @@ class _Protocol:
         excess = n_c - isostatic_target(n_alive, self.target)
         band = (overlap > 0.1 * contact_overlap) & (overlap <= 10.0 * contact_overlap)
         jam = not unjammed and pressure > self.p_floor
-        # Their pair keys i * N + j (sorted) and overlaps, for stage 2's prediction of the
-        # pressure at which this contact network first loses a contact.
         keys = pairs[counted, 0].astype(np.int64) * self.n_beads + pairs[counted, 1]
         order = np.argsort(keys, kind="stable")
-        self.network = (keys[order], overlap[counted][order])
-        return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam)
+        return _Eval(phi, pressure, n_c, n_alive, excess, int(np.count_nonzero(band)), jam,
+                     (keys[order], overlap[counted][order]))  # fmt: skip
 
     def reach_window(self, ev: _Eval, first_step: float) -> tuple[_Eval, list[_Eval], _Eval | None]:
         """Stage 1: from ``ev``, a relaxed state with its pressure inside pressure_window.
@@ -496,7 +497,6 @@ class _Protocol:
         shrink: _Eval | None = None  # smallest phi whose relaxed state wants shrinking
         p_ref = ev.pressure  # pressure of the latest jammed state
         hyperstatic: list[tuple[_Eval, np.ndarray, np.ndarray]] = []  # jammed, excess > 0
-        network = self.network
         while True:
             jammed_ = ev.jammed and ev.pressure > a_lo
             if jammed_:
@@ -507,7 +507,7 @@ class _Protocol:
                 # Two hyperstatic states with the same contacts: on a fixed network the overlaps
                 # are linear in phi, so the pressure of the network's first lost contact is
                 # known. Below the accept window's floor: no target count on this branch.
-                keys, overlap = network
+                keys, overlap = ev.network
                 for other, keys_o, overlap_o in reversed(hyperstatic):
                     if np.array_equal(keys, keys_o):
                         p_open = _opening_pressure(
@@ -544,7 +544,6 @@ class _Protocol:
                     )
                 phi = ev.phi + direction * dphi
             ev = self.relax(phi, 2)
-            network = self.network
 
     def restart(self, ev: _Eval, slope: float) -> _Eval:
         """Leave the branch of ``ev``: a new random state at phi_init, relaxed (returned).
