@@ -166,6 +166,42 @@ def test_first_compilation_is_announced_once_then_cached(tmp_path):
     assert second.stdout.strip() == "5.0" and second.stderr == ""
 
 
+def test_processes_starting_at_once_compile_a_kernel_once(tmp_path):
+    # Two processes meet at a file barrier and first-use the same uncached kernel together; the
+    # first compiles it under the kernel's lock (and holds it a moment longer), the other waits
+    # and loads it from the cache: one announcement, and a cache hit in the second process.
+    (tmp_path / "shared_kernel.py").write_text(
+        "import os, sys, time\n"
+        "from isostatic.packs._jit import first_use, njit\n"
+        "@njit\ndef thrice(x):\n    return 3.0 * x\n"
+        "def run(barrier):\n"
+        "    open(os.path.join(barrier, str(os.getpid())), 'w').close()\n"
+        "    while len(os.listdir(barrier)) < 2:\n        time.sleep(0.001)\n"
+        "    with first_use(thrice, 'the shared kernel', 1.0):\n"
+        "        value = thrice(2.0)\n        time.sleep(0.5)\n"
+        "    print(value, thrice.stats.cache_hits.get(thrice.signatures[0], 0))\n",
+        encoding="utf-8",
+    )
+    env = _env(XDG_CACHE_HOME=str(tmp_path / "xdg"))
+    env.pop("NUMBA_CACHE_DIR", None)
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    barrier = tmp_path / "barrier"
+    barrier.mkdir()
+    code = f"import shared_kernel\nshared_kernel.run({str(barrier)!r})"
+    procs = [
+        subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+        for _ in range(2)
+    ]  # fmt: skip
+    results = [proc.communicate(timeout=120) for proc in procs]
+    assert [proc.returncode for proc in procs] == [0, 0], results
+    compiled = [err for _, err in results if "compiling the shared kernel" in err]
+    assert len(compiled) == 1, results
+    hits = sorted(int(out.split()[1]) for out, _ in results)
+    assert [float(out.split()[0]) for out, _ in results] == [6.0, 6.0]
+    assert hits == [0, 1]  # the waiting process loaded the other's compiled kernel
+
+
 @pytest.mark.slow
 def test_pip_install_without_extras_runs_the_library_example(tmp_path):
     venv = tmp_path / "venv"

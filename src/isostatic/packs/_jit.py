@@ -12,6 +12,8 @@ for tens of seconds on the first build of a fresh install).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import time
 from collections.abc import Callable, Iterator
@@ -90,8 +92,39 @@ def first_use(kernel: Any, what: str, seconds: float) -> Iterator[None]:
     if what in _ANNOUNCED or not _needs_compiling(kernel):
         yield
         return
-    _ANNOUNCED.add(what)
-    notify(f"isostatic: compiling {what} (first use, ~{seconds:.0f} s; cached in {cache_dir()})")
-    start = time.perf_counter()
-    yield
-    notify(f"isostatic: {what} compiled (first call {time.perf_counter() - start:.1f} s)")
+    with _compile_lock(kernel):
+        if not _needs_compiling(kernel):  # another process compiled it while this one waited
+            yield
+            return
+        _ANNOUNCED.add(what)
+        where = cache_dir()
+        notify(f"isostatic: compiling {what} (first use, ~{seconds:.0f} s; cached in {where})")
+        start = time.perf_counter()
+        yield
+        notify(f"isostatic: {what} compiled (first call {time.perf_counter() - start:.1f} s)")
+
+
+@contextmanager
+def _compile_lock(kernel: Any) -> Iterator[None]:
+    """Hold an exclusive lock per kernel in :func:`cache_dir` around its first call.
+
+    Processes that start at once (two build jobs of a fresh install, a cluster's workers) would
+    each compile the kernel for tens of seconds; with the lock the first compiles and caches it,
+    and the others wait, then load it from the cache. Where no lock can be had (a read-only
+    cache directory, a file system without ``flock``) each process compiles, as numba alone does.
+    """
+    func = getattr(kernel, "py_func", kernel)
+    name = f".{func.__module__}.{func.__qualname__}.compile.lock"
+    try:
+        directory = cache_dir()
+        directory.mkdir(parents=True, exist_ok=True)
+        fd = os.open(directory / name, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError:
+        yield
+        return
+    try:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_EX)  # released when fd closes, or the process dies
+        yield
+    finally:
+        os.close(fd)
