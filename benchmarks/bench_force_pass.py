@@ -45,22 +45,6 @@ def _incidence(pairs, n):
 
 
 @nb.njit
-def _scatter(pairs, fx, fy, e2, f):
-    """The third loop of ``_fire._forces_relative``, alone."""
-    f[:] = 0.0
-    energy = 0.0
-    for k in range(pairs.shape[0]):
-        i = pairs[k, 0]
-        j = pairs[k, 1]
-        f[i, 0] -= fx[k]
-        f[i, 1] -= fy[k]
-        f[j, 0] += fx[k]
-        f[j, 1] += fy[k]
-        energy += e2[k]
-    return energy
-
-
-@nb.njit
 def _gather_csr(ptr, idx, sign, fx, fy, f):
     for b in range(f.shape[0]):
         ax = 0.0
@@ -131,7 +115,7 @@ def main(n: int) -> None:
     print(f"N={n}: {m} pairs ({m / n:.2f} per bead)")
     force = _median_ns(_fire._forces_relative, (u, pairs, d_ref, rij, work, f), m)
     terms = _median_ns(_fire._pair_force_terms, (sx, sy, rij, fx, fy, e2), m)
-    scatter = _median_ns(_scatter, (pairs, fx, fy, e2, np.zeros_like(x)), m)
+    scatter = _median_ns(_fire._scatter_forces, (pairs, fx, fy, e2, np.zeros_like(x)), m)
     print(f"  force pass {force:.2f} ns/pair: force terms {terms:.2f}, scatter {scatter:.2f}")
     ptr, idx, sign = _incidence(pairs, n)
     f_csr = np.zeros_like(x)

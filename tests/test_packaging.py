@@ -136,6 +136,15 @@ def test_numba_cache_in_the_user_cache_directory(tmp_path):
     assert all(Path(p).is_relative_to(tmp_path / "mine") for p in out[:2]), out
 
 
+def _kernel_module_env(tmp_path: Path) -> dict[str, str]:
+    """Environment of a subprocess that imports a kernel module written to ``tmp_path``, with a
+    numba cache of its own under ``tmp_path / "xdg"``."""
+    env = _env(XDG_CACHE_HOME=str(tmp_path / "xdg"))
+    env.pop("NUMBA_CACHE_DIR", None)
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    return env
+
+
 def test_first_compilation_is_announced_once_then_cached(tmp_path):
     (tmp_path / "tiny_kernel.py").write_text(
         "from isostatic.packs._jit import first_use, njit\n"
@@ -145,9 +154,7 @@ def test_first_compilation_is_announced_once_then_cached(tmp_path):
         "    with first_use(twice, 'the tiny kernel', 1.0):\n        return first + twice(1.0)\n",
         encoding="utf-8",
     )
-    env = _env(XDG_CACHE_HOME=str(tmp_path / "xdg"))
-    env.pop("NUMBA_CACHE_DIR", None)
-    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    env = _kernel_module_env(tmp_path)
     code = "import tiny_kernel\nprint(tiny_kernel.run())"
 
     def run() -> subprocess.CompletedProcess:
@@ -182,9 +189,7 @@ def test_processes_starting_at_once_compile_a_kernel_once(tmp_path):
         "    print(value, thrice.stats.cache_hits.get(thrice.signatures[0], 0))\n",
         encoding="utf-8",
     )
-    env = _env(XDG_CACHE_HOME=str(tmp_path / "xdg"))
-    env.pop("NUMBA_CACHE_DIR", None)
-    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env["PYTHONPATH"]])
+    env = _kernel_module_env(tmp_path)
     barrier = tmp_path / "barrier"
     barrier.mkdir()
     code = f"import shared_kernel\nshared_kernel.run({str(barrier)!r})"

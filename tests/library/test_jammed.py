@@ -203,16 +203,20 @@ def test_fire_reaches_force_tolerance_from_random_overlaps():
     assert np.all((x >= 0) & (x < box))
 
 
+def _random_bidisperse(n, phi, seed):
+    """Random positions of n beads (half of radius 0.5 / 1.2, half 0.7 / 1.2, mean diameter 1)
+    in the periodic square box of packing fraction phi: ``(x, radii, box)``."""
+    radii = np.where(np.arange(n) < n // 2, 0.5 / 1.2, 0.7 / 1.2)
+    box = float(np.sqrt(np.pi * np.sum(radii**2) / phi))
+    return np.random.default_rng(seed).uniform(0, box, size=(n, 2)), radii, box
+
+
 def test_fire_converges_below_the_round_off_of_absolute_positions():
     # A compressed bidisperse pack (phi = 0.86, N = 512, box ~ 22 d, ulp(L) = 3.6e-15): forces
     # from absolute positions have round-off ~1e-14, but FIRE works on displacements from the
     # pair-list build and reaches 1e-15; the returned absolute positions then carry only their
     # own rounding (residual ~ eps * L per contact).
-    rng = np.random.default_rng(1)
-    n = 512
-    radii = np.where(np.arange(n) < n // 2, 0.5 / 1.2, 0.7 / 1.2)
-    box = float(np.sqrt(np.pi * np.sum(radii**2) / 0.86))
-    x = rng.uniform(0, box, size=(n, 2))
+    x, radii, box = _random_bidisperse(512, 0.86, seed=1)
     status, _, fmax, energy, _ = _fire.fire_minimise(x, radii, box, 1e-15, 0.05, 0.29, 10**5, 0.1)
     assert status == _fire.CONVERGED and fmax < 1e-15
     pairs, overlap = _fire.overlapping_pairs(x, radii, box)
@@ -229,11 +233,7 @@ def test_split_force_pass_equals_the_fused_loop_bit_for_bit():
     # loop and scatters them in pair order; with zero displacements it must give exactly what
     # the fused loop over the same pairs gives (the same expressions, the same summation order),
     # touching and non-touching pairs (the skin) alike.
-    rng = np.random.default_rng(7)
-    n = 400
-    radii = np.where(np.arange(n) < n // 2, 0.5 / 1.2, 0.7 / 1.2)
-    box = float(np.sqrt(np.pi * np.sum(radii**2) / 0.84))
-    x = rng.uniform(0, box, size=(n, 2))
+    x, radii, box = _random_bidisperse(400, 0.84, seed=7)
     _fire.fire_minimise(x, radii, box, 1e-4, 0.05, 0.29, 10**4, 0.1)
     pairs = _fire._candidate_pairs(x, radii, box, 0.1)
     rij = _fire._touching_lengths(radii, pairs)

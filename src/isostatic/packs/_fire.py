@@ -211,12 +211,24 @@ def _forces_relative(u, pairs, d_ref, rij, work, f):
     Returns the energy.
     """
     sx, sy, fx, fy, e2 = work
+    _pair_separations(u, pairs, d_ref, sx, sy)
+    _pair_force_terms(sx, sy, rij, fx, fy, e2)
+    return _scatter_forces(pairs, fx, fy, e2, f)
+
+
+@njit
+def _pair_separations(u, pairs, d_ref, sx, sy):
+    """``(sx, sy)[k] = d_ref[k] + (u_j - u_i)`` of each listed pair (i, j)."""
     for k in range(pairs.shape[0]):
         i = pairs[k, 0]
         j = pairs[k, 1]
         sx[k] = d_ref[k, 0] + (u[j, 0] - u[i, 0])
         sy[k] = d_ref[k, 1] + (u[j, 1] - u[i, 1])
-    _pair_force_terms(sx, sy, rij, fx, fy, e2)
+
+
+@njit
+def _scatter_forces(pairs, fx, fy, e2, f):
+    """Net forces into f (N, 2) from the pairs' terms, added in pair order; the energy."""
     f[:] = 0.0
     energy = 0.0
     for k in range(pairs.shape[0]):
