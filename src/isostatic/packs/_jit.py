@@ -7,7 +7,9 @@ tree (an installed package is often read-only, and a checkout should not fill wi
 directory is set for this package's kernels only (at decoration time), so other numba code in
 the same process keeps numba's own default. A kernel that is neither compiled in this process
 nor found in the cache prints one line to stderr before it compiles (numba compiles silently,
-for tens of seconds on the first build of a fresh install).
+for tens of seconds on the first build of a fresh install). Processes that first use a kernel at
+the same time compile it once: a lock file per kernel in the cache directory makes the others
+wait, then load it from the cache.
 """
 
 from __future__ import annotations
