@@ -20,9 +20,8 @@ from isostatic.seeding import derive_rng
 from isostatic.workflow.config import point_by_id, validate_config
 from isostatic.workflow.jobs.analyse import (
     angle_table_job,
-    light_cone_job,
     noise_function_job,
-    response_map_job,
+    point_figures_job,
 )
 from isostatic.workflow.jobs.respond import ResponseFailureError, run_response_job
 from isostatic.workflow.stores import (
@@ -316,7 +315,7 @@ def test_light_cone_and_noise_figures_from_synthetic_stores(tmp_path):
     point = point_by_id(config, "sequential/bidisperse_alpha1.4_N80")
     store = synthetic_response_store(tmp_path / "r.zarr", 40.0, point_id=point.id)
     ens = ensemble_store(tmp_path, [small_pack(seed=s) for s in range(6)])
-    light_cone_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
+    point_figures_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
     fit = json.loads((tmp_path / "lc.json").read_text())
     assert fit["fit"]["status"] == "two_peaks" and abs(fit["fit"]["phi"] - 40.0) < 2.0
     # The figure's angle is the table's headline estimator, its error over packs.
@@ -346,7 +345,7 @@ def test_light_cone_figure_prints_the_angle_tables_phi_on_a_forcing_window(tmp_p
     x = np.random.default_rng(4).uniform(0.0, 9.0, 60)
     store = synthetic_response_store(tmp_path / "r.zarr", 40.0, point_id=point.id,
                                      extra={"forcing_position": np.column_stack([x, 0 * x])})
-    light_cone_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
+    point_figures_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
     fit = json.loads((tmp_path / "lc.json").read_text())
     (row,) = angle_table_job([point], [ens], [store], tmp_path / "t.csv", tmp_path / "t.md")
     inside = int(np.count_nonzero(x <= 5.0))
@@ -358,7 +357,7 @@ def test_light_cone_figure_prints_the_angle_tables_phi_on_a_forcing_window(tmp_p
     assert fit["phi_estimator"] == row["phi_estimator"]
 
 
-def test_response_map_job_reads_depth_profiles_and_refuses_a_store_without(tmp_path):
+def test_point_figures_job_maps_depth_profiles_and_refuses_a_store_without(tmp_path):
     config = validate_config(
         {"seed": 3, "sweep": {"sequential": {"bidisperse_alpha": [1.4], "n_beads": [80]}}}
     )
@@ -366,8 +365,9 @@ def test_response_map_job_reads_depth_profiles_and_refuses_a_store_without(tmp_p
     ens = ensemble_store(tmp_path, [small_pack(seed=s) for s in (1, 2)])
     plain = synthetic_response_store(tmp_path / "plain.zarr", 40.0, point_id=point.id)
     with pytest.raises(ValueError, match="depth_profiles"):
-        response_map_job(point, ens, plain, tmp_path / "none.png")
-    assert not (tmp_path / "none.png").exists()
+        point_figures_job(point, ens, plain, tmp_path / "lc0.png", tmp_path / "lc0.json",
+                          tmp_path / "none.png")  # fmt: skip
+    assert not (tmp_path / "none.png").exists() and not (tmp_path / "lc0.png").exists()
     # The same cone at depths 3, 5 and 7 (peaks at +-d tan 40 deg), 2 packs of 30 realisations.
     arrays, _ = read_arrays(plain)
     x = np.asarray(arrays["bin_centres"])
@@ -383,5 +383,6 @@ def test_response_map_job_reads_depth_profiles_and_refuses_a_store_without(tmp_p
     attrs = {"depth": 5.0, "bin_width": 0.5, "point_id": point.id, "config_seed": 3,
              "n_failed": 0, "skipped": ""}  # fmt: skip
     store = write_arrays(tmp_path / "multi.zarr", arrays, attrs, schema="isostatic.responses")
-    response_map_job(point, ens, store, tmp_path / "map.png")
+    point_figures_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json",
+                      tmp_path / "map.png")  # fmt: skip
     assert (tmp_path / "map.png").stat().st_size > 10_000

@@ -1,17 +1,17 @@
 """Script of the Snakemake rule point_figures (reads one ensemble and one response store)."""
 
 from isostatic.workflow.config import SweepPoint
-from isostatic.workflow.jobs.analyse import light_cone_job, response_map_job
+from isostatic.workflow.jobs.analyse import point_figures_job
 from isostatic.workflow.logs import logged_job
 
 
 def main(sm) -> None:
     point = SweepPoint(**sm.params.point)
     with logged_job(sm.log[0], f"point_figures {point.id}"):
-        light_cone_job(
-            point, sm.input.ensemble, sm.input.responses, sm.output.light_cone, sm.output.fit
-        )
-        response_map_job(point, sm.input.ensemble, sm.input.responses, sm.output.response_map)
+        point_figures_job(
+            point, sm.input.ensemble, sm.input.responses, sm.output.light_cone, sm.output.fit,
+            sm.output.response_map,
+        )  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -23,8 +23,9 @@ with ``depths`` (D,)); :func:`stack_pack_responses` builds it from a list of
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -69,6 +70,7 @@ __all__ = [
     "packing_fraction_summary",
     "paper_values",
     "phi_label",
+    "point_figures",
     "point_type",
     "response_map",
     "stack_pack_responses",
@@ -351,6 +353,8 @@ class LightConeFigure:
         :func:`phi_label` of the cone.
     error_unit : str
         Resampling unit of the errors.
+    central_window : float
+        :data:`CENTRAL_WINDOW` of the point's row type (diameters; 0 for none).
     """
 
     mean: np.ndarray
@@ -361,6 +365,7 @@ class LightConeFigure:
     n_stored: int
     estimator: str
     error_unit: str
+    central_window: float
 
 
 def light_cone_figure(
@@ -375,11 +380,45 @@ def light_cone_figure(
     """The light-cone figure of one sweep point: the mean profile at ``attrs["depth"]``, the
     cone of :data:`PHI_ESTIMATOR` and the headline phi, all of the angle table's rows and
     resamples, so that the figure prints the table's numbers (arguments as
-    :func:`response_map`)."""
+    :func:`response_map`; :func:`point_figures` gives both figures from one bootstrap)."""
+    return point_figures(point, networks, responses, attrs, seed=seed, pack_ids=pack_ids,
+                         response_map=False)[0]  # fmt: skip
+
+
+def point_figures(
+    point: Any,
+    networks: Sequence[ContactNetwork],
+    responses: Mapping[str, Any],
+    attrs: Mapping[str, Any],
+    *,
+    seed: int,
+    pack_ids: Sequence[int] | None = None,
+    response_map: bool = True,
+) -> tuple[LightConeFigure, ResponseMap | None]:
+    """:func:`light_cone_figure` and (``response_map``, else None) :func:`response_map` of one
+    sweep point, the same numbers, with the pack bootstrap of :func:`phi_estimates` that both
+    print run once (it is most of their cost). With the map, raises
+    :class:`~isostatic.errors.InsufficientDataError` without ``depth_profiles``, before any
+    work."""
+    if response_map:
+        _require_depth_profiles(point, responses)
+    analysed = _analysed(point, networks, responses, attrs, pack_ids)
+    estimates = _estimates_once(responses, analysed, seed)
+    fig = _light_cone_figure(responses, analysed, seed, estimates)
+    return fig, _response_map(point, responses, analysed, seed, estimates) if response_map else None
+
+
+def _estimates_once(responses, analysed, seed) -> Callable[[], PhiEstimates | None]:
+    """:func:`phi_estimates` of the analysed rows, computed on the first call only."""
+    attrs, kind, rows = analysed
+    return functools.cache(lambda: phi_estimates(responses, attrs, rows, seed, kind))
+
+
+def _light_cone_figure(responses, analysed, seed, estimates) -> LightConeFigure:
     from isostatic.experiments.hard_top import mean_profile
 
-    attrs, kind, rows = _analysed(point, networks, responses, attrs, pack_ids)
-    est = phi_estimates(responses, attrs, rows, seed, kind) if rows.sum() >= 2 else None
+    attrs, kind, rows = analysed
+    est = estimates() if rows.sum() >= 2 else None
     cone = light_cone_fit(responses, attrs, seed, kind, rows=rows, estimates=est)
     keys = ("estimator", "phi_deg", "phi_err_deg", "resolved")
     headline = None if est is None else dict(zip(keys, headline_phi(est)[:4], strict=True))
@@ -388,6 +427,7 @@ def light_cone_figure(
         mean=mean, sem=sem, cone=cone, headline=headline, n_analysed=int(rows.sum()),
         n_stored=int(rows.size), estimator=phi_label(PHI_ESTIMATOR, depth=float(attrs["depth"])),
         error_unit=error_unit(_pack_index(responses, rows)),
+        central_window=CENTRAL_WINDOW.get(kind, 0.0),
     )  # fmt: skip
 
 
@@ -905,12 +945,23 @@ def response_map(
     (:func:`~isostatic.observables.light_cone.response_tail` at the responses' depth), and the
     depth fit of the same statistic. Needs ``depth_profiles``; raises
     :class:`~isostatic.errors.InsufficientDataError` without them."""
+    _require_depth_profiles(point, responses)
+    analysed = _analysed(point, networks, responses, attrs, pack_ids)
+    estimates = _estimates_once(responses, analysed, seed)
+    return _response_map(point, responses, analysed, seed, estimates)
+
+
+def _require_depth_profiles(point: Any, responses: Mapping[str, Any]) -> None:
     from isostatic.errors import InsufficientDataError
-    from isostatic.observables.light_cone import response_tail
 
     if "depth_profiles" not in responses:
         raise InsufficientDataError(f"{point.id}: the responses hold no depth_profiles")
-    attrs, kind, rows = _analysed(point, networks, responses, attrs, pack_ids)
+
+
+def _response_map(point, responses, analysed, seed, estimates) -> ResponseMap:
+    from isostatic.observables.light_cone import response_tail
+
+    attrs, kind, rows = analysed
     profiles = np.asarray(responses["profiles"])[rows]
     dominated = bool(
         profiles.shape[0] >= 3 and response_tail(profiles, float(attrs["bin_width"])).dominated
@@ -918,7 +969,7 @@ def response_map(
     statistic = "median" if dominated else "mean"
     fit = depth_cone_fit(responses, attrs, seed, kind, statistic=statistic, rows=rows)
     mean_fit = fit is not None and statistic == "mean"
-    est = phi_estimates(responses, attrs, rows, seed, kind) if mean_fit else None
+    est = estimates() if mean_fit else None
     if est is not None:
         # The mean map's cone is the table's depth_fit: print the table's error (its 200 pack
         # resamples and bin resolution), not a second bootstrap of the same estimator.

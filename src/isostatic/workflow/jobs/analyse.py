@@ -26,8 +26,8 @@ from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_csv_atomic, write_json_atomic, write_text_atomic
 
-__all__ = ["angle_table_job", "hard_top_job", "light_cone_job", "noise_function_job",
-           "response_map_job", "write_angle_table"]  # fmt: skip
+__all__ = ["angle_table_job", "hard_top_job", "noise_function_job", "point_figures_job",
+           "write_angle_table"]  # fmt: skip
 
 
 def write_angle_table(rows: Sequence[Mapping[str, Any]], csv_path, md_path) -> None:
@@ -62,14 +62,21 @@ def angle_table_job(
     return rows
 
 
-def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) -> None:
-    """Map of ``-G_y(x, depth)`` of one sweep point with the cone of the depth fit and the
-    paper's angle (:func:`isostatic.experiments.angle_table.response_map`). Raises
-    :class:`~isostatic.errors.InsufficientDataError` for a store without ``depth_profiles``."""
+def point_figures_job(point: SweepPoint, ensemble_path, response_path, light_cone_png, fit_json,
+                      response_map_png=None) -> None:  # fmt: skip
+    """Light-cone figure and fit (JSON) of one sweep point and, given ``response_map_png``, its
+    response map (of ``-G_y(x, depth)``), from one pack bootstrap (:func:`~isostatic.experiments.
+    angle_table.point_figures`; with a map, InsufficientDataError first without depth_profiles)."""
     networks, pack_ids = stores.read_packs(ensemble_path, point_expectation(point))
-    arrays, attrs = stores.read_responses(response_path)
-    rmap = table.response_map(point, networks, arrays, attrs, seed=attrs["config_seed"],
-                              pack_ids=pack_ids)  # fmt: skip
+    arrays, attrs, depth, _ = _responses(response_path)
+    fig, rmap = table.point_figures(point, networks, arrays, attrs, seed=attrs["config_seed"],
+                                    pack_ids=pack_ids, response_map=response_map_png is not None)
+    _write_light_cone(point, fig, arrays, attrs, depth, light_cone_png, fit_json)
+    if rmap is not None:
+        _write_response_map(point, rmap, arrays, response_map_png)
+
+
+def _write_response_map(point: SweepPoint, rmap: table.ResponseMap, arrays, png_path) -> None:
     fit = rmap.fit
     ax = plot_response_map(
         rmap.depth_profiles, arrays["bin_centres"], arrays["depths"], statistic=rmap.statistic,
@@ -82,14 +89,8 @@ def response_map_job(point: SweepPoint, ensemble_path, response_path, png_path) 
     save_figure(ax.figure, png_path)
 
 
-def light_cone_job(point: SweepPoint, ensemble_path, response_path, png_path, json_path) -> None:
-    """Averaged light-cone profile figure and its fit (JSON) of one sweep point: the angle
-    table's realisations, headline and errors (:func:`~isostatic.experiments.angle_table.
-    light_cone_figure`)."""
-    networks, pack_ids = stores.read_packs(ensemble_path, point_expectation(point))
-    arrays, attrs, depth, _ = _responses(response_path)
-    fig = table.light_cone_figure(point, networks, arrays, attrs, seed=attrs["config_seed"],
-                                  pack_ids=pack_ids)  # fmt: skip
+def _write_light_cone(point: SweepPoint, fig: table.LightConeFigure, arrays, attrs, depth,
+                      png_path, json_path) -> None:  # fmt: skip
     paper, window = table.paper_values(point), fig.n_analysed < fig.n_stored
     ax = plots.plot_light_cone(
         arrays["bin_centres"], fig.mean, fig.sem, depth, fig.cone,
@@ -102,8 +103,7 @@ def light_cone_job(point: SweepPoint, ensemble_path, response_path, png_path, js
     record = {
         "point": point.id, "depth": depth, "bin_width": attrs["bin_width"],
         "n_realisations": fig.n_analysed, "n_stored_realisations": fig.n_stored,
-        "n_failed": attrs["n_failed"], "central_window": table.CENTRAL_WINDOW.get(
-            table.point_type(point), 0.0),
+        "n_failed": attrs["n_failed"], "central_window": fig.central_window,
         "fit": None if fig.cone is None else dataclasses.asdict(fig.cone),
         "phi_estimator": fig.estimator, "error_unit": fig.error_unit, "paper_phi": paper[2],
         "paper_phi_err": paper[3], "headline": fig.headline,
