@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -228,24 +229,48 @@ def test_fire_converges_below_the_round_off_of_absolute_positions():
     assert status == _fire.CONVERGED and steps < 2000
 
 
+def _fused_force_loop(x, radii, box, pairs):
+    """One plain-Python loop over the pairs, in order: the harmonic pair force added to both
+    beads as it is computed (the kernel's fused loop before its force pass was split)."""
+    f, energy, half = np.zeros_like(x), 0.0, 0.5 * box
+    for i, j in pairs:
+        d = [float(x[j, a] - x[i, a]) for a in (0, 1)]
+        dx, dy = (c - box if c >= half else c + box if c < -half else c for c in d)
+        rij = radii[i] + radii[j]
+        r2 = dx * dx + dy * dy
+        if r2 >= rij * rij:
+            continue
+        r = math.sqrt(r2)
+        delta = 1.0 - r / rij
+        fr = 2.0 * delta / (rij * r)
+        f[i, 0] -= fr * dx
+        f[i, 1] -= fr * dy
+        f[j, 0] += fr * dx
+        f[j, 1] += fr * dy
+        energy += delta * delta
+    return f, energy
+
+
 def test_split_force_pass_equals_the_fused_loop_bit_for_bit():
     # FIRE's force pass gathers the pair separations, computes the force terms in a vectorised
     # loop and scatters them in pair order; with zero displacements it must give exactly what
     # the fused loop over the same pairs gives (the same expressions, the same summation order),
-    # touching and non-touching pairs (the skin) alike.
+    # touching and non-touching pairs (the skin) alike. pair_forces is that pass too.
     x, radii, box = _random_bidisperse(400, 0.84, seed=7)
     _fire.fire_minimise(x, radii, box, 1e-4, 0.05, 0.29, 10**4, 0.1)
     pairs = _fire._candidate_pairs(x, radii, box, 0.1)
     rij = _fire._touching_lengths(radii, pairs)
     touching = np.sum(_fire._pair_vectors(x, box, pairs) ** 2, axis=1) < rij**2
     assert 0 < touching.sum() < len(pairs)  # both kinds of pair are exercised
-    split, fused = np.zeros_like(x), np.zeros_like(x)
+    split = np.zeros_like(x)
     energy = _fire._forces_relative(
         np.zeros_like(x), pairs, _fire._pair_vectors(x, box, pairs), rij,
         _fire._work_arrays(len(pairs)), split,
     )  # fmt: skip
-    assert energy == _fire._forces(x, radii, box, pairs, fused)
+    fused, fused_energy = _fused_force_loop(x, radii, box, pairs)
+    assert energy == fused_energy
     assert np.array_equal(split, fused)
+    assert np.array_equal(_fire.pair_forces(x, radii, box, pairs), fused)
 
 
 def test_fire_refuses_coincident_bead_centres():

@@ -121,36 +121,6 @@ def _candidate_pairs(x, radii, box, skin):
 
 
 @njit
-def _add_pair_force(f, i, j, dx, dy, rij):
-    """Add the harmonic force of pair (i, j) with vector (dx, dy) = x_j - x_i; its energy."""
-    r2 = dx * dx + dy * dy
-    if r2 >= rij * rij:
-        return 0.0
-    r = np.sqrt(r2)
-    delta = 1.0 - r / rij
-    fr = 2.0 * delta / (rij * r)
-    f[i, 0] -= fr * dx
-    f[i, 1] -= fr * dy
-    f[j, 0] += fr * dx
-    f[j, 1] += fr * dy
-    return delta * delta
-
-
-@njit
-def _forces(x, radii, box, pairs, f):
-    """Harmonic forces into f (N, 2); returns the energy."""
-    f[:] = 0.0
-    energy = 0.0
-    for k in range(pairs.shape[0]):
-        i = pairs[k, 0]
-        j = pairs[k, 1]
-        dx = _wrap(x[j, 0] - x[i, 0], box)
-        dy = _wrap(x[j, 1] - x[i, 1], box)
-        energy += _add_pair_force(f, i, j, dx, dy, radii[i] + radii[j])
-    return energy
-
-
-@njit
 def _pair_vectors(x, box, pairs):
     """Minimum-image vectors ``x_j - x_i`` of the listed pairs, shape (m, 2)."""
     d = np.empty((pairs.shape[0], 2))
@@ -181,7 +151,6 @@ def _work_arrays(m):
 def _pair_force_terms(sx, sy, rij, fx, fy, e2):
     """Force of each pair on its bead j, ``(fx, fy)``, and its energy ``e2``; 0 if not touching.
 
-    The same expressions as :func:`_add_pair_force`, so the forces are the same to the bit.
     Compiled with numba's ``error_model="numpy"``: without its zero-division branch LLVM
     vectorises this loop (about 8x faster than the scalar loop on AVX-512). The price is that
     coincident centres (r = 0) give NaN instead of raising; :func:`_max_norm` refuses it.
@@ -414,9 +383,11 @@ def overlapping_pairs(x, radii, box):
 
 @njit
 def pair_forces(x, radii, box, pairs):
-    """Net harmonic force on each bead from the listed pairs only, shape (N, 2)."""
+    """Net harmonic force on each bead from the listed pairs only, shape (N, 2): FIRE's force
+    pass (:func:`_forces_relative`) on the minimum-image pair vectors of ``x``."""
     f = np.zeros_like(x)
-    _forces(x, radii, box, pairs, f)
+    _forces_relative(np.zeros_like(x), pairs, _pair_vectors(x, box, pairs),
+                     _touching_lengths(radii, pairs), _work_arrays(pairs.shape[0]), f)  # fmt: skip
     return f
 
 
