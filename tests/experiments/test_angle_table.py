@@ -254,3 +254,40 @@ def test_stack_pack_responses_keeps_the_ok_realisations_of_every_pack():
     # A real downward point force: the mean G_y is compressive and the row has a finite phi.
     assert responses["profiles"][:, :, 1].sum() < 0 and math.isfinite(row["phi_deg"])
     assert row["phi_error_unit"] == "packs" and row["realisations"] == n_ok
+
+
+def test_estimates_computed_once_give_the_same_row_and_are_the_ones_used():
+    # The light-cone job computes a point's estimates once; the table row, the figures and the
+    # relation study take them. Handed in, they give the row computed in place to the bit, and
+    # it is the handed-in estimates that the headline prints (not a second bootstrap).
+    import dataclasses
+
+    from isostatic.experiments.angle_table import point_light_cone, point_phi_estimates
+
+    multi, x, depths, packs = multi_depth(30.0, n_packs=6)
+    responses = {"profiles": multi[:, 1], "depth_profiles": multi, "depths": depths,
+                 "bin_centres": x, "pack_index": packs}  # fmt: skip
+    pt = SimpleNamespace(id="lattice/diagonal_beta0.2_N100", family="lattice",
+                         parameters={"kind": "diagonal", "beta": 0.2, "n_beads": 100})  # fmt: skip
+    from isostatic.packs.lattices import lattice
+    from isostatic.seeding import derive_rng
+
+    nets = [lattice("diagonal", 100, 0.2, derive_rng(1, "diag", p)) for p in range(6)]
+    attrs = {"depth": 5.0, "bin_width": 0.5}
+    est = point_phi_estimates(pt, nets, responses, attrs, seed=1)
+    made = point_light_cone(pt, nets, responses, attrs, seed=1)
+    for name, e in est.estimates.items():  # the same pack resamples: the same samples
+        np.testing.assert_array_equal(made.estimates.estimates[name].samples, e.samples)
+    here = angle_table_row(pt, nets, responses, attrs, seed=1)
+    given = angle_table_row(pt, nets, responses, attrs, seed=1, estimates=est)
+    assert set(here) == set(given)
+    for key, value in here.items():
+        assert given[key] == value or (value != value and given[key] != given[key]), key
+    name = here["phi_headline_estimator"]
+    moved = dataclasses.replace(
+        est.estimates[name], estimate=est.estimates[name].estimate + 1.0
+    )
+    shifted = dataclasses.replace(est, estimates={**est.estimates, name: moved})
+    row = angle_table_row(pt, nets, responses, attrs, seed=1, estimates=shifted)
+    assert row["phi_headline_deg"] == here["phi_headline_deg"] + 1.0
+    assert made.figure.headline["phi_deg"] == here["phi_headline_deg"]

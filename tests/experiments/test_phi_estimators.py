@@ -76,3 +76,42 @@ def test_packs_needed_for_a_3_degree_headline():
     # resolution 1.8: 4 x 36 / (9 - 3.24) = 25 packs.
     assert packs_for_resolution(with_error(6.0, 1.8)) == 25.0
     assert packs_for_resolution(with_error(6.0, 3.0)) == float("inf")
+
+
+def test_a_record_gives_the_estimates_back_to_the_bit_through_json_text():
+    # The light-cone job writes a point's estimates once and the table and the relation study
+    # read them: every value, NaN resamples and the pack-bootstrap samples included, must come
+    # back exactly (the relation fits pair samples by resample index).
+    import dataclasses
+    import json
+
+    from isostatic.errors import InvalidArgumentError
+    from isostatic.experiments.phi_estimators import (
+        phi_estimates_from_record,
+        phi_estimates_record,
+    )
+
+    est = _ensemble(40.0, 0.3, packs=3, forcings=4)
+    e = est.estimates["median_profile_peak"]
+    samples = e.samples.copy()
+    samples[::7] = np.nan  # failed resamples, as the store keeps them
+    est = dataclasses.replace(est, estimates={**est.estimates, "median_profile_peak":
+                                              dataclasses.replace(e, samples=samples)})  # fmt: skip
+    back = phi_estimates_from_record(json.loads(json.dumps(phi_estimates_record(est))))
+    assert back.status == est.status and back.tail == est.tail and back.extra == est.extra
+    assert back.resolution == est.resolution and back.n_packs == est.n_packs == 3
+    for name in ESTIMATORS:
+        a, b = est.estimates[name], back.estimates[name]
+        assert (a.unit, a.n_units, a.n_resamples, a.n_failed) == (
+            b.unit, b.n_units, b.n_resamples, b.n_failed)  # fmt: skip
+        assert np.array_equal([a.estimate, a.error], [b.estimate, b.error], equal_nan=True)
+        assert b.samples.dtype == np.float64
+        np.testing.assert_array_equal(a.samples, b.samples)  # NaN where NaN
+    assert headline_phi(back) == headline_phi(est)
+    assert phi_estimates_from_record(phi_estimates_record(None)) is None
+    with pytest.raises(InvalidArgumentError, match="phi-estimates record"):
+        phi_estimates_from_record({"estimates": {}, "resolution": {}})
+    wrong = phi_estimates_record(est)
+    wrong["estimates"] = {"eyeballed": wrong["estimates"]["depth_fit"]}
+    with pytest.raises(InvalidArgumentError, match="eyeballed"):
+        phi_estimates_from_record(wrong)

@@ -275,7 +275,7 @@ def test_every_job_wrote_its_outputs(run):
     missing = [(j["rule"], p) for j in plan for p in j["output"] if not (work / p).exists()]
     assert not missing, out[-5000:]
     rules = {j["rule"] for j in plan}
-    for rule in ("angle_table", "moduli_fit", "point_figures", "noise_function_figure",
+    for rule in ("angle_table", "moduli_fit", "light_cone", "noise_function_figure",
                  "hard_top_figure", "null_space_statistics", "density_of_states",
                  "speed_accuracy", "ensemble_size", "pack_building"):  # fmt: skip
         assert rule in rules

@@ -20,12 +20,13 @@ from isostatic.seeding import derive_rng
 from isostatic.workflow.config import point_by_id, validate_config
 from isostatic.workflow.jobs.analyse import (
     angle_table_job,
+    light_cone_job,
     noise_function_job,
-    point_figures_job,
 )
 from isostatic.workflow.jobs.respond import ResponseFailureError, run_response_job
 from isostatic.workflow.stores import (
     read_arrays,
+    read_packs,
     read_responses,
     write_arrays,
     write_ensemble,
@@ -276,8 +277,11 @@ def test_angle_table_on_tiny_synthetic_stores(tmp_path):
     r1 = synthetic_response_store(tmp_path / "r1.zarr", 40.0, point_id=p_bi.id)
     r2 = synthetic_response_store(tmp_path / "r2.zarr", 30.0, seed=1, point_id=p_poly.id)
     csv_path, md_path = tmp_path / "t.csv", tmp_path / "t.md"
+    phis = [tmp_path / "phi1.json", tmp_path / "phi2.json"]
+    for point, ens, resp, phi in zip((p_bi, p_poly), (e1, e2), (r1, r2), phis, strict=True):
+        light_cone_job(point, ens, resp, phi, tmp_path / "lc.png", tmp_path / "lc.json")
     lines = []
-    rows = angle_table_job([p_bi, p_poly], [e1, e2], [r1, r2], csv_path, md_path,
+    rows = angle_table_job([p_bi, p_poly], [e1, e2], [r1, r2], phis, csv_path, md_path,
                            progress=lines.append)  # fmt: skip
     assert lines == [f"row 1 of 2: {p_bi.id}", f"row 2 of 2: {p_poly.id}"]
     with open(csv_path, newline="") as fh:
@@ -315,7 +319,8 @@ def test_light_cone_and_noise_figures_from_synthetic_stores(tmp_path):
     point = point_by_id(config, "sequential/bidisperse_alpha1.4_N80")
     store = synthetic_response_store(tmp_path / "r.zarr", 40.0, point_id=point.id)
     ens = ensemble_store(tmp_path, [small_pack(seed=s) for s in range(6)])
-    point_figures_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
+    light_cone_job(point, ens, store, tmp_path / "phi.json", tmp_path / "lc.png",
+                   tmp_path / "lc.json")  # fmt: skip
     fit = json.loads((tmp_path / "lc.json").read_text())
     assert fit["fit"]["status"] == "two_peaks" and abs(fit["fit"]["phi"] - 40.0) < 2.0
     # The figure's angle is the table's headline estimator, its error over packs.
@@ -345,9 +350,11 @@ def test_light_cone_figure_prints_the_angle_tables_phi_on_a_forcing_window(tmp_p
     x = np.random.default_rng(4).uniform(0.0, 9.0, 60)
     store = synthetic_response_store(tmp_path / "r.zarr", 40.0, point_id=point.id,
                                      extra={"forcing_position": np.column_stack([x, 0 * x])})
-    point_figures_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json")
+    phi = tmp_path / "phi.json"
+    light_cone_job(point, ens, store, phi, tmp_path / "lc.png", tmp_path / "lc.json")
     fit = json.loads((tmp_path / "lc.json").read_text())
-    (row,) = angle_table_job([point], [ens], [store], tmp_path / "t.csv", tmp_path / "t.md")
+    (row,) = angle_table_job([point], [ens], [store], [phi], tmp_path / "t.csv",
+                             tmp_path / "t.md")  # fmt: skip
     inside = int(np.count_nonzero(x <= 5.0))
     assert fit["n_realisations"] == row["realisations"] == inside < 60
     assert fit["n_stored_realisations"] == 60
@@ -357,7 +364,27 @@ def test_light_cone_figure_prints_the_angle_tables_phi_on_a_forcing_window(tmp_p
     assert fit["phi_estimator"] == row["phi_estimator"]
 
 
-def test_point_figures_job_maps_depth_profiles_and_refuses_a_store_without(tmp_path):
+def multi_depth_store(path, plain, point_id, phi_deg, packs=2, overwrite=False):
+    """``plain``'s store with the same cone at depths 3, 5 and 7 (peaks at +-d tan(phi)),
+    ``packs`` packs of 60 / packs realisations."""
+    arrays, _ = read_arrays(plain)
+    x = np.asarray(arrays["bin_centres"])
+    depths = np.array([3.0, 5.0, 7.0])
+    rng = np.random.default_rng(0)
+    multi = np.zeros((60, depths.size, x.size, 2))
+    for j, d in enumerate(depths):
+        x0 = d * math.tan(math.radians(phi_deg))
+        base = -(np.exp(-((x - x0) ** 2) / 0.8) + np.exp(-((x + x0) ** 2) / 0.8)) / 2.0
+        multi[:, j, :, 1] = base + 0.05 * rng.standard_normal((60, x.size))
+    arrays = {k: arrays[k] for k in ("profiles", "bin_centres", "bin_edges")}
+    arrays.update(depth_profiles=multi, depths=depths,
+                  pack_index=np.repeat(np.arange(packs), 60 // packs))  # fmt: skip
+    attrs = {"depth": 5.0, "bin_width": 0.5, "point_id": point_id, "config_seed": 3,
+             "n_failed": 0, "skipped": ""}  # fmt: skip
+    return write_arrays(path, arrays, attrs, schema="isostatic.responses", overwrite=overwrite)
+
+
+def test_light_cone_job_maps_depth_profiles_and_refuses_a_store_without(tmp_path):
     config = validate_config(
         {"seed": 3, "sweep": {"sequential": {"bidisperse_alpha": [1.4], "n_beads": [80]}}}
     )
@@ -365,24 +392,45 @@ def test_point_figures_job_maps_depth_profiles_and_refuses_a_store_without(tmp_p
     ens = ensemble_store(tmp_path, [small_pack(seed=s) for s in (1, 2)])
     plain = synthetic_response_store(tmp_path / "plain.zarr", 40.0, point_id=point.id)
     with pytest.raises(ValueError, match="depth_profiles"):
-        point_figures_job(point, ens, plain, tmp_path / "lc0.png", tmp_path / "lc0.json",
-                          tmp_path / "none.png")  # fmt: skip
+        light_cone_job(point, ens, plain, tmp_path / "phi0.json", tmp_path / "lc0.png",
+                       tmp_path / "lc0.json", tmp_path / "none.png")  # fmt: skip
     assert not (tmp_path / "none.png").exists() and not (tmp_path / "lc0.png").exists()
-    # The same cone at depths 3, 5 and 7 (peaks at +-d tan 40 deg), 2 packs of 30 realisations.
-    arrays, _ = read_arrays(plain)
-    x = np.asarray(arrays["bin_centres"])
-    depths = np.array([3.0, 5.0, 7.0])
-    rng = np.random.default_rng(0)
-    multi = np.zeros((60, depths.size, x.size, 2))
-    for j, d in enumerate(depths):
-        x0 = d * math.tan(math.radians(40.0))
-        base = -(np.exp(-((x - x0) ** 2) / 0.8) + np.exp(-((x + x0) ** 2) / 0.8)) / 2.0
-        multi[:, j, :, 1] = base + 0.05 * rng.standard_normal((60, x.size))
-    arrays = {k: arrays[k] for k in ("profiles", "bin_centres", "bin_edges")}
-    arrays.update(depth_profiles=multi, depths=depths, pack_index=np.repeat([0, 1], 30))
-    attrs = {"depth": 5.0, "bin_width": 0.5, "point_id": point.id, "config_seed": 3,
-             "n_failed": 0, "skipped": ""}  # fmt: skip
-    store = write_arrays(tmp_path / "multi.zarr", arrays, attrs, schema="isostatic.responses")
-    point_figures_job(point, ens, store, tmp_path / "lc.png", tmp_path / "lc.json",
-                      tmp_path / "map.png")  # fmt: skip
+    assert not (tmp_path / "phi0.json").exists()
+    store = multi_depth_store(tmp_path / "multi.zarr", plain, point.id, 40.0)
+    light_cone_job(point, ens, store, tmp_path / "phi.json", tmp_path / "lc.png",
+                   tmp_path / "lc.json", tmp_path / "map.png")  # fmt: skip
     assert (tmp_path / "map.png").stat().st_size > 10_000
+
+
+def test_a_phi_estimates_file_is_read_only_beside_the_store_it_was_computed_from(tmp_path):
+    # The light-cone job's phi-estimates file replaces a second pack bootstrap in the angle
+    # table and the relation study, so its reader refuses a file of another point or seed, and
+    # one computed from a response store that has since changed.
+    from isostatic.experiments.angle_table import point_phi_estimates
+    from isostatic.workflow.identity import StoreIdentityError
+    from isostatic.workflow.phi_file import read_phi_estimates
+
+    config = validate_config({"seed": 3, "sweep": {"sequential": {
+        "bidisperse_alpha": [1.4, 2.0], "n_beads": [80]}}})  # fmt: skip
+    point = point_by_id(config, "sequential/bidisperse_alpha1.4_N80")
+    other = point_by_id(config, "sequential/bidisperse_alpha2.0_N80")
+    ens = ensemble_store(tmp_path, [small_pack(seed=s) for s in range(6)])
+    plain = synthetic_response_store(tmp_path / "plain.zarr", 40.0, point_id=point.id)
+    store = multi_depth_store(tmp_path / "r.zarr", plain, point.id, 40.0, packs=6)
+    phi = tmp_path / "phi.json"
+    light_cone_job(point, ens, store, phi, tmp_path / "lc.png", tmp_path / "lc.json")
+    got = read_phi_estimates(phi, point, store, 3)
+    networks, pack_ids = read_packs(ens)
+    arrays, attrs = read_responses(store)
+    want = point_phi_estimates(point, networks, arrays, attrs, seed=3, pack_ids=pack_ids)
+    assert got.estimates["depth_fit"].unit == "packs"
+    for name, e in want.estimates.items():
+        np.testing.assert_array_equal(got.estimates[name].samples, e.samples)
+    with pytest.raises(StoreIdentityError, match="point_id"):
+        read_phi_estimates(phi, other, store, 3)
+    with pytest.raises(StoreIdentityError, match="config_seed"):
+        read_phi_estimates(phi, point, store, 4)
+    # The same point's store, made again with other responses: the file is stale.
+    multi_depth_store(tmp_path / "r.zarr", plain, point.id, 41.0, packs=6, overwrite=True)
+    with pytest.raises(StoreIdentityError, match=r"responses\.sha256"):
+        read_phi_estimates(phi, point, store, 3)

@@ -72,6 +72,7 @@ def test_job_adds_the_lattice_sweep_points_from_their_stores(store, tmp_path):
     from isostatic.experiments.responses import ensemble_responses
     from isostatic.packs.lattices import lattice
     from isostatic.workflow.config import SweepPoint
+    from isostatic.workflow.jobs.analyse import light_cone_job
     from isostatic.workflow.stores import (
         read_packs,
         read_responses,
@@ -93,9 +94,11 @@ def test_job_adds_the_lattice_sweep_points_from_their_stores(store, tmp_path):
              "eta_figure")  # fmt: skip
     suffix = {"json": ".json", "table": ".csv", "eta_json": ".json", "eta_table": ".csv"}
     outputs = {k: str(tmp_path / f"{k}{suffix.get(k, '.png')}") for k in names}
+    phi = tmp_path / "kv_phi.json"
+    light_cone_job(point, ens, resp, phi, tmp_path / "lc.png", tmp_path / "lc.json")
     relation_job({"seq": str(store)}, SETTINGS, response, outputs, seed=4, code="test",
                  log_path=tmp_path / "r.log", eta=EtaSettings(), lattice_response=response,
-                 lattice_stores=[(point, str(ens), str(resp))])  # fmt: skip
+                 lattice_stores=[(point, str(ens), str(resp), str(phi))])  # fmt: skip
     with open(outputs["table"], encoding="utf-8") as fh:
         rows = {r["label"]: r for r in csv.DictReader(fh)}
     kv = rows[point.id]
@@ -109,7 +112,8 @@ def test_job_adds_the_lattice_sweep_points_from_their_stores(store, tmp_path):
     record = json.loads(Path(outputs["json"]).read_text(encoding="utf-8"))
     assert all(point.id not in [r["label"] for r in (f or {"rows": []})["rows"]]
                for f in record["fits"].values())  # fmt: skip
-    assert record["inputs"][point.id] == {"ensemble": str(ens), "responses": str(resp)}
+    assert record["inputs"][point.id] == {"ensemble": str(ens), "responses": str(resp),
+                                          "phi": str(phi)}  # fmt: skip
     with open(outputs["eta_table"], encoding="utf-8") as fh:
         eta = {r["label"]: r for r in csv.DictReader(fh)}
     assert eta[point.id]["family"] == "lattice" and float(eta[point.id]["eta_uniform"]) > 0

@@ -145,7 +145,7 @@ def test_rules_are_the_same_for_every_config_and_studies_switch_targets(tmp_path
     assert proc.returncode == 0, out
     planned = set(re.findall(r"^rule (\w+):$", out, flags=re.M)) - {"all"}
     core = {
-        "build_ensemble", "respond", "respond_isotropic", "point_figures",
+        "build_ensemble", "respond", "respond_isotropic", "light_cone",
         "hard_top_figure", "moduli", "moduli_fit", "angle_table", "noise_function_figure",
         "reproduction",
     }  # fmt: skip

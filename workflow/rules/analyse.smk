@@ -9,13 +9,16 @@ report: "../report/workflow.rst"
 TABLE_POINTS = RESPONSE_POINTS
 
 
-# One job per sequential or lattice point draws both of its figures (one Python start-up, not
-# two): the light cone at the response depth with its fit, and the map at every stored depth.
-rule point_figures:
+# One job per sequential or lattice point runs the pack bootstrap of every phi estimator once
+# (the phi-estimates file, read by the angle table and the relation study) and draws both of the
+# point's figures: the light cone at the response depth with its fit, and the map at every
+# stored depth.
+rule light_cone:
     input:
         ensemble="results/ensembles/{family}/{point}.zarr",
         responses="results/responses/{family}/{point}.zarr",
     output:
+        phi="results/fits/phi_estimates/{family}/{point}.json",
         light_cone=report(
             "results/figures/light_cone/{family}/{point}.png",
             caption="../report/light_cone.rst",
@@ -34,20 +37,23 @@ rule point_figures:
     wildcard_constraints:
         family="sequential|lattice",
     log:
-        "results/logs/analyse/point_figures/{family}/{point}.log",
+        "results/logs/analyse/light_cone/{family}/{point}.log",
+    # The relation study (priority 3) and the angle table wait for these files.
+    priority: 3
     conda:
         "../envs/isostatic.yaml"
     params:
         point=point_record,
         code=CODE,
     script:
-        "../scripts/point_figures.py"
+        "../scripts/light_cone.py"
 
 
 rule angle_table:
     input:
         ensembles=[ensemble_store(p) for p in TABLE_POINTS],
         responses=[response_store(p) for p in TABLE_POINTS],
+        phi=[phi_file(p) for p in TABLE_POINTS],
     output:
         csv=report(
             "results/tables/contact_angle_vs_light_cone.csv",

@@ -69,6 +69,11 @@ def response_store(point, experiment=None):
     return f"results/responses/{experiment}/{point.name}.zarr"
 
 
+def phi_file(point):
+    """Path of a response point's phi-estimates file (isostatic.workflow.phi_file)."""
+    return f"results/fits/phi_estimates/{point.id}.json"
+
+
 NOISE_INPUTS = noise_inputs(list(POINTS.values()))
 
 
@@ -217,8 +222,8 @@ def ensemble_size_inputs(point):
 
 # ------------------------------------------------------------------------------ targets
 def core_output():
-    """The sweep's own outputs: ensembles, responses, light cones, response maps, hard-top
-    figures, moduli and their fit, the angle table and the noise function."""
+    """The sweep's own outputs: ensembles, responses, phi estimates, light cones, response maps,
+    hard-top figures, moduli and their fit, the angle table and the noise function."""
     resp = [p.id for p in RESPONSE_POINTS]
     iso = [p.name for p in ISOTROPIC_POINTS]
     out = expand("results/ensembles/{point}.zarr", point=POINTS)
@@ -227,6 +232,7 @@ def core_output():
         "results/responses/{experiment}/{point}.zarr", experiment=ISOTROPIC_EXPERIMENTS, point=iso
     )
     out += expand("results/figures/{figure}/{point}.png", figure=["light_cone", "response_map"], point=resp)
+    out += expand("results/fits/phi_estimates/{point}.json", point=resp)
     out += expand("results/figures/hard_top_response/{point}.png", point=iso)
     out += expand("results/moduli/isotropic/{point}.json", point=iso)
     if iso:

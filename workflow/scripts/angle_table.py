@@ -9,8 +9,8 @@ def main(sm) -> None:
     points = [SweepPoint(**record) for record in sm.params.points]
     with logged_job(sm.log[0], "angle_table") as logger:
         angle_table_job(
-            points, list(sm.input.ensembles), list(sm.input.responses), sm.output.csv,
-            sm.output.md, progress=logger.info,
+            points, list(sm.input.ensembles), list(sm.input.responses), list(sm.input.phi),
+            sm.output.csv, sm.output.md, progress=logger.info,
         )  # fmt: skip
 
 

@@ -15,6 +15,11 @@ def _settings(record) -> ResponseSettings:
     return ResponseSettings(**{**record, "depths": tuple(record["depths"])})
 
 
+def _stores(points, ensembles, responses, phi) -> list[tuple]:
+    """``(point, ensemble store, response store, phi-estimates file)`` of each point."""
+    return list(zip(points, ensembles, responses, phi, strict=True))
+
+
 def main(sm) -> None:
     points = [SweepPoint(**record) for record in sm.params.points]
     lattices = [SweepPoint(**record) for record in sm.params.lattice_points]
@@ -31,13 +36,11 @@ def main(sm) -> None:
             log_path=sm.log[0],
             eta=EtaSettings.from_null_stress(sm.params.null_stress),
             paper={p.id: paper_values(p)[:2] for p in points},
-            lattice_stores=list(
-                zip(lattices, sm.input.lattice, sm.input.lattice_responses, strict=True)
-            ),
+            lattice_stores=_stores(lattices, sm.input.lattice, sm.input.lattice_responses,
+                                   sm.input.lattice_phi),
             lattice_response=_settings(sm.params.lattice_response),
-            sequential_responses=list(
-                zip(points, sm.input.sequential, sm.input.sequential_responses, strict=True)
-            ),
+            sequential_responses=_stores(points, sm.input.sequential,
+                                         sm.input.sequential_responses, sm.input.sequential_phi),
         )
 
 

@@ -56,6 +56,7 @@ __all__ = [
     "PHI_ESTIMATOR",
     "TABLE_COLUMNS",
     "LightConeFigure",
+    "PointLightCone",
     "ResponseMap",
     "angle_table_markdown",
     "angle_table_row",
@@ -65,12 +66,14 @@ __all__ = [
     "lattice_pack_angles",
     "light_cone_figure",
     "light_cone_fit",
+    "light_cone_record",
     "noise_curve",
     "noise_slopes",
     "packing_fraction_summary",
     "paper_values",
     "phi_label",
-    "point_figures",
+    "point_light_cone",
+    "point_phi_estimates",
     "point_type",
     "response_map",
     "stack_pack_responses",
@@ -368,6 +371,22 @@ class LightConeFigure:
     central_window: float
 
 
+def light_cone_record(point: Any, fig: LightConeFigure, attrs: Mapping[str, Any]) -> dict:
+    """The JSON record of a light-cone figure: the point, the depth and bin width of the
+    responses (``attrs``, mean diameters), the realisations analysed, stored and failed, the
+    cone (:class:`~isostatic.observables.light_cone.LightCone` fields), its estimator and
+    error unit, the headline phi and the paper's phi with its error (degrees)."""
+    paper = paper_values(point)
+    return {
+        "point": point.id, "depth": float(attrs["depth"]), "bin_width": attrs["bin_width"],
+        "n_realisations": fig.n_analysed, "n_stored_realisations": fig.n_stored,
+        "n_failed": attrs["n_failed"], "central_window": fig.central_window,
+        "fit": None if fig.cone is None else dataclasses.asdict(fig.cone),
+        "phi_estimator": fig.estimator, "error_unit": fig.error_unit, "paper_phi": paper[2],
+        "paper_phi_err": paper[3], "headline": fig.headline,
+    }  # fmt: skip
+
+
 def light_cone_figure(
     point: Any,
     networks: Sequence[ContactNetwork],
@@ -380,12 +399,31 @@ def light_cone_figure(
     """The light-cone figure of one sweep point: the mean profile at ``attrs["depth"]``, the
     cone of :data:`PHI_ESTIMATOR` and the headline phi, all of the angle table's rows and
     resamples, so that the figure prints the table's numbers (arguments as
-    :func:`response_map`; :func:`point_figures` gives both figures from one bootstrap)."""
-    return point_figures(point, networks, responses, attrs, seed=seed, pack_ids=pack_ids,
-                         response_map=False)[0]  # fmt: skip
+    :func:`response_map`; :func:`point_light_cone` gives both figures from one bootstrap)."""
+    return point_light_cone(point, networks, responses, attrs, seed=seed, pack_ids=pack_ids,
+                            response_map=False).figure  # fmt: skip
 
 
-def point_figures(
+@dataclasses.dataclass(frozen=True, eq=False)
+class PointLightCone:
+    """Everything one sweep point's light-cone job makes, from one pack bootstrap.
+
+    Attributes
+    ----------
+    estimates : PhiEstimates or None
+        :func:`point_phi_estimates` (None without multi-depth profiles of >= 2 packs).
+    figure : LightConeFigure
+        :func:`light_cone_figure`.
+    response_map : ResponseMap or None
+        :func:`response_map`, when asked for.
+    """
+
+    estimates: PhiEstimates | None
+    figure: LightConeFigure
+    response_map: ResponseMap | None
+
+
+def point_light_cone(
     point: Any,
     networks: Sequence[ContactNetwork],
     responses: Mapping[str, Any],
@@ -394,23 +432,46 @@ def point_figures(
     seed: int,
     pack_ids: Sequence[int] | None = None,
     response_map: bool = True,
-) -> tuple[LightConeFigure, ResponseMap | None]:
-    """:func:`light_cone_figure` and (``response_map``, else None) :func:`response_map` of one
-    sweep point, the same numbers, with the pack bootstrap of :func:`phi_estimates` that both
-    print run once (it is most of their cost). With the map, raises
-    :class:`~isostatic.errors.InsufficientDataError` without ``depth_profiles``, before any
-    work."""
+) -> PointLightCone:
+    """:func:`point_phi_estimates`, :func:`light_cone_figure` and (``response_map``)
+    :func:`response_map` of one sweep point, the same numbers, with the pack bootstrap that
+    all three share run once (it is most of their cost; arguments as :func:`angle_table_row`).
+    With the map, raises :class:`~isostatic.errors.InsufficientDataError` without
+    ``depth_profiles``, before any work."""
     if response_map:
         _require_depth_profiles(point, responses)
     analysed = _analysed(point, networks, responses, attrs, pack_ids)
-    estimates = _estimates_once(responses, analysed, seed)
-    fig = _light_cone_figure(responses, analysed, seed, estimates)
-    return fig, _response_map(point, responses, analysed, seed, estimates) if response_map else None
-
-
-def _estimates_once(responses, analysed, seed) -> Callable[[], PhiEstimates | None]:
-    """:func:`phi_estimates` of the analysed rows, computed on the first call only."""
     attrs, kind, rows = analysed
+    est = phi_estimates(responses, attrs, rows, seed, kind)
+    once = _estimates_once(responses, analysed, seed, est)
+    fig = _light_cone_figure(responses, analysed, seed, once)
+    rmap = _response_map(point, responses, analysed, seed, once) if response_map else None
+    return PointLightCone(est, fig, rmap)
+
+
+def point_phi_estimates(
+    point: Any,
+    networks: Sequence[ContactNetwork],
+    responses: Mapping[str, Any],
+    attrs: Mapping[str, Any],
+    *,
+    seed: int,
+    pack_ids: Sequence[int] | None = None,
+) -> PhiEstimates | None:
+    """Every light-cone estimator of one sweep point (:func:`phi_estimates`) on the rows the
+    angle table, both figures and the relation study analyse (arguments as
+    :func:`angle_table_row`): computed once, it can be handed to the table and the relation
+    study as their ``estimates``."""
+    attrs, kind, rows = _analysed(point, networks, responses, attrs, pack_ids)
+    return phi_estimates(responses, attrs, rows, seed, kind)
+
+
+def _estimates_once(responses, analysed, seed, given=None) -> Callable[[], PhiEstimates | None]:
+    """:func:`phi_estimates` of the analysed rows (``given`` when not None), computed on the
+    first call only."""
+    attrs, kind, rows = analysed
+    if given is not None:
+        return lambda: given
     return functools.cache(lambda: phi_estimates(responses, attrs, rows, seed, kind))
 
 
@@ -669,11 +730,11 @@ def _estimate_columns(prefix: str, est: PhiEstimates, name: str) -> dict[str, An
     }
 
 
-def _phi_columns(responses, attrs, rows, seed, kind) -> dict[str, Any]:
+def _phi_columns(responses, attrs, rows, seed, kind, est=None) -> dict[str, Any]:
     """The headline phi by :data:`~isostatic.experiments.phi_estimators.HEADLINE_RULE` and the
     mean-profile, median-profile and depth-fit columns, all from one set of estimates on the
-    same realisations and pack resamples (:func:`phi_estimates`)."""
-    est = phi_estimates(responses, attrs, rows, seed, kind)
+    same realisations and pack resamples (:func:`phi_estimates`, unless given as ``est``)."""
+    est = est if est is not None else phi_estimates(responses, attrs, rows, seed, kind)
     median_depths = depth_cone_fit(responses, attrs, seed, kind, statistic="median", rows=rows)
     if est is None:
         out = {"phi_headline_deg": math.nan, "phi_headline_err_deg": math.nan,
@@ -729,6 +790,7 @@ def angle_table_row(
     seed: int,
     pack_ids: Sequence[int] | None = None,
     scalars: Mapping[str, np.ndarray] | None = None,
+    estimates: PhiEstimates | None = None,
 ) -> dict[str, Any]:
     """One row of ``contact_angle_vs_light_cone`` (see :data:`TABLE_COLUMNS`).
 
@@ -749,6 +811,9 @@ def angle_table_row(
         Builder's pack index of each network (the responses' ``pack_index`` values).
     scalars : mapping, optional
         Per-pack scalars of the ensemble (``packing_fraction``).
+    estimates : PhiEstimates, optional
+        :func:`point_phi_estimates` of the same arguments, computed earlier (by default they
+        are computed here).
 
     Light cones at the depth by :data:`PHI_ESTIMATOR` from the mean and the median profile, by
     :data:`DEPTH_FIT_ESTIMATOR` (mean and median; NaN without multi-depth profiles), all with
@@ -788,7 +853,7 @@ def angle_table_row(
         "theta_rule": rule,
         "theta_all_deg": theta_all.mean,
         "theta_all_err_deg": theta_all.sem,
-        **_phi_columns(responses, attrs, rows, seed, kind),
+        **_phi_columns(responses, attrs, rows, seed, kind, estimates),
         "phi_estimator": phi_label(PHI_ESTIMATOR, depth=float(attrs["depth"])),
         "phi_error_unit": error_unit(_pack_index(responses, rows)),
         "tail_alpha": tail.alpha if tail else nan,

@@ -26,7 +26,8 @@ ruled by a few realisations):
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +55,8 @@ __all__ = [
     "estimator_error",
     "headline_phi",
     "packs_for_resolution",
+    "phi_estimates_from_record",
+    "phi_estimates_record",
 ]
 
 ESTIMATORS = (
@@ -109,6 +112,48 @@ class PhiEstimates:
     n_packs: int
     n_realisations: int
     extra: Mapping[str, float] = field(default_factory=dict)
+
+
+def phi_estimates_record(phi: PhiEstimates | None) -> dict[str, Any]:
+    """``phi`` as plain JSON data (``None`` for no estimates), bootstrap samples included, so
+    that :func:`phi_estimates_from_record` gives it back to the bit: a job can compute the
+    estimates once and other jobs read them (a fit pairs their samples by resample index).
+
+    Floats stay floats (NaN included: write the record with NaN tokens allowed)."""
+    if phi is None:
+        return {"estimates": None}
+    out = asdict(phi)  # nested dataclasses become dicts; arrays are copied
+    for est in out["estimates"].values():
+        est["estimate"], est["error"] = float(est["estimate"]), float(est["error"])
+        est["samples"] = np.asarray(est["samples"], dtype=np.float64).tolist()
+    return out
+
+
+def phi_estimates_from_record(record: Mapping[str, Any]) -> PhiEstimates | None:
+    """The :class:`PhiEstimates` of :func:`phi_estimates_record` (None for ``{"estimates":
+    None}``).
+
+    Raises
+    ------
+    InvalidArgumentError
+        The record lacks a field or names estimators other than :data:`ESTIMATORS`.
+    """
+    if record.get("estimates", ...) is None:
+        return None
+    try:
+        estimates = {
+            name: BootstrapEstimate(**{**e, "samples": np.asarray(e["samples"], dtype=np.float64)})
+            for name, e in record["estimates"].items()
+        }
+        phi = PhiEstimates(**{**record, "estimates": estimates,
+                              "tail": ResponseTail(**record["tail"])})  # fmt: skip
+    except (KeyError, TypeError) as exc:
+        raise InvalidArgumentError(f"not a phi-estimates record ({exc!r})") from exc
+    if tuple(estimates) != ESTIMATORS:
+        raise InvalidArgumentError(
+            f"a phi-estimates record names the estimators {tuple(estimates)}, not {ESTIMATORS}"
+        )
+    return phi
 
 
 def _peak_phi(

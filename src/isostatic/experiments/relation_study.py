@@ -232,10 +232,15 @@ HEADLINE_FIT = "headline"
 LATTICE_THETA_READING = "lattice_window"
 
 
-def _stored_phi(label, kind, networks, arrays, attrs, pack_ids) -> tuple[np.ndarray, PhiEstimates]:
-    """The angle table's realisations and phi estimates of a sweep point's response store."""
+def _stored_phi(
+    label, kind, networks, arrays, attrs, pack_ids, phi=None
+) -> tuple[np.ndarray, PhiEstimates]:
+    """The angle table's realisations and phi estimates (``phi`` when given) of a sweep
+    point's response store."""
     rows = usable_rows(arrays, networks, pack_ids)
-    phi = phi_estimates(arrays, {"point_id": label, **attrs}, rows, int(attrs["config_seed"]), kind)
+    if phi is None:
+        seed = int(attrs["config_seed"])
+        phi = phi_estimates(arrays, {"point_id": label, **attrs}, rows, seed, kind)
     if phi is None:
         raise InsufficientDataError(
             f"{label}: the response store needs multi-depth profiles of >= 2 packs for phi"
@@ -257,6 +262,7 @@ def sweep_point_row(
     theta_reading: str = "large_downward",
     n_resamples: int = 200,
     eta: EtaSettings | None = None,
+    phi: PhiEstimates | None = None,
 ) -> RelationRow:
     """The row of a sweep point (sequential, or a diagonal or kagome lattice) from its ensemble
     and response store.
@@ -305,6 +311,10 @@ def sweep_point_row(
     n_resamples : int
         Resamples over packs of ``<theta>`` and eta (phi keeps the table's).
     eta : EtaSettings, optional
+    phi : PhiEstimates, optional
+        The point's estimates computed earlier
+        (:func:`~isostatic.experiments.angle_table.point_phi_estimates`, the same call); by
+        default they are computed here.
 
     Returns
     -------
@@ -315,7 +325,7 @@ def sweep_point_row(
     InsufficientDataError
         The store has no multi-depth profiles of at least 2 packs (no headline phi).
     """
-    rows, phi = _stored_phi(label, kind, networks, arrays, attrs, pack_ids)
+    rows, phi = _stored_phi(label, kind, networks, arrays, attrs, pack_ids, phi)
     identity = ("relation", family, label)
     in_fit, reading, note = True, theta_reading, ""
     if family == "lattice" and LATTICE_ANGLE_WINDOW[kind] != (0.0, 90.0):
@@ -543,9 +553,10 @@ def relation_row_task(
     ``n_beads``, ``packs``; ``swapped``: ``centre``, ``neighbours`` and the ``networks`` to
     swap; ``lattice`` (a lattice sweep point, :func:`sweep_point_row`): ``kind``,
     ``networks``, ``pack_ids``, the response store's ``arrays`` and ``attrs`` and its
-    ``response`` settings; ``sequential``: the ``networks`` and, for a sweep point read with
-    its response store, the entries of a ``lattice`` spec. With ``eta`` (and the family in
-    ``eta.families``) the row also measures eta on the same realisations (:func:`relation_row`).
+    ``response`` settings, optionally its ``phi`` estimates; ``sequential``: the ``networks``
+    and, for a sweep point read with its response store, the entries of a ``lattice`` spec.
+    With ``eta`` (and the family in ``eta.families``) the row also measures eta on the same
+    realisations (:func:`relation_row`).
     """
     family = spec["family"]
     eta = eta if eta is not None and family in eta.families else None
@@ -553,7 +564,7 @@ def relation_row_task(
         return sweep_point_row(
             spec["label"], family, spec["kind"], spec["networks"], spec["arrays"], spec["attrs"],
             spec["response"], seed=seed, pack_ids=spec["pack_ids"], theta_reading=theta_reading,
-            n_resamples=n_resamples, eta=eta,
+            n_resamples=n_resamples, eta=eta, phi=spec.get("phi"),
         )  # fmt: skip
     if family == "rhombic":
         nets = rhombic_ensemble(
@@ -644,8 +655,8 @@ def relation_rows(
         Also measure eta at the rows of ``eta.families`` (:func:`relation_row_task`).
     lattices : mapping of label to mapping, optional
         The lattice sweep points: per point id, ``kind``, ``networks``, ``pack_ids``, the
-        response store's ``arrays`` and ``attrs`` and the ``response`` settings it was made
-        with (:func:`sweep_point_row`).
+        response store's ``arrays`` and ``attrs``, the ``response`` settings it was made
+        with and optionally its ``phi`` estimates (:func:`sweep_point_row`).
     stored : mapping of label to mapping, optional
         The same entries for sequential points of ``sequential`` whose phi comes from their
         response store (:func:`sweep_point_row`); the others are solved here.

@@ -43,7 +43,7 @@ set-resources:
   ensemble_size: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   pack_building: {runtime: 20, mem_mb: 2000, cpus_per_task: 4}
   angle_table: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
-  point_figures: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
+  light_cone: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   noise_function_figure: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   hard_top_figure: {runtime: 10, mem_mb: 2000, cpus_per_task: 1}
   contact_swaps_sequential: {runtime: 60, mem_mb: 4000, cpus_per_task: 4}

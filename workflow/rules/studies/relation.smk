@@ -1,11 +1,11 @@
 # Study relation: does phi follow <theta>? Rhombic lattices whose bond angle sets <theta>, packs
 # of one sequential point swapped toward P(theta) targets at other angles, the sequential points
 # named in relation.sequential_points and the lattice sweep points of relation.lattice_points
-# (their phi the angle table's, from their response stores); every phi estimator per row and the
+# (their phi the angle table's, from their phi-estimates files); every phi estimator per row and the
 # fits phi = a + b <theta> (isostatic.experiments.relation_study); at the lattice and sequential
 # rows also eta = sigma_xx / sigma_yy (point loads, uniform top load) against the headline phi:
 # the null-stress law sqrt(eta) = tan(phi) (isostatic.experiments.eta_relation). The sweep points'
-# phi is the angle table's, from their response stores.
+# phi is the angle table's: the light-cone jobs' phi-estimates files.
 
 RELATION_OUTPUTS = {
     "json": "results/fits/relation_phi_theta.json",
@@ -25,6 +25,8 @@ rule relation:
         sequential_responses=lambda wildcards: [response_store(p) for p in named_points("relation", "sequential_points")],
         lattice=lambda wildcards: [ensemble_store(p) for p in named_points("relation", "lattice_points")],
         lattice_responses=lambda wildcards: [response_store(p) for p in named_points("relation", "lattice_points")],
+        sequential_phi=lambda wildcards: [phi_file(p) for p in named_points("relation", "sequential_points")],
+        lattice_phi=lambda wildcards: [phi_file(p) for p in named_points("relation", "lattice_points")],
         stamp=GLOBAL_STAMP,
     output:
         json=RELATION_OUTPUTS["json"],

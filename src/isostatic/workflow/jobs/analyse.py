@@ -6,7 +6,6 @@ noise function (Fig. NoiseFunction) and the hard-top response (Fig. HardTopRespo
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -25,8 +24,9 @@ from isostatic.workflow.config import SweepPoint
 from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_csv_atomic, write_json_atomic, write_text_atomic
+from isostatic.workflow.phi_file import read_phi_estimates, write_phi_estimates
 
-__all__ = ["angle_table_job", "hard_top_job", "noise_function_job", "point_figures_job",
+__all__ = ["angle_table_job", "hard_top_job", "light_cone_job", "noise_function_job",
            "write_angle_table"]  # fmt: skip
 
 
@@ -42,38 +42,41 @@ def _responses(path) -> tuple[dict[str, Any], dict[str, Any], float, int]:
     return arrays, attrs, float(attrs["depth"]), int(np.asarray(arrays["profiles"]).shape[0])
 
 
-def angle_table_job(
-    points: Sequence[SweepPoint], ensemble_paths, response_paths, csv_path, md_path, progress=None
-) -> list[dict[str, Any]]:
+def angle_table_job(points: Sequence[SweepPoint], ensemble_paths, response_paths, phi_paths,
+                    csv_path, md_path, progress=None) -> list[dict[str, Any]]:  # fmt: skip
     """The contact-angle vs light-cone table of the sequential and lattice points (one
-    :func:`~isostatic.experiments.angle_table.angle_table_row` per point; ``progress(line)``
-    after each, e.g. the job's logger)."""
+    :func:`~isostatic.experiments.angle_table.angle_table_row` per point, with the estimates of
+    its phi-estimates file; ``progress(line)`` after each, e.g. the job's logger)."""
     rows = []
-    for point, ensemble, response in zip(points, ensemble_paths, response_paths, strict=True):
-        networks, pack_ids = stores.read_packs(ensemble, point_expectation(point))
+    for point, ens, resp, phi in zip(points, ensemble_paths, response_paths, phi_paths,
+                                     strict=True):  # fmt: skip
+        networks, pack_ids = stores.read_packs(ens, point_expectation(point))
         with stores.quiet_snakemake_marker():
-            scalars = stores.read_scalars(ensemble)
-        arrays, attrs = stores.read_responses(response)
+            scalars = stores.read_scalars(ens)
+        arrays, attrs = stores.read_responses(resp)
+        est = read_phi_estimates(phi, point, resp, seed := attrs["config_seed"])
         rows.append(table.angle_table_row(point, networks, arrays, attrs, pack_ids=pack_ids,
-                                          seed=attrs["config_seed"], scalars=scalars))  # fmt: skip
+                                          seed=seed, scalars=scalars, estimates=est))  # fmt: skip
         if progress is not None:
             progress(f"row {len(rows)} of {len(points)}: {point.id}")
     write_angle_table(rows, csv_path, md_path)
     return rows
 
 
-def point_figures_job(point: SweepPoint, ensemble_path, response_path, light_cone_png, fit_json,
-                      response_map_png=None) -> None:  # fmt: skip
-    """Light-cone figure and fit (JSON) of one sweep point and, given ``response_map_png``, its
-    response map (of ``-G_y(x, depth)``), from one pack bootstrap (:func:`~isostatic.experiments.
-    angle_table.point_figures`; with a map, InsufficientDataError first without depth_profiles)."""
+def light_cone_job(point: SweepPoint, ensemble_path, response_path, phi_json, light_cone_png,
+                   fit_json, response_map_png=None) -> None:  # fmt: skip
+    """One sweep point's phi estimates (:mod:`isostatic.workflow.phi_file`), light-cone figure
+    and fit (JSON) and, given ``response_map_png``, its map of ``-G_y(x, depth)``, from one pack
+    bootstrap (:func:`~isostatic.experiments.angle_table.point_light_cone`)."""
     networks, pack_ids = stores.read_packs(ensemble_path, point_expectation(point))
     arrays, attrs, depth, _ = _responses(response_path)
-    fig, rmap = table.point_figures(point, networks, arrays, attrs, seed=attrs["config_seed"],
-                                    pack_ids=pack_ids, response_map=response_map_png is not None)
-    _write_light_cone(point, fig, arrays, attrs, depth, light_cone_png, fit_json)
-    if rmap is not None:
-        _write_response_map(point, rmap, arrays, response_map_png)
+    seed = attrs["config_seed"]
+    made = table.point_light_cone(point, networks, arrays, attrs, seed=seed, pack_ids=pack_ids,
+                                  response_map=response_map_png is not None)  # fmt: skip
+    write_phi_estimates(phi_json, made.estimates, point, response_path, seed)
+    _write_light_cone(point, made.figure, arrays, attrs, depth, light_cone_png, fit_json)
+    if made.response_map is not None:
+        _write_response_map(point, made.response_map, arrays, response_map_png)
 
 
 def _write_response_map(point: SweepPoint, rmap: table.ResponseMap, arrays, png_path) -> None:
@@ -100,15 +103,7 @@ def _write_light_cone(point: SweepPoint, fig: table.LightConeFigure, arrays, att
         max_error=RESOLVED_ERROR_DEG, headline=fig.headline,
     )  # fmt: skip
     save_figure(ax.figure, png_path)
-    record = {
-        "point": point.id, "depth": depth, "bin_width": attrs["bin_width"],
-        "n_realisations": fig.n_analysed, "n_stored_realisations": fig.n_stored,
-        "n_failed": attrs["n_failed"], "central_window": fig.central_window,
-        "fit": None if fig.cone is None else dataclasses.asdict(fig.cone),
-        "phi_estimator": fig.estimator, "error_unit": fig.error_unit, "paper_phi": paper[2],
-        "paper_phi_err": paper[3], "headline": fig.headline,
-    }  # fmt: skip
-    write_json_atomic(json_path, record, safe=True)
+    write_json_atomic(json_path, table.light_cone_record(point, fig, attrs), safe=True)
 
 
 def noise_function_job(labelled_paths: Sequence[tuple[str, str | os.PathLike]], seed: int,

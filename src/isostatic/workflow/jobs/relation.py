@@ -1,6 +1,6 @@
-"""The relation job: read the sweep's sequential ensembles and the lattice sweep points'
-ensembles and response stores, run the phi-vs-<theta> study
-(:func:`isostatic.experiments.relation_study.relation_rows`), write its JSON, table and figures.
+"""The relation job: read the sweep points' ensembles, response stores and phi estimates, run
+the phi-vs-<theta> study (:func:`isostatic.experiments.relation_study.relation_rows`), write
+its JSON, table and figures.
 
 Outputs: ``json`` (every row with all estimators, and one fit per estimator: a, b with errors
 from a bootstrap over packs, scaled by sqrt(chi2/dof)), ``table`` (one CSV row per ensemble),
@@ -33,6 +33,7 @@ from isostatic.workflow.figures import save_figure
 from isostatic.workflow.identity import point_expectation
 from isostatic.workflow.jsonfile import write_csv_atomic, write_json_atomic
 from isostatic.workflow.logs import job_logger
+from isostatic.workflow.phi_file import read_phi_estimates
 from isostatic.workflow.stores import read_ensemble, read_packs, read_responses
 from isostatic.workflow.tasks import map_tasks
 
@@ -62,16 +63,18 @@ def _write_outputs(
 
 
 def _stored_points(
-    stores: Sequence[tuple[SweepPoint, str, str]], response: ResponseSettings | None
+    stores: Sequence[tuple[SweepPoint, str, str, str]], response: ResponseSettings | None
 ) -> dict[str, dict]:
-    """The specs of sweep points read from their stores (``lattices``, ``stored``)."""
+    """The specs of sweep points read from their stores and phi-estimates files (``lattices``,
+    ``stored``)."""
     out = {}
-    for point, ensemble, responses in stores:
+    for point, ensemble, responses, phi in stores:
         networks, pack_ids = read_packs(ensemble, point_expectation(point))
         arrays, attrs = read_responses(responses)
+        est = read_phi_estimates(phi, point, responses, attrs["config_seed"])
         out[point.id] = {"kind": point_type(point), "networks": networks,
                          "pack_ids": [int(p) for p in pack_ids], "arrays": arrays,
-                         "attrs": attrs, "response": response}  # fmt: skip
+                         "attrs": attrs, "response": response, "phi": est}  # fmt: skip
     return out
 
 
@@ -88,17 +91,18 @@ def relation_job(
     log_path: str | os.PathLike | None = None,
     eta: EtaSettings | None = None,
     paper: Mapping[str, tuple[float, float]] | None = None,
-    lattice_stores: Sequence[tuple[SweepPoint, str, str]] = (),
+    lattice_stores: Sequence[tuple[SweepPoint, str, str, str]] = (),
     lattice_response: ResponseSettings | None = None,
-    sequential_responses: Sequence[tuple[SweepPoint, str, str]] = (),
+    sequential_responses: Sequence[tuple[SweepPoint, str, str, str]] = (),
 ) -> RelationStudy:
     """Read the ensembles, run the study (one task per row over ``threads`` workers or the
     ``scheduler``), write ``outputs`` (json, table, figure, estimators_figure; with ``eta`` also
     eta_json, eta_table, eta_figure). ``paper``: row label to the paper's ``(<theta>, error)``.
-    ``lattice_stores``: ``(point, ensemble store, response store)`` of each lattice sweep point
-    whose row is added (:func:`~isostatic.experiments.relation_study.sweep_point_row`), its
-    response store made with ``lattice_response``; ``sequential_responses`` the same for the
-    sequential points whose phi comes from their response store (made with ``response``)."""
+    ``lattice_stores``: ``(point, ensemble store, response store, phi-estimates file)`` of each
+    lattice sweep point whose row is added
+    (:func:`~isostatic.experiments.relation_study.sweep_point_row`), its response store made
+    with ``lattice_response``; ``sequential_responses`` the same for the sequential points whose
+    phi comes from their response store (made with ``response``)."""
     with job_logger(log_path) as log:
         lattices = _stored_points(lattice_stores, lattice_response)
         stored = _stored_points(sequential_responses, response)  # their packs are read once
@@ -115,10 +119,10 @@ def relation_job(
             stored=stored,
         )
         study = relation_study(rows)
-        lattice_inputs = {p.id: {"ensemble": str(e), "responses": str(r)}
-                          for p, e, r in (*lattice_stores, *sequential_responses)}  # fmt: skip
+        stored_inputs = {p.id: {"ensemble": str(e), "responses": str(r), "phi": str(f)}
+                         for p, e, r, f in (*lattice_stores, *sequential_responses)}  # fmt: skip
         provenance = {"seed": seed, "code_version": code,
-                      "inputs": {**sequential_stores, **lattice_inputs},
+                      "inputs": {**sequential_stores, **stored_inputs},
                       "depth": response.depth, "depths": list(response.depths),
                       "bin_width": response.bin_width}  # fmt: skip
         _write_outputs(study, outputs, provenance, paper or {})

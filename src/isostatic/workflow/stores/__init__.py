@@ -44,6 +44,7 @@ from isostatic.workflow.stores._read import (
     read_attrs,
     read_group,
     read_identity,
+    store_fingerprint,
     verify_store,
 )
 from isostatic.workflow.stores._responses import (
@@ -88,6 +89,7 @@ __all__ = [
     "read_scalars",
     "recover_store",
     "response_attrs",
+    "store_fingerprint",
     "verify_store",
     "write_arrays",
     "write_ensemble",

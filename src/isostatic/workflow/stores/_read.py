@@ -244,6 +244,13 @@ def read_identity(path: str | os.PathLike) -> dict[str, Any]:
     return _Store(path, None).identity
 
 
+def store_fingerprint(path: str | os.PathLike) -> str:
+    """SHA-256 of a complete store's manifest (the hashes of its root attributes and of every
+    array's contents): a file computed from the store records it, and its reader compares it
+    with the store's as it is now (layout checked, no chunk read)."""
+    return _json_hash(_Store(path, None).manifest)
+
+
 def read_arrays(
     path: str | os.PathLike, *, expect: Mapping[str, Any] | None = None
 ) -> tuple[dict[str, Any], dict[str, Any]]:
