@@ -430,7 +430,15 @@ def test_a_phi_estimates_file_is_read_only_beside_the_store_it_was_computed_from
         read_phi_estimates(phi, other, store, 3)
     with pytest.raises(StoreIdentityError, match="config_seed"):
         read_phi_estimates(phi, point, store, 4)
+    # The public reader gives the same estimates, and checks what it is asked to.
+    from isostatic.workflow.readers import open_phi_estimates
+
+    public = open_phi_estimates(phi, expect={"point_id": point.id}, responses=store)
+    assert public.estimates["depth_fit"].estimate == want.estimates["depth_fit"].estimate
+    assert open_phi_estimates(phi).n_packs == 6
     # The same point's store, made again with other responses: the file is stale.
     multi_depth_store(tmp_path / "r.zarr", plain, point.id, 41.0, packs=6, overwrite=True)
     with pytest.raises(StoreIdentityError, match=r"responses\.sha256"):
         read_phi_estimates(phi, point, store, 3)
+    with pytest.raises(StoreIdentityError, match=r"responses\.sha256"):
+        open_phi_estimates(phi, responses=store)

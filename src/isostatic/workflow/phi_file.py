@@ -15,13 +15,10 @@ import os
 from typing import Any
 
 from isostatic.experiments.angle_table import HEADLINE_RESAMPLES
-from isostatic.experiments.phi_estimators import (
-    PhiEstimates,
-    phi_estimates_from_record,
-    phi_estimates_record,
-)
-from isostatic.workflow.identity import check_identity, identity_record, point_expectation
-from isostatic.workflow.jsonfile import read_json, write_json_atomic
+from isostatic.experiments.phi_estimators import PhiEstimates, phi_estimates_record
+from isostatic.workflow.identity import identity_record, point_expectation
+from isostatic.workflow.jsonfile import write_json_atomic
+from isostatic.workflow.readers import open_phi_estimates
 from isostatic.workflow.stores import store_fingerprint
 
 __all__ = ["read_phi_estimates", "write_phi_estimates"]
@@ -51,7 +48,8 @@ def write_phi_estimates(
 def read_phi_estimates(
     path: Path, point: Any, responses_path: Path, seed: int
 ) -> PhiEstimates | None:
-    """The estimates of a phi-estimates file (None: the point has none, e.g. a single pack).
+    """The estimates of a phi-estimates file (None: the point has none, e.g. a single pack), by
+    :func:`isostatic.workflow.readers.open_phi_estimates` with the checks a job needs.
 
     Raises
     ------
@@ -59,7 +57,5 @@ def read_phi_estimates(
         The file was made for another point, parameters, seed or resample count, or from
         another response store than ``responses_path`` as it is now (its fingerprint differs).
     """
-    data = read_json(path, expect={**point_expectation(point, seed), "config": _config()})
-    fingerprint = {"responses": {"sha256": store_fingerprint(responses_path)}}
-    check_identity(path, data, fingerprint)
-    return phi_estimates_from_record(data["phi"])
+    expect = {**point_expectation(point, seed), "config": _config()}
+    return open_phi_estimates(path, expect=expect, responses=responses_path)

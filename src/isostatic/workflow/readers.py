@@ -10,6 +10,8 @@ One reader per kind of output (layout: ``docs/store_schema.md``):
 * any store: :func:`open_store` (``xarray.DataTree``, one node per group);
 * ``results/tables/*.csv`` and the ``*.tsv`` benchmark tables: :func:`open_table`
   (``pandas.DataFrame``);
+* ``results/fits/phi_estimates/<family>/<point>.json``: :func:`open_phi_estimates` (the
+  point's :class:`~isostatic.experiments.phi_estimators.PhiEstimates`, resamples included);
 * ``results/**/*.json``: :func:`open_result` (dict).
 
 Every store reader checks the store as the workflow does (completion marker, manifest, every
@@ -47,9 +49,12 @@ if TYPE_CHECKING:  # xarray and pandas are imported when a reader runs
     import pandas
     import xarray
 
+    from isostatic.experiments.phi_estimators import PhiEstimates
+
 __all__ = [
     "open_ensemble",
     "open_ensemble_tree",
+    "open_phi_estimates",
     "open_response_failures",
     "open_responses",
     "open_result",
@@ -220,3 +225,36 @@ def open_result(path: str | os.PathLike, *, expect: Expect = None) -> Any:
         The parsed JSON (a dict for every result the workflow writes).
     """
     return read_json(path, expect=expect)
+
+
+def open_phi_estimates(
+    path: str | os.PathLike, *, expect: Expect = None, responses: str | os.PathLike | None = None
+) -> PhiEstimates | None:
+    """A sweep point's phi estimates, as its light-cone job wrote them (identity checked).
+
+    Parameters
+    ----------
+    path : path-like
+        ``results/fits/phi_estimates/<family>/<point>.json``.
+    expect : mapping, optional
+        Identity fields the file must record (``point_id``, ``config_seed``, ...).
+    responses : path-like, optional
+        The response store the estimates must have been computed from, as it is now (its
+        fingerprint is compared; ``StoreIdentityError`` when it differs).
+
+    Returns
+    -------
+    PhiEstimates or None
+        Every estimator of :data:`~isostatic.experiments.phi_estimators.ESTIMATORS` (degrees)
+        with its pack-bootstrap samples; :func:`~isostatic.experiments.phi_estimators.
+        headline_phi` gives the angle table's headline. None where the point has no estimates
+        (no multi-depth profiles of >= 2 packs).
+    """
+    from isostatic.experiments.phi_estimators import phi_estimates_from_record
+    from isostatic.workflow.identity import check_identity
+    from isostatic.workflow.stores import store_fingerprint
+
+    data = read_json(path, expect=expect)
+    if responses is not None:
+        check_identity(path, data, {"responses": {"sha256": store_fingerprint(responses)}})
+    return phi_estimates_from_record(data["phi"])
