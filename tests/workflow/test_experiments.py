@@ -7,6 +7,7 @@ import csv
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -430,6 +431,13 @@ def test_a_phi_estimates_file_is_read_only_beside_the_store_it_was_computed_from
         read_phi_estimates(phi, other, store, 3)
     with pytest.raises(StoreIdentityError, match="config_seed"):
         read_phi_estimates(phi, point, store, 4)
+    # The file's layout is the one docs/store_schema.md describes, key by key.
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "store_schema.md").read_text()
+    doc = doc[doc.index("## Phi-estimates files"):]
+    record = json.loads(phi.read_text())
+    keys = {*record, *record["phi"], *record["phi"]["estimates"], *record["responses"],
+            *record["phi"]["estimates"]["depth_fit"], *record["phi"]["extra"]}  # fmt: skip
+    assert not [k for k in keys if f"`{k}`" not in doc], "undocumented keys"
     # The public reader gives the same estimates, and checks what it is asked to.
     from isostatic.workflow.readers import open_phi_estimates
 
