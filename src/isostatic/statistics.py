@@ -1,4 +1,5 @@
-"""Fits shared by the observables: power laws, exponentials, Poisson counts, and heavy tails.
+"""Fits shared by the observables: power laws, exponentials, Poisson counts, heavy tails, and the
+trimmed mean.
 
 Heavy tails (:func:`hill_tail_exponent`, :func:`top_share`) serve the light-cone analysis: when
 the response magnitudes of an ensemble have a tail ``P(m > t) ~ t^-a`` with ``a < 2`` their variance
@@ -30,6 +31,7 @@ __all__ = [
     "hill_tail_exponent",
     "poisson_fit",
     "top_share",
+    "trimmed_mean",
 ]
 
 
@@ -551,3 +553,39 @@ def top_share(values, fraction: float = 0.01) -> float:
         return math.nan
     m = max(1, math.ceil(fraction * x.size))
     return float(np.sort(x)[::-1][:m].sum() / total)
+
+
+def trimmed_mean(values, proportion: float, axis: int = 0) -> np.ndarray:
+    """Mean along ``axis`` after cutting ``int(proportion * n)`` values at each end.
+
+    The same numbers as :func:`scipy.stats.trim_mean` to the bit (its partition and its mean
+    along the moved last axis; a test compares them on random arrays). Written here because
+    ``import scipy.stats`` takes about 0.7 s, a third of a light-cone job whose one use of it was
+    this function.
+
+    Parameters
+    ----------
+    values : array_like, shape (..., n, ...)
+    proportion : float
+        In [0, 0.5): the fraction cut at each end (rounded down to whole values), so at least
+        one value is kept.
+    axis : int
+        The axis of the n values.
+
+    Returns
+    -------
+    ndarray
+        ``values``' shape without ``axis``; NaN where the values along it hold a NaN.
+    """
+    a = np.moveaxis(np.asarray(values), axis, -1)
+    n = a.shape[-1]
+    if not (0.0 <= proportion < 0.5) or n == 0:
+        raise InvalidArgumentError(
+            f"trimmed_mean needs 0 <= proportion < 0.5 and values along axis {axis}; got "
+            f"proportion {proportion!r} and {n} values"
+        )
+    lo = int(proportion * n)
+    hi = n - lo
+    kept = np.partition(a, (lo, hi - 1), axis=-1)[..., lo:hi]
+    out = np.mean(kept, axis=-1)
+    return np.where(np.isnan(a).any(axis=-1), np.nan, out)

@@ -109,3 +109,35 @@ def test_no_excess_scatter_leaves_the_errors_alone():
     ]
     # chi2/dof ~ chi2(2) / 2: below 1 in about 63 % of ensembles, and then the scale is exactly 1.
     assert min(scales) == 1.0 and 0.4 < np.mean(np.array(scales) == 1.0) < 0.85
+
+
+@pytest.mark.parametrize("shape,axis", [((7,), 0), ((60, 41, 2), 0), ((5, 33, 3), 1), ((9, 4), -1)])
+@pytest.mark.parametrize("proportion", [0.0, 0.1, 0.25, 0.49])
+def test_trimmed_mean_is_scipys_to_the_bit(shape, axis, proportion):
+    # The phi estimators' trimmed-mean profile: the same numbers as scipy.stats.trim_mean, so
+    # that replacing scipy's (for its import time) moved no angle of any table.
+    from scipy.stats import trim_mean
+
+    from isostatic.statistics import trimmed_mean
+
+    rng = np.random.default_rng(len(shape) * 10 + axis)
+    values = rng.standard_cauchy(shape)  # heavy tails: the trimming matters
+    got, want = trimmed_mean(values, proportion, axis), trim_mean(values, proportion, axis=axis)
+    assert got.shape == np.shape(want)
+    assert np.asarray(got).tobytes() == np.asarray(want).tobytes()
+
+
+def test_trimmed_mean_closed_forms_and_refusals():
+    from isostatic.errors import InvalidArgumentError
+    from isostatic.statistics import trimmed_mean
+
+    assert trimmed_mean([1.0, 2.0, 3.0, 5.0], 0.25) == 2.5  # cuts 1 and 5
+    assert trimmed_mean([1.0, 2.0, 3.0, 5.0], 0.24999) == 2.75  # rounds the cut down: none
+    assert trimmed_mean([1.0, 100.0, 2.0, 3.0, -50.0], 0.2) == 2.0
+    got = trimmed_mean(np.array([[1.0, np.nan], [2.0, 3.0], [4.0, 5.0]]), 0.0)
+    assert got[0] == pytest.approx(7 / 3) and math.isnan(got[1])
+    for bad in (-0.1, 0.5):
+        with pytest.raises(InvalidArgumentError, match="proportion"):
+            trimmed_mean([1.0, 2.0], bad)
+    with pytest.raises(InvalidArgumentError, match="values along axis"):
+        trimmed_mean(np.zeros((0, 3)), 0.1)

@@ -45,6 +45,7 @@ from isostatic.observables.light_cone import (
 from isostatic.observables.realisations import PackResponses, common_x_range, pack_responses
 from isostatic.resampling import BootstrapEstimate, bootstrap, rows_of_units
 from isostatic.seeding import derive_rng
+from isostatic.statistics import trimmed_mean
 
 __all__ = [
     "ESTIMATORS",
@@ -169,9 +170,7 @@ def _peak_phi(
 
 
 def _trimmed(rows: np.ndarray, trim: float) -> np.ndarray:
-    from scipy.stats import trim_mean
-
-    return trim_mean(rows, trim, axis=0)[None, ...]
+    return trimmed_mean(rows, trim, axis=0)[None, ...]
 
 
 def _depth_fit(depth_profiles, centres, depths, window=0.0) -> tuple[str, float, float, np.ndarray]:
