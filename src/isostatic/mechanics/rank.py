@@ -252,109 +252,125 @@ def _orthonormal_part(block: np.ndarray, dim: int) -> np.ndarray:
     return np.ascontiguousarray(u[:, :dim])
 
 
-def _sparse(
-    matrix: sp.csc_matrix, rtol: float, vectors: bool, max_iterations: int, seed: int
-) -> RankAnalysis:
-    m, n = matrix.shape
-    size = m + n
-    s_max = largest_singular_value(matrix)
-    tol = rtol * s_max
-    if s_max == 0.0:
-        return _dense(matrix, rtol, vectors)
-    jw = sp.bmat([[None, matrix], [matrix.T, None]], format="csc")
-    # The shift is irrational-ish relative to s_max so that it cannot coincide with a
-    # singular value of a structured (lattice) matrix.
-    delta = 1e-7 * s_max * 0.7853981633974483
-    try:
-        lu = spla.splu((jw - delta * sp.identity(size, format="csc")).tocsc())
-    except RuntimeError as exc:  # SuperLU: the shift hit a singular value exactly
-        # ConvergenceError, so that ``auto`` falls back to the dense SVD.
-        raise ConvergenceError(f"sparse rank: shift-invert factorisation failed ({exc})") from exc
-    rng = np.random.Generator(np.random.PCG64(seed))
-    block = max(16, abs(m - n) + 8)
-    near_limit = GAP_FACTOR * 10 * tol
+class _ShiftInvert:
+    """Subspace iteration with shift-invert on the Jordan-Wielandt matrix ``[[0, A], [A^T, 0]]``
+    of A (m x n): its eigenvalues are +-s_i of A and |m - n| zeros, so the zero cluster counts
+    the rank deficiency."""
 
-    def iterate(x):
+    def __init__(self, matrix: sp.csc_matrix, s_max: float):
+        m, n = matrix.shape
+        self.size = m + n
+        self.jw = sp.bmat([[None, matrix], [matrix.T, None]], format="csc")
+        # The shift is irrational-ish relative to s_max so that it cannot coincide with a
+        # singular value of a structured (lattice) matrix.
+        self.delta = 1e-7 * s_max * 0.7853981633974483
+        try:
+            shifted = (self.jw - self.delta * sp.identity(self.size, format="csc")).tocsc()
+            self.lu = spla.splu(shifted)
+        except RuntimeError as exc:  # SuperLU: the shift hit a singular value exactly
+            # ConvergenceError, so that ``auto`` falls back to the dense SVD.
+            raise ConvergenceError(
+                f"sparse rank: shift-invert factorisation failed ({exc})"
+            ) from exc
+
+    def iterate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One shift-invert step and Rayleigh-Ritz: (x, theta, residuals)."""
-        x = np.linalg.qr(lu.solve(x))[0]
-        ax = jw @ x
+        x = np.linalg.qr(self.lu.solve(x))[0]
+        ax = self.jw @ x
         h = x.T @ ax
         theta, y = np.linalg.eigh(0.5 * (h + h.T))
         x, ax = x @ y, ax @ y
         return x, theta, np.linalg.norm(ax - x * theta, axis=0)
 
-    while True:
-        block = min(block, size)
-        x = np.linalg.qr(rng.standard_normal((size, block)))[0]
-        theta = resid = None
+    def zero_cluster(self, rng, block: int, tol: float, near_limit: float, max_iterations: int):
+        """Iterate blocks of random vectors, doubling the block until it holds the whole zero
+        cluster and a value beyond it: ``(x, theta, resid)`` of the last converged block."""
+        while True:
+            block = min(block, self.size)
+            x = np.linalg.qr(rng.standard_normal((self.size, block)))[0]
+            theta = resid = None
+            for _ in range(max_iterations):
+                x, theta, resid = self.iterate(x)
+                near = np.abs(theta) <= near_limit
+                if np.all(resid[near] <= 0.1 * tol):
+                    break
+            else:
+                raise ConvergenceError(
+                    f"sparse rank: subspace iteration did not converge in {max_iterations} "
+                    f"iterations (block {block}, max residual {resid.max():.3g}, tolerance "
+                    f"{tol:.3g})"
+                )
+            zero = np.abs(theta) <= tol
+            outside = np.abs(theta - self.delta) > self.delta + tol
+            if np.any(outside & ~zero) or block == self.size:
+                return x, theta, resid
+            block *= 2
+
+    def s_min(self, x, theta, resid, rng, tol: float, near_limit: float, max_iterations: int):
+        """The smallest singular value above ``tol``, certified (see the comment in the body):
+        ``(s_min or NaN when not resolved, x, theta)``; ConvergenceError without a certificate.
+        """
+        # The smallest |Ritz value| of A above the tolerance is not it: unconverged block
+        # vectors mix +s and -s of larger singular values into Rayleigh quotients near zero
+        # (0.13-0.55 of the dense s_min on jammed packs of 64-256 beads), and the first
+        # converged one can be a larger s while a smaller one still converges. The Ritz values
+        # of A^2 (the singular values of A X) are free of that: by interlacing the smallest one
+        # above the zero cluster, c, is >= s_min, and it falls onto s_min as the iteration
+        # (which amplifies the eigenvalues nearest the shift delta most) goes on. c is reported
+        # once a converged Ritz pair of A (residual <= 1 %) or the A^2 residual of its own Ritz
+        # vector certifies a singular value within 1 % of it. Values in the zero cluster's
+        # region (<= near_limit) converged with the cluster above. Between near_limit and
+        # 2 delta the values nearest the shift need not be the smallest, so a smaller one may be
+        # missing from the block: NaN ("not resolved", use ``lu`` or ``dense``).
+        spare = x.shape[1] - int(np.count_nonzero(np.abs(theta) <= near_limit))
+        if spare < 16 and x.shape[1] < self.size:
+            # A block that only just holds the zero cluster leaves too few vectors to separate
+            # the next singular values (60 x 66 of rank 30: 2 spare vectors for 60 values in
+            # [1, 2]).
+            extra = rng.standard_normal((self.size, min(16 - spare, self.size - x.shape[1])))
+            x, theta, resid = self.iterate(np.linalg.qr(np.hstack([x, extra]))[0])
         for _ in range(max_iterations):
-            x, theta, resid = iterate(x)
-            near = np.abs(theta) <= near_limit
-            if np.all(resid[near] <= 0.1 * tol):
-                break
-        else:
-            raise ConvergenceError(
-                f"sparse rank: subspace iteration did not converge in {max_iterations} "
-                f"iterations (block {block}, max residual {resid.max():.3g}, tolerance {tol:.3g})"
-            )
-        zero = np.abs(theta) <= tol
-        outside = np.abs(theta - delta) > delta + tol
-        if np.any(outside & ~zero) or block == size:
-            break
-        block *= 2
-    # s_min_nonzero. The smallest |Ritz value| of A above the tolerance is not it: unconverged
-    # block vectors mix +s and -s of larger singular values into Rayleigh quotients near zero
-    # (0.13-0.55 of the dense s_min on jammed packs of 64-256 beads), and the first converged
-    # one can be a larger s while a smaller one still converges. The Ritz values of A^2 (the
-    # singular values of A X) are free of that: by interlacing the smallest one above the zero
-    # cluster, c, is >= s_min, and it falls onto s_min as the iteration (which amplifies the
-    # eigenvalues nearest the shift delta most) goes on. c is reported once a converged Ritz
-    # pair of A (residual <= 1 %) or the A^2 residual of its own Ritz vector certifies a
-    # singular value within 1 % of it. Values in the zero cluster's region (<= near_limit)
-    # converged with the cluster above. Between near_limit and 2 delta the values nearest the
-    # shift need not be the smallest, so a smaller one may be missing from the block: NaN ("not
-    # resolved", use ``lu`` or ``dense``). No certificate in max_iterations: ConvergenceError.
-    s_min = np.nan
-    certified = False
-    spare = x.shape[1] - int(np.count_nonzero(np.abs(theta) <= near_limit))
-    if spare < 16 and x.shape[1] < size:
-        # A block that only just holds the zero cluster leaves too few vectors to separate the
-        # next singular values (60 x 66 of rank 30: 2 spare vectors for 60 values in [1, 2]).
-        extra = rng.standard_normal((size, min(16 - spare, size - x.shape[1])))
-        x, theta, resid = iterate(np.linalg.qr(np.hstack([x, extra]))[0])
-    for _ in range(max_iterations):
-        mag = np.abs(theta)
-        in_cluster = (mag > tol) & (mag <= near_limit)
-        if np.any(in_cluster):
-            s_min, certified = float(mag[in_cluster].min()), True
-            break
-        _, sig, wt = np.linalg.svd(jw @ x, full_matrices=False)
-        above = np.flatnonzero(sig > tol)
-        if above.size == 0:
-            certified = True  # nothing above the tolerance in the block to resolve
-            break
-        k = above[-1]
-        c = sig[k]
-        pair = (mag > tol) & (resid <= 0.01 * mag) & (np.abs(mag - c) <= 0.01 * c)
-        # Or A^2's own residual (rounding eps s_max^2, small against c^2 above the shift): a
-        # degenerate c (+-c equally amplified, e.g. M = I) never gives a converged pair of A.
-        z = x @ wt[k]
-        az = jw @ z
-        if np.any(pair) or np.linalg.norm(jw @ az - c * c * z) <= 0.02 * c * c:
-            if c > 2 * delta:
-                s_min = float(c)
-            certified = True
-            break
-        x, theta, resid = iterate(x)
-    if not certified:
-        # The smallest value above the tolerance is still a mixture, and an unconverged
-        # member of the zero cluster looks just like that (a 984 x 984 floor of the default
-        # sweep was counted with 7 floppy modes instead of 8 before this check): the count is
-        # not certified.
+            mag = np.abs(theta)
+            in_cluster = (mag > tol) & (mag <= near_limit)
+            if np.any(in_cluster):
+                return float(mag[in_cluster].min()), x, theta
+            _, sig, wt = np.linalg.svd(self.jw @ x, full_matrices=False)
+            above = np.flatnonzero(sig > tol)
+            if above.size == 0:
+                return np.nan, x, theta  # nothing above the tolerance in the block to resolve
+            k = above[-1]
+            c = sig[k]
+            pair = (mag > tol) & (resid <= 0.01 * mag) & (np.abs(mag - c) <= 0.01 * c)
+            # Or A^2's own residual (rounding eps s_max^2, small against c^2 above the shift):
+            # a degenerate c (+-c equally amplified, e.g. M = I) never gives a converged pair.
+            z = x @ wt[k]
+            az = self.jw @ z
+            if np.any(pair) or np.linalg.norm(self.jw @ az - c * c * z) <= 0.02 * c * c:
+                return (float(c) if c > 2 * self.delta else np.nan), x, theta
+            x, theta, resid = self.iterate(x)
+        # The smallest value above the tolerance is still a mixture, and an unconverged member
+        # of the zero cluster looks just like that (a 984 x 984 floor of the default sweep was
+        # counted with 7 floppy modes instead of 8 before this check): not certified.
         raise ConvergenceError(
             f"sparse rank: the smallest singular value above the tolerance did not converge in "
             f"{max_iterations} iterations (block {x.shape[1]}); the zero count is not certified"
         )
+
+
+def _sparse(
+    matrix: sp.csc_matrix, rtol: float, vectors: bool, max_iterations: int, seed: int
+) -> RankAnalysis:
+    m, n = matrix.shape
+    s_max = largest_singular_value(matrix)
+    tol = rtol * s_max
+    if s_max == 0.0:
+        return _dense(matrix, rtol, vectors)
+    si = _ShiftInvert(matrix, s_max)
+    rng = np.random.Generator(np.random.PCG64(seed))
+    near_limit = GAP_FACTOR * 10 * tol
+    x, theta, resid = si.zero_cluster(rng, max(16, abs(m - n) + 8), tol, near_limit,
+                                      max_iterations)  # fmt: skip
+    s_min, x, theta = si.s_min(x, theta, resid, rng, tol, near_limit, max_iterations)
     zero = np.abs(theta) <= tol
     z = int(np.count_nonzero(zero))
     if (m + n - z) % 2:

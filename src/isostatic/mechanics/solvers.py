@@ -670,19 +670,7 @@ class ForceSolver:
 
     def solve_rhs(self, rhs: np.ndarray) -> ForceSolution:
         """Solve ``M f = F`` for right-hand sides in row layout, shape (m,) or (m, k)."""
-        try:
-            rhs = np.asarray(rhs, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidArgumentError(f"right-hand side must be numeric ({exc})") from exc
-        single = rhs.ndim == 1
-        b = rhs[:, None] if single else rhs
-        if b.ndim != 2 or b.shape[0] != self.matrix.shape[0]:
-            raise InvalidArgumentError(
-                f"right-hand side must have shape ({self.matrix.shape[0]},) or "
-                f"({self.matrix.shape[0]}, k); got {rhs.shape}"
-            )
-        if not np.all(np.isfinite(b)):
-            raise InvalidArgumentError("right-hand side contains non-finite values")
+        b, single = self._load_columns(rhs)
         start = time.perf_counter()
         scales = _load_scales(b)
         unit = bool(np.all(scales == 1.0))
@@ -701,6 +689,30 @@ class ForceSolver:
                 f"method {self.method!r} produced non-finite forces (condition estimate "
                 f"{self.condition_estimate:.3g})"
             )
+        rel, backward = self._balance_errors(f, b)
+        f, fmax = self._restore_scale(f, fmax_scaled, scales, unit)
+        return self._solution(f, single, rel, backward, fmax, its, time.perf_counter() - start)
+
+    def _load_columns(self, rhs) -> tuple[np.ndarray, bool]:
+        """The right-hand sides as columns (m, k), checked, and whether a single one was given."""
+        try:
+            rhs = np.asarray(rhs, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidArgumentError(f"right-hand side must be numeric ({exc})") from exc
+        single = rhs.ndim == 1
+        b = rhs[:, None] if single else rhs
+        if b.ndim != 2 or b.shape[0] != self.matrix.shape[0]:
+            raise InvalidArgumentError(
+                f"right-hand side must have shape ({self.matrix.shape[0]},) or "
+                f"({self.matrix.shape[0]}, k); got {rhs.shape}"
+            )
+        if not np.all(np.isfinite(b)):
+            raise InvalidArgumentError("right-hand side contains non-finite values")
+        return b, single
+
+    def _balance_errors(self, f: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Relative residual and backward error of each column (k,) of ``M f = b``; raises
+        when both bounds fail for any column, naming a floppy component when that is why."""
         norms = np.linalg.norm(b, axis=0)
         # Forces near the overflow threshold make these inf or NaN: the checks below refuse
         # both, so the floating-point warnings are not needed.
@@ -711,31 +723,36 @@ class ForceSolver:
             backward = np.divide(res, scale, out=np.zeros_like(res), where=scale > 0)
         # Accepted when either bound holds; written so that a NaN fails both.
         rejected = ~(rel <= self.residual_tol) & ~(backward <= self.backward_tol)
-        if np.any(rejected):
-            worst = int(np.flatnonzero(rejected)[np.argmax(rel[rejected])])
-            v = self.floppy_modes
-            if v is not None and v.shape[1] and norms[worst] > 0:
-                # A floppy component below consistency_tol but above residual_tol is what the
-                # least-squares residual then is: name the cause, not the symptom.
-                proj = float(np.linalg.norm(v.T @ b[:, worst]) / norms[worst])
-                if proj > self.residual_tol:
-                    raise InconsistentLoadError(
-                        f"the load is not in the image of M to within the residual bound "
-                        f"{self.residual_tol:g}: load {worst} has a relative component "
-                        f"{proj:.3g} along the network's {v.shape[1]} floppy mode(s) (below the "
-                        f"consistency bound {self.consistency_tol:g}, but no contact forces "
-                        f"balance it: residual {rel[worst]:.3g}). Remove that component, spread "
-                        "the force over a cluster (isostatic.cluster_force) or add a boundary.",
-                        projection=proj,
-                    )
-            raise ForceBalanceError(
-                f"method {self.method!r}: relative force-balance residual {rel[worst]:.3g} of "
-                f"load {worst} exceeds the bound {self.residual_tol:g} and its backward error "
-                f"{backward[worst]:.3g} exceeds {self.backward_tol:g} (condition estimate "
-                f"{self.condition_estimate:.3g}, max |f| {np.abs(f[:, worst]).max():.3g}); the "
-                "result is discarded",
-                residual=float(rel[worst]),
-            )
+        if not np.any(rejected):
+            return rel, backward
+        worst = int(np.flatnonzero(rejected)[np.argmax(rel[rejected])])
+        v = self.floppy_modes
+        if v is not None and v.shape[1] and norms[worst] > 0:
+            # A floppy component below consistency_tol but above residual_tol is what the
+            # least-squares residual then is: name the cause, not the symptom.
+            proj = float(np.linalg.norm(v.T @ b[:, worst]) / norms[worst])
+            if proj > self.residual_tol:
+                raise InconsistentLoadError(
+                    f"the load is not in the image of M to within the residual bound "
+                    f"{self.residual_tol:g}: load {worst} has a relative component "
+                    f"{proj:.3g} along the network's {v.shape[1]} floppy mode(s) (below the "
+                    f"consistency bound {self.consistency_tol:g}, but no contact forces "
+                    f"balance it: residual {rel[worst]:.3g}). Remove that component, spread "
+                    "the force over a cluster (isostatic.cluster_force) or add a boundary.",
+                    projection=proj,
+                )
+        raise ForceBalanceError(
+            f"method {self.method!r}: relative force-balance residual {rel[worst]:.3g} of "
+            f"load {worst} exceeds the bound {self.residual_tol:g} and its backward error "
+            f"{backward[worst]:.3g} exceeds {self.backward_tol:g} (condition estimate "
+            f"{self.condition_estimate:.3g}, max |f| {np.abs(f[:, worst]).max():.3g}); the "
+            "result is discarded",
+            residual=float(rel[worst]),
+        )
+
+    def _restore_scale(self, f, fmax_scaled, scales, unit) -> tuple[np.ndarray, np.ndarray]:
+        """The forces and their largest |f| per column at the loads' own scale; raises when
+        that over- or underflows float64."""
         with np.errstate(over="ignore", under="ignore"):
             if not unit:
                 f = f * scales
@@ -749,7 +766,9 @@ class ForceSolver:
                 f"{'overflow' if not np.isfinite(fmax[worst]) else 'underflow'} float64; "
                 "rescale the load",
             )
-        elapsed = time.perf_counter() - start
+        return f, fmax
+
+    def _solution(self, f, single, rel, backward, fmax, its, elapsed) -> ForceSolution:
         m, n = self.matrix.shape
         if self.rank is not None:
             rank = self.rank.rank
