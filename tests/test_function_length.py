@@ -1,4 +1,5 @@
-"""No function in ``src/`` is longer than 120 lines (issue 25, acceptance).
+"""No function in ``src/`` is longer than 100 lines (the developers' guide's ~100; issue 25's
+acceptance asked for 120).
 
 A function's length is the span of its code lines, from ``def`` to its last line, minus its
 docstring: the numpydoc docstrings of the public API are documentation, and a long one is not a
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-MAX_LINES = 120
+MAX_LINES = 100
 SRC = Path(__file__).resolve().parents[1] / "src" / "isostatic"
 
 _XFAIL: dict[str, str] = {}

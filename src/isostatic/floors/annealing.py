@@ -613,16 +613,14 @@ def anneal_floor(
     seed : int, SeedSequence or Generator
         Seeds the move choices and the Metropolis draws.
     start : sequence of int, optional
-        Initial floor path (with ``confine=True`` it must lie in the horizontal band around its
-        mean height); default: :func:`shortest_floor_path`.
+        Initial floor path (with ``confine=True``, inside the band around its mean height);
+        default: :func:`shortest_floor_path`.
     height : float
         Centre of the band (mean diameters); with ``start`` it defaults to the start's height.
     band_half_width : float
         Half width (diameters) of the starting band around ``height`` and of every counter's
-        band around a floor (:func:`path_band`). Wider bands cost more per count (one dense
-        SVD of about 2 x band beads rows: 7 ms at N = 1,900 for 1.5, 15 ms for 2.0) but need
-        fewer counters (at N = 512, 9-24 per 1,000 steps for 2.0 against ~75 for 1.5, each
-        ~0.1 s to build); the success rates measured were the same.
+        band around a floor (:func:`path_band`). Wider bands cost more per count but need
+        fewer counters (measured: ``benchmarks/README.md``, "Annealed floors").
     max_span : int
         A move rewires the path between beads at most ``max_span`` (>= 2) path steps apart.
     max_stretch : float
@@ -634,58 +632,45 @@ def anneal_floor(
     record_paths : bool
         Keep the current path after every step in ``AnnealResult.visited``.
     jitter : float
-        0 (default) proposes the shortest detour, as the paper; > 0 the shortest detour in a
-        random metric (each contact length times ``exp(jitter * g)``, g standard normal, drawn
-        afresh for every proposal), which diversifies the proposals.
+        0 (default): the shortest detour, as the paper; > 0: the shortest in a random metric
+        (contact lengths times ``exp(jitter * g)``, g standard normal, new for each proposal).
     confine : bool
-        False (default): detours are searched in the whole directed contact graph (the paper's
-        G'), and each floor is counted by a :class:`FloorNullCounter` whose band is the beads
-        within ``band_half_width`` of a floor's height profile (:func:`path_band`), built
-        when no cached counter's band contains the floor. True: detours stay inside the
-        starting horizontal band and one counter serves the whole run (faster per step, but
-        far fewer proposals have a detour).
+        False (default): detours in the whole directed contact graph (the paper's G'), each
+        floor counted by a :class:`FloorNullCounter` of the beads within ``band_half_width``
+        of its height profile, built when no cached counter holds it. True: detours stay in
+        the starting band and one counter serves the run (fewer proposals have a detour).
     max_counters : int
         Counters kept in the cache (oldest dropped first); only with ``confine=False``.
     restart_after : int, optional
-        When the best energy has not improved for this many steps (and is not 0), go back to
-        the best floor and restart the schedule at t = 1 (a reheat); None (default): never.
+        Go back to the best floor and restart the schedule at t = 1 (a reheat) after this many
+        steps without a better energy (unless it is 0); None (default): never.
     schedule : {"log", "constant"}
-        ``"log"`` (the paper): ``T_t = temperature / ln(t + 1)``; ``"constant"``: ``T_t =
-        temperature`` (a fixed-temperature walk; with ``restart_after`` a restart then only
-        returns to the best floor).
+        ``"log"`` (the paper, see ``temperature``); ``"constant"``: ``T_t = temperature`` (with
+        ``restart_after`` a restart then only returns to the best floor).
     local_detours : bool
-        With ``confine=False``: search each detour first among the beads of the band of the
-        counter that holds the current floor, and in the whole graph only when that band has
-        none. The floor still migrates anywhere (the band follows it), but far fewer
-        proposals need a new counter (a counter costs ~100 counts to build at N = 1,024).
+        With ``confine=False``: search each detour in the current counter's band first, in the
+        whole graph only when it has none (the floor still migrates; far fewer new counters).
     aim : float in [0, 1]
-        Probability that a move is centred on where the current floor's null vectors live
-        (:meth:`FloorNullCounter.null_weights`, each band contact's weight put on the path
-        beads within about one diameter of it in x) instead of on a uniformly drawn path bead.
-        Appendix B: null vectors come from local floor configurations, so rewiring there is
-        what can remove them. 0 (default): the paper's uniform choice.
+        Probability that a move is centred where the current floor's null vectors live
+        (:meth:`FloorNullCounter.null_weights` on the path beads within about a diameter in x)
+        instead of on a uniformly drawn path bead (Appendix B: null vectors come from local
+        floor configurations). 0 (default): the paper's uniform choice.
     detour_half_width : float, optional
         Keep every detour within this distance (mean diameters) of the current floor's height
-        profile (:func:`path_band` of the current floor, so the floor migrates step by step);
-        with ``confine=False`` only. Counters are then rebuilt only after the floor has drifted
-        about ``band_half_width - detour_half_width`` from a cached band. None (default): no
-        such limit (``local_detours`` decides).
+        profile (the floor migrates step by step; ``confine=False`` only), so counters are
+        rebuilt only after a drift of about ``band_half_width - detour_half_width``. None
+        (default): no such limit.
     stop_after_zero : int, optional
-        End the run this many steps after the first zero-null-space floor (its neighbours
-        are often zero floors too); ``energies`` then has fewer than ``steps + 1`` entries.
-        None (default): run all ``steps`` (the paper).
+        End the run this many steps after the first zero-null-space floor (``energies`` then
+        has fewer than ``steps + 1`` entries); None (default): run all ``steps`` (the paper).
     energy : {"exact", "structural"}
-        ``"exact"`` (default): dim null M by the package's rank rule
-        (:class:`~isostatic.floors.null_count.FloorNullCounter`). ``"structural"``: the
-        structural deficiency n - structural rank of M
-        (:class:`~isostatic.floors.structural_count.StructuralFloorCounter`; a lower bound on
-        dim null M, equal on typical floors and 10x cheaper), with every structural zero counted
-        again by the rank rule, so that a zero is a verified zero; a floor whose only small
-        singular value lies in the rule's ambiguity band (zero floors at N = 1,024) counts as 0
-        there, not at its upper value. ``n_full`` and ``n_ambiguous`` of the result then count
-        the verified zeros and the ambiguous ones among them. Not with ``confine``,
-        ``local_detours``, ``aim`` or ``detour_half_width`` (they need the bands of the exact
-        count).
+        ``"exact"`` (default): dim null M by the package's rank rule (:class:`FloorNullCounter`).
+        ``"structural"``: the structural deficiency of M
+        (:class:`~isostatic.floors.structural_count.StructuralFloorCounter`), every structural
+        zero counted again by the rank rule (a floor whose only small singular value lies in
+        the rule's ambiguity band counts as 0; ``n_full`` and ``n_ambiguous`` of the result
+        count the verified zeros and the ambiguous ones). Not with ``confine``,
+        ``local_detours``, ``aim`` or ``detour_half_width`` (they need the exact count's bands).
 
     Returns
     -------

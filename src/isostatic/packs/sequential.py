@@ -503,7 +503,7 @@ def minimum_width(alpha: float) -> float:
     return max(_WIDTH_IN_LARGE_DIAMETERS * d_max, floor_need)
 
 
-def _validate(n_beads, width, alpha, dispersity, floor, overlap_tol) -> None:
+def _validate(n_beads, width, alpha, dispersity, floor, overlap_tol, placement, seed) -> None:
     if isinstance(n_beads, bool) or not isinstance(n_beads, (int, np.integer)) or n_beads < 1:
         raise InvalidArgumentError(f"n_beads must be an integer >= 1; got n_beads={n_beads!r}")
     if isinstance(alpha, bool) or not isinstance(alpha, (int, float, np.integer, np.floating)):
@@ -528,6 +528,14 @@ def _validate(n_beads, width, alpha, dispersity, floor, overlap_tol) -> None:
     if not (isinstance(overlap_tol, (int, float)) and 0.0 <= overlap_tol <= 1e-6):
         raise InvalidArgumentError(
             f"overlap_tol must be a number in [0, 1e-6]; got overlap_tol={overlap_tol!r}"
+        )
+    if placement not in PLACEMENTS:
+        raise InvalidArgumentError(
+            f"placement must be one of {PLACEMENTS}; got placement={placement!r}"
+        )
+    if seed is None:
+        raise InvalidArgumentError(
+            "seed is required (int, SeedSequence or Generator); got seed=None"
         )
 
 
@@ -723,15 +731,7 @@ def sequential(
         For a bad parameter (the message names it), before any work.
     """
     t0 = time.perf_counter()
-    _validate(n_beads, width, alpha, dispersity, floor, overlap_tol)
-    if placement not in PLACEMENTS:
-        raise InvalidArgumentError(
-            f"placement must be one of {PLACEMENTS}; got placement={placement!r}"
-        )
-    if seed is None:
-        raise InvalidArgumentError(
-            "seed is required (int, SeedSequence or Generator); got seed=None"
-        )
+    _validate(n_beads, width, alpha, dispersity, floor, overlap_tol, placement, seed)
     rng = as_generator(seed)
     seed_text = _describe_seed(seed)
     n_beads = int(n_beads)
@@ -748,16 +748,9 @@ def sequential(
 
     with first_use(_deposit, "the deposition kernel", _DEPOSIT_COMPILE_S):
         x, y, supports, n_tested, max_active, fell_back, n_done = _deposit(
-            radii,
-            fx,
-            fy,
-            fr,
-            width,
-            0.5 * d_min,
-            y_base,
-            float(overlap_tol),
+            radii, fx, fy, fr, width, 0.5 * d_min, y_base, float(overlap_tol),
             placement == "from_above",
-        )
+        )  # fmt: skip
     if n_done != n_beads:
         raise RuntimeError(
             f"sequential deposition found no stable position for bead {n_done}; this is a bug "
@@ -780,15 +773,8 @@ def sequential(
         top=top, packing=(phi, y_lo, y_hi), n_near=n_near, n_tested=n_tested,
         fell_back=fell_back, max_active=max_active, t0=t0,
     )  # fmt: skip
-    return ContactNetwork(
-        positions=positions,
-        radii=r_all,
-        contacts=contacts,
-        box=(width, top),
-        periodic=(True, False),
-        fixed=fixed,
-        info=info,
-    )
+    return ContactNetwork(positions=positions, radii=r_all, contacts=contacts, box=(width, top),
+                          periodic=(True, False), fixed=fixed, info=info)  # fmt: skip
 
 
 def _floor_for(rng, width, radii, alpha, dispersity, floor, rescale):
