@@ -60,3 +60,27 @@ def test_library_notices_reach_the_rule_log_while_the_job_runs(tmp_path, capsys)
     assert " INFO isostatic: compiling the FIRE kernel" in log
     assert "after the job" not in log and not LISTENERS
     assert "compiling the FIRE kernel" in capsys.readouterr().err
+
+
+def test_a_finished_job_logs_its_cpu_seconds_with_its_child_processes(tmp_path):
+    # The per-rule cost table reads this line for every job (benchmark files exist for some
+    # rules only, and their CPU column misses work in child processes): a child that burns
+    # about 0.3 CPU s inside the job must appear in the children's share.
+    import re
+    import subprocess
+    import sys
+
+    from isostatic.workflow.logs import cpu_seconds, logged_job
+
+    before = cpu_seconds()[1]  # this test process may have had children already
+    path = tmp_path / "rule.log"
+    burn = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.3: pass"
+    with logged_job(path, "job x"):
+        subprocess.run([sys.executable, "-c", burn], check=True)
+    lines = path.read_text().splitlines()
+    assert lines[-1].endswith("job x: finished")
+    m = re.search(r"job x: CPU ([\d.]+) s since the process started \(([\d.]+) s in this "
+                  r"process, ([\d.]+) s in its finished child processes\)$", lines[-2])  # fmt: skip
+    assert m, lines[-2]
+    total, own, children = map(float, m.groups())
+    assert children - before >= 0.25 and own > 0 and abs(total - own - children) <= 0.011

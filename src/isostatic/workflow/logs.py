@@ -10,7 +10,7 @@ import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["job_logger", "logged_job"]
+__all__ = ["CPU_LINE", "cpu_seconds", "job_logger", "logged_job"]
 
 # The loggers open in this process, by thread and absolute path of their file: a job body that
 # opens the log its script already opened (logged_job) writes through the same handler; another
@@ -62,12 +62,35 @@ def job_logger(log: str | os.PathLike | logging.Logger | None) -> Iterator[loggi
         logging.Logger.manager.loggerDict.pop(logger.name, None)
 
 
+#: The job's CPU line (before ``finished``): read back by ``benchmarks/default_run_cost.py``.
+CPU_LINE = (
+    "{what}: CPU {total:.2f} s since the process started ({own:.2f} s in this process, "
+    "{children:.2f} s in its finished child processes)"
+)
+
+
+def cpu_seconds() -> tuple[float, float]:
+    """User + system CPU seconds of this process and of its finished (waited-for) child
+    processes, their own children included (``getrusage``); NaN where the platform has no
+    ``resource`` module."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - Windows
+        return float("nan"), float("nan")
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime
+
+
 @contextlib.contextmanager
 def logged_job(log: str | os.PathLike | None, what: str) -> Iterator[logging.Logger]:
     """The frame of every workflow script: ``what`` started/finished lines in the rule's log,
     the library's notices (:mod:`isostatic.notices`) while the job runs, and the full
     traceback of a failing job written there before the exception propagates (Snakemake then
-    shows the log and marks the job failed)."""
+    shows the log and marks the job failed). A finished job writes its CPU seconds before the
+    ``finished`` line (:data:`CPU_LINE`): the process's since it started, imports included,
+    and its child processes' (Dask workers, once their cluster is closed); the interpreter's
+    exit after the line is not in it."""
     from isostatic.notices import LISTENERS
 
     with job_logger(log) as logger:
@@ -81,4 +104,6 @@ def logged_job(log: str | os.PathLike | None, what: str) -> Iterator[logging.Log
             raise
         finally:
             LISTENERS.remove(logger.info)
+        own, children = cpu_seconds()
+        logger.info(CPU_LINE.format(what=what, total=own + children, own=own, children=children))
         logger.info("%s: finished", what)
