@@ -443,9 +443,8 @@ def point_light_cone(
     analysed = _analysed(point, networks, responses, attrs, pack_ids)
     attrs, kind, rows = analysed
     est = phi_estimates(responses, attrs, rows, seed, kind)
-    once = _estimates_once(responses, analysed, seed, est)
-    fig = _light_cone_figure(responses, analysed, seed, once)
-    rmap = _response_map(point, responses, analysed, seed, once) if response_map else None
+    fig = _light_cone_figure(responses, analysed, seed, lambda: est)
+    rmap = _response_map(point, responses, analysed, seed, lambda: est) if response_map else None
     return PointLightCone(est, fig, rmap)
 
 
@@ -466,12 +465,9 @@ def point_phi_estimates(
     return phi_estimates(responses, attrs, rows, seed, kind)
 
 
-def _estimates_once(responses, analysed, seed, given=None) -> Callable[[], PhiEstimates | None]:
-    """:func:`phi_estimates` of the analysed rows (``given`` when not None), computed on the
-    first call only."""
+def _estimates_once(responses, analysed, seed) -> Callable[[], PhiEstimates | None]:
+    """:func:`phi_estimates` of the analysed rows, computed on the first call only."""
     attrs, kind, rows = analysed
-    if given is not None:
-        return lambda: given
     return functools.cache(lambda: phi_estimates(responses, attrs, rows, seed, kind))
 
 

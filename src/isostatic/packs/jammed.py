@@ -496,7 +496,7 @@ class _Protocol:
         swell: _Eval | None = None  # largest phi whose relaxed state wants swelling
         shrink: _Eval | None = None  # smallest phi whose relaxed state wants shrinking
         p_ref = ev.pressure  # pressure of the latest jammed state
-        hyperstatic: list[tuple[_Eval, np.ndarray, np.ndarray]] = []  # jammed, excess > 0
+        hyperstatic: list[_Eval] = []  # jammed, excess > 0
         while True:
             jammed_ = ev.jammed and ev.pressure > a_lo
             if jammed_:
@@ -508,7 +508,8 @@ class _Protocol:
                 # are linear in phi, so the pressure of the network's first lost contact is
                 # known. Below the accept window's floor: no target count on this branch.
                 keys, overlap = ev.network
-                for other, keys_o, overlap_o in reversed(hyperstatic):
+                for other in reversed(hyperstatic):
+                    keys_o, overlap_o = other.network
                     if np.array_equal(keys, keys_o):
                         p_open = _opening_pressure(
                             ev, overlap, other, overlap_o, self.kw["contact_overlap"]
@@ -521,7 +522,7 @@ class _Protocol:
                                 f"window's floor {a_lo:g}"
                             )
                         break
-                hyperstatic.append((ev, keys, overlap))
+                hyperstatic.append(ev)
             # Hyperstatic or over-compressed: shrink. Hypostatic, unjammed, or a contact too
             # weak to count unambiguously: swell.
             want = -1 if jammed_ and (ev.excess > 0 or ev.pressure > a_hi) else 1

@@ -69,12 +69,12 @@ def light_cone_job(point: SweepPoint, ensemble_path, response_path, phi_json, li
     and fit (JSON) and, given ``response_map_png``, its map of ``-G_y(x, depth)``, from one pack
     bootstrap (:func:`~isostatic.experiments.angle_table.point_light_cone`)."""
     networks, pack_ids = stores.read_packs(ensemble_path, point_expectation(point))
-    arrays, attrs, depth, _ = _responses(response_path)
+    arrays, attrs = stores.read_responses(response_path)
     seed = attrs["config_seed"]
     made = table.point_light_cone(point, networks, arrays, attrs, seed=seed, pack_ids=pack_ids,
                                   response_map=response_map_png is not None)  # fmt: skip
     write_phi_estimates(phi_json, made.estimates, point, response_path, seed)
-    _write_light_cone(point, made.figure, arrays, attrs, depth, light_cone_png, fit_json)
+    _write_light_cone(point, made.figure, arrays, attrs, light_cone_png, fit_json)
     if made.response_map is not None:
         _write_response_map(point, made.response_map, arrays, response_map_png)
 
@@ -92,9 +92,10 @@ def _write_response_map(point: SweepPoint, rmap: table.ResponseMap, arrays, png_
     save_figure(ax.figure, png_path)
 
 
-def _write_light_cone(point: SweepPoint, fig: table.LightConeFigure, arrays, attrs, depth,
-                      png_path, json_path) -> None:  # fmt: skip
+def _write_light_cone(point: SweepPoint, fig: table.LightConeFigure, arrays, attrs, png_path,
+                      json_path) -> None:  # fmt: skip
     paper, window = table.paper_values(point), fig.n_analysed < fig.n_stored
+    depth = float(attrs["depth"])
     ax = plots.plot_light_cone(
         arrays["bin_centres"], fig.mean, fig.sem, depth, fig.cone,
         title=f"{point.id}: response at depth {depth:g} diameters" + (f"\n{fig.n_analysed} of "
