@@ -8,6 +8,9 @@ max |F| < 1e-6, its pair list (skin 0.1) and small random displacements, then th
 * the kernel's force pass (``_fire._forces_relative``), its force terms and its scatter;
 * the scatter done as a gather per bead instead (each bead sums its pairs' terms in pair order,
   so bit-identical): CSR, and a padded (ELL) layout that numba vectorises;
+* three more bit-identical scatters: without the energy sum (what that serial sum costs), with
+  the bead shared by consecutive pairs held in registers (no store-to-load wait between them),
+  and with forces as complex numbers (one 16-byte load and store per bead instead of two);
 
 and the FIRE step time (µs) of the kernel on the same start with the beads in their random
 order and in Morton (Z-curve) order of their positions. Prints one line per measurement.
@@ -70,6 +73,74 @@ def _gather_ell(slots, signs, fx, fy, ax, ay):
             ay[b] += signs[s, b] * fy[slots[s, b]]
 
 
+@nb.njit
+def _scatter_no_energy(pairs, fx, fy, e2, f):
+    f[:] = 0.0
+    for k in range(pairs.shape[0]):
+        i, j = pairs[k, 0], pairs[k, 1]
+        f[i, 0] -= fx[k]
+        f[i, 1] -= fy[k]
+        f[j, 0] += fx[k]
+        f[j, 1] += fy[k]
+    return 0.0
+
+
+@nb.njit
+def _scatter_held_bead(pairs, fx, fy, e2, f):
+    # Bead c's force lives in (cx, cy) while consecutive pairs share it: the same additions in
+    # the same order as the plain scatter, without a round trip through memory between them.
+    f[:] = 0.0
+    m = pairs.shape[0]
+    energy, c, cx, cy = 0.0, -1, 0.0, 0.0
+    for k in range(m):
+        i, j = pairs[k, 0], pairs[k, 1]
+        if i != c and j != c:
+            if c >= 0:
+                f[c, 0], f[c, 1] = cx, cy
+            c = j if k + 1 < m and (pairs[k + 1, 0] == j or pairs[k + 1, 1] == j) else i
+            cx, cy = f[c, 0], f[c, 1]
+        if i == c:
+            cx -= fx[k]
+            cy -= fy[k]
+            f[j, 0] += fx[k]
+            f[j, 1] += fy[k]
+        else:
+            f[i, 0] -= fx[k]
+            f[i, 1] -= fy[k]
+            cx += fx[k]
+            cy += fy[k]
+        energy += e2[k]
+    if c >= 0:
+        f[c, 0], f[c, 1] = cx, cy
+    return energy
+
+
+@nb.njit
+def _scatter_complex(pairs, fxy, e2, fc):
+    fc[:] = 0.0
+    energy = 0.0
+    for k in range(pairs.shape[0]):
+        fc[pairs[k, 0]] -= fxy[k]
+        fc[pairs[k, 1]] += fxy[k]
+        energy += e2[k]
+    return energy
+
+
+def _scatter_variants(pairs, fx, fy, e2, f, m):
+    """The three scatter variants: ns per pair and whether they give the scatter's forces."""
+    for label, fn in (("without the energy sum", _scatter_no_energy),
+                      ("held bead", _scatter_held_bead)):  # fmt: skip
+        g = np.zeros_like(f)
+        fn(pairs, fx, fy, e2, g)
+        ns = _median_ns(fn, (pairs, fx, fy, e2, g), m)
+        print(f"  scatter {label} {ns:.2f} ns/pair, same forces: {np.array_equal(g, f)}")
+    g = np.zeros_like(f)
+    gc, fxy = g.view(np.complex128)[:, 0], fx + 1j * fy
+    _scatter_complex(pairs, fxy, e2, gc)
+    ns = _median_ns(_scatter_complex, (pairs, fxy, e2, gc), m)
+    print(f"  scatter complex {ns:.2f} ns/pair, same forces: {np.array_equal(g, f)}")
+
+
 def _ell(ptr, idx, sign, n):
     width = int(np.max(np.diff(ptr)))
     slots, signs = np.zeros((width, n), np.int64), np.zeros((width, n))
@@ -117,6 +188,7 @@ def main(n: int) -> None:
     terms = _median_ns(_fire._pair_force_terms, (sx, sy, rij, fx, fy, e2), m)
     scatter = _median_ns(_fire._scatter_forces, (pairs, fx, fy, e2, np.zeros_like(x)), m)
     print(f"  force pass {force:.2f} ns/pair: force terms {terms:.2f}, scatter {scatter:.2f}")
+    _scatter_variants(pairs, fx, fy, e2, f, m)
     ptr, idx, sign = _incidence(pairs, n)
     f_csr = np.zeros_like(x)
     _gather_csr(ptr, idx, sign, fx, fy, f_csr)
