@@ -970,3 +970,37 @@ def test_sparse_rank_retry_above_the_dense_fallback_size(monkeypatch):
     dense = rank_module.rank_analysis(a, vectors=True, max_iterations=1, seed=7)
     assert calls == [(1, True, 7)] and dense.method == "dense (sparse fallback)"
     assert dense.rank == 36 and dense.null_space.shape == (60, 24)
+
+
+# ---------------------------------------------------------------------------- fourth round
+# solvers.py after solve_rhs was split into named steps (docs/mutation_testing.md).
+def test_largest_force_per_load_sees_tension_and_refuses_underflowing_forces():
+    from isostatic.errors import ForceBalanceError, InvalidArgumentError
+    from isostatic.mechanics.solvers import ForceSolver
+
+    solver = ForceSolver(_tall())
+    # Pulling P away from F along (0.6, 0.8) puts the contact in tension: f = -|load|, and
+    # the largest |f| is |load|, not the largest signed force.
+    pull = solver.solve(_load(-_ALONG, 2.5))
+    np.testing.assert_allclose(pull.forces, [-2.5], rtol=1e-15)
+    assert pull.max_abs_force == pytest.approx(2.5, rel=1e-15)
+    # Per load of a stack: a tension of 3 beside a compression of 1 gives (3, 1), not the
+    # largest over the whole stack.
+    pair = solver.solve(np.stack([_load(-_ALONG, 3.0), _load(_ALONG, 1.0)]))
+    np.testing.assert_allclose(pair.forces, [[-3.0], [1.0]], rtol=1e-15)
+    np.testing.assert_allclose(pair.max_abs_force, [3.0, 1.0], rtol=1e-15)
+    # An empty stack gives no forces and no largest force (not an error).
+    none = solver.solve(np.zeros((0, 2, 2)))
+    assert none.forces.shape == (0, 1) and np.shape(none.max_abs_force) == (0,)
+    # _cross: a load (s, 0) on the free bead gives forces (s/2, -s/2, 0, 0). At s = 1e-300
+    # they are normal floats and exact; at s = 1e-310 (subnormal) they would lose digits in
+    # float64 and are refused. Per unit of the load's power-of-two scale the largest force is
+    # below 1 there, so the refusal must not wait for a scaled force above 1.
+    cross = ForceSolver(_cross())
+    small = cross.solve(_bead_load(5, (1e-300, 0.0)))
+    np.testing.assert_array_equal(small.forces, [0.5e-300, -0.5e-300, 0.0, 0.0])
+    with pytest.raises(ForceBalanceError, match="underflow float64"):
+        cross.solve(_bead_load(5, (1e-310, 0.0)))
+    # A flat right-hand side of the wrong length is refused as such.
+    with pytest.raises(InvalidArgumentError, match="right-hand side must have shape"):
+        cross.solve_rhs(np.zeros(3))
