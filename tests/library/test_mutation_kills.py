@@ -614,6 +614,11 @@ def test_rank_of_empty_and_zero_matrices_by_hand():
     got = rank_analysis(sp.csc_matrix((3, 4)))  # all zero
     assert (got.rank, got.null_space_dimension, got.floppy_mode_count) == (0, 4, 3)
     assert got.s_max == 0.0 and np.isnan(got.s_min_nonzero) and got.null_space is None
+    # The sparse method on a zero matrix (s_max = 0) hands it to the dense SVD, bases and all.
+    got = rank_analysis(sp.csc_matrix((30, 40)), method="sparse", vectors=True)
+    assert (got.rank, got.null_space_dimension, got.floppy_mode_count) == (0, 40, 30)
+    np.testing.assert_array_equal(got.null_space, np.eye(40))
+    np.testing.assert_array_equal(got.left_null_space, np.eye(30))
 
 
 def test_largest_singular_value_by_hand():

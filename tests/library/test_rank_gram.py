@@ -124,3 +124,54 @@ def test_counting_uses_gram_on_a_large_non_square_matrix():
     square = lattice("diagonal", rows=20, columns=20, beta=0.1, seed=3)
     assert rank_module._counting_analysis(square, "auto").method == "lu"
     assert iso.null_space_dimension(net) == 30
+
+
+def _fields(a):
+    return (a.n_rows, a.n_columns, a.rank, a.null_space_dimension, a.floppy_mode_count)
+
+
+@pytest.mark.parametrize("k,expected", [(32, "gram (dense)"), (33, "gram")])
+def test_gram_hands_a_short_side_of_at_most_32_to_the_dense_svd(k, expected):
+    # Rank k - 3 with k rows and k + 7 columns (and transposed): the short side decides, at
+    # most 2 x 16 (the start block twice) goes to the dense SVD, labelled as such, without bases.
+    s = np.linspace(1.0, 3.0, k - 3)
+    wide, tall = _low_rank(k, k + 7, s, seed=k), _low_rank(k + 7, k, s, seed=k)
+    for a, fields in ((wide, (k, k + 7, k - 3, 10, 3)), (tall, (k + 7, k, k - 3, 3, 10))):
+        dense = rank_analysis(a, method="dense")
+        got = rank_analysis(a, method="gram")
+        assert got.method == expected
+        assert _fields(got) == _fields(dense) == fields
+        assert got.tolerance == pytest.approx(dense.tolerance, rel=1e-6)
+        assert got.s_min_nonzero == pytest.approx(1.0, rel=1e-2)
+        assert got.null_space is None and got.left_null_space is None
+
+
+def test_gram_scales_its_tolerance_and_floor_with_s_max():
+    # s_max = 1000: the tolerance is rtol * s_max = 1e-7, and 12 exact zeros among 300 rows
+    # give rank 288 with every field reported.
+    s = np.linspace(0.5, 1.0, 288) * 1000.0
+    a = _low_rank(300, 340, s, seed=21)
+    got = rank_analysis(a, method="gram")
+    assert got.method == "gram"
+    assert _fields(got) == (300, 340, 288, 52, 12)
+    assert got.tolerance == pytest.approx(1e-10 * got.s_max, rel=1e-12)
+    assert got.s_max == pytest.approx(1000.0, rel=1e-6)
+    assert got.s_min_nonzero == pytest.approx(500.0, rel=1e-2) and not got.ambiguous
+    # Ten singular values at 1e-7 s_max = 1e-4: above the tolerance, below the Gram floor
+    # 1e-6 s_max = 1e-3 that the residual of W W^T certifies: refused (a floor of 1e-6 / s_max
+    # would have let them through uncertified).
+    low = np.r_[s[:278], np.full(10, 1e-4)]
+    with pytest.raises(ConvergenceError, match="certifies"):
+        rank_analysis(_low_rank(300, 340, low, seed=22), method="gram")
+
+
+def test_gram_flags_a_singular_value_just_above_a_coarse_tolerance():
+    # rtol = 1e-3 puts the tolerance (1e-3 s_max) above the Gram floor, so a value within
+    # GAP_FACTOR of it is counted as non-zero and flagged ambiguous; 5 s_max / 1e3 is not.
+    base = np.linspace(0.5, 1.0, 280)
+    for extra, flagged in ((3e-3, True), (0.5, False)):
+        s = np.r_[base, np.full(5, extra)]
+        got = rank_analysis(_low_rank(300, 330, s, seed=23), method="gram", rtol=1e-3)
+        assert got.method == "gram" and got.rank == 285
+        assert got.ambiguous is flagged
+        assert got.s_min_nonzero == pytest.approx(min(extra, 0.5), rel=1e-2)

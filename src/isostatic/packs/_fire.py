@@ -80,8 +80,8 @@ def _candidate_pairs(x, radii, box, skin):
                     k += 1
         return pairs
     csize = box / ncell
-    head = -np.ones(ncell * ncell, dtype=np.int64)
-    nxt = -np.ones(n, dtype=np.int64)
+    head = np.full(ncell * ncell, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
     for i in range(n):
         cx = int(np.floor(x[i, 0] / csize)) % ncell
         cy = int(np.floor(x[i, 1] / csize)) % ncell
@@ -335,8 +335,7 @@ def _fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0
             rij = _touching_lengths(radii, pairs)
             work = _work_arrays(pairs.shape[0])
             rebuilds += 1
-            x_ref[:, :] = x
-            u[:, :] = 0.0
+            _restart_from(x, x_ref, u)
         energy = _forces_relative(u, pairs, d_ref, rij, work, f)
         fmax = _max_norm(f)
         if fmax < ftol or energy < e_stop:
@@ -348,9 +347,24 @@ def _fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0
 
 
 @njit
+def _restart_from(x, x_ref, u):
+    """x_ref = x and u = 0: the displacements count from here (after a pair-list build)."""
+    for i in range(x.shape[0]):
+        x_ref[i, 0] = x[i, 0]
+        x_ref[i, 1] = x[i, 1]
+        u[i, 0] = 0.0
+        u[i, 1] = 0.0
+
+
+@njit
 def _absolute(x, x_ref, u, box):
     """x = x_ref + u, wrapped into [0, box)."""
-    x[:, :] = x_ref + u
+    # Loops here and in _restart_from, not ``x[:, :] = x_ref + u`` and slice assignments:
+    # the same values, and numba compiles each of those with a shape check and its error
+    # message, which took more than half of the kernel's first compile.
+    for i in range(x.shape[0]):
+        x[i, 0] = x_ref[i, 0] + u[i, 0]
+        x[i, 1] = x_ref[i, 1] + u[i, 1]
     _wrap_into_box(x, box)
 
 
@@ -392,7 +406,7 @@ def pair_forces(x, radii, box, pairs):
 
 
 #: Typical first-call compile time of the FIRE kernel and its callees on one core (seconds).
-_FIRE_COMPILE_S = 20.0
+_FIRE_COMPILE_S = 10.0
 
 
 def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0):

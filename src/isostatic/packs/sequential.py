@@ -92,12 +92,31 @@ PACKING_FRACTION_DEFINITION = (
 
 # ---------------------------------------------------------------------------------- kernels
 #: Typical first-call compile time of the deposition kernel and its callees on one core (s).
-_DEPOSIT_COMPILE_S = 30.0
+_DEPOSIT_COMPILE_S = 15.0
 
 
 @njit
 def _wrap(dx, width):
     return dx - width * math.floor(dx / width + 0.5)
+
+
+@njit
+def _order_of_starts(buf, m):
+    """Indices that sort ``buf[:m, 0]`` (the starts of m intervals), shape (m,).
+
+    An insertion sort: m is a bead's neighbour count (tens at most), and numba's np.argsort
+    cost about 3 s of the kernel's first compile. Callers sweep the intervals in this order,
+    and their result does not depend on how equal starts are ordered.
+    """
+    order = np.empty(m, dtype=np.int64)
+    for t in range(m):
+        key = buf[t, 0]
+        q = t
+        while q > 0 and buf[order[q - 1], 0] > key:
+            order[q] = order[q - 1]
+            q -= 1
+        order[q] = t
+    return order
 
 
 @njit
@@ -168,7 +187,7 @@ def _is_buried(i, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe, y_
             hi = two_pi
         buf[t, 0] = lo
         buf[t, 1] = hi
-    order = np.argsort(buf[:m, 0])
+    order = _order_of_starts(buf, m)
     reach = 0.0
     for t in range(m):
         lo = buf[order[t], 0]
@@ -299,10 +318,15 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
     x = np.empty(ntot)
     y = np.empty(ntot)
     r = np.empty(ntot)
-    x[:nf] = fx
-    y[:nf] = fy
-    r[:nf] = fr
-    r[nf:] = r_new
+    # Element loops instead of slice assignments here and below: the same values, and numba
+    # compiles an array-to-array slice assignment with a shape check whose error message alone
+    # took about 4 s of the first compile (every fresh install pays it in its first build).
+    for k in range(nf):
+        x[k] = fx[k]
+        y[k] = fy[k]
+        r[k] = fr[k]
+    for k in range(n):
+        r[nf + k] = r_new[k]
     r_max = max(fr.max(), r_new.max()) if n > 0 else fr.max()
     # Cells at least one largest diameter on a side: overlap partners lie within one cell,
     # support partners and arc neighbours within two.
@@ -359,7 +383,9 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
             fell_back[t] = True
         if best_i < 0:
             # Not seen in practice; signal it instead of returning a wrong pack.
-            supports[t:, :] = -1
+            for q in range(t, n):
+                supports[q, 0] = -1
+                supports[q, 1] = -1
             return x, y, supports, n_tested, max_active, fell_back, t
         x[m] = best_x
         y[m] = best_y
@@ -369,7 +395,8 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
         if row >= ny:
             new_ny = max(2 * ny, row + 8)
             new_head = np.full(nx * new_ny, -1, dtype=np.int64)
-            new_head[: nx * ny] = head
+            for q in range(nx * ny):
+                new_head[q] = head[q]
             head = new_head
             ny = new_ny
         top_row = max(top_row, row)
@@ -422,7 +449,7 @@ def _is_shadowed(i, x, y, r, head, nxt, nx, ny, cell_w, cell_h, width, r_probe, 
                 k = nxt[k]
     if n_int == 0:
         return False
-    order = np.argsort(buf[:n_int, 0])
+    order = _order_of_starts(buf, n_int)
     reach = -half
     for t in range(n_int):
         lo = buf[order[t], 0]
