@@ -621,6 +621,32 @@ def test_rank_of_empty_and_zero_matrices_by_hand():
     np.testing.assert_array_equal(got.left_null_space, np.eye(30))
 
 
+@pytest.mark.parametrize(
+    "options,message",
+    [
+        ({"method": "bogus"}, "method must be"),
+        ({"method": 3}, "method must be"),
+        ({"rtol": 0.0}, r"rtol must lie in \(0, 1\); got rtol=0.0"),
+        ({"rtol": 1.0}, "rtol must lie in"),
+        ({"rtol": 1.5}, "rtol must lie in"),
+        ({"rtol": "tight"}, "rtol must lie in"),
+        ({"max_iterations": 0}, "max_iterations must be an integer >= 1; got max_iterations=0"),
+        ({"seed": -1}, "seed must be an integer >= 0; got seed=-1"),
+    ],
+)
+def test_rank_analysis_refuses_bad_options_naming_them(options, message):
+    import scipy.sparse as sp
+
+    from isostatic.errors import InvalidArgumentError
+    from isostatic.mechanics.rank import rank_analysis
+
+    with pytest.raises(InvalidArgumentError, match=message):
+        rank_analysis(sp.identity(3, format="csc"), **options)
+    bad = sp.csc_matrix(np.array([[1.0, np.nan], [0.0, 1.0]]))
+    with pytest.raises(InvalidArgumentError, match="network_or_matrix contains non-finite entries"):
+        rank_analysis(bad)
+
+
 def test_largest_singular_value_by_hand():
     import scipy.sparse as sp
 
