@@ -319,8 +319,8 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
     y = np.empty(ntot)
     r = np.empty(ntot)
     # Element loops instead of slice assignments here and below: the same values, and numba
-    # compiles an array-to-array slice assignment with a shape check whose error message alone
-    # took about 4 s of the first compile (every fresh install pays it in its first build).
+    # compiles an array-to-array slice assignment with a shape check and its error message,
+    # a large part of the first compile (every fresh install pays it in its first build).
     for k in range(nf):
         x[k] = fx[k]
         y[k] = fy[k]
