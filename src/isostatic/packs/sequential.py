@@ -306,6 +306,25 @@ def _bury_near(row, cix, active, act_list, act_pos, n_act, x, y, r, head, nxt, n
 
 
 @njit
+def _all_beads(fx, fy, fr, r_new):
+    """Positions (floor first; the deposited beads' still unset) and radii of all beads."""
+    nf = fx.size
+    x = np.empty(nf + r_new.size)
+    y = np.empty(nf + r_new.size)
+    r = np.empty(nf + r_new.size)
+    # Element loops instead of slice assignments here and in _deposit: the same values, and
+    # numba compiles an array-to-array slice assignment with a shape check and its error
+    # message, a large part of the first compile (a fresh install pays it in its first build).
+    for k in range(nf):
+        x[k] = fx[k]
+        y[k] = fy[k]
+        r[k] = fr[k]
+    for k in range(r_new.size):
+        r[nf + k] = r_new[k]
+    return x, y, r
+
+
+@njit
 def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above):
     """Deposit beads of radii ``r_new`` in order onto the floor ``(fx, fy, fr)``.
 
@@ -315,18 +334,7 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
     nf = fx.size
     n = r_new.size
     ntot = nf + n
-    x = np.empty(ntot)
-    y = np.empty(ntot)
-    r = np.empty(ntot)
-    # Element loops instead of slice assignments here and below: the same values, and numba
-    # compiles an array-to-array slice assignment with a shape check and its error message,
-    # a large part of the first compile (every fresh install pays it in its first build).
-    for k in range(nf):
-        x[k] = fx[k]
-        y[k] = fy[k]
-        r[k] = fr[k]
-    for k in range(n):
-        r[nf + k] = r_new[k]
+    x, y, r = _all_beads(fx, fy, fr, r_new)
     r_max = max(fr.max(), r_new.max()) if n > 0 else fr.max()
     # Cells at least one largest diameter on a side: overlap partners lie within one cell,
     # support partners and arc neighbours within two.
