@@ -347,14 +347,16 @@ def _deposit(r_new, fx, fy, fr, width, r_probe, y_base, overlap_tol, from_above)
     active = np.zeros(ntot, dtype=np.bool_)
     act_list = np.empty(ntot, dtype=np.int64)
     act_pos = np.full(ntot, -1, dtype=np.int64)
-    n_act = 0
+    # int64 from the start: from the literal 0, numba compiled _lowest_support (which takes
+    # n_act and top_row) once for the literals and once for int64.
+    n_act = np.int64(0)
     buf = np.empty((512, 2))
     supports = np.empty((n, 2), dtype=np.int64)
     n_tested = 0
     fell_back = np.zeros(n, dtype=np.bool_)
     max_active = 0
 
-    top_row = 0
+    top_row = np.int64(0)
     for k in range(nf):
         top_row = max(top_row, int(y[k] / cell_h))
         c = (int(y[k] / cell_h)) * nx + int(x[k] / cell_w) % nx
