@@ -406,7 +406,7 @@ def pair_forces(x, radii, box, pairs):
 
 
 #: Typical first-call compile time of the FIRE kernel and its callees on one core (seconds).
-_FIRE_COMPILE_S = 10.0
+_FIRE_COMPILE_S = 6.0
 
 
 def fire_minimise(x, radii, box, ftol, dt0, dt_max, max_steps, skin, e_stop=0.0):

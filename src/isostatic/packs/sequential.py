@@ -92,7 +92,7 @@ PACKING_FRACTION_DEFINITION = (
 
 # ---------------------------------------------------------------------------------- kernels
 #: Typical first-call compile time of the deposition kernel and its callees on one core (s).
-_DEPOSIT_COMPILE_S = 15.0
+_DEPOSIT_COMPILE_S = 8.0
 
 
 @njit
